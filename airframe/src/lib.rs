@@ -1,0 +1,212 @@
+//! The quadrotor airframe as the seed paper defines it: Table 1, the rotor numbering,
+//! the rotor force map `u = f(omega²)` and its exact inverse (DESIGN §3), and the ZYX
+//! Euler-angle rotation. Shared by the plant and the controller so both use one map.
+
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Vehicle constants (SI units).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Airframe {
+    /// Mass (kg).
+    pub m: f64,
+    /// Principal moments of inertia (kg·m²).
+    pub jx: f64,
+    pub jy: f64,
+    pub jz: f64,
+    /// Thrust coefficient: F = kb·ω² (N/(rad/s)²).
+    pub kb: f64,
+    /// Drag-torque coefficient: T = kd·ω² (N·m/(rad/s)²).
+    pub kd: f64,
+    /// Moment arm about each body axis (m).
+    pub l: f64,
+    /// Gravitational acceleration (m/s²).
+    pub g: f64,
+}
+
+/// The seed's Table 1.
+pub const TABLE1: Airframe = Airframe {
+    m: 1.2,
+    jx: 0.023,
+    jy: 0.023,
+    jz: 0.046,
+    kb: 1.5e-5,
+    kd: 2.5e-7,
+    l: 0.25,
+    g: 9.81,
+};
+
+/// Spin direction of each rotor about +z_b: rotors 1 and 2 turn counter-clockwise seen
+/// from above (+1), rotors 3 and 4 clockwise (−1).
+pub const SPIN: [f64; 4] = [1.0, 1.0, -1.0, -1.0];
+
+/// Rotor hub positions in the body frame (z = 0) that the seed's moment equations
+/// imply with `M = Σ r_i × F_i`: 1 (−l, −l), 2 (+l, +l), 3 (−l, +l), 4 (+l, −l).
+/// (The seed's text calls rotors 1 and 3 "forward"; its equations put them at −x.)
+pub fn hub_positions(l: f64) -> [Vector3<f64>; 4] {
+    [
+        Vector3::new(-l, -l, 0.0),
+        Vector3::new(l, l, 0.0),
+        Vector3::new(-l, l, 0.0),
+        Vector3::new(l, -l, 0.0),
+    ]
+}
+
+impl Airframe {
+    /// The hover speed of every rotor: `sqrt(m·g / (4·kb))`.
+    pub fn hover_speed(&self) -> f64 {
+        (self.m * self.g / (4.0 * self.kb)).sqrt()
+    }
+
+    /// The virtual inputs `[u1, u2, u3, u4]` (total thrust; roll, pitch, yaw moments)
+    /// produced by squared rotor speeds `w2`.
+    pub fn forward_map(&self, w2: [f64; 4]) -> [f64; 4] {
+        let [a, b, c, d] = w2;
+        let (kb, kd, l) = (self.kb, self.kd, self.l);
+        [
+            kb * (a + b + c + d),
+            l * kb * (b + c - a - d),
+            l * kb * (a + c - b - d),
+            kd * (c + d - a - b),
+        ]
+    }
+
+    /// Squared rotor speeds that produce `[u1, u2, u3, u4]`: the exact inverse of
+    /// [`Airframe::forward_map`] (the seed's printed matrix is not; DESIGN §3 erratum 2).
+    /// The result may be negative where the request is infeasible; the caller clamps.
+    pub fn inverse_map(&self, u: [f64; 4]) -> [f64; 4] {
+        let t = u[0] / self.kb;
+        let roll = u[1] / (self.l * self.kb);
+        let pitch = u[2] / (self.l * self.kb);
+        let yaw = u[3] / self.kd;
+        [
+            (t - roll + pitch - yaw) / 4.0,
+            (t + roll - pitch - yaw) / 4.0,
+            (t + roll + pitch + yaw) / 4.0,
+            (t - roll - pitch + yaw) / 4.0,
+        ]
+    }
+}
+
+/// Body-to-inertial rotation `R = Rz(psi)·Ry(theta)·Rx(phi)`, written as the seed prints it.
+pub fn rotation_zyx(phi: f64, theta: f64, psi: f64) -> Matrix3<f64> {
+    let (sf, cf) = phi.sin_cos();
+    let (st, ct) = theta.sin_cos();
+    let (sp, cp) = psi.sin_cos();
+    Matrix3::new(
+        ct * cp,
+        st * cp * sf - sp * cf,
+        st * cp * cf + sp * sf,
+        ct * sp,
+        st * sp * sf + cp * cf,
+        st * sp * cf - cp * sf,
+        -st,
+        ct * sf,
+        ct * cf,
+    )
+}
+
+/// ZYX Euler angles `(phi, theta, psi)` of a rotation matrix, each in (−π, π]
+/// (theta in [−π/2, π/2]).
+pub fn euler_zyx(r: &Matrix3<f64>) -> (f64, f64, f64) {
+    let phi = r[(2, 1)].atan2(r[(2, 2)]);
+    let theta = (-r[(2, 0)]).clamp(-1.0, 1.0).asin();
+    let psi = r[(1, 0)].atan2(r[(0, 0)]);
+    (phi, theta, psi)
+}
+
+/// The angle equal to `angle` modulo 2π that is closest to `previous`: keeps yaw
+/// continuous across ±π so that a tracking error never jumps by 2π.
+pub fn unwrap_angle(angle: f64, previous: f64) -> f64 {
+    let tau = std::f64::consts::TAU;
+    angle + tau * ((previous - angle) / tau).round()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::UnitQuaternion;
+
+    /// `M = Σ r_i × F_i` over the hub positions reproduces u2 and u3 of the seed's map,
+    /// and the drag reactions (opposite to each rotor's spin) reproduce u4.
+    #[test]
+    fn rotor_map_matches_hub_geometry() {
+        let a = TABLE1;
+        let w2 = [1.0e5, 2.0e5, 3.5e5, 0.7e5];
+        let u = a.forward_map(w2);
+        let mut moment = Vector3::zeros();
+        for (i, r) in hub_positions(a.l).iter().enumerate() {
+            let thrust = Vector3::new(0.0, 0.0, a.kb * w2[i]);
+            moment += r.cross(&thrust);
+            moment.z -= SPIN[i] * a.kd * w2[i];
+        }
+        assert!(
+            (moment.x - u[1]).abs() < 1e-12,
+            "roll {} vs {}",
+            moment.x,
+            u[1]
+        );
+        assert!(
+            (moment.y - u[2]).abs() < 1e-12,
+            "pitch {} vs {}",
+            moment.y,
+            u[2]
+        );
+        assert!(
+            (moment.z - u[3]).abs() < 1e-12,
+            "yaw {} vs {}",
+            moment.z,
+            u[3]
+        );
+        assert!((u[0] - a.kb * w2.iter().sum::<f64>()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn inverse_map_is_exact_inverse() {
+        let a = TABLE1;
+        for w2 in [
+            [1.0e5, 2.0e5, 3.5e5, 0.7e5],
+            [196200.0; 4],
+            [0.0, 1.0, 2.0, 3.0],
+        ] {
+            let back = a.inverse_map(a.forward_map(w2));
+            for i in 0..4 {
+                assert!(
+                    (back[i] - w2[i]).abs() < 1e-6 * (1.0 + w2[i]),
+                    "{back:?} vs {w2:?}"
+                );
+            }
+        }
+        let u = [14.0, 0.3, -0.2, 0.01];
+        let again = a.forward_map(a.inverse_map(u));
+        for i in 0..4 {
+            assert!((again[i] - u[i]).abs() < 1e-12, "{again:?} vs {u:?}");
+        }
+    }
+
+    #[test]
+    fn seed_rotation_matrix_is_zyx_composition() {
+        let (phi, theta, psi) = (0.3, -0.7, 2.5);
+        let q = UnitQuaternion::from_euler_angles(phi, theta, psi);
+        let diff = (rotation_zyx(phi, theta, psi) - q.to_rotation_matrix().into_inner()).norm();
+        assert!(diff < 1e-14, "{diff}");
+        let (a, b, c) = euler_zyx(&rotation_zyx(phi, theta, psi));
+        assert!((a - phi).abs() < 1e-14 && (b - theta).abs() < 1e-14 && (c - psi).abs() < 1e-14);
+    }
+
+    #[test]
+    fn hover_speed_balances_weight() {
+        let a = TABLE1;
+        let w = a.hover_speed();
+        assert!((a.forward_map([w * w; 4])[0] - a.m * a.g).abs() < 1e-12);
+        assert!((w - 442.944).abs() < 1e-3);
+    }
+
+    #[test]
+    fn unwrap_keeps_yaw_continuous() {
+        let pi = std::f64::consts::PI;
+        assert!((unwrap_angle(-pi + 0.01, pi - 0.01) - (pi + 0.01)).abs() < 1e-12);
+        assert!((unwrap_angle(0.2, 0.1) - 0.2).abs() < 1e-15);
+        assert!((unwrap_angle(0.2, 4.0 * pi) - (0.2 + 4.0 * pi)).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,163 @@
+//! The FMI 2.0 Co-Simulation export layer, written once for every quadfmu model.
+//!
+//! A model implements [`Model`]: its variable table, its defaults, how it initializes
+//! and how it advances one communication step. [`export_fmu!`] then defines every FMI 2.0
+//! common and Co-Simulation function for it, each checked at compile time against the
+//! standard's `fmi2...TYPE` typedef. The layer owns the C boundary: the instance state
+//! machine, value-reference dispatch, logging, FMU state and panic containment.
+
+pub mod api;
+mod instance;
+mod logger;
+mod snapshot;
+
+pub use fmi_sys::fmi2 as sys;
+pub use logger::Logger;
+pub use model_description;
+
+use model_description::{ModelInfo, Variable};
+use serde::{Serialize, de::DeserializeOwned};
+
+/// A model failed: the message says why, in terms a user can act on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelError(pub String);
+
+impl std::fmt::Display for ModelError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for ModelError {}
+
+impl From<String> for ModelError {
+    fn from(s: String) -> Self {
+        ModelError(s)
+    }
+}
+
+impl From<&str> for ModelError {
+    fn from(s: &str) -> Self {
+        ModelError(s.to_string())
+    }
+}
+
+/// A co-simulation model: the only thing a model file implements.
+///
+/// All of the model's data (parameters, inputs, outputs, internal states) lives in
+/// `Self`; the variable table reaches into it, and FMU state is a serialized copy of it.
+pub trait Model: Clone + Serialize + DeserializeOwned + Send + 'static {
+    const INFO: ModelInfo;
+
+    /// The variable table. Value references are positions in this list.
+    fn variables() -> Vec<Variable<Self>>;
+
+    /// The model with every variable at its start value.
+    fn new() -> Self;
+
+    /// Checks the parameters together, sets the states from them and computes the
+    /// outputs at `start_time`. Called when initialization ends, and before outputs are
+    /// read during initialization; it must give the same result when called again.
+    fn initialize(&mut self, start_time: f64, log: &Logger) -> Result<(), ModelError>;
+
+    /// Advances from `time` by `step` (> 0) with the inputs held, and updates the outputs.
+    fn do_step(&mut self, time: f64, step: f64, log: &Logger) -> Result<(), ModelError>;
+}
+
+/// The modelDescription.xml of model `M`.
+pub fn model_description_xml<M: Model>() -> String {
+    model_description::xml::model_description(&M::INFO, &M::variables(), &mut M::new())
+}
+
+/// The GUID of model `M`, as its modelDescription.xml states it.
+pub fn guid<M: Model>() -> String {
+    model_description::xml::guid(&M::INFO, &M::variables(), &mut M::new())
+}
+
+/// The Markdown variable reference of model `M`.
+pub fn variable_docs<M: Model>() -> String {
+    model_description::docs::variable_table(&M::INFO, &M::variables(), &mut M::new())
+}
+
+/// Defines every FMI 2.0 common and Co-Simulation function for a [`Model`], in the crate
+/// that builds the model's shared library. Each definition is checked against the
+/// standard's function typedef, so a wrong signature does not compile.
+#[macro_export]
+macro_rules! export_fmu {
+    ($model:ty) => {
+        /// The modelDescription.xml of this library's model, for the packaging tool:
+        /// copies up to `capacity` bytes (NUL-terminated) into `buffer` and returns the
+        /// length of the whole text.
+        ///
+        /// # Safety
+        /// `buffer` must point to `capacity` writable bytes, or be NULL with capacity 0.
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn quadfmu_model_description(buffer: *mut ::std::ffi::c_char, capacity: usize) -> usize {
+            unsafe { $crate::api::copy_text(&$crate::model_description_xml::<$model>(), buffer, capacity) }
+        }
+
+        /// The Markdown variable reference of this library's model; as above.
+        ///
+        /// # Safety
+        /// As for `quadfmu_model_description`.
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn quadfmu_variable_docs(buffer: *mut ::std::ffi::c_char, capacity: usize) -> usize {
+            unsafe { $crate::api::copy_text(&$crate::variable_docs::<$model>(), buffer, capacity) }
+        }
+
+        $crate::__export_functions! { $model;
+            fmi2GetTypesPlatform: fmi2GetTypesPlatformTYPE = get_types_platform() -> *const ::std::ffi::c_char;
+            fmi2GetVersion: fmi2GetVersionTYPE = get_version() -> *const ::std::ffi::c_char;
+            fmi2SetDebugLogging: fmi2SetDebugLoggingTYPE = set_debug_logging(c: $crate::sys::fmi2Component, on: $crate::sys::fmi2Boolean, n: usize, categories: *const $crate::sys::fmi2String) -> $crate::sys::fmi2Status;
+            fmi2Instantiate: fmi2InstantiateTYPE = instantiate(name: $crate::sys::fmi2String, kind: $crate::sys::fmi2Type, guid: $crate::sys::fmi2String, resources: $crate::sys::fmi2String, functions: *const $crate::sys::fmi2CallbackFunctions, visible: $crate::sys::fmi2Boolean, logging_on: $crate::sys::fmi2Boolean) -> $crate::sys::fmi2Component;
+            fmi2FreeInstance: fmi2FreeInstanceTYPE = free_instance(c: $crate::sys::fmi2Component) -> ();
+            fmi2SetupExperiment: fmi2SetupExperimentTYPE = setup_experiment(c: $crate::sys::fmi2Component, tolerance_defined: $crate::sys::fmi2Boolean, tolerance: $crate::sys::fmi2Real, start: $crate::sys::fmi2Real, stop_defined: $crate::sys::fmi2Boolean, stop: $crate::sys::fmi2Real) -> $crate::sys::fmi2Status;
+            fmi2EnterInitializationMode: fmi2EnterInitializationModeTYPE = enter_initialization_mode(c: $crate::sys::fmi2Component) -> $crate::sys::fmi2Status;
+            fmi2ExitInitializationMode: fmi2ExitInitializationModeTYPE = exit_initialization_mode(c: $crate::sys::fmi2Component) -> $crate::sys::fmi2Status;
+            fmi2Terminate: fmi2TerminateTYPE = terminate(c: $crate::sys::fmi2Component) -> $crate::sys::fmi2Status;
+            fmi2Reset: fmi2ResetTYPE = reset(c: $crate::sys::fmi2Component) -> $crate::sys::fmi2Status;
+            fmi2GetReal: fmi2GetRealTYPE = get_real(c: $crate::sys::fmi2Component, vr: *const $crate::sys::fmi2ValueReference, n: usize, values: *mut $crate::sys::fmi2Real) -> $crate::sys::fmi2Status;
+            fmi2GetInteger: fmi2GetIntegerTYPE = get_integer(c: $crate::sys::fmi2Component, vr: *const $crate::sys::fmi2ValueReference, n: usize, values: *mut $crate::sys::fmi2Integer) -> $crate::sys::fmi2Status;
+            fmi2GetBoolean: fmi2GetBooleanTYPE = get_boolean(c: $crate::sys::fmi2Component, vr: *const $crate::sys::fmi2ValueReference, n: usize, values: *mut $crate::sys::fmi2Boolean) -> $crate::sys::fmi2Status;
+            fmi2GetString: fmi2GetStringTYPE = get_string(c: $crate::sys::fmi2Component, vr: *const $crate::sys::fmi2ValueReference, n: usize, values: *mut $crate::sys::fmi2String) -> $crate::sys::fmi2Status;
+            fmi2SetReal: fmi2SetRealTYPE = set_real(c: $crate::sys::fmi2Component, vr: *const $crate::sys::fmi2ValueReference, n: usize, values: *const $crate::sys::fmi2Real) -> $crate::sys::fmi2Status;
+            fmi2SetInteger: fmi2SetIntegerTYPE = set_integer(c: $crate::sys::fmi2Component, vr: *const $crate::sys::fmi2ValueReference, n: usize, values: *const $crate::sys::fmi2Integer) -> $crate::sys::fmi2Status;
+            fmi2SetBoolean: fmi2SetBooleanTYPE = set_boolean(c: $crate::sys::fmi2Component, vr: *const $crate::sys::fmi2ValueReference, n: usize, values: *const $crate::sys::fmi2Boolean) -> $crate::sys::fmi2Status;
+            fmi2SetString: fmi2SetStringTYPE = set_string(c: $crate::sys::fmi2Component, vr: *const $crate::sys::fmi2ValueReference, n: usize, values: *const $crate::sys::fmi2String) -> $crate::sys::fmi2Status;
+            fmi2GetFMUstate: fmi2GetFMUstateTYPE = get_fmu_state(c: $crate::sys::fmi2Component, state: *mut $crate::sys::fmi2FMUstate) -> $crate::sys::fmi2Status;
+            fmi2SetFMUstate: fmi2SetFMUstateTYPE = set_fmu_state(c: $crate::sys::fmi2Component, state: $crate::sys::fmi2FMUstate) -> $crate::sys::fmi2Status;
+            fmi2FreeFMUstate: fmi2FreeFMUstateTYPE = free_fmu_state(c: $crate::sys::fmi2Component, state: *mut $crate::sys::fmi2FMUstate) -> $crate::sys::fmi2Status;
+            fmi2SerializedFMUstateSize: fmi2SerializedFMUstateSizeTYPE = serialized_fmu_state_size(c: $crate::sys::fmi2Component, state: $crate::sys::fmi2FMUstate, size: *mut usize) -> $crate::sys::fmi2Status;
+            fmi2SerializeFMUstate: fmi2SerializeFMUstateTYPE = serialize_fmu_state(c: $crate::sys::fmi2Component, state: $crate::sys::fmi2FMUstate, bytes: *mut $crate::sys::fmi2Byte, size: usize) -> $crate::sys::fmi2Status;
+            fmi2DeSerializeFMUstate: fmi2DeSerializeFMUstateTYPE = deserialize_fmu_state(c: $crate::sys::fmi2Component, bytes: *const $crate::sys::fmi2Byte, size: usize, state: *mut $crate::sys::fmi2FMUstate) -> $crate::sys::fmi2Status;
+            fmi2GetDirectionalDerivative: fmi2GetDirectionalDerivativeTYPE = get_directional_derivative(c: $crate::sys::fmi2Component, unknowns: *const $crate::sys::fmi2ValueReference, n_unknowns: usize, knowns: *const $crate::sys::fmi2ValueReference, n_knowns: usize, dv_known: *const $crate::sys::fmi2Real, dv_unknown: *mut $crate::sys::fmi2Real) -> $crate::sys::fmi2Status;
+            fmi2SetRealInputDerivatives: fmi2SetRealInputDerivativesTYPE = set_real_input_derivatives(c: $crate::sys::fmi2Component, vr: *const $crate::sys::fmi2ValueReference, n: usize, order: *const $crate::sys::fmi2Integer, values: *const $crate::sys::fmi2Real) -> $crate::sys::fmi2Status;
+            fmi2GetRealOutputDerivatives: fmi2GetRealOutputDerivativesTYPE = get_real_output_derivatives(c: $crate::sys::fmi2Component, vr: *const $crate::sys::fmi2ValueReference, n: usize, order: *const $crate::sys::fmi2Integer, values: *mut $crate::sys::fmi2Real) -> $crate::sys::fmi2Status;
+            fmi2DoStep: fmi2DoStepTYPE = do_step(c: $crate::sys::fmi2Component, time: $crate::sys::fmi2Real, step: $crate::sys::fmi2Real, no_set_prior: $crate::sys::fmi2Boolean) -> $crate::sys::fmi2Status;
+            fmi2CancelStep: fmi2CancelStepTYPE = cancel_step(c: $crate::sys::fmi2Component) -> $crate::sys::fmi2Status;
+            fmi2GetStatus: fmi2GetStatusTYPE = get_status(c: $crate::sys::fmi2Component, kind: $crate::sys::fmi2StatusKind, value: *mut $crate::sys::fmi2Status) -> $crate::sys::fmi2Status;
+            fmi2GetRealStatus: fmi2GetRealStatusTYPE = get_real_status(c: $crate::sys::fmi2Component, kind: $crate::sys::fmi2StatusKind, value: *mut $crate::sys::fmi2Real) -> $crate::sys::fmi2Status;
+            fmi2GetIntegerStatus: fmi2GetIntegerStatusTYPE = get_integer_status(c: $crate::sys::fmi2Component, kind: $crate::sys::fmi2StatusKind, value: *mut $crate::sys::fmi2Integer) -> $crate::sys::fmi2Status;
+            fmi2GetBooleanStatus: fmi2GetBooleanStatusTYPE = get_boolean_status(c: $crate::sys::fmi2Component, kind: $crate::sys::fmi2StatusKind, value: *mut $crate::sys::fmi2Boolean) -> $crate::sys::fmi2Status;
+            fmi2GetStringStatus: fmi2GetStringStatusTYPE = get_string_status(c: $crate::sys::fmi2Component, kind: $crate::sys::fmi2StatusKind, value: *mut $crate::sys::fmi2String) -> $crate::sys::fmi2Status;
+        }
+    };
+}
+
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __export_functions {
+    ($model:ty; $( $name:ident : $ty:ident = $imp:ident ( $($arg:ident : $argty:ty),* ) -> $ret:ty ; )*) => {
+        $(
+            /// FMI 2.0 entry point, generated by `fmu::export_fmu!`.
+            ///
+            /// # Safety
+            /// Called by an FMI master with arguments as the FMI 2.0 standard specifies.
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn $name($($arg: $argty),*) -> $ret {
+                unsafe { $crate::api::$imp::<$model>($($arg),*) }
+            }
+            const _: $crate::sys::$ty = Some($name);
+        )*
+    };
+}

@@ -1,0 +1,49 @@
+//! The one place a model declares its variables.
+//!
+//! A model lists its variables once as a table of [`Variable`]s. Everything else is
+//! derived from that table: the `modelDescription.xml` ([`xml::model_description`]), its
+//! GUID ([`xml::guid`]), the value-reference dispatch in the FMI export layer, and the
+//! variable reference in `docs/` ([`docs::variable_table`]).
+
+pub mod docs;
+pub mod units;
+mod variable;
+pub mod xml;
+
+pub use units::Unit;
+pub use variable::{
+    Causality, Check, EnumItem, Enumeration, Kind, ScalarType, Variability, Variable,
+};
+
+/// What a model says about itself beyond its variables.
+#[derive(Debug, Clone, Copy)]
+pub struct ModelInfo {
+    pub model_name: &'static str,
+    /// Name of the shared library and of the `.fmu` archive.
+    pub model_identifier: &'static str,
+    pub description: &'static str,
+    pub default_experiment: DefaultExperiment,
+}
+
+#[derive(Debug, Clone, Copy)]
+pub struct DefaultExperiment {
+    pub start_time: f64,
+    pub stop_time: f64,
+    pub step_size: f64,
+}
+
+/// The log categories every quadfmu FMU declares, in the order of the modelDescription.
+/// The names are the ones the FMI 2.0 standard recommends.
+pub const LOG_CATEGORIES: &[(&str, &str)] = &[
+    (
+        "logEvents",
+        "Lifecycle calls: instantiation, initialization, reset, termination",
+    ),
+    ("logStatusWarning", "Messages sent with status fmi2Warning"),
+    ("logStatusDiscard", "Messages sent with status fmi2Discard"),
+    ("logStatusError", "Messages sent with status fmi2Error"),
+    ("logStatusFatal", "Messages sent with status fmi2Fatal"),
+    ("logAll", "Every message"),
+];
+
+pub const GENERATION_TOOL: &str = concat!("quadfmu ", env!("CARGO_PKG_VERSION"));

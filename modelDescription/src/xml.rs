@@ -1,0 +1,281 @@
+//! `modelDescription.xml` for FMI 2.0 Co-Simulation, generated from the variable table.
+
+use std::fmt::Write as _;
+
+use sha2::{Digest, Sha256};
+
+use crate::variable::{Causality, Kind, Variable, format_real};
+use crate::{GENERATION_TOOL, LOG_CATEGORIES, ModelInfo, Unit};
+
+const GUID_PLACEHOLDER: &str = "@GUID@";
+
+/// The complete modelDescription.xml. `defaults` is a freshly constructed model: its field
+/// values are the start values.
+pub fn model_description<M>(
+    info: &ModelInfo,
+    variables: &[Variable<M>],
+    defaults: &mut M,
+) -> String {
+    let body = render(info, variables, defaults);
+    let guid = guid_of(&body);
+    body.replace(GUID_PLACEHOLDER, &guid)
+}
+
+/// The GUID: a digest of the description's content, so it changes exactly when the
+/// interface or a default changes.
+pub fn guid<M>(info: &ModelInfo, variables: &[Variable<M>], defaults: &mut M) -> String {
+    guid_of(&render(info, variables, defaults))
+}
+
+fn guid_of(body: &str) -> String {
+    let d = Sha256::digest(body.as_bytes());
+    let h: String = d.iter().take(16).map(|b| format!("{b:02x}")).collect();
+    format!(
+        "{{{}-{}-{}-{}-{}}}",
+        &h[0..8],
+        &h[8..12],
+        &h[12..16],
+        &h[16..20],
+        &h[20..32]
+    )
+}
+
+/// Escapes text for use inside a double-quoted XML attribute.
+pub fn escape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&apos;"),
+            '\n' => out.push_str("&#10;"),
+            _ => out.push(c),
+        }
+    }
+    out
+}
+
+fn render<M>(info: &ModelInfo, variables: &[Variable<M>], defaults: &mut M) -> String {
+    let mut x = String::new();
+    let e = escape;
+    x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    let _ = writeln!(
+        x,
+        "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"{}\" guid=\"{GUID_PLACEHOLDER}\" \
+         description=\"{}\" generationTool=\"{}\" variableNamingConvention=\"structured\" \
+         numberOfEventIndicators=\"0\">",
+        e(info.model_name),
+        e(info.description),
+        e(GENERATION_TOOL)
+    );
+    let _ = writeln!(
+        x,
+        "  <CoSimulation modelIdentifier=\"{}\" needsExecutionTool=\"false\" \
+         canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"false\" \
+         maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\" \
+         canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\" \
+         canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" \
+         providesDirectionalDerivative=\"false\"/>",
+        e(info.model_identifier)
+    );
+
+    write_units(&mut x, variables);
+    write_type_definitions(&mut x, variables);
+
+    x.push_str("  <LogCategories>\n");
+    for (name, description) in LOG_CATEGORIES {
+        let _ = writeln!(
+            x,
+            "    <Category name=\"{name}\" description=\"{}\"/>",
+            e(description)
+        );
+    }
+    x.push_str("  </LogCategories>\n");
+
+    let d = info.default_experiment;
+    let _ = writeln!(
+        x,
+        "  <DefaultExperiment startTime=\"{}\" stopTime=\"{}\" stepSize=\"{}\"/>",
+        format_real(d.start_time),
+        format_real(d.stop_time),
+        format_real(d.step_size)
+    );
+
+    x.push_str("  <ModelVariables>\n");
+    for (i, v) in variables.iter().enumerate() {
+        write_variable(&mut x, i, v, defaults);
+    }
+    x.push_str("  </ModelVariables>\n");
+
+    write_model_structure(&mut x, variables);
+    x.push_str("</fmiModelDescription>\n");
+    x
+}
+
+fn used_units<M>(variables: &[Variable<M>]) -> Vec<Unit> {
+    let mut units: Vec<Unit> = Vec::new();
+    for v in variables {
+        if let Kind::Real { unit: Some(u), .. } = v.kind {
+            if !units.iter().any(|k| k.name == u.name) {
+                units.push(u);
+            }
+        }
+    }
+    units
+}
+
+fn write_units<M>(x: &mut String, variables: &[Variable<M>]) {
+    let units = used_units(variables);
+    if units.is_empty() {
+        return;
+    }
+    x.push_str("  <UnitDefinitions>\n");
+    for u in units {
+        let mut base = String::new();
+        for (symbol, exp) in [("kg", u.kg), ("m", u.m), ("s", u.s), ("rad", u.rad)] {
+            if exp != 0 {
+                let _ = write!(base, " {symbol}=\"{exp}\"");
+            }
+        }
+        let _ = writeln!(
+            x,
+            "    <Unit name=\"{}\"><BaseUnit{base}/></Unit>",
+            escape(u.name)
+        );
+    }
+    x.push_str("  </UnitDefinitions>\n");
+}
+
+fn write_type_definitions<M>(x: &mut String, variables: &[Variable<M>]) {
+    let mut seen: Vec<&str> = Vec::new();
+    for v in variables {
+        if let Kind::Enumeration { ty, .. } = v.kind {
+            if seen.contains(&ty.name) {
+                continue;
+            }
+            if seen.is_empty() {
+                x.push_str("  <TypeDefinitions>\n");
+            }
+            seen.push(ty.name);
+            let _ = writeln!(x, "    <SimpleType name=\"{}\">", escape(ty.name));
+            x.push_str("      <Enumeration>\n");
+            for item in ty.items {
+                let _ = writeln!(
+                    x,
+                    "        <Item name=\"{}\" value=\"{}\" description=\"{}\"/>",
+                    escape(item.name),
+                    item.value,
+                    escape(item.description)
+                );
+            }
+            x.push_str("      </Enumeration>\n    </SimpleType>\n");
+        }
+    }
+    if !seen.is_empty() {
+        x.push_str("  </TypeDefinitions>\n");
+    }
+}
+
+fn write_variable<M>(x: &mut String, index: usize, v: &Variable<M>, defaults: &mut M) {
+    let _ = write!(
+        x,
+        "    <!-- index {} -->\n    <ScalarVariable name=\"{}\" valueReference=\"{index}\" \
+         description=\"{}\" causality=\"{}\" variability=\"{}\"",
+        index + 1,
+        escape(&v.name),
+        escape(v.description),
+        v.causality.as_str(),
+        v.variability.as_str()
+    );
+    if let Some(initial) = v.initial() {
+        let _ = write!(x, " initial=\"{initial}\"");
+    }
+    x.push_str(">\n      ");
+    let start = if v.has_start() {
+        format!(" start=\"{}\"", escape(&v.value_text(defaults)))
+    } else {
+        String::new()
+    };
+    match &v.kind {
+        Kind::Real { unit, check, .. } => {
+            x.push_str("<Real");
+            if let Some(u) = unit {
+                let _ = write!(x, " unit=\"{}\"", escape(u.name));
+            }
+            write_bounds(x, check.bounds());
+            let _ = writeln!(x, "{start}/>");
+        }
+        Kind::Integer { check, .. } => {
+            x.push_str("<Integer");
+            write_bounds(x, check.bounds());
+            let _ = writeln!(x, "{start}/>");
+        }
+        Kind::Boolean { .. } => {
+            let _ = writeln!(x, "<Boolean{start}/>");
+        }
+        Kind::String { .. } => {
+            let _ = writeln!(x, "<String{start}/>");
+        }
+        Kind::Enumeration { ty, .. } => {
+            let _ = writeln!(
+                x,
+                "<Enumeration declaredType=\"{}\"{start}/>",
+                escape(ty.name)
+            );
+        }
+    }
+    x.push_str("    </ScalarVariable>\n");
+}
+
+fn write_bounds(x: &mut String, (min, max): (Option<f64>, Option<f64>)) {
+    if let Some(min) = min {
+        let _ = write!(x, " min=\"{}\"", format_real(min));
+    }
+    if let Some(max) = max {
+        let _ = write!(x, " max=\"{}\"", format_real(max));
+    }
+}
+
+fn write_model_structure<M>(x: &mut String, variables: &[Variable<M>]) {
+    let indices = |c: Causality| -> Vec<usize> {
+        (0..variables.len())
+            .filter(|&i| variables[i].causality == c)
+            .collect()
+    };
+    let outputs = indices(Causality::Output);
+    let inputs: Vec<String> = indices(Causality::Input)
+        .iter()
+        .map(|i| (i + 1).to_string())
+        .collect();
+
+    x.push_str("  <ModelStructure>\n");
+    if !outputs.is_empty() {
+        x.push_str("    <Outputs>\n");
+        for &i in &outputs {
+            if variables[i].feedthrough && !inputs.is_empty() {
+                let kinds = vec!["dependent"; inputs.len()].join(" ");
+                let _ = writeln!(
+                    x,
+                    "      <Unknown index=\"{}\" dependencies=\"{}\" dependenciesKind=\"{kinds}\"/>",
+                    i + 1,
+                    inputs.join(" ")
+                );
+            } else {
+                let _ = writeln!(x, "      <Unknown index=\"{}\" dependencies=\"\"/>", i + 1);
+            }
+        }
+        x.push_str("    </Outputs>\n");
+    }
+    // Every calculated output is an initial unknown; its dependencies on the parameters
+    // are left undeclared, which FMI 2.0 reads as "may depend on all knowns".
+    if !outputs.is_empty() {
+        x.push_str("    <InitialUnknowns>\n");
+        for &i in &outputs {
+            let _ = writeln!(x, "      <Unknown index=\"{}\"/>", i + 1);
+        }
+        x.push_str("    </InitialUnknowns>\n");
+    }
+    x.push_str("  </ModelStructure>\n");
+}

@@ -1,0 +1,43 @@
+//! The FMU archive layout: modelDescription.xml, binaries/linux64/<id>.so, resources/.
+
+use std::io::Write;
+use std::path::Path;
+
+use zip::write::SimpleFileOptions;
+use zip::{CompressionMethod, ZipWriter};
+
+/// The FMI platform folder of the machine building the archive.
+pub const PLATFORM: &str = "linux64";
+
+/// Writes the archive next to `path` and renames it into place, so a failure never
+/// leaves a partial FMU behind.
+pub fn write_fmu(path: &Path, xml: &str, identifier: &str, binary: &[u8]) -> Result<(), String> {
+    let partial = path.with_extension("fmu.partial");
+    let result = write_entries(&partial, xml, identifier, binary)
+        .and_then(|()| std::fs::rename(&partial, path).map_err(|e| e.to_string()));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&partial);
+    }
+    result.map_err(|e| format!("{}: {e}", path.display()))
+}
+
+fn write_entries(path: &Path, xml: &str, identifier: &str, binary: &[u8]) -> Result<(), String> {
+    let file = std::fs::File::create(path).map_err(|e| e.to_string())?;
+    let mut zip = ZipWriter::new(file);
+    let options = SimpleFileOptions::default().compression_method(CompressionMethod::Deflated);
+    let io = |e: std::io::Error| e.to_string();
+    let zerr = |e: zip::result::ZipError| e.to_string();
+    // Zip paths always use forward slashes, whatever the host.
+    zip.start_file("modelDescription.xml", options)
+        .map_err(zerr)?;
+    zip.write_all(xml.as_bytes()).map_err(io)?;
+    zip.add_directory(format!("binaries/{PLATFORM}/"), options)
+        .map_err(zerr)?;
+    let executable = options.unix_permissions(0o755);
+    zip.start_file(format!("binaries/{PLATFORM}/{identifier}.so"), executable)
+        .map_err(zerr)?;
+    zip.write_all(binary).map_err(io)?;
+    zip.add_directory("resources/", options).map_err(zerr)?;
+    zip.finish().map_err(zerr)?;
+    Ok(())
+}

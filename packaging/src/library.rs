@@ -1,0 +1,68 @@
+//! A built model library, loaded to ask it for its own description.
+
+use std::ffi::c_char;
+use std::path::Path;
+
+use libloading::{Library, Symbol};
+
+type TextFn = unsafe extern "C" fn(*mut c_char, usize) -> usize;
+
+pub struct ModelLibrary {
+    library: Library,
+    name: String,
+}
+
+impl ModelLibrary {
+    pub fn open(path: &Path) -> Result<Self, String> {
+        // SAFETY: loading runs no initialisers beyond Rust's own; the library is ours.
+        let library = unsafe { Library::new(path) }
+            .map_err(|e| format!("cannot load {}: {e}", path.display()))?;
+        Ok(ModelLibrary {
+            library,
+            name: path.display().to_string(),
+        })
+    }
+
+    fn text(&self, symbol: &[u8]) -> Result<String, String> {
+        // SAFETY: the symbol is defined by fmu::export_fmu! with exactly this signature.
+        let f: Symbol<TextFn> = unsafe { self.library.get(symbol) }.map_err(|e| {
+            format!(
+                "{} is not a quadfmu model library (no {}): {e}",
+                self.name,
+                String::from_utf8_lossy(symbol)
+            )
+        })?;
+        let len = unsafe { f(std::ptr::null_mut(), 0) };
+        let mut buffer = vec![0u8; len + 1];
+        unsafe { f(buffer.as_mut_ptr() as *mut c_char, buffer.len()) };
+        buffer.truncate(len);
+        String::from_utf8(buffer).map_err(|_| format!("{}: description is not UTF-8", self.name))
+    }
+
+    pub fn model_description(&self) -> Result<String, String> {
+        self.text(b"quadfmu_model_description")
+    }
+
+    pub fn variable_docs(&self) -> Result<String, String> {
+        self.text(b"quadfmu_variable_docs")
+    }
+
+    fn attribute(&self, name: &str) -> Result<String, String> {
+        let xml = self.model_description()?;
+        let key = format!(" {name}=\"");
+        let start = xml
+            .find(&key)
+            .ok_or_else(|| format!("{}: no {name} in the description", self.name))?
+            + key.len();
+        let end = xml[start..].find('"').ok_or("unterminated attribute")? + start;
+        Ok(xml[start..end].to_string())
+    }
+
+    pub fn model_identifier(&self) -> Result<String, String> {
+        self.attribute("modelIdentifier")
+    }
+
+    pub fn model_name(&self) -> Result<String, String> {
+        self.attribute("modelName")
+    }
+}

@@ -1,0 +1,81 @@
+//! `quadfmu-package`: turns a model's shared library into an FMU archive.
+//!
+//! The library is the single source of truth: it is asked for its own
+//! modelDescription.xml (and variable docs) through `quadfmu_model_description`, so the
+//! archive always describes exactly the binary it carries.
+//!
+//! ```text
+//! quadfmu-package fmu  LIBRARY... [--out DIR]   # DIR/<modelIdentifier>.fmu (default target/fmu)
+//! quadfmu-package docs LIBRARY... [--out DIR]   # DIR/<modelName>.md (default docs/variables)
+//! ```
+
+mod archive;
+mod library;
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use library::ModelLibrary;
+
+fn main() -> ExitCode {
+    match run(std::env::args().skip(1).collect()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("quadfmu-package: {message}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(args: Vec<String>) -> Result<(), String> {
+    let usage = "usage: quadfmu-package fmu|docs LIBRARY... [--out DIR]";
+    let (command, rest) = args.split_first().ok_or(usage)?;
+    let mut libraries = Vec::new();
+    let mut out = None;
+    let mut it = rest.iter();
+    while let Some(arg) = it.next() {
+        if arg == "--out" {
+            out = Some(PathBuf::from(it.next().ok_or("--out needs a directory")?));
+        } else {
+            libraries.push(PathBuf::from(arg));
+        }
+    }
+    if libraries.is_empty() {
+        return Err(usage.to_string());
+    }
+    match command.as_str() {
+        "fmu" => {
+            let out = out.unwrap_or_else(|| PathBuf::from("target/fmu"));
+            for lib in &libraries {
+                let path = package(lib, &out)?;
+                println!("{}", path.display());
+            }
+            Ok(())
+        }
+        "docs" => {
+            let out = out.unwrap_or_else(|| PathBuf::from("docs/variables"));
+            for lib in &libraries {
+                let model = ModelLibrary::open(lib)?;
+                std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+                let path = out.join(format!("{}.md", model.model_name()?));
+                std::fs::write(&path, model.variable_docs()?)
+                    .map_err(|e| format!("{}: {e}", path.display()))?;
+                println!("{}", path.display());
+            }
+            Ok(())
+        }
+        other => Err(format!("unknown command \"{other}\"; {usage}")),
+    }
+}
+
+/// Writes `<out>/<modelIdentifier>.fmu` for the model in `library`.
+fn package(library: &Path, out: &Path) -> Result<PathBuf, String> {
+    let model = ModelLibrary::open(library)?;
+    let xml = model.model_description()?;
+    let identifier = model.model_identifier()?;
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let binary = std::fs::read(library).map_err(|e| format!("{}: {e}", library.display()))?;
+    let path = out.join(format!("{identifier}.fmu"));
+    archive::write_fmu(&path, &xml, &identifier, &binary)?;
+    Ok(path)
+}

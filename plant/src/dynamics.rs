@@ -1,0 +1,108 @@
+//! The equations of motion: state derivatives for both `dynamics` modes.
+//!
+//! Both modes share translation, `m·r̈ = R·[0, 0, u1]ᵀ − m·g·e_z`, and the rotor moments
+//! `u2, u3, u4`. Spinning rotors (inertia `Jr`) add their gyroscopic torque `−Ω × h_r`
+//! and the reaction to their acceleration `−ḣ_r`, with `h_r = Jr·Σ s_i·ω_i·z_b`.
+
+use nalgebra::{Matrix3, Quaternion, SVector, UnitQuaternion, Vector3};
+
+use airframe::{Airframe, SPIN, rotation_zyx};
+
+/// Seed state: position, velocity, Euler angles `η = (φ, θ, ψ)`, their rates `η̇`.
+pub type SeedState = SVector<f64, 12>;
+/// Rigid-body state: position, velocity, attitude quaternion (w, x, y, z), body rates.
+pub type RigidState = SVector<f64, 13>;
+
+/// What the rotors do to the body at one instant.
+#[derive(Debug, Clone, Copy)]
+pub struct RotorLoad {
+    /// Virtual inputs `[u1, u2, u3, u4]` from the rotor map.
+    pub u: [f64; 4],
+    /// Rotor angular momentum along z_b, `h_r`, and its rate `ḣ_r`.
+    pub h: f64,
+    pub h_dot: f64,
+}
+
+impl RotorLoad {
+    pub fn new(frame: &Airframe, rotor_inertia: f64, omega: [f64; 4], omega_dot: [f64; 4]) -> Self {
+        let u = frame.forward_map(omega.map(|w| w * w));
+        let signed = |v: [f64; 4]| (0..4).map(|i| SPIN[i] * v[i]).sum::<f64>();
+        RotorLoad {
+            u,
+            h: rotor_inertia * signed(omega),
+            h_dot: rotor_inertia * signed(omega_dot),
+        }
+    }
+
+    /// Body moments: rotor map plus gyroscopic and reaction torques at body rate `w`.
+    fn moments(&self, w: &Vector3<f64>) -> Vector3<f64> {
+        let h = Vector3::new(0.0, 0.0, self.h);
+        Vector3::new(self.u[1], self.u[2], self.u[3])
+            - w.cross(&h)
+            - Vector3::new(0.0, 0.0, self.h_dot)
+    }
+}
+
+fn translation(frame: &Airframe, r: &Matrix3<f64>, u1: f64) -> Vector3<f64> {
+    r * Vector3::new(0.0, 0.0, u1 / frame.m) - Vector3::new(0.0, 0.0, frame.g)
+}
+
+/// The seed's boxed equations, with `η̇ ≈ Ω` (so `p, q, r` are the Euler rates):
+/// `φ̈ = [u2 − (Jz − Jy)·θ̇·ψ̇]/Jx`, `θ̈ = [u3 − (Jx − Jz)·φ̇·ψ̇]/Jy`, `ψ̈ = [u4 − (Jy − Jx)·φ̇·θ̇]/Jz`.
+pub fn seed(frame: &Airframe, x: &SeedState, load: &RotorLoad) -> SeedState {
+    let (phi, theta, psi) = (x[6], x[7], x[8]);
+    let rates = Vector3::new(x[9], x[10], x[11]);
+    let (dphi, dtheta, dpsi) = (rates.x, rates.y, rates.z);
+    let (jx, jy, jz) = (frame.jx, frame.jy, frame.jz);
+    let acc = translation(frame, &rotation_zyx(phi, theta, psi), load.u[0]);
+    let m = load.moments(&rates);
+    let mut dx = SeedState::zeros();
+    dx.fixed_rows_mut::<3>(0).copy_from(&x.fixed_rows::<3>(3));
+    dx.fixed_rows_mut::<3>(3).copy_from(&acc);
+    dx.fixed_rows_mut::<3>(6).copy_from(&rates);
+    dx[9] = (m.x - (jz - jy) * dtheta * dpsi) / jx;
+    dx[10] = (m.y - (jx - jz) * dphi * dpsi) / jy;
+    dx[11] = (m.z - (jy - jx) * dphi * dtheta) / jz;
+    dx
+}
+
+/// Full Newton–Euler: `q̇ = ½·q ⊗ (0, Ω)`, `J·Ω̇ = M − Ω × (J·Ω)`, with the full
+/// inertia tensor `j` and its inverse `j_inv`.
+pub fn rigid_body(
+    frame: &Airframe,
+    j: &Matrix3<f64>,
+    j_inv: &Matrix3<f64>,
+    x: &RigidState,
+    load: &RotorLoad,
+) -> RigidState {
+    let q = Quaternion::new(x[6], x[7], x[8], x[9]);
+    let w = Vector3::new(x[10], x[11], x[12]);
+    let r = UnitQuaternion::new_normalize(q)
+        .to_rotation_matrix()
+        .into_inner();
+    let acc = translation(frame, &r, load.u[0]);
+    let q_dot = q * Quaternion::from_imag(w) * 0.5;
+    let w_dot = j_inv * (load.moments(&w) - w.cross(&(j * w)));
+    let mut dx = RigidState::zeros();
+    dx.fixed_rows_mut::<3>(0).copy_from(&x.fixed_rows::<3>(3));
+    dx.fixed_rows_mut::<3>(3).copy_from(&acc);
+    dx[6] = q_dot.w;
+    dx[7] = q_dot.i;
+    dx[8] = q_dot.j;
+    dx[9] = q_dot.k;
+    dx.fixed_rows_mut::<3>(10).copy_from(&w_dot);
+    dx
+}
+
+/// One classical Runge–Kutta step of `dx/dt = f(t, x)` from local time 0 to `h`.
+pub fn rk4<const N: usize>(
+    x: &SVector<f64, N>,
+    h: f64,
+    f: impl Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
+) -> SVector<f64, N> {
+    let k1 = f(0.0, x);
+    let k2 = f(h / 2.0, &(x + k1 * (h / 2.0)));
+    let k3 = f(h / 2.0, &(x + k2 * (h / 2.0)));
+    let k4 = f(h, &(x + k3 * h));
+    x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0)
+}

@@ -1,0 +1,320 @@
+//! `Quadrotor`: the seed's quadrotor as an FMI 2.0 Co-Simulation plant.
+//!
+//! Inputs are the four commanded rotor speeds, outputs the pose, velocities, body rates
+//! and actual rotor speeds (DESIGN §4). `dynamics = seed` integrates the seed's boxed
+//! equations; `dynamics = rigid_body` (default) the full Newton–Euler equations with a
+//! quaternion attitude. Both use RK4 with steps no longer than `max_solver_step`.
+
+pub mod dynamics;
+pub mod motors;
+mod variables;
+
+use nalgebra::{Cholesky, Matrix3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+
+use airframe::{Airframe, euler_zyx, unwrap_angle};
+use dynamics::{RigidState, RotorLoad, SeedState, rk4};
+use fmu::model_description::{DefaultExperiment, ModelInfo};
+use fmu::{Logger, Model, ModelError};
+use motors::MotorResponse;
+
+pub use variables::DYNAMICS;
+
+/// Value of the `dynamics` enumeration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Dynamics {
+    Seed = 1,
+    RigidBody = 2,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Parameters {
+    pub frame: Airframe,
+    /// Products of inertia: the off-diagonal entries of the inertia tensor.
+    pub jxy: f64,
+    pub jxz: f64,
+    pub jyz: f64,
+    pub dynamics: i32,
+    pub motor_time_constant: f64,
+    pub rotor_inertia: f64,
+    pub omega_max: f64,
+    pub ground_contact: bool,
+    pub max_solver_step: f64,
+    /// Initial position, attitude, velocity and body rates.
+    pub position0: [f64; 3],
+    pub attitude0: [f64; 3],
+    pub velocity0: [f64; 3],
+    pub rates0: [f64; 3],
+}
+
+impl Default for Parameters {
+    fn default() -> Self {
+        Parameters {
+            frame: airframe::TABLE1,
+            jxy: 0.0,
+            jxz: 0.0,
+            jyz: 0.0,
+            dynamics: Dynamics::RigidBody as i32,
+            motor_time_constant: 0.0,
+            rotor_inertia: 0.0,
+            omega_max: 1000.0,
+            ground_contact: true,
+            max_solver_step: 1e-3,
+            position0: [0.0; 3],
+            attitude0: [0.0; 3],
+            velocity0: [0.0; 3],
+            rates0: [0.0; 3],
+        }
+    }
+}
+
+impl Parameters {
+    pub fn dynamics(&self) -> Dynamics {
+        if self.dynamics == Dynamics::Seed as i32 {
+            Dynamics::Seed
+        } else {
+            Dynamics::RigidBody
+        }
+    }
+
+    pub fn inertia(&self) -> Matrix3<f64> {
+        let f = &self.frame;
+        Matrix3::new(
+            f.jx, self.jxy, self.jxz, self.jxy, f.jy, self.jyz, self.jxz, self.jyz, f.jz,
+        )
+    }
+}
+
+/// The published outputs.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct Outputs {
+    pub position: [f64; 3],
+    pub attitude: [f64; 3],
+    pub velocity: [f64; 3],
+    pub rates: [f64; 3],
+    pub omega: [f64; 4],
+}
+
+/// The body's state in the representation of the selected `dynamics`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub enum Body {
+    Seed(SeedState),
+    Rigid(RigidState),
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Quadrotor {
+    pub params: Parameters,
+    pub omega_cmd: [f64; 4],
+    pub out: Outputs,
+    pub body: Body,
+    /// Actual rotor speeds (the motor state).
+    pub omega: [f64; 4],
+    inertia_inverse: Matrix3<f64>,
+}
+
+impl Quadrotor {
+    /// Puts the body at the initial pose and computes the outputs.
+    pub fn start(&mut self) -> Result<(), String> {
+        let p = &self.params;
+        let j = p.inertia();
+        let j_inv = Cholesky::new(j)
+            .map(|c| c.inverse())
+            .ok_or_else(|| format!("the inertia tensor {j} is not positive definite"))?;
+        let [phi, theta, psi] = p.attitude0;
+        let mut x = [0.0; 13];
+        x[0..3].copy_from_slice(&p.position0);
+        x[3..6].copy_from_slice(&p.velocity0);
+        self.body = match p.dynamics() {
+            Dynamics::Seed => {
+                x[6..9].copy_from_slice(&p.attitude0);
+                x[9..12].copy_from_slice(&p.rates0);
+                Body::Seed(SeedState::from_column_slice(&x[..12]))
+            }
+            Dynamics::RigidBody => {
+                let q = UnitQuaternion::from_euler_angles(phi, theta, psi);
+                x[6..10].copy_from_slice(&[q.w, q.i, q.j, q.k]);
+                x[10..13].copy_from_slice(&p.rates0);
+                Body::Rigid(RigidState::from_column_slice(&x))
+            }
+        };
+        self.inertia_inverse = j_inv;
+        self.omega = MotorResponse::new([0.0; 4], self.omega_cmd, p.omega_max, 0.0)
+            .at(0.0)
+            .0;
+        self.out.attitude[2] = psi;
+        self.update_outputs();
+        Ok(())
+    }
+
+    /// Advances the body by `h` with the command held (one solver step).
+    fn solver_step(&mut self, h: f64) {
+        let p = &self.params;
+        let frame = &p.frame;
+        let motors = MotorResponse::new(
+            self.omega,
+            self.omega_cmd,
+            p.omega_max,
+            p.motor_time_constant,
+        );
+        let load = |s: f64| {
+            let (w, w_dot) = motors.at(s);
+            RotorLoad::new(frame, p.rotor_inertia, w, w_dot)
+        };
+        match &mut self.body {
+            Body::Seed(x) => *x = rk4(x, h, |s, x| dynamics::seed(frame, x, &load(s))),
+            Body::Rigid(x) => {
+                let (j, j_inv) = (p.inertia(), self.inertia_inverse);
+                *x = rk4(x, h, |s, x| {
+                    dynamics::rigid_body(frame, &j, &j_inv, x, &load(s))
+                });
+                let q = x.fixed_rows::<4>(6).normalize();
+                x.fixed_rows_mut::<4>(6).copy_from(&q);
+            }
+        }
+        self.omega = motors.at(h).0;
+        if p.ground_contact {
+            self.contact_ground();
+        }
+    }
+
+    /// The ground at z = 0 is inelastic and does not let the body slide: a body touching it
+    /// keeps z = 0 and loses its downward and horizontal velocity.
+    fn contact_ground(&mut self) {
+        let x = match &mut self.body {
+            Body::Seed(x) => x.as_mut_slice(),
+            Body::Rigid(x) => x.as_mut_slice(),
+        };
+        if x[2] < 0.0 || (x[2] == 0.0 && x[5] <= 0.0) {
+            x[2] = 0.0;
+            x[3] = 0.0;
+            x[4] = 0.0;
+            x[5] = x[5].max(0.0);
+        }
+    }
+
+    fn update_outputs(&mut self) {
+        let previous_psi = self.out.attitude[2];
+        let o = &mut self.out;
+        match &self.body {
+            Body::Seed(x) => {
+                o.attitude = [x[6], x[7], x[8]];
+                o.rates = [x[9], x[10], x[11]];
+            }
+            Body::Rigid(x) => {
+                let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                    x[6], x[7], x[8], x[9],
+                ));
+                let (phi, theta, psi) = euler_zyx(q.to_rotation_matrix().matrix());
+                o.attitude = [phi, theta, unwrap_angle(psi, previous_psi)];
+                o.rates = [x[10], x[11], x[12]];
+            }
+        }
+        let x = state_slice(&self.body);
+        o.position = [x[0], x[1], x[2]];
+        o.velocity = [x[3], x[4], x[5]];
+        o.omega = self.omega;
+    }
+
+    /// The attitude quaternion (rigid_body) or the one the Euler angles give (seed).
+    pub fn attitude(&self) -> UnitQuaternion<f64> {
+        match &self.body {
+            Body::Seed(x) => UnitQuaternion::from_euler_angles(x[6], x[7], x[8]),
+            Body::Rigid(x) => {
+                UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(x[6], x[7], x[8], x[9]))
+            }
+        }
+    }
+
+    /// Raw norm of the integrated attitude quaternion (1 in seed mode).
+    pub fn quaternion_norm(&self) -> f64 {
+        match &self.body {
+            Body::Seed(_) => 1.0,
+            Body::Rigid(x) => x.fixed_rows::<4>(6).norm(),
+        }
+    }
+
+    /// Body rates as a vector.
+    pub fn body_rates(&self) -> Vector3<f64> {
+        Vector3::from(self.out.rates)
+    }
+}
+
+fn state_slice(body: &Body) -> &[f64] {
+    match body {
+        Body::Seed(x) => x.as_slice(),
+        Body::Rigid(x) => x.as_slice(),
+    }
+}
+
+impl Model for Quadrotor {
+    const INFO: ModelInfo = ModelInfo {
+        model_name: "Quadrotor",
+        model_identifier: "Quadrotor",
+        description: "Quadrotor drone plant after the seed paper (Table 1): rotor-speed inputs, \
+                      pose outputs; seed equations or full rigid-body dynamics",
+        default_experiment: DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 10.0,
+            step_size: 1e-3,
+        },
+    };
+
+    fn variables() -> Vec<fmu::model_description::Variable<Self>> {
+        variables::table()
+    }
+
+    fn new() -> Self {
+        let mut model = Quadrotor {
+            params: Parameters::default(),
+            omega_cmd: [0.0; 4],
+            out: Outputs::default(),
+            body: Body::Rigid(RigidState::zeros()),
+            omega: [0.0; 4],
+            inertia_inverse: Matrix3::identity(),
+        };
+        model.start().expect("the default parameters are valid");
+        model
+    }
+
+    fn initialize(&mut self, _start_time: f64, log: &Logger) -> Result<(), ModelError> {
+        let p = &self.params;
+        let f = &p.frame;
+        if p.dynamics() == Dynamics::Seed && (p.jxy != 0.0 || p.jxz != 0.0 || p.jyz != 0.0) {
+            log.warning(
+                "dynamics = seed uses Jx, Jy, Jz only; the products of inertia are ignored",
+            );
+        }
+        if f.jx + f.jy < f.jz || f.jy + f.jz < f.jx || f.jz + f.jx < f.jy {
+            log.warning(&format!(
+                "Jx = {}, Jy = {}, Jz = {} violate the triangle inequality no rigid body can break",
+                f.jx, f.jy, f.jz
+            ));
+        }
+        Ok(self.start()?)
+    }
+
+    fn do_step(&mut self, _time: f64, step: f64, _log: &Logger) -> Result<(), ModelError> {
+        let substeps = (step / self.params.max_solver_step).ceil().max(1.0);
+        if substeps > 1e7 {
+            return Err(format!(
+                "a step of {step} s would need {substeps} solver steps of max_solver_step = {} s",
+                self.params.max_solver_step
+            )
+            .into());
+        }
+        let h = step / substeps;
+        for _ in 0..substeps as u64 {
+            self.solver_step(h);
+        }
+        if state_slice(&self.body).iter().any(|v| !v.is_finite()) {
+            return Err(
+                "the state became non-finite (NaN or Inf); check the parameters and inputs".into(),
+            );
+        }
+        self.update_outputs();
+        Ok(())
+    }
+}
+
+fmu::export_fmu!(Quadrotor);
