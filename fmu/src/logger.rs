@@ -1,6 +1,6 @@
 //! Messages to the master through the `fmi2CallbackLogger` it gave at instantiation.
 
-use std::ffi::{CString, c_char};
+use std::ffi::CString;
 
 use fmi_sys::fmi2::{
     fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status, fmi2Status_fmi2Error,
@@ -105,10 +105,10 @@ impl Logger {
             return;
         }
         let category = CString::new(LOG_CATEGORIES[category as usize].0).unwrap_or_default();
-        let message = CString::new(message.replace('\0', " ")).unwrap_or_default();
-        // The message goes in as a "%s" argument so that a '%' in it is never read as a
-        // format directive by the master's printf-style logger.
-        let format = c"%s";
+        // The message is a printf format string for the master: '%' is doubled so that
+        // masters that format it and masters that print it as-is both show the text.
+        let message =
+            CString::new(message.replace('\0', " ").replace('%', "%%")).unwrap_or_default();
         // SAFETY: the callback and environment are the master's, given at instantiation;
         // every string passed is NUL-terminated and outlives the call.
         unsafe {
@@ -117,7 +117,6 @@ impl Logger {
                 self.instance_name.as_ptr(),
                 status,
                 category.as_ptr(),
-                format.as_ptr() as *const c_char,
                 message.as_ptr(),
             );
         }

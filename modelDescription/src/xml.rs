@@ -209,7 +209,13 @@ fn write_variable<M>(x: &mut String, index: usize, v: &Variable<M>, defaults: &m
         }
         Kind::Integer { check, .. } => {
             x.push_str("<Integer");
-            write_bounds(x, check.bounds());
+            let (min, max) = check.bounds();
+            if let Some(min) = min {
+                let _ = write!(x, " min=\"{}\"", min as i64);
+            }
+            if let Some(max) = max {
+                let _ = write!(x, " max=\"{}\"", max as i64);
+            }
             let _ = writeln!(x, "{start}/>");
         }
         Kind::Boolean { .. } => {

@@ -35,6 +35,9 @@ pub struct Parameters {
     pub jxz: f64,
     pub jyz: f64,
     pub dynamics: i32,
+    /// Integer twin of `dynamics` for masters that ignore Enumeration variables
+    /// (libcosim): 0 = use `dynamics`, otherwise the enumeration value.
+    pub dynamics_override: i32,
     pub motor_time_constant: f64,
     pub rotor_inertia: f64,
     pub omega_max: f64,
@@ -55,6 +58,7 @@ impl Default for Parameters {
             jxz: 0.0,
             jyz: 0.0,
             dynamics: Dynamics::RigidBody as i32,
+            dynamics_override: 0,
             motor_time_constant: 0.0,
             rotor_inertia: 0.0,
             omega_max: 1000.0,
