@@ -3,6 +3,13 @@
 //! Every function here turns raw C arguments into checked Rust values, runs inside
 //! [`guard`] (no panic escapes; failures become a status plus a logged message), and
 //! enforces the call sequence through [`Instance::require`].
+//!
+//! # Safety
+//! All functions share one contract, so it is stated once here: they are called as the
+//! FMI 2.0 standard specifies for the function of the same name (a component returned by
+//! `fmi2Instantiate` of this model and not yet freed; arrays of the announced length).
+//! NULL pointers and wrong values are detected and refused rather than trusted.
+#![allow(clippy::missing_safety_doc)]
 
 use std::ffi::{CStr, CString, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};

@@ -117,10 +117,10 @@ fn render<M>(info: &ModelInfo, variables: &[Variable<M>], defaults: &mut M) -> S
 fn used_units<M>(variables: &[Variable<M>]) -> Vec<Unit> {
     let mut units: Vec<Unit> = Vec::new();
     for v in variables {
-        if let Kind::Real { unit: Some(u), .. } = v.kind {
-            if !units.iter().any(|k| k.name == u.name) {
-                units.push(u);
-            }
+        if let Kind::Real { unit: Some(u), .. } = v.kind
+            && !units.iter().any(|k| k.name == u.name)
+        {
+            units.push(u);
         }
     }
     units
@@ -284,4 +284,78 @@ fn write_model_structure<M>(x: &mut String, variables: &[Variable<M>]) {
         x.push_str("    </InitialUnknowns>\n");
     }
     x.push_str("  </ModelStructure>\n");
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::units::{METER, SECOND};
+    use crate::{Check, DefaultExperiment};
+
+    #[derive(Default)]
+    struct Toy {
+        u: f64,
+        y: f64,
+        held: f64,
+        gain: f64,
+    }
+
+    const INFO: ModelInfo = ModelInfo {
+        model_name: "Toy",
+        model_identifier: "Toy",
+        description: "a <toy> & \"test\"",
+        default_experiment: DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 1.0,
+            step_size: 0.1,
+        },
+    };
+
+    fn table() -> Vec<Variable<Toy>> {
+        vec![
+            Variable::parameter("gain", None, Check::Positive, "gain", |m| &mut m.gain),
+            Variable::input("u", METER, "input", |m| &mut m.u),
+            Variable::output("y", METER, "fed through", |m: &mut Toy| &mut m.y).feedthrough(),
+            Variable::output("held", SECOND, "not fed through", |m: &mut Toy| &mut m.held),
+        ]
+    }
+
+    fn toy() -> Toy {
+        Toy {
+            gain: 2.5,
+            ..Toy::default()
+        }
+    }
+
+    #[test]
+    fn model_structure_uses_one_based_indices_and_declares_feedthrough() {
+        let xml = model_description(&INFO, &table(), &mut toy());
+        assert!(
+            xml.contains(
+                "<Unknown index=\"3\" dependencies=\"2\" dependenciesKind=\"dependent\"/>"
+            ),
+            "{xml}"
+        );
+        assert!(
+            xml.contains("<Unknown index=\"4\" dependencies=\"\"/>"),
+            "{xml}"
+        );
+        assert!(xml.contains(
+            "<InitialUnknowns>\n      <Unknown index=\"3\"/>\n      <Unknown index=\"4\"/>"
+        ));
+        assert!(xml.contains("description=\"a &lt;toy&gt; &amp; &quot;test&quot;\""));
+        assert!(xml.contains("<Real min=\"0.0\" start=\"2.5\"/>"), "{xml}");
+        assert!(xml.contains("<Unit name=\"m\"><BaseUnit m=\"1\"/></Unit>"));
+    }
+
+    #[test]
+    fn guid_follows_the_content() {
+        let a = guid(&INFO, &table(), &mut toy());
+        assert_eq!(a, guid(&INFO, &table(), &mut toy()));
+        assert_eq!(a.len(), 38);
+        let mut other = toy();
+        other.gain = 3.0;
+        assert_ne!(a, guid(&INFO, &table(), &mut other));
+        assert!(model_description(&INFO, &table(), &mut toy()).contains(&format!("guid=\"{a}\"")));
+    }
 }

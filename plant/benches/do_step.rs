@@ -1,1 +1,88 @@
-fn main() {}
+//! Cost of one 1 ms `fmi2DoStep` of the Quadrotor through its C API, in both modes.
+//! Run with `make bench`; criterion prints the time per step.
+
+use std::ffi::CString;
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use fmu::sys::*;
+use quadrotor_plant::*;
+
+const STEP: f64 = 1e-3;
+
+/// An initialized instance hovering at 1 m with the given `dynamics` value.
+unsafe fn hovering(dynamics: i32) -> fmi2Component {
+    let callbacks = fmi2CallbackFunctions {
+        logger: None,
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: std::ptr::null_mut(),
+    };
+    let name = CString::new("bench").unwrap();
+    let guid = CString::new(fmu::guid::<Quadrotor>()).unwrap();
+    let vr = |n: &str| {
+        <Quadrotor as fmu::Model>::variables()
+            .iter()
+            .position(|v| v.name == n)
+            .unwrap() as u32
+    };
+    unsafe {
+        let c = fmi2Instantiate(
+            name.as_ptr(),
+            fmi2Type_fmi2CoSimulation,
+            guid.as_ptr(),
+            std::ptr::null(),
+            &callbacks,
+            0,
+            0,
+        );
+        assert!(!c.is_null());
+        assert_eq!(
+            fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0),
+            fmi2Status_fmi2OK
+        );
+        assert_eq!(fmi2EnterInitializationMode(c), fmi2Status_fmi2OK);
+        let w = airframe::TABLE1.hover_speed();
+        let vrs = [
+            vr("omega_cmd[1]"),
+            vr("omega_cmd[2]"),
+            vr("omega_cmd[3]"),
+            vr("omega_cmd[4]"),
+            vr("z0"),
+        ];
+        let values = [w, w, w, w, 1.0];
+        assert_eq!(
+            fmi2SetReal(c, vrs.as_ptr(), vrs.len(), values.as_ptr()),
+            fmi2Status_fmi2OK
+        );
+        let d = [vr("dynamics")];
+        assert_eq!(
+            fmi2SetInteger(c, d.as_ptr(), 1, &dynamics),
+            fmi2Status_fmi2OK
+        );
+        assert_eq!(fmi2ExitInitializationMode(c), fmi2Status_fmi2OK);
+        c
+    }
+}
+
+fn do_step(c: &mut Criterion) {
+    for (label, dynamics) in [
+        ("seed", Dynamics::Seed),
+        ("rigid_body", Dynamics::RigidBody),
+    ] {
+        let component = unsafe { hovering(dynamics as i32) };
+        let mut t = 0.0;
+        c.bench_function(&format!("fmi2DoStep 1 ms, dynamics = {label}"), |b| {
+            b.iter(|| {
+                let status = unsafe { fmi2DoStep(black_box(component), t, STEP, 1) };
+                assert_eq!(status, fmi2Status_fmi2OK);
+                t += STEP;
+            })
+        });
+        unsafe { fmi2FreeInstance(component) };
+    }
+}
+
+criterion_group!(benches, do_step);
+criterion_main!(benches);
