@@ -6,8 +6,8 @@ PY := $(VENV)/bin/python
 CARGO ?= cargo
 FMU_DIR := target/fmu
 # Model libraries (crate output name) packaged into FMUs.
-MODEL_LIBS := target/release/libquadrotor_plant.so
-FMUS := $(FMU_DIR)/Quadrotor.fmu
+MODEL_LIBS := target/release/libquadrotor_fmu.so target/release/libcascaded_pid_fmu.so target/release/libtrajectory_fmu.so
+FMUS := $(FMU_DIR)/Quadrotor.fmu $(FMU_DIR)/CascadedPid.fmu $(FMU_DIR)/Trajectory.fmu
 
 .PHONY: all demo test fmus docs bench lint rust-test python-test system-deps venv clean
 
@@ -35,7 +35,7 @@ $(VENV)/.installed: tests/requirements.txt | system-deps
 	touch $@
 
 fmus: system-deps
-	$(CARGO) build --release -p quadrotor-plant -p packaging
+	$(CARGO) build --release -p quadrotor-fmu -p cascaded-pid-fmu -p trajectory-fmu -p packaging
 	target/release/quadfmu-package fmu $(MODEL_LIBS) --out $(FMU_DIR)
 
 docs: fmus
@@ -57,7 +57,7 @@ python-test: fmus venv
 test: lint rust-test python-test
 
 bench: system-deps
-	$(CARGO) bench -p quadrotor-plant
+	$(CARGO) bench -p quadrotor-fmu
 
 clean:
 	$(CARGO) clean

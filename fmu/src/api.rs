@@ -332,7 +332,7 @@ unsafe fn get<M: Model, T>(
             inst.require(function, READABLE)?;
             let vrs = slice(vr, n, "vr")?;
             let out = slice_mut(values, n, "value")?;
-            inst.refresh_initial_outputs()?;
+            inst.refresh_outputs()?;
             for (slot, &r) in out.iter_mut().zip(vrs) {
                 *slot = read(inst, r)?;
             }
@@ -408,7 +408,7 @@ pub unsafe fn get_string<M: Model>(
             inst.require("fmi2GetString", READABLE)?;
             let vrs = slice(vr, n, "vr")?;
             let out = slice_mut(values, n, "value")?;
-            inst.refresh_initial_outputs()?;
+            inst.refresh_outputs()?;
             let strings = vrs
                 .iter()
                 .map(|&r| {
@@ -675,6 +675,7 @@ pub unsafe fn do_step<M: Model>(
                 .do_step(time, step, &inst.logger)
                 .map_err(|e| Failure::Failed(format!("at t = {time}: {e}")))?;
             inst.time = time + step;
+            inst.outputs_stale = false;
             Ok(())
         })
     }

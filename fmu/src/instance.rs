@@ -94,14 +94,21 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    /// Outputs read during initialization are computed from the parameters as set now.
-    pub fn refresh_initial_outputs(&mut self) -> Result<(), String> {
-        if self.state == State::InitializationMode && self.outputs_stale {
-            self.model
-                .initialize(self.start_time, &self.logger)
-                .map_err(|e| e.0)?;
-            self.outputs_stale = false;
+    /// Brings outputs up to date with what was set since they were computed: during
+    /// initialization from the parameters, afterwards from the inputs (feed-through).
+    pub fn refresh_outputs(&mut self) -> Result<(), String> {
+        if !self.outputs_stale {
+            return Ok(());
         }
+        match self.state {
+            State::InitializationMode => self
+                .model
+                .initialize(self.start_time, &self.logger)
+                .map_err(|e| e.0)?,
+            State::StepComplete => self.model.calculate_outputs().map_err(|e| e.0)?,
+            _ => return Ok(()),
+        }
+        self.outputs_stale = false;
         Ok(())
     }
 

@@ -62,6 +62,12 @@ pub trait Model: Clone + Serialize + DeserializeOwned + Send + 'static {
 
     /// Advances from `time` by `step` (> 0) with the inputs held, and updates the outputs.
     fn do_step(&mut self, time: f64, step: f64, log: &Logger) -> Result<(), ModelError>;
+
+    /// Recomputes outputs that depend directly on the inputs (feed-through), after inputs
+    /// were set and before outputs are read. Models without feed-through keep the default.
+    fn calculate_outputs(&mut self) -> Result<(), ModelError> {
+        Ok(())
+    }
 }
 
 /// The modelDescription.xml of model `M`.

@@ -38,3 +38,7 @@ pub const THRUST_COEFFICIENT: Unit = unit("N.s2/rad2", 1, 1, 0, -2);
 pub const TORQUE_COEFFICIENT: Unit = unit("N.m.s2/rad2", 1, 2, 0, -2);
 /// Rotor inertia about its spin axis.
 pub const ROTOR_INERTIA: Unit = KILOGRAM_METER2;
+/// Integral of a position error.
+pub const METER_SECOND: Unit = unit("m.s", 0, 1, 1, 0);
+/// Integral of an angle error.
+pub const RADIAN_SECOND: Unit = unit("rad.s", 0, 0, 1, 1);

@@ -7,10 +7,16 @@
 //! ```text
 //! quadfmu-package fmu  LIBRARY... [--out DIR]   # DIR/<modelIdentifier>.fmu (default target/fmu)
 //! quadfmu-package docs LIBRARY... [--out DIR]   # DIR/<modelName>.md (default docs/variables)
+//! quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H]
 //! ```
+//!
+//! `ssp` wires the FMUs by equal names: every input is connected to the output of the
+//! same name of another component.
 
 mod archive;
+mod fmu_info;
 mod library;
+mod ssp;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -28,8 +34,12 @@ fn main() -> ExitCode {
 }
 
 fn run(args: Vec<String>) -> Result<(), String> {
-    let usage = "usage: quadfmu-package fmu|docs LIBRARY... [--out DIR]";
+    let usage = "usage: quadfmu-package fmu|docs LIBRARY... [--out DIR]\n       \
+                 quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H]";
     let (command, rest) = args.split_first().ok_or(usage)?;
+    if command == "ssp" {
+        return make_ssp(rest).map_err(|e| format!("{e}\n{usage}"));
+    }
     let mut libraries = Vec::new();
     let mut out = None;
     let mut it = rest.iter();
@@ -78,4 +88,49 @@ fn package(library: &Path, out: &Path) -> Result<PathBuf, String> {
     let path = out.join(format!("{identifier}.fmu"));
     archive::write_fmu(&path, &xml, &identifier, &binary)?;
     Ok(path)
+}
+
+/// `quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H]`
+fn make_ssp(args: &[String]) -> Result<(), String> {
+    let (out, rest) = args.split_first().ok_or("ssp needs an output path")?;
+    let out = PathBuf::from(out);
+    let mut name = out
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let (mut start, mut stop, mut step) = (0.0, 10.0, 1e-3);
+    let mut components = Vec::new();
+    let mut it = rest.iter();
+    while let Some(arg) = it.next() {
+        let mut number = |flag: &str| -> Result<f64, String> {
+            let text = it.next().ok_or(format!("{flag} needs a value"))?;
+            text.parse()
+                .map_err(|_| format!("{flag} {text}: not a number"))
+        };
+        match arg.as_str() {
+            "--start" => start = number("--start")?,
+            "--stop" => stop = number("--stop")?,
+            "--step" => step = number("--step")?,
+            "--name" => name = it.next().ok_or("--name needs a value")?.clone(),
+            component => {
+                let (instance, path) = component.split_once('=').ok_or(format!(
+                    "\"{component}\": components are given as NAME=path/to.fmu"
+                ))?;
+                components.push((instance.to_string(), PathBuf::from(path)));
+            }
+        }
+    }
+    let system = ssp::System::new(&name, &components, start, stop, step)?;
+    let (connections, unconnected) = system.connections()?;
+    for input in &unconnected {
+        eprintln!("quadfmu-package: note: {input} is not connected and keeps its start value");
+    }
+    system.write(&out)?;
+    println!(
+        "{} ({} components, {} connections)",
+        out.display(),
+        components.len(),
+        connections.len()
+    );
+    Ok(())
 }

@@ -320,5 +320,3 @@ impl Model for Quadrotor {
         Ok(())
     }
 }
-
-fmu::export_fmu!(Quadrotor);

@@ -6,7 +6,8 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use fmu::sys::*;
-use quadrotor_plant::*;
+use quadrotor_fmu::*;
+use quadrotor_plant::{Dynamics, Quadrotor};
 
 const STEP: f64 = 1e-3;
 

@@ -1,0 +1,237 @@
+//! `CascadedPid`: the seed paper's nested PID controller (DESIGN §5).
+//!
+//! Outer loop: position errors → commanded accelerations → desired roll and pitch and
+//! the thrust `u1`. Inner loop: attitude errors → moments `u2, u3, u4`. The exact inverse
+//! mixer turns `u` into rotor speeds. The controller samples its inputs at each
+//! communication point: its outputs follow the inputs directly (feed-through) and its
+//! integrators advance over each step.
+
+mod pid;
+mod variables;
+
+use serde::{Deserialize, Serialize};
+
+use airframe::Airframe;
+use fmu::model_description::{DefaultExperiment, ModelInfo};
+use fmu::{Logger, Model, ModelError};
+pub use pid::{Gains, Pid};
+
+/// The seed's Table 2.
+pub const TABLE2: [Gains; 6] = [
+    Gains::new(2.5, 0.05, 1.8), // x
+    Gains::new(2.5, 0.05, 1.8), // y
+    Gains::new(25.0, 5.0, 8.0), // z
+    Gains::new(8.0, 1.5, 0.8),  // phi
+    Gains::new(8.0, 1.5, 0.8),  // theta
+    Gains::new(6.0, 1.0, 0.6),  // psi
+];
+
+/// Channel indices into the gain and PID arrays.
+const X: usize = 0;
+const Y: usize = 1;
+const Z: usize = 2;
+const PHI: usize = 3;
+const THETA: usize = 4;
+const PSI: usize = 5;
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Parameters {
+    pub gains: [Gains; 6],
+    pub accel_feedforward: bool,
+    pub derivative_on_measurement: bool,
+    pub max_tilt: f64,
+    pub integral_limit_xy: f64,
+    pub integral_limit_z: f64,
+    pub integral_limit_attitude: f64,
+    pub frame: Airframe,
+    pub omega_max: f64,
+}
+
+impl Default for Parameters {
+    fn default() -> Self {
+        Parameters {
+            gains: TABLE2,
+            accel_feedforward: true,
+            derivative_on_measurement: true,
+            max_tilt: 0.5,
+            integral_limit_xy: 1.0,
+            integral_limit_z: 0.5,
+            integral_limit_attitude: 0.5,
+            frame: airframe::TABLE1,
+            omega_max: 1000.0,
+        }
+    }
+}
+
+/// Reference: position, velocity, acceleration, yaw.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct Reference {
+    pub position: [f64; 3],
+    pub velocity: [f64; 3],
+    pub acceleration: [f64; 3],
+    pub psi: f64,
+}
+
+/// Measured plant state.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct Measurement {
+    pub position: [f64; 3],
+    pub attitude: [f64; 3],
+    pub velocity: [f64; 3],
+    pub rates: [f64; 3],
+}
+
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct Outputs {
+    pub omega_cmd: [f64; 4],
+    pub u: [f64; 4],
+    pub phi_des: f64,
+    pub theta_des: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct CascadedPid {
+    pub params: Parameters,
+    pub reference: Reference,
+    pub measured: Measurement,
+    pub out: Outputs,
+    pids: [Pid; 6],
+    /// Errors of the current sample, and of the previous one with its period (for the
+    /// finite-difference attitude derivative).
+    errors: [f64; 6],
+    previous_errors: Option<([f64; 6], f64)>,
+}
+
+impl CascadedPid {
+    /// The control law at the current sample: sets the errors and all outputs.
+    pub fn compute(&mut self) {
+        let p = &self.params;
+        let (r, m) = (&self.reference, &self.measured);
+        let g = p.frame.g;
+        let k = &p.gains;
+        let mut e = [0.0; 6];
+        for i in 0..3 {
+            e[i] = r.position[i] - m.position[i];
+        }
+        // Position loop: ė = v_ref − v (no numerical differentiation).
+        let e_dot = |i: usize| r.velocity[i] - m.velocity[i];
+        let feedforward = |i: usize| {
+            if p.accel_feedforward {
+                r.acceleration[i]
+            } else {
+                0.0
+            }
+        };
+        let ax = feedforward(X) + self.pids[X].output(&k[X], e[X], e_dot(X));
+        let ay = feedforward(Y) + self.pids[Y].output(&k[Y], e[Y], e_dot(Y));
+        let (s, c) = r.psi.sin_cos();
+        let phi_des = ((ax * s - ay * c) / g).clamp(-p.max_tilt, p.max_tilt);
+        let theta_des = ((ax * c + ay * s) / g).clamp(-p.max_tilt, p.max_tilt);
+
+        // Altitude: the seed's law with z̈_ref and the tilt compensation 1/(cos φ·cos θ),
+        // bounded so a steep measured attitude cannot demand unbounded thrust.
+        let [phi, theta, psi] = m.attitude;
+        let az = r.acceleration[Z] + self.pids[Z].output(&k[Z], e[Z], e_dot(Z));
+        let tilt = (phi.cos() * theta.cos()).max(0.1);
+        let u1 = p.frame.m * (g + az) / tilt;
+
+        // Attitude loop.
+        e[PHI] = phi_des - phi;
+        e[THETA] = theta_des - theta;
+        e[PSI] = r.psi - psi;
+        let attitude_rate = |i: usize| match (p.derivative_on_measurement, &self.previous_errors) {
+            (true, _) => -m.rates[i - PHI],
+            (false, Some((previous, h))) => (e[i] - previous[i]) / h,
+            (false, None) => 0.0,
+        };
+        let u2 = self.pids[PHI].output(&k[PHI], e[PHI], attitude_rate(PHI));
+        let u3 = self.pids[THETA].output(&k[THETA], e[THETA], attitude_rate(THETA));
+        let u4 = self.pids[PSI].output(&k[PSI], e[PSI], attitude_rate(PSI));
+
+        let u = [u1, u2, u3, u4];
+        let w_max2 = p.omega_max * p.omega_max;
+        let w2 = p.frame.inverse_map(u).map(|w2| w2.clamp(0.0, w_max2));
+        self.out = Outputs {
+            omega_cmd: w2.map(f64::sqrt),
+            u,
+            phi_des,
+            theta_des,
+        };
+        self.errors = e;
+    }
+
+    /// Advances the integrators over a step with the current sample's errors held.
+    fn integrate(&mut self, h: f64) {
+        let p = &self.params;
+        let limits = [
+            p.integral_limit_xy,
+            p.integral_limit_xy,
+            p.integral_limit_z,
+            p.integral_limit_attitude,
+            p.integral_limit_attitude,
+            p.integral_limit_attitude,
+        ];
+        for i in 0..6 {
+            self.pids[i].integrate(self.errors[i], h, limits[i]);
+        }
+        self.previous_errors = Some((self.errors, h));
+    }
+
+    pub fn integrals(&self) -> [f64; 6] {
+        self.pids.each_ref().map(|p| p.integral)
+    }
+}
+
+impl Model for CascadedPid {
+    const INFO: ModelInfo = ModelInfo {
+        model_name: "CascadedPid",
+        model_identifier: "CascadedPid",
+        description: "The seed paper's nested PID quadrotor controller (Table 2 gains): \
+                      position loop, attitude loop and the exact inverse mixer",
+        default_experiment: DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 10.0,
+            step_size: 1e-3,
+        },
+    };
+
+    fn variables() -> Vec<fmu::model_description::Variable<Self>> {
+        variables::table()
+    }
+
+    fn new() -> Self {
+        let mut c = CascadedPid {
+            params: Parameters::default(),
+            reference: Reference::default(),
+            measured: Measurement::default(),
+            out: Outputs::default(),
+            pids: Default::default(),
+            errors: [0.0; 6],
+            previous_errors: None,
+        };
+        c.compute();
+        c
+    }
+
+    fn initialize(&mut self, _start_time: f64, _log: &Logger) -> Result<(), ModelError> {
+        if self.params.max_tilt >= std::f64::consts::FRAC_PI_2 {
+            return Err(format!("max_tilt = {} must be below pi/2", self.params.max_tilt).into());
+        }
+        self.pids = Default::default();
+        self.previous_errors = None;
+        self.compute();
+        Ok(())
+    }
+
+    fn do_step(&mut self, _time: f64, step: f64, _log: &Logger) -> Result<(), ModelError> {
+        // The outputs are those of the sample at the start of the step (held over it).
+        self.compute();
+        self.integrate(step);
+        Ok(())
+    }
+
+    fn calculate_outputs(&mut self) -> Result<(), ModelError> {
+        self.compute();
+        Ok(())
+    }
+}

@@ -1,0 +1,307 @@
+//! SSP 1.0 archives: a SystemStructure.ssd wiring FMUs by equal variable names, and the
+//! FMUs under resources/.
+//!
+//! The default experiment carries the annotations that let OMSimulator
+//! (`org.openmodelica`, FixedStepMaster) and libcosim (`com.opensimulationplatform`,
+//! FixedStepAlgorithm) run the system with the intended step.
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use zip::write::SimpleFileOptions;
+use zip::{CompressionMethod, ZipWriter};
+
+use crate::fmu_info::{self, FmuInfo};
+
+pub struct Component {
+    pub name: String,
+    pub fmu: PathBuf,
+    pub info: FmuInfo,
+}
+
+pub struct System {
+    pub name: String,
+    pub components: Vec<Component>,
+    pub start: f64,
+    pub stop: f64,
+    pub step: f64,
+}
+
+/// A connection from `from.0`'s output `from.1` to `to.0`'s input `to.1`.
+#[derive(Debug, PartialEq)]
+pub struct Connection {
+    pub from: (String, String),
+    pub to: (String, String),
+}
+
+impl System {
+    pub fn new(
+        name: &str,
+        components: &[(String, PathBuf)],
+        start: f64,
+        stop: f64,
+        step: f64,
+    ) -> Result<Self, String> {
+        let mut list = Vec::new();
+        for (instance, path) in components {
+            if list.iter().any(|c: &Component| &c.name == instance) {
+                return Err(format!("component name \"{instance}\" is used twice"));
+            }
+            list.push(Component {
+                name: instance.clone(),
+                fmu: path.clone(),
+                info: fmu_info::read(path)?,
+            });
+        }
+        if !(step > 0.0 && stop > start) {
+            return Err(format!(
+                "the experiment needs step > 0 and stop > start (got {start}..{stop}, step {step})"
+            ));
+        }
+        Ok(System {
+            name: name.to_string(),
+            components: list,
+            start,
+            stop,
+            step,
+        })
+    }
+
+    /// Every input is fed by the one output of another component that has its name.
+    /// Returns the connections and the names of inputs left unconnected.
+    pub fn connections(&self) -> Result<(Vec<Connection>, Vec<String>), String> {
+        let mut connections = Vec::new();
+        let mut unconnected = Vec::new();
+        for sink in &self.components {
+            for input in sink.info.ports.iter().filter(|p| p.causality == "input") {
+                let sources: Vec<(&Component, &fmu_info::Port)> = self
+                    .components
+                    .iter()
+                    .filter(|c| c.name != sink.name)
+                    .flat_map(|c| c.info.ports.iter().map(move |p| (c, p)))
+                    .filter(|(_, p)| p.causality == "output" && p.name == input.name)
+                    .collect();
+                match sources.as_slice() {
+                    [] => unconnected.push(format!("{}.{}", sink.name, input.name)),
+                    [(c, p)] => {
+                        if p.ty != input.ty {
+                            return Err(format!(
+                                "{}.{} is {} but {}.{} is {}",
+                                c.name, p.name, p.ty, sink.name, input.name, input.ty
+                            ));
+                        }
+                        connections.push(Connection {
+                            from: (c.name.clone(), p.name.clone()),
+                            to: (sink.name.clone(), input.name.clone()),
+                        });
+                    }
+                    many => {
+                        let names: Vec<String> = many
+                            .iter()
+                            .map(|(c, p)| format!("{}.{}", c.name, p.name))
+                            .collect();
+                        return Err(format!(
+                            "{}.{} could be fed by {}",
+                            sink.name,
+                            input.name,
+                            names.join(" or ")
+                        ));
+                    }
+                }
+            }
+        }
+        Ok((connections, unconnected))
+    }
+
+    pub fn ssd(&self) -> Result<String, String> {
+        let (connections, _) = self.connections()?;
+        let e = model_description_escape;
+        let mut x = String::new();
+        x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+        let _ = writeln!(
+            x,
+            "<ssd:SystemStructureDescription xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" \
+             xmlns:ssd=\"http://ssp-standard.org/SSP1/SystemStructureDescription\" \
+             xmlns:oms=\"https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd\" \
+             xmlns:osp=\"http://opensimulationplatform.com/SSP/OSPAnnotations\" \
+             version=\"1.0\" name=\"{}\" generationTool=\"quadfmu-package\">",
+            e(&self.name)
+        );
+        let _ = writeln!(x, "  <ssd:System name=\"{}\">", e(&self.name));
+        x.push_str("    <ssd:Elements>\n");
+        for c in &self.components {
+            let _ = writeln!(
+                x,
+                "      <ssd:Component name=\"{}\" type=\"application/x-fmu-sharedlibrary\" source=\"resources/{}\">",
+                e(&c.name),
+                e(&file_name(&c.fmu))
+            );
+            x.push_str("        <ssd:Connectors>\n");
+            // Inputs first, then outputs, as the SSD schema's examples order them.
+            for kind in ["input", "output"] {
+                for p in c.info.ports.iter().filter(|p| p.causality == kind) {
+                    let _ = writeln!(
+                        x,
+                        "          <ssd:Connector name=\"{}\" kind=\"{kind}\"><ssc:{}/></ssd:Connector>",
+                        e(&p.name),
+                        p.ty
+                    );
+                }
+            }
+            x.push_str("        </ssd:Connectors>\n      </ssd:Component>\n");
+        }
+        x.push_str("    </ssd:Elements>\n    <ssd:Connections>\n");
+        for c in &connections {
+            let _ = writeln!(
+                x,
+                "      <ssd:Connection startElement=\"{}\" startConnector=\"{}\" endElement=\"{}\" endConnector=\"{}\"/>",
+                e(&c.from.0),
+                e(&c.from.1),
+                e(&c.to.0),
+                e(&c.to.1)
+            );
+        }
+        x.push_str("    </ssd:Connections>\n");
+        let step = self.step;
+        let _ = writeln!(
+            x,
+            "    <ssd:Annotations>\n      <ssc:Annotation type=\"org.openmodelica\">\n        <oms:Annotations>\n          \
+             <oms:SimulationInformation>\n            <oms:FixedStepMaster description=\"oms-ma\" stepSize=\"{step:?}\" \
+             absoluteTolerance=\"0.0001\" relativeTolerance=\"0.0001\"/>\n          </oms:SimulationInformation>\n        \
+             </oms:Annotations>\n      </ssc:Annotation>\n    </ssd:Annotations>"
+        );
+        x.push_str("  </ssd:System>\n");
+        let _ = writeln!(
+            x,
+            "  <ssd:DefaultExperiment startTime=\"{:?}\" stopTime=\"{:?}\">\n    <ssd:Annotations>\n      \
+             <ssc:Annotation type=\"com.opensimulationplatform\">\n        <osp:Algorithm>\n          \
+             <osp:FixedStepAlgorithm baseStepSize=\"{step:?}\"/>\n        </osp:Algorithm>\n      </ssc:Annotation>\n      \
+             <ssc:Annotation type=\"org.openmodelica\">\n        <oms:Annotations>\n          <oms:SimulationInformation \
+             resultFile=\"{}_res.mat\" loggingInterval=\"0.0\" bufferSize=\"10\"/>\n        </oms:Annotations>\n      \
+             </ssc:Annotation>\n    </ssd:Annotations>\n  </ssd:DefaultExperiment>",
+            self.start,
+            self.stop,
+            e(&self.name)
+        );
+        x.push_str("</ssd:SystemStructureDescription>\n");
+        Ok(x)
+    }
+
+    /// Writes the .ssp archive (atomically: no partial archive is left on failure).
+    pub fn write(&self, path: &Path) -> Result<(), String> {
+        let ssd = self.ssd()?;
+        let partial = path.with_extension("ssp.partial");
+        let result = self
+            .write_archive(&partial, &ssd)
+            .and_then(|()| std::fs::rename(&partial, path).map_err(|e| e.to_string()));
+        if result.is_err() {
+            let _ = std::fs::remove_file(&partial);
+        }
+        result.map_err(|e| format!("{}: {e}", path.display()))
+    }
+
+    fn write_archive(&self, path: &Path, ssd: &str) -> Result<(), String> {
+        let file = std::fs::File::create(path).map_err(|e| e.to_string())?;
+        let mut zip = ZipWriter::new(file);
+        let options = SimpleFileOptions::default().compression_method(CompressionMethod::Deflated);
+        let zerr = |e: zip::result::ZipError| e.to_string();
+        zip.start_file("SystemStructure.ssd", options)
+            .map_err(zerr)?;
+        zip.write_all(ssd.as_bytes()).map_err(|e| e.to_string())?;
+        zip.add_directory("resources/", options).map_err(zerr)?;
+        // An FMU is itself a zip: store it as it is.
+        let stored = SimpleFileOptions::default().compression_method(CompressionMethod::Stored);
+        for c in &self.components {
+            let bytes = std::fs::read(&c.fmu).map_err(|e| format!("{}: {e}", c.fmu.display()))?;
+            zip.start_file(format!("resources/{}", file_name(&c.fmu)), stored)
+                .map_err(zerr)?;
+            zip.write_all(&bytes).map_err(|e| e.to_string())?;
+        }
+        zip.finish().map_err(zerr)?;
+        Ok(())
+    }
+}
+
+fn file_name(path: &Path) -> String {
+    path.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+fn model_description_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fmu_info::Port;
+
+    fn component(name: &str, ports: &[(&str, &str)]) -> Component {
+        Component {
+            name: name.into(),
+            fmu: PathBuf::from(format!("{name}.fmu")),
+            info: FmuInfo {
+                ports: ports
+                    .iter()
+                    .map(|(n, c)| Port {
+                        name: n.to_string(),
+                        causality: c.to_string(),
+                        ty: "Real".into(),
+                    })
+                    .collect(),
+            },
+        }
+    }
+
+    fn system(components: Vec<Component>) -> System {
+        System {
+            name: "S".into(),
+            components,
+            start: 0.0,
+            stop: 1.0,
+            step: 0.1,
+        }
+    }
+
+    #[test]
+    fn connects_inputs_to_outputs_of_the_same_name() {
+        let s = system(vec![
+            component("a", &[("u", "input"), ("y", "output")]),
+            component("b", &[("y", "input"), ("u", "output"), ("w", "input")]),
+        ]);
+        let (connections, unconnected) = s.connections().unwrap();
+        assert_eq!(
+            connections,
+            vec![
+                Connection {
+                    from: ("b".into(), "u".into()),
+                    to: ("a".into(), "u".into())
+                },
+                Connection {
+                    from: ("a".into(), "y".into()),
+                    to: ("b".into(), "y".into())
+                },
+            ]
+        );
+        assert_eq!(unconnected, vec!["b.w".to_string()]);
+        let ssd = s.ssd().unwrap();
+        assert!(ssd.contains("<ssd:Connection startElement=\"b\" startConnector=\"u\" endElement=\"a\" endConnector=\"u\"/>"));
+        assert!(ssd.contains("<osp:FixedStepAlgorithm baseStepSize=\"0.1\"/>"));
+    }
+
+    #[test]
+    fn an_input_with_two_sources_is_an_error() {
+        let s = system(vec![
+            component("a", &[("y", "output")]),
+            component("b", &[("y", "output")]),
+            component("c", &[("y", "input")]),
+        ]);
+        let err = s.connections().unwrap_err();
+        assert!(err.contains("c.y could be fed by a.y or b.y"), "{err}");
+    }
+}
