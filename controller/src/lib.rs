@@ -110,8 +110,8 @@ impl CascadedPid {
         let g = p.frame.g;
         let k = &p.gains;
         let mut e = [0.0; 6];
-        for i in 0..3 {
-            e[i] = r.position[i] - m.position[i];
+        for (e, (want, have)) in e.iter_mut().zip(r.position.iter().zip(&m.position)) {
+            *e = want - have;
         }
         // Position loop: ė = v_ref − v (no numerical differentiation).
         let e_dot = |i: usize| r.velocity[i] - m.velocity[i];
@@ -171,8 +171,8 @@ impl CascadedPid {
             p.integral_limit_attitude,
             p.integral_limit_attitude,
         ];
-        for i in 0..6 {
-            self.pids[i].integrate(self.errors[i], h, limits[i]);
+        for ((pid, e), limit) in self.pids.iter_mut().zip(self.errors).zip(limits) {
+            pid.integrate(e, h, limit);
         }
         self.previous_errors = Some((self.errors, h));
     }
