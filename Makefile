@@ -7,9 +7,9 @@ CARGO ?= cargo
 FMU_DIR := target/fmu
 # Model libraries (crate output name) packaged into FMUs.
 MODEL_LIBS := target/release/libquadrotor_fmu.so target/release/libcascaded_pid_fmu.so target/release/libtrajectory_fmu.so
-FMUS := $(FMU_DIR)/Quadrotor.fmu $(FMU_DIR)/CascadedPid.fmu $(FMU_DIR)/Trajectory.fmu
+SSP := $(FMU_DIR)/CircleTracking.ssp
 
-.PHONY: all demo test fmus docs bench lint rust-test python-test system-deps venv clean
+.PHONY: all demo test fmus docs check-docs bench lint rust-test python-test system-deps venv clean hover-drop
 
 all: fmus
 
@@ -19,6 +19,7 @@ system-deps:
 	  echo "error: cargo (Rust >= 1.85) is required; install it with rustup" >&2; exit 1; fi
 	@missing=""; \
 	  ls /usr/lib/llvm-*/lib/libclang*.so* >/dev/null 2>&1 || missing="$$missing libclang-dev"; \
+	  command -v xmllint >/dev/null || missing="$$missing libxml2-utils"; \
 	  python3 -c 'import venv, ensurepip' 2>/dev/null || missing="$$missing python3-venv"; \
 	  if [ -n "$$missing" ]; then \
 	    if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
@@ -37,11 +38,22 @@ $(VENV)/.installed: tests/requirements.txt | system-deps
 fmus: system-deps
 	$(CARGO) build --release -p quadrotor-fmu -p cascaded-pid-fmu -p trajectory-fmu -p packaging
 	target/release/quadfmu-package fmu $(MODEL_LIBS) --out $(FMU_DIR)
+	target/release/quadfmu-package ssp $(SSP) --name CircleTracking --start 0 --stop 10 --step 0.001 \
+	  trajectory=$(FMU_DIR)/Trajectory.fmu controller=$(FMU_DIR)/CascadedPid.fmu plant=$(FMU_DIR)/Quadrotor.fmu
 
 docs: fmus
 	target/release/quadfmu-package docs $(MODEL_LIBS) --out docs/variables
 
+# The variable reference in docs/ must be what the variable tables generate now.
+check-docs: fmus
+	@tmp=$$(mktemp -d) && target/release/quadfmu-package docs $(MODEL_LIBS) --out $$tmp >/dev/null && \
+	  if ! diff -r $$tmp docs/variables; then echo "docs/variables is stale: run make docs" >&2; rm -rf $$tmp; exit 1; fi; \
+	  rm -rf $$tmp
+
 demo: fmus venv
+	$(PY) -m evaluation.seed_scenario $(SSP)
+
+hover-drop: fmus venv
 	$(PY) examples/hover_and_drop.py $(FMU_DIR)/Quadrotor.fmu
 
 lint: system-deps
@@ -54,7 +66,7 @@ rust-test: system-deps
 python-test: fmus venv
 	$(PY) -m pytest -q tests
 
-test: lint rust-test python-test
+test: lint rust-test check-docs python-test
 
 bench: system-deps
 	$(CARGO) bench -p quadrotor-fmu

@@ -8,10 +8,11 @@ import pytest
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 FMU_DIR = ROOT / "target" / "fmu"
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+sys.path.insert(0, str(ROOT))
 
 
-def packaged(name):
-    path = FMU_DIR / f"{name}.fmu"
+def packaged(name, suffix=".fmu"):
+    path = FMU_DIR / f"{name}{suffix}"
     if not path.exists():
         pytest.fail(f"{path} is missing: run `make fmus` (or `make test`) first")
     return path
@@ -20,3 +21,18 @@ def packaged(name):
 @pytest.fixture(scope="session")
 def quadrotor_fmu():
     return packaged("Quadrotor")
+
+
+@pytest.fixture(scope="session")
+def controller_fmu():
+    return packaged("CascadedPid")
+
+
+@pytest.fixture(scope="session")
+def trajectory_fmu():
+    return packaged("Trajectory")
+
+
+@pytest.fixture(scope="session")
+def circle_tracking_ssp():
+    return packaged("CircleTracking", ".ssp")

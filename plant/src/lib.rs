@@ -74,7 +74,12 @@ impl Default for Parameters {
 
 impl Parameters {
     pub fn dynamics(&self) -> Dynamics {
-        if self.dynamics == Dynamics::Seed as i32 {
+        let chosen = if self.dynamics_override != 0 {
+            self.dynamics_override
+        } else {
+            self.dynamics
+        };
+        if chosen == Dynamics::Seed as i32 {
             Dynamics::Seed
         } else {
             Dynamics::RigidBody

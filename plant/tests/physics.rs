@@ -344,3 +344,16 @@ fn rotor_gyroscopic_torque_couples_pitch_into_roll() {
         "p' = {p_dot} vs {p_dot_expected}"
     );
 }
+
+#[test]
+fn dynamics_override_selects_the_mode() {
+    let mut q = Quadrotor::new();
+    assert_eq!(q.params.dynamics(), Dynamics::RigidBody);
+    q.params.dynamics_override = Dynamics::Seed as i32;
+    assert_eq!(q.params.dynamics(), Dynamics::Seed);
+    q.params.dynamics = Dynamics::Seed as i32;
+    q.params.dynamics_override = Dynamics::RigidBody as i32;
+    assert_eq!(q.params.dynamics(), Dynamics::RigidBody);
+    q.params.dynamics_override = 0;
+    assert_eq!(q.params.dynamics(), Dynamics::Seed);
+}

@@ -209,6 +209,17 @@ mod tests {
     }
 
     #[test]
+    fn shape_override_wins_when_set() {
+        let mut p = Parameters {
+            shape_override: Shape::Hover as i32,
+            ..Default::default()
+        };
+        assert_eq!(p.shape(), Shape::Hover);
+        p.shape_override = 0;
+        assert_eq!(p.shape(), Shape::Circle);
+    }
+
+    #[test]
     fn step_and_hover() {
         let mut p = Parameters {
             shape: Shape::Step as i32,

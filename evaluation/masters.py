@@ -1,0 +1,220 @@
+"""Run an SSP system of FMI 2.0 Co-Simulation FMUs in several independent masters.
+
+- `gauss_seidel`: a plain fmpy FMU2Slave loop. Components are ordered by direct
+  feed-through, so the controller sees this step's plant outputs and the plant gets this
+  step's command (no one-step delay).
+- `fmpy_ssp`: `fmpy.ssp.simulate_ssp`, a Jacobi scheme: every input is the output the
+  connected component had at the end of the previous step.
+- `libcosim`: libcosimpy's `CosimExecution.from_ssp_file`, libcosim's fixed-step
+  algorithm, also Jacobi.
+
+Each runner returns a dict of numpy arrays: `time` and `<component>.<variable>` for every
+connector, plus the short names the metrics use (`x_ref`, `x`, ...).
+
+`start_values` maps `component.variable` to a value, applied before initialization.
+"""
+
+import os
+import shutil
+import tempfile
+import zipfile
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+from fmpy.ssp.ssd import read_ssd
+
+# Short names for the metrics: which component's variable plays which role.
+ROLES = {
+    "x_ref": "trajectory.x_ref", "y_ref": "trajectory.y_ref", "z_ref": "trajectory.z_ref",
+    "psi_ref": "trajectory.psi_ref",
+    "x": "plant.x", "y": "plant.y", "z": "plant.z", "phi": "plant.phi", "theta": "plant.theta",
+    "psi": "plant.psi",
+}
+
+MASTERS = ("gauss_seidel", "fmpy_ssp", "libcosim")
+
+
+def with_roles(run):
+    for short, full in ROLES.items():
+        if full in run:
+            run[short] = run[full]
+    return run
+
+
+class _Component:
+    """One FMU of the system, instantiated with fmpy."""
+
+    def __init__(self, name, fmu_path):
+        self.name = name
+        self.md = read_model_description(fmu_path)
+        self.dir = extract(fmu_path)
+        self.vars = {v.name: v for v in self.md.modelVariables}
+        self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
+                               modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+        self.inputs = [v for v in self.md.modelVariables if v.causality == "input"]
+        self.outputs = [v for v in self.md.modelVariables if v.causality == "output"]
+        # Direct feed-through: an output declares a dependency on an input.
+        input_indices = {self.md.modelVariables.index(v) + 1 for v in self.inputs}
+        self.feedthrough = any(
+            u.dependencies is None or any(self.md.modelVariables.index(d) + 1 in input_indices for d in u.dependencies)
+            for u in self.md.outputs
+        ) and bool(self.inputs)
+
+    def set(self, name, value):
+        v = self.vars[name]
+        if v.type == "Real":
+            self.slave.setReal([v.valueReference], [float(value)])
+        elif v.type in ("Integer", "Enumeration"):
+            self.slave.setInteger([v.valueReference], [int(value)])
+        elif v.type == "Boolean":
+            self.slave.setBoolean([v.valueReference], [bool(value)])
+        else:
+            self.slave.setString([v.valueReference], [str(value)])
+
+    def close(self):
+        self.slave.terminate()
+        self.slave.freeInstance()
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+
+def _ssd_connections(ssd):
+    """(start component, start connector, end component, end connector) for each connection."""
+    return [(c.startElement, c.startConnector, c.endElement, c.endConnector) for c in ssd.system.connections]
+
+
+def gauss_seidel(ssp, start_values=None, stop=10.0, step=1e-3):
+    """A plain fmpy loop over the SSP's FMUs: feed-through components after the others."""
+    start_values = start_values or {}
+    ssd = read_ssd(ssp)
+    unpacked = extract(ssp)
+    try:
+        comps = {e.name: _Component(e.name, os.path.join(unpacked, e.source)) for e in ssd.system.elements}
+        for c in comps.values():
+            c.slave.instantiate()
+            c.slave.setupExperiment(startTime=0.0)
+            c.slave.enterInitializationMode()
+            for key, value in start_values.items():
+                name, var = key.split(".", 1)
+                if name == c.name:
+                    c.set(var, value)
+            c.slave.exitInitializationMode()
+        connections = _ssd_connections(ssd)
+        # Order: components without feed-through first (their outputs are already valid),
+        # then the feed-through ones, each after the components that feed it.
+        order = [c for c in comps.values() if not c.feedthrough] + [c for c in comps.values() if c.feedthrough]
+        # Per end component: vectors of (source component, source vrs, sink vrs), all Real here.
+        feeds = {}
+        for a, ac, b, bc in connections:
+            feeds.setdefault(b, []).append((comps[a], comps[a].vars[ac].valueReference, comps[b].vars[bc].valueReference))
+        record = [(c, v) for c in comps.values() for v in c.inputs + c.outputs]
+        record_vrs = {c.name: [v.valueReference for cc, v in record if cc is c] for c in comps.values()}
+        names = ["time"] + [f"{c.name}.{v.name}" for c in comps.values() for v in c.inputs + c.outputs]
+        n = round(stop / step)
+        rows = np.empty((n + 1, len(names)))
+
+        def set_inputs(c):
+            for source, svr, dvr in feeds.get(c.name, []):
+                pass
+            groups = {}
+            for source, svr, dvr in feeds.get(c.name, []):
+                groups.setdefault(source.name, (source, [], []))
+                groups[source.name][1].append(svr)
+                groups[source.name][2].append(dvr)
+            for source, svrs, dvrs in groups.values():
+                c.slave.setReal(dvrs, source.slave.getReal(svrs))
+
+        def sample(k, t):
+            rows[k, 0] = t
+            col = 1
+            for c in comps.values():
+                vals = c.slave.getReal(record_vrs[c.name])
+                rows[k, col:col + len(vals)] = vals
+                col += len(vals)
+
+        for k in range(n):
+            t = k * step
+            for c in order:
+                if c.feedthrough:
+                    set_inputs(c)
+            for c in order:
+                if not c.feedthrough:
+                    set_inputs(c)
+            sample(k, t)
+            for c in order:
+                c.slave.doStep(currentCommunicationPoint=t, communicationStepSize=step)
+        for c in order:
+            if c.feedthrough:
+                set_inputs(c)
+        sample(n, n * step)
+        for c in comps.values():
+            c.close()
+    finally:
+        shutil.rmtree(unpacked, ignore_errors=True)
+    return with_roles({name: rows[:, i] for i, name in enumerate(names)})
+
+
+def fmpy_ssp(ssp, start_values=None, stop=10.0, step=1e-3):
+    """`fmpy.ssp.simulate_ssp`; start values go in as an SSP parameter set."""
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import Parameter, ParameterSet
+
+    parameters = ParameterSet(name="start_values")
+    for key, value in (start_values or {}).items():
+        parameters.parameters.append(Parameter(name=key, value=value))
+    r = simulate_ssp(ssp, stop_time=stop, step_size=step, parameter_set=parameters)
+    run = {name: np.asarray(r[name], dtype=float) for name in r.dtype.names}
+    # fmpy labels each row with the time at the start of the step, but the values are
+    # those read after it: shift the labels to the time the values belong to.
+    run["time"] = run["time"] + step
+    return with_roles(run)
+
+
+def libcosim(ssp, start_values=None, stop=10.0, step=1e-3):
+    """libcosim's fixed-step algorithm on the SSP as it is (its step from the annotation).
+
+    libcosim ignores Enumeration variables, so an enumeration start value is applied
+    through its Integer twin `<name>_override`, which quadfmu's FMUs provide."""
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+
+    log_output_level(CosimLogLevel.ERROR)
+    ex = CosimExecution.from_ssp_file(str(ssp))
+    slaves = {s.name.decode(): s.index for s in ex.slave_infos()}
+    variables = {
+        (name, v.name.decode()): v for name, index in slaves.items() for v in ex.slave_variables(index)
+    }
+    for key, value in (start_values or {}).items():
+        name, var = key.split(".", 1)
+        if (name, var) not in variables and (name, var + "_override") in variables:
+            var += "_override"
+        v = variables[(name, var)]
+        index = slaves[name]
+        setter = {
+            CosimVariableType.REAL.value: ex.real_initial_value,
+            CosimVariableType.INTEGER.value: ex.integer_initial_value,
+            CosimVariableType.BOOLEAN.value: ex.boolean_initial_value,
+        }[v.type]
+        if not setter(index, v.reference, value):
+            raise RuntimeError(f"libcosim refused the start value {key} = {value}")
+    n = round(stop / step)
+    observer = CosimObserver.create_time_series(buffer_size=n + 10)
+    ex.add_observer(observer)
+    real = CosimVariableType.REAL.value
+    ports = [(name, v) for (name, _), v in variables.items()
+             if v.type == real and v.causality in (0, 2)]  # input, output
+    for name, v in ports:
+        observer.start_time_series(slaves[name], v.reference, CosimVariableType.REAL)
+    if not ex.simulate_until(int(round(stop * 1e9))):
+        raise RuntimeError("libcosim simulation failed")
+    run = {}
+    for name, v in ports:
+        times, _, values = observer.time_series_real_samples(slaves[name], v.reference, 1, n)
+        run[f"{name}.{v.name.decode()}"] = np.asarray(values)
+        run["time"] = np.asarray(times) / 1e9
+    return with_roles(run)
+
+
+RUNNERS = {"gauss_seidel": gauss_seidel, "fmpy_ssp": fmpy_ssp, "libcosim": libcosim}
