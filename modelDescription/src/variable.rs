@@ -160,9 +160,19 @@ impl<M> Variable<M> {
         }
     }
 
-    /// A continuous Real input; its start value is the model's default.
-    pub fn input(
+    fn fixed_parameter(name: impl Into<String>, description: &'static str, kind: Kind<M>) -> Self {
+        Self::new(
+            name,
+            Causality::Parameter,
+            Variability::Fixed,
+            description,
+            kind,
+        )
+    }
+
+    fn continuous_real(
         name: impl Into<String>,
+        causality: Causality,
         unit: Unit,
         description: &'static str,
         field: fn(&mut M) -> &mut f64,
@@ -172,13 +182,17 @@ impl<M> Variable<M> {
             check: Check::Finite,
             field,
         };
-        Self::new(
-            name,
-            Causality::Input,
-            Variability::Continuous,
-            description,
-            kind,
-        )
+        Self::new(name, causality, Variability::Continuous, description, kind)
+    }
+
+    /// A continuous Real input; its start value is the model's default.
+    pub fn input(
+        name: impl Into<String>,
+        unit: Unit,
+        description: &'static str,
+        field: fn(&mut M) -> &mut f64,
+    ) -> Self {
+        Self::continuous_real(name, Causality::Input, unit, description, field)
     }
 
     /// A continuous Real output, calculated by the model.
@@ -188,18 +202,7 @@ impl<M> Variable<M> {
         description: &'static str,
         field: fn(&mut M) -> &mut f64,
     ) -> Self {
-        let kind = Kind::Real {
-            unit: Some(unit),
-            check: Check::Finite,
-            field,
-        };
-        Self::new(
-            name,
-            Causality::Output,
-            Variability::Continuous,
-            description,
-            kind,
-        )
+        Self::continuous_real(name, Causality::Output, unit, description, field)
     }
 
     /// A fixed Real parameter (set before initialization only).
@@ -211,13 +214,7 @@ impl<M> Variable<M> {
         field: fn(&mut M) -> &mut f64,
     ) -> Self {
         let kind = Kind::Real { unit, check, field };
-        Self::new(
-            name,
-            Causality::Parameter,
-            Variability::Fixed,
-            description,
-            kind,
-        )
+        Self::fixed_parameter(name, description, kind)
     }
 
     pub fn integer_parameter(
@@ -227,13 +224,7 @@ impl<M> Variable<M> {
         field: fn(&mut M) -> &mut i32,
     ) -> Self {
         let kind = Kind::Integer { check, field };
-        Self::new(
-            name,
-            Causality::Parameter,
-            Variability::Fixed,
-            description,
-            kind,
-        )
+        Self::fixed_parameter(name, description, kind)
     }
 
     pub fn boolean_parameter(
@@ -242,13 +233,7 @@ impl<M> Variable<M> {
         field: fn(&mut M) -> &mut bool,
     ) -> Self {
         let kind = Kind::Boolean { field };
-        Self::new(
-            name,
-            Causality::Parameter,
-            Variability::Fixed,
-            description,
-            kind,
-        )
+        Self::fixed_parameter(name, description, kind)
     }
 
     pub fn string_parameter(
@@ -257,13 +242,7 @@ impl<M> Variable<M> {
         field: fn(&mut M) -> &mut String,
     ) -> Self {
         let kind = Kind::String { field };
-        Self::new(
-            name,
-            Causality::Parameter,
-            Variability::Fixed,
-            description,
-            kind,
-        )
+        Self::fixed_parameter(name, description, kind)
     }
 
     pub fn enumeration_parameter(
@@ -273,13 +252,7 @@ impl<M> Variable<M> {
         field: fn(&mut M) -> &mut i32,
     ) -> Self {
         let kind = Kind::Enumeration { ty, field };
-        Self::new(
-            name,
-            Causality::Parameter,
-            Variability::Fixed,
-            description,
-            kind,
-        )
+        Self::fixed_parameter(name, description, kind)
     }
 
     /// A parameter that may also change between communication steps.
