@@ -224,8 +224,8 @@ impl Model for CascadedPid {
     }
 
     fn do_step(&mut self, _time: f64, step: f64, _log: &Logger) -> Result<(), ModelError> {
-        // The outputs are those of the sample at the start of the step (held over it).
-        self.compute();
+        // The outputs are those of the sample at the start of the step (held over it),
+        // already computed for the current inputs (see `Model::do_step`).
         self.integrate(step);
         Ok(())
     }

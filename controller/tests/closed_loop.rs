@@ -87,6 +87,7 @@ fn each_channel_pushes_the_right_way() {
 fn tilt_limit_and_integrator_clamp_hold() {
     let mut c = controller();
     c.reference.position = [100.0, 0.0, 1.0];
+    c.calculate_outputs().unwrap();
     for k in 0..5000 {
         c.do_step(k as f64 * H, H, &Logger::silent()).unwrap();
     }

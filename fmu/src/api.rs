@@ -356,12 +356,7 @@ unsafe fn set<M: Model, T>(
             inst.require(function, WRITABLE)?;
             let vrs = slice(vr, n, "vr")?;
             let vals = slice(values, n, "value")?;
-            let items = vrs
-                .iter()
-                .zip(vals)
-                .map(|(&r, v)| Ok((r, convert(v)?)))
-                .collect::<Result<Vec<_>, String>>()?;
-            Ok(inst.set(ty, &items)?)
+            Ok(inst.set(ty, vrs, vals, &convert)?)
         })
     }
 }
@@ -671,6 +666,8 @@ pub unsafe fn do_step<M: Model>(
             if step == 0.0 {
                 return Ok(());
             }
+            // The model steps from outputs that match its current inputs.
+            inst.refresh_outputs()?;
             inst.model
                 .do_step(time, step, &inst.logger)
                 .map_err(|e| Failure::Failed(format!("at t = {time}: {e}")))?;

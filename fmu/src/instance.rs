@@ -140,21 +140,28 @@ impl<M: Model> Instance<M> {
     }
 
     /// Checks every value, then applies them all: a refused call changes nothing.
-    pub fn set(&mut self, ty: ScalarType, items: &[(u32, Value)]) -> Result<(), String> {
-        for (vr, value) in items {
+    /// (Two passes over the caller's arrays rather than a copy: this runs every step.)
+    pub fn set<T>(
+        &mut self,
+        ty: ScalarType,
+        vrs: &[u32],
+        values: &[T],
+        convert: impl Fn(&T) -> Result<Value<'_>, String>,
+    ) -> Result<(), String> {
+        for (vr, value) in vrs.iter().zip(values) {
             let v = self.variable(*vr, ty)?;
             self.settable(v)?;
-            check_value(v, value).map_err(|why| format!("{} = {why}", v.name))?;
+            check_value(v, &convert(value)?).map_err(|why| format!("{} = {why}", v.name))?;
         }
-        for (vr, value) in items {
+        for (vr, value) in vrs.iter().zip(values) {
             let v = &self.variables[*vr as usize];
-            match (&v.kind, value) {
-                (Kind::Real { field, .. }, Value::Real(x)) => *field(&mut self.model) = *x,
+            match (&v.kind, convert(value)?) {
+                (Kind::Real { field, .. }, Value::Real(x)) => *field(&mut self.model) = x,
                 (Kind::Integer { field, .. }, Value::Integer(x))
                 | (Kind::Enumeration { field, .. }, Value::Integer(x)) => {
-                    *field(&mut self.model) = *x
+                    *field(&mut self.model) = x
                 }
-                (Kind::Boolean { field }, Value::Boolean(x)) => *field(&mut self.model) = *x,
+                (Kind::Boolean { field }, Value::Boolean(x)) => *field(&mut self.model) = x,
                 (Kind::String { field }, Value::String(x)) => {
                     *field(&mut self.model) = x.to_string()
                 }

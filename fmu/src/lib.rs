@@ -61,6 +61,7 @@ pub trait Model: Clone + Serialize + DeserializeOwned + Send + 'static {
     fn initialize(&mut self, start_time: f64, log: &Logger) -> Result<(), ModelError>;
 
     /// Advances from `time` by `step` (> 0) with the inputs held, and updates the outputs.
+    /// When it is called, `calculate_outputs` has already run for the current inputs.
     fn do_step(&mut self, time: f64, step: f64, log: &Logger) -> Result<(), ModelError>;
 
     /// Recomputes outputs that depend directly on the inputs (feed-through), after inputs

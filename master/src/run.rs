@@ -1,0 +1,207 @@
+//! `quadfmu run`: load a system, run it, write the CSV, print the tracking table.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use crate::error::{Error, Result};
+use crate::metrics::{self, Trace};
+use crate::results::CsvWriter;
+use crate::simulation::{Algorithm, Experiment, Simulation};
+use crate::ssd;
+
+pub struct Options {
+    pub system: PathBuf,
+    pub out: Option<PathBuf>,
+    pub start: Option<f64>,
+    pub stop: Option<f64>,
+    pub step: Option<f64>,
+    pub sets: Vec<(String, String, String)>,
+    pub algorithm: Algorithm,
+    pub quiet: bool,
+}
+
+pub struct Outcome {
+    pub steps: usize,
+    pub simulated: f64,
+    pub wall: f64,
+    pub metrics: Option<metrics::Metrics>,
+    pub csv: PathBuf,
+}
+
+/// Columns of a tracking system: reference outputs x_ref…psi_ref of one component and
+/// pose outputs x, y, z, psi of another.
+fn tracking_columns(sim: &Simulation) -> Option<([usize; 4], [usize; 4])> {
+    let find = |vars: [&str; 4]| -> Option<[usize; 4]> {
+        sim.slaves.iter().find_map(|s| {
+            let cols: Vec<usize> = vars
+                .iter()
+                .filter_map(|v| sim.column(&format!("{}.{v}", s.name)))
+                .collect();
+            <[usize; 4]>::try_from(cols).ok()
+        })
+    };
+    Some((
+        find(["x_ref", "y_ref", "z_ref", "psi_ref"])?,
+        find(["x", "y", "z", "psi"])?,
+    ))
+}
+
+pub fn run(o: &Options) -> Result<Outcome> {
+    let system = ssd::load(&o.system)?;
+    let e = Experiment {
+        start: o.start.or(system.experiment.start).unwrap_or(0.0),
+        stop: o.stop.or(system.experiment.stop).unwrap_or(10.0),
+        step: o.step.or(system.experiment.step).unwrap_or(1e-3),
+    };
+    let valid = e.step > 0.0 && e.step.is_finite() && e.stop > e.start;
+    if !valid {
+        return Err(Error::msg(format!(
+            "the experiment needs step > 0 and stop > start (got start {}, stop {}, step {})",
+            e.start, e.stop, e.step
+        )));
+    }
+    let mut sim = Simulation::new(&system)?;
+    let mut values: Vec<(String, String, String)> = Vec::new();
+    for c in &system.components {
+        for (name, value) in &c.parameters {
+            values.push((c.name.clone(), name.clone(), value.clone()));
+        }
+    }
+    values.extend(o.sets.iter().cloned());
+    sim.initialize(&e, &values)?;
+
+    let csv_path = o
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("results/{}.csv", system.name)));
+    let mut csv = CsvWriter::create(&csv_path, &sim.columns)?;
+    let tracking = tracking_columns(&sim);
+    let mut trace = Trace::default();
+    let steps = ((e.stop - e.start) / e.step).round() as usize;
+    let mut progress = Progress::new(steps, !o.quiet && std::io::stderr().is_terminal());
+    let started = Instant::now();
+
+    let mut record = |sim: &mut Simulation, t: f64, csv: &mut CsvWriter| -> Result<()> {
+        let row = sim.sample()?;
+        csv.row(t, row)?;
+        if let Some((r, a)) = tracking {
+            trace.time.push(t);
+            for i in 0..4 {
+                trace.reference[i].push(row[r[i]]);
+                trace.actual[i].push(row[a[i]]);
+            }
+        }
+        Ok(())
+    };
+    let outcome = (|| -> Result<()> {
+        for k in 0..steps {
+            let t = e.start + k as f64 * e.step;
+            sim.exchange(o.algorithm)?;
+            record(&mut sim, t, &mut csv)?;
+            sim.do_step(t, e.step)?;
+            progress.update(k + 1, t + e.step);
+        }
+        sim.exchange(o.algorithm)?;
+        record(&mut sim, e.start + steps as f64 * e.step, &mut csv)?;
+        sim.terminate()
+    })();
+    progress.finish();
+    // Whatever happened, the rows written so far stay on disk.
+    let flushed = csv.finish();
+    outcome.map_err(|err| {
+        Error::msg(format!(
+            "{err} (results up to the failure are in {})",
+            csv_path.display()
+        ))
+    })?;
+    flushed?;
+    let wall = started.elapsed().as_secs_f64();
+    Ok(Outcome {
+        steps,
+        simulated: e.stop - e.start,
+        wall,
+        metrics: trace.metrics(),
+        csv: csv_path,
+    })
+}
+
+/// A one-line progress bar on a terminal, redrawn at most every percent.
+struct Progress {
+    total: usize,
+    shown: usize,
+    enabled: bool,
+}
+
+impl Progress {
+    fn new(total: usize, enabled: bool) -> Self {
+        Progress {
+            total,
+            shown: usize::MAX,
+            enabled: enabled && total >= 100_000,
+        }
+    }
+
+    fn update(&mut self, done: usize, t: f64) {
+        if !self.enabled {
+            return;
+        }
+        let percent = done * 100 / self.total.max(1);
+        if percent != self.shown {
+            self.shown = percent;
+            let bar = "#".repeat(percent / 4);
+            eprint!("\r[{bar:<25}] {percent:3}%  t = {t:.2} s");
+        }
+    }
+
+    fn finish(&self) {
+        if self.enabled {
+            eprintln!();
+        }
+    }
+}
+
+/// The bundled seed scenario: `../fmu/CircleTracking.ssp` beside the binary's folder
+/// (target/release/quadfmu → target/fmu/CircleTracking.ssp), or $QUADFMU_SSP.
+pub fn bundled_system() -> Result<PathBuf> {
+    if let Some(p) = std::env::var_os("QUADFMU_SSP") {
+        return Ok(PathBuf::from(p));
+    }
+    let exe = std::env::current_exe()
+        .map_err(|e| Error::msg(format!("cannot locate the quadfmu binary: {e}")))?;
+    let candidates: Vec<PathBuf> = exe
+        .ancestors()
+        .skip(1)
+        .take(3)
+        .flat_map(|d| {
+            [
+                d.join("fmu/CircleTracking.ssp"),
+                d.join("target/fmu/CircleTracking.ssp"),
+            ]
+        })
+        .collect();
+    candidates.iter().find(|p| p.exists()).cloned().ok_or_else(|| {
+        Error::msg("no bundled seed scenario found (target/fmu/CircleTracking.ssp); run `make fmus` or pass an SSP file")
+    })
+}
+
+pub fn print_summary(o: &Options, outcome: &Outcome, system: &Path) {
+    let rtf = outcome.simulated / outcome.wall.max(1e-12);
+    println!(
+        "{}: {} steps of {} s, {} algorithm, {:.3} s wall time ({:.0}x real time)",
+        system.display(),
+        outcome.steps,
+        outcome.simulated / outcome.steps.max(1) as f64,
+        o.algorithm.name(),
+        outcome.wall,
+        rtf
+    );
+    println!("results: {}", outcome.csv.display());
+    if let Some(m) = &outcome.metrics {
+        println!();
+        print!(
+            "{}",
+            metrics::table(m, &format!("quadfmu run ({})", o.algorithm.name()))
+        );
+    }
+}
