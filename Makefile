@@ -9,9 +9,9 @@ FMU_DIR := target/fmu
 MODEL_LIBS := target/release/libquadrotor_fmu.so target/release/libcascaded_pid_fmu.so target/release/libtrajectory_fmu.so
 SSP := $(FMU_DIR)/CircleTracking.ssp
 
-.PHONY: all demo test fmus docs check-docs bench lint rust-test python-test system-deps venv clean hover-drop
+.PHONY: all demo test fmus master docs check-docs bench lint rust-test python-test system-deps venv clean hover-drop
 
-all: fmus
+all: fmus master
 
 # Debian packages the build needs: libclang for fmi-sys' bindgen, venv support for Python.
 system-deps:
@@ -41,6 +41,10 @@ fmus: system-deps
 	target/release/quadfmu-package ssp $(SSP) --name CircleTracking --start 0 --stop 10 --step 0.001 \
 	  trajectory=$(FMU_DIR)/Trajectory.fmu controller=$(FMU_DIR)/CascadedPid.fmu plant=$(FMU_DIR)/Quadrotor.fmu
 
+# The native co-simulation master, target/release/quadfmu.
+master: system-deps
+	$(CARGO) build --release -p quadfmu
+
 docs: fmus
 	target/release/quadfmu-package docs $(MODEL_LIBS) --out docs/variables
 
@@ -50,8 +54,11 @@ check-docs: fmus
 	  if ! diff -r $$tmp docs/variables; then echo "docs/variables is stale: run make docs" >&2; rm -rf $$tmp; exit 1; fi; \
 	  rm -rf $$tmp
 
-demo: fmus venv
+demo: fmus master venv
 	$(PY) -m evaluation.seed_scenario $(SSP)
+	@echo
+	@echo "The same system in the native master: target/release/quadfmu run"
+	target/release/quadfmu run $(SSP)
 
 hover-drop: fmus venv
 	$(PY) examples/hover_and_drop.py $(FMU_DIR)/Quadrotor.fmu
@@ -63,13 +70,14 @@ lint: system-deps
 rust-test: system-deps
 	$(CARGO) test --release --workspace
 
-python-test: fmus venv
+python-test: fmus master venv
 	$(PY) -m pytest -q tests
 
 test: lint rust-test check-docs python-test
 
-bench: system-deps
+bench: fmus master venv
 	$(CARGO) bench -p quadrotor-fmu
+	target/release/quadfmu bench $(SSP)
 
 clean:
 	$(CARGO) clean

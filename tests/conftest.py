@@ -36,3 +36,11 @@ def trajectory_fmu():
 @pytest.fixture(scope="session")
 def circle_tracking_ssp():
     return packaged("CircleTracking", ".ssp")
+
+
+@pytest.fixture(scope="session")
+def quadfmu_bin():
+    path = ROOT / "target" / "release" / "quadfmu"
+    if not path.exists():
+        pytest.fail(f"{path} is missing: run `make master` (or `make test`) first")
+    return path

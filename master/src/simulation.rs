@@ -275,8 +275,17 @@ impl Simulation {
     pub fn exchange(&mut self, algorithm: Algorithm) -> Result<()> {
         match algorithm {
             Algorithm::GaussSeidel => {
-                for k in 0..self.order.len() {
-                    let sink = self.order[k];
+                // Feed-through slaves first, in dependency order, so their outputs are up
+                // to date before the others' inputs are taken from them.
+                let feedthrough = |i: usize| self.slaves[i].description.feedthrough;
+                let sinks: Vec<usize> = self
+                    .order
+                    .iter()
+                    .copied()
+                    .filter(|&i| feedthrough(i))
+                    .chain(self.order.iter().copied().filter(|&i| !feedthrough(i)))
+                    .collect();
+                for sink in sinks {
                     for t in 0..self.transfers.len() {
                         if self.transfers[t].to == sink {
                             self.apply(t)?;

@@ -1,0 +1,237 @@
+"""`quadfmu run`: the native master, against fmpy, with third-party FMUs, and its errors."""
+
+import os
+import pathlib
+import re
+import shutil
+import subprocess
+import sys
+import zipfile
+
+import numpy as np
+import pytest
+
+from evaluation import masters
+from evaluation.metrics import tracking_metrics
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+PACKAGE = ROOT / "target" / "release" / "quadfmu-package"
+
+
+def run(binary, *args, cwd=None, env=None):
+    return subprocess.run([str(binary), *map(str, args)], capture_output=True, text=True, cwd=cwd, env=env)
+
+
+def read_csv(path):
+    data = np.genfromtxt(path, delimiter=",", names=True, deletechars="", dtype=float)
+    return {name: data[name] for name in data.dtype.names}
+
+
+def make_ssp(out, **components):
+    args = [PACKAGE, "ssp", out] + [f"{name}={path}" for name, path in components.items()]
+    done = subprocess.run([str(a) for a in args], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    return out
+
+
+def test_run_without_arguments_prints_the_seed_table(quadfmu_bin, tmp_path):
+    done = run(quadfmu_bin, "run", "--out", tmp_path / "seed.csv", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "| metric" in done.stdout and "seed Table 3" in done.stdout
+    rms_x = float(re.search(r"RMS x error, 3-10 s \[m\]\s*\|\s*0\.0320\s*\|\s*([0-9.]+)", done.stdout).group(1))
+    assert 0.01 < rms_x <= 0.04
+    csv = read_csv(tmp_path / "seed.csv")
+    assert len(csv["time"]) == 10001 and csv["time"][-1] == pytest.approx(10.0)
+    for column in ("trajectory.x_ref", "controller.omega_cmd[1]", "controller.u1", "plant.z", "plant.omega[4]"):
+        assert column in csv
+
+
+@pytest.fixture(scope="module")
+def fmpy_gauss_seidel(circle_tracking_ssp):
+    return masters.gauss_seidel(str(circle_tracking_ssp), {"plant.dynamics": 1})
+
+
+def test_native_equals_the_fmpy_gauss_seidel_loop(quadfmu_bin, circle_tracking_ssp, fmpy_gauss_seidel, tmp_path):
+    out = tmp_path / "native.csv"
+    done = run(quadfmu_bin, "run", circle_tracking_ssp, "--out", out, "--set", "plant.dynamics=seed", "--quiet")
+    assert done.returncode == 0, done.stderr
+    native = read_csv(out)
+    compared = 0
+    for column, values in native.items():
+        if column in fmpy_gauss_seidel and column != "time":
+            assert np.max(np.abs(values - fmpy_gauss_seidel[column])) <= 1e-9, column
+            compared += 1
+    assert compared == 36  # every output of the three FMUs
+    assert np.max(np.abs(native["time"] - fmpy_gauss_seidel["time"])) < 1e-12
+
+
+def test_jacobi_differs_from_gauss_seidel_by_about_one_step(quadfmu_bin, circle_tracking_ssp, tmp_path):
+    runs = {}
+    for algorithm in ("gauss-seidel", "jacobi"):
+        out = tmp_path / f"{algorithm}.csv"
+        done = run(quadfmu_bin, "run", circle_tracking_ssp, "--out", out, "--algorithm", algorithm, "--quiet")
+        assert done.returncode == 0, done.stderr
+        runs[algorithm] = read_csv(out)
+    gs, j = runs["gauss-seidel"], runs["jacobi"]
+    diff = np.max(np.abs(gs["plant.z"] - j["plant.z"]))
+    assert 1e-7 < diff < 5e-3, diff
+    # Jacobi holds each command one step longer: its controller output at step k is the
+    # Gauss-Seidel one computed from the previous step's plant state, to within the loop's
+    # small sensitivity.
+    lagged = np.max(np.abs(j["controller.u1"][1:2000] - gs["controller.u1"][:1999]))
+    same = np.max(np.abs(j["controller.u1"][1:2000] - gs["controller.u1"][1:2000]))
+    assert lagged < same, (lagged, same)
+
+
+def test_set_changes_the_outcome(quadfmu_bin, circle_tracking_ssp, tmp_path):
+    def rms_z(*sets):
+        out = tmp_path / "set.csv"
+        args = ["run", circle_tracking_ssp, "--out", out, "--quiet"]
+        for s in sets:
+            args += ["--set", s]
+        done = run(quadfmu_bin, *args)
+        assert done.returncode == 0, done.stderr
+        csv = read_csv(out)
+        return tracking_metrics({k: csv[f"{c}.{k.replace('_ref', '')}_ref" if k.endswith("_ref") else f"plant.{k}"]
+                                 if k != "time" else csv["time"]
+                                 for k, c in [("time", ""), ("x_ref", "trajectory"), ("y_ref", "trajectory"),
+                                              ("z_ref", "trajectory"), ("psi_ref", "trajectory"), ("x", ""), ("y", ""),
+                                              ("z", ""), ("psi", "")]})["rms_z"]
+
+    # The controller still assumes 1.2 kg: at 2 kg the altitude integral hits its
+    # anti-windup bound and the vehicle hangs visibly below the reference.
+    light, heavy = rms_z(), rms_z("plant.m=2.0")
+    assert heavy > 2 * light, (light, heavy)
+
+
+def test_errors_a_user_can_act_on(quadfmu_bin, circle_tracking_ssp, tmp_path):
+    def fails(*args, expect):
+        done = run(quadfmu_bin, "run", *args, "--quiet", "--out", tmp_path / "err.csv")
+        assert done.returncode != 0
+        last = done.stderr.strip().splitlines()[-1]
+        assert expect in last, done.stderr
+        return last
+
+    fails(tmp_path / "none.ssp", expect="none.ssp: No such file")
+    (tmp_path / "junk.ssp").write_bytes(b"not a zip")
+    fails(tmp_path / "junk.ssp", expect="not an SSP archive")
+
+    ssd = zipfile.ZipFile(circle_tracking_ssp).read("SystemStructure.ssd").decode()
+
+    def variant(name, text, drop=None, corrupt=None):
+        path = tmp_path / f"{name}.ssp"
+        with zipfile.ZipFile(circle_tracking_ssp) as src, zipfile.ZipFile(path, "w") as dst:
+            for item in src.namelist():
+                if item == drop:
+                    continue
+                data = src.read(item)
+                if item == "SystemStructure.ssd":
+                    data = text.encode()
+                if item == corrupt:
+                    data = b"garbage"
+                dst.writestr(item, data)
+        return path
+
+    fails(variant("missing", ssd, drop="resources/CascadedPid.fmu"), expect="controller (")
+    fails(variant("missing2", ssd, drop="resources/CascadedPid.fmu"), expect="the FMU file is missing")
+    fails(variant("corrupt", ssd, corrupt="resources/Quadrotor.fmu"), expect="plant (")
+    fails(variant("badroot", ssd.replace("ssd:SystemStructureDescription", "ssd:Nonsense")),
+          expect="invalid SSD: the root element must be ssd:SystemStructureDescription")
+    unknown = ssd.replace('endElement="controller" endConnector="x_ref"', 'endElement="controller" endConnector="x_rf"')
+    fails(variant("unknown", unknown), expect='declares no connector "x_rf"')
+    # Declared in the SSD but not in the FMU.
+    unknown_var = unknown.replace('<ssd:Connector name="x_ref" kind="input">', '<ssd:Connector name="x_rf" kind="input">')
+    fails(variant("unknownvar", unknown_var), expect='controller has no variable "x_rf"')
+    backwards = ssd.replace(
+        'startElement="trajectory" startConnector="x_ref" endElement="controller" endConnector="x_ref"',
+        'startElement="controller" startConnector="x_ref" endElement="trajectory" endConnector="x_ref"')
+    fails(variant("causality", backwards), expect="controller.x_ref is input, not an output")
+    fails(circle_tracking_ssp, "--set", "plant.nope=1", expect="plant.nope: plant has no variable nope")
+    fails(circle_tracking_ssp, "--set", "plant.x=1", expect="plant.x: cannot be set, it is a continuous output")
+    fails(circle_tracking_ssp, "--set", "plant.dynamics=quantum", expect='plant.dynamics: "quantum" is not one of seed, rigid_body')
+    fails(circle_tracking_ssp, "--set", "plant.m=-1", expect="fmi2SetReal failed")
+    fails(circle_tracking_ssp, "--algorithm", "magic", expect="--algorithm magic: use gauss-seidel or jacobi")
+
+
+@pytest.fixture(scope="module")
+def python_fmu(tmp_path_factory):
+    """A PD altitude controller FMU built with pythonfmu, which we did not write the
+    export layer of."""
+    where = tmp_path_factory.mktemp("pythonfmu")
+    script = where / "AltitudeP.py"
+    script.write_text((ROOT / "tests" / "third_party" / "AltitudeP.py").read_text())
+    done = subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(script), "-d", str(where)],
+                          capture_output=True, text=True, cwd=where)
+    assert done.returncode == 0, done.stderr
+    return where / "AltitudeP.fmu"
+
+
+def test_a_pythonfmu_controller_flies_our_plant(quadfmu_bin, quadrotor_fmu, python_fmu, tmp_path):
+    ssp = make_ssp(tmp_path / "Hover.ssp", plant=quadrotor_fmu, altitude=python_fmu)
+    out = tmp_path / "hover.csv"
+    # The embedded interpreter needs libpython loaded globally: quadfmu finds it through
+    # the python3 on PATH (the one pythonfmu ran with).
+    env = dict(os.environ, PATH=f"{pathlib.Path(sys.executable).parent}:{os.environ['PATH']}")
+    done = run(quadfmu_bin, "run", ssp, "--out", out, "--stop", "4", "--quiet", env=env)
+    assert done.returncode == 0, done.stderr
+    csv = read_csv(out)
+    assert abs(csv["plant.z"][-1] - 1.0) < 0.02, csv["plant.z"][-1]
+    assert csv["altitude.omega_cmd[1]"][-1] > 0
+    done = run(quadfmu_bin, "run", ssp, "--out", out, "--stop", "4", "--quiet", "--set", "altitude.z_target=2.0", env=env)
+    assert done.returncode == 0, done.stderr
+    assert abs(read_csv(out)["plant.z"][-1] - 2.0) < 0.05
+
+
+OPTIONAL = {
+    'generationTool="quadfmu': 'author="A. Tester" version="3.1" copyright="(c) nobody" license="MIT" '
+                               'generationDateAndTime="2026-12-12T10:00:00Z" generationTool="quadfmu',
+    '<Unit name="m"><BaseUnit m="1"/></Unit>': '<Unit name="m"><BaseUnit m="1" factor="1" offset="0"/>'
+                                               '<DisplayUnit name="mm" factor="1000"/></Unit>',
+    '<Real unit="m"/>': '<Real unit="m" displayUnit="mm" relativeQuantity="false" nominal="1.0" unbounded="false"/>',
+    '  <ModelVariables>': '  <VendorAnnotations><Tool name="SomeTool"><Setting x="1"/></Tool></VendorAnnotations>\n  <ModelVariables>',
+    '<TypeDefinitions>': '<TypeDefinitions>\n    <SimpleType name="Length" description="a length"><Real quantity="Length" unit="m"/></SimpleType>',
+    '<Real unit="m" displayUnit': '<Real declaredType="Length" unit="m" displayUnit',
+}
+
+
+def test_an_fmu_with_optional_attributes_runs(quadfmu_bin, quadrotor_fmu, controller_fmu, trajectory_fmu, tmp_path):
+    """The Quadrotor's modelDescription rewritten with optional FMI 2.0 attributes and
+    elements quadfmu's own generator never writes; the GUID is untouched."""
+    fancy = tmp_path / "Quadrotor.fmu"
+    with zipfile.ZipFile(quadrotor_fmu) as src, zipfile.ZipFile(fancy, "w") as dst:
+        for item in src.namelist():
+            data = src.read(item)
+            if item == "modelDescription.xml":
+                text = data.decode()
+                for old, new in OPTIONAL.items():
+                    assert old in text, old
+                    text = text.replace(old, new)
+                data = text.encode()
+            dst.writestr(item, data)
+    from fmpy.validation import validate_fmu
+
+    assert validate_fmu(str(fancy)) == []
+    ssp = make_ssp(tmp_path / "Fancy.ssp", trajectory=trajectory_fmu, controller=controller_fmu, plant=fancy)
+    done = run(quadfmu_bin, "run", ssp, "--out", tmp_path / "fancy.csv", "--quiet")
+    assert done.returncode == 0, done.stderr
+    assert "| RMS z error" in done.stdout
+
+
+def test_an_fmu_error_mid_run_stops_with_results_kept(quadfmu_bin, quadrotor_fmu, python_fmu, tmp_path):
+    """The pythonfmu controller refuses to step past `fail_after`: quadfmu stops there,
+    names the FMU, and keeps the rows before the failure."""
+    ssp = make_ssp(tmp_path / "Failing.ssp", plant=quadrotor_fmu, altitude=python_fmu)
+    out = tmp_path / "failing.csv"
+    env = dict(os.environ, PATH=f"{pathlib.Path(sys.executable).parent}:{os.environ['PATH']}")
+    done = run(quadfmu_bin, "run", ssp, "--out", out, "--stop", "4", "--quiet", "--set", "altitude.fail_after=2.5", env=env)
+    assert done.returncode != 0
+    last = done.stderr.strip().splitlines()[-1]
+    assert "altitude: fmi2DoStep at t = 2.5" in last and "results up to the failure" in last, done.stderr
+    csv = read_csv(out)
+    assert csv["time"][-1] == pytest.approx(2.5) and len(csv["time"]) == 2501
+
+
+def test_a_bad_start_value_is_refused_by_the_fmu_and_reported(quadfmu_bin, circle_tracking_ssp, tmp_path):
+    done = run(quadfmu_bin, "run", circle_tracking_ssp, "--quiet", "--out", tmp_path / "x.csv", "--set", "controller.kp_z=nan")
+    assert done.returncode != 0
+    assert "controller: fmi2SetReal failed" in done.stderr and "kp_z = NaN is not a finite number" in done.stderr
