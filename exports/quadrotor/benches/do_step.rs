@@ -85,5 +85,26 @@ fn do_step(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, do_step);
+/// The other half of a master's step: reading all 16 outputs and setting the 4 inputs.
+fn get_and_set(c: &mut Criterion) {
+    let component = unsafe { hovering(Dynamics::RigidBody as i32) };
+    let variables = <Quadrotor as fmu::Model>::variables();
+    let outputs: Vec<u32> = (0..variables.len() as u32)
+        .filter(|&i| variables[i as usize].causality == fmu::model_description::Causality::Output)
+        .collect();
+    let inputs: Vec<u32> = (0..4).collect();
+    let mut values = vec![0.0; outputs.len()];
+    let w = [airframe::TABLE1.hover_speed(); 4];
+    c.bench_function("fmi2GetReal of the 16 outputs", |b| {
+        b.iter(|| unsafe {
+            fmi2GetReal(component, outputs.as_ptr(), outputs.len(), values.as_mut_ptr())
+        })
+    });
+    c.bench_function("fmi2SetReal of the 4 inputs", |b| {
+        b.iter(|| unsafe { fmi2SetReal(component, inputs.as_ptr(), 4, w.as_ptr()) })
+    });
+    unsafe { fmi2FreeInstance(component) };
+}
+
+criterion_group!(benches, do_step, get_and_set);
 criterion_main!(benches);
