@@ -316,3 +316,35 @@ def test_sixteen_instances_on_threads_agree(fmu):
     assert all(r == reference for r in results)
     # The manoeuvre really moves the vehicle, so agreement is not trivial.
     assert abs(reference[-1][3]) > 1e-3 or abs(reference[-1][4]) > 1e-3
+
+
+def test_telemetry_datagrams_and_realtime_pacing(quadrotor_fmu):
+    """With telemetry_port set, a run in fmpy sends the pose as 92-byte datagrams at most
+    ~60 per second of wall clock; realtime_factor paces it to the wall clock."""
+    import socket
+    import struct
+    import time
+
+    listener = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    listener.bind(("127.0.0.1", 0))
+    listener.settimeout(0.2)
+    port = listener.getsockname()[1]
+    started = time.monotonic()
+    r = simulate_fmu(str(quadrotor_fmu), stop_time=1.0, output_interval=1e-3,
+                     start_values=dict(HOVER, z0=1.0, telemetry_port=port, realtime_factor=2.0))
+    wall = time.monotonic() - started
+    frames = []
+    while True:
+        try:
+            frames.append(listener.recv(1024))
+        except socket.timeout:
+            break
+    assert wall >= 0.5, wall  # 1 s simulated at 2x real time
+    assert all(len(f) == 92 and f[:4] == b"QFT1" for f in frames)
+    # At ~60 Hz over ~0.5 s: about 30 datagrams, far fewer than the 1000 steps.
+    assert 10 <= len(frames) <= 60 * wall + 5, len(frames)
+    values = [struct.unpack("<11d", f[4:]) for f in frames]
+    times = [v[0] for v in values]
+    assert times == sorted(times) and times[0] == 0.0
+    assert all(abs(v[3] - 1.0) < 1e-9 for v in values)  # z of the hover
+    assert r["z"][-1] == pytest.approx(1.0)

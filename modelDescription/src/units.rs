@@ -42,3 +42,5 @@ pub const ROTOR_INERTIA: Unit = KILOGRAM_METER2;
 pub const METER_SECOND: Unit = unit("m.s", 0, 1, 1, 0);
 /// Integral of an angle error.
 pub const RADIAN_SECOND: Unit = unit("rad.s", 0, 0, 1, 1);
+/// A dimensionless ratio.
+pub const ONE: Unit = unit("1", 0, 0, 0, 0);

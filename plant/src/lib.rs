@@ -7,6 +7,7 @@
 
 pub mod dynamics;
 pub mod motors;
+pub mod telemetry;
 mod variables;
 
 use nalgebra::{Cholesky, Matrix3, UnitQuaternion, Vector3};
@@ -17,6 +18,7 @@ use dynamics::{RigidState, RotorLoad, SeedState, rk4};
 use fmu::model_description::{DefaultExperiment, ModelInfo};
 use fmu::{Logger, Model, ModelError};
 use motors::MotorResponse;
+use telemetry::{Frame, Pacer, Telemetry};
 
 pub use variables::DYNAMICS;
 
@@ -48,6 +50,10 @@ pub struct Parameters {
     pub attitude0: [f64; 3],
     pub velocity0: [f64; 3],
     pub rates0: [f64; 3],
+    /// UDP port on 127.0.0.1 for live telemetry; 0 = off.
+    pub telemetry_port: i32,
+    /// Simulated seconds per wall-clock second; 0 = as fast as possible.
+    pub realtime_factor: f64,
 }
 
 impl Default for Parameters {
@@ -68,6 +74,8 @@ impl Default for Parameters {
             attitude0: [0.0; 3],
             velocity0: [0.0; 3],
             rates0: [0.0; 3],
+            telemetry_port: 0,
+            realtime_factor: 0.0,
         }
     }
 }
@@ -120,6 +128,11 @@ pub struct Quadrotor {
     /// Actual rotor speeds (the motor state).
     pub omega: [f64; 4],
     inertia_inverse: Matrix3<f64>,
+    /// Live telemetry and wall-clock pacing: not part of the FMU state.
+    #[serde(skip)]
+    telemetry: Option<Telemetry>,
+    #[serde(skip)]
+    pacer: Pacer,
 }
 
 impl Quadrotor {
@@ -243,6 +256,29 @@ impl Quadrotor {
         }
     }
 
+    /// Offers the current pose to the telemetry port (opened on first use, also after an
+    /// FMU state was restored).
+    fn send_telemetry(&mut self, time: f64, force: bool) -> Result<(), String> {
+        let port = self.params.telemetry_port;
+        if port <= 0 {
+            return Ok(());
+        }
+        if self.telemetry.as_ref().map(Telemetry::port) != Some(port as u16) {
+            self.telemetry = Some(Telemetry::open(port as u16)?);
+        }
+        let o = &self.out;
+        let frame = Frame {
+            time,
+            position: o.position,
+            attitude: o.attitude,
+            omega: o.omega,
+        };
+        if let Some(t) = &mut self.telemetry {
+            t.offer(&frame, force);
+        }
+        Ok(())
+    }
+
     /// Body rates as a vector.
     pub fn body_rates(&self) -> Vector3<f64> {
         Vector3::from(self.out.rates)
@@ -281,12 +317,14 @@ impl Model for Quadrotor {
             body: Body::Rigid(RigidState::zeros()),
             omega: [0.0; 4],
             inertia_inverse: Matrix3::identity(),
+            telemetry: None,
+            pacer: Pacer::new(),
         };
         model.start().expect("the default parameters are valid");
         model
     }
 
-    fn initialize(&mut self, _start_time: f64, log: &Logger) -> Result<(), ModelError> {
+    fn initialize(&mut self, start_time: f64, log: &Logger) -> Result<(), ModelError> {
         let p = &self.params;
         let f = &p.frame;
         if p.dynamics() == Dynamics::Seed && (p.jxy != 0.0 || p.jxz != 0.0 || p.jyz != 0.0) {
@@ -300,10 +338,16 @@ impl Model for Quadrotor {
                 f.jx, f.jy, f.jz
             ));
         }
-        Ok(self.start()?)
+        self.start()?;
+        self.telemetry = None;
+        self.pacer = Pacer::new();
+        // Wall-clock pacing counts from the end of initialization.
+        self.pacer.wait(start_time, self.params.realtime_factor);
+        self.send_telemetry(start_time, true)?;
+        Ok(())
     }
 
-    fn do_step(&mut self, _time: f64, step: f64, _log: &Logger) -> Result<(), ModelError> {
+    fn do_step(&mut self, time: f64, step: f64, _log: &Logger) -> Result<(), ModelError> {
         let substeps = (step / self.params.max_solver_step).ceil().max(1.0);
         if substeps > 1e7 {
             return Err(format!(
@@ -322,6 +366,8 @@ impl Model for Quadrotor {
             );
         }
         self.update_outputs();
+        self.pacer.wait(time + step, self.params.realtime_factor);
+        self.send_telemetry(time + step, false)?;
         Ok(())
     }
 }

@@ -66,6 +66,9 @@ pub fn table() -> Vec<V> {
         V::parameter("omega_max", unit(RADIAN_PER_SECOND), Positive, "Maximum rotor speed; speeds are clamped to [0, omega_max]", |m| &mut m.params.omega_max),
         V::boolean_parameter("ground_contact", "Ground plane at z = 0 that the body cannot sink below", |m| &mut m.params.ground_contact),
         V::parameter("max_solver_step", unit(SECOND), Positive, "Longest RK4 step; a communication step is split into equal sub-steps", |m| &mut m.params.max_solver_step),
+        // Live view
+        V::integer_parameter("telemetry_port", Range(0.0, 65535.0), "UDP port on 127.0.0.1 for live telemetry to `quadfmu view --listen PORT` (~60 datagrams/s of wall clock); 0 = off", |m| &mut m.params.telemetry_port),
+        V::parameter("realtime_factor", unit(ONE), NonNegative, "Pace the simulation to wall clock: simulated seconds per wall second; 0 = as fast as possible", |m| &mut m.params.realtime_factor),
         // Initial state
         V::parameter("x0", unit(METER), Finite, "Initial position x", |m| { &mut m.params.position0[0] }), V::parameter("y0", unit(METER), Finite, "Initial position y", |m| { &mut m.params.position0[1] }), V::parameter("z0", unit(METER), Finite, "Initial altitude z", |m| { &mut m.params.position0[2] }), V::parameter("phi0", unit(RADIAN), Finite, "Initial roll angle", |m| { &mut m.params.attitude0[0] }), V::parameter("theta0", unit(RADIAN), Finite, "Initial pitch angle", |m| { &mut m.params.attitude0[1] }), V::parameter("psi0", unit(RADIAN), Finite, "Initial yaw angle", |m| { &mut m.params.attitude0[2] }), V::parameter("vx0", unit(METER_PER_SECOND), Finite, "Initial velocity x (inertial)", |m| &mut m.params.velocity0[0]),
         V::parameter("vy0", unit(METER_PER_SECOND), Finite, "Initial velocity y (inertial)", |m| &mut m.params.velocity0[1]),

@@ -97,7 +97,12 @@ fn get_and_set(c: &mut Criterion) {
     let w = [airframe::TABLE1.hover_speed(); 4];
     c.bench_function("fmi2GetReal of the 16 outputs", |b| {
         b.iter(|| unsafe {
-            fmi2GetReal(component, outputs.as_ptr(), outputs.len(), values.as_mut_ptr())
+            fmi2GetReal(
+                component,
+                outputs.as_ptr(),
+                outputs.len(),
+                values.as_mut_ptr(),
+            )
         })
     });
     c.bench_function("fmi2SetReal of the 4 inputs", |b| {
