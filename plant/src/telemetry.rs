@@ -96,14 +96,14 @@ impl Telemetry {
 
     /// Sends `frame` if the rate limit allows; `force` sends regardless (the last frame).
     pub fn offer(&mut self, frame: &Frame, force: bool) {
-        if self.limiter.ready(Instant::now()) || force {
-            if self
+        let due = self.limiter.ready(Instant::now()) || force;
+        if due
+            && self
                 .socket
                 .send_to(&frame.encode(), ("127.0.0.1", self.port))
                 .is_err()
-            {
-                self.dropped += 1;
-            }
+        {
+            self.dropped += 1;
         }
     }
 }
