@@ -9,9 +9,9 @@ FMU_DIR := target/fmu
 MODEL_LIBS := target/release/libquadrotor_fmu.so target/release/libcascaded_pid_fmu.so target/release/libtrajectory_fmu.so
 SSP := $(FMU_DIR)/CircleTracking.ssp
 
-.PHONY: all demo test fmus master docs check-docs bench lint rust-test python-test system-deps venv clean hover-drop
+.PHONY: all demo test fmus master viewer viewer-test browser-deps docs check-docs bench lint rust-test python-test system-deps venv clean hover-drop
 
-all: fmus master
+all: fmus master viewer
 
 # Debian packages the build needs: libclang for fmi-sys' bindgen, venv support for Python.
 system-deps:
@@ -45,6 +45,26 @@ fmus: system-deps
 master: system-deps
 	$(CARGO) build --release -p quadfmu
 
+# The 3D viewer page (TypeScript, three.js, uPlot; built with vite into viewer/dist).
+viewer: viewer/dist/index.html
+
+viewer/dist/index.html: viewer/package-lock.json viewer/index.html viewer/vite.config.ts $(wildcard viewer/src/*)
+	cd viewer && npm ci --no-audit --no-fund --loglevel=error && npm run build
+
+# Debian's chromium for the browser tests (never a downloaded browser).
+browser-deps:
+	@if ! command -v chromium >/dev/null; then \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	    echo "installing: chromium"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
+	  else echo "error: please install chromium" >&2; exit 1; fi; \
+	fi
+
+# Unit tests of the page's TypeScript, then the browser tests (replay, live).
+viewer-test: viewer fmus master venv browser-deps
+	cd viewer && npm test --silent
+	node --test viewer/tests/browser/
+
 docs: fmus
 	target/release/quadfmu-package docs $(MODEL_LIBS) --out docs/variables
 
@@ -54,11 +74,13 @@ check-docs: fmus
 	  if ! diff -r $$tmp docs/variables; then echo "docs/variables is stale: run make docs" >&2; rm -rf $$tmp; exit 1; fi; \
 	  rm -rf $$tmp
 
-demo: fmus master venv
+demo: fmus master viewer venv
 	$(PY) -m evaluation.seed_scenario $(SSP)
 	@echo
 	@echo "The same system in the native master: target/release/quadfmu run"
 	target/release/quadfmu run $(SSP)
+	@echo
+	@echo "Watch it fly: target/release/quadfmu view results/CircleTracking.csv  (then open the URL it prints)"
 
 hover-drop: fmus venv
 	$(PY) examples/hover_and_drop.py $(FMU_DIR)/Quadrotor.fmu
@@ -73,7 +95,7 @@ rust-test: system-deps
 python-test: fmus master venv
 	$(PY) -m pytest -q tests
 
-test: lint rust-test check-docs python-test
+test: lint rust-test check-docs python-test viewer-test
 
 bench: fmus master venv
 	$(CARGO) bench -p quadrotor-fmu

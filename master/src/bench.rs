@@ -50,6 +50,8 @@ pub fn bench(args: &[String]) -> Result<()> {
         sets: Vec::new(),
         algorithm: Algorithm::GaussSeidel,
         quiet: true,
+        view: None,
+        realtime: 0.0,
     };
     let mut walls = Vec::new();
     let mut simulated = 0.0;

@@ -4,6 +4,7 @@
 //! quadfmu run [SYSTEM.ssp] [--out results.csv] [--start T0] [--stop T1] [--step H]
 //!             [--set INSTANCE.VARIABLE=VALUE]... [--algorithm gauss-seidel|jacobi] [--quiet]
 //! quadfmu bench [SYSTEM.ssp] [--python PYTHON] [--repeat N]
+//! quadfmu view RESULTS.csv | --listen PORT [--port P] [--host H]
 //! ```
 
 mod bench;
@@ -16,6 +17,7 @@ mod run;
 mod simulation;
 mod slave;
 mod ssd;
+mod view;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -26,7 +28,10 @@ use simulation::Algorithm;
 const USAGE: &str = "usage:
   quadfmu run [SYSTEM.ssp] [--out results.csv] [--start T0] [--stop T1] [--step H]
               [--set INSTANCE.VARIABLE=VALUE]... [--algorithm gauss-seidel|jacobi] [--quiet]
+              [--view [--realtime FACTOR] [--port P] [--host H]]
   quadfmu bench [SYSTEM.ssp] [--python PYTHON] [--repeat N]
+  quadfmu view RESULTS.csv [--port P] [--host H]      replay a run in the 3D viewer
+  quadfmu view --listen PORT [--port P] [--host H]    live from the Quadrotor's telemetry_port
 
 Without SYSTEM.ssp both use the bundled seed scenario (target/fmu/CircleTracking.ssp).";
 
@@ -48,8 +53,15 @@ fn dispatch(args: &[String]) -> Result<()> {
             fmu_log::install(options.quiet);
             let outcome = run::run(&options)?;
             run::print_summary(&options, &outcome, &options.system);
+            if options.view.is_some() {
+                println!("run finished; the viewer keeps serving until you stop quadfmu (Ctrl+C)");
+                loop {
+                    std::thread::park();
+                }
+            }
             Ok(())
         }
+        Some("view") => view::command(&args[1..]),
         Some("bench") => {
             fmu_log::install(true);
             bench::bench(&args[1..])
@@ -78,7 +90,14 @@ pub fn parse_run(args: &[String]) -> Result<run::Options> {
         sets: Vec::new(),
         algorithm: Algorithm::GaussSeidel,
         quiet: false,
+        view: None,
+        realtime: 0.0,
     };
+    let mut view = view::ViewOptions {
+        host: "127.0.0.1".into(),
+        port: view::DEFAULT_PORT,
+    };
+    let mut want_view = false;
     let mut system = None;
     let mut it = args.iter();
     while let Some(arg) = it.next() {
@@ -92,6 +111,15 @@ pub fn parse_run(args: &[String]) -> Result<run::Options> {
             "--stop" => o.stop = Some(number("--stop", it.next())?),
             "--step" => o.step = Some(number("--step", it.next())?),
             "--quiet" | "-q" => o.quiet = true,
+            "--view" => want_view = true,
+            "--realtime" => o.realtime = number("--realtime", it.next())?,
+            "--port" => view.port = number("--port", it.next())? as u16,
+            "--host" => {
+                view.host = it
+                    .next()
+                    .ok_or_else(|| Error::msg("--host needs an address"))?
+                    .clone()
+            }
             "--algorithm" => {
                 o.algorithm = match it.next().map(String::as_str) {
                     Some("gauss-seidel") => Algorithm::GaussSeidel,
@@ -126,6 +154,9 @@ pub fn parse_run(args: &[String]) -> Result<run::Options> {
             path if system.is_none() => system = Some(PathBuf::from(path)),
             extra => return Err(Error::msg(format!("unexpected argument {extra}\n{USAGE}"))),
         }
+    }
+    if want_view {
+        o.view = Some(view);
     }
     o.system = match system {
         Some(p) => p,

@@ -19,6 +19,10 @@ pub struct Options {
     pub sets: Vec<(String, String, String)>,
     pub algorithm: Algorithm,
     pub quiet: bool,
+    /// Serve the live viewer while running.
+    pub view: Option<crate::view::ViewOptions>,
+    /// Simulated seconds per wall second; 0 = as fast as possible.
+    pub realtime: f64,
 }
 
 pub struct Outcome {
@@ -77,14 +81,22 @@ pub fn run(o: &Options) -> Result<Outcome> {
         .unwrap_or_else(|| PathBuf::from(format!("results/{}.csv", system.name)));
     let mut csv = CsvWriter::create(&csv_path, &sim.columns)?;
     let tracking = tracking_columns(&sim);
+    let live = match &o.view {
+        Some(v) => Some(LiveView::start(v, &sim, &o.system)?),
+        None => None,
+    };
     let mut trace = Trace::default();
     let steps = ((e.stop - e.start) / e.step).round() as usize;
     let mut progress = Progress::new(steps, !o.quiet && std::io::stderr().is_terminal());
     let started = Instant::now();
 
+    let mut live = live;
     let mut record = |sim: &mut Simulation, t: f64, csv: &mut CsvWriter| -> Result<()> {
         let row = sim.sample()?;
         csv.row(t, row)?;
+        if let Some(v) = &mut live {
+            v.offer(t, row, o.realtime);
+        }
         if let Some((r, a)) = tracking {
             trace.time.push(t);
             for i in 0..4 {
@@ -203,5 +215,80 @@ pub fn print_summary(o: &Options, outcome: &Outcome, system: &Path) {
             "{}",
             metrics::table(m, &format!("quadfmu run ({})", o.algorithm.name()))
         );
+    }
+}
+
+/// The live view of a running simulation: frames to the page at ~60 Hz of wall clock
+/// (dropping the rest, so an unpaced run is never slowed), and optional pacing.
+struct LiveView {
+    hub: std::sync::Arc<crate::view::Hub>,
+    pose: [usize; 6],
+    omega: Option<[usize; 4]>,
+    reference: Option<[usize; 4]>,
+    last_sent: Option<Instant>,
+    origin: Option<(Instant, f64)>,
+}
+
+impl LiveView {
+    fn start(v: &crate::view::ViewOptions, sim: &Simulation, system: &Path) -> Result<Self> {
+        let find = |names: &[&str]| -> Option<Vec<usize>> {
+            sim.slaves.iter().find_map(|s| {
+                let cols: Vec<usize> = names
+                    .iter()
+                    .filter_map(|n| sim.column(&format!("{}.{n}", s.name)))
+                    .collect();
+                (cols.len() == names.len()).then_some(cols)
+            })
+        };
+        let pose = find(&["x", "y", "z", "phi", "theta", "psi"]).ok_or_else(|| {
+            Error::msg("--view needs a component with outputs x, y, z, phi, theta, psi")
+        })?;
+        let omega = find(&["omega[1]", "omega[2]", "omega[3]", "omega[4]"])
+            .map(|c| [c[0], c[1], c[2], c[3]]);
+        let reference =
+            find(&["x_ref", "y_ref", "z_ref", "psi_ref"]).map(|c| [c[0], c[1], c[2], c[3]]);
+        let hub = std::sync::Arc::new(crate::view::Hub::default());
+        let url = crate::view::start(
+            v,
+            Some(std::sync::Arc::clone(&hub)),
+            None,
+            system.display().to_string(),
+        )?;
+        println!("quadfmu viewer (live): {url}");
+        Ok(LiveView {
+            hub,
+            pose: [pose[0], pose[1], pose[2], pose[3], pose[4], pose[5]],
+            omega,
+            reference,
+            last_sent: None,
+            origin: None,
+        })
+    }
+
+    fn offer(&mut self, t: f64, row: &[f64], realtime: f64) {
+        let now = Instant::now();
+        if realtime > 0.0 {
+            let (start, t0) = *self.origin.get_or_insert((now, t));
+            let due = start + std::time::Duration::from_secs_f64(((t - t0) / realtime).max(0.0));
+            if due > now {
+                std::thread::sleep(due - now);
+            }
+        }
+        let now = Instant::now();
+        if self
+            .last_sent
+            .is_some_and(|last| now.duration_since(last).as_secs_f64() < 1.0 / 60.0)
+        {
+            return;
+        }
+        self.last_sent = Some(now);
+        let p = self.pose;
+        self.hub.publish(&crate::view::Frame {
+            time: t,
+            position: [row[p[0]], row[p[1]], row[p[2]]],
+            attitude: [row[p[3]], row[p[4]], row[p[5]]],
+            omega: self.omega.map(|c| c.map(|i| row[i])).unwrap_or([0.0; 4]),
+            reference: self.reference.map(|c| c.map(|i| row[i])),
+        });
     }
 }

@@ -1,0 +1,157 @@
+//! A small HTTP/1.1 server for the viewer: the built page from viewer/dist, and its API.
+//!
+//! `GET /api/info` (mode, source), `GET /api/replay` (the run's columns as JSON),
+//! `GET /api/live` (server-sent events, one frame each), `GET /api/stats` (live counters).
+
+use std::io::{BufRead, BufReader, Write};
+use std::net::{TcpListener, TcpStream};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use super::live::Hub;
+use crate::error::{Error, Result};
+
+pub enum Content {
+    Replay { source: String, json: String },
+    Live { source: String, hub: Arc<Hub> },
+}
+
+pub struct Server {
+    listener: TcpListener,
+    assets: PathBuf,
+    content: Arc<Content>,
+}
+
+impl Server {
+    pub fn bind(host: &str, port: u16, assets: PathBuf, content: Content) -> Result<Self> {
+        let listener = TcpListener::bind((host, port))
+            .map_err(|e| Error::msg(format!("cannot listen on {host}:{port}: {e}")))?;
+        Ok(Server {
+            listener,
+            assets,
+            content: Arc::new(content),
+        })
+    }
+
+    pub fn url(&self) -> String {
+        let addr = self
+            .listener
+            .local_addr()
+            .map(|a| a.to_string())
+            .unwrap_or_default();
+        format!("http://{addr}/")
+    }
+
+    /// Serves until the process ends, a thread per connection.
+    pub fn serve(self) {
+        for stream in self.listener.incoming().flatten() {
+            let assets = self.assets.clone();
+            let content = Arc::clone(&self.content);
+            std::thread::spawn(move || {
+                let _ = handle(stream, &assets, &content);
+            });
+        }
+    }
+}
+
+fn handle(mut stream: TcpStream, assets: &Path, content: &Content) -> std::io::Result<()> {
+    let mut reader = BufReader::new(stream.try_clone()?);
+    let mut request = String::new();
+    reader.read_line(&mut request)?;
+    // The headers are not needed; read them off so the client sees a clean exchange.
+    let mut line = String::new();
+    while reader.read_line(&mut line)? > 2 {
+        line.clear();
+    }
+    let mut parts = request.split_whitespace();
+    let (method, target) = (parts.next().unwrap_or(""), parts.next().unwrap_or("/"));
+    let path = target.split('?').next().unwrap_or("/");
+    if method != "GET" {
+        return respond(
+            &mut stream,
+            "405 Method Not Allowed",
+            "text/plain",
+            b"GET only",
+        );
+    }
+    let (mode, source) = match content {
+        Content::Replay { source, .. } => ("replay", source),
+        Content::Live { source, .. } => ("live", source),
+    };
+    match (path, content) {
+        ("/api/info", _) => {
+            let json = format!(
+                "{{\"mode\":\"{mode}\",\"source\":\"{}\",\"l\":0.25,\"kb\":1.5e-5}}",
+                source.replace('\\', "\\\\").replace('"', "\\\"")
+            );
+            respond(&mut stream, "200 OK", "application/json", json.as_bytes())
+        }
+        ("/api/replay", Content::Replay { json, .. }) => {
+            respond(&mut stream, "200 OK", "application/json", json.as_bytes())
+        }
+        ("/api/live", Content::Live { hub, .. }) => stream_events(stream, hub),
+        ("/api/stats", Content::Live { hub, .. }) => respond(
+            &mut stream,
+            "200 OK",
+            "application/json",
+            hub.stats_json().as_bytes(),
+        ),
+        _ => serve_file(&mut stream, assets, path),
+    }
+}
+
+fn stream_events(mut stream: TcpStream, hub: &Hub) -> std::io::Result<()> {
+    stream.write_all(b"HTTP/1.1 200 OK\r\nContent-Type: text/event-stream\r\nCache-Control: no-cache\r\nConnection: keep-alive\r\n\r\n")?;
+    let (history, updates) = hub.subscribe();
+    for json in history {
+        write!(stream, "data: {json}\n\n")?;
+    }
+    stream.flush()?;
+    for json in updates {
+        write!(stream, "data: {json}\n\n")?;
+        stream.flush()?;
+    }
+    Ok(())
+}
+
+fn serve_file(stream: &mut TcpStream, assets: &Path, path: &str) -> std::io::Result<()> {
+    let relative = if path == "/" {
+        "index.html"
+    } else {
+        path.trim_start_matches('/')
+    };
+    if relative
+        .split('/')
+        .any(|part| part == ".." || part.is_empty())
+    {
+        return respond(stream, "404 Not Found", "text/plain", b"not found");
+    }
+    let file = assets.join(relative);
+    match std::fs::read(&file) {
+        Ok(bytes) => {
+            let kind = match file.extension().and_then(|e| e.to_str()) {
+                Some("html") => "text/html; charset=utf-8",
+                Some("js") => "text/javascript",
+                Some("css") => "text/css",
+                Some("svg") => "image/svg+xml",
+                Some("png") => "image/png",
+                Some("json") => "application/json",
+                Some("glb") => "model/gltf-binary",
+                Some("stl") => "model/stl",
+                _ => "application/octet-stream",
+            };
+            respond(stream, "200 OK", kind, &bytes)
+        }
+        Err(_) => respond(stream, "404 Not Found", "text/plain", b"not found"),
+    }
+}
+
+fn respond(stream: &mut TcpStream, status: &str, kind: &str, body: &[u8]) -> std::io::Result<()> {
+    write!(
+        stream,
+        "HTTP/1.1 {status}\r\nContent-Type: {kind}\r\nContent-Length: {}\r\nCache-Control: no-store\r\nConnection: close\r\n\r\n",
+        body.len()
+    )?;
+    stream.write_all(body)?;
+    stream.flush()
+}

@@ -1,0 +1,102 @@
+// Time series the viewer plays: from `/api/replay` (a results CSV, decoded by the server)
+// or accumulated from the live stream.
+
+export interface Frame {
+  time: number;
+  position: [number, number, number];
+  attitude: [number, number, number];
+  omega: [number, number, number, number];
+  reference?: [number, number, number, number]; // x_ref, y_ref, z_ref, psi_ref
+}
+
+export class Series {
+  time: number[] = [];
+  x: number[] = [];
+  y: number[] = [];
+  z: number[] = [];
+  phi: number[] = [];
+  theta: number[] = [];
+  psi: number[] = [];
+  omega: number[][] = [[], [], [], []];
+  ref: number[][] = [[], [], [], []];
+  hasReference = false;
+
+  get length(): number {
+    return this.time.length;
+  }
+
+  get duration(): number {
+    return this.length ? this.time[this.length - 1] - this.time[0] : 0;
+  }
+
+  push(f: Frame): void {
+    // Live data can repeat or go back (a master restarting): start over on a time jump back.
+    if (this.length && f.time < this.time[this.length - 1]) this.clear();
+    this.time.push(f.time);
+    this.x.push(f.position[0]);
+    this.y.push(f.position[1]);
+    this.z.push(f.position[2]);
+    this.phi.push(f.attitude[0]);
+    this.theta.push(f.attitude[1]);
+    this.psi.push(f.attitude[2]);
+    f.omega.forEach((w, i) => this.omega[i].push(w));
+    if (f.reference) {
+      this.hasReference = true;
+      f.reference.forEach((r, i) => this.ref[i].push(r));
+    } else {
+      this.ref.forEach((r) => r.push(NaN));
+    }
+  }
+
+  clear(): void {
+    const empty = new Series();
+    Object.assign(this, empty);
+  }
+
+  /** Index of the last sample at or before t (0 before the first). */
+  indexAt(t: number): number {
+    const ts = this.time;
+    if (!ts.length || t <= ts[0]) return 0;
+    if (t >= ts[ts.length - 1]) return ts.length - 1;
+    let lo = 0;
+    let hi = ts.length - 1;
+    while (hi - lo > 1) {
+      const mid = (lo + hi) >> 1;
+      if (ts[mid] <= t) lo = mid;
+      else hi = mid;
+    }
+    return lo;
+  }
+
+  /** The frame at time t, linearly interpolated between samples. */
+  frameAt(t: number): Frame {
+    const i = this.indexAt(t);
+    const j = Math.min(i + 1, this.length - 1);
+    const span = this.time[j] - this.time[i];
+    const a = span > 0 ? Math.min(Math.max((t - this.time[i]) / span, 0), 1) : 0;
+    const lerp = (v: number[]) => v[i] + (v[j] - v[i]) * a;
+    const frame: Frame = {
+      time: this.length ? this.time[i] + span * a : 0,
+      position: [lerp(this.x), lerp(this.y), lerp(this.z)],
+      attitude: [lerp(this.phi), lerp(this.theta), lerp(this.psi)],
+      omega: [0, 1, 2, 3].map((k) => lerp(this.omega[k])) as Frame["omega"],
+    };
+    if (this.hasReference) frame.reference = [0, 1, 2, 3].map((k) => lerp(this.ref[k])) as Frame["reference"];
+    return frame;
+  }
+
+  static fromColumns(c: Record<string, number[]>): Series {
+    const s = new Series();
+    s.time = c.time;
+    s.x = c.x;
+    s.y = c.y;
+    s.z = c.z;
+    s.phi = c.phi;
+    s.theta = c.theta;
+    s.psi = c.psi;
+    s.omega = [1, 2, 3, 4].map((i) => c[`omega${i}`] ?? c.time.map(() => 0));
+    s.hasReference = "x_ref" in c;
+    s.ref = ["x_ref", "y_ref", "z_ref", "psi_ref"].map((k) => c[k] ?? c.time.map(() => NaN));
+    return s;
+  }
+}

@@ -1,0 +1,234 @@
+// The viewer app: replay of a results CSV or a live stream, played in the 3D scene and
+// the plots. `window.quadfmu` is a small page API for scripts and tests:
+//   state() → {time, position, attitude, omega, mode, ready}
+//   seek(t), play(), pause(), setSpeed(f), fps(), hubs(), plotPoints()
+
+import { type Frame, Series } from "./data";
+import { Plots } from "./plots";
+import { type CameraMode, DroneScene } from "./scene";
+
+interface Info {
+  mode: "replay" | "live";
+  source: string;
+  l: number;
+  kb: number;
+}
+
+const $ = <T extends HTMLElement>(id: string) => document.getElementById(id) as T;
+
+class Viewer {
+  series = new Series();
+  time = 0;
+  playing = false;
+  speed = 1;
+  loop = true;
+  ready = false;
+  private scene: DroneScene;
+  private plots = new Plots($("plots"));
+  private frameTimes: number[] = [];
+  private last = performance.now();
+  private lastPlot = 0;
+  private lastHud = 0;
+  private current: Frame | null = null;
+
+  constructor(private info: Info) {
+    this.scene = new DroneScene($("scene") as unknown as HTMLCanvasElement, info.l, info.kb);
+    this.bindControls();
+    requestAnimationFrame((t) => this.tick(t));
+  }
+
+  setSeries(series: Series): void {
+    this.series = series;
+    this.ready = series.length > 0;
+    this.updatePath();
+    this.plots.setData(series);
+    this.scene.setTrail(this.points(series.length));
+  }
+
+  /** The reference path, when the data has one. */
+  private updatePath(): void {
+    const s = this.series;
+    if (!s.hasReference) return;
+    const step = Math.max(1, Math.floor(s.length / 2000));
+    const pts: [number, number, number][] = [];
+    for (let i = 0; i < s.length; i += step) pts.push([s.ref[0][i], s.ref[1][i], s.ref[2][i]]);
+    this.scene.setPath(pts);
+  }
+
+  private points(n: number): [number, number, number][] {
+    const s = this.series;
+    const pts: [number, number, number][] = [];
+    for (let i = 0; i < n; i++) pts.push([s.x[i], s.y[i], s.z[i]]);
+    return pts;
+  }
+
+  /** Live: one more frame; playback follows the newest one. */
+  append(frame: Frame): void {
+    this.series.push(frame);
+    this.ready = true;
+    this.time = frame.time;
+  }
+
+  seek(t: number): void {
+    const s = this.series;
+    if (!s.length) return;
+    this.time = Math.min(Math.max(t, s.time[0]), s.time[s.length - 1]);
+    this.show(0);
+  }
+
+  private tick(now: number): void {
+    const dt = Math.min((now - this.last) / 1000, 0.25);
+    this.last = now;
+    this.frameTimes.push(now);
+    while (this.frameTimes.length && now - this.frameTimes[0] > 2000) this.frameTimes.shift();
+    const s = this.series;
+    if (this.info.mode === "replay" && this.playing && s.length) {
+      this.time += dt * this.speed;
+      const end = s.time[s.length - 1];
+      if (this.time > end) {
+        if (this.loop) this.time = s.time[0];
+        else {
+          this.time = end;
+          this.playing = false;
+        }
+      }
+    }
+    this.show(dt);
+    requestAnimationFrame((t) => this.tick(t));
+  }
+
+  private show(dt: number): void {
+    const s = this.series;
+    const now = performance.now();
+    if (s.length) {
+      this.current = s.frameAt(this.time);
+      this.scene.update(this.current, dt);
+      this.updateTrail(now);
+      this.plots.setCursor(this.time);
+      // Live plots take new data at ~4 Hz.
+      if (this.info.mode === "live" && now - this.lastPlot > 250) {
+        this.lastPlot = now;
+        this.plots.setData(s);
+      }
+      // Text and the slider change layout: ~10 updates a second are plenty.
+      if (now - this.lastHud > 100) {
+        this.lastHud = now;
+        this.updateHud();
+        const scrub = $("scrub") as HTMLInputElement;
+        if (s.duration > 0) scrub.value = String(Math.round(((this.time - s.time[0]) / s.duration) * 1000));
+      }
+    }
+    this.scene.render();
+  }
+
+  private lastTrailRebuild = 0;
+
+  private updateTrail(now: number): void {
+    const s = this.series;
+    // Live data grows: rebuild the stored trail a few times a second.
+    if (this.info.mode === "live" && now - this.lastTrailRebuild > 250) {
+      this.lastTrailRebuild = now;
+      this.scene.setTrail(this.points(s.length));
+      this.updatePath();
+    }
+    this.scene.showTrailUpTo(s.indexAt(this.time));
+  }
+
+  private updateHud(): void {
+    const f = this.current;
+    if (!f) return;
+    const deg = (r: number) => ((r * 180) / Math.PI).toFixed(1).padStart(7);
+    const m = (v: number) => v.toFixed(3).padStart(7);
+    let text = `t = ${f.time.toFixed(3)} s   (${this.info.mode}: ${this.info.source})\n`;
+    text += `position  x ${m(f.position[0])}  y ${m(f.position[1])}  z ${m(f.position[2])} m\n`;
+    text += `attitude  φ ${deg(f.attitude[0])}  θ ${deg(f.attitude[1])}  ψ ${deg(f.attitude[2])} °\n`;
+    if (f.reference) {
+      const e = [0, 1, 2].map((i) => f.reference![i] - f.position[i]);
+      text += `error     x ${m(e[0])}  y ${m(e[1])}  z ${m(e[2])} m   |e| ${Math.hypot(...e).toFixed(3)} m\n`;
+    }
+    text += `rotors    ${f.omega.map((w) => w.toFixed(0).padStart(5)).join(" ")} rad/s`;
+    $("hud").textContent = text;
+    $("status").textContent = `${this.fps().toFixed(0)} fps`;
+  }
+
+  fps(): number {
+    const t = this.frameTimes;
+    return t.length > 1 ? ((t.length - 1) * 1000) / (t[t.length - 1] - t[0]) : 0;
+  }
+
+  private bindControls(): void {
+    const play = $("play") as HTMLButtonElement;
+    play.onclick = () => (this.playing ? this.pause() : this.play());
+    ($("speed") as HTMLSelectElement).onchange = (e) => (this.speed = Number((e.target as HTMLSelectElement).value));
+    ($("loop") as HTMLInputElement).onchange = (e) => (this.loop = (e.target as HTMLInputElement).checked);
+    ($("scrub") as HTMLInputElement).oninput = (e) => {
+      const s = this.series;
+      this.seek(s.time[0] + (Number((e.target as HTMLInputElement).value) / 1000) * s.duration);
+    };
+    document.querySelectorAll<HTMLButtonElement>("#camera-modes button").forEach((b) => {
+      b.onclick = () => {
+        document.querySelectorAll("#camera-modes button").forEach((o) => o.classList.remove("active"));
+        b.classList.add("active");
+        this.scene.setCameraMode(b.dataset.camera as CameraMode);
+      };
+    });
+  }
+
+  play(): void {
+    this.playing = true;
+    $("play").textContent = "pause";
+  }
+
+  pause(): void {
+    this.playing = false;
+    $("play").textContent = "play";
+  }
+
+  api() {
+    return {
+      state: () => ({
+        time: this.current?.time ?? this.time,
+        position: this.current?.position ?? [0, 0, 0],
+        attitude: this.current?.attitude ?? [0, 0, 0],
+        omega: this.current?.omega ?? [0, 0, 0, 0],
+        playing: this.playing,
+        mode: this.info.mode,
+        ready: this.ready,
+        samples: this.series.length,
+      }),
+      seek: (t: number) => this.seek(t),
+      play: () => this.play(),
+      pause: () => this.pause(),
+      setSpeed: (f: number) => (this.speed = f),
+      fps: () => this.fps(),
+      hubs: () => this.scene.hubWorldPositions(),
+      plotPoints: () => this.plots.pointCounts(),
+      cursorTimes: () => this.plots.cursorTimes(),
+      trailLength: () => this.scene.trailLength,
+    };
+  }
+}
+
+async function start(): Promise<void> {
+  // Wait for the server (and, live, for the first data): a tab opened early just waits.
+  let info: Info | null = null;
+  while (!info) {
+    try {
+      info = (await (await fetch("api/info")).json()) as Info;
+    } catch {
+      await new Promise((r) => setTimeout(r, 500));
+    }
+  }
+  const viewer = new Viewer(info);
+  (window as unknown as { quadfmu: unknown }).quadfmu = viewer.api();
+  if (info.mode === "replay") {
+    const columns = (await (await fetch("api/replay")).json()) as Record<string, number[]>;
+    viewer.setSeries(Series.fromColumns(columns));
+    viewer.play();
+  } else {
+    const events = new EventSource("api/live");
+    events.onmessage = (e) => viewer.append(JSON.parse(e.data) as Frame);
+  }
+}
+
+start();

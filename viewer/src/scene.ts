@@ -1,0 +1,200 @@
+// The 3D scene: ground grid and world axes, the quadrotor (body, arms, four rotors at the
+// DESIGN §3 hubs, CCW and CW rotors in different colours, a marker on the body x axis,
+// thrust arrows), the reference path and the flown trail. World frame z up, as quadfmu's.
+
+import * as THREE from "three";
+import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
+
+import type { Frame } from "./data";
+import { SPIN, hubPositions, thrustArrow, visibleSpinRate } from "./geometry";
+
+export type CameraMode = "orbit" | "follow" | "top";
+
+const CCW_COLOUR = 0x4c9be8;
+const CW_COLOUR = 0xe8a04c;
+// Enough for a smooth 10-minute trail; more only costs a software rasteriser frames.
+const TRAIL_MAX = 8000;
+
+export class DroneScene {
+  readonly renderer: THREE.WebGLRenderer;
+  readonly scene = new THREE.Scene();
+  readonly camera: THREE.PerspectiveCamera;
+  readonly controls: OrbitControls;
+  readonly drone = new THREE.Group();
+  private rotors: THREE.Object3D[] = [];
+  private arrows: THREE.ArrowHelper[] = [];
+  private spin = [0, 0, 0, 0];
+  private trail: THREE.Line;
+  private trailCount = 0;
+  private trailStored = 0;
+  private trailStep = 1;
+  private path: THREE.Line | null = null;
+  private mode: CameraMode = "orbit";
+
+  constructor(canvas: HTMLCanvasElement, private l: number, private kb: number) {
+    THREE.Object3D.DEFAULT_UP.set(0, 0, 1);
+    // A software rasteriser (SwiftShader, in headless browsers and GPU-less machines)
+    // cannot afford multisampling, nor every pixel of a large canvas, at 30+ fps.
+    const software = isSoftwareRenderer();
+    this.renderer = new THREE.WebGLRenderer({ canvas, antialias: !software, preserveDrawingBuffer: true });
+    this.renderer.setPixelRatio(software ? 0.75 : Math.min(window.devicePixelRatio, 2));
+    this.scene.background = new THREE.Color(0x1b1f24);
+    this.camera = new THREE.PerspectiveCamera(50, 1, 0.01, 500);
+    this.camera.up.set(0, 0, 1);
+    this.camera.position.set(3.5, -3.5, 2.5);
+    this.controls = new OrbitControls(this.camera, canvas);
+    this.controls.target.set(0, 0, 0.8);
+
+    this.scene.add(new THREE.AmbientLight(0xffffff, 0.6));
+    const sun = new THREE.DirectionalLight(0xffffff, 1.2);
+    sun.position.set(3, -2, 6);
+    this.scene.add(sun);
+    const grid = new THREE.GridHelper(10, 20, 0x667788, 0x3b4252);
+    grid.rotation.x = Math.PI / 2; // GridHelper lies in XZ; ours is the XY ground
+    this.scene.add(grid);
+    this.scene.add(new THREE.AxesHelper(1)); // x red, y green, z blue
+
+    this.buildDrone();
+    this.scene.add(this.drone);
+
+    const trailGeometry = new THREE.BufferGeometry();
+    trailGeometry.setAttribute("position", new THREE.BufferAttribute(new Float32Array(TRAIL_MAX * 3), 3));
+    trailGeometry.setDrawRange(0, 0);
+    this.trail = new THREE.Line(trailGeometry, new THREE.LineBasicMaterial({ color: 0xbf616a }));
+    this.trail.frustumCulled = false;
+    this.scene.add(this.trail);
+  }
+
+  private buildDrone(): void {
+    const l = this.l;
+    const body = new THREE.Mesh(
+      new THREE.BoxGeometry(0.5 * l, 0.5 * l, 0.15 * l),
+      new THREE.MeshStandardMaterial({ color: 0x8fbcbb, metalness: 0.2, roughness: 0.6 }),
+    );
+    this.drone.add(body);
+    const armMaterial = new THREE.MeshStandardMaterial({ color: 0x4c566a });
+    for (const [ax, ay] of [[1, 1], [1, -1]]) {
+      const arm = new THREE.Mesh(new THREE.BoxGeometry(2 * Math.SQRT2 * l, 0.06 * l, 0.04 * l), armMaterial);
+      arm.rotation.z = Math.atan2(ay, ax);
+      this.drone.add(arm);
+    }
+    // The body x axis: a red nose.
+    const nose = new THREE.Mesh(new THREE.ConeGeometry(0.06 * l, 0.3 * l, 12), new THREE.MeshStandardMaterial({ color: 0xd03030 }));
+    nose.rotation.z = -Math.PI / 2;
+    nose.position.set(0.4 * l, 0, 0);
+    this.drone.add(nose);
+
+    hubPositions(l).forEach((hub, i) => {
+      const rotor = new THREE.Group();
+      rotor.position.set(hub[0], hub[1], 0.05 * l);
+      const colour = SPIN[i] > 0 ? CCW_COLOUR : CW_COLOUR;
+      const disc = new THREE.Mesh(
+        new THREE.CylinderGeometry(0.55 * l, 0.55 * l, 0.01, 32),
+        new THREE.MeshStandardMaterial({ color: colour, transparent: true, opacity: 0.35 }),
+      );
+      disc.rotation.x = Math.PI / 2; // cylinder axis along z
+      rotor.add(disc);
+      const blade = new THREE.Mesh(new THREE.BoxGeometry(1.05 * l, 0.08 * l, 0.02), new THREE.MeshStandardMaterial({ color: colour }));
+      rotor.add(blade);
+      this.drone.add(rotor);
+      this.rotors.push(rotor);
+      const arrow = new THREE.ArrowHelper(new THREE.Vector3(0, 0, 1), new THREE.Vector3(hub[0], hub[1], 0.06 * l), 0.1, 0xebcb8b);
+      this.drone.add(arrow);
+      this.arrows.push(arrow);
+    });
+  }
+
+  setPath(points: [number, number, number][]): void {
+    if (this.path) {
+      this.scene.remove(this.path);
+      this.path.geometry.dispose();
+    }
+    const geometry = new THREE.BufferGeometry().setFromPoints(points.map((p) => new THREE.Vector3(...p)));
+    this.path = new THREE.Line(geometry, new THREE.LineDashedMaterial({ color: 0xa3be8c, dashSize: 0.05, gapSize: 0.03 }));
+    this.path.computeLineDistances();
+    this.scene.add(this.path);
+  }
+
+  /** The whole flown path, thinned to at most TRAIL_MAX points; `showUpTo` then reveals
+   * a prefix, so following the playback costs nothing per frame. */
+  setTrail(points: [number, number, number][]): void {
+    const attr = this.trail.geometry.getAttribute("position") as THREE.BufferAttribute;
+    this.trailStep = Math.max(1, Math.ceil(points.length / TRAIL_MAX));
+    let n = 0;
+    for (let i = 0; i < points.length && n < TRAIL_MAX; i += this.trailStep, n++) attr.setXYZ(n, ...points[i]);
+    attr.needsUpdate = true;
+    this.trailStored = n;
+    this.showTrailUpTo(points.length - 1);
+  }
+
+  /** Shows the trail up to sample index `i` of the series given to setTrail. */
+  showTrailUpTo(i: number): void {
+    this.trailCount = Math.min(Math.floor(i / this.trailStep) + 1, this.trailStored);
+    this.trail.geometry.setDrawRange(0, this.trailCount);
+  }
+
+  get trailLength(): number {
+    return this.trailCount;
+  }
+
+  setCameraMode(mode: CameraMode): void {
+    this.mode = mode;
+    if (mode === "top") {
+      this.camera.position.set(this.drone.position.x, this.drone.position.y - 0.001, this.drone.position.z + 6);
+    } else if (mode === "orbit") {
+      this.camera.position.set(3.5, -3.5, 2.5);
+      this.controls.target.set(0, 0, 0.8);
+    }
+  }
+
+  /** Places the drone for `frame`; `dt` (wall seconds since the last call) turns the rotors. */
+  update(frame: Frame, dt: number): void {
+    const [x, y, z] = frame.position;
+    const [phi, theta, psi] = frame.attitude;
+    this.drone.position.set(x, y, z);
+    this.drone.rotation.set(phi, theta, psi, "ZYX"); // R = Rz(psi)·Ry(theta)·Rx(phi)
+    frame.omega.forEach((w, i) => {
+      this.spin[i] += visibleSpinRate(w, i) * dt;
+      this.rotors[i].rotation.z = this.spin[i];
+      this.arrows[i].setLength(Math.max(thrustArrow(this.kb, w), 1e-3), 0.04, 0.025);
+    });
+    if (this.mode === "follow") {
+      const offset = new THREE.Vector3(-2.2, -2.2, 1.4);
+      this.camera.position.copy(this.drone.position).add(offset);
+      this.controls.target.copy(this.drone.position);
+    } else if (this.mode === "top") {
+      this.controls.target.copy(this.drone.position);
+      this.camera.position.set(x, y - 0.001, z + 6);
+    }
+  }
+
+  render(): void {
+    const canvas = this.renderer.domElement;
+    const w = canvas.clientWidth;
+    const h = canvas.clientHeight;
+    if (canvas.width !== Math.floor(w * this.renderer.getPixelRatio()) || canvas.height !== Math.floor(h * this.renderer.getPixelRatio())) {
+      this.renderer.setSize(w, h, false);
+      this.camera.aspect = w / Math.max(h, 1);
+      this.camera.updateProjectionMatrix();
+    }
+    this.controls.update();
+    this.renderer.render(this.scene, this.camera);
+  }
+
+  /** The rotor hubs' world positions as drawn (for tests). */
+  hubWorldPositions(): [number, number, number][] {
+    this.drone.updateMatrixWorld(true);
+    return this.rotors.map((r) => {
+      const p = new THREE.Vector3(r.position.x, r.position.y, 0).applyMatrix4(this.drone.matrixWorld);
+      return [p.x, p.y, p.z];
+    });
+  }
+}
+
+function isSoftwareRenderer(): boolean {
+  const gl = document.createElement("canvas").getContext("webgl2") ?? document.createElement("canvas").getContext("webgl");
+  if (!gl) return true;
+  const info = gl.getExtension("WEBGL_debug_renderer_info");
+  const name = info ? String(gl.getParameter(info.UNMASKED_RENDERER_WEBGL)) : "";
+  return /swiftshader|llvmpipe|software/i.test(name);
+}

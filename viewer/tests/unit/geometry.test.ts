@@ -1,0 +1,67 @@
+import { describe, expect, it } from "vitest";
+
+import { Series } from "../../src/data";
+import { bodyAxes, bodyToWorld, hubPositions, rotationZYX, thrustArrow, visibleSpinRate } from "../../src/geometry";
+
+const close = (a: number[], b: number[], eps = 1e-12) => a.forEach((v, i) => expect(Math.abs(v - b[i])).toBeLessThan(eps));
+
+describe("pose → scene transform", () => {
+  it("places the hubs of DESIGN §3 at level attitude", () => {
+    const pose = { position: [1, 2, 3] as [number, number, number], attitude: [0, 0, 0] as [number, number, number] };
+    const hubs = hubPositions(0.25).map((h) => bodyToWorld(pose, h));
+    close(hubs[0], [0.75, 1.75, 3]);
+    close(hubs[1], [1.25, 2.25, 3]);
+    close(hubs[2], [0.75, 2.25, 3]);
+    close(hubs[3], [1.25, 1.75, 3]);
+  });
+
+  it("turns the body axes as R = Rz(psi)·Ry(theta)·Rx(phi)", () => {
+    const yawed = bodyAxes({ position: [0, 0, 0], attitude: [0, 0, Math.PI / 2] });
+    close(yawed.x, [0, 1, 0]);
+    close(yawed.y, [-1, 0, 0]);
+    const pitched = bodyAxes({ position: [0, 0, 0], attitude: [0, 0.3, 0] });
+    // Positive pitch tips the thrust axis toward +x.
+    close(pitched.z, [Math.sin(0.3), 0, Math.cos(0.3)]);
+    const rolled = bodyAxes({ position: [0, 0, 0], attitude: [0.2, 0, 0] });
+    // Positive roll tips it toward −y.
+    close(rolled.z, [0, -Math.sin(0.2), Math.cos(0.2)]);
+  });
+
+  it("composes in ZYX order", () => {
+    const r = rotationZYX(0.1, 0.2, 0.3);
+    // Rz(0.3)·Ry(0.2)·Rx(0.1) applied to e_x: (cθcψ, cθsψ, −sθ)
+    close([r[0][0], r[1][0], r[2][0]], [Math.cos(0.2) * Math.cos(0.3), Math.cos(0.2) * Math.sin(0.3), -Math.sin(0.2)]);
+  });
+
+  it("draws thrust as kb·ω² and spins rotors their own way", () => {
+    expect(thrustArrow(1.5e-5, 442.9, 1)).toBeCloseTo(1.5e-5 * 442.9 * 442.9, 9);
+    expect(visibleSpinRate(400, 0)).toBeGreaterThan(0);
+    expect(visibleSpinRate(400, 2)).toBeLessThan(0);
+  });
+});
+
+describe("series playback", () => {
+  const s = Series.fromColumns({
+    time: [0, 1, 2],
+    x: [0, 1, 2], y: [0, 0, 0], z: [1, 1, 1],
+    phi: [0, 0, 0], theta: [0, 0.1, 0.2], psi: [0, 0, 0],
+    omega1: [400, 500, 600], omega2: [400, 500, 600], omega3: [400, 500, 600], omega4: [400, 500, 600],
+  });
+
+  it("interpolates between samples and clamps at the ends", () => {
+    close(s.frameAt(0.5).position, [0.5, 0, 1]);
+    expect(s.frameAt(1.5).omega[0]).toBeCloseTo(550);
+    close(s.frameAt(-1).position, [0, 0, 1]);
+    close(s.frameAt(5).position, [2, 0, 1]);
+    expect(s.hasReference).toBe(false);
+  });
+
+  it("restarts a live series when time goes back", () => {
+    const live = new Series();
+    const f = (t: number) => ({ time: t, position: [t, 0, 0] as [number, number, number], attitude: [0, 0, 0] as [number, number, number], omega: [0, 0, 0, 0] as [number, number, number, number] });
+    live.push(f(0));
+    live.push(f(1));
+    live.push(f(0.5));
+    expect(live.length).toBe(1);
+  });
+});
