@@ -82,7 +82,7 @@ pub fn run(o: &Options) -> Result<Outcome> {
     let mut csv = CsvWriter::create(&csv_path, &sim.columns)?;
     let tracking = tracking_columns(&sim);
     let live = match &o.view {
-        Some(v) => Some(LiveView::start(v, &sim, &o.system)?),
+        Some(v) => Some(LiveView::start(v, &sim, &system, &o.system)?),
         None => None,
     };
     let mut trace = Trace::default();
@@ -230,7 +230,12 @@ struct LiveView {
 }
 
 impl LiveView {
-    fn start(v: &crate::view::ViewOptions, sim: &Simulation, system: &Path) -> Result<Self> {
+    fn start(
+        v: &crate::view::ViewOptions,
+        sim: &Simulation,
+        ssp: &ssd::System,
+        system: &Path,
+    ) -> Result<Self> {
         let find = |names: &[&str]| -> Option<Vec<usize>> {
             sim.slaves.iter().find_map(|s| {
                 let cols: Vec<usize> = names
@@ -247,12 +252,27 @@ impl LiveView {
             .map(|c| [c[0], c[1], c[2], c[3]]);
         let reference =
             find(&["x_ref", "y_ref", "z_ref", "psi_ref"]).map(|c| [c[0], c[1], c[2], c[3]]);
+        // CAD meshes come from the plant's FMU (the component with the pose outputs).
+        let plant = sim
+            .slaves
+            .iter()
+            .find(|s| sim.column(&format!("{}.phi", s.name)).is_some())
+            .map(|s| s.name.clone());
+        let meshes = match ssp
+            .components
+            .iter()
+            .find(|c| Some(&c.name) == plant.as_ref())
+        {
+            Some(c) => crate::view::meshes_from_fmu(&c.fmu)?,
+            None => Vec::new(),
+        };
         let hub = std::sync::Arc::new(crate::view::Hub::default());
         let url = crate::view::start(
             v,
             Some(std::sync::Arc::clone(&hub)),
             None,
             system.display().to_string(),
+            meshes,
         )?;
         println!("quadfmu viewer (live): {url}");
         Ok(LiveView {

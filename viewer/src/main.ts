@@ -12,6 +12,7 @@ interface Info {
   source: string;
   l: number;
   kb: number;
+  meshes: { body?: string; rotor?: string };
 }
 
 const $ = <T extends HTMLElement>(id: string) => document.getElementById(id) as T;
@@ -34,6 +35,7 @@ class Viewer {
   constructor(private info: Info) {
     this.scene = new DroneScene($("scene") as unknown as HTMLCanvasElement, info.l, info.kb);
     this.bindControls();
+    this.scene.useMeshes(info.meshes ?? {}).catch((e) => ($("status").textContent = `mesh: ${e}`));
     requestAnimationFrame((t) => this.tick(t));
   }
 
@@ -205,6 +207,7 @@ class Viewer {
       plotPoints: () => this.plots.pointCounts(),
       cursorTimes: () => this.plots.cursorTimes(),
       trailLength: () => this.scene.trailLength,
+      meshes: () => ({ ...this.scene.loaded }),
     };
   }
 }

@@ -4,6 +4,9 @@
 
 import * as THREE from "three";
 import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
+import { GLTFLoader } from "three/examples/jsm/loaders/GLTFLoader.js";
+import { OBJLoader } from "three/examples/jsm/loaders/OBJLoader.js";
+import { STLLoader } from "three/examples/jsm/loaders/STLLoader.js";
 
 import type { Frame } from "./data";
 import { SPIN, hubPositions, thrustArrow, visibleSpinRate } from "./geometry";
@@ -21,7 +24,9 @@ export class DroneScene {
   readonly camera: THREE.PerspectiveCamera;
   readonly controls: OrbitControls;
   readonly drone = new THREE.Group();
-  private rotors: THREE.Object3D[] = [];
+  private rotors: THREE.Group[] = [];
+  private procedural: THREE.Object3D[] = [];
+  readonly loaded = { body: false, rotor: false };
   private arrows: THREE.ArrowHelper[] = [];
   private spin = [0, 0, 0, 0];
   private trail: THREE.Line;
@@ -72,11 +77,13 @@ export class DroneScene {
       new THREE.MeshStandardMaterial({ color: 0x8fbcbb, metalness: 0.2, roughness: 0.6 }),
     );
     this.drone.add(body);
+    this.procedural.push(body);
     const armMaterial = new THREE.MeshStandardMaterial({ color: 0x4c566a });
     for (const [ax, ay] of [[1, 1], [1, -1]]) {
       const arm = new THREE.Mesh(new THREE.BoxGeometry(2 * Math.SQRT2 * l, 0.06 * l, 0.04 * l), armMaterial);
       arm.rotation.z = Math.atan2(ay, ax);
       this.drone.add(arm);
+      this.procedural.push(arm);
     }
     // The body x axis: a red nose.
     const nose = new THREE.Mesh(new THREE.ConeGeometry(0.06 * l, 0.3 * l, 12), new THREE.MeshStandardMaterial({ color: 0xd03030 }));
@@ -102,6 +109,33 @@ export class DroneScene {
       this.drone.add(arrow);
       this.arrows.push(arrow);
     });
+  }
+
+  /**
+   * CAD meshes from the plant FMU's resources/ (body.* and rotor.*: glTF/GLB, STL or OBJ,
+   * in metres, body in the body frame, rotor centred on its hub with the spin axis z).
+   */
+  async useMeshes(urls: { body?: string; rotor?: string }): Promise<void> {
+    if (urls.body) {
+      const body = await loadMesh(urls.body, 0x8fbcbb);
+      this.procedural.forEach((o) => this.drone.remove(o));
+      this.drone.add(body);
+      this.loaded.body = true;
+    }
+    if (urls.rotor) {
+      const rotor = await loadMesh(urls.rotor, 0xffffff);
+      this.rotors.forEach((group, i) => {
+        group.clear();
+        const copy = rotor.clone(true);
+        const colour = SPIN[i] > 0 ? CCW_COLOUR : CW_COLOUR;
+        copy.traverse((o) => {
+          if (o instanceof THREE.Mesh) o.material = new THREE.MeshStandardMaterial({ color: colour });
+        });
+        group.add(copy);
+        group.position.z = 0;
+      });
+      this.loaded.rotor = true;
+    }
   }
 
   setPath(points: [number, number, number][]): void {
@@ -197,4 +231,18 @@ function isSoftwareRenderer(): boolean {
   const info = gl.getExtension("WEBGL_debug_renderer_info");
   const name = info ? String(gl.getParameter(info.UNMASKED_RENDERER_WEBGL)) : "";
   return /swiftshader|llvmpipe|software/i.test(name);
+}
+
+async function loadMesh(url: string, colour: number): Promise<THREE.Object3D> {
+  const ext = url.split(".").pop()?.toLowerCase();
+  const material = new THREE.MeshStandardMaterial({ color: colour, metalness: 0.2, roughness: 0.6 });
+  if (ext === "stl") return new THREE.Mesh(await new STLLoader().loadAsync(url), material);
+  if (ext === "obj") {
+    const obj = await new OBJLoader().loadAsync(url);
+    obj.traverse((o) => {
+      if (o instanceof THREE.Mesh) o.material = material;
+    });
+    return obj;
+  }
+  return (await new GLTFLoader().loadAsync(url)).scene;
 }

@@ -1,8 +1,12 @@
 //! `quadfmu view`: the 3D flight viewer, served to a browser on 127.0.0.1.
 //!
 //! ```text
-//! quadfmu view RESULTS.csv [--port P] [--host H]     replay a run
-//! quadfmu view --listen PORT [--port P] [--host H]   live from the Quadrotor FMU's telemetry
+//! quadfmu view RESULTS.csv [--port P] [--host H] [--fmu PLANT.fmu]     replay a run
+//! quadfmu view --listen PORT [--port P] [--host H] [--fmu PLANT.fmu]   live from the plant's telemetry
+//! ```
+//!
+//! `--fmu` takes CAD meshes (resources/body.*, resources/rotor.*) from the plant FMU.
+//! ```text
 //! ```
 
 mod frames;
@@ -45,12 +49,46 @@ pub struct ViewOptions {
     pub port: u16,
 }
 
+/// CAD meshes the viewer draws instead of its procedural model: `resources/body.*` and
+/// `resources/rotor.*` (glb, gltf, stl or obj) in the plant FMU.
+pub fn meshes_from_fmu(fmu: &std::path::Path) -> Result<Vec<(String, Vec<u8>)>> {
+    use std::io::Read;
+    let file = std::fs::File::open(fmu).map_err(|e| Error::file(fmu, e))?;
+    let mut zip = zip::ZipArchive::new(file)
+        .map_err(|e| Error::msg(format!("{}: not an FMU archive: {e}", fmu.display())))?;
+    let mut meshes = Vec::new();
+    for i in 0..zip.len() {
+        let Ok(mut entry) = zip.by_index(i) else {
+            continue;
+        };
+        let name = entry.name().to_string();
+        let Some(file) = name.strip_prefix("resources/") else {
+            continue;
+        };
+        let (stem, ext) = file.rsplit_once('.').unwrap_or((file, ""));
+        let known = matches!(stem, "body" | "rotor")
+            && matches!(
+                ext.to_ascii_lowercase().as_str(),
+                "glb" | "gltf" | "stl" | "obj"
+            );
+        if known {
+            let mut bytes = Vec::new();
+            entry
+                .read_to_end(&mut bytes)
+                .map_err(|e| Error::msg(format!("{}: {name}: {e}", fmu.display())))?;
+            meshes.push((file.to_string(), bytes));
+        }
+    }
+    Ok(meshes)
+}
+
 /// Starts the server on a background thread; returns its URL.
 pub fn start(
     options: &ViewOptions,
     content_is_live: Option<Arc<Hub>>,
     replay: Option<PathBuf>,
     source: String,
+    meshes: Vec<(String, Vec<u8>)>,
 ) -> Result<String> {
     let content = match (content_is_live, replay) {
         (Some(hub), _) => Content::Live { source, hub },
@@ -60,7 +98,7 @@ pub fn start(
         }
         (None, None) => return Err(Error::msg("nothing to view")),
     };
-    let server = Server::bind(&options.host, options.port, assets()?, content)?;
+    let server = Server::bind(&options.host, options.port, assets()?, content, meshes)?;
     let url = server.url();
     std::thread::spawn(move || server.serve());
     Ok(url)
@@ -74,6 +112,7 @@ pub fn command(args: &[String]) -> Result<()> {
     };
     let mut listen = None;
     let mut csv = None;
+    let mut meshes = Vec::new();
     let mut it = args.iter();
     let number = |flag: &str, v: Option<&String>| -> Result<u16> {
         let v = v.ok_or_else(|| Error::msg(format!("{flag} needs a port number")))?;
@@ -84,6 +123,13 @@ pub fn command(args: &[String]) -> Result<()> {
         match a.as_str() {
             "--port" => options.port = number("--port", it.next())?,
             "--listen" => listen = Some(number("--listen", it.next())?),
+            "--fmu" => {
+                let fmu = PathBuf::from(
+                    it.next()
+                        .ok_or_else(|| Error::msg("--fmu needs the plant FMU"))?,
+                );
+                meshes = meshes_from_fmu(&fmu)?;
+            }
             "--host" => {
                 options.host = it
                     .next()
@@ -107,13 +153,20 @@ pub fn command(args: &[String]) -> Result<()> {
                 Some(hub),
                 None,
                 format!("telemetry on udp 127.0.0.1:{bound}"),
+                meshes,
             )?;
             println!(
                 "listening for telemetry on udp 127.0.0.1:{bound} (set the Quadrotor's telemetry_port = {bound})"
             );
             url
         }
-        (None, Some(csv)) => start(&options, None, Some(csv.clone()), csv.display().to_string())?,
+        (None, Some(csv)) => start(
+            &options,
+            None,
+            Some(csv.clone()),
+            csv.display().to_string(),
+            meshes,
+        )?,
         (None, None) => {
             return Err(Error::msg(
                 "view: give a results CSV to replay, or --listen PORT for live telemetry",

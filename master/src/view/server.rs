@@ -20,16 +20,24 @@ pub struct Server {
     listener: TcpListener,
     assets: PathBuf,
     content: Arc<Content>,
+    meshes: Arc<Vec<(String, Vec<u8>)>>,
 }
 
 impl Server {
-    pub fn bind(host: &str, port: u16, assets: PathBuf, content: Content) -> Result<Self> {
+    pub fn bind(
+        host: &str,
+        port: u16,
+        assets: PathBuf,
+        content: Content,
+        meshes: Vec<(String, Vec<u8>)>,
+    ) -> Result<Self> {
         let listener = TcpListener::bind((host, port))
             .map_err(|e| Error::msg(format!("cannot listen on {host}:{port}: {e}")))?;
         Ok(Server {
             listener,
             assets,
             content: Arc::new(content),
+            meshes: Arc::new(meshes),
         })
     }
 
@@ -47,14 +55,20 @@ impl Server {
         for stream in self.listener.incoming().flatten() {
             let assets = self.assets.clone();
             let content = Arc::clone(&self.content);
+            let meshes = Arc::clone(&self.meshes);
             std::thread::spawn(move || {
-                let _ = handle(stream, &assets, &content);
+                let _ = handle(stream, &assets, &content, &meshes);
             });
         }
     }
 }
 
-fn handle(mut stream: TcpStream, assets: &Path, content: &Content) -> std::io::Result<()> {
+fn handle(
+    mut stream: TcpStream,
+    assets: &Path,
+    content: &Content,
+    meshes: &[(String, Vec<u8>)],
+) -> std::io::Result<()> {
     let mut reader = BufReader::new(stream.try_clone()?);
     let mut request = String::new();
     reader.read_line(&mut request)?;
@@ -80,9 +94,19 @@ fn handle(mut stream: TcpStream, assets: &Path, content: &Content) -> std::io::R
     };
     match (path, content) {
         ("/api/info", _) => {
+            let mesh_list: Vec<String> = meshes
+                .iter()
+                .map(|(name, _)| {
+                    format!(
+                        "\"{}\":\"meshes/{name}\"",
+                        name.split('.').next().unwrap_or("")
+                    )
+                })
+                .collect();
             let json = format!(
-                "{{\"mode\":\"{mode}\",\"source\":\"{}\",\"l\":0.25,\"kb\":1.5e-5}}",
-                source.replace('\\', "\\\\").replace('"', "\\\"")
+                "{{\"mode\":\"{mode}\",\"source\":\"{}\",\"l\":0.25,\"kb\":1.5e-5,\"meshes\":{{{}}}}}",
+                source.replace('\\', "\\\\").replace('"', "\\\""),
+                mesh_list.join(",")
             );
             respond(&mut stream, "200 OK", "application/json", json.as_bytes())
         }
@@ -96,6 +120,13 @@ fn handle(mut stream: TcpStream, assets: &Path, content: &Content) -> std::io::R
             "application/json",
             hub.stats_json().as_bytes(),
         ),
+        _ if path.starts_with("/meshes/") => match meshes
+            .iter()
+            .find(|(n, _)| path == format!("/meshes/{n}"))
+        {
+            Some((_, bytes)) => respond(&mut stream, "200 OK", "application/octet-stream", bytes),
+            None => respond(&mut stream, "404 Not Found", "text/plain", b"not found"),
+        },
         _ => serve_file(&mut stream, assets, path),
     }
 }

@@ -247,3 +247,48 @@ simulate_fmu("${path.join(ROOT, "target/fmu/Quadrotor.fmu")}", stop_time=3.0, ou
     server.child.kill();
   });
 });
+
+/** An ASCII STL of an axis-aligned box centred at the origin. */
+function boxStl(name, [a, b, c]) {
+  const v = (i) => [(i & 1 ? 1 : -1) * a / 2, (i & 2 ? 1 : -1) * b / 2, (i & 4 ? 1 : -1) * c / 2];
+  const faces = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+  let s = `solid ${name}\n`;
+  for (const [p, q, r, t] of faces) {
+    for (const tri of [[p, q, r], [p, r, t]]) {
+      s += "facet normal 0 0 0\nouter loop\n" + tri.map((i) => `vertex ${v(i).join(" ")}\n`).join("") + "endloop\nendfacet\n";
+    }
+  }
+  return s + `endsolid ${name}\n`;
+}
+
+describe("CAD meshes from the plant FMU", () => {
+  it("draws resources/body.stl and resources/rotor.stl instead of the procedural model", async () => {
+    const body = path.join(work, "body.stl");
+    const rotor = path.join(work, "rotor.stl");
+    writeFileSync(body, boxStl("body", [0.3, 0.3, 0.08]));
+    writeFileSync(rotor, boxStl("rotor", [0.25, 0.03, 0.01]));
+    const fmu = path.join(work, "QuadrotorCad.fmu");
+    execFileSync(PYTHON, ["-c", `
+import shutil, sys, zipfile
+shutil.copy(sys.argv[1], sys.argv[2])
+with zipfile.ZipFile(sys.argv[2], "a") as z:
+    z.write(sys.argv[3], "resources/body.stl")
+    z.write(sys.argv[4], "resources/rotor.stl")
+`, path.join(ROOT, "target/fmu/Quadrotor.fmu"), fmu, body, rotor]);
+    const file = path.join(work, "seed.csv");
+    const server = await start(["view", file, "--port", "0", "--fmu", fmu], /quadfmu viewer: (http:\/\/\S+)/);
+    const browser = await launch();
+    try {
+      const { page, errors } = await openViewer(browser, server.out.match(/quadfmu viewer: (http:\/\/\S+)/)[1]);
+      await page.waitForFunction(() => window.quadfmu.meshes().body && window.quadfmu.meshes().rotor, null, { timeout: 20000 });
+      await page.evaluate(() => { window.quadfmu.pause(); window.quadfmu.seek(4); });
+      await page.waitForTimeout(300);
+      assert.ok((await litPixels(page)) > 5000);
+      assert.deepEqual(errors, []);
+      await page.screenshot({ path: path.join(RESULTS, "viewer_cad_meshes.png") });
+    } finally {
+      await browser.close();
+      server.child.kill();
+    }
+  });
+});
