@@ -9,6 +9,7 @@ import { mkdirSync, mkdtempSync, readFileSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
 import path from "node:path";
 import { fileURLToPath } from "node:url";
+import { createSocket } from "node:dgram";
 import { chromium } from "playwright-core";
 
 const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), "../../..");
@@ -215,6 +216,12 @@ simulate_fmu("${path.join(ROOT, "target/fmu/Quadrotor.fmu")}", stop_time=3.0, ou
              start_values={"z0": 0.5, "omega_cmd[1]": w * 1.01, "omega_cmd[2]": w * 1.01, "omega_cmd[3]": w * 1.01,
                            "omega_cmd[4]": w * 1.01, "telemetry_port": ${udp}, "realtime_factor": 1.0})
 `;
+    // Junk first: a short datagram, one with the wrong magic, one far too long.
+    const junk = createSocket("udp4");
+    for (const d of [Buffer.from("hello"), Buffer.alloc(92, 7), Buffer.alloc(1500)]) {
+      await new Promise((r) => junk.send(d, udp, "127.0.0.1", r));
+    }
+    junk.close();
     const fmpy = spawn(PYTHON, ["-c", script]);
     await page.waitForFunction(() => window.quadfmu.state().ready === true, null, { timeout: 20000 });
     const a = await page.evaluate(() => window.quadfmu.state());
@@ -225,7 +232,9 @@ simulate_fmu("${path.join(ROOT, "target/fmu/Quadrotor.fmu")}", stop_time=3.0, ou
     await page.screenshot({ path: path.join(RESULTS, "viewer_live.png") });
     await new Promise((r) => fmpy.on("exit", r));
     const stats = await (await fetch(new URL("api/stats", url))).json();
-    assert.ok(stats.frames > 100 && stats.malformed === 0, JSON.stringify(stats));
+    assert.ok(stats.frames > 100, JSON.stringify(stats));
+    assert.equal(stats.malformed, 2, JSON.stringify(stats));
+    assert.equal(stats.oversized, 1, JSON.stringify(stats));
     await browser.close();
     server.child.kill();
   });
