@@ -82,7 +82,7 @@ pub fn run(o: &Options) -> Result<Outcome> {
     let mut csv = CsvWriter::create(&csv_path, &sim.columns)?;
     let tracking = tracking_columns(&sim);
     let live = match &o.view {
-        Some(v) => Some(LiveView::start(v, &sim, &system, &o.system)?),
+        Some(v) => Some(LiveView::start(v, &mut sim, &system, &o.system)?),
         None => None,
     };
     let mut trace = Trace::default();
@@ -232,7 +232,7 @@ struct LiveView {
 impl LiveView {
     fn start(
         v: &crate::view::ViewOptions,
-        sim: &Simulation,
+        sim: &mut Simulation,
         ssp: &ssd::System,
         system: &Path,
     ) -> Result<Self> {
@@ -258,21 +258,40 @@ impl LiveView {
             .iter()
             .find(|s| sim.column(&format!("{}.phi", s.name)).is_some())
             .map(|s| s.name.clone());
-        let meshes = match ssp
+        let mut look = match ssp
             .components
             .iter()
             .find(|c| Some(&c.name) == plant.as_ref())
         {
-            Some(c) => crate::view::meshes_from_fmu(&c.fmu)?,
-            None => Vec::new(),
+            Some(c) => crate::view::look_from_fmu(&c.fmu)?,
+            None => crate::view::Look::default(),
         };
+        // The values this run uses (after --set), not just the FMU's start values.
+        if let Some(s) = sim
+            .slaves
+            .iter_mut()
+            .find(|s| Some(&s.name) == plant.as_ref())
+        {
+            for (var, slot) in [("l", &mut look.l), ("kb", &mut look.kb)] {
+                let vr = s
+                    .variable(var)
+                    .filter(|v| v.ty == crate::slave::VarType::Real)
+                    .map(|v| v.vr);
+                let mut value = [0.0];
+                if let Some(vr) = vr
+                    && s.get_real(&[vr], &mut value).is_ok()
+                {
+                    *slot = value[0];
+                }
+            }
+        }
         let hub = std::sync::Arc::new(crate::view::Hub::default());
         let url = crate::view::start(
             v,
             Some(std::sync::Arc::clone(&hub)),
             None,
             system.display().to_string(),
-            meshes,
+            look,
         )?;
         println!("quadfmu viewer (live): {url}");
         Ok(LiveView {

@@ -5,7 +5,8 @@
 //! quadfmu view --listen PORT [--port P] [--host H] [--fmu PLANT.fmu]   live from the plant's telemetry
 //! ```
 //!
-//! `--fmu` takes CAD meshes (resources/body.*, resources/rotor.*) from the plant FMU.
+//! `--fmu` draws the vehicle as that plant FMU describes it: its arm `l`, its `kb`, and
+//! CAD meshes (resources/body.*, resources/rotor.*).
 //! ```text
 //! ```
 
@@ -49,9 +50,60 @@ pub struct ViewOptions {
     pub port: u16,
 }
 
-/// CAD meshes the viewer draws instead of its procedural model: `resources/body.*` and
-/// `resources/rotor.*` (glb, gltf, stl or obj) in the plant FMU.
-pub fn meshes_from_fmu(fmu: &std::path::Path) -> Result<Vec<(String, Vec<u8>)>> {
+/// What the page draws the vehicle with: arm `l` and thrust coefficient `kb`, and CAD
+/// meshes (file name, bytes) that replace the procedural model.
+pub struct Look {
+    pub l: f64,
+    pub kb: f64,
+    pub meshes: Vec<(String, Vec<u8>)>,
+}
+
+impl Default for Look {
+    /// The seed's Table 1 vehicle, procedural.
+    fn default() -> Self {
+        Look {
+            l: 0.25,
+            kb: 1.5e-5,
+            meshes: Vec::new(),
+        }
+    }
+}
+
+/// The plant FMU's look: the start values of `l` and `kb` from its modelDescription, and
+/// `resources/body.*` and `resources/rotor.*` (glb, gltf, stl or obj).
+pub fn look_from_fmu(fmu: &std::path::Path) -> Result<Look> {
+    let mut look = Look {
+        meshes: meshes_from_fmu(fmu)?,
+        ..Look::default()
+    };
+    let file = std::fs::File::open(fmu).map_err(|e| Error::file(fmu, e))?;
+    let mut zip = zip::ZipArchive::new(file)
+        .map_err(|e| Error::msg(format!("{}: not an FMU archive: {e}", fmu.display())))?;
+    let mut xml = String::new();
+    if let Ok(mut entry) = zip.by_name("modelDescription.xml") {
+        use std::io::Read;
+        let _ = entry.read_to_string(&mut xml);
+    }
+    if let Ok(doc) = roxmltree::Document::parse(&xml) {
+        for v in doc
+            .descendants()
+            .filter(|n| n.has_tag_name("ScalarVariable"))
+        {
+            let start = v
+                .children()
+                .find(|c| c.has_tag_name("Real"))
+                .and_then(|r| r.attribute("start")?.parse::<f64>().ok());
+            match (v.attribute("name"), start) {
+                (Some("l"), Some(l)) => look.l = l,
+                (Some("kb"), Some(kb)) => look.kb = kb,
+                _ => {}
+            }
+        }
+    }
+    Ok(look)
+}
+
+fn meshes_from_fmu(fmu: &std::path::Path) -> Result<Vec<(String, Vec<u8>)>> {
     use std::io::Read;
     let file = std::fs::File::open(fmu).map_err(|e| Error::file(fmu, e))?;
     let mut zip = zip::ZipArchive::new(file)
@@ -88,7 +140,7 @@ pub fn start(
     content_is_live: Option<Arc<Hub>>,
     replay: Option<PathBuf>,
     source: String,
-    meshes: Vec<(String, Vec<u8>)>,
+    look: Look,
 ) -> Result<String> {
     let content = match (content_is_live, replay) {
         (Some(hub), _) => Content::Live { source, hub },
@@ -98,7 +150,7 @@ pub fn start(
         }
         (None, None) => return Err(Error::msg("nothing to view")),
     };
-    let server = Server::bind(&options.host, options.port, assets()?, content, meshes)?;
+    let server = Server::bind(&options.host, options.port, assets()?, content, look)?;
     let url = server.url();
     std::thread::spawn(move || server.serve());
     Ok(url)
@@ -112,7 +164,7 @@ pub fn command(args: &[String]) -> Result<()> {
     };
     let mut listen = None;
     let mut csv = None;
-    let mut meshes = Vec::new();
+    let mut look = Look::default();
     let mut it = args.iter();
     let number = |flag: &str, v: Option<&String>| -> Result<u16> {
         let v = v.ok_or_else(|| Error::msg(format!("{flag} needs a port number")))?;
@@ -128,7 +180,7 @@ pub fn command(args: &[String]) -> Result<()> {
                     it.next()
                         .ok_or_else(|| Error::msg("--fmu needs the plant FMU"))?,
                 );
-                meshes = meshes_from_fmu(&fmu)?;
+                look = look_from_fmu(&fmu)?;
             }
             "--host" => {
                 options.host = it
@@ -153,7 +205,7 @@ pub fn command(args: &[String]) -> Result<()> {
                 Some(hub),
                 None,
                 format!("telemetry on udp 127.0.0.1:{bound}"),
-                meshes,
+                look,
             )?;
             println!(
                 "listening for telemetry on udp 127.0.0.1:{bound} (set the Quadrotor's telemetry_port = {bound})"
@@ -165,7 +217,7 @@ pub fn command(args: &[String]) -> Result<()> {
             None,
             Some(csv.clone()),
             csv.display().to_string(),
-            meshes,
+            look,
         )?,
         (None, None) => {
             return Err(Error::msg(
@@ -176,5 +228,41 @@ pub fn command(args: &[String]) -> Result<()> {
     println!("quadfmu viewer: {url}");
     loop {
         std::thread::park();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+
+    #[test]
+    fn reads_the_plants_arm_and_meshes() {
+        let file = tempfile::NamedTempFile::new().unwrap();
+        let mut zip = zip::ZipWriter::new(std::fs::File::create(file.path()).unwrap());
+        let options = zip::write::SimpleFileOptions::default();
+        zip.start_file("modelDescription.xml", options).unwrap();
+        zip.write_all(
+            br#"<fmiModelDescription><ModelVariables>
+            <ScalarVariable name="l" valueReference="1" causality="parameter"><Real start="0.4"/></ScalarVariable>
+            <ScalarVariable name="m" valueReference="2" causality="parameter"><Real start="2.0"/></ScalarVariable>
+            </ModelVariables></fmiModelDescription>"#,
+        )
+        .unwrap();
+        for name in [
+            "resources/body.stl",
+            "resources/rotor.glb",
+            "resources/other.stl",
+            "resources/notes.txt",
+        ] {
+            zip.start_file(name, options).unwrap();
+            zip.write_all(b"x").unwrap();
+        }
+        zip.finish().unwrap();
+        let look = look_from_fmu(file.path()).unwrap();
+        assert_eq!(look.l, 0.4);
+        assert_eq!(look.kb, 1.5e-5);
+        let names: Vec<&str> = look.meshes.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(names, vec!["body.stl", "rotor.glb"]);
     }
 }

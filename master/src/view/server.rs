@@ -8,6 +8,7 @@ use std::net::{TcpListener, TcpStream};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use super::Look;
 use super::live::Hub;
 use crate::error::{Error, Result};
 
@@ -20,7 +21,7 @@ pub struct Server {
     listener: TcpListener,
     assets: PathBuf,
     content: Arc<Content>,
-    meshes: Arc<Vec<(String, Vec<u8>)>>,
+    look: Arc<Look>,
 }
 
 impl Server {
@@ -29,7 +30,7 @@ impl Server {
         port: u16,
         assets: PathBuf,
         content: Content,
-        meshes: Vec<(String, Vec<u8>)>,
+        look: Look,
     ) -> Result<Self> {
         let listener = TcpListener::bind((host, port))
             .map_err(|e| Error::msg(format!("cannot listen on {host}:{port}: {e}")))?;
@@ -37,7 +38,7 @@ impl Server {
             listener,
             assets,
             content: Arc::new(content),
-            meshes: Arc::new(meshes),
+            look: Arc::new(look),
         })
     }
 
@@ -55,9 +56,9 @@ impl Server {
         for stream in self.listener.incoming().flatten() {
             let assets = self.assets.clone();
             let content = Arc::clone(&self.content);
-            let meshes = Arc::clone(&self.meshes);
+            let look = Arc::clone(&self.look);
             std::thread::spawn(move || {
-                let _ = handle(stream, &assets, &content, &meshes);
+                let _ = handle(stream, &assets, &content, &look);
             });
         }
     }
@@ -67,8 +68,9 @@ fn handle(
     mut stream: TcpStream,
     assets: &Path,
     content: &Content,
-    meshes: &[(String, Vec<u8>)],
+    look: &Look,
 ) -> std::io::Result<()> {
+    let meshes = &look.meshes;
     let mut reader = BufReader::new(stream.try_clone()?);
     let mut request = String::new();
     reader.read_line(&mut request)?;
@@ -104,8 +106,10 @@ fn handle(
                 })
                 .collect();
             let json = format!(
-                "{{\"mode\":\"{mode}\",\"source\":\"{}\",\"l\":0.25,\"kb\":1.5e-5,\"meshes\":{{{}}}}}",
+                "{{\"mode\":\"{mode}\",\"source\":\"{}\",\"l\":{},\"kb\":{},\"meshes\":{{{}}}}}",
                 source.replace('\\', "\\\\").replace('"', "\\\""),
+                look.l,
+                look.kb,
                 mesh_list.join(",")
             );
             respond(&mut stream, "200 OK", "application/json", json.as_bytes())
