@@ -23,7 +23,37 @@ pub struct Frame {
     pub omega: [f64; 4],
 }
 
+/// Why a datagram is not a frame.
+#[derive(Debug, PartialEq)]
+pub enum Rejected {
+    Malformed,
+    Oversized,
+}
+
 impl Frame {
+    /// Decodes one datagram; anything but exactly one well-formed, finite frame is refused.
+    pub fn decode(datagram: &[u8]) -> Result<Frame, Rejected> {
+        if datagram.len() > DATAGRAM_LEN {
+            return Err(Rejected::Oversized);
+        }
+        if datagram.len() != DATAGRAM_LEN || &datagram[..4] != MAGIC {
+            return Err(Rejected::Malformed);
+        }
+        let mut v = [0.0; 11];
+        for (slot, bytes) in v.iter_mut().zip(datagram[4..].chunks_exact(8)) {
+            *slot = f64::from_le_bytes(bytes.try_into().map_err(|_| Rejected::Malformed)?);
+        }
+        if v.iter().any(|x| !x.is_finite()) {
+            return Err(Rejected::Malformed);
+        }
+        Ok(Frame {
+            time: v[0],
+            position: [v[1], v[2], v[3]],
+            attitude: [v[4], v[5], v[6]],
+            omega: [v[7], v[8], v[9], v[10]],
+        })
+    }
+
     pub fn encode(&self) -> [u8; DATAGRAM_LEN] {
         let mut out = [0u8; DATAGRAM_LEN];
         out[..4].copy_from_slice(MAGIC);
@@ -156,6 +186,26 @@ mod tests {
         assert_eq!(f64::from_le_bytes(d[4..12].try_into().unwrap()), 1.5);
         assert_eq!(f64::from_le_bytes(d[28..36].try_into().unwrap()), 3.0);
         assert_eq!(f64::from_le_bytes(d[84..92].try_into().unwrap()), 403.0);
+    }
+
+    #[test]
+    fn decode_inverts_encode_and_refuses_the_rest() {
+        let f = Frame {
+            time: 2.0,
+            position: [1.0, -2.0, 3.0],
+            attitude: [0.1, 0.2, 0.3],
+            omega: [1.0, 2.0, 3.0, 4.0],
+        };
+        let d = f.encode();
+        assert_eq!(Frame::decode(&d), Ok(f));
+        assert_eq!(Frame::decode(&d[..50]), Err(Rejected::Malformed));
+        let mut wrong = d;
+        wrong[0] = b'X';
+        assert_eq!(Frame::decode(&wrong), Err(Rejected::Malformed));
+        assert_eq!(Frame::decode(&[0u8; 500]), Err(Rejected::Oversized));
+        let mut nan = d;
+        nan[4..12].copy_from_slice(&f64::NAN.to_le_bytes());
+        assert_eq!(Frame::decode(&nan), Err(Rejected::Malformed));
     }
 
     #[test]

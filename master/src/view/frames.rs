@@ -1,11 +1,12 @@
 //! Frames the viewer draws: decoded from telemetry datagrams or taken from a running
 //! simulation, and written as the JSON the page reads.
 
-/// Telemetry datagram layout, as the Quadrotor FMU sends it (plant/src/telemetry.rs):
-/// b"QFT1", then little-endian f64 time, x, y, z, phi, theta, psi, omega[1..4].
-pub const MAGIC: &[u8; 4] = b"QFT1";
-pub const DATAGRAM_LEN: usize = 4 + 11 * 8;
+use quadrotor_plant::telemetry;
 
+pub use quadrotor_plant::telemetry::Rejected;
+
+/// A frame the page draws: the plant's telemetry, plus the reference when the viewer
+/// runs the whole system itself.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Frame {
     pub time: f64,
@@ -15,32 +16,14 @@ pub struct Frame {
     pub reference: Option<[f64; 4]>,
 }
 
-#[derive(Debug, PartialEq)]
-pub enum Rejected {
-    Malformed,
-    Oversized,
-}
-
-/// Decodes one datagram; anything but exactly one well-formed frame is rejected.
+/// Decodes one telemetry datagram (the format is the plant's, plant/src/telemetry.rs).
 pub fn decode(datagram: &[u8]) -> Result<Frame, Rejected> {
-    if datagram.len() > DATAGRAM_LEN {
-        return Err(Rejected::Oversized);
-    }
-    if datagram.len() != DATAGRAM_LEN || &datagram[..4] != MAGIC {
-        return Err(Rejected::Malformed);
-    }
-    let v: Vec<f64> = datagram[4..]
-        .chunks_exact(8)
-        .map(|c| f64::from_le_bytes(c.try_into().unwrap_or([0; 8])))
-        .collect();
-    if v.iter().any(|x| !x.is_finite()) {
-        return Err(Rejected::Malformed);
-    }
+    let f = telemetry::Frame::decode(datagram)?;
     Ok(Frame {
-        time: v[0],
-        position: [v[1], v[2], v[3]],
-        attitude: [v[4], v[5], v[6]],
-        omega: [v[7], v[8], v[9], v[10]],
+        time: f.time,
+        position: f.position,
+        attitude: f.attitude,
+        omega: f.omega,
         reference: None,
     })
 }
@@ -106,20 +89,15 @@ pub fn columns_json(columns: &[(String, Vec<f64>)]) -> String {
 mod tests {
     use super::*;
 
-    fn datagram(values: [f64; 11]) -> Vec<u8> {
-        let mut d = MAGIC.to_vec();
-        for v in values {
-            d.extend_from_slice(&v.to_le_bytes());
-        }
-        d
-    }
-
     #[test]
     fn decodes_the_plants_datagrams() {
-        let f = decode(&datagram([
-            1.5, 1.0, 2.0, 3.0, 0.1, 0.2, 0.3, 400.0, 401.0, 402.0, 403.0,
-        ]))
-        .unwrap();
+        let sent = telemetry::Frame {
+            time: 1.5,
+            position: [1.0, 2.0, 3.0],
+            attitude: [0.1, 0.2, 0.3],
+            omega: [400.0, 401.0, 402.0, 403.0],
+        };
+        let f = decode(&sent.encode()).unwrap();
         assert_eq!(f.time, 1.5);
         assert_eq!(f.position, [1.0, 2.0, 3.0]);
         assert_eq!(f.attitude, [0.1, 0.2, 0.3]);
@@ -132,15 +110,7 @@ mod tests {
 
     #[test]
     fn rejects_what_is_not_a_frame() {
-        let good = datagram([0.0; 11]);
-        assert_eq!(decode(&good[..50]), Err(Rejected::Malformed));
-        let mut wrong = good.clone();
-        wrong[0] = b'X';
-        assert_eq!(decode(&wrong), Err(Rejected::Malformed));
-        let mut long = good.clone();
-        long.extend_from_slice(&[0; 500]);
-        assert_eq!(decode(&long), Err(Rejected::Oversized));
-        let nan = datagram([f64::NAN; 11]);
-        assert_eq!(decode(&nan), Err(Rejected::Malformed));
+        assert_eq!(decode(b"hello"), Err(Rejected::Malformed));
+        assert_eq!(decode(&[0u8; 1500]), Err(Rejected::Oversized));
     }
 }
