@@ -9,6 +9,7 @@ use crate::metrics::{self, Trace};
 use crate::results::CsvWriter;
 use crate::simulation::{Algorithm, Experiment, Simulation};
 use crate::ssd;
+use quadrotor_plant::telemetry::{Frame as Telemetry, INTERVAL, Pacer, RateLimiter};
 
 pub struct Options {
     pub system: PathBuf,
@@ -225,8 +226,9 @@ struct LiveView {
     pose: [usize; 6],
     omega: Option<[usize; 4]>,
     reference: Option<[usize; 4]>,
-    last_sent: Option<Instant>,
-    origin: Option<(Instant, f64)>,
+    /// The plant's own telemetry pacing and rate limit, applied to the whole run.
+    limiter: RateLimiter,
+    pacer: Pacer,
 }
 
 impl LiveView {
@@ -299,34 +301,24 @@ impl LiveView {
             pose: [pose[0], pose[1], pose[2], pose[3], pose[4], pose[5]],
             omega,
             reference,
-            last_sent: None,
-            origin: None,
+            limiter: RateLimiter::new(INTERVAL),
+            pacer: Pacer::new(),
         })
     }
 
     fn offer(&mut self, t: f64, row: &[f64], realtime: f64) {
-        let now = Instant::now();
-        if realtime > 0.0 {
-            let (start, t0) = *self.origin.get_or_insert((now, t));
-            let due = start + std::time::Duration::from_secs_f64(((t - t0) / realtime).max(0.0));
-            if due > now {
-                std::thread::sleep(due - now);
-            }
-        }
-        let now = Instant::now();
-        if self
-            .last_sent
-            .is_some_and(|last| now.duration_since(last).as_secs_f64() < 1.0 / 60.0)
-        {
+        self.pacer.wait(t, realtime);
+        if !self.limiter.ready(Instant::now()) {
             return;
         }
-        self.last_sent = Some(now);
         let p = self.pose;
         self.hub.publish(&crate::view::Frame {
-            time: t,
-            position: [row[p[0]], row[p[1]], row[p[2]]],
-            attitude: [row[p[3]], row[p[4]], row[p[5]]],
-            omega: self.omega.map(|c| c.map(|i| row[i])).unwrap_or([0.0; 4]),
+            pose: Telemetry {
+                time: t,
+                position: [row[p[0]], row[p[1]], row[p[2]]],
+                attitude: [row[p[3]], row[p[4]], row[p[5]]],
+                omega: self.omega.map(|c| c.map(|i| row[i])).unwrap_or([0.0; 4]),
+            },
             reference: self.reference.map(|c| c.map(|i| row[i])),
         });
     }

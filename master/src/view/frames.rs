@@ -5,25 +5,19 @@ use quadrotor_plant::telemetry;
 
 pub use quadrotor_plant::telemetry::Rejected;
 
-/// A frame the page draws: the plant's telemetry, plus the reference when the viewer
-/// runs the whole system itself.
+/// A frame the page draws: the plant's telemetry frame, plus the reference when the
+/// viewer runs the whole system itself.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Frame {
-    pub time: f64,
-    pub position: [f64; 3],
-    pub attitude: [f64; 3],
-    pub omega: [f64; 4],
+    pub pose: telemetry::Frame,
     pub reference: Option<[f64; 4]>,
 }
 
 /// Decodes one telemetry datagram (the format is the plant's, plant/src/telemetry.rs).
 pub fn decode(datagram: &[u8]) -> Result<Frame, Rejected> {
-    let f = telemetry::Frame::decode(datagram)?;
+    let pose = telemetry::Frame::decode(datagram)?;
     Ok(Frame {
-        time: f.time,
-        position: f.position,
-        attitude: f.attitude,
-        omega: f.omega,
+        pose,
         reference: None,
     })
 }
@@ -51,13 +45,14 @@ impl Frame {
     pub fn to_json(self) -> String {
         let mut s = String::with_capacity(200);
         s.push_str("{\"time\":");
-        number(&mut s, self.time);
+        let p = &self.pose;
+        number(&mut s, p.time);
         s.push_str(",\"position\":");
-        array(&mut s, &self.position);
+        array(&mut s, &p.position);
         s.push_str(",\"attitude\":");
-        array(&mut s, &self.attitude);
+        array(&mut s, &p.attitude);
         s.push_str(",\"omega\":");
-        array(&mut s, &self.omega);
+        array(&mut s, &p.omega);
         if let Some(r) = &self.reference {
             s.push_str(",\"reference\":");
             array(&mut s, r);
@@ -98,10 +93,8 @@ mod tests {
             omega: [400.0, 401.0, 402.0, 403.0],
         };
         let f = decode(&sent.encode()).unwrap();
-        assert_eq!(f.time, 1.5);
-        assert_eq!(f.position, [1.0, 2.0, 3.0]);
-        assert_eq!(f.attitude, [0.1, 0.2, 0.3]);
-        assert_eq!(f.omega, [400.0, 401.0, 402.0, 403.0]);
+        assert_eq!(f.pose, sent);
+        assert_eq!(f.reference, None);
         assert_eq!(
             f.to_json(),
             "{\"time\":1.5,\"position\":[1.0,2.0,3.0],\"attitude\":[0.1,0.2,0.3],\"omega\":[400.0,401.0,402.0,403.0]}"
