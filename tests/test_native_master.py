@@ -83,6 +83,15 @@ def test_jacobi_differs_from_gauss_seidel_by_about_one_step(quadfmu_bin, circle_
     assert lagged < same, (lagged, same)
 
 
+def tracking_run(csv):
+    """The metrics' view of a CSV of the seed system: references and plant pose."""
+    run_ = {"time": csv["time"]}
+    for k in ("x", "y", "z", "psi"):
+        run_[k] = csv[f"plant.{k}"]
+        run_[f"{k}_ref"] = csv[f"trajectory.{k}_ref"]
+    return run_
+
+
 def test_set_changes_the_outcome(quadfmu_bin, circle_tracking_ssp, tmp_path):
     def rms_z(*sets):
         out = tmp_path / "set.csv"
@@ -91,12 +100,7 @@ def test_set_changes_the_outcome(quadfmu_bin, circle_tracking_ssp, tmp_path):
             args += ["--set", s]
         done = run(quadfmu_bin, *args)
         assert done.returncode == 0, done.stderr
-        csv = read_csv(out)
-        return tracking_metrics({k: csv[f"{c}.{k.replace('_ref', '')}_ref" if k.endswith("_ref") else f"plant.{k}"]
-                                 if k != "time" else csv["time"]
-                                 for k, c in [("time", ""), ("x_ref", "trajectory"), ("y_ref", "trajectory"),
-                                              ("z_ref", "trajectory"), ("psi_ref", "trajectory"), ("x", ""), ("y", ""),
-                                              ("z", ""), ("psi", "")]})["rms_z"]
+        return tracking_metrics(tracking_run(read_csv(out)))["rms_z"]
 
     # The controller still assumes 1.2 kg: at 2 kg the altitude integral hits its
     # anti-windup bound and the vehicle hangs visibly below the reference.
@@ -235,3 +239,24 @@ def test_a_bad_start_value_is_refused_by_the_fmu_and_reported(quadfmu_bin, circl
     done = run(quadfmu_bin, "run", circle_tracking_ssp, "--quiet", "--out", tmp_path / "x.csv", "--set", "controller.kp_z=nan")
     assert done.returncode != 0
     assert "controller: fmi2SetReal failed" in done.stderr and "kp_z = NaN is not a finite number" in done.stderr
+
+
+def test_native_metrics_equal_the_python_metrics(quadfmu_bin, circle_tracking_ssp, tmp_path):
+    """`quadfmu run` computes DESIGN §7 in Rust; evaluation/metrics.py in Python. Same CSV,
+    same numbers (to the printed precision)."""
+    out = tmp_path / "m.csv"
+    done = run(quadfmu_bin, "run", circle_tracking_ssp, "--out", out, "--quiet")
+    assert done.returncode == 0, done.stderr
+    expected = tracking_metrics(tracking_run(read_csv(out)))
+    rows = {
+        "RMS x error": "rms_x", "RMS y error": "rms_y", "RMS z error": "rms_z",
+        "max abs yaw error": "max_yaw", "altitude overshoot": "overshoot_pct", "z settling time": "settling_s",
+    }
+    for line in done.stdout.splitlines():
+        for label, key in rows.items():
+            if line.startswith(f"| {label}"):
+                printed = float(line.split("|")[3])
+                digits = 2 if abs(expected[key]) >= 1 or expected[key] == 0 else 4
+                assert printed == pytest.approx(round(expected[key], digits), abs=1.5 * 10**-digits), (key, printed, expected[key])
+                rows[label] = None
+    assert all(v is None for v in rows.values()), rows
