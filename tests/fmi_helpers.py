@@ -13,10 +13,16 @@ HOVER_SPEED = math.sqrt(1.2 * 9.81 / (4 * 1.5e-5))
 G = 9.81
 
 
+# fmpy's C logger proxy keeps a process-wide pointer to the last Python logger it was
+# given: the callbacks must outlive every FMU that might still log through it.
+_KEEP_ALIVE = []
+
+
 class LogCapture:
     """FMI callbacks that collect every logged message (formatted by fmpy's C proxy)."""
 
     def __init__(self):
+        _KEEP_ALIVE.append(self)
         self.messages = []
 
         def logger(env, instance_name, status, category, message):

@@ -348,3 +348,79 @@ def test_telemetry_datagrams_and_realtime_pacing(quadrotor_fmu):
     assert times == sorted(times) and times[0] == 0.0
     assert all(abs(v[3] - 1.0) < 1e-9 for v in values)  # z of the hover
     assert r["z"][-1] == pytest.approx(1.0)
+
+
+def description_with(parameters):
+    """The Quadrotor library's own modelDescription for a resources/parameters.txt."""
+    import ctypes
+    import pathlib
+
+    lib = ctypes.CDLL(str(pathlib.Path(__file__).resolve().parent.parent / "target/release/libquadrotor_fmu.so"))
+    f = lib.quadfmu_model_description_with
+    f.restype = ctypes.c_size_t
+    n = f(parameters.encode(), None, 0)
+    buf = ctypes.create_string_buffer(n + 1)
+    f(parameters.encode(), buf, n + 1)
+    return buf.value.decode()
+
+
+def with_parameters(quadrotor_fmu, tmp_path, parameters):
+    import zipfile
+
+    out = tmp_path / "Vehicle.fmu"
+    xml = description_with(parameters)
+    assert not xml.startswith("error:"), xml
+    with zipfile.ZipFile(quadrotor_fmu) as src, zipfile.ZipFile(out, "w") as dst:
+        for item in src.namelist():
+            data = xml.encode() if item == "modelDescription.xml" else src.read(item)
+            dst.writestr(item, data)
+        dst.writestr("resources/parameters.txt", parameters)
+    return out
+
+
+def test_resource_parameters_set_the_vehicle(quadrotor_fmu, tmp_path):
+    """One binary, another vehicle: resources/parameters.txt gives the start values, the
+    modelDescription (and GUID) is generated with them, and fmi2Reset restores them."""
+    fmu_path = with_parameters(quadrotor_fmu, tmp_path, "# a heavier drone\nm = 1.5\nl = 0.3\nJz = 0.045\n")
+    assert validate_fmu(str(fmu_path)) == []
+    f = Fmu(fmu_path)
+    assert float(f.var["m"].start) == 1.5 and float(f.var["l"].start) == 0.3
+    assert f.md.guid != Fmu(quadrotor_fmu).md.guid
+    w = math.sqrt(1.5 * 9.81 / (4 * 1.5e-5))
+    r = simulate_fmu(str(fmu_path), stop_time=5.0, output_interval=0.01,
+                     start_values={"z0": 1.0, **{f"omega_cmd[{i}]": w for i in range(1, 5)}})
+    assert np.max(np.abs(r["z"] - 1.0)) <= 1e-9  # hovers at the speed its own mass implies
+    s, _ = f.slave()
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.setReal([f.vr["m"]], [2.0])
+    s.exitInitializationMode()
+    s.reset()
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    assert s.getReal([f.vr["m"], f.vr["l"]]) == [1.5, 0.3]
+    s.freeInstance()
+    f.close()
+
+
+def test_bad_resource_parameters_fail_instantiation(quadrotor_fmu, tmp_path):
+    assert description_with("m = -1\n").startswith("error: parameters.txt line 1: m = -1 must be > 0")
+    assert description_with("x = 1\n").startswith("error: parameters.txt line 1: x is not a parameter")
+    good = with_parameters(quadrotor_fmu, tmp_path, "m = 1.5\n")
+    import zipfile
+
+    broken = tmp_path / "Broken.fmu"
+    with zipfile.ZipFile(good) as src, zipfile.ZipFile(broken, "w") as dst:
+        for item in src.namelist():
+            data = b"m = heavy\n" if item == "resources/parameters.txt" else src.read(item)
+            dst.writestr(item, data)
+    f = Fmu(broken)
+    from fmi_helpers import LogCapture
+    from fmpy.fmi2 import FMU2Slave
+
+    log = LogCapture()
+    s = FMU2Slave(guid=f.md.guid, unzipDirectory=f.dir, modelIdentifier="Quadrotor", instanceName="q")
+    with pytest.raises(Exception):
+        s.instantiate(callbacks=log.callbacks)
+    assert "parameters.txt line 1: m = heavy: not a number" in log.text()
+    f.close()

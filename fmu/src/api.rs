@@ -153,6 +153,33 @@ pub unsafe fn copy_text(text: &str, buffer: *mut c_char, capacity: usize) -> usi
     text.len()
 }
 
+/// The text of resources/parameters.txt under `fmuResourceLocation`, if there is one.
+unsafe fn resource_parameters(location: fmi2String) -> Option<Result<String, String>> {
+    if location.is_null() {
+        return None;
+    }
+    let uri = unsafe { text(location, "fmuResourceLocation") }.ok()?;
+    let path = crate::defaults::resource_dir(uri)?.join(crate::defaults::PARAMETERS_FILE);
+    path.exists()
+        .then(|| std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display())))
+}
+
+/// `quadfmu_model_description_with`: the description with a parameters file applied.
+pub unsafe fn description_with<M: Model>(
+    parameters: *const c_char,
+    buffer: *mut c_char,
+    capacity: usize,
+) -> usize {
+    let text = catch_unwind(|| {
+        let parameters = unsafe { text(parameters, "parameters") }?;
+        let mut defaults = crate::defaults::apply::<M>(parameters)?;
+        Ok::<_, String>(crate::model_description_with(&mut defaults))
+    })
+    .unwrap_or_else(|_| Err("internal error".to_string()))
+    .unwrap_or_else(|e| format!("error: {e}"));
+    unsafe { copy_text(&text, buffer, capacity) }
+}
+
 pub unsafe fn get_types_platform<M: Model>() -> *const c_char {
     c"default".as_ptr()
 }
@@ -209,7 +236,11 @@ pub unsafe fn instantiate<M: Model>(
                     M::INFO.model_identifier
                 ));
             }
-            let expected = crate::guid::<M>();
+            let mut defaults = match unsafe { resource_parameters(resources) } {
+                Some(text) => crate::defaults::apply::<M>(&text?)?,
+                None => M::new(),
+            };
+            let expected = crate::guid_with(&mut defaults);
             let given = unsafe { text(guid, "fmuGUID") }?;
             if given != expected {
                 return Err(format!(
@@ -217,9 +248,7 @@ pub unsafe fn instantiate<M: Model>(
                      the modelDescription.xml does not belong to this binary"
                 ));
             }
-            // The resource location is not needed: the models carry no resource files.
-            let _ = resources;
-            Ok(Instance::new(Logger::silent(), expected))
+            Ok(Instance::new(Logger::silent(), expected, defaults))
         })();
         match checked {
             Ok(mut instance) => {

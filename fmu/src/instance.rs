@@ -35,6 +35,8 @@ pub struct Instance<M: Model> {
     pub logger: Logger,
     pub state: State,
     pub model: M,
+    /// What `fmi2Reset` restores.
+    pub defaults: M,
     pub time: f64,
     pub start_time: f64,
     /// Outputs read during initialization must reflect parameters set since.
@@ -54,11 +56,14 @@ pub enum Value<'a> {
 }
 
 impl<M: Model> Instance<M> {
-    pub fn new(logger: Logger, guid: String) -> Self {
+    /// An instance whose start values are `defaults` (the model's own, or those of the
+    /// FMU's resources/parameters.txt).
+    pub fn new(logger: Logger, guid: String, defaults: M) -> Self {
         Instance {
             logger,
             state: State::Instantiated,
-            model: M::new(),
+            model: defaults.clone(),
+            defaults,
             time: 0.0,
             start_time: 0.0,
             outputs_stale: true,
@@ -204,7 +209,7 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn reset(&mut self) {
-        self.model = M::new();
+        self.model = self.defaults.clone();
         self.state = State::Instantiated;
         self.time = 0.0;
         self.start_time = 0.0;

@@ -7,6 +7,7 @@
 //! machine, value-reference dispatch, logging, FMU state and panic containment.
 
 pub mod api;
+pub mod defaults;
 mod instance;
 mod logger;
 mod snapshot;
@@ -73,12 +74,22 @@ pub trait Model: Clone + Serialize + DeserializeOwned + Send + 'static {
 
 /// The modelDescription.xml of model `M`.
 pub fn model_description_xml<M: Model>() -> String {
-    model_description::xml::model_description(&M::INFO, &M::variables(), &mut M::new())
+    model_description_with(&mut M::new())
+}
+
+/// The modelDescription.xml of model `M` with the start values of `defaults`.
+pub fn model_description_with<M: Model>(defaults: &mut M) -> String {
+    model_description::xml::model_description(&M::INFO, &M::variables(), defaults)
 }
 
 /// The GUID of model `M`, as its modelDescription.xml states it.
 pub fn guid<M: Model>() -> String {
-    model_description::xml::guid(&M::INFO, &M::variables(), &mut M::new())
+    guid_with(&mut M::new())
+}
+
+/// The GUID of model `M` with the start values of `defaults`.
+pub fn guid_with<M: Model>(defaults: &mut M) -> String {
+    model_description::xml::guid(&M::INFO, &M::variables(), defaults)
 }
 
 /// The Markdown variable reference of model `M`.
@@ -101,6 +112,20 @@ macro_rules! export_fmu {
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn quadfmu_model_description(buffer: *mut ::std::ffi::c_char, capacity: usize) -> usize {
             unsafe { $crate::api::copy_text(&$crate::model_description_xml::<$model>(), buffer, capacity) }
+        }
+
+        /// The modelDescription.xml with start values from `parameters` (the text of a
+        /// resources/parameters.txt), or "error: …"; copied as above.
+        ///
+        /// # Safety
+        /// `parameters` is a NUL-terminated string; `buffer` as for `quadfmu_model_description`.
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn quadfmu_model_description_with(
+            parameters: *const ::std::ffi::c_char,
+            buffer: *mut ::std::ffi::c_char,
+            capacity: usize,
+        ) -> usize {
+            unsafe { $crate::api::description_with::<$model>(parameters, buffer, capacity) }
         }
 
         /// The Markdown variable reference of this library's model; as above.
