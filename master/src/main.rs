@@ -10,6 +10,7 @@
 mod bench;
 mod error;
 mod fmu_log;
+mod import;
 mod metrics;
 mod python_host;
 mod results;
@@ -32,6 +33,7 @@ const USAGE: &str = "usage:
   quadfmu bench [SYSTEM.ssp] [--python PYTHON] [--repeat N]
   quadfmu view RESULTS.csv [--port P] [--host H]      replay a run in the 3D viewer
   quadfmu view --listen PORT [--port P] [--host H]    live from the Quadrotor's telemetry_port
+  quadfmu import ROBOT.urdf [-o MyDrone.fmu] [--name MyDrone] [--base Quadrotor.fmu]
 
 Without SYSTEM.ssp both use the bundled seed scenario (target/fmu/CircleTracking.ssp).";
 
@@ -62,6 +64,7 @@ fn dispatch(args: &[String]) -> Result<()> {
             Ok(())
         }
         Some("view") => view::command(&args[1..]),
+        Some("import") => import::command(&args[1..]),
         Some("bench") => {
             fmu_log::install(true);
             bench::bench(&args[1..])

@@ -300,4 +300,26 @@ with zipfile.ZipFile(sys.argv[2], "a") as z:
       server.child.kill();
     }
   });
+
+  it("draws the meshes of a vehicle made by quadfmu import", async () => {
+    const fmu = path.join(work, "Imported.fmu");
+    execFileSync(QUADFMU, ["import", path.join(ROOT, "tests/cad/quad.urdf"), "-o", fmu], { cwd: ROOT, stdio: "ignore" });
+    const server = await start(["view", path.join(work, "seed.csv"), "--port", "0", "--fmu", fmu], /quadfmu viewer: (http:\/\/\S+)/);
+    const browser = await launch();
+    try {
+      const { page, errors } = await openViewer(browser, server.out.match(/quadfmu viewer: (http:\/\/\S+)/)[1]);
+      await page.waitForFunction(() => window.quadfmu.meshes().body && window.quadfmu.meshes().rotor, null, { timeout: 20000 });
+      // The arm comes from the imported vehicle (l = 0.2 m, not Table 1's 0.25 m).
+      const info = await (await fetch(new URL("api/info", page.url()))).json();
+      assert.equal(info.l, 0.2);
+      await page.evaluate(() => { window.quadfmu.pause(); window.quadfmu.seek(6); });
+      await page.waitForTimeout(300);
+      assert.ok((await litPixels(page)) > 5000);
+      assert.deepEqual(errors, []);
+      await page.screenshot({ path: path.join(RESULTS, "viewer_imported_vehicle.png") });
+    } finally {
+      await browser.close();
+      server.child.kill();
+    }
+  });
 });
