@@ -1,5 +1,6 @@
-"""`quadfmu import`: a Quadrotor FMU of a CAD vehicle (URDF), checked against the
-analytic mass properties of the generated test assembly."""
+"""`quadfmu import`: a Quadrotor FMU of a CAD vehicle (URDF, Simscape Multibody XML in SI
+and in millimetres and grams), checked against the analytic mass properties of the
+generated test assembly."""
 
 import json
 import math
@@ -21,10 +22,13 @@ def run(binary, *args):
     return subprocess.run([str(binary), *map(str, args)], capture_output=True, text=True)
 
 
-@pytest.fixture(scope="module")
-def imported(quadfmu_bin, tmp_path_factory):
+SOURCES = ["quad.urdf", "quad_si.xml", "quad_mm_g.xml"]
+
+
+@pytest.fixture(scope="module", params=SOURCES)
+def imported(request, quadfmu_bin, tmp_path_factory):
     out = tmp_path_factory.mktemp("import") / "TestQuad.fmu"
-    done = run(quadfmu_bin, "import", CAD / "quad.urdf", "-o", out, "--name", "TestQuad")
+    done = run(quadfmu_bin, "import", CAD / request.param, "-o", out, "--name", "TestQuad")
     assert done.returncode == 0, done.stderr
     return out, done
 
@@ -98,6 +102,8 @@ def test_the_imported_fmu_flies_the_seed_scenario(quadfmu_bin, imported, control
     ("missing_mesh.urdf", "meshes/nowhere.stl: No such file"),
     ("three_rotors.urdf", "four rotor joints with axes along the body z axis; found 3"),
     ("tilted_rotor.urdf", "found 3 among: rotor1_spin (axis 0.000 -0.199 0.980)"),
+    ("three_rotors.xml", "four rotor joints with axes along the body z axis; found 3"),
+    ("unknown_unit.xml", 'unknown length unit "furlong"'),
 ])
 def test_bad_assemblies_fail_clearly_and_leave_no_fmu(quadfmu_bin, tmp_path, case, words):
     out = tmp_path / "Bad.fmu"

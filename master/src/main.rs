@@ -33,7 +33,7 @@ const USAGE: &str = "usage:
   quadfmu bench [SYSTEM.ssp] [--python PYTHON] [--repeat N]
   quadfmu view RESULTS.csv [--port P] [--host H]      replay a run in the 3D viewer
   quadfmu view --listen PORT [--port P] [--host H]    live from the Quadrotor's telemetry_port
-  quadfmu import ROBOT.urdf [-o MyDrone.fmu] [--name MyDrone] [--base Quadrotor.fmu]
+  quadfmu import ASSEMBLY.xml|ROBOT.urdf [-o MyDrone.fmu] [--name MyDrone] [--base Quadrotor.fmu]
 
 Without SYSTEM.ssp both use the bundled seed scenario (target/fmu/CircleTracking.ssp).";
 

@@ -1,5 +1,6 @@
 """Builds the CAD test assemblies for `quadfmu import` from primitives with analytic mass
-properties, and the values the import must find.
+properties, and the values the import must find: the same vehicle as a URDF and as
+Simscape Multibody XML (SI, and millimetres and grams).
 
     python tests/cad/make_assemblies.py [OUT_DIR]     (default: tests/cad)
 
@@ -113,6 +114,63 @@ def build(out, rotors=4, tilt=0.0, mesh="meshes/body.stl"):
     return urdf, expected
 
 
+def simscape_xml(mass_unit="kilogram", length_unit="meter", mass_scale=1.0, length_scale=1.0,
+                 mesh_dir="meshes", rotors=4):
+    """The vehicle as a Simscape Multibody XML export (version 2.0). Rotations are written
+    column-major: the columns are the instance's axes in the parent frame."""
+    L, M = length_scale, mass_scale
+
+    def nums(v):
+        return " ".join(repr(float(x)) for x in v)
+
+    def transform(rot, at):
+        return f"<Transform><Rotation>{nums(np.asarray(rot).T.reshape(-1))}</Rotation><Translation>{nums(np.asarray(at) * L)}</Translation></Transform>"
+
+    def part(uid, name, m, com, inertia, geometry, kind):
+        i = np.asarray(inertia) * M * L * L
+        order = [i[0, 0], i[1, 1], i[2, 2], i[1, 2], i[2, 0], i[0, 1]]  # Ixx Iyy Izz Iyz Izx Ixy
+        return (f'<Part name="{name}" uid="{uid}"><ModelUnits mass="{mass_unit}" length="{length_unit}"/>'
+                f"<MassProperties><Mass>{m * M!r}</Mass><CenterOfMass>{nums(np.asarray(com) * L)}</CenterOfMass>"
+                f"<Inertia>{nums(order)}</Inertia></MassProperties>"
+                f'<GeometryFile name="{geometry}" type="{kind}"/></Part>')
+
+    eye = np.eye(3)
+    # The battery part's frame is at a corner: its centre of mass is half a size away.
+    bat_com = np.array(BATTERY["size"]) / 2
+    instances = [
+        f'<Instance name="body" uid="i_body" entityUid="p_body" grounded="true">{transform(eye, (0, 0, 0))}</Instance>',
+        f'<Instance name="battery" uid="i_battery" entityUid="p_battery">{transform(eye, np.array(BATTERY["at"]) - bat_com)}</Instance>',
+    ]
+    for k, yaw in enumerate((math.pi / 4, -math.pi / 4)):
+        instances.append(f'<Instance name="arm{k + 1}" uid="i_arm{k + 1}" entityUid="p_arm">{transform(rz(yaw), (0, 0, 0))}</Instance>')
+    hubs = [(-HUB, -HUB), (HUB, HUB), (-HUB, HUB), (HUB, -HUB)][:rotors]
+    joints = []
+    for k, (x, y) in enumerate(hubs):
+        instances.append(f'<Instance name="rotor{k + 1}" uid="i_rotor{k + 1}" entityUid="p_rotor">{transform(eye, (x, y, HUB_Z))}</Instance>')
+        joints.append(f'<RevoluteJoint name="rotor{k + 1}_spin">'
+                      f"<BaseFrame><InstancePath><Uid>i_body</Uid></InstancePath>{transform(eye, (x, y, HUB_Z))}</BaseFrame>"
+                      f"<FollowerFrame><InstancePath><Uid>i_rotor{k + 1}</Uid></InstancePath>{transform(eye, (0, 0, 0))}</FollowerFrame>"
+                      "</RevoluteJoint>")
+    parts = [
+        part("p_body", "body", BODY["mass"], (0, 0, 0), box_inertia(BODY["mass"], *BODY["size"]), f"{mesh_dir}/body.stl", "STL"),
+        part("p_battery", "battery", BATTERY["mass"], bat_com, box_inertia(BATTERY["mass"], *BATTERY["size"]), "battery.step", "STEP"),
+        part("p_arm", "arm", ARM["mass"], (0, 0, 0), box_inertia(ARM["mass"], *ARM["size"]), "arm.step", "STEP"),
+        part("p_rotor", "rotor", ROTOR["mass"], (0, 0, 0), cylinder_inertia(ROTOR["mass"], ROTOR["radius"], ROTOR["height"]),
+             f"{mesh_dir}/rotor.stl", "STL"),
+    ]
+    return ('<?xml version="1.0" encoding="utf-8"?>\n'
+            '<SimscapeMultibodyImportXML xmlns="urn:mathworks:SimscapeMultibody:import" version="2.0">\n'
+            '  <Created by="make_assemblies.py" from="primitives" using="quadfmu tests"/>\n'
+            f'  <ModelUnits mass="{mass_unit}" length="{length_unit}"/>\n'
+            f'  <DataUnits mass="{mass_unit}" length="{length_unit}"/>\n'
+            '  <RootAssembly name="test_quad" uid="root" version="1">\n'
+            f'    <InstanceTree>{"".join(instances)}</InstanceTree>\n'
+            f'    <Constraints/>\n    <Joints>{"".join(joints)}</Joints>\n'
+            '  </RootAssembly>\n  <Assemblies/>\n'
+            f'  <Parts>{"".join(parts)}</Parts>\n'
+            '</SimscapeMultibodyImportXML>\n')
+
+
 def main():
     out = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else pathlib.Path(__file__).parent)
     (out / "meshes").mkdir(parents=True, exist_ok=True)
@@ -127,6 +185,15 @@ def main():
     (out / "tilted_rotor.urdf").write_text(build(out, tilt=0.2)[0])
     (out / "missing_mesh.urdf").write_text(build(out, mesh="meshes/nowhere.stl")[0])
     (out / "malformed.urdf").write_text(urdf[: len(urdf) // 2])
+    # The same vehicle as Simscape Multibody XML: SI, and millimetres and grams (with its
+    # meshes in millimetres).
+    (out / "quad_si.xml").write_text(simscape_xml())
+    (out / "meshes_mm").mkdir(exist_ok=True)
+    (out / "meshes_mm/body.stl").write_text(box_stl("body", *(1000 * np.array(BODY["size"]))))
+    (out / "meshes_mm/rotor.stl").write_text(cylinder_stl("rotor", 1000 * ROTOR["radius"], 1000 * ROTOR["height"]))
+    (out / "quad_mm_g.xml").write_text(simscape_xml("gram", "millimeter", 1e3, 1e3, "meshes_mm"))
+    (out / "unknown_unit.xml").write_text(simscape_xml("gram", "furlong", 1e3, 1e3))
+    (out / "three_rotors.xml").write_text(simscape_xml(rotors=3))
 
 
 if __name__ == "__main__":

@@ -33,6 +33,8 @@ pub struct RotorJoint {
 pub struct Assembly {
     pub parts: Vec<Part>,
     pub rotors: Vec<RotorJoint>,
+    /// What the reader had to leave out or assume, for the user.
+    pub notes: Vec<String>,
 }
 
 /// The plant's view of the vehicle.
@@ -130,17 +132,13 @@ impl Assembly {
         let hubs: [Vector3<f64>; 4] = std::array::from_fn(|i| rotors[i].origin - com);
         let arms: Vec<f64> = hubs.iter().flat_map(|h| [h.x.abs(), h.y.abs()]).collect();
         let l = arms.iter().sum::<f64>() / arms.len() as f64;
-        let mut warnings: Vec<String> = self
-            .parts
-            .iter()
-            .filter(|p| p.mass == 0.0)
-            .map(|p| {
-                format!(
-                    "part {} has no mass properties; it counts as massless",
-                    p.name
-                )
-            })
-            .collect();
+        let mut warnings: Vec<String> = self.notes.clone();
+        warnings.extend(self.parts.iter().filter(|p| p.mass == 0.0).map(|p| {
+            format!(
+                "part {} has no mass properties; it counts as massless",
+                p.name
+            )
+        }));
         if arms.iter().any(|a| (a - l).abs() > 0.01 * l) {
             warnings.push(format!(
                 "the rotor hubs are not symmetric about the centre of mass (arms {:?} m); the plant uses their mean l = {l:.6} m",

@@ -1,4 +1,4 @@
-//! `quadfmu import ROBOT.urdf [-o MyDrone.fmu] [--name MyDrone] [--base Quadrotor.fmu]`:
+//! `quadfmu import ASSEMBLY.xml|ROBOT.urdf [-o MyDrone.fmu] [--name MyDrone] [--base Quadrotor.fmu]`:
 //! a Quadrotor FMU of the vehicle a CAD export describes — its mass, centre of mass,
 //! inertia tensor, rotor hubs, arm and rotor inertia as start values, its meshes in
 //! `resources/` for the viewer. The binary is the stock Quadrotor's; the vehicle's values
@@ -6,6 +6,7 @@
 //! one that binary generates with them.
 
 mod assembly;
+mod simscape;
 mod stl;
 mod urdf;
 
@@ -37,7 +38,9 @@ pub fn command(args: &[String]) -> Result<()> {
             other => return Err(Error::msg(format!("import: unexpected argument {other}"))),
         }
     }
-    let input = input.ok_or_else(|| Error::msg("import: give a URDF file (ROBOT.urdf)"))?;
+    let input = input.ok_or_else(|| {
+        Error::msg("import: give a Simscape Multibody XML (ASSEMBLY.xml) or a URDF (ROBOT.urdf)")
+    })?;
     let name = name.unwrap_or_else(|| {
         input
             .file_stem()
@@ -51,15 +54,10 @@ pub fn command(args: &[String]) -> Result<()> {
     };
     let assembly = match input.extension().and_then(|e| e.to_str()) {
         Some("urdf") => urdf::load(&input)?,
-        Some("xml") => {
-            return Err(Error::msg(format!(
-                "{}: Simscape Multibody XML import is not implemented yet; export a URDF",
-                input.display()
-            )));
-        }
+        Some("xml") => simscape::load(&input)?,
         _ => {
             return Err(Error::msg(format!(
-                "{}: expected a .urdf file",
+                "{}: expected a .urdf or a Simscape Multibody .xml file",
                 input.display()
             )));
         }
