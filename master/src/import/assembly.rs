@@ -6,6 +6,32 @@ use nalgebra::{Matrix3, Point3, Vector3};
 
 use crate::error::{Error, Result};
 
+/// A rigid placement: `p_parent = rotation · p + translation`.
+#[derive(Debug, Clone, Copy)]
+pub struct Frame {
+    pub rotation: Matrix3<f64>,
+    pub translation: Vector3<f64>,
+}
+
+impl Frame {
+    pub const IDENTITY: Frame = Frame {
+        rotation: Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
+        translation: Vector3::new(0.0, 0.0, 0.0),
+    };
+
+    /// `inner` placed in this frame.
+    pub fn then(&self, inner: &Frame) -> Frame {
+        Frame {
+            rotation: self.rotation * inner.rotation,
+            translation: self.rotation * inner.translation + self.translation,
+        }
+    }
+
+    pub fn apply(&self, p: &Point3<f64>) -> Point3<f64> {
+        Point3::from(self.rotation * p.coords + self.translation)
+    }
+}
+
 /// A rigid part, everything in the assembly frame (z up along the thrust).
 #[derive(Debug, Clone)]
 pub struct Part {

@@ -16,7 +16,7 @@ use std::path::Path;
 
 use nalgebra::{Matrix3, Point3, Vector3};
 
-use super::assembly::{Assembly, Part, RotorJoint};
+use super::assembly::{Assembly, Frame, Part, RotorJoint};
 use super::stl;
 use crate::error::{Error, Result};
 
@@ -41,30 +41,6 @@ fn length_unit(name: &str) -> Option<f64> {
         "foot" | "ft" => 0.3048,
         _ => return None,
     })
-}
-
-#[derive(Clone, Copy)]
-struct Frame {
-    rotation: Matrix3<f64>,
-    translation: Vector3<f64>,
-}
-
-impl Frame {
-    const IDENTITY: Frame = Frame {
-        rotation: Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
-        translation: Vector3::new(0.0, 0.0, 0.0),
-    };
-
-    fn then(&self, inner: &Frame) -> Frame {
-        Frame {
-            rotation: self.rotation * inner.rotation,
-            translation: self.rotation * inner.translation + self.translation,
-        }
-    }
-
-    fn apply(&self, p: &Point3<f64>) -> Point3<f64> {
-        Point3::from(self.rotation * p.coords + self.translation)
-    }
 }
 
 struct Reader<'a> {

@@ -6,33 +6,9 @@ use std::path::Path;
 
 use nalgebra::{Matrix3, Point3, Rotation3, Vector3};
 
-use super::assembly::{Assembly, Part, RotorJoint};
+use super::assembly::{Assembly, Frame, Part, RotorJoint};
 use super::stl;
 use crate::error::{Error, Result};
-
-#[derive(Clone, Copy)]
-struct Pose {
-    rotation: Matrix3<f64>,
-    translation: Vector3<f64>,
-}
-
-impl Pose {
-    const IDENTITY: Pose = Pose {
-        rotation: Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
-        translation: Vector3::new(0.0, 0.0, 0.0),
-    };
-
-    fn then(&self, inner: &Pose) -> Pose {
-        Pose {
-            rotation: self.rotation * inner.rotation,
-            translation: self.rotation * inner.translation + self.translation,
-        }
-    }
-
-    fn apply(&self, p: &Point3<f64>) -> Point3<f64> {
-        Point3::from(self.rotation * p.coords + self.translation)
-    }
-}
 
 fn numbers(text: Option<&str>, n: usize, what: &str) -> Result<Vec<f64>> {
     let Some(text) = text else {
@@ -50,13 +26,13 @@ fn numbers(text: Option<&str>, n: usize, what: &str) -> Result<Vec<f64>> {
 }
 
 /// `<origin xyz rpy>`: URDF's rpy are fixed-axis roll, pitch, yaw: R = Rz(y)·Ry(p)·Rx(r).
-fn origin(node: Option<roxmltree::Node>) -> Result<Pose> {
+fn origin(node: Option<roxmltree::Node>) -> Result<Frame> {
     let Some(o) = node else {
-        return Ok(Pose::IDENTITY);
+        return Ok(Frame::IDENTITY);
     };
     let xyz = numbers(o.attribute("xyz"), 3, "xyz")?;
     let rpy = numbers(o.attribute("rpy"), 3, "rpy")?;
-    Ok(Pose {
+    Ok(Frame {
         rotation: *Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]).matrix(),
         translation: Vector3::new(xyz[0], xyz[1], xyz[2]),
     })
@@ -99,13 +75,13 @@ pub fn load(path: &Path) -> Result<Assembly> {
         parent_joint.insert(c.to_string(), *j);
     }
     let link_names: Vec<String> = links.iter().map(|l| name_of(*l)).collect();
-    let mut poses: HashMap<String, Pose> = HashMap::new();
+    let mut poses: HashMap<String, Frame> = HashMap::new();
     fn pose_of(
         name: &str,
         parent_joint: &HashMap<String, roxmltree::Node>,
-        poses: &mut HashMap<String, Pose>,
+        poses: &mut HashMap<String, Frame>,
         depth: usize,
-    ) -> Result<Pose> {
+    ) -> Result<Frame> {
         if let Some(p) = poses.get(name) {
             return Ok(*p);
         }
@@ -113,7 +89,7 @@ pub fn load(path: &Path) -> Result<Assembly> {
             return Err(Error::msg(format!("the joints form a loop at link {name}")));
         }
         let pose = match parent_joint.get(name) {
-            None => Pose::IDENTITY,
+            None => Frame::IDENTITY,
             Some(j) => {
                 let parent = child(*j, "parent")
                     .and_then(|p| p.attribute("link"))
