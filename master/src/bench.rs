@@ -1,7 +1,7 @@
 //! `quadfmu bench`: the same system through the native master and through the Python
 //! masters (a plain fmpy loop and fmpy.ssp), measured in one run, with the ratios.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command;
 
 use crate::error::{Error, Result};
@@ -63,9 +63,9 @@ pub fn bench(args: &[String]) -> Result<()> {
     walls.sort_by(f64::total_cmp);
     let native = walls[0];
 
-    let root = repository_root().ok_or_else(|| {
-        Error::msg("cannot find the quadfmu checkout (evaluation/) for the Python side")
-    })?;
+    let root = run::find_upwards(&run::search_starts(), "evaluation/bench_python.py").ok_or_else(
+        || Error::msg("cannot find the quadfmu checkout (evaluation/) for the Python side"),
+    )?;
     let python = python.unwrap_or_else(|| {
         let venv = root.join(".venv/bin/python");
         if venv.exists() {
@@ -134,16 +134,4 @@ pub fn bench(args: &[String]) -> Result<()> {
         walls[walls.len() / 2]
     );
     Ok(())
-}
-
-/// The checkout holding evaluation/: from the current directory or the binary's.
-fn repository_root() -> Option<PathBuf> {
-    let here = std::env::current_dir().ok();
-    let exe = std::env::current_exe().ok();
-    let mut starts: Vec<PathBuf> = here.into_iter().collect();
-    starts.extend(exe);
-    starts
-        .iter()
-        .flat_map(|p| p.ancestors().map(Path::to_path_buf).collect::<Vec<_>>())
-        .find(|d| d.join("evaluation/bench_python.py").exists())
 }

@@ -36,19 +36,15 @@ pub struct Outcome {
 
 /// Columns of a tracking system: reference outputs x_ref…psi_ref of one component and
 /// pose outputs x, y, z, psi of another.
+/// The columns of four outputs of one component, in the order of `names`.
+fn four_columns(sim: &Simulation, names: [&str; 4]) -> Option<[usize; 4]> {
+    sim.columns_of(&names).and_then(|(_, c)| c.try_into().ok())
+}
+
 fn tracking_columns(sim: &Simulation) -> Option<([usize; 4], [usize; 4])> {
-    let find = |vars: [&str; 4]| -> Option<[usize; 4]> {
-        sim.slaves.iter().find_map(|s| {
-            let cols: Vec<usize> = vars
-                .iter()
-                .filter_map(|v| sim.column(&format!("{}.{v}", s.name)))
-                .collect();
-            <[usize; 4]>::try_from(cols).ok()
-        })
-    };
     Some((
-        find(["x_ref", "y_ref", "z_ref", "psi_ref"])?,
-        find(["x", "y", "z", "psi"])?,
+        four_columns(sim, ["x_ref", "y_ref", "z_ref", "psi_ref"])?,
+        four_columns(sim, ["x", "y", "z", "psi"])?,
     ))
 }
 
@@ -174,7 +170,24 @@ impl Progress {
     }
 }
 
-/// The bundled seed scenario: `../fmu/CircleTracking.ssp` beside the binary's folder
+/// The first of `starts`' folders and their ancestors that holds `relative`.
+pub fn find_upwards(starts: &[PathBuf], relative: &str) -> Option<PathBuf> {
+    starts
+        .iter()
+        .flat_map(|p| p.ancestors())
+        .find(|d| d.join(relative).exists())
+        .map(Path::to_path_buf)
+}
+
+/// The working directory, then the binary: where the checkout's files are looked for.
+pub fn search_starts() -> Vec<PathBuf> {
+    std::env::current_dir()
+        .into_iter()
+        .chain(std::env::current_exe())
+        .collect()
+}
+
+/// The bundled seed scenario: `fmu/CircleTracking.ssp` in a folder above the binary
 /// (target/release/quadfmu → target/fmu/CircleTracking.ssp), or $QUADFMU_SSP.
 pub fn bundled_system() -> Result<PathBuf> {
     if let Some(p) = std::env::var_os("QUADFMU_SSP") {
@@ -182,18 +195,8 @@ pub fn bundled_system() -> Result<PathBuf> {
     }
     let exe = std::env::current_exe()
         .map_err(|e| Error::msg(format!("cannot locate the quadfmu binary: {e}")))?;
-    let candidates: Vec<PathBuf> = exe
-        .ancestors()
-        .skip(1)
-        .take(3)
-        .flat_map(|d| {
-            [
-                d.join("fmu/CircleTracking.ssp"),
-                d.join("target/fmu/CircleTracking.ssp"),
-            ]
-        })
-        .collect();
-    candidates.iter().find(|p| p.exists()).cloned().ok_or_else(|| {
+    const SSP: &str = "fmu/CircleTracking.ssp";
+    find_upwards(&[exe], SSP).map(|root| root.join(SSP)).ok_or_else(|| {
         Error::msg("no bundled seed scenario found (target/fmu/CircleTracking.ssp); run `make fmus` or pass an SSP file")
     })
 }
@@ -238,42 +241,23 @@ impl LiveView {
         ssp: &ssd::System,
         system: &Path,
     ) -> Result<Self> {
-        let find = |names: &[&str]| -> Option<Vec<usize>> {
-            sim.slaves.iter().find_map(|s| {
-                let cols: Vec<usize> = names
-                    .iter()
-                    .filter_map(|n| sim.column(&format!("{}.{n}", s.name)))
-                    .collect();
-                (cols.len() == names.len()).then_some(cols)
-            })
-        };
-        let pose = find(&["x", "y", "z", "phi", "theta", "psi"]).ok_or_else(|| {
-            Error::msg("--view needs a component with outputs x, y, z, phi, theta, psi")
-        })?;
-        let omega = find(&["omega[1]", "omega[2]", "omega[3]", "omega[4]"])
-            .map(|c| [c[0], c[1], c[2], c[3]]);
-        let reference =
-            find(&["x_ref", "y_ref", "z_ref", "psi_ref"]).map(|c| [c[0], c[1], c[2], c[3]]);
-        // CAD meshes come from the plant's FMU (the component with the pose outputs).
-        let plant = sim
-            .slaves
-            .iter()
-            .find(|s| sim.column(&format!("{}.phi", s.name)).is_some())
-            .map(|s| s.name.clone());
-        let mut look = match ssp
-            .components
-            .iter()
-            .find(|c| Some(&c.name) == plant.as_ref())
-        {
+        let (plant, pose) = sim
+            .columns_of(&["x", "y", "z", "phi", "theta", "psi"])
+            .ok_or_else(|| {
+                Error::msg("--view needs a component with outputs x, y, z, phi, theta, psi")
+            })?;
+        let pose: [usize; 6] = pose.try_into().map_err(|_| Error::msg("pose columns"))?;
+        let omega = four_columns(sim, ["omega[1]", "omega[2]", "omega[3]", "omega[4]"]);
+        let reference = four_columns(sim, ["x_ref", "y_ref", "z_ref", "psi_ref"]);
+        // CAD meshes and the arm come from the plant's FMU (the component with the pose).
+        let plant_name = sim.slaves[plant].name.clone();
+        let mut look = match ssp.components.iter().find(|c| c.name == plant_name) {
             Some(c) => crate::view::look_from_fmu(&c.fmu)?,
             None => crate::view::Look::default(),
         };
         // The values this run uses (after --set), not just the FMU's start values.
-        if let Some(s) = sim
-            .slaves
-            .iter_mut()
-            .find(|s| Some(&s.name) == plant.as_ref())
         {
+            let s = &mut sim.slaves[plant];
             for (var, slot) in [("l", &mut look.l), ("kb", &mut look.kb)] {
                 let vr = s
                     .variable(var)
@@ -298,7 +282,7 @@ impl LiveView {
         println!("quadfmu viewer (live): {url}");
         Ok(LiveView {
             hub,
-            pose: [pose[0], pose[1], pose[2], pose[3], pose[4], pose[5]],
+            pose,
             omega,
             reference,
             limiter: RateLimiter::new(INTERVAL),

@@ -192,6 +192,18 @@ impl Simulation {
         self.columns.iter().position(|c| c == name)
     }
 
+    /// The first slave with an output column for every one of `names`: its index and the
+    /// columns, in the order of `names`.
+    pub fn columns_of(&self, names: &[&str]) -> Option<(usize, Vec<usize>)> {
+        self.slaves.iter().enumerate().find_map(|(i, s)| {
+            let cols: Option<Vec<usize>> = names
+                .iter()
+                .map(|n| self.column(&format!("{}.{n}", s.name)))
+                .collect();
+            cols.map(|c| (i, c))
+        })
+    }
+
     /// Sets up, applies the start values, initializes every slave.
     pub fn initialize(
         &mut self,

@@ -32,16 +32,8 @@ pub fn assets() -> Result<PathBuf> {
     if let Some(dir) = std::env::var_os("QUADFMU_VIEWER") {
         return Ok(PathBuf::from(dir));
     }
-    let mut starts: Vec<PathBuf> = std::env::current_dir().into_iter().collect();
-    starts.extend(std::env::current_exe());
-    starts
-        .iter()
-        .flat_map(|p| {
-            p.ancestors()
-                .map(|a| a.join("viewer/dist"))
-                .collect::<Vec<_>>()
-        })
-        .find(|d| d.join("index.html").exists())
+    crate::run::find_upwards(&crate::run::search_starts(), "viewer/dist/index.html")
+        .map(|root| root.join("viewer/dist"))
         .ok_or_else(|| Error::msg("the viewer page is not built (viewer/dist): run `make viewer`"))
 }
 
@@ -72,17 +64,37 @@ impl Default for Look {
 /// The plant FMU's look: the start values of `l` and `kb` from its modelDescription, and
 /// `resources/body.*` and `resources/rotor.*` (glb, gltf, stl or obj).
 pub fn look_from_fmu(fmu: &std::path::Path) -> Result<Look> {
-    let mut look = Look {
-        meshes: meshes_from_fmu(fmu)?,
-        ..Look::default()
-    };
+    use std::io::Read;
     let file = std::fs::File::open(fmu).map_err(|e| Error::file(fmu, e))?;
     let mut zip = zip::ZipArchive::new(file)
         .map_err(|e| Error::msg(format!("{}: not an FMU archive: {e}", fmu.display())))?;
+    let mut look = Look::default();
     let mut xml = String::new();
-    if let Ok(mut entry) = zip.by_name("modelDescription.xml") {
-        use std::io::Read;
-        let _ = entry.read_to_string(&mut xml);
+    for i in 0..zip.len() {
+        let Ok(mut entry) = zip.by_index(i) else {
+            continue;
+        };
+        let name = entry.name().to_string();
+        if name == "modelDescription.xml" {
+            let _ = entry.read_to_string(&mut xml);
+            continue;
+        }
+        let Some(file) = name.strip_prefix("resources/") else {
+            continue;
+        };
+        let (stem, ext) = file.rsplit_once('.').unwrap_or((file, ""));
+        let known = matches!(stem, "body" | "rotor")
+            && matches!(
+                ext.to_ascii_lowercase().as_str(),
+                "glb" | "gltf" | "stl" | "obj"
+            );
+        if known {
+            let mut bytes = Vec::new();
+            entry
+                .read_to_end(&mut bytes)
+                .map_err(|e| Error::msg(format!("{}: {name}: {e}", fmu.display())))?;
+            look.meshes.push((file.to_string(), bytes));
+        }
     }
     if let Ok(doc) = roxmltree::Document::parse(&xml) {
         for v in doc
@@ -101,37 +113,6 @@ pub fn look_from_fmu(fmu: &std::path::Path) -> Result<Look> {
         }
     }
     Ok(look)
-}
-
-fn meshes_from_fmu(fmu: &std::path::Path) -> Result<Vec<(String, Vec<u8>)>> {
-    use std::io::Read;
-    let file = std::fs::File::open(fmu).map_err(|e| Error::file(fmu, e))?;
-    let mut zip = zip::ZipArchive::new(file)
-        .map_err(|e| Error::msg(format!("{}: not an FMU archive: {e}", fmu.display())))?;
-    let mut meshes = Vec::new();
-    for i in 0..zip.len() {
-        let Ok(mut entry) = zip.by_index(i) else {
-            continue;
-        };
-        let name = entry.name().to_string();
-        let Some(file) = name.strip_prefix("resources/") else {
-            continue;
-        };
-        let (stem, ext) = file.rsplit_once('.').unwrap_or((file, ""));
-        let known = matches!(stem, "body" | "rotor")
-            && matches!(
-                ext.to_ascii_lowercase().as_str(),
-                "glb" | "gltf" | "stl" | "obj"
-            );
-        if known {
-            let mut bytes = Vec::new();
-            entry
-                .read_to_end(&mut bytes)
-                .map_err(|e| Error::msg(format!("{}: {name}: {e}", fmu.display())))?;
-            meshes.push((file.to_string(), bytes));
-        }
-    }
-    Ok(meshes)
 }
 
 /// Starts the server on a background thread; returns its URL.
