@@ -13,20 +13,12 @@ SSP := $(FMU_DIR)/CircleTracking.ssp
 
 all: fmus master viewer
 
-# Debian packages the build needs: libclang for fmi-sys' bindgen, venv support for Python.
+# Debian packages the build needs (libclang for fmi-sys' bindgen, xmllint, venv support),
+# installed through apt when missing: tools/system-deps.sh.
 system-deps:
 	@if ! command -v $(CARGO) >/dev/null; then \
 	  echo "error: cargo (Rust >= 1.85) is required; install it with rustup" >&2; exit 1; fi
-	@missing=""; \
-	  ls /usr/lib/llvm-*/lib/libclang*.so* >/dev/null 2>&1 || missing="$$missing libclang-dev"; \
-	  command -v xmllint >/dev/null || missing="$$missing libxml2-utils"; \
-	  python3 -c 'import venv, ensurepip' 2>/dev/null || missing="$$missing python3-venv"; \
-	  if [ -n "$$missing" ]; then \
-	    if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
-	      echo "installing:$$missing"; \
-	      apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing >/dev/null; \
-	    else echo "error: please install:$$missing" >&2; exit 1; fi; \
-	  fi
+	@tools/system-deps.sh
 
 venv: $(VENV)/.installed
 
@@ -53,12 +45,7 @@ viewer/dist/index.html: viewer/package-lock.json viewer/index.html viewer/vite.c
 
 # Debian's chromium for the browser tests (never a downloaded browser).
 browser-deps:
-	@if ! command -v chromium >/dev/null; then \
-	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
-	    echo "installing: chromium"; \
-	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
-	  else echo "error: please install chromium" >&2; exit 1; fi; \
-	fi
+	@tools/system-deps.sh --browser
 
 # Unit tests of the page's TypeScript, then the browser tests (replay, live).
 viewer-test: viewer fmus master venv browser-deps

@@ -1,0 +1,62 @@
+#!/usr/bin/env bash
+# The Debian packages the build and tests need, installed through apt when missing.
+#
+#   tools/system-deps.sh [--check] [--browser]
+#
+# --check only prints what is missing (one package per line) and exits 1 if anything is.
+# --browser adds Debian's chromium (the viewer's browser tests; never a downloaded one).
+# $QUADFMU_SYSROOT (default /) is where libraries are looked for: tests point it at a
+# fake tree.
+set -euo pipefail
+
+check=false
+browser=false
+for arg in "$@"; do
+  case "$arg" in
+    --check) check=true ;;
+    --browser) browser=true ;;
+    *) echo "usage: tools/system-deps.sh [--check] [--browser]" >&2; exit 2 ;;
+  esac
+done
+root="${QUADFMU_SYSROOT:-}"
+
+# bindgen (for fmi-sys) loads libclang itself: libclang.so* or libclang-<version>.so*.
+# libclang-cpp.so.* is the C++ library, which bindgen cannot use.
+has_libclang() {
+  if [ -n "${LIBCLANG_PATH:-}" ] && compgen -G "$LIBCLANG_PATH/libclang*.so*" >/dev/null; then
+    return 0
+  fi
+  local dir f name
+  for dir in "$root"/usr/lib/llvm-*/lib "$root"/usr/lib/x86_64-linux-gnu "$root"/usr/lib64 "$root"/usr/local/lib; do
+    for f in "$dir"/libclang*.so*; do
+      [ -e "$f" ] || continue
+      name=${f##*/}
+      case "$name" in
+        libclang.so*|libclang-[0-9]*.so*) return 0 ;;
+      esac
+    done
+  done
+  return 1
+}
+
+missing=()
+has_libclang || missing+=(libclang-dev)
+command -v xmllint >/dev/null || missing+=(libxml2-utils)
+python3 -c 'import venv, ensurepip' 2>/dev/null || missing+=(python3-venv)
+if $browser && ! command -v chromium >/dev/null; then missing+=(chromium); fi
+
+if [ ${#missing[@]} -eq 0 ]; then
+  exit 0
+fi
+if $check; then
+  printf '%s\n' "${missing[@]}"
+  exit 1
+fi
+if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+  echo "installing: ${missing[*]}"
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}" >/dev/null
+else
+  echo "error: please install the Debian packages: ${missing[*]}" >&2
+  exit 1
+fi
