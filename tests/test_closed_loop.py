@@ -167,7 +167,11 @@ def test_controller_feeds_through_without_a_step(controller):
 
 
 def test_controller_declares_its_feedthrough(controller):
+    """fmpy reads the exact dependencies: the rotor commands depend on every input, the
+    yaw moment on three (test_fmi_conformance perturbs each input to check them all)."""
     md = controller.md
-    inputs = [v for v in md.modelVariables if v.causality == "input"]
-    for unknown in md.outputs:
-        assert set(unknown.dependencies) == set(inputs), unknown.variable.name
+    inputs = {v.name for v in md.modelVariables if v.causality == "input"}
+    deps = {u.variable.name: {d.name for d in u.dependencies} for u in md.outputs}
+    assert all(deps[f"omega_cmd[{i}]"] == inputs for i in range(1, 5))
+    assert deps["u4"] == {"psi_ref", "psi", "r"}
+    assert deps["u1"] == {"z_ref", "vz_ref", "az_ref", "z", "vz", "phi", "theta"}

@@ -149,26 +149,48 @@ def expect_error(call, log, words):
     assert words in log.text(), log.text()
 
 
-def test_out_of_sequence_calls_are_refused(fmu):
+def in_state(fmu, state):
+    """A fresh instance brought to `state` (Instantiated, InitializationMode, StepComplete,
+    Terminated)."""
     s, log = fmu.slave()
-    z = fmu.vr["z"]
-    expect_error(lambda: s.doStep(0.0, 1e-3), log, "fmi2DoStep is not allowed in state Instantiated")
-    expect_error(lambda: s.exitInitializationMode(), log, "fmi2ExitInitializationMode is not allowed")
-    expect_error(lambda: s.getReal([z]), log, "fmi2GetReal is not allowed in state Instantiated")
-    expect_error(lambda: s.terminate(), log, "fmi2Terminate is not allowed")
+    if state == "Instantiated":
+        return s, log
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
-    expect_error(lambda: s.enterInitializationMode(), log, "fmi2EnterInitializationMode is not allowed")
-    expect_error(lambda: s.setupExperiment(startTime=0.0), log, "fmi2SetupExperiment is not allowed")
-    expect_error(lambda: s.setReal([z], [1.0]), log, "z is an output")
+    if state == "InitializationMode":
+        return s, log
     s.exitInitializationMode()
-    expect_error(lambda: s.setReal([fmu.vr["m"]], [2.0]), log, "m is a fixed parameter")
-    expect_error(lambda: s.setReal([9999], [2.0]), log, "no variable with value reference 9999")
-    expect_error(lambda: s.getInteger([z]), log, "not Integer")
-    # After all that the instance still steps normally.
+    if state == "Terminated":
+        s.terminate()
+    return s, log
+
+
+OUT_OF_SEQUENCE = [
+    ("Instantiated", lambda s, f: s.doStep(0.0, 1e-3), "fmi2DoStep is not allowed in state Instantiated"),
+    ("Instantiated", lambda s, f: s.exitInitializationMode(), "fmi2ExitInitializationMode is not allowed"),
+    ("Instantiated", lambda s, f: s.getReal([f.vr["z"]]), "fmi2GetReal is not allowed in state Instantiated"),
+    ("Instantiated", lambda s, f: s.terminate(), "fmi2Terminate is not allowed"),
+    ("InitializationMode", lambda s, f: s.enterInitializationMode(), "fmi2EnterInitializationMode is not allowed"),
+    ("InitializationMode", lambda s, f: s.setupExperiment(startTime=0.0), "fmi2SetupExperiment is not allowed"),
+    ("InitializationMode", lambda s, f: s.setReal([f.vr["z"]], [1.0]), "z is an output"),
+    ("StepComplete", lambda s, f: s.setReal([f.vr["m"]], [2.0]), "m is a fixed parameter"),
+    ("StepComplete", lambda s, f: s.setReal([9999], [2.0]), "no variable with value reference 9999"),
+    ("StepComplete", lambda s, f: s.getInteger([f.vr["z"]]), "not Integer"),
+    ("Terminated", lambda s, f: s.doStep(0.0, 1e-3), "fmi2DoStep is not allowed in state Terminated"),
+]
+
+
+@pytest.mark.parametrize("state,call,words", OUT_OF_SEQUENCE)
+def test_out_of_sequence_calls_are_refused(fmu, state, call, words):
+    s, log = in_state(fmu, state)
+    expect_error(lambda: call(s, fmu), log, words)
+    # fmi2Error leaves the instance in the Error state, from which fmi2Reset recovers.
+    assert "now in the Error state" in log.text()
+    s.reset()
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.exitInitializationMode()
     s.doStep(0.0, 1e-3)
-    s.terminate()
-    expect_error(lambda: s.doStep(1e-3, 1e-3), log, "fmi2DoStep is not allowed in state Terminated")
     s.freeInstance()
 
 
@@ -184,32 +206,43 @@ def initialized(fmu, start=None):
 def test_bad_values_are_refused_with_a_message(fmu):
     s, log = initialized(fmu)
     cmd = fmu.vr["omega_cmd[1]"]
-    expect_error(lambda: s.setReal([cmd], [float("nan")]), log, "omega_cmd[1] = NaN is not a finite number")
-    expect_error(lambda: s.setReal([cmd], [float("inf")]), log, "omega_cmd[1] = inf is not a finite number")
-    expect_error(lambda: s.doStep(0.0, -1e-3), log, "communicationStepSize -0.001 must be")
-    expect_error(lambda: s.doStep(0.5, 1e-3), log, "currentCommunicationPoint 0.5 does not match the FMU's time 0")
-    # A refused value changes nothing: the instance steps on with the old command.
-    s.doStep(0.0, 1e-3)
-    assert s.getReal([fmu.vr["omega[1]"]]) == [0.0]
+    for call, words in [
+        (lambda: s.setReal([cmd], [float("nan")]), "omega_cmd[1] = NaN is not a finite number"),
+        (lambda: s.setReal([cmd], [float("inf")]), "omega_cmd[1] = inf is not a finite number"),
+        (lambda: s.doStep(0.0, -1e-3), "communicationStepSize -0.001 must be"),
+        (lambda: s.doStep(0.5, 1e-3), "currentCommunicationPoint 0.5 does not match the FMU's time 0"),
+    ]:
+        expect_error(call, log, words)
+        # A refused value changes nothing; the instance is in the Error state until reset.
+        assert s.getReal([cmd]) == [0.0]
+        s.reset()
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+        s.exitInitializationMode()
     s.freeInstance()
 
     s, log = fmu.slave()
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
-    for name, value, words in [("m", 0.0, "m = 0 must be > 0"), ("Jx", -0.1, "Jx = -0.1 must be > 0"),
-                               ("max_solver_step", 0.0, "max_solver_step = 0 must be > 0"),
-                               ("kd", -1.0, "kd = -1 is negative")]:
-        expect_error(lambda: s.setReal([fmu.vr[name]], [value]), log, words)
-    expect_error(lambda: s.setInteger([fmu.vr["dynamics"]], [7]), log, "7 is not a value of Quadrotor.Dynamics")
+    for call, words in [
+        (lambda: s.setReal([fmu.vr["m"]], [0.0]), "m = 0 must be > 0"),
+        (lambda: s.setReal([fmu.vr["Jx"]], [-0.1]), "Jx = -0.1 must be > 0"),
+        (lambda: s.setReal([fmu.vr["max_solver_step"]], [0.0]), "max_solver_step = 0 must be > 0"),
+        (lambda: s.setReal([fmu.vr["kd"]], [-1.0]), "kd = -1 is negative"),
+        (lambda: s.setInteger([fmu.vr["dynamics"]], [7]), "7 is not a value of Quadrotor.Dynamics"),
+    ]:
+        expect_error(call, log, words)
+        s.reset()
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
     s.freeInstance()
 
 
-def test_non_positive_definite_inertia_fails_initialization(fmu):
+def test_non_positive_definite_inertia_is_refused(fmu):
     s, log = fmu.slave()
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
-    fmu.set(s, {"Jxy": 0.05})
-    expect_error(lambda: s.exitInitializationMode(), log, "not positive definite")
+    expect_error(lambda: fmu.set(s, {"Jxy": 0.05}), log, "not positive definite")
     s.freeInstance()
 
 
@@ -230,6 +263,8 @@ def test_debug_logging_categories(fmu):
     with pytest.raises(FMICallException):
         s.setDebugLogging(True, ["noSuchCategory"])
     assert 'unknown log category "noSuchCategory"' in log.text()
+    s.freeInstance()
+    s, log = fmu.slave()
     s.setDebugLogging(True, ["logEvents"])
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()

@@ -1,5 +1,5 @@
 //! The quadrotor airframe as the seed paper defines it: Table 1, the rotor numbering,
-//! the rotor force map `u = f(omega²)` and its exact inverse (DESIGN §3), and the ZYX
+//! the rotor force map `u = f(omega²)` and its exact inverse (docs/conventions.md), and the ZYX
 //! Euler-angle rotation. Shared by the plant and the controller so both use one map.
 
 use nalgebra::{Matrix3, Vector3};
@@ -72,7 +72,7 @@ impl Airframe {
     }
 
     /// Squared rotor speeds that produce `[u1, u2, u3, u4]`: the exact inverse of
-    /// [`Airframe::forward_map`] (the seed's printed matrix is not; DESIGN §3 erratum 2).
+    /// [`Airframe::forward_map`] (the seed's printed matrix is not: erratum 2 in docs/conventions.md).
     /// The result may be negative where the request is infeasible; the caller clamps.
     pub fn inverse_map(&self, u: [f64; 4]) -> [f64; 4] {
         let t = u[0] / self.kb;
@@ -106,20 +106,86 @@ pub fn rotation_zyx(phi: f64, theta: f64, psi: f64) -> Matrix3<f64> {
     )
 }
 
-/// ZYX Euler angles `(phi, theta, psi)` of a rotation matrix, each in (−π, π]
-/// (theta in [−π/2, π/2]).
+/// ZYX Euler angles `(phi, theta, psi)` of a rotation matrix, phi and psi in (−π, π],
+/// theta in [−π/2, π/2].
 pub fn euler_zyx(r: &Matrix3<f64>) -> (f64, f64, f64) {
-    let phi = r[(2, 1)].atan2(r[(2, 2)]);
+    let phi = wrap_angle(r[(2, 1)].atan2(r[(2, 2)]));
     let theta = (-r[(2, 0)]).clamp(-1.0, 1.0).asin();
-    let psi = r[(1, 0)].atan2(r[(0, 0)]);
+    let psi = wrap_angle(r[(1, 0)].atan2(r[(0, 0)]));
     (phi, theta, psi)
 }
 
-/// The angle equal to `angle` modulo 2π that is closest to `previous`: keeps yaw
-/// continuous across ±π so that a tracking error never jumps by 2π.
-pub fn unwrap_angle(angle: f64, previous: f64) -> f64 {
-    let tau = std::f64::consts::TAU;
-    angle + tau * ((previous - angle) / tau).round()
+/// `a` wrapped into (−π, π]; values already inside are returned unchanged (bit for bit).
+pub fn wrap_angle(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    if a > -PI && a <= PI {
+        return a;
+    }
+    let w = a - TAU * ((a + PI) / TAU).floor();
+    if w <= -PI { w + TAU } else { w }
+}
+
+/// The ZYX angles of the same attitude as `(phi, theta, psi)`, with phi and psi in
+/// (−π, π] and theta in [−π/2, π/2]: past ±90° of pitch, `(φ + π, π − θ, ψ + π)`
+/// describes the same rotation.
+pub fn canonical_euler(phi: f64, theta: f64, psi: f64) -> (f64, f64, f64) {
+    use std::f64::consts::{FRAC_PI_2, PI};
+    let t = wrap_angle(theta);
+    let (phi, theta, psi) = if t > FRAC_PI_2 {
+        (phi + PI, PI - t, psi + PI)
+    } else if t < -FRAC_PI_2 {
+        (phi + PI, -PI - t, psi + PI)
+    } else {
+        (phi, t, psi)
+    };
+    (wrap_angle(phi), theta, wrap_angle(psi))
+}
+
+/// A yaw angle that is continuous across ±π: the wrapped yaw plus whole turns.
+///
+/// A turn is counted when the wrapped yaw jumps by more than 1.5π between updates (it
+/// crossed ±π) while the pitch is within ±45°, where the heading is well defined. Not
+/// counted: a jump of π, the flip of the ZYX angles when the pitch passes ±90° (a second
+/// flip undoes it), and the swing of the heading through ±π while the nose points more
+/// than 45° up or down. So after a loop in pitch the yaw returns to its start, and a spin
+/// about the vertical counts its turns.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ContinuousYaw {
+    wrapped: f64,
+    turns: f64,
+}
+
+impl ContinuousYaw {
+    /// Starts at `psi` (any value: its turns are kept).
+    pub fn new(psi: f64) -> Self {
+        let wrapped = wrap_angle(psi);
+        ContinuousYaw {
+            wrapped,
+            turns: ((psi - wrapped) / std::f64::consts::TAU).round(),
+        }
+    }
+
+    /// Follows the wrapped yaw `psi` (in (−π, π]) and pitch `theta` of the attitude.
+    pub fn update(&mut self, psi: f64, theta: f64) {
+        use std::f64::consts::{FRAC_PI_4, PI};
+        let jump = psi - self.wrapped;
+        if theta.abs() <= FRAC_PI_4 {
+            if jump > 1.5 * PI {
+                self.turns -= 1.0;
+            } else if jump < -1.5 * PI {
+                self.turns += 1.0;
+            }
+        }
+        self.wrapped = psi;
+    }
+
+    pub fn value(&self) -> f64 {
+        if self.turns == 0.0 {
+            self.wrapped
+        } else {
+            self.wrapped + std::f64::consts::TAU * self.turns
+        }
+    }
 }
 
 #[cfg(test)]
@@ -203,10 +269,45 @@ mod tests {
     }
 
     #[test]
-    fn unwrap_keeps_yaw_continuous() {
-        let pi = std::f64::consts::PI;
-        assert!((unwrap_angle(-pi + 0.01, pi - 0.01) - (pi + 0.01)).abs() < 1e-12);
-        assert!((unwrap_angle(0.2, 0.1) - 0.2).abs() < 1e-15);
-        assert!((unwrap_angle(0.2, 4.0 * pi) - (0.2 + 4.0 * pi)).abs() < 1e-12);
+    fn wrapping_keeps_values_inside_and_maps_minus_pi_to_pi() {
+        use std::f64::consts::PI;
+        assert_eq!(wrap_angle(0.3), 0.3);
+        assert_eq!(wrap_angle(-PI), PI);
+        assert_eq!(wrap_angle(PI), PI);
+        assert!((wrap_angle(3.0 * PI + 0.1) - (-PI + 0.1)).abs() < 1e-12);
+        assert!((wrap_angle(-7.0) - (-7.0 + 2.0 * PI)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn canonical_angles_describe_the_same_rotation() {
+        for (phi, theta, psi) in [
+            (0.3, 2.0, 0.5),
+            (-0.2, -1.9, 3.0),
+            (4.0, 14.5, -7.0),
+            (-3.0, 0.4, 1.0),
+        ] {
+            let (a, b, c) = canonical_euler(phi, theta, psi);
+            assert!(a > -std::f64::consts::PI && a <= std::f64::consts::PI);
+            assert!(b.abs() <= std::f64::consts::FRAC_PI_2);
+            assert!(c > -std::f64::consts::PI && c <= std::f64::consts::PI);
+            let diff = (rotation_zyx(phi, theta, psi) - rotation_zyx(a, b, c)).norm();
+            assert!(diff < 1e-12, "{phi} {theta} {psi}: {diff}");
+        }
+        assert_eq!(canonical_euler(0.1, 0.2, 0.3), (0.1, 0.2, 0.3));
+    }
+
+    #[test]
+    fn yaw_counts_turns_but_not_gimbal_flips() {
+        use std::f64::consts::PI;
+        let mut yaw = ContinuousYaw::new(4.0);
+        assert!((yaw.value() - 4.0).abs() < 1e-12);
+        let mut yaw2 = ContinuousYaw::new(PI - 0.01);
+        yaw2.update(-PI + 0.01, 0.2); // across +-pi: one more turn
+        assert!((yaw2.value() - (PI + 0.01)).abs() < 1e-12);
+        yaw2.update(PI - 0.01, 1.3); // back across, but nearly vertical: not counted
+        assert!((yaw2.value() - (3.0 * PI - 0.01)).abs() < 1e-12);
+        yaw.update(wrap_angle(4.0 + PI), 1.5); // a flip of pi: no turn
+        yaw.update(wrap_angle(4.0), 1.5); // and back
+        assert!((yaw.value() - 4.0).abs() < 1e-12);
     }
 }

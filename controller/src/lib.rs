@@ -1,10 +1,10 @@
-//! `CascadedPid`: the seed paper's nested PID controller (DESIGN §5).
+//! `CascadedPid`: the seed paper's nested PID controller.
 //!
 //! Outer loop: position errors → commanded accelerations → desired roll and pitch and
 //! the thrust `u1`. Inner loop: attitude errors → moments `u2, u3, u4`. The exact inverse
 //! mixer turns `u` into rotor speeds. The controller samples its inputs at each
-//! communication point: its outputs follow the inputs directly (feed-through) and its
-//! integrators advance over each step.
+//! communication point: its outputs follow the inputs directly (feed-through), and its
+//! integrators advance over each step with that sample's errors held.
 
 mod pid;
 mod variables;
@@ -213,19 +213,23 @@ impl Model for CascadedPid {
         c
     }
 
-    fn initialize(&mut self, _start_time: f64, _log: &Logger) -> Result<(), ModelError> {
-        if self.params.max_tilt >= std::f64::consts::FRAC_PI_2 {
-            return Err(format!("max_tilt = {} must be below pi/2", self.params.max_tilt).into());
+    fn validate(&self) -> Result<(), ModelError> {
+        let tilt = self.params.max_tilt;
+        if !(tilt > 0.0 && tilt < std::f64::consts::FRAC_PI_2) {
+            return Err(format!("max_tilt = {tilt} must be below pi/2 and above 0").into());
         }
+        Ok(())
+    }
+
+    fn initialize(&mut self, _start_time: f64, _log: &Logger) -> Result<(), ModelError> {
         self.pids = Default::default();
         self.previous_errors = None;
-        self.compute();
         Ok(())
     }
 
     fn do_step(&mut self, _time: f64, step: f64, _log: &Logger) -> Result<(), ModelError> {
-        // The outputs are those of the sample at the start of the step (held over it),
-        // already computed for the current inputs (see `Model::do_step`).
+        // The sample at the start of the step: its errors are held while integrating.
+        self.compute();
         self.integrate(step);
         Ok(())
     }

@@ -126,6 +126,9 @@ fn fly(
     let steps = (duration / H).round() as usize;
     for k in 0..=steps {
         let t = k as f64 * H;
+        // What the export layer does before a master reads outputs.
+        traj.calculate_outputs().unwrap();
+        plant.calculate_outputs().unwrap();
         let r = &traj.out;
         let o = &plant.out;
         samples.push(Sample {

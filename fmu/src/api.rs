@@ -1,46 +1,43 @@
 //! The FMI 2.0 functions, generic over the model. `export_fmu!` gives each its C name.
 //!
-//! Every function here turns raw C arguments into checked Rust values, runs inside
-//! [`guard`] (no panic escapes; failures become a status plus a logged message), and
-//! enforces the call sequence through [`Instance::require`].
+//! Each function turns its raw C arguments into checked Rust values (every raw-pointer
+//! operation in its own `unsafe` block), then runs in [`run`]: no panic escapes, a failure
+//! becomes a status plus a logged message, and the call sequence is enforced through
+//! [`Instance::require`] with the state sets of the FMI 2.0 Co-Simulation state machine.
 //!
 //! # Safety
 //! All functions share one contract, so it is stated once here: they are called as the
 //! FMI 2.0 standard specifies for the function of the same name (a component returned by
 //! `fmi2Instantiate` of this model and not yet freed; arrays of the announced length).
-//! NULL pointers and wrong values are detected and refused rather than trusted.
+//! NULL pointers, unknown FMU states and wrong values are detected and refused.
 #![allow(clippy::missing_safety_doc)]
 
 use std::ffi::{CStr, CString, c_char};
-use std::panic::{AssertUnwindSafe, catch_unwind};
-
-use model_description::ScalarType;
 
 use crate::Model;
-use crate::instance::{Instance, State, Value};
+use crate::instance::{ALL_STATES, Instance, State};
 use crate::logger::Logger;
 use crate::snapshot::Snapshot;
 use crate::sys::*;
+use crate::table::Table;
 
-use State::{Error as ErrorState, InitializationMode, Instantiated, StepComplete, Terminated};
-
-const ANY_STATE: &[State] = &[
-    Instantiated,
-    InitializationMode,
-    StepComplete,
-    Terminated,
-    ErrorState,
-];
-const READABLE: &[State] = &[InitializationMode, StepComplete, Terminated, ErrorState];
-const WRITABLE: &[State] = &[Instantiated, InitializationMode, StepComplete];
+const INSTANTIATED: u8 = State::Instantiated as u8;
+const INITIALIZATION: u8 = State::InitializationMode as u8;
+const STEP_COMPLETE: u8 = State::StepComplete as u8;
+const TERMINATED: u8 = State::Terminated as u8;
+const ERROR: u8 = State::Error as u8;
+/// Where the getters (and directional derivatives) may be called.
+const READABLE: u8 = INITIALIZATION | STEP_COMPLETE | TERMINATED | ERROR;
+/// Where the setters may be called (each variable narrows it further).
+const WRITABLE: u8 = INSTANTIATED | INITIALIZATION | STEP_COMPLETE;
+/// Where the status queries may be called.
+const STATUS: u8 = STEP_COMPLETE | TERMINATED;
 
 /// Why a call did not succeed.
-enum Failure {
-    /// The call was wrong (bad argument, wrong state): the instance is unchanged.
-    Refused(String),
-    /// The model failed: the instance is now in the Error state.
-    Failed(String),
-    /// The requested information is not available (status queries).
+pub(crate) enum Failure {
+    /// fmi2Error: the instance moves to the Error state.
+    Error(String),
+    /// fmi2Discard: the requested information is not available; nothing changes.
     Discard(String),
 }
 
@@ -48,87 +45,103 @@ type Outcome = Result<(), Failure>;
 
 impl From<String> for Failure {
     fn from(s: String) -> Self {
-        Failure::Refused(s)
+        Failure::Error(s)
     }
 }
 
 impl From<&str> for Failure {
     fn from(s: &str) -> Self {
-        Failure::Refused(s.to_string())
+        Failure::Error(s.to_string())
     }
 }
 
-fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
-    if let Some(s) = payload.downcast_ref::<&str>() {
-        s.to_string()
-    } else if let Some(s) = payload.downcast_ref::<String>() {
-        s.clone()
-    } else {
-        "unknown panic".to_string()
-    }
+/// The instance behind `c`, or `None` for NULL.
+///
+/// # Safety
+/// `c` is NULL or a component this library returned from fmi2Instantiate for `M` and
+/// that has not been freed (the master's obligation under FMI 2.0).
+unsafe fn instance<'a, M: Model>(c: fmi2Component) -> Option<&'a mut Instance<M>> {
+    // SAFETY: as the function's contract says.
+    unsafe { c.cast::<Instance<M>>().as_mut() }
 }
 
-/// Runs `body` on the instance behind `c`, turning failures and panics into a status
-/// and a logged message.
-unsafe fn guard<M: Model>(
-    c: fmi2Component,
+/// Runs `body` on `inst`, turning failures and panics into a status and a logged message.
+fn run<M: Model>(
+    inst: &mut Instance<M>,
     function: &str,
     body: impl FnOnce(&mut Instance<M>) -> Outcome,
 ) -> fmi2Status {
-    if c.is_null() {
-        return fmi2Status_fmi2Error;
-    }
-    // SAFETY: a non-null component is one this library returned from fmi2Instantiate
-    // and that has not been freed (the master's obligation under FMI 2.0).
-    let instance = unsafe { &mut *(c as *mut Instance<M>) };
-    match catch_unwind(AssertUnwindSafe(|| body(instance))) {
+    match crate::panic::catch(|| body(&mut *inst)) {
         Ok(Ok(())) => fmi2Status_fmi2OK,
-        Ok(Err(Failure::Refused(message))) => {
-            instance.logger.error(&format!("{function}: {message}"));
-            fmi2Status_fmi2Error
-        }
-        Ok(Err(Failure::Failed(message))) => {
-            instance.state = ErrorState;
-            instance.logger.error(&format!("{function}: {message}"));
-            fmi2Status_fmi2Error
-        }
         Ok(Err(Failure::Discard(message))) => {
-            instance.logger.warning(&format!("{function}: {message}"));
+            inst.logger.discard(&format!("{function}: {message}"));
             fmi2Status_fmi2Discard
         }
-        Err(payload) => {
-            instance.state = ErrorState;
-            let message = panic_message(payload.as_ref());
-            instance
-                .logger
-                .error(&format!("{function}: internal error: {message}"));
-            fmi2Status_fmi2Error
-        }
+        Ok(Err(Failure::Error(message))) => fail(inst, function, &message),
+        Err(panic) => fail(inst, function, &format!("internal error: {panic}")),
     }
 }
 
+/// Every fmi2Error moves the instance to the Error state (FMI 2.0 §2.1.3).
+#[cold]
+fn fail<M: Model>(inst: &mut Instance<M>, function: &str, message: &str) -> fmi2Status {
+    let entering = inst.state != State::Error;
+    inst.state = State::Error;
+    let note = if entering {
+        "; the instance is now in the Error state (only fmi2Get…, fmi2GetFMUstate, \
+         fmi2SetFMUstate, fmi2Reset and fmi2FreeInstance are allowed)"
+    } else {
+        ""
+    };
+    inst.logger.error(&format!("{function}: {message}{note}"));
+    fmi2Status_fmi2Error
+}
+
+/// The call's instance, or a plain fmi2Error for NULL (there is no logger to tell).
+macro_rules! instance_or_error {
+    ($m:ty, $c:expr) => {
+        // SAFETY: see `instance`: the master passes what fmi2Instantiate returned.
+        match unsafe { instance::<$m>($c) } {
+            Some(inst) => inst,
+            None => return fmi2Status_fmi2Error,
+        }
+    };
+}
+
+/// A slice of `n` values from the master.
+///
+/// # Safety
+/// `p` points to `n` readable values of `T` when `n > 0` (FMI 2.0 calling convention).
 unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], String> {
     if n == 0 {
         Ok(&[])
     } else if p.is_null() {
         Err(format!("{what} is NULL but {n} values were announced"))
     } else {
-        // SAFETY: the master passes an array of n elements (FMI 2.0 calling convention).
+        // SAFETY: as the function's contract says.
         Ok(unsafe { std::slice::from_raw_parts(p, n) })
     }
 }
 
+/// A writable slice of `n` values for the master.
+///
+/// # Safety
+/// `p` points to `n` writable values of `T` when `n > 0`.
 unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T], String> {
     if n == 0 {
         Ok(&mut [])
     } else if p.is_null() {
         Err(format!("{what} is NULL but {n} values were announced"))
     } else {
-        // SAFETY: as in `slice`, for an output array.
+        // SAFETY: as the function's contract says.
         Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
     }
 }
 
+/// A string from the master.
+///
+/// # Safety
+/// `p` is NULL or a NUL-terminated string.
 unsafe fn text<'a>(p: fmi2String, what: &str) -> Result<&'a str, String> {
     if p.is_null() {
         return Err(format!("{what} is NULL"));
@@ -139,44 +152,69 @@ unsafe fn text<'a>(p: fmi2String, what: &str) -> Result<&'a str, String> {
         .map_err(|_| format!("{what} is not valid UTF-8"))
 }
 
+/// Writes one value for the master.
+///
+/// # Safety
+/// `p` is NULL or points to a writable `T`.
+unsafe fn put<T>(p: *mut T, value: T, what: &str) -> Result<(), String> {
+    if p.is_null() {
+        return Err(format!("{what} is NULL"));
+    }
+    // SAFETY: checked non-NULL; the master passes a writable location.
+    unsafe { p.write(value) };
+    Ok(())
+}
+
 /// Copies `text` into a caller's buffer, snprintf-style: at most `capacity − 1` bytes and
 /// a NUL; returns the full length so the caller can retry with a larger buffer.
-pub unsafe fn copy_text(text: &str, buffer: *mut c_char, capacity: usize) -> usize {
+///
+/// # Safety
+/// `buffer` points to `capacity` writable bytes, or is NULL.
+unsafe fn copy_text(text: &str, buffer: *mut c_char, capacity: usize) -> usize {
     if !buffer.is_null() && capacity > 0 {
         let n = text.len().min(capacity - 1);
-        // SAFETY: the caller provides `capacity` writable bytes.
-        unsafe {
-            std::ptr::copy_nonoverlapping(text.as_ptr(), buffer as *mut u8, n);
-            *buffer.add(n) = 0;
-        }
+        // SAFETY: the caller provides `capacity` writable bytes; n < capacity.
+        unsafe { std::ptr::copy_nonoverlapping(text.as_ptr(), buffer.cast::<u8>(), n) };
+        // SAFETY: as above, for the byte after the copied text.
+        unsafe { buffer.add(n).write(0) };
     }
     text.len()
 }
 
-/// The text of resources/parameters.txt under `fmuResourceLocation`, if there is one.
-unsafe fn resource_parameters(location: fmi2String) -> Option<Result<String, String>> {
-    if location.is_null() {
-        return None;
-    }
-    let uri = unsafe { text(location, "fmuResourceLocation") }.ok()?;
-    let path = crate::defaults::resource_dir(uri)?.join(crate::defaults::PARAMETERS_FILE);
-    path.exists()
-        .then(|| std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display())))
+/// Which text of the model `describe` gives.
+pub enum Text {
+    ModelDescription,
+    VariableDocs,
 }
 
-/// `quadfmu_model_description_with`: the description with a parameters file applied.
-pub unsafe fn description_with<M: Model>(
+/// `quadfmu_model_description(_with)` and `quadfmu_variable_docs`: the text, or
+/// "error: …", copied as [`copy_text`] does; never unwinds.
+///
+/// # Safety
+/// `parameters` is NULL or a NUL-terminated string; `buffer` points to `capacity`
+/// writable bytes or is NULL.
+pub unsafe fn describe<M: Model>(
+    what: Text,
     parameters: *const c_char,
     buffer: *mut c_char,
     capacity: usize,
 ) -> usize {
-    let text = catch_unwind(|| {
-        let parameters = unsafe { text(parameters, "parameters") }?;
-        let mut defaults = crate::defaults::apply::<M>(parameters)?;
-        Ok::<_, String>(crate::model_description_with(&mut defaults))
-    })
-    .unwrap_or_else(|_| Err("internal error".to_string()))
-    .unwrap_or_else(|e| format!("error: {e}"));
+    // SAFETY: as the function's contract says.
+    let parameters = (!parameters.is_null()).then(|| unsafe { text(parameters, "parameters") });
+    let made = crate::panic::catch(|| match (what, parameters) {
+        (Text::ModelDescription, None) => crate::model_description_xml::<M>(),
+        (Text::ModelDescription, Some(p)) => {
+            let mut defaults = crate::defaults::apply::<M>(p?)?;
+            crate::model_description_with(&mut defaults)
+        }
+        (Text::VariableDocs, _) => crate::variable_docs::<M>(),
+    });
+    let text = match made {
+        Ok(Ok(text)) => text,
+        Ok(Err(e)) => format!("error: {e}"),
+        Err(panic) => format!("error: internal error: {panic}"),
+    };
+    // SAFETY: as the function's contract says.
     unsafe { copy_text(&text, buffer, capacity) }
 }
 
@@ -194,15 +232,41 @@ pub unsafe fn set_debug_logging<M: Model>(
     n: usize,
     categories: *const fmi2String,
 ) -> fmi2Status {
-    unsafe {
-        guard::<M>(c, "fmi2SetDebugLogging", |inst| {
-            let names = slice(categories, n, "categories")?
-                .iter()
-                .map(|&p| text(p, "a category name"))
-                .collect::<Result<Vec<_>, _>>()?;
-            Ok(inst.logger.set_debug_logging(on != 0, &names)?)
-        })
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2SetDebugLogging", |inst| {
+        // SAFETY: categories is an array of n strings (FMI 2.0).
+        let pointers = unsafe { slice(categories, n, "categories") }?;
+        let mut names = Vec::with_capacity(n);
+        for &p in pointers {
+            // SAFETY: each entry is a NUL-terminated string or NULL.
+            names.push(unsafe { text(p, "a category name") }?);
+        }
+        Ok(inst.logger.set_debug_logging(on != 0, &names)?)
+    })
+}
+
+/// The text of resources/parameters.txt under `uri`, if there is one.
+fn resource_parameters(uri: &str, log: &Logger) -> Result<Option<String>, String> {
+    let dir = crate::defaults::resource_dir(uri).ok_or_else(|| {
+        format!(
+            "fmuResourceLocation {uri} is not a file: URI; this FMU reads its resources \
+             from the local file system"
+        )
+    })?;
+    if !dir.is_dir() {
+        log.warning(&format!(
+            "fmuResourceLocation {uri}: {} is not a directory; the built-in start values are used",
+            dir.display()
+        ));
+        return Ok(None);
     }
+    let path = dir.join(crate::defaults::PARAMETERS_FILE);
+    if !path.exists() {
+        return Ok(None);
+    }
+    std::fs::read_to_string(&path)
+        .map(Some)
+        .map_err(|e| format!("{}: {e}", path.display()))
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -218,176 +282,171 @@ pub unsafe fn instantiate<M: Model>(
     if functions.is_null() {
         return std::ptr::null_mut();
     }
-    // SAFETY: checked non-null; the master owns the struct for the instance's lifetime.
-    let callbacks = unsafe { *functions };
-    let result = catch_unwind(AssertUnwindSafe(|| {
-        let name_text = unsafe { text(name, "instanceName") };
-        let logger = Logger::new(
-            callbacks.logger,
-            callbacks.componentEnvironment,
-            CString::new(name_text.as_deref().unwrap_or("?")).unwrap_or_default(),
-            logging_on != 0,
-        );
-        let checked = (|| -> Result<Instance<M>, String> {
-            name_text?;
-            if kind != fmi2Type_fmi2CoSimulation {
-                return Err(format!(
-                    "{} is a Co-Simulation FMU; it cannot be instantiated for Model Exchange",
-                    M::INFO.model_identifier
-                ));
-            }
-            let mut defaults = match unsafe { resource_parameters(resources) } {
-                Some(text) => crate::defaults::apply::<M>(&text?)?,
-                None => M::new(),
-            };
-            let expected = crate::guid_with(&mut defaults);
-            let given = unsafe { text(guid, "fmuGUID") }?;
-            if given != expected {
-                return Err(format!(
-                    "GUID mismatch: the master gave {given}, this binary is {expected}; \
-                     the modelDescription.xml does not belong to this binary"
-                ));
-            }
-            Ok(Instance::new(Logger::silent(), expected, defaults))
-        })();
-        match checked {
-            Ok(mut instance) => {
-                instance.logger = logger;
-                instance.logger.event(&format!(
-                    "fmi2Instantiate: {} instance created (GUID {})",
-                    M::INFO.model_identifier,
-                    instance.guid
-                ));
-                Box::into_raw(Box::new(instance)) as fmi2Component
-            }
-            Err(message) => {
-                logger.error(&format!("fmi2Instantiate: {message}"));
-                std::ptr::null_mut()
-            }
+    // SAFETY: checked non-NULL; the master owns the struct for the call.
+    let callbacks = unsafe { functions.read() };
+    // SAFETY: the three strings are NULL or NUL-terminated (FMI 2.0).
+    let (name, guid, resources) = unsafe {
+        (
+            text(name, "instanceName"),
+            text(guid, "fmuGUID"),
+            (!resources.is_null()).then(|| text(resources, "fmuResourceLocation")),
+        )
+    };
+    let logger = Logger::new(
+        callbacks.logger,
+        callbacks.componentEnvironment,
+        CString::new(name.as_deref().unwrap_or("?")).unwrap_or_default(),
+        logging_on != 0,
+    );
+    let made = crate::panic::catch(|| -> Result<Instance<M>, String> {
+        let name = name?;
+        if name.is_empty() {
+            return Err("instanceName is empty; FMI 2.0 requires a name for the instance".into());
         }
-    }));
-    result.unwrap_or(std::ptr::null_mut())
+        if kind != fmi2Type_fmi2CoSimulation {
+            return Err(format!(
+                "{} is a Co-Simulation FMU; it cannot be instantiated for Model Exchange",
+                M::INFO.model_identifier
+            ));
+        }
+        let given = guid?;
+        let parameters = match resources {
+            Some(uri) => resource_parameters(uri?, &logger)?,
+            None => None,
+        };
+        let table = Table::<M>::get()?;
+        let (defaults, expected) = match &parameters {
+            Some(text) => {
+                let mut defaults = crate::defaults::apply::<M>(text)?;
+                let guid = crate::guid_with(&mut defaults)?;
+                (defaults, guid)
+            }
+            None => (M::new(), table.default_guid()?),
+        };
+        if given != expected {
+            let read = if parameters.is_some() {
+                "with the start values of its resources/parameters.txt"
+            } else {
+                "with its built-in start values (no resources/parameters.txt was found)"
+            };
+            return Err(format!(
+                "GUID mismatch: the master gave {given}, this binary {read} is {expected}; \
+                 the modelDescription.xml does not belong to this binary"
+            ));
+        }
+        Ok(Instance::new(table, Logger::silent(), expected, defaults))
+    });
+    match made {
+        Ok(Ok(mut instance)) => {
+            instance.logger = logger;
+            instance.logger.event(&format!(
+                "fmi2Instantiate: {} instance created (GUID {})",
+                M::INFO.model_identifier,
+                instance.guid
+            ));
+            Box::into_raw(Box::new(instance)).cast()
+        }
+        Ok(Err(message)) => {
+            logger.error(&format!("fmi2Instantiate: {message}"));
+            std::ptr::null_mut()
+        }
+        Err(panic) => {
+            logger.error(&format!("fmi2Instantiate: internal error: {panic}"));
+            std::ptr::null_mut()
+        }
+    }
 }
 
 pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
-    if !c.is_null() {
-        // SAFETY: `c` came from Box::into_raw in `instantiate` and is freed once.
-        let instance = unsafe { Box::from_raw(c as *mut Instance<M>) };
-        let _ = catch_unwind(AssertUnwindSafe(move || drop(instance)));
+    if c.is_null() {
+        return;
     }
+    // SAFETY: `c` came from Box::into_raw in `instantiate` and is freed once (FMI 2.0).
+    let instance = unsafe { Box::from_raw(c.cast::<Instance<M>>()) };
+    // Dropping frees the FMU states the master left behind too.
+    let _ = crate::panic::catch(move || drop(instance));
 }
 
 pub unsafe fn setup_experiment<M: Model>(
     c: fmi2Component,
-    _tolerance_defined: fmi2Boolean,
-    _tolerance: fmi2Real,
+    tolerance_defined: fmi2Boolean,
+    tolerance: fmi2Real,
     start: fmi2Real,
-    _stop_defined: fmi2Boolean,
-    _stop: fmi2Real,
+    stop_defined: fmi2Boolean,
+    stop: fmi2Real,
 ) -> fmi2Status {
-    unsafe {
-        guard::<M>(c, "fmi2SetupExperiment", |inst| {
-            inst.require("fmi2SetupExperiment", &[Instantiated])?;
-            if !start.is_finite() {
-                return Err(format!("startTime {start} is not finite").into());
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2SetupExperiment", |inst| {
+        inst.require("fmi2SetupExperiment", INSTANTIATED)?;
+        if !start.is_finite() {
+            return Err(format!("startTime {start} is not finite").into());
+        }
+        let stop = if stop_defined != 0 {
+            if stop.is_nan() || stop < start {
+                return Err(format!("stopTime {stop} is before startTime {start}").into());
             }
-            inst.start_time = start;
-            inst.time = start;
-            Ok(())
-        })
-    }
+            Some(stop)
+        } else {
+            None
+        };
+        if tolerance_defined != 0 {
+            inst.logger.event(&format!(
+                "fmi2SetupExperiment: tolerance {tolerance} is not used; this FMU integrates \
+                 with a fixed step"
+            ));
+        }
+        inst.start_time = start;
+        inst.time = start;
+        inst.stop_time = stop;
+        Ok(())
+    })
 }
 
 pub unsafe fn enter_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
-    unsafe {
-        guard::<M>(c, "fmi2EnterInitializationMode", |inst| {
-            inst.require("fmi2EnterInitializationMode", &[Instantiated])?;
-            inst.state = InitializationMode;
-            inst.outputs_stale = true;
-            inst.logger.event("fmi2EnterInitializationMode");
-            Ok(())
-        })
-    }
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2EnterInitializationMode", |inst| {
+        inst.require("fmi2EnterInitializationMode", INSTANTIATED)?;
+        inst.state = State::InitializationMode;
+        inst.outputs_stale = true;
+        inst.logger.event("fmi2EnterInitializationMode");
+        Ok(())
+    })
 }
 
 pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
-    unsafe {
-        guard::<M>(c, "fmi2ExitInitializationMode", |inst| {
-            inst.require("fmi2ExitInitializationMode", &[InitializationMode])?;
-            inst.model
-                .initialize(inst.start_time, &inst.logger)
-                .map_err(|e| Failure::Failed(e.0))?;
-            inst.outputs_stale = false;
-            inst.time = inst.start_time;
-            inst.state = StepComplete;
-            inst.logger.event("fmi2ExitInitializationMode: initialized");
-            Ok(())
-        })
-    }
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2ExitInitializationMode", |inst| {
+        inst.require("fmi2ExitInitializationMode", INITIALIZATION)?;
+        inst.model.validate().map_err(|e| e.0)?;
+        inst.model
+            .initialize(inst.start_time, &inst.logger)
+            .map_err(|e| e.0)?;
+        inst.model.calculate_outputs().map_err(|e| e.0)?;
+        inst.outputs_stale = false;
+        inst.time = inst.start_time;
+        inst.state = State::StepComplete;
+        inst.logger.event("fmi2ExitInitializationMode: initialized");
+        Ok(())
+    })
 }
 
 pub unsafe fn terminate<M: Model>(c: fmi2Component) -> fmi2Status {
-    unsafe {
-        guard::<M>(c, "fmi2Terminate", |inst| {
-            inst.require("fmi2Terminate", &[StepComplete])?;
-            inst.state = Terminated;
-            inst.logger.event("fmi2Terminate");
-            Ok(())
-        })
-    }
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2Terminate", |inst| {
+        inst.require("fmi2Terminate", STEP_COMPLETE)?;
+        inst.state = State::Terminated;
+        inst.logger.event("fmi2Terminate");
+        Ok(())
+    })
 }
 
 pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
-    unsafe {
-        guard::<M>(c, "fmi2Reset", |inst| {
-            inst.reset();
-            inst.logger.event("fmi2Reset: start values restored");
-            Ok(())
-        })
-    }
-}
-
-/// Shared body of the four getters.
-unsafe fn get<M: Model, T>(
-    c: fmi2Component,
-    function: &str,
-    vr: *const fmi2ValueReference,
-    n: usize,
-    values: *mut T,
-    mut read: impl FnMut(&mut Instance<M>, u32) -> Result<T, String>,
-) -> fmi2Status {
-    unsafe {
-        guard::<M>(c, function, |inst| {
-            inst.require(function, READABLE)?;
-            let vrs = slice(vr, n, "vr")?;
-            let out = slice_mut(values, n, "value")?;
-            inst.refresh_outputs()?;
-            for (slot, &r) in out.iter_mut().zip(vrs) {
-                *slot = read(inst, r)?;
-            }
-            Ok(())
-        })
-    }
-}
-
-/// Shared body of the four setters.
-unsafe fn set<M: Model, T>(
-    c: fmi2Component,
-    function: &str,
-    ty: ScalarType,
-    vr: *const fmi2ValueReference,
-    n: usize,
-    values: *const T,
-    convert: impl Fn(&T) -> Result<Value<'_>, String>,
-) -> fmi2Status {
-    unsafe {
-        guard::<M>(c, function, |inst| {
-            inst.require(function, WRITABLE)?;
-            let vrs = slice(vr, n, "vr")?;
-            let vals = slice(values, n, "value")?;
-            Ok(inst.set(ty, vrs, vals, &convert)?)
-        })
-    }
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2Reset", |inst| {
+        inst.reset();
+        inst.logger.event("fmi2Reset: start values restored");
+        Ok(())
+    })
 }
 
 pub unsafe fn get_real<M: Model>(
@@ -396,7 +455,14 @@ pub unsafe fn get_real<M: Model>(
     n: usize,
     values: *mut f64,
 ) -> fmi2Status {
-    unsafe { get::<M, _>(c, "fmi2GetReal", vr, n, values, |i, r| i.real(r)) }
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2GetReal", |inst| {
+        inst.require("fmi2GetReal", READABLE)?;
+        // SAFETY: vr and values are arrays of n elements (FMI 2.0).
+        let (vrs, out) = unsafe { (slice(vr, n, "vr")?, slice_mut(values, n, "value")?) };
+        inst.refresh_outputs()?;
+        Ok(inst.get_reals(vrs, out)?)
+    })
 }
 
 pub unsafe fn get_integer<M: Model>(
@@ -405,7 +471,14 @@ pub unsafe fn get_integer<M: Model>(
     n: usize,
     values: *mut i32,
 ) -> fmi2Status {
-    unsafe { get::<M, _>(c, "fmi2GetInteger", vr, n, values, |i, r| i.integer(r)) }
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2GetInteger", |inst| {
+        inst.require("fmi2GetInteger", READABLE)?;
+        // SAFETY: vr and values are arrays of n elements (FMI 2.0).
+        let (vrs, out) = unsafe { (slice(vr, n, "vr")?, slice_mut(values, n, "value")?) };
+        inst.refresh_outputs()?;
+        Ok(inst.get_integers(vrs, out)?)
+    })
 }
 
 pub unsafe fn get_boolean<M: Model>(
@@ -414,11 +487,17 @@ pub unsafe fn get_boolean<M: Model>(
     n: usize,
     values: *mut fmi2Boolean,
 ) -> fmi2Status {
-    unsafe {
-        get::<M, _>(c, "fmi2GetBoolean", vr, n, values, |i, r| {
-            i.boolean(r).map(fmi2Boolean::from)
-        })
-    }
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2GetBoolean", |inst| {
+        inst.require("fmi2GetBoolean", READABLE)?;
+        // SAFETY: vr and values are arrays of n elements (FMI 2.0).
+        let (vrs, out) = unsafe { (slice(vr, n, "vr")?, slice_mut(values, n, "value")?) };
+        inst.refresh_outputs()?;
+        for (slot, &r) in out.iter_mut().zip(vrs) {
+            *slot = fmi2Boolean::from(inst.get_boolean(r)?);
+        }
+        Ok(())
+    })
 }
 
 pub unsafe fn get_string<M: Model>(
@@ -427,27 +506,24 @@ pub unsafe fn get_string<M: Model>(
     n: usize,
     values: *mut fmi2String,
 ) -> fmi2Status {
-    unsafe {
-        guard::<M>(c, "fmi2GetString", |inst| {
-            inst.require("fmi2GetString", READABLE)?;
-            let vrs = slice(vr, n, "vr")?;
-            let out = slice_mut(values, n, "value")?;
-            inst.refresh_outputs()?;
-            let strings = vrs
-                .iter()
-                .map(|&r| {
-                    inst.string(r)
-                        .map(|s| CString::new(s.replace('\0', " ")).unwrap_or_default())
-                })
-                .collect::<Result<Vec<_>, _>>()?;
-            // The pointers stay valid until the next fmi2GetString on this instance.
-            inst.string_buffer = strings;
-            for (slot, s) in out.iter_mut().zip(&inst.string_buffer) {
-                *slot = s.as_ptr();
-            }
-            Ok(())
-        })
-    }
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2GetString", |inst| {
+        inst.require("fmi2GetString", READABLE)?;
+        // SAFETY: vr and values are arrays of n elements (FMI 2.0).
+        let (vrs, out) = unsafe { (slice(vr, n, "vr")?, slice_mut(values, n, "value")?) };
+        inst.refresh_outputs()?;
+        let mut strings = Vec::with_capacity(n);
+        for &r in vrs {
+            let s = inst.get_string(r)?;
+            strings.push(CString::new(s.replace('\0', " ")).unwrap_or_default());
+        }
+        // The pointers stay valid until the next fmi2GetString on this instance.
+        inst.string_buffer = strings;
+        for (slot, s) in out.iter_mut().zip(&inst.string_buffer) {
+            *slot = s.as_ptr();
+        }
+        Ok(())
+    })
 }
 
 pub unsafe fn set_real<M: Model>(
@@ -456,11 +532,13 @@ pub unsafe fn set_real<M: Model>(
     n: usize,
     values: *const f64,
 ) -> fmi2Status {
-    unsafe {
-        set::<M, _>(c, "fmi2SetReal", ScalarType::Real, vr, n, values, |v| {
-            Ok(Value::Real(*v))
-        })
-    }
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2SetReal", |inst| {
+        inst.require("fmi2SetReal", WRITABLE)?;
+        // SAFETY: vr and values are arrays of n elements (FMI 2.0).
+        let (vrs, vals) = unsafe { (slice(vr, n, "vr")?, slice(values, n, "value")?) };
+        Ok(inst.set_reals(vrs, vals)?)
+    })
 }
 
 pub unsafe fn set_integer<M: Model>(
@@ -469,17 +547,13 @@ pub unsafe fn set_integer<M: Model>(
     n: usize,
     values: *const i32,
 ) -> fmi2Status {
-    unsafe {
-        set::<M, _>(
-            c,
-            "fmi2SetInteger",
-            ScalarType::Integer,
-            vr,
-            n,
-            values,
-            |v| Ok(Value::Integer(*v)),
-        )
-    }
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2SetInteger", |inst| {
+        inst.require("fmi2SetInteger", WRITABLE)?;
+        // SAFETY: vr and values are arrays of n elements (FMI 2.0).
+        let (vrs, vals) = unsafe { (slice(vr, n, "vr")?, slice(values, n, "value")?) };
+        Ok(inst.set_integers(vrs, vals)?)
+    })
 }
 
 pub unsafe fn set_boolean<M: Model>(
@@ -488,17 +562,14 @@ pub unsafe fn set_boolean<M: Model>(
     n: usize,
     values: *const fmi2Boolean,
 ) -> fmi2Status {
-    unsafe {
-        set::<M, _>(
-            c,
-            "fmi2SetBoolean",
-            ScalarType::Boolean,
-            vr,
-            n,
-            values,
-            |v| Ok(Value::Boolean(*v != 0)),
-        )
-    }
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2SetBoolean", |inst| {
+        inst.require("fmi2SetBoolean", WRITABLE)?;
+        // SAFETY: vr and values are arrays of n elements (FMI 2.0).
+        let (vrs, vals) = unsafe { (slice(vr, n, "vr")?, slice(values, n, "value")?) };
+        let bools: Vec<bool> = vals.iter().map(|&b| b != 0).collect();
+        Ok(inst.set_booleans(vrs, &bools)?)
+    })
 }
 
 pub unsafe fn set_string<M: Model>(
@@ -507,55 +578,106 @@ pub unsafe fn set_string<M: Model>(
     n: usize,
     values: *const fmi2String,
 ) -> fmi2Status {
-    unsafe {
-        set::<M, _>(c, "fmi2SetString", ScalarType::String, vr, n, values, |v| {
-            text(*v, "a string value").map(Value::String)
-        })
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2SetString", |inst| {
+        inst.require("fmi2SetString", WRITABLE)?;
+        // SAFETY: vr and values are arrays of n elements (FMI 2.0).
+        let (vrs, pointers) = unsafe { (slice(vr, n, "vr")?, slice(values, n, "value")?) };
+        let mut texts = Vec::with_capacity(n);
+        for &p in pointers {
+            // SAFETY: each value is a NUL-terminated string or NULL.
+            texts.push(unsafe { text(p, "a string value") }?);
+        }
+        Ok(inst.set_strings(vrs, &texts)?)
+    })
+}
+
+/// `state` as one of this instance's snapshots, if it is one (never dereferenced
+/// otherwise: a pointer of another FMU, or a freed one, is refused).
+fn own_state<M: Model>(
+    inst: &Instance<M>,
+    state: fmi2FMUstate,
+) -> Result<*mut Snapshot<M>, String> {
+    if inst.fmu_states.contains(&(state as usize)) {
+        Ok(state.cast())
+    } else {
+        Err(format!(
+            "{state:?} is not an FMU state of this instance (one it made with \
+             fmi2GetFMUstate or fmi2DeSerializeFMUstate and has not freed)"
+        ))
     }
+}
+
+/// Stores `snapshot` in the master's `*state`: in place if it already holds one of this
+/// instance's states, as FMI 2.0 allows, else as a new state.
+///
+/// # Safety
+/// `state` is NULL or points to the master's `fmi2FMUstate` variable.
+unsafe fn store_state<M: Model>(
+    inst: &mut Instance<M>,
+    state: *mut fmi2FMUstate,
+    snapshot: Snapshot<M>,
+) -> Result<(), String> {
+    if state.is_null() {
+        return Err("FMUstate is NULL".into());
+    }
+    // SAFETY: checked non-NULL; the master's variable.
+    let current = unsafe { state.read() };
+    if current.is_null() {
+        let made = Box::into_raw(Box::new(snapshot));
+        inst.fmu_states.insert(made as usize);
+        // SAFETY: as above.
+        unsafe { state.write(made.cast()) };
+    } else {
+        let own = own_state(inst, current)?;
+        // SAFETY: `own` is a live snapshot of this instance (checked by own_state).
+        unsafe { *own = snapshot };
+    }
+    Ok(())
 }
 
 pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
-    unsafe {
-        guard::<M>(c, "fmi2GetFMUstate", |inst| {
-            inst.require("fmi2GetFMUstate", ANY_STATE)?;
-            if state.is_null() {
-                return Err("FMUstate is NULL".into());
-            }
-            let snapshot = Snapshot::take(inst);
-            if (*state).is_null() {
-                *state = Box::into_raw(Box::new(snapshot)) as fmi2FMUstate;
-            } else {
-                // A state from an earlier call is updated in place, as FMI 2.0 allows.
-                *((*state) as *mut Snapshot<M>) = snapshot;
-            }
-            Ok(())
-        })
-    }
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2GetFMUstate", |inst| {
+        inst.require("fmi2GetFMUstate", ALL_STATES)?;
+        let snapshot = Snapshot::take(inst);
+        // SAFETY: state is the master's fmi2FMUstate variable (FMI 2.0).
+        Ok(unsafe { store_state(inst, state, snapshot) }?)
+    })
 }
 
 pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
-    unsafe {
-        guard::<M>(c, "fmi2SetFMUstate", |inst| {
-            inst.require("fmi2SetFMUstate", ANY_STATE)?;
-            if state.is_null() {
-                return Err("FMUstate is NULL".into());
-            }
-            (*(state as *const Snapshot<M>)).restore(inst);
-            Ok(())
-        })
-    }
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2SetFMUstate", |inst| {
+        inst.require("fmi2SetFMUstate", ALL_STATES)?;
+        let own = own_state(inst, state)?;
+        // SAFETY: a live snapshot of this instance (checked by own_state).
+        let snapshot = unsafe { &*own };
+        snapshot.restore(inst);
+        Ok(())
+    })
 }
 
 pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
-    unsafe {
-        guard::<M>(c, "fmi2FreeFMUstate", |_inst| {
-            if !state.is_null() && !(*state).is_null() {
-                drop(Box::from_raw((*state) as *mut Snapshot<M>));
-                *state = std::ptr::null_mut();
-            }
-            Ok(())
-        })
-    }
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2FreeFMUstate", |inst| {
+        if state.is_null() {
+            return Ok(());
+        }
+        // SAFETY: checked non-NULL; the master's fmi2FMUstate variable.
+        let current = unsafe { state.read() };
+        if current.is_null() {
+            return Ok(());
+        }
+        let own = own_state(inst, current)?;
+        inst.fmu_states.remove(&(own as usize));
+        // SAFETY: made by Box::into_raw in store_state, removed from the set just now,
+        // so freed exactly once.
+        drop(unsafe { Box::from_raw(own) });
+        // SAFETY: as above, the master's variable.
+        unsafe { state.write(std::ptr::null_mut()) };
+        Ok(())
+    })
 }
 
 pub unsafe fn serialized_fmu_state_size<M: Model>(
@@ -563,15 +685,14 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
     state: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
-    unsafe {
-        guard::<M>(c, "fmi2SerializedFMUstateSize", |inst| {
-            if state.is_null() || size.is_null() {
-                return Err("FMUstate or size is NULL".into());
-            }
-            *size = (*(state as *const Snapshot<M>)).to_bytes(&inst.guid)?.len();
-            Ok(())
-        })
-    }
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2SerializedFMUstateSize", |inst| {
+        let own = own_state(inst, state)?;
+        // SAFETY: a live snapshot of this instance (checked by own_state).
+        let bytes = unsafe { &*own }.to_bytes(&inst.guid, &inst.table.layout)?;
+        // SAFETY: size is the master's variable.
+        Ok(unsafe { put(size, bytes.len(), "size") }?)
+    })
 }
 
 pub unsafe fn serialize_fmu_state<M: Model>(
@@ -580,24 +701,23 @@ pub unsafe fn serialize_fmu_state<M: Model>(
     bytes: *mut fmi2Byte,
     size: usize,
 ) -> fmi2Status {
-    unsafe {
-        guard::<M>(c, "fmi2SerializeFMUstate", |inst| {
-            if state.is_null() {
-                return Err("FMUstate is NULL".into());
-            }
-            let data = (*(state as *const Snapshot<M>)).to_bytes(&inst.guid)?;
-            if data.len() != size {
-                return Err(format!(
-                    "the buffer holds {size} bytes; fmi2SerializedFMUstateSize says {}",
-                    data.len()
-                )
-                .into());
-            }
-            let out = slice_mut(bytes as *mut u8, size, "serializedState")?;
-            out.copy_from_slice(&data);
-            Ok(())
-        })
-    }
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2SerializeFMUstate", |inst| {
+        let own = own_state(inst, state)?;
+        // SAFETY: a live snapshot of this instance (checked by own_state).
+        let data = unsafe { &*own }.to_bytes(&inst.guid, &inst.table.layout)?;
+        if size < data.len() {
+            return Err(format!(
+                "the buffer holds {size} bytes; the state needs {} (fmi2SerializedFMUstateSize)",
+                data.len()
+            )
+            .into());
+        }
+        // SAFETY: the master provides `size` writable bytes (FMI 2.0).
+        let out = unsafe { slice_mut(bytes.cast::<u8>(), size, "serializedState") }?;
+        out[..data.len()].copy_from_slice(&data);
+        Ok(())
+    })
 }
 
 pub unsafe fn deserialize_fmu_state<M: Model>(
@@ -606,21 +726,14 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
     size: usize,
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    unsafe {
-        guard::<M>(c, "fmi2DeSerializeFMUstate", |inst| {
-            if state.is_null() {
-                return Err("FMUstate is NULL".into());
-            }
-            let data = slice(bytes as *const u8, size, "serializedState")?;
-            let snapshot = Snapshot::<M>::from_bytes(data, &inst.guid)?;
-            if (*state).is_null() {
-                *state = Box::into_raw(Box::new(snapshot)) as fmi2FMUstate;
-            } else {
-                *((*state) as *mut Snapshot<M>) = snapshot;
-            }
-            Ok(())
-        })
-    }
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2DeSerializeFMUstate", |inst| {
+        // SAFETY: the master provides `size` readable bytes (FMI 2.0).
+        let data = unsafe { slice(bytes.cast::<u8>(), size, "serializedState") }?;
+        let snapshot = Snapshot::<M>::from_bytes(data, &inst.guid, &inst.table.layout)?;
+        // SAFETY: state is the master's fmi2FMUstate variable.
+        Ok(unsafe { store_state(inst, state, snapshot) }?)
+    })
 }
 
 pub unsafe fn get_directional_derivative<M: Model>(
@@ -632,11 +745,15 @@ pub unsafe fn get_directional_derivative<M: Model>(
     _dv_known: *const f64,
     _dv_unknown: *mut f64,
 ) -> fmi2Status {
-    unsafe {
-        guard::<M>(c, "fmi2GetDirectionalDerivative", |_| {
-            Err("not supported: this FMU does not provide directional derivatives".into())
-        })
-    }
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2GetDirectionalDerivative", |inst| {
+        inst.require("fmi2GetDirectionalDerivative", READABLE)?;
+        Err(
+            "not supported: this FMU does not provide directional derivatives \
+             (providesDirectionalDerivative=false)"
+                .into(),
+        )
+    })
 }
 
 pub unsafe fn set_real_input_derivatives<M: Model>(
@@ -646,14 +763,11 @@ pub unsafe fn set_real_input_derivatives<M: Model>(
     _order: *const i32,
     _values: *const f64,
 ) -> fmi2Status {
-    unsafe {
-        guard::<M>(c, "fmi2SetRealInputDerivatives", |_| {
-            Err(
-                "not supported: this FMU cannot interpolate inputs (canInterpolateInputs=false)"
-                    .into(),
-            )
-        })
-    }
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2SetRealInputDerivatives", |inst| {
+        inst.require("fmi2SetRealInputDerivatives", WRITABLE)?;
+        Err("not supported: this FMU cannot interpolate inputs (canInterpolateInputs=false)".into())
+    })
 }
 
 pub unsafe fn get_real_output_derivatives<M: Model>(
@@ -663,11 +777,17 @@ pub unsafe fn get_real_output_derivatives<M: Model>(
     _order: *const i32,
     _values: *mut f64,
 ) -> fmi2Status {
-    unsafe {
-        guard::<M>(c, "fmi2GetRealOutputDerivatives", |_| {
-            Err("not supported: this FMU provides no output derivatives (maxOutputDerivativeOrder=0)".into())
-        })
-    }
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2GetRealOutputDerivatives", |inst| {
+        inst.require(
+            "fmi2GetRealOutputDerivatives",
+            STEP_COMPLETE | TERMINATED | ERROR,
+        )?;
+        Err(
+            "not supported: this FMU provides no output derivatives (maxOutputDerivativeOrder=0)"
+                .into(),
+        )
+    })
 }
 
 pub unsafe fn do_step<M: Model>(
@@ -676,43 +796,47 @@ pub unsafe fn do_step<M: Model>(
     step: f64,
     _no_set_prior: fmi2Boolean,
 ) -> fmi2Status {
-    unsafe {
-        guard::<M>(c, "fmi2DoStep", |inst| {
-            inst.require("fmi2DoStep", &[StepComplete])?;
-            if !step.is_finite() || step < 0.0 {
-                return Err(
-                    format!("communicationStepSize {step} must be a finite number >= 0").into(),
-                );
-            }
-            let tolerance = 1e-9 * inst.time.abs().max(1.0);
-            if !time.is_finite() || (time - inst.time).abs() > tolerance {
-                return Err(format!(
-                    "currentCommunicationPoint {time} does not match the FMU's time {}",
-                    inst.time
-                )
-                .into());
-            }
-            if step == 0.0 {
-                return Ok(());
-            }
-            // The model steps from outputs that match its current inputs.
-            inst.refresh_outputs()?;
-            inst.model
-                .do_step(time, step, &inst.logger)
-                .map_err(|e| Failure::Failed(format!("at t = {time}: {e}")))?;
-            inst.time = time + step;
-            inst.outputs_stale = false;
-            Ok(())
-        })
-    }
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2DoStep", |inst| {
+        inst.require("fmi2DoStep", STEP_COMPLETE)?;
+        if !(step > 0.0 && step.is_finite()) {
+            return Err(
+                format!("communicationStepSize {step} must be > 0 and finite (FMI 2.0)").into(),
+            );
+        }
+        let tolerance = |t: f64| 1e-9 * t.abs().max(1.0);
+        if !time.is_finite() || (time - inst.time).abs() > tolerance(inst.time) {
+            return Err(format!(
+                "currentCommunicationPoint {time} does not match the FMU's time {}",
+                inst.time
+            )
+            .into());
+        }
+        if let Some(stop) = inst.stop_time
+            && time + step > stop + tolerance(stop)
+        {
+            return Err(format!(
+                "a step from {time} to {} would go past stopTime {stop} (set in \
+                 fmi2SetupExperiment)",
+                time + step
+            )
+            .into());
+        }
+        inst.model
+            .do_step(time, step, &inst.logger)
+            .map_err(|e| format!("at t = {time}: {e}"))?;
+        inst.time = time + step;
+        inst.outputs_stale = true;
+        Ok(())
+    })
 }
 
 pub unsafe fn cancel_step<M: Model>(c: fmi2Component) -> fmi2Status {
-    unsafe {
-        guard::<M>(c, "fmi2CancelStep", |_| {
-            Err("not supported: fmi2DoStep always completes synchronously, there is no step to cancel".into())
-        })
-    }
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2CancelStep", |inst| {
+        inst.require("fmi2CancelStep", 0)?;
+        Ok(())
+    })
 }
 
 pub unsafe fn get_status<M: Model>(
@@ -720,13 +844,13 @@ pub unsafe fn get_status<M: Model>(
     _kind: fmi2StatusKind,
     _value: *mut fmi2Status,
 ) -> fmi2Status {
-    unsafe {
-        guard::<M>(c, "fmi2GetStatus", |_| {
-            Err(Failure::Discard(
-                "no asynchronous step is pending; fmi2DoStep is synchronous".into(),
-            ))
-        })
-    }
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2GetStatus", |inst| {
+        inst.require("fmi2GetStatus", STATUS)?;
+        Err(Failure::Discard(
+            "no asynchronous step is pending; fmi2DoStep is synchronous".into(),
+        ))
+    })
 }
 
 pub unsafe fn get_real_status<M: Model>(
@@ -734,20 +858,17 @@ pub unsafe fn get_real_status<M: Model>(
     kind: fmi2StatusKind,
     value: *mut f64,
 ) -> fmi2Status {
-    unsafe {
-        guard::<M>(c, "fmi2GetRealStatus", |inst| {
-            if kind != fmi2StatusKind_fmi2LastSuccessfulTime {
-                return Err(Failure::Discard(
-                    "only fmi2LastSuccessfulTime is available".into(),
-                ));
-            }
-            if value.is_null() {
-                return Err("value is NULL".into());
-            }
-            *value = inst.time;
-            Ok(())
-        })
-    }
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2GetRealStatus", |inst| {
+        inst.require("fmi2GetRealStatus", STATUS)?;
+        if kind != fmi2StatusKind_fmi2LastSuccessfulTime {
+            return Err(Failure::Discard(
+                "only fmi2LastSuccessfulTime is available".into(),
+            ));
+        }
+        // SAFETY: value is the master's variable.
+        Ok(unsafe { put(value, inst.time, "value") }?)
+    })
 }
 
 pub unsafe fn get_integer_status<M: Model>(
@@ -755,13 +876,13 @@ pub unsafe fn get_integer_status<M: Model>(
     _kind: fmi2StatusKind,
     _value: *mut i32,
 ) -> fmi2Status {
-    unsafe {
-        guard::<M>(c, "fmi2GetIntegerStatus", |_| {
-            Err(Failure::Discard(
-                "no integer status is defined for FMI 2.0 Co-Simulation".into(),
-            ))
-        })
-    }
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2GetIntegerStatus", |inst| {
+        inst.require("fmi2GetIntegerStatus", STATUS)?;
+        Err(Failure::Discard(
+            "no integer status is defined for FMI 2.0 Co-Simulation".into(),
+        ))
+    })
 }
 
 pub unsafe fn get_boolean_status<M: Model>(
@@ -769,19 +890,16 @@ pub unsafe fn get_boolean_status<M: Model>(
     kind: fmi2StatusKind,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
-    unsafe {
-        guard::<M>(c, "fmi2GetBooleanStatus", |_| {
-            if kind != fmi2StatusKind_fmi2Terminated {
-                return Err(Failure::Discard("only fmi2Terminated is available".into()));
-            }
-            if value.is_null() {
-                return Err("value is NULL".into());
-            }
-            // The model never asks the master to stop the simulation.
-            *value = 0;
-            Ok(())
-        })
-    }
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2GetBooleanStatus", |inst| {
+        inst.require("fmi2GetBooleanStatus", STATUS)?;
+        if kind != fmi2StatusKind_fmi2Terminated {
+            return Err(Failure::Discard("only fmi2Terminated is available".into()));
+        }
+        // The model never asks the master to stop the simulation.
+        // SAFETY: value is the master's variable.
+        Ok(unsafe { put(value, 0, "value") }?)
+    })
 }
 
 pub unsafe fn get_string_status<M: Model>(
@@ -789,11 +907,11 @@ pub unsafe fn get_string_status<M: Model>(
     _kind: fmi2StatusKind,
     _value: *mut fmi2String,
 ) -> fmi2Status {
-    unsafe {
-        guard::<M>(c, "fmi2GetStringStatus", |_| {
-            Err(Failure::Discard(
-                "no asynchronous step is pending, so there is no status text".into(),
-            ))
-        })
-    }
+    let inst = instance_or_error!(M, c);
+    run(inst, "fmi2GetStringStatus", |inst| {
+        inst.require("fmi2GetStringStatus", STATUS)?;
+        Err(Failure::Discard(
+            "no asynchronous step is pending, so there is no status text".into(),
+        ))
+    })
 }

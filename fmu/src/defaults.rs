@@ -13,7 +13,7 @@ use crate::Model;
 
 pub const PARAMETERS_FILE: &str = "parameters.txt";
 
-/// The model with `text`'s values applied to its defaults.
+/// The model with `text`'s values applied to its defaults, checked together.
 pub fn apply<M: Model>(text: &str) -> Result<M, String> {
     let mut model = M::new();
     let variables = M::variables();
@@ -41,14 +41,14 @@ pub fn apply<M: Model>(text: &str) -> Result<M, String> {
                 check
                     .check(x)
                     .map_err(|why| at(format!("{name} = {why}")))?;
-                *field(&mut model) = x;
+                *(field.access)(&mut model) = x;
             }
             Kind::Integer { check, field } => {
                 let x: i32 = value.parse().map_err(|_| bad("an integer"))?;
                 check
                     .check(f64::from(x))
                     .map_err(|why| at(format!("{name} = {why}")))?;
-                *field(&mut model) = x;
+                *(field.access)(&mut model) = x;
             }
             Kind::Enumeration { ty, field } => {
                 let item = ty
@@ -56,23 +56,26 @@ pub fn apply<M: Model>(text: &str) -> Result<M, String> {
                     .iter()
                     .find(|i| i.name == value || value.parse() == Ok(i.value))
                     .ok_or_else(|| bad(&format!("a value of {}", ty.name)))?;
-                *field(&mut model) = item.value;
+                *(field.access)(&mut model) = item.value;
             }
             Kind::Boolean { field } => {
-                *field(&mut model) = match value {
+                *(field.access)(&mut model) = match value {
                     "true" | "1" => true,
                     "false" | "0" => false,
                     _ => return Err(bad("true or false")),
                 }
             }
-            Kind::String { field } => *field(&mut model) = value.to_string(),
+            Kind::String { field } => *(field.access)(&mut model) = value.to_string(),
         }
     }
+    model
+        .validate()
+        .map_err(|e| format!("{PARAMETERS_FILE}: {e}"))?;
     Ok(model)
 }
 
 /// The directory an `fmuResourceLocation` URI names (`file:///dir`, `file:/dir`), with
-/// percent-escapes decoded.
+/// percent-escapes decoded; `None` if it is not a `file:` URI.
 pub fn resource_dir(uri: &str) -> Option<PathBuf> {
     let rest = uri
         .strip_prefix("file://")

@@ -1,23 +1,37 @@
 //! One FMU instance: the model, its place in the FMI 2.0 call sequence, and the
-//! value-reference dispatch through the model's variable table.
+//! value-reference dispatch through the model's shared [`Table`].
 
+use std::collections::HashSet;
 use std::ffi::CString;
+use std::mem::MaybeUninit;
 
-use model_description::{Causality, Kind, ScalarType, Variability, Variable};
+use model_description::{Kind, ScalarType};
 use serde::{Deserialize, Serialize};
 
+use crate::snapshot::Snapshot;
+use crate::table::{Slot, Table};
 use crate::{Logger, Model};
 
-/// The FMI 2.0 Co-Simulation states an instance can be in.
+/// The FMI 2.0 Co-Simulation states an instance can be in, as bits of a set.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[repr(u8)]
 pub enum State {
-    Instantiated,
-    InitializationMode,
-    StepComplete,
-    Terminated,
-    /// A call failed inside the model: only getters, FMU state, reset and free remain.
-    Error,
+    Instantiated = 1,
+    InitializationMode = 2,
+    StepComplete = 4,
+    Terminated = 8,
+    /// A call returned fmi2Error: only getters, FMU state, reset and free remain.
+    Error = 16,
 }
+
+pub const ALL_STATES: u8 = 31;
+const STATES: [State; 5] = [
+    State::Instantiated,
+    State::InitializationMode,
+    State::StepComplete,
+    State::Terminated,
+    State::Error,
+];
 
 impl State {
     pub fn name(self) -> &'static str {
@@ -32,180 +46,394 @@ impl State {
 }
 
 pub struct Instance<M: Model> {
+    pub table: &'static Table<M>,
     pub logger: Logger,
     pub state: State,
     pub model: M,
     /// What `fmi2Reset` restores.
     pub defaults: M,
+    pub guid: String,
     pub time: f64,
     pub start_time: f64,
-    /// Outputs read during initialization must reflect parameters set since.
+    pub stop_time: Option<f64>,
+    /// Outputs must be recomputed before they are read.
     pub outputs_stale: bool,
-    pub variables: Vec<Variable<M>>,
-    pub guid: String,
     /// Keeps strings handed out by `fmi2GetString` alive until the next call.
     pub string_buffer: Vec<CString>,
+    /// The FMU states this instance handed out and has not freed yet (their addresses):
+    /// only these are accepted back, and whatever is left is freed with the instance.
+    pub fmu_states: HashSet<usize>,
 }
 
-/// A value on its way in through `fmi2Set...`.
-pub enum Value<'a> {
-    Real(f64),
-    Integer(i32),
-    Boolean(bool),
-    String(&'a str),
+impl<M: Model> Drop for Instance<M> {
+    fn drop(&mut self) {
+        for address in self.fmu_states.drain() {
+            // SAFETY: every address in the set came from Box::into_raw of a Snapshot<M>
+            // in `snapshot` and was removed from the set when it was freed.
+            drop(unsafe { Box::from_raw(address as *mut Snapshot<M>) });
+        }
+    }
+}
+
+#[inline]
+fn read<M, T: Copy>(model: &M, place: usize) -> T {
+    let base = (model as *const M).cast::<u8>();
+    // SAFETY: the table found a field of type T at `place` inside every M (in bounds,
+    // aligned, the same for two instances), and T is f64 or i32: any bits are valid.
+    unsafe { base.add(place).cast::<T>().read() }
+}
+
+#[inline]
+fn write<M, T>(model: &mut M, place: usize, value: T) {
+    let base = (model as *mut M).cast::<u8>();
+    // SAFETY: as in `read`; the pointer comes from a unique borrow of the whole model.
+    unsafe { base.add(place).cast::<T>().write(value) }
 }
 
 impl<M: Model> Instance<M> {
     /// An instance whose start values are `defaults` (the model's own, or those of the
     /// FMU's resources/parameters.txt).
-    pub fn new(logger: Logger, guid: String, defaults: M) -> Self {
+    pub fn new(table: &'static Table<M>, logger: Logger, guid: String, defaults: M) -> Self {
         Instance {
+            table,
             logger,
             state: State::Instantiated,
             model: defaults.clone(),
             defaults,
+            guid,
             time: 0.0,
             start_time: 0.0,
+            stop_time: None,
             outputs_stale: true,
-            variables: M::variables(),
-            guid,
             string_buffer: Vec::new(),
+            fmu_states: HashSet::new(),
         }
     }
 
-    /// Refuses a call made in a state the FMI 2.0 call sequence does not allow.
-    pub fn require(&self, function: &str, allowed: &[State]) -> Result<(), String> {
-        if allowed.contains(&self.state) {
+    /// Refuses a call made in a state the FMI 2.0 call sequence does not allow; `allowed`
+    /// is a set of [`State`] bits.
+    #[inline]
+    pub fn require(&self, function: &str, allowed: u8) -> Result<(), String> {
+        if allowed & self.state as u8 != 0 {
             Ok(())
         } else {
-            let names: Vec<&str> = allowed.iter().map(|s| s.name()).collect();
-            Err(format!(
-                "{function} is not allowed in state {}; allowed in: {}",
-                self.state.name(),
-                names.join(", ")
-            ))
+            Err(self.wrong_state(function, allowed))
         }
     }
 
-    pub fn variable(&self, vr: u32, ty: ScalarType) -> Result<&Variable<M>, String> {
-        match self.variables.get(vr as usize) {
-            Some(v) if v.scalar_type() == ty => Ok(v),
-            Some(v) => Err(format!(
-                "value reference {vr} is {} of type {:?}, not {ty:?}",
-                v.name,
-                v.scalar_type()
-            )),
-            None => Err(format!("there is no variable with value reference {vr}")),
+    #[cold]
+    fn wrong_state(&self, function: &str, allowed: u8) -> String {
+        let names: Vec<&str> = STATES
+            .iter()
+            .filter(|s| allowed & **s as u8 != 0)
+            .map(|s| s.name())
+            .collect();
+        if names.is_empty() {
+            return format!(
+                "{function} is not allowed: this FMU never has a step in progress \
+                 (fmi2DoStep completes before it returns)"
+            );
         }
+        format!(
+            "{function} is not allowed in state {}; allowed in: {}",
+            self.state.name(),
+            names.join(", ")
+        )
     }
 
-    /// Brings outputs up to date with what was set since they were computed: during
-    /// initialization from the parameters, afterwards from the inputs (feed-through).
+    /// Brings outputs up to date with the current state and inputs: during
+    /// initialization from the parameters, afterwards from states and inputs. In the
+    /// Error state the values stay as they were last computed.
+    #[inline]
     pub fn refresh_outputs(&mut self) -> Result<(), String> {
         if !self.outputs_stale {
             return Ok(());
         }
         match self.state {
-            State::InitializationMode => self
-                .model
-                .initialize(self.start_time, &self.logger)
-                .map_err(|e| e.0)?,
-            State::StepComplete => self.model.calculate_outputs().map_err(|e| e.0)?,
+            State::InitializationMode => {
+                self.model
+                    .initialize(self.start_time, &self.logger)
+                    .map_err(|e| e.0)?;
+                self.model.calculate_outputs().map_err(|e| e.0)?
+            }
+            State::StepComplete | State::Terminated => {
+                self.model.calculate_outputs().map_err(|e| e.0)?
+            }
             _ => return Ok(()),
         }
         self.outputs_stale = false;
         Ok(())
     }
 
-    /// Whether `v` may be set now (FMI 2.0 §4.2.4 for Co-Simulation).
-    fn settable(&self, v: &Variable<M>) -> Result<(), String> {
-        match (v.causality, self.state) {
-            (Causality::Output | Causality::Local, _) => Err(format!(
-                "{} is an {}; only inputs and parameters can be set",
-                v.name,
-                v.causality.as_str()
-            )),
-            (_, State::Instantiated | State::InitializationMode) => Ok(()),
-            (Causality::Input, State::StepComplete) => Ok(()),
-            (Causality::Parameter, State::StepComplete)
-                if v.variability == Variability::Tunable =>
-            {
-                Ok(())
-            }
-            (Causality::Parameter, State::StepComplete) => Err(format!(
-                "{} is a fixed parameter; it can only be set before fmi2ExitInitializationMode",
-                v.name
-            )),
-            (_, state) => Err(format!(
-                "{} cannot be set in state {}",
-                v.name,
-                state.name()
-            )),
+    /// After values were written: cross-parameter checks if a parameter changed, and the
+    /// outputs marked stale if they may have moved. `Err` asks the caller to undo.
+    fn after_set(&mut self, parameter: bool, moves_outputs: bool) -> Result<(), String> {
+        if parameter && let Err(e) = self.model.validate() {
+            return Err(format!("{e}; none of the values of this call were applied"));
         }
-    }
-
-    /// Checks every value, then applies them all: a refused call changes nothing.
-    /// (Two passes over the caller's arrays rather than a copy: this runs every step.)
-    pub fn set<T>(
-        &mut self,
-        ty: ScalarType,
-        vrs: &[u32],
-        values: &[T],
-        convert: impl Fn(&T) -> Result<Value<'_>, String>,
-    ) -> Result<(), String> {
-        for (vr, value) in vrs.iter().zip(values) {
-            let v = self.variable(*vr, ty)?;
-            self.settable(v)?;
-            check_value(v, &convert(value)?).map_err(|why| format!("{} = {why}", v.name))?;
+        if moves_outputs || self.state != State::StepComplete {
+            self.outputs_stale = true;
         }
-        for (vr, value) in vrs.iter().zip(values) {
-            let v = &self.variables[*vr as usize];
-            match (&v.kind, convert(value)?) {
-                (Kind::Real { field, .. }, Value::Real(x)) => *field(&mut self.model) = x,
-                (Kind::Integer { field, .. }, Value::Integer(x))
-                | (Kind::Enumeration { field, .. }, Value::Integer(x)) => {
-                    *field(&mut self.model) = x
-                }
-                (Kind::Boolean { field }, Value::Boolean(x)) => *field(&mut self.model) = x,
-                (Kind::String { field }, Value::String(x)) => {
-                    *field(&mut self.model) = x.to_string()
-                }
-                _ => unreachable!("types were checked above"),
-            }
-        }
-        self.outputs_stale = true;
         Ok(())
     }
 
-    /// Reads one variable; the type was checked by [`Instance::variable`].
-    pub fn real(&mut self, vr: u32) -> Result<f64, String> {
-        match self.variable(vr, ScalarType::Real)?.kind {
-            Kind::Real { field, .. } => Ok(*field(&mut self.model)),
-            _ => unreachable!(),
+    fn real_field(&mut self, vr: u32) -> &mut f64 {
+        match &self.table.variables[vr as usize].kind {
+            Kind::Real { field, .. } => (field.access)(&mut self.model),
+            _ => unreachable!("the slot says Real"),
         }
     }
 
-    pub fn integer(&mut self, vr: u32) -> Result<i32, String> {
-        match self.variable(vr, ScalarType::Integer)?.kind {
+    fn integer_field(&mut self, vr: u32) -> &mut i32 {
+        match &self.table.variables[vr as usize].kind {
             Kind::Integer { field, .. } | Kind::Enumeration { field, .. } => {
-                Ok(*field(&mut self.model))
+                (field.access)(&mut self.model)
             }
-            _ => unreachable!(),
+            _ => unreachable!("the slot says Integer"),
         }
     }
 
-    pub fn boolean(&mut self, vr: u32) -> Result<bool, String> {
-        match self.variable(vr, ScalarType::Boolean)?.kind {
-            Kind::Boolean { field } => Ok(*field(&mut self.model)),
-            _ => unreachable!(),
+    #[inline]
+    fn load_real(&mut self, vr: u32, slot: &Slot) -> f64 {
+        match slot.place {
+            Some(p) => read(&self.model, p),
+            None => *self.real_field(vr),
         }
     }
 
-    pub fn string(&mut self, vr: u32) -> Result<String, String> {
-        match self.variable(vr, ScalarType::String)?.kind {
-            Kind::String { field } => Ok(field(&mut self.model).clone()),
-            _ => unreachable!(),
+    #[inline]
+    fn store_real(&mut self, vr: u32, slot: &Slot, x: f64) {
+        match slot.place {
+            Some(p) => write(&mut self.model, p, x),
+            None => *self.real_field(vr) = x,
         }
+    }
+
+    fn load_integer(&mut self, vr: u32, slot: &Slot) -> i32 {
+        match slot.place {
+            Some(p) => read(&self.model, p),
+            None => *self.integer_field(vr),
+        }
+    }
+
+    fn store_integer(&mut self, vr: u32, slot: &Slot, x: i32) {
+        match slot.place {
+            Some(p) => write(&mut self.model, p, x),
+            None => *self.integer_field(vr) = x,
+        }
+    }
+
+    /// `fmi2SetReal`: one pass that checks and writes each value, remembering the old
+    /// ones, so that a refused call leaves every value as it was.
+    pub fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), String> {
+        self.set_numbers(
+            vrs,
+            values,
+            ScalarType::Real,
+            check_real,
+            Self::load_real,
+            Self::store_real,
+        )
+    }
+
+    /// `fmi2SetInteger` (Integer and Enumeration variables), as [`Instance::set_reals`].
+    pub fn set_integers(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), String> {
+        self.set_numbers(
+            vrs,
+            values,
+            ScalarType::Integer,
+            check_integer,
+            Self::load_integer,
+            Self::store_integer,
+        )
+    }
+
+    /// The shared body of the numeric setters. Calls of up to `UNDO` values (every step of
+    /// every master here) keep the old values on the stack; longer ones go to `set_many`.
+    #[inline]
+    fn set_numbers<T: Copy>(
+        &mut self,
+        vrs: &[u32],
+        values: &[T],
+        ty: ScalarType,
+        check: fn(&Slot, T) -> Result<(), String>,
+        load: fn(&mut Self, u32, &Slot) -> T,
+        store: fn(&mut Self, u32, &Slot, T),
+    ) -> Result<(), String> {
+        if vrs.len() > UNDO {
+            return self.set_many(vrs, values, ty, check, load, store);
+        }
+        let table = self.table;
+        let state = self.state;
+        let mut undo = Undo::<T>::new();
+        let (mut parameter, mut moves) = (false, false);
+        let mut result = Ok(());
+        for (&vr, &x) in vrs.iter().zip(values) {
+            let slot = match table.settable_slot(vr, ty, state) {
+                Ok(s) => s,
+                Err(e) => {
+                    result = Err(e);
+                    break;
+                }
+            };
+            if let Err(why) = check(slot, x) {
+                result = Err(format!("{} = {why}", table.name(vr)));
+                break;
+            }
+            undo.push(load(self, vr, slot));
+            store(self, vr, slot, x);
+            parameter |= slot.parameter;
+            moves |= slot.moves_outputs;
+        }
+        if result.is_ok() {
+            result = self.after_set(parameter, moves);
+        }
+        if result.is_err() {
+            for (i, old) in undo.newest_first() {
+                let vr = vrs[i];
+                store(self, vr, &table.slots[vr as usize], old);
+            }
+        }
+        result
+    }
+
+    /// A long call: everything checked first, then written with the old values on the
+    /// heap (for the cross-parameter check's refusal).
+    #[cold]
+    fn set_many<T: Copy>(
+        &mut self,
+        vrs: &[u32],
+        values: &[T],
+        ty: ScalarType,
+        check: fn(&Slot, T) -> Result<(), String>,
+        load: fn(&mut Self, u32, &Slot) -> T,
+        store: fn(&mut Self, u32, &Slot, T),
+    ) -> Result<(), String> {
+        let table = self.table;
+        let (mut parameter, mut moves) = (false, false);
+        for (&vr, &x) in vrs.iter().zip(values) {
+            let slot = table.settable_slot(vr, ty, self.state)?;
+            check(slot, x).map_err(|why| format!("{} = {why}", table.name(vr)))?;
+            parameter |= slot.parameter;
+            moves |= slot.moves_outputs;
+        }
+        let mut old = Vec::with_capacity(vrs.len());
+        for (&vr, &x) in vrs.iter().zip(values) {
+            let slot = &table.slots[vr as usize];
+            old.push(load(self, vr, slot));
+            store(self, vr, slot, x);
+        }
+        let result = self.after_set(parameter, moves);
+        if result.is_err() {
+            for (&vr, &x) in vrs.iter().zip(&old).rev() {
+                store(self, vr, &table.slots[vr as usize], x);
+            }
+        }
+        result
+    }
+
+    /// `fmi2SetBoolean`: rarely on a hot path, so through the accessors.
+    pub fn set_booleans(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), String> {
+        let table = self.table;
+        let mut undo: Vec<(u32, bool)> = Vec::with_capacity(vrs.len());
+        let (mut parameter, mut moves) = (false, false);
+        let mut result = Ok(());
+        for (&vr, &x) in vrs.iter().zip(values) {
+            let slot = match table.settable_slot(vr, ScalarType::Boolean, self.state) {
+                Ok(s) => s,
+                Err(e) => {
+                    result = Err(e);
+                    break;
+                }
+            };
+            let field = self.boolean_field(vr);
+            undo.push((vr, std::mem::replace(field, x)));
+            parameter |= slot.parameter;
+            moves |= slot.moves_outputs;
+        }
+        if result.is_ok() {
+            result = self.after_set(parameter, moves);
+        }
+        if result.is_err() {
+            for &(vr, old) in undo.iter().rev() {
+                *self.boolean_field(vr) = old;
+            }
+        }
+        result
+    }
+
+    /// `fmi2SetString`, as [`Instance::set_booleans`].
+    pub fn set_strings(&mut self, vrs: &[u32], values: &[&str]) -> Result<(), String> {
+        let table = self.table;
+        let mut undo: Vec<(u32, String)> = Vec::with_capacity(vrs.len());
+        let (mut parameter, mut moves) = (false, false);
+        let mut result = Ok(());
+        for (&vr, &x) in vrs.iter().zip(values) {
+            let slot = match table.settable_slot(vr, ScalarType::String, self.state) {
+                Ok(s) => s,
+                Err(e) => {
+                    result = Err(e);
+                    break;
+                }
+            };
+            let field = self.string_field(vr);
+            undo.push((vr, std::mem::replace(field, x.to_string())));
+            parameter |= slot.parameter;
+            moves |= slot.moves_outputs;
+        }
+        if result.is_ok() {
+            result = self.after_set(parameter, moves);
+        }
+        if result.is_err() {
+            for (vr, old) in undo.into_iter().rev() {
+                *self.string_field(vr) = old;
+            }
+        }
+        result
+    }
+
+    fn boolean_field(&mut self, vr: u32) -> &mut bool {
+        match &self.table.variables[vr as usize].kind {
+            Kind::Boolean { field } => (field.access)(&mut self.model),
+            _ => unreachable!("the slot says Boolean"),
+        }
+    }
+
+    fn string_field(&mut self, vr: u32) -> &mut String {
+        match &self.table.variables[vr as usize].kind {
+            Kind::String { field } => (field.access)(&mut self.model),
+            _ => unreachable!("the slot says String"),
+        }
+    }
+
+    /// `fmi2GetReal` into `out` (outputs already refreshed by the caller).
+    #[inline]
+    pub fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), String> {
+        let table = self.table;
+        for (slot_out, &vr) in out.iter_mut().zip(vrs) {
+            let slot = table.slot(vr, ScalarType::Real)?;
+            *slot_out = self.load_real(vr, slot);
+        }
+        Ok(())
+    }
+
+    pub fn get_integers(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), String> {
+        let table = self.table;
+        for (slot_out, &vr) in out.iter_mut().zip(vrs) {
+            let slot = table.slot(vr, ScalarType::Integer)?;
+            *slot_out = self.load_integer(vr, slot);
+        }
+        Ok(())
+    }
+
+    pub fn get_boolean(&mut self, vr: u32) -> Result<bool, String> {
+        self.table.slot(vr, ScalarType::Boolean)?;
+        Ok(*self.boolean_field(vr))
+    }
+
+    pub fn get_string(&mut self, vr: u32) -> Result<String, String> {
+        self.table.slot(vr, ScalarType::String)?;
+        Ok(self.string_field(vr).clone())
     }
 
     pub fn reset(&mut self) {
@@ -213,29 +441,70 @@ impl<M: Model> Instance<M> {
         self.state = State::Instantiated;
         self.time = 0.0;
         self.start_time = 0.0;
+        self.stop_time = None;
         self.outputs_stale = true;
     }
 }
 
-fn check_value<M>(v: &Variable<M>, value: &Value) -> Result<(), String> {
-    match (&v.kind, value) {
-        (Kind::Real { check, .. }, Value::Real(x)) => check.check(*x),
-        (Kind::Integer { check, .. }, Value::Integer(x)) => check.check(f64::from(*x)),
-        (Kind::Enumeration { ty, .. }, Value::Integer(x)) => match ty.item(*x) {
-            Some(_) => Ok(()),
-            None => {
-                let names: Vec<String> = ty
-                    .items
-                    .iter()
-                    .map(|i| format!("{} ({})", i.value, i.name))
-                    .collect();
-                Err(format!(
-                    "{x} is not a value of {}: use one of {}",
-                    ty.name,
-                    names.join(", ")
-                ))
-            }
-        },
-        _ => Ok(()),
+/// The values a set overwrote, in order, kept on the stack and left uninitialized until
+/// written (this runs on every step). Calls with more values than it holds are checked
+/// whole before anything is written instead.
+struct Undo<T: Copy> {
+    values: [MaybeUninit<T>; UNDO],
+    len: usize,
+}
+
+const UNDO: usize = 32;
+
+impl<T: Copy> Undo<T> {
+    #[inline]
+    fn new() -> Self {
+        Undo {
+            values: [const { MaybeUninit::uninit() }; UNDO],
+            len: 0,
+        }
+    }
+
+    /// Remembers `value`; only called for calls of at most `UNDO` values.
+    #[inline]
+    fn push(&mut self, value: T) {
+        self.values[self.len].write(value);
+        self.len += 1;
+    }
+
+    /// The pushed values with their positions, last first.
+    fn newest_first(&self) -> impl Iterator<Item = (usize, T)> + '_ {
+        // SAFETY: `push` wrote every entry below `len`.
+        (0..self.len)
+            .rev()
+            .map(|i| (i, unsafe { self.values[i].assume_init() }))
+    }
+}
+
+#[inline]
+fn check_real(slot: &Slot, x: f64) -> Result<(), String> {
+    if slot.check.accepts(x) {
+        Ok(())
+    } else {
+        slot.check.check(x)
+    }
+}
+
+fn check_integer(slot: &Slot, x: i32) -> Result<(), String> {
+    match slot.enumeration {
+        None => slot.check.check(f64::from(x)),
+        Some(ty) if ty.item(x).is_some() => Ok(()),
+        Some(ty) => {
+            let names: Vec<String> = ty
+                .items
+                .iter()
+                .map(|i| format!("{} ({})", i.value, i.name))
+                .collect();
+            Err(format!(
+                "{x} is not a value of {}: use one of {}",
+                ty.name,
+                names.join(", ")
+            ))
+        }
     }
 }

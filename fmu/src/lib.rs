@@ -1,20 +1,25 @@
 //! The FMI 2.0 Co-Simulation export layer, written once for every quadfmu model.
 //!
-//! A model implements [`Model`]: its variable table, its defaults, how it initializes
-//! and how it advances one communication step. [`export_fmu!`] then defines every FMI 2.0
-//! common and Co-Simulation function for it, each checked at compile time against the
-//! standard's `fmi2...TYPE` typedef. The layer owns the C boundary: the instance state
-//! machine, value-reference dispatch, logging, FMU state and panic containment.
+//! A model implements [`Model`]: its variable table, its defaults, how it initializes,
+//! how it advances one communication step and how it computes its outputs. [`export_fmu!`]
+//! then defines every FMI 2.0 common and Co-Simulation function for it, each checked at
+//! compile time against the standard's `fmi2...TYPE` typedef. The layer owns the C
+//! boundary: the instance state machine, value-reference dispatch, logging, FMU state and
+//! panic containment.
+#![deny(unsafe_op_in_unsafe_fn)]
 
 pub mod api;
 pub mod defaults;
 mod instance;
 mod logger;
+pub mod panic;
 mod snapshot;
+mod table;
 
 pub use fmi_sys::fmi2 as sys;
 pub use logger::Logger;
 pub use model_description;
+pub use model_description::field;
 
 use model_description::{ModelInfo, Variable};
 use serde::{Serialize, de::DeserializeOwned};
@@ -47,6 +52,10 @@ impl From<&str> for ModelError {
 ///
 /// All of the model's data (parameters, inputs, outputs, internal states) lives in
 /// `Self`; the variable table reaches into it, and FMU state is a serialized copy of it.
+///
+/// The layer keeps one promise on the model's behalf: whenever a master reads an output,
+/// it is what [`Model::calculate_outputs`] gives for the current state and inputs. It
+/// calls that function lazily, before the first read after anything changed.
 pub trait Model: Clone + Serialize + DeserializeOwned + Send + 'static {
     const INFO: ModelInfo;
 
@@ -56,44 +65,48 @@ pub trait Model: Clone + Serialize + DeserializeOwned + Send + 'static {
     /// The model with every variable at its start value.
     fn new() -> Self;
 
-    /// Checks the parameters together, sets the states from them and computes the
-    /// outputs at `start_time`. Called when initialization ends, and before outputs are
-    /// read during initialization; it must give the same result when called again.
-    fn initialize(&mut self, start_time: f64, log: &Logger) -> Result<(), ModelError>;
-
-    /// Advances from `time` by `step` (> 0) with the inputs held, and updates the outputs.
-    /// When it is called, `calculate_outputs` has already run for the current inputs.
-    fn do_step(&mut self, time: f64, step: f64, log: &Logger) -> Result<(), ModelError>;
-
-    /// Recomputes outputs that depend directly on the inputs (feed-through), after inputs
-    /// were set and before outputs are read. Models without feed-through keep the default.
-    fn calculate_outputs(&mut self) -> Result<(), ModelError> {
+    /// Checks the parameters together (what a single variable's range cannot say). Runs
+    /// after every change of a parameter, in every state, and at the end of
+    /// initialization; a refusal leaves the values as they were.
+    fn validate(&self) -> Result<(), ModelError> {
         Ok(())
     }
+
+    /// Sets the states from the parameters at `start_time`. Called when initialization
+    /// ends, and before outputs are read during initialization; it must give the same
+    /// result when called again.
+    fn initialize(&mut self, start_time: f64, log: &Logger) -> Result<(), ModelError>;
+
+    /// Advances the states from `time` by `step` (> 0) with the inputs held.
+    fn do_step(&mut self, time: f64, step: f64, log: &Logger) -> Result<(), ModelError>;
+
+    /// Computes every output from the current states, inputs and parameters. Must not
+    /// change the states: calling it twice gives the same outputs.
+    fn calculate_outputs(&mut self) -> Result<(), ModelError>;
 }
 
 /// The modelDescription.xml of model `M`.
-pub fn model_description_xml<M: Model>() -> String {
+pub fn model_description_xml<M: Model>() -> Result<String, String> {
     model_description_with(&mut M::new())
 }
 
 /// The modelDescription.xml of model `M` with the start values of `defaults`.
-pub fn model_description_with<M: Model>(defaults: &mut M) -> String {
+pub fn model_description_with<M: Model>(defaults: &mut M) -> Result<String, String> {
     model_description::xml::model_description(&M::INFO, &M::variables(), defaults)
 }
 
 /// The GUID of model `M`, as its modelDescription.xml states it.
-pub fn guid<M: Model>() -> String {
+pub fn guid<M: Model>() -> Result<String, String> {
     guid_with(&mut M::new())
 }
 
 /// The GUID of model `M` with the start values of `defaults`.
-pub fn guid_with<M: Model>(defaults: &mut M) -> String {
+pub fn guid_with<M: Model>(defaults: &mut M) -> Result<String, String> {
     model_description::xml::guid(&M::INFO, &M::variables(), defaults)
 }
 
 /// The Markdown variable reference of model `M`.
-pub fn variable_docs<M: Model>() -> String {
+pub fn variable_docs<M: Model>() -> Result<String, String> {
     model_description::docs::variable_table(&M::INFO, &M::variables(), &mut M::new())
 }
 
@@ -105,13 +118,15 @@ macro_rules! export_fmu {
     ($model:ty) => {
         /// The modelDescription.xml of this library's model, for the packaging tool:
         /// copies up to `capacity` bytes (NUL-terminated) into `buffer` and returns the
-        /// length of the whole text.
+        /// length of the whole text ("error: …" if it cannot be made).
         ///
         /// # Safety
         /// `buffer` must point to `capacity` writable bytes, or be NULL with capacity 0.
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn quadfmu_model_description(buffer: *mut ::std::ffi::c_char, capacity: usize) -> usize {
-            unsafe { $crate::api::copy_text(&$crate::model_description_xml::<$model>(), buffer, capacity) }
+            $crate::panic::quiet();
+            // SAFETY: the caller provides the buffer as documented above.
+            unsafe { $crate::api::describe::<$model>($crate::api::Text::ModelDescription, ::std::ptr::null(), buffer, capacity) }
         }
 
         /// The modelDescription.xml with start values from `parameters` (the text of a
@@ -125,7 +140,9 @@ macro_rules! export_fmu {
             buffer: *mut ::std::ffi::c_char,
             capacity: usize,
         ) -> usize {
-            unsafe { $crate::api::description_with::<$model>(parameters, buffer, capacity) }
+            $crate::panic::quiet();
+            // SAFETY: the caller provides the string and the buffer as documented above.
+            unsafe { $crate::api::describe::<$model>($crate::api::Text::ModelDescription, parameters, buffer, capacity) }
         }
 
         /// The Markdown variable reference of this library's model; as above.
@@ -134,7 +151,9 @@ macro_rules! export_fmu {
         /// As for `quadfmu_model_description`.
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn quadfmu_variable_docs(buffer: *mut ::std::ffi::c_char, capacity: usize) -> usize {
-            unsafe { $crate::api::copy_text(&$crate::variable_docs::<$model>(), buffer, capacity) }
+            $crate::panic::quiet();
+            // SAFETY: the caller provides the buffer as documented above.
+            unsafe { $crate::api::describe::<$model>($crate::api::Text::VariableDocs, ::std::ptr::null(), buffer, capacity) }
         }
 
         $crate::__export_functions! { $model;
@@ -187,6 +206,10 @@ macro_rules! __export_functions {
             /// Called by an FMI master with arguments as the FMI 2.0 standard specifies.
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn $name($($arg: $argty),*) -> $ret {
+                // Panics in this library are reported through the FMU's logger, not stderr.
+                $crate::panic::quiet();
+                // SAFETY: the master keeps the FMI 2.0 calling contract; the layer checks
+                // every pointer and value it can and refuses the rest.
                 unsafe { $crate::api::$imp::<$model>($($arg),*) }
             }
             const _: $crate::sys::$ty = Some($name);

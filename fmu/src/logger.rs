@@ -1,32 +1,39 @@
-//! Messages to the master through the `fmi2CallbackLogger` it gave at instantiation.
+//! Messages to the master through the `fmi2CallbackLogger` it gave at instantiation,
+//! filtered by the log categories the modelDescription declares.
+//!
+//! Reading of the standard: `loggingOn` and `fmi2SetDebugLogging` control what is
+//! delivered. The status categories (warnings, discards, errors) start enabled whatever
+//! `loggingOn` says, so that a master that never calls `fmi2SetDebugLogging` still hears
+//! why a call failed; `logEvents` starts as `loggingOn` says. `fmi2SetDebugLogging`
+//! switches any of them, errors included: with no categories it switches all; `logAll`
+//! stands for all; an unknown name refuses the whole call and changes nothing.
 
 use std::ffi::CString;
 
 use fmi_sys::fmi2::{
-    fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status, fmi2Status_fmi2Error,
-    fmi2Status_fmi2OK, fmi2Status_fmi2Warning,
+    fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status, fmi2Status_fmi2Discard,
+    fmi2Status_fmi2Error, fmi2Status_fmi2OK, fmi2Status_fmi2Warning,
 };
 use model_description::LOG_CATEGORIES;
 
 /// Index of a category in [`LOG_CATEGORIES`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Category {
+enum Category {
     Events = 0,
     Warning = 1,
+    Discard = 2,
     Error = 3,
 }
 
-const LOG_ALL: usize = 5;
+/// `logAll`: the last declared category, an alias for all the others.
+const LOG_ALL: usize = LOG_CATEGORIES.len() - 1;
 
-/// The master's logger plus which categories it asked for.
-///
-/// Errors and warnings are always delivered (a master cannot act on an error it never
-/// hears of); event messages only when debug logging is on for their category.
+/// The master's logger plus which categories are switched on.
 pub struct Logger {
     callback: fmi2CallbackLogger,
     environment: fmi2ComponentEnvironment,
     instance_name: CString,
-    enabled: [bool; LOG_CATEGORIES.len()],
+    enabled: [bool; LOG_ALL],
 }
 
 impl Logger {
@@ -36,7 +43,7 @@ impl Logger {
             callback: None,
             environment: std::ptr::null_mut(),
             instance_name: CString::default(),
-            enabled: [false; LOG_CATEGORIES.len()],
+            enabled: [false; LOG_ALL],
         }
     }
 
@@ -46,11 +53,13 @@ impl Logger {
         instance_name: CString,
         logging_on: bool,
     ) -> Self {
+        let mut enabled = [true; LOG_ALL];
+        enabled[Category::Events as usize] = logging_on;
         Logger {
             callback,
             environment,
             instance_name,
-            enabled: [logging_on; LOG_CATEGORIES.len()],
+            enabled,
         }
     }
 
@@ -58,31 +67,33 @@ impl Logger {
         self.instance_name.to_str().unwrap_or("?")
     }
 
-    /// `fmi2SetDebugLogging`: an empty list switches every category.
+    /// `fmi2SetDebugLogging`: all names are checked before any category is switched.
     pub(crate) fn set_debug_logging(
         &mut self,
         on: bool,
         categories: &[&str],
     ) -> Result<(), String> {
-        if categories.is_empty() {
-            self.enabled = [on; LOG_CATEGORIES.len()];
-            return Ok(());
-        }
+        let mut indices = Vec::with_capacity(categories.len());
         for name in categories {
             let index = LOG_CATEGORIES
                 .iter()
                 .position(|(n, _)| n == name)
-                .ok_or_else(|| format!("unknown log category \"{name}\""))?;
-            self.enabled[index] = on;
+                .ok_or_else(|| {
+                    let known: Vec<&str> = LOG_CATEGORIES.iter().map(|(n, _)| *n).collect();
+                    format!(
+                        "unknown log category \"{name}\" (declared: {}); no category was changed",
+                        known.join(", ")
+                    )
+                })?;
+            indices.push(index);
+        }
+        if indices.is_empty() || indices.contains(&LOG_ALL) {
+            self.enabled = [on; LOG_ALL];
+        }
+        for i in indices.into_iter().filter(|&i| i != LOG_ALL) {
+            self.enabled[i] = on;
         }
         Ok(())
-    }
-
-    fn wants(&self, category: Category) -> bool {
-        match category {
-            Category::Error | Category::Warning => true,
-            Category::Events => self.enabled[category as usize] || self.enabled[LOG_ALL],
-        }
     }
 
     pub fn error(&self, message: &str) {
@@ -93,6 +104,10 @@ impl Logger {
         self.send(fmi2Status_fmi2Warning, Category::Warning, message);
     }
 
+    pub fn discard(&self, message: &str) {
+        self.send(fmi2Status_fmi2Discard, Category::Discard, message);
+    }
+
     pub fn event(&self, message: &str) {
         self.send(fmi2Status_fmi2OK, Category::Events, message);
     }
@@ -101,7 +116,7 @@ impl Logger {
         let Some(callback) = self.callback else {
             return;
         };
-        if !self.wants(category) {
+        if !self.enabled[category as usize] {
             return;
         }
         let category = CString::new(LOG_CATEGORIES[category as usize].0).unwrap_or_default();
@@ -120,5 +135,34 @@ impl Logger {
                 message.as_ptr(),
             );
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn status_categories_start_on_and_events_follow_logging_on() {
+        let log = Logger::new(None, std::ptr::null_mut(), CString::default(), false);
+        assert_eq!(log.enabled, [false, true, true, true]);
+        let log = Logger::new(None, std::ptr::null_mut(), CString::default(), true);
+        assert_eq!(log.enabled, [true; 4]);
+    }
+
+    #[test]
+    fn an_unknown_name_changes_nothing() {
+        let mut log = Logger::new(None, std::ptr::null_mut(), CString::default(), false);
+        let err = log
+            .set_debug_logging(true, &["logEvents", "bogus"])
+            .unwrap_err();
+        assert!(err.starts_with("unknown log category \"bogus\""), "{err}");
+        assert_eq!(log.enabled, [false, true, true, true]);
+        log.set_debug_logging(false, &["logStatusError"]).unwrap();
+        assert_eq!(log.enabled, [false, true, true, false]);
+        log.set_debug_logging(true, &["logAll"]).unwrap();
+        assert_eq!(log.enabled, [true; 4]);
+        log.set_debug_logging(false, &[]).unwrap();
+        assert_eq!(log.enabled, [false; 4]);
     }
 }

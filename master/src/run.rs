@@ -92,7 +92,7 @@ pub fn run(o: &Options) -> Result<Outcome> {
         let row = sim.sample()?;
         csv.row(t, row)?;
         if let Some(v) = &mut live {
-            v.offer(t, row, o.realtime);
+            v.offer(t, row, o.realtime)?;
         }
         if let Some((r, a)) = tracking {
             trace.time.push(t);
@@ -290,10 +290,10 @@ impl LiveView {
         })
     }
 
-    fn offer(&mut self, t: f64, row: &[f64], realtime: f64) {
-        self.pacer.wait(t, realtime);
+    fn offer(&mut self, t: f64, row: &[f64], realtime: f64) -> Result<()> {
+        self.pacer.wait(t, realtime).map_err(Error::msg)?;
         if !self.limiter.ready(Instant::now()) {
-            return;
+            return Ok(());
         }
         let p = self.pose;
         self.hub.publish(&crate::view::Frame {
@@ -305,5 +305,6 @@ impl LiveView {
             },
             reference: self.reference.map(|c| c.map(|i| row[i])),
         });
+        Ok(())
     }
 }

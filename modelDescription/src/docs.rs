@@ -2,28 +2,49 @@
 
 use std::fmt::Write as _;
 
-use crate::variable::{Kind, Variable};
+use crate::variable::{Dependencies, Kind, Variable};
 use crate::{ModelInfo, xml::escape};
 
-/// A Markdown page listing every variable of the model.
-pub fn variable_table<M>(info: &ModelInfo, variables: &[Variable<M>], defaults: &mut M) -> String {
+/// A Markdown page listing every variable of the model and what each output depends on.
+pub fn variable_table<M>(
+    info: &ModelInfo,
+    variables: &[Variable<M>],
+    defaults: &mut M,
+) -> Result<String, String> {
+    let dependencies = Dependencies::of(variables)?;
     let mut s = String::new();
     let _ = writeln!(s, "# `{}` variables\n", info.model_name);
     let _ = writeln!(s, "{}\n", info.description);
     s.push_str(
         "Generated from the model's variable table by `make docs`; do not edit by hand. \
-         `vr` is the value reference.\n\n",
+         `vr` is the value reference; values are in SI units (`unit`), tools show them in \
+         `display` by default.\n\n",
     );
-    s.push_str("| name | vr | causality | variability | type | unit | start | description |\n");
-    s.push_str("|---|---|---|---|---|---|---|---|\n");
+    s.push_str(
+        "| name | vr | causality | variability | type | unit | display | min | max | start | description |\n",
+    );
+    s.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (vr, v) in variables.iter().enumerate() {
-        let (ty, unit) = match &v.kind {
-            Kind::Real { unit, .. } => ("Real".to_string(), unit.map(|u| u.name).unwrap_or("")),
-            Kind::Integer { .. } => ("Integer".to_string(), ""),
-            Kind::Boolean { .. } => ("Boolean".to_string(), ""),
-            Kind::String { .. } => ("String".to_string(), ""),
-            Kind::Enumeration { ty, .. } => (format!("Enumeration `{}`", ty.name), ""),
+        let (ty, unit, display, (min, max)) = match &v.kind {
+            Kind::Real {
+                unit,
+                display_unit,
+                check,
+                ..
+            } => (
+                "Real".to_string(),
+                unit.map(|u| u.name).unwrap_or(""),
+                display_unit.unwrap_or(""),
+                check.bounds(),
+            ),
+            Kind::Integer { check, .. } => ("Integer".to_string(), "", "", check.bounds()),
+            Kind::Boolean { .. } => ("Boolean".to_string(), "", "", (None, None)),
+            Kind::String { .. } => ("String".to_string(), "", "", (None, None)),
+            Kind::Enumeration { ty, .. } => {
+                (format!("Enumeration `{}`", ty.name), "", "", (None, None))
+            }
         };
+        let bound = |b: Option<f64>| b.map(crate::variable::format_real).unwrap_or_default();
         let start = if v.has_start() {
             let text = v.value_text(defaults);
             match &v.kind {
@@ -38,10 +59,12 @@ pub fn variable_table<M>(info: &ModelInfo, variables: &[Variable<M>], defaults: 
         };
         let _ = writeln!(
             s,
-            "| `{}` | {vr} | {} | {} | {ty} | {unit} | {start} | {} |",
+            "| `{}` | {vr} | {} | {} | {ty} | {unit} | {display} | {} | {} | {start} | {} |",
             v.name,
             v.causality.as_str(),
             v.variability.as_str(),
+            bound(min),
+            bound(max),
             escape(v.description).replace('|', "\\|")
         );
     }
@@ -57,5 +80,30 @@ pub fn variable_table<M>(info: &ModelInfo, variables: &[Variable<M>], defaults: 
             }
         }
     }
-    s
+    let names = |list: &[usize]| -> String {
+        if list.is_empty() {
+            "none".to_string()
+        } else {
+            list.iter()
+                .map(|&i| format!("`{}`", variables[i].name))
+                .collect::<Vec<_>>()
+                .join(", ")
+        }
+    };
+    s.push_str(
+        "\n## Dependencies\n\nWhat each output depends on, as the modelDescription's \
+         `<ModelStructure>` declares it: directly on inputs (feed-through: the value read \
+         after an `fmi2Set…` already reflects it), and in Initialization Mode on inputs and \
+         parameters.\n\n| output | inputs (direct) | in Initialization Mode |\n|---|---|---|\n",
+    );
+    for ((i, direct), (_, initial)) in dependencies.outputs.iter().zip(&dependencies.initial) {
+        let _ = writeln!(
+            s,
+            "| `{}` | {} | {} |",
+            variables[*i].name,
+            names(direct),
+            names(initial)
+        );
+    }
+    Ok(s)
 }

@@ -12,7 +12,8 @@ pub mod xml;
 
 pub use units::Unit;
 pub use variable::{
-    Causality, Check, EnumItem, Enumeration, Kind, ScalarType, Variability, Variable,
+    Causality, Check, Dependencies, EnumItem, Enumeration, Field, Kind, ScalarType, Variability,
+    Variable,
 };
 
 /// What a model says about itself beyond its variables.
@@ -33,7 +34,8 @@ pub struct DefaultExperiment {
 }
 
 /// The log categories every quadfmu FMU declares, in the order of the modelDescription.
-/// The names are the ones the FMI 2.0 standard recommends.
+/// The names are the ones the FMI 2.0 standard recommends; each is used (the FMUs never
+/// return fmi2Fatal, so they declare no logStatusFatal). `logAll` switches them all.
 pub const LOG_CATEGORIES: &[(&str, &str)] = &[
     (
         "logEvents",
@@ -42,8 +44,7 @@ pub const LOG_CATEGORIES: &[(&str, &str)] = &[
     ("logStatusWarning", "Messages sent with status fmi2Warning"),
     ("logStatusDiscard", "Messages sent with status fmi2Discard"),
     ("logStatusError", "Messages sent with status fmi2Error"),
-    ("logStatusFatal", "Messages sent with status fmi2Fatal"),
-    ("logAll", "Every message"),
+    ("logAll", "Every category above"),
 ];
 
 pub const GENERATION_TOOL: &str = concat!("quadfmu ", env!("CARGO_PKG_VERSION"));

@@ -1,7 +1,16 @@
-//! SI units with their base-unit exponents, for `<UnitDefinitions>`.
+//! SI units with their base-unit exponents and display units, for `<UnitDefinitions>`.
 
-/// A unit as FMI 2.0 declares it: a name and the exponents of the SI base units
-/// (kg, m, s, A, K, mol, cd, rad).
+/// A unit tools may show a value in: `display = factor·value + offset` (FMI 2.0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DisplayUnit {
+    pub name: &'static str,
+    pub factor: f64,
+    pub offset: f64,
+}
+
+/// A unit as FMI 2.0 declares it: a name, the exponents of the SI base units
+/// (kg, m, s, A, K, mol, cd, rad), and the display units it offers. The first display
+/// unit is the one a variable of this unit shows in by default.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Unit {
     pub name: &'static str,
@@ -9,6 +18,7 @@ pub struct Unit {
     pub m: i32,
     pub s: i32,
     pub rad: i32,
+    pub displays: &'static [DisplayUnit],
 }
 
 const fn unit(name: &'static str, kg: i32, m: i32, s: i32, rad: i32) -> Unit {
@@ -18,15 +28,36 @@ const fn unit(name: &'static str, kg: i32, m: i32, s: i32, rad: i32) -> Unit {
         m,
         s,
         rad,
+        displays: &[],
     }
 }
+
+const fn shown(mut u: Unit, displays: &'static [DisplayUnit]) -> Unit {
+    u.displays = displays;
+    u
+}
+
+const fn display(name: &'static str, factor: f64) -> DisplayUnit {
+    DisplayUnit {
+        name,
+        factor,
+        offset: 0.0,
+    }
+}
+
+pub const DEGREE: DisplayUnit = display("deg", 180.0 / std::f64::consts::PI);
+pub const DEGREE_PER_SECOND: DisplayUnit = display("deg/s", 180.0 / std::f64::consts::PI);
+pub const RPM: DisplayUnit = display("rpm", 60.0 / (2.0 * std::f64::consts::PI));
 
 pub const SECOND: Unit = unit("s", 0, 0, 1, 0);
 pub const METER: Unit = unit("m", 0, 1, 0, 0);
 pub const METER_PER_SECOND: Unit = unit("m/s", 0, 1, -1, 0);
 pub const METER_PER_SECOND2: Unit = unit("m/s2", 0, 1, -2, 0);
-pub const RADIAN: Unit = unit("rad", 0, 0, 0, 1);
-pub const RADIAN_PER_SECOND: Unit = unit("rad/s", 0, 0, -1, 1);
+pub const RADIAN: Unit = shown(unit("rad", 0, 0, 0, 1), &[DEGREE]);
+/// Body rates and other angular velocities, shown in deg/s.
+pub const RADIAN_PER_SECOND: Unit = shown(unit("rad/s", 0, 0, -1, 1), &[DEGREE_PER_SECOND, RPM]);
+/// Rotor speeds: the same unit, shown in rpm.
+pub const ROTOR_SPEED: Unit = shown(unit("rad/s", 0, 0, -1, 1), &[RPM, DEGREE_PER_SECOND]);
 pub const RADIAN_PER_SECOND2: Unit = unit("rad/s2", 0, 0, -2, 1);
 pub const KILOGRAM: Unit = unit("kg", 1, 0, 0, 0);
 pub const KILOGRAM_METER2: Unit = unit("kg.m2", 1, 2, 0, 0);
@@ -44,3 +75,12 @@ pub const METER_SECOND: Unit = unit("m.s", 0, 1, 1, 0);
 pub const RADIAN_SECOND: Unit = unit("rad.s", 0, 0, 1, 1);
 /// A dimensionless ratio.
 pub const ONE: Unit = unit("1", 0, 0, 0, 0);
+
+// Gains of the position loops (acceleration per position error, its integral, its rate).
+pub const PER_SECOND2: Unit = unit("1/s2", 0, 0, -2, 0);
+pub const PER_SECOND3: Unit = unit("1/s3", 0, 0, -3, 0);
+pub const PER_SECOND: Unit = unit("1/s", 0, 0, -1, 0);
+// Gains of the attitude loops (moment per angle error, its integral, its rate).
+pub const NEWTON_METER_PER_RADIAN: Unit = unit("N.m/rad", 1, 2, -2, -1);
+pub const NEWTON_METER_PER_RADIAN_SECOND: Unit = unit("N.m/(rad.s)", 1, 2, -3, -1);
+pub const NEWTON_METER_SECOND_PER_RADIAN: Unit = unit("N.m.s/rad", 1, 2, -1, -1);

@@ -52,18 +52,37 @@ pub enum Check {
 
 impl Check {
     /// `Err` says, in words, why `value` is refused.
+    #[inline]
     pub fn check(self, value: f64) -> Result<(), String> {
+        if self.accepts(value) {
+            Ok(())
+        } else {
+            Err(self.why(value))
+        }
+    }
+
+    /// Whether `value` passes (the hot path: no message is built).
+    #[inline]
+    pub fn accepts(self, value: f64) -> bool {
+        value.is_finite()
+            && match self {
+                Check::Finite => true,
+                Check::NonNegative => value >= 0.0,
+                Check::Positive => value > 0.0,
+                Check::Range(lo, hi) => (lo..=hi).contains(&value),
+            }
+    }
+
+    #[cold]
+    fn why(self, value: f64) -> String {
         if !value.is_finite() {
-            return Err(format!("{value} is not a finite number"));
+            return format!("{value} is not a finite number");
         }
         match self {
-            Check::Finite => Ok(()),
-            Check::NonNegative if value >= 0.0 => Ok(()),
-            Check::NonNegative => Err(format!("{value} is negative; it must be >= 0")),
-            Check::Positive if value > 0.0 => Ok(()),
-            Check::Positive => Err(format!("{value} must be > 0")),
-            Check::Range(lo, hi) if (lo..=hi).contains(&value) => Ok(()),
-            Check::Range(lo, hi) => Err(format!("{value} is outside [{lo}, {hi}]")),
+            Check::NonNegative => format!("{value} is negative; it must be >= 0"),
+            Check::Positive => format!("{value} must be > 0"),
+            Check::Range(lo, hi) => format!("{value} is outside [{lo}, {hi}]"),
+            Check::Finite => format!("{value} is refused"),
         }
     }
 
@@ -106,29 +125,74 @@ pub enum ScalarType {
     String,
 }
 
-/// The type of a variable and how to reach its value inside the model `M`.
+impl ScalarType {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ScalarType::Real => "Real",
+            ScalarType::Integer => "Integer",
+            ScalarType::Boolean => "Boolean",
+            ScalarType::String => "String",
+        }
+    }
+}
+
+/// Where a variable's value lives inside the model `M`: an accessor that projects the
+/// model to one of its fields. Write it with [`field!`](crate::field), as a plain path of
+/// struct fields and array elements (`field!(out.position[0])`): the export layer then
+/// reads and writes the value at its fixed place in `M` without calling the accessor.
+pub struct Field<M, T> {
+    pub access: fn(&mut M) -> &mut T,
+}
+
+impl<M, T> Field<M, T> {
+    /// A field reached by `access`, which must always return the same place in `M`
+    /// (the export layer checks that it lies inside `M` before relying on it).
+    pub const fn new(access: fn(&mut M) -> &mut T) -> Self {
+        Field { access }
+    }
+}
+
+impl<M, T> Clone for Field<M, T> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<M, T> Copy for Field<M, T> {}
+
+/// `field!(path.to[0].value)`: the [`Field`] at that path inside the model.
+#[macro_export]
+macro_rules! field {
+    ($($path:tt)+) => {
+        $crate::Field::new(|m| &mut m.$($path)+)
+    };
+}
+
+/// The type of a variable and where its value lives inside the model `M`.
 ///
 /// One accessor serves reading, writing and taking start values (from a freshly
 /// constructed model), so a value lives in exactly one field.
 pub enum Kind<M> {
     Real {
         unit: Option<Unit>,
+        /// The unit tools show by default (declared under the unit's definition).
+        display_unit: Option<&'static str>,
         check: Check,
-        field: fn(&mut M) -> &mut f64,
+        field: Field<M, f64>,
     },
     Integer {
         check: Check,
-        field: fn(&mut M) -> &mut i32,
+        field: Field<M, i32>,
     },
     Boolean {
-        field: fn(&mut M) -> &mut bool,
+        field: Field<M, bool>,
     },
     String {
-        field: fn(&mut M) -> &mut String,
+        field: Field<M, String>,
     },
     Enumeration {
         ty: &'static Enumeration,
-        field: fn(&mut M) -> &mut i32,
+        field: Field<M, i32>,
     },
 }
 
@@ -138,8 +202,12 @@ pub struct Variable<M> {
     pub causality: Causality,
     pub variability: Variability,
     pub kind: Kind<M>,
-    /// For outputs: whether the output depends on this step's inputs (direct feed-through).
-    pub feedthrough: bool,
+    /// Outputs: the inputs this output depends on directly, by name (FMI 2.0
+    /// `<Outputs>` dependencies). Empty: no direct feed-through.
+    pub depends_on: &'static [&'static str],
+    /// Outputs: the further knowns (parameters) it depends on in Initialization Mode,
+    /// beyond `depends_on` (FMI 2.0 `<InitialUnknowns>` dependencies).
+    pub initially_depends_on: &'static [&'static str],
 }
 
 impl<M> Variable<M> {
@@ -156,7 +224,8 @@ impl<M> Variable<M> {
             causality,
             variability,
             kind,
-            feedthrough: false,
+            depends_on: &[],
+            initially_depends_on: &[],
         }
     }
 
@@ -170,19 +239,13 @@ impl<M> Variable<M> {
         )
     }
 
-    fn continuous_real(
-        name: impl Into<String>,
-        causality: Causality,
-        unit: Unit,
-        description: &'static str,
-        field: fn(&mut M) -> &mut f64,
-    ) -> Self {
-        let kind = Kind::Real {
-            unit: Some(unit),
-            check: Check::Finite,
+    fn real(unit: Option<Unit>, check: Check, field: Field<M, f64>) -> Kind<M> {
+        Kind::Real {
+            unit,
+            display_unit: unit.and_then(|u| u.displays.first()).map(|d| d.name),
+            check,
             field,
-        };
-        Self::new(name, causality, Variability::Continuous, description, kind)
+        }
     }
 
     /// A continuous Real input; its start value is the model's default.
@@ -190,9 +253,16 @@ impl<M> Variable<M> {
         name: impl Into<String>,
         unit: Unit,
         description: &'static str,
-        field: fn(&mut M) -> &mut f64,
+        field: Field<M, f64>,
     ) -> Self {
-        Self::continuous_real(name, Causality::Input, unit, description, field)
+        let kind = Self::real(Some(unit), Check::Finite, field);
+        Self::new(
+            name,
+            Causality::Input,
+            Variability::Continuous,
+            description,
+            kind,
+        )
     }
 
     /// A continuous Real output, calculated by the model.
@@ -200,9 +270,16 @@ impl<M> Variable<M> {
         name: impl Into<String>,
         unit: Unit,
         description: &'static str,
-        field: fn(&mut M) -> &mut f64,
+        field: Field<M, f64>,
     ) -> Self {
-        Self::continuous_real(name, Causality::Output, unit, description, field)
+        let kind = Self::real(Some(unit), Check::Finite, field);
+        Self::new(
+            name,
+            Causality::Output,
+            Variability::Continuous,
+            description,
+            kind,
+        )
     }
 
     /// A fixed Real parameter (set before initialization only).
@@ -211,17 +288,16 @@ impl<M> Variable<M> {
         unit: Option<Unit>,
         check: Check,
         description: &'static str,
-        field: fn(&mut M) -> &mut f64,
+        field: Field<M, f64>,
     ) -> Self {
-        let kind = Kind::Real { unit, check, field };
-        Self::fixed_parameter(name, description, kind)
+        Self::fixed_parameter(name, description, Self::real(unit, check, field))
     }
 
     pub fn integer_parameter(
         name: impl Into<String>,
         check: Check,
         description: &'static str,
-        field: fn(&mut M) -> &mut i32,
+        field: Field<M, i32>,
     ) -> Self {
         let kind = Kind::Integer { check, field };
         Self::fixed_parameter(name, description, kind)
@@ -230,7 +306,7 @@ impl<M> Variable<M> {
     pub fn boolean_parameter(
         name: impl Into<String>,
         description: &'static str,
-        field: fn(&mut M) -> &mut bool,
+        field: Field<M, bool>,
     ) -> Self {
         let kind = Kind::Boolean { field };
         Self::fixed_parameter(name, description, kind)
@@ -239,7 +315,7 @@ impl<M> Variable<M> {
     pub fn string_parameter(
         name: impl Into<String>,
         description: &'static str,
-        field: fn(&mut M) -> &mut String,
+        field: Field<M, String>,
     ) -> Self {
         let kind = Kind::String { field };
         Self::fixed_parameter(name, description, kind)
@@ -249,7 +325,7 @@ impl<M> Variable<M> {
         name: impl Into<String>,
         ty: &'static Enumeration,
         description: &'static str,
-        field: fn(&mut M) -> &mut i32,
+        field: Field<M, i32>,
     ) -> Self {
         let kind = Kind::Enumeration { ty, field };
         Self::fixed_parameter(name, description, kind)
@@ -273,9 +349,36 @@ impl<M> Variable<M> {
         self
     }
 
-    /// An output that depends on the inputs of the same step.
-    pub fn feedthrough(mut self) -> Self {
-        self.feedthrough = true;
+    /// An output that depends directly on these inputs (names).
+    pub fn depends_on(mut self, inputs: &'static [&'static str]) -> Self {
+        self.depends_on = inputs;
+        self
+    }
+
+    /// An output that, in Initialization Mode, also depends on these parameters (names).
+    pub fn initially_depends_on(mut self, knowns: &'static [&'static str]) -> Self {
+        self.initially_depends_on = knowns;
+        self
+    }
+
+    /// Declares the range the values stay in (`min`/`max`; for parameters and inputs the
+    /// values set are checked against it).
+    pub fn within(mut self, range: Check) -> Self {
+        match &mut self.kind {
+            Kind::Real { check, .. } | Kind::Integer { check, .. } => *check = range,
+            _ => panic!(
+                "{}: only Real and Integer variables have a range",
+                self.name
+            ),
+        }
+        self
+    }
+
+    /// Shows in `display_unit` by default (one of its unit's display units).
+    pub fn display_unit(mut self, name: &'static str) -> Self {
+        if let Kind::Real { display_unit, .. } = &mut self.kind {
+            *display_unit = Some(name);
+        }
         self
     }
 
@@ -305,13 +408,84 @@ impl<M> Variable<M> {
     /// The value of this variable in `model`, formatted as the modelDescription writes it.
     pub fn value_text(&self, model: &mut M) -> String {
         match &self.kind {
-            Kind::Real { field, .. } => format_real(*field(model)),
+            Kind::Real { field, .. } => format_real(*(field.access)(model)),
             Kind::Integer { field, .. } | Kind::Enumeration { field, .. } => {
-                field(model).to_string()
+                (field.access)(model).to_string()
             }
-            Kind::Boolean { field } => field(model).to_string(),
-            Kind::String { field } => field(model).clone(),
+            Kind::Boolean { field } => (field.access)(model).to_string(),
+            Kind::String { field } => (field.access)(model).clone(),
         }
+    }
+}
+
+/// The dependencies of a table, resolved to 0-based positions, and checked: outputs may
+/// depend on inputs only, and in Initialization Mode also on parameters.
+pub struct Dependencies {
+    /// For each output (in table order): its position and the inputs it depends on.
+    pub outputs: Vec<(usize, Vec<usize>)>,
+    /// For each output: its position and every known it depends on in Initialization Mode.
+    pub initial: Vec<(usize, Vec<usize>)>,
+}
+
+impl Dependencies {
+    pub fn of<M>(variables: &[Variable<M>]) -> Result<Self, String> {
+        let position = |owner: &str, name: &str, allowed: &[Causality]| -> Result<usize, String> {
+            let i = variables
+                .iter()
+                .position(|v| v.name == name)
+                .ok_or_else(|| format!("{owner} depends on {name}, which is not a variable"))?;
+            if !allowed.contains(&variables[i].causality) {
+                return Err(format!(
+                    "{owner} depends on {name}, a {}; only {} can be",
+                    variables[i].causality.as_str(),
+                    allowed
+                        .iter()
+                        .map(|c| c.as_str())
+                        .collect::<Vec<_>>()
+                        .join(" or ")
+                ));
+            }
+            Ok(i)
+        };
+        let mut deps = Dependencies {
+            outputs: Vec::new(),
+            initial: Vec::new(),
+        };
+        for (i, v) in variables.iter().enumerate() {
+            if v.causality != Causality::Output {
+                if !v.depends_on.is_empty() || !v.initially_depends_on.is_empty() {
+                    return Err(format!(
+                        "{} is not an output but declares dependencies",
+                        v.name
+                    ));
+                }
+                continue;
+            }
+            let mut direct = v
+                .depends_on
+                .iter()
+                .map(|n| position(&v.name, n, &[Causality::Input]))
+                .collect::<Result<Vec<_>, _>>()?;
+            let mut initial = direct.clone();
+            for n in v.initially_depends_on {
+                initial.push(position(
+                    &v.name,
+                    n,
+                    &[Causality::Input, Causality::Parameter],
+                )?);
+            }
+            for list in [&mut direct, &mut initial] {
+                list.sort_unstable();
+                let before = list.len();
+                list.dedup();
+                if list.len() != before {
+                    return Err(format!("{} lists a dependency twice", v.name));
+                }
+            }
+            deps.outputs.push((i, direct));
+            deps.initial.push((i, initial));
+        }
+        Ok(deps)
     }
 }
 

@@ -4,27 +4,32 @@ use std::fmt::Write as _;
 
 use sha2::{Digest, Sha256};
 
-use crate::variable::{Causality, Kind, Variable, format_real};
+use crate::units::DisplayUnit;
+use crate::variable::{Dependencies, Kind, Variable, format_real};
 use crate::{GENERATION_TOOL, LOG_CATEGORIES, ModelInfo, Unit};
 
 const GUID_PLACEHOLDER: &str = "@GUID@";
 
 /// The complete modelDescription.xml. `defaults` is a freshly constructed model: its field
-/// values are the start values.
+/// values are the start values. Fails when the table's dependencies are inconsistent.
 pub fn model_description<M>(
     info: &ModelInfo,
     variables: &[Variable<M>],
     defaults: &mut M,
-) -> String {
-    let body = render(info, variables, defaults);
+) -> Result<String, String> {
+    let body = render(info, variables, defaults)?;
     let guid = guid_of(&body);
-    body.replace(GUID_PLACEHOLDER, &guid)
+    Ok(body.replace(GUID_PLACEHOLDER, &guid))
 }
 
 /// The GUID: a digest of the description's content, so it changes exactly when the
 /// interface or a default changes.
-pub fn guid<M>(info: &ModelInfo, variables: &[Variable<M>], defaults: &mut M) -> String {
-    guid_of(&render(info, variables, defaults))
+pub fn guid<M>(
+    info: &ModelInfo,
+    variables: &[Variable<M>],
+    defaults: &mut M,
+) -> Result<String, String> {
+    Ok(guid_of(&render(info, variables, defaults)?))
 }
 
 fn guid_of(body: &str) -> String {
@@ -57,7 +62,12 @@ pub fn escape(s: &str) -> String {
     out
 }
 
-fn render<M>(info: &ModelInfo, variables: &[Variable<M>], defaults: &mut M) -> String {
+fn render<M>(
+    info: &ModelInfo,
+    variables: &[Variable<M>],
+    defaults: &mut M,
+) -> Result<String, String> {
+    let dependencies = Dependencies::of(variables)?;
     let mut x = String::new();
     let e = escape;
     x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
@@ -109,18 +119,30 @@ fn render<M>(info: &ModelInfo, variables: &[Variable<M>], defaults: &mut M) -> S
     }
     x.push_str("  </ModelVariables>\n");
 
-    write_model_structure(&mut x, variables);
+    write_model_structure(&mut x, &dependencies);
     x.push_str("</fmiModelDescription>\n");
-    x
+    Ok(x)
 }
 
-fn used_units<M>(variables: &[Variable<M>]) -> Vec<Unit> {
-    let mut units: Vec<Unit> = Vec::new();
+/// Each unit once, with the display units of every variant of it the table uses (e.g.
+/// rad/s shown as deg/s for rates and as rpm for rotor speeds).
+fn used_units<M>(variables: &[Variable<M>]) -> Vec<(Unit, Vec<DisplayUnit>)> {
+    let mut units: Vec<(Unit, Vec<DisplayUnit>)> = Vec::new();
     for v in variables {
-        if let Kind::Real { unit: Some(u), .. } = v.kind
-            && !units.iter().any(|k| k.name == u.name)
-        {
-            units.push(u);
+        let Kind::Real { unit: Some(u), .. } = v.kind else {
+            continue;
+        };
+        let at = match units.iter().position(|(k, _)| k.name == u.name) {
+            Some(i) => i,
+            None => {
+                units.push((u, Vec::new()));
+                units.len() - 1
+            }
+        };
+        for d in u.displays {
+            if !units[at].1.iter().any(|k| k.name == d.name) {
+                units[at].1.push(*d);
+            }
         }
     }
     units
@@ -132,18 +154,27 @@ fn write_units<M>(x: &mut String, variables: &[Variable<M>]) {
         return;
     }
     x.push_str("  <UnitDefinitions>\n");
-    for u in units {
+    for (u, displays) in units {
         let mut base = String::new();
         for (symbol, exp) in [("kg", u.kg), ("m", u.m), ("s", u.s), ("rad", u.rad)] {
             if exp != 0 {
                 let _ = write!(base, " {symbol}=\"{exp}\"");
             }
         }
-        let _ = writeln!(
-            x,
-            "    <Unit name=\"{}\"><BaseUnit{base}/></Unit>",
-            escape(u.name)
-        );
+        let _ = write!(x, "    <Unit name=\"{}\"><BaseUnit{base}/>", escape(u.name));
+        for d in displays {
+            let _ = write!(
+                x,
+                "<DisplayUnit name=\"{}\" factor=\"{}\"",
+                escape(d.name),
+                format_real(d.factor)
+            );
+            if d.offset != 0.0 {
+                let _ = write!(x, " offset=\"{}\"", format_real(d.offset));
+            }
+            x.push_str("/>");
+        }
+        x.push_str("</Unit>\n");
     }
     x.push_str("  </UnitDefinitions>\n");
 }
@@ -199,10 +230,18 @@ fn write_variable<M>(x: &mut String, index: usize, v: &Variable<M>, defaults: &m
         String::new()
     };
     match &v.kind {
-        Kind::Real { unit, check, .. } => {
+        Kind::Real {
+            unit,
+            display_unit,
+            check,
+            ..
+        } => {
             x.push_str("<Real");
             if let Some(u) = unit {
                 let _ = write!(x, " unit=\"{}\"", escape(u.name));
+            }
+            if let Some(d) = display_unit {
+                let _ = write!(x, " displayUnit=\"{}\"", escape(d));
             }
             write_bounds(x, check.bounds());
             let _ = writeln!(x, "{start}/>");
@@ -244,53 +283,43 @@ fn write_bounds(x: &mut String, (min, max): (Option<f64>, Option<f64>)) {
     }
 }
 
-fn write_model_structure<M>(x: &mut String, variables: &[Variable<M>]) {
-    let indices = |c: Causality| -> Vec<usize> {
-        (0..variables.len())
-            .filter(|&i| variables[i].causality == c)
-            .collect()
-    };
-    let outputs = indices(Causality::Output);
-    let inputs: Vec<String> = indices(Causality::Input)
-        .iter()
-        .map(|i| (i + 1).to_string())
-        .collect();
+fn unknown_list(x: &mut String, section: &str, list: &[(usize, Vec<usize>)]) {
+    if list.is_empty() {
+        return;
+    }
+    let _ = writeln!(x, "    <{section}>");
+    for (i, deps) in list {
+        let indices: Vec<String> = deps.iter().map(|d| (d + 1).to_string()).collect();
+        let _ = write!(
+            x,
+            "      <Unknown index=\"{}\" dependencies=\"{}\"",
+            i + 1,
+            indices.join(" ")
+        );
+        if !deps.is_empty() {
+            let kinds = vec!["dependent"; deps.len()].join(" ");
+            let _ = write!(x, " dependenciesKind=\"{kinds}\"");
+        }
+        x.push_str("/>\n");
+    }
+    let _ = writeln!(x, "    </{section}>");
+}
 
+/// Outputs with the inputs they depend on directly; the initial unknowns (the same
+/// outputs) with every known they depend on in Initialization Mode. Both exact, from the
+/// table, with 1-based indices.
+fn write_model_structure(x: &mut String, deps: &Dependencies) {
     x.push_str("  <ModelStructure>\n");
-    if !outputs.is_empty() {
-        x.push_str("    <Outputs>\n");
-        for &i in &outputs {
-            if variables[i].feedthrough && !inputs.is_empty() {
-                let kinds = vec!["dependent"; inputs.len()].join(" ");
-                let _ = writeln!(
-                    x,
-                    "      <Unknown index=\"{}\" dependencies=\"{}\" dependenciesKind=\"{kinds}\"/>",
-                    i + 1,
-                    inputs.join(" ")
-                );
-            } else {
-                let _ = writeln!(x, "      <Unknown index=\"{}\" dependencies=\"\"/>", i + 1);
-            }
-        }
-        x.push_str("    </Outputs>\n");
-    }
-    // Every calculated output is an initial unknown; its dependencies on the parameters
-    // are left undeclared, which FMI 2.0 reads as "may depend on all knowns".
-    if !outputs.is_empty() {
-        x.push_str("    <InitialUnknowns>\n");
-        for &i in &outputs {
-            let _ = writeln!(x, "      <Unknown index=\"{}\"/>", i + 1);
-        }
-        x.push_str("    </InitialUnknowns>\n");
-    }
+    unknown_list(x, "Outputs", &deps.outputs);
+    unknown_list(x, "InitialUnknowns", &deps.initial);
     x.push_str("  </ModelStructure>\n");
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::units::{METER, SECOND};
-    use crate::{Check, DefaultExperiment};
+    use crate::units::{METER, RADIAN, SECOND};
+    use crate::{Check, DefaultExperiment, field};
 
     #[derive(Default)]
     struct Toy {
@@ -298,6 +327,7 @@ mod tests {
         y: f64,
         held: f64,
         gain: f64,
+        angle: f64,
     }
 
     const INFO: ModelInfo = ModelInfo {
@@ -311,12 +341,17 @@ mod tests {
         },
     };
 
-    fn table() -> Vec<Variable<Toy>> {
+    type V = Variable<Toy>;
+
+    fn table() -> Vec<V> {
         vec![
-            Variable::parameter("gain", None, Check::Positive, "gain", |m| &mut m.gain),
-            Variable::input("u", METER, "input", |m| &mut m.u),
-            Variable::output("y", METER, "fed through", |m: &mut Toy| &mut m.y).feedthrough(),
-            Variable::output("held", SECOND, "not fed through", |m: &mut Toy| &mut m.held),
+            V::parameter("gain", None, Check::Positive, "gain", field!(gain)),
+            V::input("u", METER, "input", field!(u)),
+            V::output("y", METER, "fed through", field!(y))
+                .depends_on(&["u"])
+                .initially_depends_on(&["gain"]),
+            V::output("held", SECOND, "not fed through", field!(held)),
+            V::output("angle", RADIAN, "an angle", field!(angle)),
         ]
     }
 
@@ -328,11 +363,11 @@ mod tests {
     }
 
     #[test]
-    fn model_structure_uses_one_based_indices_and_declares_feedthrough() {
-        let xml = model_description(&INFO, &table(), &mut toy());
+    fn model_structure_uses_one_based_indices_and_declares_dependencies() {
+        let xml = model_description(&INFO, &table(), &mut toy()).unwrap();
         assert!(
             xml.contains(
-                "<Unknown index=\"3\" dependencies=\"2\" dependenciesKind=\"dependent\"/>"
+                "<Outputs>\n      <Unknown index=\"3\" dependencies=\"2\" dependenciesKind=\"dependent\"/>"
             ),
             "{xml}"
         );
@@ -340,22 +375,45 @@ mod tests {
             xml.contains("<Unknown index=\"4\" dependencies=\"\"/>"),
             "{xml}"
         );
-        assert!(xml.contains(
-            "<InitialUnknowns>\n      <Unknown index=\"3\"/>\n      <Unknown index=\"4\"/>"
-        ));
+        assert!(
+            xml.contains(
+                "<InitialUnknowns>\n      <Unknown index=\"3\" dependencies=\"1 2\" dependenciesKind=\"dependent dependent\"/>"
+            ),
+            "{xml}"
+        );
+        assert!(xml.contains("<Unit name=\"rad\"><BaseUnit rad=\"1\"/><DisplayUnit name=\"deg\" factor=\"57.29577951308232\"/></Unit>"), "{xml}");
+        assert!(
+            xml.contains("<Real unit=\"rad\" displayUnit=\"deg\"/>"),
+            "{xml}"
+        );
         assert!(xml.contains("description=\"a &lt;toy&gt; &amp; &quot;test&quot;\""));
         assert!(xml.contains("<Real min=\"0.0\" start=\"2.5\"/>"), "{xml}");
         assert!(xml.contains("<Unit name=\"m\"><BaseUnit m=\"1\"/></Unit>"));
     }
 
     #[test]
+    fn inconsistent_dependencies_are_refused() {
+        let mut t = table();
+        t[2].depends_on = &["gain"];
+        let err = model_description(&INFO, &t, &mut toy()).unwrap_err();
+        assert_eq!(err, "y depends on gain, a parameter; only input can be");
+        t[2].depends_on = &["nope"];
+        let err = model_description(&INFO, &t, &mut toy()).unwrap_err();
+        assert_eq!(err, "y depends on nope, which is not a variable");
+    }
+
+    #[test]
     fn guid_follows_the_content() {
-        let a = guid(&INFO, &table(), &mut toy());
-        assert_eq!(a, guid(&INFO, &table(), &mut toy()));
+        let a = guid(&INFO, &table(), &mut toy()).unwrap();
+        assert_eq!(a, guid(&INFO, &table(), &mut toy()).unwrap());
         assert_eq!(a.len(), 38);
         let mut other = toy();
         other.gain = 3.0;
-        assert_ne!(a, guid(&INFO, &table(), &mut other));
-        assert!(model_description(&INFO, &table(), &mut toy()).contains(&format!("guid=\"{a}\"")));
+        assert_ne!(a, guid(&INFO, &table(), &mut other).unwrap());
+        assert!(
+            model_description(&INFO, &table(), &mut toy())
+                .unwrap()
+                .contains(&format!("guid=\"{a}\""))
+        );
     }
 }

@@ -1,9 +1,10 @@
 //! `Quadrotor`: the seed's quadrotor as an FMI 2.0 Co-Simulation plant.
 //!
 //! Inputs are the four commanded rotor speeds, outputs the pose, velocities, body rates
-//! and actual rotor speeds (DESIGN §4). `dynamics = seed` integrates the seed's boxed
-//! equations; `dynamics = rigid_body` (default) the full Newton–Euler equations with a
-//! quaternion attitude. Both use RK4 with steps no longer than `max_solver_step`.
+//! and actual rotor speeds (frames and rotor numbering: docs/conventions.md).
+//! `dynamics = seed` integrates the seed's boxed equations; `dynamics = rigid_body`
+//! (default) the full Newton–Euler equations with a quaternion attitude. Both use RK4
+//! with steps no longer than `max_solver_step`.
 
 pub mod dynamics;
 pub mod motors;
@@ -13,7 +14,7 @@ mod variables;
 use nalgebra::{Cholesky, Matrix3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
-use airframe::{Airframe, euler_zyx, unwrap_angle};
+use airframe::{Airframe, ContinuousYaw, canonical_euler, euler_zyx};
 use dynamics::{RigidState, RotorLoad, SeedState, rk4};
 use fmu::model_description::{DefaultExperiment, ModelInfo};
 use fmu::{Logger, Model, ModelError};
@@ -127,6 +128,8 @@ pub struct Quadrotor {
     pub body: Body,
     /// Actual rotor speeds (the motor state).
     pub omega: [f64; 4],
+    /// The yaw output's whole turns, followed through every solver step.
+    yaw: ContinuousYaw,
     inertia_inverse: Matrix3<f64>,
     /// Live telemetry and wall-clock pacing: not part of the FMU state.
     #[serde(skip)]
@@ -135,14 +138,28 @@ pub struct Quadrotor {
     pacer: Pacer,
 }
 
+impl Parameters {
+    /// The inverse of the inertia tensor, which must be positive definite.
+    pub fn inertia_inverse(&self) -> Result<Matrix3<f64>, String> {
+        let j = self.inertia();
+        Cholesky::new(j).map(|c| c.inverse()).ok_or_else(|| {
+            let [x, y, z] = [(0, 1), (0, 2), (1, 2)].map(|(a, b)| j[(a, b)]);
+            format!(
+                "the inertia tensor (Jx {}, Jy {}, Jz {}, Jxy {x}, Jxz {y}, Jyz {z}) is not \
+                 positive definite; set related entries together in one call",
+                j[(0, 0)],
+                j[(1, 1)],
+                j[(2, 2)]
+            )
+        })
+    }
+}
+
 impl Quadrotor {
-    /// Puts the body at the initial pose and computes the outputs.
+    /// Puts the body at the initial pose.
     pub fn start(&mut self) -> Result<(), String> {
         let p = &self.params;
-        let j = p.inertia();
-        let j_inv = Cholesky::new(j)
-            .map(|c| c.inverse())
-            .ok_or_else(|| format!("the inertia tensor {j} is not positive definite"))?;
+        let j_inv = p.inertia_inverse()?;
         let [phi, theta, psi] = p.attitude0;
         let mut x = [0.0; 13];
         x[0..3].copy_from_slice(&p.position0);
@@ -164,13 +181,34 @@ impl Quadrotor {
         self.omega = MotorResponse::new([0.0; 4], self.omega_cmd, p.omega_max, 0.0)
             .at(0.0)
             .0;
-        self.out.attitude[2] = psi;
-        self.update_outputs();
+        // psi0 may be any angle: the output keeps its whole turns.
+        self.yaw = ContinuousYaw::new(psi);
+        let [_, theta, psi] = self.euler();
+        self.yaw.update(psi, theta);
         Ok(())
+    }
+
+    /// ZYX Euler angles of the current attitude: phi, psi in (−π, π], theta in [−π/2, π/2].
+    fn euler(&self) -> [f64; 3] {
+        match &self.body {
+            Body::Seed(x) => {
+                let (phi, theta, psi) = canonical_euler(x[6], x[7], x[8]);
+                [phi, theta, psi]
+            }
+            Body::Rigid(x) => {
+                let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                    x[6], x[7], x[8], x[9],
+                ));
+                let (phi, theta, psi) = euler_zyx(q.to_rotation_matrix().matrix());
+                [phi, theta, psi]
+            }
+        }
     }
 
     /// Advances the body by `h` with the command held (one solver step).
     fn solver_step(&mut self, h: f64) {
+        let before = state_slice(&self.body);
+        let (x0, y0, on_ground) = (before[0], before[1], before[2] == 0.0);
         let p = &self.params;
         let frame = &p.frame;
         let motors = MotorResponse::new(
@@ -196,18 +234,25 @@ impl Quadrotor {
         }
         self.omega = motors.at(h).0;
         if p.ground_contact {
-            self.contact_ground();
+            self.contact_ground(on_ground.then_some((x0, y0)));
         }
+        let [_, theta, psi] = self.euler();
+        self.yaw.update(psi, theta);
     }
 
     /// The ground at z = 0 is inelastic and does not let the body slide: a body touching it
-    /// keeps z = 0 and loses its downward and horizontal velocity.
-    fn contact_ground(&mut self) {
+    /// keeps z = 0 and loses its downward and horizontal velocity. A body that rested on it
+    /// through the whole step (`resting_at`, its x, y before) has not moved sideways either.
+    fn contact_ground(&mut self, resting_at: Option<(f64, f64)>) {
         let x = match &mut self.body {
             Body::Seed(x) => x.as_mut_slice(),
             Body::Rigid(x) => x.as_mut_slice(),
         };
         if x[2] < 0.0 || (x[2] == 0.0 && x[5] <= 0.0) {
+            if let Some((x0, y0)) = resting_at {
+                x[0] = x0;
+                x[1] = y0;
+            }
             x[2] = 0.0;
             x[3] = 0.0;
             x[4] = 0.0;
@@ -215,26 +260,18 @@ impl Quadrotor {
         }
     }
 
+    /// The outputs of the current state.
     fn update_outputs(&mut self) {
-        let previous_psi = self.out.attitude[2];
-        let o = &mut self.out;
-        match &self.body {
-            Body::Seed(x) => {
-                o.attitude = [x[6], x[7], x[8]];
-                o.rates = [x[9], x[10], x[11]];
-            }
-            Body::Rigid(x) => {
-                let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-                    x[6], x[7], x[8], x[9],
-                ));
-                let (phi, theta, psi) = euler_zyx(q.to_rotation_matrix().matrix());
-                o.attitude = [phi, theta, unwrap_angle(psi, previous_psi)];
-                o.rates = [x[10], x[11], x[12]];
-            }
-        }
+        let [phi, theta, _] = self.euler();
         let x = state_slice(&self.body);
+        let o = &mut self.out;
         o.position = [x[0], x[1], x[2]];
         o.velocity = [x[3], x[4], x[5]];
+        o.attitude = [phi, theta, self.yaw.value()];
+        o.rates = match &self.body {
+            Body::Seed(x) => [x[9], x[10], x[11]],
+            Body::Rigid(x) => [x[10], x[11], x[12]],
+        };
         o.omega = self.omega;
     }
 
@@ -266,6 +303,7 @@ impl Quadrotor {
         if self.telemetry.as_ref().map(Telemetry::port) != Some(port as u16) {
             self.telemetry = Some(Telemetry::open(port as u16)?);
         }
+        self.update_outputs();
         let o = &self.out;
         let frame = Frame {
             time,
@@ -316,12 +354,19 @@ impl Model for Quadrotor {
             out: Outputs::default(),
             body: Body::Rigid(RigidState::zeros()),
             omega: [0.0; 4],
+            yaw: ContinuousYaw::new(0.0),
             inertia_inverse: Matrix3::identity(),
             telemetry: None,
             pacer: Pacer::new(),
         };
         model.start().expect("the default parameters are valid");
+        model.update_outputs();
         model
+    }
+
+    fn validate(&self) -> Result<(), ModelError> {
+        self.params.inertia_inverse()?;
+        Ok(())
     }
 
     fn initialize(&mut self, start_time: f64, log: &Logger) -> Result<(), ModelError> {
@@ -342,7 +387,7 @@ impl Model for Quadrotor {
         self.telemetry = None;
         self.pacer = Pacer::new();
         // Wall-clock pacing counts from the end of initialization.
-        self.pacer.wait(start_time, self.params.realtime_factor);
+        self.pacer.wait(start_time, self.params.realtime_factor)?;
         self.send_telemetry(start_time, true)?;
         Ok(())
     }
@@ -365,9 +410,13 @@ impl Model for Quadrotor {
                 "the state became non-finite (NaN or Inf); check the parameters and inputs".into(),
             );
         }
-        self.update_outputs();
-        self.pacer.wait(time + step, self.params.realtime_factor);
+        self.pacer.wait(time + step, self.params.realtime_factor)?;
         self.send_telemetry(time + step, false)?;
+        Ok(())
+    }
+
+    fn calculate_outputs(&mut self) -> Result<(), ModelError> {
+        self.update_outputs();
         Ok(())
     }
 }

@@ -150,16 +150,29 @@ impl Pacer {
     }
 
     /// Sleeps until wall clock catches up with simulated time `t` (no-op when `factor` <= 0).
-    pub fn wait(&mut self, t: f64, factor: f64) {
+    /// Fails, without sleeping, when the wait cannot be represented (a tiny factor).
+    pub fn wait(&mut self, t: f64, factor: f64) -> Result<(), String> {
         if factor <= 0.0 {
-            return;
+            return Ok(());
         }
         let (start, t0) = *self.origin.get_or_insert((Instant::now(), t));
-        let due = start + Duration::from_secs_f64(((t - t0) / factor).max(0.0));
+        let seconds = ((t - t0) / factor).max(0.0);
+        let due = Duration::try_from_secs_f64(seconds)
+            .ok()
+            .and_then(|d| start.checked_add(d))
+            .ok_or_else(|| {
+                format!(
+                    "realtime_factor = {factor:?}: {:?} s of simulated time would take {seconds:e} s \
+                     of wall clock, more than can be waited for; use a larger factor, or 0 for \
+                     no pacing",
+                    t - t0
+                )
+            })?;
         let now = Instant::now();
         if due > now {
             std::thread::sleep(due - now);
         }
+        Ok(())
     }
 }
 
@@ -244,8 +257,20 @@ mod tests {
     fn pacer_keeps_simulated_time_behind_wall_clock() {
         let mut p = Pacer::new();
         let start = Instant::now();
-        p.wait(0.0, 2.0);
-        p.wait(0.1, 2.0); // 0.1 s simulated at 2x = 50 ms of wall clock
+        p.wait(0.0, 2.0).unwrap();
+        p.wait(0.1, 2.0).unwrap(); // 0.1 s simulated at 2x = 50 ms of wall clock
         assert!(start.elapsed() >= Duration::from_millis(49));
+    }
+
+    #[test]
+    fn a_wait_too_long_to_represent_is_an_error_not_a_panic() {
+        let mut p = Pacer::new();
+        p.wait(0.0, 1e-300).unwrap();
+        let err = p.wait(1e-3, 1e-300).unwrap_err();
+        assert!(
+            err.starts_with("realtime_factor = 1e-300: 0.001 s"),
+            "{err}"
+        );
+        assert!(err.contains("more than can be waited for"), "{err}");
     }
 }

@@ -15,6 +15,7 @@ fn plant(mode: Dynamics, setup: impl FnOnce(&mut Quadrotor)) -> Quadrotor {
     setup(&mut q);
     q.initialize(0.0, &Logger::silent())
         .expect("valid parameters");
+    q.calculate_outputs().unwrap();
     q
 }
 
@@ -25,6 +26,7 @@ fn fly(q: &mut Quadrotor, duration: f64, mut command: impl FnMut(f64) -> [f64; 4
         let t = k as f64 * STEP;
         q.omega_cmd = command(t);
         q.do_step(t, STEP, &Logger::silent()).expect("step");
+        q.calculate_outputs().unwrap();
     }
 }
 
@@ -138,6 +140,7 @@ fn mode_difference(command: impl Fn(f64) -> [f64; 4] + Copy, duration: f64) -> (
             let t = k as f64 * STEP;
             q.omega_cmd = command(t);
             q.do_step(t, STEP, &Logger::silent()).unwrap();
+            q.calculate_outputs().unwrap();
             trace.push((q.out.position, q.out.attitude));
         }
         trace
@@ -356,4 +359,112 @@ fn dynamics_override_selects_the_mode() {
     assert_eq!(q.params.dynamics(), Dynamics::RigidBody);
     q.params.dynamics_override = 0;
     assert_eq!(q.params.dynamics(), Dynamics::Seed);
+}
+
+/// Tumbling freely in pitch (no gravity, no thrust) through several loops: the reported
+/// angles stay in their documented ranges in both modes, and after each whole loop the
+/// attitude outputs are back where they started — psi does not drift by π at each pass
+/// through θ = ±90° (it did: −2π after one loop).
+#[test]
+fn angles_stay_in_range_and_return_after_a_loop() {
+    use std::f64::consts::{FRAC_PI_2, PI, TAU};
+    // Exactly through ±90° (the ZYX angles flip), and with some roll (the heading swings).
+    for (mode, roll) in [
+        (MODES[0], 0.0),
+        (MODES[1], 0.0),
+        (MODES[0], 0.2),
+        (MODES[1], 0.2),
+    ] {
+        let rate = 1.0;
+        let mut q = plant(mode, |q| {
+            q.params.frame.g = 0.0;
+            q.params.position0[2] = 10.0;
+            q.params.attitude0 = [roll, 0.0, 0.3];
+            q.params.rates0 = [0.0, rate, 0.0];
+        });
+        let start = q.out.attitude;
+        let loop_steps = (TAU / rate / STEP).round() as usize;
+        let mut largest_jump: f64 = 0.0;
+        let mut previous = start;
+        for k in 0..3 * loop_steps {
+            q.do_step(k as f64 * STEP, STEP, &Logger::silent()).unwrap();
+            q.calculate_outputs().unwrap();
+            let [phi, theta, psi] = q.out.attitude;
+            assert!(phi > -PI && phi <= PI, "{mode:?}: phi {phi}");
+            assert!(theta.abs() <= FRAC_PI_2, "{mode:?}: theta {theta}");
+            largest_jump = largest_jump.max((psi - previous[2]).abs());
+            previous = q.out.attitude;
+            if (k + 1) % loop_steps == 0 {
+                let t = (k + 1) as f64 * STEP;
+                // The loop closes at t = 2π/rate, up to the step's rounding of 2π.
+                let tolerance = 2.0 * rate * (t - TAU * ((k + 1) / loop_steps) as f64).abs() + 1e-6;
+                for i in 0..3 {
+                    assert!(
+                        (q.out.attitude[i] - start[i]).abs() < tolerance,
+                        "{mode:?}: after loop {}: {:?} vs {start:?}",
+                        (k + 1) / loop_steps,
+                        q.out.attitude
+                    );
+                }
+            }
+        }
+        // Never more than a flip of π or the uncounted swing through ±π near vertical.
+        assert!(
+            largest_jump < TAU + 0.1,
+            "{mode:?}: psi jumped by {largest_jump}"
+        );
+        if roll == 0.0 {
+            assert!(
+                largest_jump < PI + 0.1,
+                "{mode:?}: psi jumped by {largest_jump}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_roll_of_minus_pi_is_reported_as_plus_pi() {
+    for mode in MODES {
+        let q = plant(mode, |q| {
+            q.params.attitude0 = [-std::f64::consts::PI, 0.0, 0.0]
+        });
+        assert_eq!(q.out.attitude[0], std::f64::consts::PI, "{mode:?}");
+    }
+}
+
+/// A vehicle resting tilted on the ground, with less thrust than its weight, stays where
+/// it is (it used to slide 1.17 mm/s: the step's sideways motion was kept).
+#[test]
+fn a_vehicle_resting_tilted_on_the_ground_does_not_slide() {
+    for mode in MODES {
+        let mut q = plant(mode, |q| q.params.attitude0 = [0.3, -0.2, 0.0]);
+        let w = q.params.frame.hover_speed() * 0.7;
+        fly(&mut q, 2.0, |_| [w; 4]);
+        assert_eq!(q.out.position, [0.0; 3], "{mode:?}");
+        assert_eq!(q.out.velocity, [0.0; 3], "{mode:?}");
+    }
+}
+
+/// A spin about the vertical counts its turns: psi grows past 2π without a jump.
+#[test]
+fn a_yaw_spin_counts_whole_turns() {
+    for mode in MODES {
+        let mut q = plant(mode, |q| {
+            q.params.frame.g = 0.0;
+            q.params.position0[2] = 10.0;
+            q.params.rates0 = [0.0, 0.0, 2.0];
+        });
+        let mut previous = q.out.attitude[2];
+        for k in 0..10_000 {
+            q.do_step(k as f64 * STEP, STEP, &Logger::silent()).unwrap();
+            q.calculate_outputs().unwrap();
+            let psi = q.out.attitude[2];
+            assert!(
+                (psi - previous - 2.0 * STEP).abs() < 1e-9,
+                "{mode:?}: {previous} -> {psi}"
+            );
+            previous = psi;
+        }
+        assert!((previous - 20.0).abs() < 1e-6, "{mode:?}: {previous}");
+    }
 }

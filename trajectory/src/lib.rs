@@ -1,4 +1,4 @@
-//! `Trajectory`: the reference the vehicle tracks (DESIGN §6), with analytic velocity
+//! `Trajectory`: the reference the vehicle tracks, with analytic velocity
 //! and acceleration. The default is the seed's circle `x = cos t, y = sin t, z = 1, psi = 0`.
 
 mod variables;
@@ -130,6 +130,8 @@ impl Parameters {
 pub struct Trajectory {
     pub params: Parameters,
     pub out: Reference,
+    /// The time the outputs are for.
+    pub time: f64,
 }
 
 impl Model for Trajectory {
@@ -153,16 +155,25 @@ impl Model for Trajectory {
     fn new() -> Self {
         let params = Parameters::default();
         let out = params.at(0.0);
-        Trajectory { params, out }
+        Trajectory {
+            params,
+            out,
+            time: 0.0,
+        }
     }
 
     fn initialize(&mut self, start_time: f64, _log: &Logger) -> Result<(), ModelError> {
-        self.out = self.params.at(start_time);
+        self.time = start_time;
         Ok(())
     }
 
     fn do_step(&mut self, time: f64, step: f64, _log: &Logger) -> Result<(), ModelError> {
-        self.out = self.params.at(time + step);
+        self.time = time + step;
+        Ok(())
+    }
+
+    fn calculate_outputs(&mut self) -> Result<(), ModelError> {
+        self.out = self.params.at(self.time);
         Ok(())
     }
 }

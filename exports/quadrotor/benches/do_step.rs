@@ -1,5 +1,6 @@
-//! Cost of one 1 ms `fmi2DoStep` of the Quadrotor through its C API, in both modes.
-//! Run with `make bench`; criterion prints the time per step.
+//! Cost of the Quadrotor's C API: one 1 ms `fmi2DoStep` in both modes beside a direct
+//! call of the model's step (the difference is the export layer's), and `fmi2GetReal` /
+//! `fmi2SetReal` of a master's step. Run with `make bench`; criterion prints the times.
 
 use std::ffi::CString;
 use std::hint::black_box;
@@ -21,7 +22,7 @@ unsafe fn hovering(dynamics: i32) -> fmi2Component {
         componentEnvironment: std::ptr::null_mut(),
     };
     let name = CString::new("bench").unwrap();
-    let guid = CString::new(fmu::guid::<Quadrotor>()).unwrap();
+    let guid = CString::new(fmu::guid::<Quadrotor>().unwrap()).unwrap();
     let vr = |n: &str| {
         <Quadrotor as fmu::Model>::variables()
             .iter()
@@ -111,5 +112,31 @@ fn get_and_set(c: &mut Criterion) {
     unsafe { fmi2FreeInstance(component) };
 }
 
-criterion_group!(benches, do_step, get_and_set);
+/// The model's own step, called directly: what `fmi2DoStep` costs beyond the layer.
+fn direct_step(c: &mut Criterion) {
+    use fmu::Model;
+    let log = fmu::Logger::silent();
+    for (label, dynamics) in [
+        ("seed", Dynamics::Seed),
+        ("rigid_body", Dynamics::RigidBody),
+    ] {
+        let mut q = Quadrotor::new();
+        q.params.dynamics = dynamics as i32;
+        q.params.position0[2] = 1.0;
+        q.omega_cmd = [airframe::TABLE1.hover_speed(); 4];
+        q.initialize(0.0, &log).unwrap();
+        let mut t = 0.0;
+        c.bench_function(
+            &format!("Model::do_step 1 ms (direct), dynamics = {label}"),
+            |b| {
+                b.iter(|| {
+                    black_box(&mut q).do_step(t, STEP, &log).unwrap();
+                    t += STEP;
+                })
+            },
+        );
+    }
+}
+
+criterion_group!(benches, do_step, direct_step, get_and_set);
 criterion_main!(benches);

@@ -1,0 +1,181 @@
+//! What a get or set needs to know of each value reference, worked out once per model
+//! and shared by every instance: the type, where the value lives, in which states it may
+//! be set, what it accepts, and whether setting it makes outputs stale.
+
+use std::any::{Any, TypeId};
+use std::sync::{Mutex, OnceLock};
+
+use model_description::{Causality, Check, Dependencies, Enumeration, Field, Kind, ScalarType};
+use model_description::{Variability, Variable};
+
+use crate::Model;
+use crate::instance::State;
+
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Slot {
+    pub ty: ScalarType,
+    /// Byte offset of the value inside the model, when its field is a fixed place in it
+    /// (Real and Integer values only): then no accessor call is needed.
+    pub place: Option<usize>,
+    /// States (bit set of [`State`]) in which the variable may be set.
+    pub settable: u8,
+    pub parameter: bool,
+    /// Setting it after initialization changes outputs (an input some output depends
+    /// on, or a tunable parameter).
+    pub moves_outputs: bool,
+    pub check: Check,
+    pub enumeration: Option<&'static Enumeration>,
+}
+
+pub(crate) struct Table<M> {
+    pub variables: Vec<Variable<M>>,
+    pub slots: Vec<Slot>,
+    /// Identifies the serialized layout of the model's data (see `snapshot`).
+    pub layout: String,
+    /// The GUID of the built-in start values, made on first use.
+    default_guid: OnceLock<Result<String, String>>,
+}
+
+/// Where `field` puts its value inside an `M`, if it is the same place inside the struct
+/// for two instances at different addresses (a plain projection, not a pointer away).
+fn place<M, T>(field: Field<M, T>, a: &mut M, b: &mut M) -> Option<usize> {
+    let offset = |m: &mut M| -> Option<usize> {
+        let base = m as *mut M as usize;
+        let at = (field.access)(m) as *mut T as usize;
+        let offset = at.checked_sub(base)?;
+        let inside = offset + size_of::<T>() <= size_of::<M>();
+        (inside && at.is_multiple_of(align_of::<T>())).then_some(offset)
+    };
+    let (x, y) = (offset(a)?, offset(b)?);
+    (x == y).then_some(x)
+}
+
+const INPUT_STATES: u8 =
+    State::Instantiated as u8 | State::InitializationMode as u8 | State::StepComplete as u8;
+const BEFORE_INIT_END: u8 = State::Instantiated as u8 | State::InitializationMode as u8;
+
+impl<M: Model> Table<M> {
+    fn build() -> Result<Self, String> {
+        let variables = M::variables();
+        let dependencies = Dependencies::of(&variables)?;
+        let mut a = M::new();
+        let mut b = Box::new(M::new());
+        let mut slots = Vec::with_capacity(variables.len());
+        for (i, v) in variables.iter().enumerate() {
+            let (place, check, enumeration) = match &v.kind {
+                Kind::Real { field, check, .. } => (place(*field, &mut a, &mut b), *check, None),
+                Kind::Integer { field, check } => (place(*field, &mut a, &mut b), *check, None),
+                Kind::Enumeration { field, ty } => {
+                    (place(*field, &mut a, &mut b), Check::Finite, Some(*ty))
+                }
+                Kind::Boolean { .. } | Kind::String { .. } => (None, Check::Finite, None),
+            };
+            let settable = match (v.causality, v.variability) {
+                (Causality::Input, _) => INPUT_STATES,
+                (Causality::Parameter, Variability::Tunable) => INPUT_STATES,
+                (Causality::Parameter, _) => BEFORE_INIT_END,
+                _ => 0,
+            };
+            let moves_outputs = match v.causality {
+                Causality::Input => dependencies.outputs.iter().any(|(_, d)| d.contains(&i)),
+                Causality::Parameter => v.variability == Variability::Tunable,
+                _ => false,
+            };
+            slots.push(Slot {
+                ty: v.scalar_type(),
+                place,
+                settable,
+                parameter: v.causality == Causality::Parameter,
+                moves_outputs,
+                check,
+                enumeration,
+            });
+        }
+        Ok(Table {
+            variables,
+            slots,
+            layout: crate::snapshot::layout_of(&a)?,
+            default_guid: OnceLock::new(),
+        })
+    }
+
+    /// The table of `M`, built on first use and kept for the life of the process.
+    pub fn get() -> Result<&'static Table<M>, String> {
+        type Entry = (TypeId, &'static (dyn Any + Send + Sync));
+        static TABLES: Mutex<Vec<Entry>> = Mutex::new(Vec::new());
+        let mut tables = TABLES.lock().unwrap_or_else(|e| e.into_inner());
+        let id = TypeId::of::<M>();
+        if let Some((_, t)) = tables.iter().find(|(k, _)| *k == id) {
+            return t
+                .downcast_ref::<Table<M>>()
+                .ok_or_else(|| "internal error: variable table of the wrong type".to_string());
+        }
+        let table: &'static Table<M> = Box::leak(Box::new(Self::build()?));
+        tables.push((id, table));
+        Ok(table)
+    }
+
+    pub fn default_guid(&self) -> Result<String, String> {
+        self.default_guid.get_or_init(|| crate::guid::<M>()).clone()
+    }
+
+    /// The slot of `vr` if it has type `ty`; otherwise why not.
+    #[inline]
+    pub fn slot(&self, vr: u32, ty: ScalarType) -> Result<&Slot, String> {
+        match self.slots.get(vr as usize) {
+            Some(s) if s.ty == ty => Ok(s),
+            _ => Err(self.wrong_type(vr, ty)),
+        }
+    }
+
+    /// The slot of `vr` if it has type `ty` and may be set in `state`; otherwise why not.
+    #[inline]
+    pub fn settable_slot(&self, vr: u32, ty: ScalarType, state: State) -> Result<&Slot, String> {
+        match self.slots.get(vr as usize) {
+            Some(s) if s.ty == ty && s.settable & state as u8 != 0 => Ok(s),
+            _ => Err(self.not_settable_as(vr, ty, state)),
+        }
+    }
+
+    #[cold]
+    fn not_settable_as(&self, vr: u32, ty: ScalarType, state: State) -> String {
+        match self.slot(vr, ty) {
+            Ok(_) => self.not_settable(vr, state),
+            Err(e) => e,
+        }
+    }
+
+    #[cold]
+    fn wrong_type(&self, vr: u32, ty: ScalarType) -> String {
+        match self.variables.get(vr as usize) {
+            Some(v) => format!(
+                "value reference {vr} is {} of type {}, not {}",
+                v.name,
+                v.scalar_type().as_str(),
+                ty.as_str()
+            ),
+            None => format!("there is no variable with value reference {vr}"),
+        }
+    }
+
+    pub fn name(&self, vr: u32) -> &str {
+        &self.variables[vr as usize].name
+    }
+
+    #[cold]
+    pub fn not_settable(&self, vr: u32, state: State) -> String {
+        let v = &self.variables[vr as usize];
+        match v.causality {
+            Causality::Output | Causality::Local => format!(
+                "{} is an {}; only inputs and parameters can be set",
+                v.name,
+                v.causality.as_str()
+            ),
+            Causality::Parameter if state == State::StepComplete => format!(
+                "{} is a fixed parameter; it can only be set before fmi2ExitInitializationMode",
+                v.name
+            ),
+            _ => format!("{} cannot be set in state {}", v.name, state.name()),
+        }
+    }
+}

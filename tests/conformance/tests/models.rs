@@ -1,0 +1,147 @@
+//! The three quadfmu models against their own variable tables: exact dependencies, and
+//! outputs through the C API equal to the model's after every call.
+
+use conformance::{Sample, check_against_the_model, check_dependencies};
+
+use cascaded_pid::CascadedPid;
+use quadrotor_plant::Quadrotor;
+use trajectory::Trajectory;
+
+fn hover() -> f64 {
+    airframe::TABLE1.hover_speed()
+}
+
+// --- Quadrotor ---------------------------------------------------------------------------
+
+fn plant_samples() -> Vec<Sample> {
+    let w = hover();
+    let flying = [
+        ("omega_cmd[1]", w * 1.01),
+        ("omega_cmd[2]", w * 0.99),
+        ("omega_cmd[3]", w * 1.02),
+        ("omega_cmd[4]", w),
+        ("z0", 2.0),
+        ("x0", 0.3),
+        ("y0", -0.2),
+        ("phi0", 0.1),
+        ("theta0", -0.2),
+        ("psi0", 0.4),
+        ("vx0", 0.5),
+        ("vy0", -0.3),
+        ("vz0", 0.2),
+        ("p0", 0.3),
+        ("q0", -0.2),
+        ("r0", 0.1),
+    ];
+    let mut samples = Vec::new();
+    for dynamics in [1.0, 2.0] {
+        let mut values = flying.to_vec();
+        values.push(("dynamics", dynamics));
+        samples.push(Sample::new(&values).after(20, 1e-3));
+        values.push(("motor_time_constant", 0.02));
+        values.push(("rotor_inertia", 3e-5));
+        samples.push(Sample::new(&values).after(20, 1e-3));
+    }
+    samples.push(Sample::new(&[]).after(5, 1e-3));
+    samples
+}
+
+#[test]
+fn quadrotor_declares_exactly_its_dependencies() {
+    check_dependencies::<Quadrotor>(&plant_samples());
+}
+
+#[test]
+fn quadrotor_outputs_through_the_c_api_are_the_models() {
+    let w = hover();
+    let ranges: Vec<(&str, f64, f64)> = (1..=4)
+        .map(|i| {
+            (
+                [
+                    "omega_cmd[1]",
+                    "omega_cmd[2]",
+                    "omega_cmd[3]",
+                    "omega_cmd[4]",
+                ][i - 1],
+                0.9 * w,
+                1.1 * w,
+            )
+        })
+        .collect();
+    for sample in plant_samples() {
+        check_against_the_model::<Quadrotor>(&sample, &ranges, 400);
+    }
+}
+
+// --- CascadedPid -------------------------------------------------------------------------
+
+const CONTROLLER_INPUTS: [&str; 22] = [
+    "x_ref", "y_ref", "z_ref", "vx_ref", "vy_ref", "vz_ref", "ax_ref", "ay_ref", "az_ref",
+    "psi_ref", "x", "y", "z", "phi", "theta", "psi", "vx", "vy", "vz", "p", "q", "r",
+];
+
+/// Inputs with small errors everywhere, so that no limit is active and every dependency
+/// shows; `psi_ref` away from 0 so that both position channels reach both angles.
+fn controller_samples() -> Vec<Sample> {
+    let mut samples = Vec::new();
+    for (k, (feedforward, on_measurement)) in
+        [(1.0, 1.0), (0.0, 1.0), (1.0, 0.0)].into_iter().enumerate()
+    {
+        let mut values: Vec<(&'static str, f64)> = CONTROLLER_INPUTS
+            .iter()
+            .enumerate()
+            .map(|(i, &n)| (n, 0.03 * (1.3 * i as f64 + k as f64).sin()))
+            .collect();
+        values.push(("psi_ref", 0.01 + 0.005 * k as f64));
+        values.push(("accel_feedforward", feedforward));
+        values.push(("derivative_on_measurement", on_measurement));
+        samples.push(Sample::new(&values).after(5 * k, 1e-2));
+    }
+    samples
+}
+
+#[test]
+fn cascaded_pid_declares_exactly_its_dependencies() {
+    check_dependencies::<CascadedPid>(&controller_samples());
+}
+
+#[test]
+fn cascaded_pid_outputs_through_the_c_api_are_the_models() {
+    let ranges: Vec<(&str, f64, f64)> = CONTROLLER_INPUTS.iter().map(|&n| (n, -0.2, 0.2)).collect();
+    for sample in controller_samples() {
+        check_against_the_model::<CascadedPid>(&sample, &ranges, 600);
+    }
+}
+
+// --- Trajectory --------------------------------------------------------------------------
+
+fn trajectory_samples() -> Vec<Sample> {
+    let mut samples = Vec::new();
+    for shape in [1.0, 2.0, 3.0, 4.0] {
+        for start in [0.0, 0.7, 1.5] {
+            let values = [
+                ("shape", shape),
+                ("center_x", 0.2),
+                ("center_y", -0.1),
+                ("phase", 0.3),
+                ("yaw", 0.2),
+                ("step_z", 0.5),
+                ("step_y", 0.4),
+            ];
+            samples.push(Sample::new(&values).at(start).after(3, 0.1));
+        }
+    }
+    samples
+}
+
+#[test]
+fn trajectory_declares_exactly_its_dependencies() {
+    check_dependencies::<Trajectory>(&trajectory_samples());
+}
+
+#[test]
+fn trajectory_outputs_through_the_c_api_are_the_models() {
+    for sample in trajectory_samples() {
+        check_against_the_model::<Trajectory>(&sample, &[], 100);
+    }
+}
