@@ -1,2 +1,2 @@
-"""Evaluation of quadfmu tracking runs: the DESIGN §7 metrics, runners for several FMI
+"""Evaluation of quadfmu tracking runs: the tracking metrics of docs/conventions.md, runners for several FMI
 masters, and the comparison report against the seed paper's Table 3."""

@@ -1,4 +1,4 @@
-"""Tracking metrics of DESIGN §7, computed from a result time series.
+"""Tracking metrics (docs/conventions.md), computed from a result time series.
 
 A run is a mapping of equal-length numpy arrays: `time`, the references `x_ref, y_ref,
 z_ref, psi_ref` and the plant outputs `x, y, z, psi`.
@@ -29,7 +29,7 @@ WINDOW = (3.0, 10.0)
 
 
 def tracking_metrics(run, window=WINDOW):
-    """The DESIGN §7 metrics of one run, as a dict keyed like SEED_TABLE3."""
+    """The tracking metrics of one run, as a dict keyed like SEED_TABLE3."""
     t = np.asarray(run["time"])
     inside = (t >= window[0] - 1e-9) & (t <= window[1] + 1e-9)
     if not inside.any():

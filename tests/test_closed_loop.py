@@ -120,7 +120,7 @@ def test_the_dynamics_modes_differ_where_the_models_do(results):
 
 
 def test_without_accel_feedforward_the_circle_lags_as_design_predicts(circle_tracking_ssp):
-    """DESIGN §3: without the reference acceleration a 1 rad/s unit circle lags by about
+    """Seed erratum 3 (docs/conventions.md): without the reference acceleration a 1 rad/s unit circle lags by about
     0.3 m. For the linearised loop E/R = s³/(s³ + Kd s² + Kp s + Ki) at s = j·1 rad/s."""
     run = masters.gauss_seidel(str(circle_tracking_ssp), {"controller.accel_feedforward": False})
     r = tracking_metrics(run)

@@ -242,7 +242,7 @@ def test_a_bad_start_value_is_refused_by_the_fmu_and_reported(quadfmu_bin, circl
 
 
 def test_native_metrics_equal_the_python_metrics(quadfmu_bin, circle_tracking_ssp, tmp_path):
-    """`quadfmu run` computes DESIGN §7 in Rust; evaluation/metrics.py in Python. Same CSV,
+    """`quadfmu run` computes the tracking metrics in Rust; evaluation/metrics.py in Python. Same CSV,
     same numbers (to the printed precision)."""
     out = tmp_path / "m.csv"
     done = run(quadfmu_bin, "run", circle_tracking_ssp, "--out", out, "--quiet")

@@ -15,6 +15,8 @@ struct Counting;
 
 static BYTES: AtomicIsize = AtomicIsize::new(0);
 
+// SAFETY: every call is forwarded unchanged to the system allocator; the counter is
+// an atomic and allocates nothing.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         BYTES.fetch_add(layout.size() as isize, Ordering::SeqCst);
@@ -40,6 +42,7 @@ fn an_instance_is_small_and_frees_everything() {
     let c = initialized("memory", None);
     let live = BYTES.load(Ordering::SeqCst) - before;
     assert!(live <= 4096, "a live instance holds {live} bytes");
+    // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe {
         for _ in 0..10 {
             let mut state: fmi2FMUstate = std::ptr::null_mut();

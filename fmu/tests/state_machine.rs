@@ -48,6 +48,7 @@ fn a_step_must_be_positive_and_stay_within_the_stop_time() {
     free(c);
     let c = instantiate("time4");
     assert_eq!(
+        // SAFETY: live instances and valid pointers, as a master must pass them.
         unsafe { api::setup_experiment::<Integrator>(c, 0, 0.0, 2.0, 1, 1.0) },
         ERROR
     );
@@ -70,6 +71,7 @@ fn after_an_error_only_getters_states_reset_and_free_work() {
     );
     assert_eq!(step(c, 0.0, 0.1), ERROR);
     assert_eq!(set(c, U, 1.0), ERROR);
+    // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe {
         assert_eq!(api::terminate::<Integrator>(c), ERROR);
         assert_eq!(api::enter_initialization_mode::<Integrator>(c), ERROR);
@@ -82,6 +84,7 @@ fn after_an_error_only_getters_states_reset_and_free_work() {
     assert!(log_of("error").contains("fmi2DoStep is not allowed in state Error"));
     assert_eq!(get(c, X), Some(0.0));
     let mut state: fmi2FMUstate = std::ptr::null_mut();
+    // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe {
         assert_eq!(api::get_fmu_state::<Integrator>(c, &mut state), OK);
         assert_eq!(api::free_fmu_state::<Integrator>(c, &mut state), OK);
@@ -99,6 +102,7 @@ fn a_state_taken_before_an_error_restores_the_instance() {
     set(c, U, 1.0);
     step(c, 0.0, 0.1);
     let mut state: fmi2FMUstate = std::ptr::null_mut();
+    // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe {
         assert_eq!(api::get_fmu_state::<Integrator>(c, &mut state), OK);
         assert_eq!(step(c, 5.0, 0.1), ERROR); // wrong time
@@ -114,6 +118,7 @@ fn a_state_taken_before_an_error_restores_the_instance() {
 #[test]
 fn a_refused_set_writes_nothing_and_cross_checks_run_in_every_state() {
     let c = instantiate("atomic");
+    // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe {
         let vrs = [X0, K];
         assert_eq!(
@@ -146,6 +151,7 @@ fn states_are_checked_before_they_are_used() {
     let a = initialized("states_a", None);
     let b = initialized("states_b", None);
     let mut state: fmi2FMUstate = std::ptr::null_mut();
+    // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe {
         assert_eq!(api::get_fmu_state::<Integrator>(a, &mut state), OK);
         // Another instance's state, a made-up pointer: refused, never dereferenced.
@@ -174,6 +180,7 @@ fn serialization_accepts_a_larger_buffer_and_checks_guid_and_layout() {
     set(c, U, 3.0);
     step(c, 0.0, 1.0);
     let mut state: fmi2FMUstate = std::ptr::null_mut();
+    // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe {
         assert_eq!(api::get_fmu_state::<Integrator>(c, &mut state), OK);
         let mut size = 0usize;
@@ -295,6 +302,7 @@ fn initialized_other(name: &str) -> fmi2Component {
 fn status_queries_and_unsupported_functions_check_the_state_first() {
     let c = instantiate("status");
     let mut t = 0.0;
+    // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe {
         assert_eq!(
             api::get_real_status::<Integrator>(c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut t),
@@ -306,6 +314,7 @@ fn status_queries_and_unsupported_functions_check_the_state_first() {
     }
     free(c);
     let c = initialized("status2", None);
+    // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe {
         step(c, 0.0, 0.25);
         assert_eq!(
@@ -332,6 +341,7 @@ fn status_queries_and_unsupported_functions_check_the_state_first() {
 fn instantiation_refuses_an_empty_name_and_a_foreign_resource_uri() {
     let callbacks = callbacks();
     let guid = guid();
+    // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe {
         let c = api::instantiate::<Integrator>(
             c"".as_ptr(),
@@ -366,6 +376,7 @@ fn instantiation_refuses_an_empty_name_and_a_foreign_resource_uri() {
 #[test]
 fn logging_categories_do_what_they_say() {
     let c = initialized("logging", None);
+    // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe {
         let off = [c"logStatusError".as_ptr()];
         assert_eq!(
@@ -413,6 +424,7 @@ fn a_panic_in_the_model_becomes_fmi2error_and_reset_recovers() {
         "{log}"
     );
     assert_eq!(step(c, 0.0, 0.1), ERROR);
+    // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe {
         assert_eq!(api::reset::<Integrator>(c), OK);
         assert_eq!(api::enter_initialization_mode::<Integrator>(c), OK);
@@ -488,6 +500,7 @@ fn the_description_functions_never_unwind() {
     let previous = std::panic::take_hook();
     std::panic::set_hook(Box::new(|_| {}));
     let mut buffer = vec![0u8; 256];
+    // SAFETY: live instances and valid pointers, as a master must pass them.
     let n = unsafe {
         api::describe::<Broken>(
             api::Text::ModelDescription,
@@ -506,6 +519,7 @@ fn the_description_functions_never_unwind() {
 
 #[test]
 fn null_pointers_are_refused() {
+    // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe {
         assert_eq!(
             api::do_step::<Integrator>(std::ptr::null_mut(), 0.0, 0.1, 1),
@@ -524,6 +538,7 @@ fn null_pointers_are_refused() {
         assert!(c.is_null());
     }
     let c = initialized("nulls", None);
+    // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe {
         assert_eq!(
             api::get_real::<Integrator>(c, std::ptr::null(), 2, std::ptr::null_mut()),

@@ -1,4 +1,4 @@
-//! The tracking metrics of DESIGN §7 (the same definitions as evaluation/metrics.py),
+//! The tracking metrics of docs/conventions.md (the same definitions as evaluation/metrics.py),
 //! and the table `quadfmu run` prints for a tracking system.
 
 /// The signals the metrics need, sampled at every communication point.

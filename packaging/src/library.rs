@@ -32,8 +32,10 @@ impl ModelLibrary {
                 String::from_utf8_lossy(symbol)
             )
         })?;
+        // SAFETY: a NULL buffer of capacity 0 only asks for the length.
         let len = unsafe { f(std::ptr::null_mut(), 0) };
         let mut buffer = vec![0u8; len + 1];
+        // SAFETY: the buffer holds `buffer.len()` writable bytes.
         unsafe { f(buffer.as_mut_ptr() as *mut c_char, buffer.len()) };
         buffer.truncate(len);
         String::from_utf8(buffer).map_err(|_| format!("{}: description is not UTF-8", self.name))

@@ -109,7 +109,7 @@ fn pure_yaw_moment_gives_psi_double_dot_u4_over_jz() {
 }
 
 /// Faster rotor 2 at (+l, +l), spinning CCW: rolls right (+p), pitches nose down (−q)
-/// and yaws clockwise (−r) from the drag reaction — the signs of DESIGN §3.
+/// and yaws clockwise (−r) from the drag reaction — the signs of docs/conventions.md.
 #[test]
 fn a_single_rotor_moves_the_body_as_its_hub_position_says() {
     for mode in MODES {

@@ -1,4 +1,4 @@
-// Pose → scene transform, in quadfmu's frames (DESIGN §2–3): inertial z up, body frame at
+// Pose → scene transform, in quadfmu's frames (docs/conventions.md): inertial z up, body frame at
 // the centre of mass, R = Rz(psi)·Ry(theta)·Rx(phi), rotor hubs 1 (−l,−l), 2 (+l,+l),
 // 3 (−l,+l), 4 (+l,−l); rotors 1, 2 counter-clockwise seen from above, 3, 4 clockwise.
 

@@ -1,5 +1,5 @@
 // The 3D scene: ground grid and world axes, the quadrotor (body, arms, four rotors at the
-// DESIGN §3 hubs, CCW and CW rotors in different colours, a marker on the body x axis,
+// the hubs of docs/conventions.md, CCW and CW rotors in different colours, a marker on the body x axis,
 // thrust arrows), the reference path and the flown trail. World frame z up, as quadfmu's.
 
 import * as THREE from "three";

@@ -13,6 +13,9 @@ use quadrotor_plant::{Dynamics, Quadrotor};
 const STEP: f64 = 1e-3;
 
 /// An initialized instance hovering at 1 m with the given `dynamics` value.
+///
+/// # Safety
+/// The caller frees the instance once, with fmi2FreeInstance.
 unsafe fn hovering(dynamics: i32) -> fmi2Component {
     let callbacks = fmi2CallbackFunctions {
         logger: None,
@@ -29,6 +32,7 @@ unsafe fn hovering(dynamics: i32) -> fmi2Component {
             .position(|v| v.name == n)
             .unwrap() as u32
     };
+    // SAFETY: the component is a live instance made by `hovering`; arrays match their lengths.
     unsafe {
         let c = fmi2Instantiate(
             name.as_ptr(),
@@ -73,21 +77,25 @@ fn do_step(c: &mut Criterion) {
         ("seed", Dynamics::Seed),
         ("rigid_body", Dynamics::RigidBody),
     ] {
+        // SAFETY: the component is a live instance made by `hovering`; arrays match their lengths.
         let component = unsafe { hovering(dynamics as i32) };
         let mut t = 0.0;
         c.bench_function(&format!("fmi2DoStep 1 ms, dynamics = {label}"), |b| {
             b.iter(|| {
+                // SAFETY: the component is a live instance made by `hovering`; arrays match their lengths.
                 let status = unsafe { fmi2DoStep(black_box(component), t, STEP, 1) };
                 assert_eq!(status, fmi2Status_fmi2OK);
                 t += STEP;
             })
         });
+        // SAFETY: the component is a live instance made by `hovering`; arrays match their lengths.
         unsafe { fmi2FreeInstance(component) };
     }
 }
 
 /// The other half of a master's step: reading all 16 outputs and setting the 4 inputs.
 fn get_and_set(c: &mut Criterion) {
+    // SAFETY: the component is a live instance made by `hovering`; arrays match their lengths.
     let component = unsafe { hovering(Dynamics::RigidBody as i32) };
     let variables = <Quadrotor as fmu::Model>::variables();
     let outputs: Vec<u32> = (0..variables.len() as u32)
@@ -97,6 +105,7 @@ fn get_and_set(c: &mut Criterion) {
     let mut values = vec![0.0; outputs.len()];
     let w = [airframe::TABLE1.hover_speed(); 4];
     c.bench_function("fmi2GetReal of the 16 outputs", |b| {
+        // SAFETY: the component is a live instance made by `hovering`; arrays match their lengths.
         b.iter(|| unsafe {
             fmi2GetReal(
                 component,
@@ -107,8 +116,10 @@ fn get_and_set(c: &mut Criterion) {
         })
     });
     c.bench_function("fmi2SetReal of the 4 inputs", |b| {
+        // SAFETY: the component is a live instance made by `hovering`; arrays match their lengths.
         b.iter(|| unsafe { fmi2SetReal(component, inputs.as_ptr(), 4, w.as_ptr()) })
     });
+    // SAFETY: the component is a live instance made by `hovering`; arrays match their lengths.
     unsafe { fmi2FreeInstance(component) };
 }
 

@@ -190,6 +190,7 @@ struct Shared(fmi2CallbackFunctions);
 
 // SAFETY: the struct holds function pointers and a NULL environment, never written.
 unsafe impl Sync for Shared {}
+// SAFETY: as above.
 unsafe impl Send for Shared {}
 
 static SHARED: std::sync::LazyLock<Shared> = std::sync::LazyLock::new(|| Shared(callbacks()));
@@ -218,6 +219,7 @@ pub fn instantiate(name: &str) -> fmi2Component {
 /// An instance in StepComplete at t = 0 (stop time `stop` if given).
 pub fn initialized(name: &str, stop: Option<f64>) -> fmi2Component {
     let c = instantiate(name);
+    // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe {
         assert_eq!(
             api::setup_experiment::<Integrator>(
@@ -237,19 +239,23 @@ pub fn initialized(name: &str, stop: Option<f64>) -> fmi2Component {
 }
 
 pub fn set(c: fmi2Component, vr: u32, value: f64) -> fmi2Status {
+    // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe { api::set_real::<Integrator>(c, &vr, 1, &value) }
 }
 
 pub fn get(c: fmi2Component, vr: u32) -> Option<f64> {
     let mut v = f64::NAN;
+    // SAFETY: live instances and valid pointers, as a master must pass them.
     let status = unsafe { api::get_real::<Integrator>(c, &vr, 1, &mut v) };
     (status == OK).then_some(v)
 }
 
 pub fn step(c: fmi2Component, t: f64, h: f64) -> fmi2Status {
+    // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe { api::do_step::<Integrator>(c, t, h, 1) }
 }
 
 pub fn free(c: fmi2Component) {
+    // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe { api::free_instance::<Integrator>(c) }
 }

@@ -174,7 +174,7 @@ impl Assembly {
         let default_spin = [1.0, 1.0, -1.0, -1.0];
         let spin: [f64; 4] = std::array::from_fn(|i| rotors[i].spin.unwrap_or(default_spin[i]));
         if rotors.iter().any(|r| r.spin.is_none()) {
-            warnings.push("the CAD gives no spin directions: assumed rotors 1, 2 counter-clockwise and 3, 4 clockwise (DESIGN §3)".into());
+            warnings.push("the CAD gives no spin directions: assumed rotors 1, 2 counter-clockwise and 3, 4 clockwise (the numbering of docs/conventions.md)".into());
         }
         if spin != default_spin {
             return Err(Error::msg(format!(

@@ -152,11 +152,14 @@ fn description(base: &Path, parameters: &str) -> Result<String> {
     // SAFETY: the stock Quadrotor library, whose export layer defines this function.
     let lib = unsafe { libloading::Library::new(&lib_path) }
         .map_err(|e| Error::msg(format!("{}: {e}", base.display())))?;
+    // SAFETY: the export layer defines the symbol with exactly the `Describe` signature.
     let f: libloading::Symbol<Describe> = unsafe { lib.get(b"quadfmu_model_description_with") }
         .map_err(|_| Error::msg(format!("{} is not a quadfmu Quadrotor FMU", base.display())))?;
     let text = CString::new(parameters).map_err(|_| Error::msg("parameters contain NUL"))?;
+    // SAFETY: a NUL-terminated string; a NULL buffer of capacity 0 only asks the length.
     let n = unsafe { f(text.as_ptr(), std::ptr::null_mut(), 0) };
     let mut buffer = vec![0u8; n + 1];
+    // SAFETY: the same string; the buffer holds `buffer.len()` writable bytes.
     unsafe {
         f(
             text.as_ptr(),

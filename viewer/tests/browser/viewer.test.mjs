@@ -132,7 +132,7 @@ describe("replay of the seed run", () => {
       const attitude = ["phi", "theta", "psi"].map((v) => csv[`plant.${v}`][k]);
       s.position.forEach((p, i) => assert.ok(Math.abs(p - expected[i]) < 1e-9, `t=${t} position ${p} vs ${expected[i]}`));
       s.attitude.forEach((a, i) => assert.ok(Math.abs(a - attitude[i]) < 1e-9, `t=${t} attitude ${a} vs ${attitude[i]}`));
-      // The rotor hubs are drawn at position + R·hub (DESIGN §3; rotor 1 at (−l, −l)).
+      // The rotor hubs are drawn at position + R·hub (docs/conventions.md; rotor 1 at (−l, −l)).
       const hubs = await page.evaluate(() => window.quadfmu.hubs());
       const [phi, theta, psi] = attitude;
       const [sf, cf, st, ct, sp, cp] = [Math.sin(phi), Math.cos(phi), Math.sin(theta), Math.cos(theta), Math.sin(psi), Math.cos(psi)];

@@ -6,7 +6,7 @@ import { bodyAxes, bodyToWorld, hubPositions, rotationZYX, thrustArrow, visibleS
 const close = (a: number[], b: number[], eps = 1e-12) => a.forEach((v, i) => expect(Math.abs(v - b[i])).toBeLessThan(eps));
 
 describe("pose → scene transform", () => {
-  it("places the hubs of DESIGN §3 at level attitude", () => {
+  it("places the hubs of the conventions at level attitude", () => {
     const pose = { position: [1, 2, 3] as [number, number, number], attitude: [0, 0, 0] as [number, number, number] };
     const hubs = hubPositions(0.25).map((h) => bodyToWorld(pose, h));
     close(hubs[0], [0.75, 1.75, 3]);
