@@ -76,6 +76,28 @@ class Fmu:
         shutil.rmtree(self.dir, ignore_errors=True)
 
 
+def initialized(fmu, start=None, stop=None, logging_on=False):
+    """A fresh instance of `fmu` in StepComplete at t = 0 with the `start` values (and a
+    stop time if given), and the log capture it reports to."""
+    s, log = fmu.slave(logging_on=logging_on)
+    s.setupExperiment(startTime=0.0, stopTime=stop)
+    s.enterInitializationMode()
+    fmu.set(s, start or {})
+    s.exitInitializationMode()
+    return s, log
+
+
+def expect_error(call, log, words):
+    """`call` fails with fmi2Error and the log says `words`."""
+    import pytest
+    from fmpy.fmi1 import FMICallException
+
+    with pytest.raises(FMICallException) as e:
+        call()
+    assert e.value.status == 3, e.value
+    assert words in log.text(), log.text()
+
+
 def run(fmu, start_values, command, stop, step=1e-3, outputs=("x", "y", "z", "phi", "theta", "psi")):
     """Steps one instance from 0 to `stop`; `command(t)` returns the four rotor commands.
     Returns a list of (t, {output: value}) after each step."""

@@ -15,9 +15,8 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2FMUstate
 
-from fmi_helpers import HOVER_SPEED, Fmu, LogCapture
+from fmi_helpers import HOVER_SPEED, Fmu, LogCapture, expect_error, initialized
 
-ERROR = 3
 DISCARD = 2
 NAMES = ("CascadedPid", "Trajectory", "Quadrotor")
 
@@ -28,22 +27,6 @@ def fmus(quadrotor_fmu, controller_fmu, trajectory_fmu):
     yield made
     for f in made.values():
         f.close()
-
-
-def initialized(f, start=None, stop=None, logging_on=False):
-    s, log = f.slave(logging_on=logging_on)
-    s.setupExperiment(startTime=0.0, stopTime=stop)
-    s.enterInitializationMode()
-    f.set(s, start or {})
-    s.exitInitializationMode()
-    return s, log
-
-
-def refused(call, log, words):
-    with pytest.raises(FMICallException) as e:
-        call()
-    assert e.value.status == ERROR, e.value
-    assert words in log.text(), log.text()
 
 
 def outputs(f):
@@ -98,14 +81,14 @@ def test_a_step_past_the_defined_stop_time_is_an_error(fmus):
     s, log = initialized(f, stop=1.0)
     s.doStep(0.0, 0.5)
     s.doStep(0.5, 0.5)  # ends exactly at stopTime
-    refused(lambda: s.doStep(1.0, 1e-3), log, "past stopTime 1")
+    expect_error(lambda: s.doStep(1.0, 1e-3), log, "past stopTime 1")
     s.freeInstance()
 
 
 def test_setup_experiment_refuses_a_stop_before_the_start(fmus):
     f = fmus["Trajectory"]
     s, log = f.slave()
-    refused(lambda: s.setupExperiment(startTime=2.0, stopTime=1.0), log, "stopTime 1 is before startTime 2")
+    expect_error(lambda: s.setupExperiment(startTime=2.0, stopTime=1.0), log, "stopTime 1 is before startTime 2")
     s.freeInstance()
 
 
@@ -113,7 +96,7 @@ def test_setup_experiment_refuses_a_stop_before_the_start(fmus):
 def test_the_communication_step_must_be_positive(fmus, h):
     f = fmus["Quadrotor"]
     s, log = initialized(f)
-    refused(lambda: s.doStep(0.0, h), log, "communicationStepSize")
+    expect_error(lambda: s.doStep(0.0, h), log, "communicationStepSize")
     assert "must be > 0" in log.text()
     s.freeInstance()
 
@@ -124,13 +107,13 @@ def test_after_an_error_only_getters_state_reset_and_free_are_allowed(fmus):
     f = fmus["Quadrotor"]
     s, log = initialized(f, {"z0": 1.0})
     z = f.vr["z"]
-    refused(lambda: s.setReal([9999], [1.0]), log, "no variable with value reference 9999")
+    expect_error(lambda: s.setReal([9999], [1.0]), log, "no variable with value reference 9999")
     assert "now in the Error state" in log.text()
-    refused(lambda: s.doStep(0.0, 1e-3), log, "fmi2DoStep is not allowed in state Error")
-    refused(lambda: s.setReal([f.vr["omega_cmd[1]"]], [1.0]), log, "fmi2SetReal is not allowed in state Error")
-    refused(lambda: s.terminate(), log, "fmi2Terminate is not allowed in state Error")
-    refused(lambda: s.enterInitializationMode(), log, "not allowed in state Error")
-    refused(lambda: s.setupExperiment(startTime=0.0), log, "not allowed in state Error")
+    expect_error(lambda: s.doStep(0.0, 1e-3), log, "fmi2DoStep is not allowed in state Error")
+    expect_error(lambda: s.setReal([f.vr["omega_cmd[1]"]], [1.0]), log, "fmi2SetReal is not allowed in state Error")
+    expect_error(lambda: s.terminate(), log, "fmi2Terminate is not allowed in state Error")
+    expect_error(lambda: s.enterInitializationMode(), log, "not allowed in state Error")
+    expect_error(lambda: s.setupExperiment(startTime=0.0), log, "not allowed in state Error")
     assert s.getReal([z]) == [1.0]
     s.reset()
     s.setupExperiment(startTime=0.0)
@@ -145,8 +128,8 @@ def test_an_earlier_fmu_state_recovers_from_the_error_state(fmus):
     s, log = initialized(f, {"z0": 2.0, "ground_contact": False})
     s.doStep(0.0, 0.1)
     state = s.getFMUstate()
-    refused(lambda: s.doStep(0.5, 0.1), log, "does not match the FMU's time")
-    refused(lambda: s.doStep(0.1, 0.1), log, "not allowed in state Error")
+    expect_error(lambda: s.doStep(0.5, 0.1), log, "does not match the FMU's time")
+    expect_error(lambda: s.doStep(0.1, 0.1), log, "not allowed in state Error")
     s.setFMUstate(state)
     s.doStep(0.1, 0.1)
     assert s.getReal([f.vr["z"]])[0] == pytest.approx(2.0 - 9.81 * 0.2**2 / 2, abs=1e-12)
@@ -160,7 +143,7 @@ def test_a_refused_set_writes_nothing(fmus):
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
     vrs = [f.vr["z0"], f.vr["m"]]
-    refused(lambda: s.setReal(vrs, [5.0, -1.0]), log, "m = -1 must be > 0")
+    expect_error(lambda: s.setReal(vrs, [5.0, -1.0]), log, "m = -1 must be > 0")
     assert s.getReal([f.vr["z0"]]) == [0.0]
     s.freeInstance()
 
@@ -187,7 +170,7 @@ def test_serialize_accepts_a_larger_buffer(fmus):
     s.freeInstance()
 
 
-def test_a_state_of_another_fmu_is_refused(fmus):
+def test_a_state_of_another_fmu_is_expect_error(fmus):
     """Used to dereference the Trajectory's state as a Quadrotor state (SIGSEGV)."""
     q, t = fmus["Quadrotor"], fmus["Trajectory"]
     a, _ = initialized(t)
@@ -203,7 +186,7 @@ def test_a_state_of_another_fmu_is_refused(fmus):
     a.freeInstance()
 
 
-def test_a_state_freed_twice_or_never_made_is_refused(fmus):
+def test_a_state_freed_twice_or_never_made_is_expect_error(fmus):
     f = fmus["Trajectory"]
     s, log = initialized(f)
     state = s.getFMUstate()
@@ -271,14 +254,14 @@ def raw_instantiate(f, name, resources):
     return s, c, log
 
 
-def test_an_empty_instance_name_is_refused(fmus):
+def test_an_empty_instance_name_is_expect_error(fmus):
     f = fmus["Trajectory"]
     s, c, log = raw_instantiate(f, b"", f"file://{f.dir}/resources".encode())
     assert c is None
     assert "instanceName is empty" in log.text()
 
 
-def test_a_resource_location_that_is_not_a_file_uri_is_refused(fmus):
+def test_a_resource_location_that_is_not_a_file_uri_is_expect_error(fmus):
     f = fmus["Quadrotor"]
     s, c, log = raw_instantiate(f, b"q", b"http://example.com/Quadrotor/resources")
     assert c is None
@@ -312,7 +295,7 @@ def test_discard_messages_go_to_log_status_discard(fmus):
 def test_an_unknown_category_applies_none_of_the_others(fmus):
     f = fmus["Quadrotor"]
     s, log = f.slave()
-    refused(lambda: s.setDebugLogging(True, ["logEvents", "noSuchCategory"]), log,
+    expect_error(lambda: s.setDebugLogging(True, ["logEvents", "noSuchCategory"]), log,
             'unknown log category "noSuchCategory"')
     before = len(log.messages)
     s.reset()  # a logEvents message, had logEvents been switched on
@@ -332,12 +315,12 @@ def test_declared_categories_are_the_ones_used(fmus):
 def test_a_tunable_parameter_is_checked_after_initialization_too(fmus):
     f = fmus["CascadedPid"]
     s, log = initialized(f)
-    refused(lambda: s.setReal([f.vr["max_tilt"]], [3.0]), log, "max_tilt")
+    expect_error(lambda: s.setReal([f.vr["max_tilt"]], [3.0]), log, "max_tilt")
     s.freeInstance()
     s, log = f.slave()
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
-    refused(lambda: s.setReal([f.vr["max_tilt"]], [math.pi / 2]), log, "max_tilt = 1.5707963267948966 must be below pi/2")
+    expect_error(lambda: s.setReal([f.vr["max_tilt"]], [math.pi / 2]), log, "max_tilt = 1.5707963267948966 must be below pi/2")
     s.freeInstance()
 
 
@@ -346,7 +329,7 @@ def test_a_non_positive_definite_inertia_is_refused_when_set(fmus):
     s, log = f.slave()
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
-    refused(lambda: s.setReal([f.vr["Jxy"]], [0.05]), log, "not positive definite")
+    expect_error(lambda: s.setReal([f.vr["Jxy"]], [0.05]), log, "not positive definite")
     s.freeInstance()
     s, log = f.slave()
     s.setupExperiment(startTime=0.0)

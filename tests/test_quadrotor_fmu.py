@@ -9,7 +9,7 @@ from fmpy import simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
-from fmi_helpers import G, HOVER_SPEED, Fmu, run
+from fmi_helpers import G, HOVER_SPEED, Fmu, expect_error, initialized, run
 
 HOVER = {f"omega_cmd[{i}]": HOVER_SPEED for i in range(1, 5)}
 MODES = {"seed": 1, "rigid_body": 2}
@@ -142,13 +142,6 @@ def test_wrong_guid_is_logged(fmu):
     assert fmu.md.guid in log.text()
 
 
-def expect_error(call, log, words):
-    with pytest.raises(FMICallException) as e:
-        call()
-    assert e.value.status == 3, e.value
-    assert words in log.text(), log.text()
-
-
 def in_state(fmu, state):
     """A fresh instance brought to `state` (Instantiated, InitializationMode, StepComplete,
     Terminated)."""
@@ -192,15 +185,6 @@ def test_out_of_sequence_calls_are_refused(fmu, state, call, words):
     s.exitInitializationMode()
     s.doStep(0.0, 1e-3)
     s.freeInstance()
-
-
-def initialized(fmu, start=None):
-    s, log = fmu.slave()
-    s.setupExperiment(startTime=0.0)
-    s.enterInitializationMode()
-    fmu.set(s, start or {})
-    s.exitInitializationMode()
-    return s, log
 
 
 def test_bad_values_are_refused_with_a_message(fmu):

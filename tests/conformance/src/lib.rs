@@ -219,6 +219,42 @@ pub fn check_dependencies<M: Model>(samples: &[Sample]) {
     }
 }
 
+/// Callbacks without a logger (the checks read statuses, not messages), alive for the
+/// whole process as FMI 2.0 asks of a master.
+struct Callbacks(fmi2CallbackFunctions);
+
+// SAFETY: no logger and a NULL environment: nothing in it is ever dereferenced or written.
+unsafe impl Sync for Callbacks {}
+
+static CALLBACKS: Callbacks = Callbacks(fmi2CallbackFunctions {
+    logger: None,
+    allocateMemory: None,
+    freeMemory: None,
+    stepFinished: None,
+    componentEnvironment: std::ptr::null_mut(),
+});
+
+/// A new Co-Simulation instance of `M` with its built-in start values; the caller frees it
+/// with `api::free_instance`.
+pub fn instantiate<M: Model>() -> fmi2Component {
+    let name = CString::new("conformance").unwrap();
+    let guid = CString::new(fmu::guid::<M>().unwrap()).unwrap();
+    // SAFETY: valid NUL-terminated strings for the call; the callbacks are static.
+    let c = unsafe {
+        api::instantiate::<M>(
+            name.as_ptr(),
+            fmi2Type_fmi2CoSimulation,
+            guid.as_ptr(),
+            std::ptr::null(),
+            &CALLBACKS.0,
+            0,
+            0,
+        )
+    };
+    assert!(!c.is_null(), "fmi2Instantiate of {}", M::INFO.model_name);
+    c
+}
+
 /// A small deterministic random number generator (xorshift64*): the checks must repeat
 /// exactly, and need nothing more than uniform numbers.
 pub struct Random(u64);
@@ -266,28 +302,7 @@ pub fn check_against_the_model<M: Model>(
     let mut shadow = configured::<M>(&variables, sample);
     shadow.initialize(sample.start, &log).unwrap();
 
-    let callbacks = fmi2CallbackFunctions {
-        logger: None,
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: std::ptr::null_mut(),
-    };
-    let name = CString::new("conformance").unwrap();
-    let guid = CString::new(fmu::guid::<M>().unwrap()).unwrap();
-    // SAFETY: valid arguments; the callbacks outlive the instance (freed below).
-    let c = unsafe {
-        api::instantiate::<M>(
-            name.as_ptr(),
-            fmi2Type_fmi2CoSimulation,
-            guid.as_ptr(),
-            std::ptr::null(),
-            &callbacks,
-            0,
-            0,
-        )
-    };
-    assert!(!c.is_null());
+    let c = instantiate::<M>();
     let set_api = |vr: u32, v: &Variable<M>, x: f64| -> fmi2Status {
         // SAFETY: `c` is a live instance; one value reference and one value.
         unsafe {

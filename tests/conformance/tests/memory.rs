@@ -1,9 +1,9 @@
 //! Heap held by one live instance of each model, counted by this test binary's allocator
-//! (the shared variable table is built once per process and not counted). One test, so
-//! that nothing else allocates meanwhile.
+//! (the shared variable table is built once per process and not counted), and that
+//! fmi2FreeInstance gives it all back, FMU states the master left behind included. One
+//! test, so that nothing else allocates meanwhile.
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::ffi::CString;
 use std::sync::atomic::{AtomicIsize, Ordering};
 
 use fmu::sys::*;
@@ -31,31 +31,11 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static ALLOCATOR: Counting = Counting;
 
-/// Bytes held by an initialized instance of `M`; and none left after it is freed.
+/// Bytes held by an initialized instance of `M`; and none left after it is freed, with
+/// FMU states the master did not free.
 fn live_bytes<M: Model>() -> isize {
-    let callbacks = fmi2CallbackFunctions {
-        logger: None,
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: std::ptr::null_mut(),
-    };
-    let name = CString::new("memory").unwrap();
-    let guid = CString::new(fmu::guid::<M>().unwrap()).unwrap();
     let make = || {
-        // SAFETY: valid arguments; the callbacks outlive the instance.
-        let c = unsafe {
-            api::instantiate::<M>(
-                name.as_ptr(),
-                fmi2Type_fmi2CoSimulation,
-                guid.as_ptr(),
-                std::ptr::null(),
-                &callbacks,
-                0,
-                0,
-            )
-        };
-        assert!(!c.is_null());
+        let c = conformance::instantiate::<M>();
         // SAFETY: a live instance.
         unsafe {
             assert_eq!(api::enter_initialization_mode::<M>(c), fmi2Status_fmi2OK);
@@ -69,12 +49,19 @@ fn live_bytes<M: Model>() -> isize {
     let before = BYTES.load(Ordering::SeqCst);
     let c = make();
     let live = BYTES.load(Ordering::SeqCst) - before;
+    for _ in 0..10 {
+        let mut state: fmi2FMUstate = std::ptr::null_mut();
+        // SAFETY: a live instance and a NULL state variable to fill.
+        let status = unsafe { api::get_fmu_state::<M>(c, &mut state) };
+        assert_eq!(status, fmi2Status_fmi2OK);
+    }
     // SAFETY: as above.
     unsafe { api::free_instance::<M>(c) };
+    let left = BYTES.load(Ordering::SeqCst) - before;
     assert_eq!(
-        BYTES.load(Ordering::SeqCst),
-        before,
-        "{} leaks",
+        left,
+        0,
+        "{}: {left} bytes left after fmi2FreeInstance",
         M::INFO.model_name
     );
     live
