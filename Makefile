@@ -33,15 +33,16 @@ fmus: system-deps
 	target/release/quadfmu-package ssp $(SSP) --name CircleTracking --start 0 --stop 10 --step 0.001 \
 	  trajectory=$(FMU_DIR)/Trajectory.fmu controller=$(FMU_DIR)/CascadedPid.fmu plant=$(FMU_DIR)/Quadrotor.fmu
 
-# The native co-simulation master, target/release/quadfmu.
-master: system-deps
-	$(CARGO) build --release -p quadfmu
+# The command line, target/release/quadfmu. Built after the FMUs and the page, which it
+# embeds (the bundled seed scenario, the stock Quadrotor for import, the viewer).
+master: fmus viewer
+	$(CARGO) build --release -p cli
 
-# The 3D viewer page (TypeScript, three.js, uPlot; built with vite into viewer/dist).
-viewer: viewer/dist/index.html
+# The 3D viewer page (TypeScript, three.js, uPlot; built with vite into viewer/web/dist).
+viewer: viewer/web/dist/index.html
 
-viewer/dist/index.html: viewer/package-lock.json viewer/index.html viewer/vite.config.ts $(wildcard viewer/src/*)
-	cd viewer && npm ci --no-audit --no-fund --loglevel=error && npm run build
+viewer/web/dist/index.html: viewer/web/package-lock.json viewer/web/index.html viewer/web/vite.config.ts $(wildcard viewer/web/src/*)
+	cd viewer/web && npm ci --no-audit --no-fund --loglevel=error && npm run build
 
 # Debian's chromium for the browser tests (never a downloaded browser).
 browser-deps:
@@ -49,8 +50,8 @@ browser-deps:
 
 # Unit tests of the page's TypeScript, then the browser tests (replay, live).
 viewer-test: viewer fmus master venv browser-deps
-	cd viewer && npm test --silent
-	node --test viewer/tests/browser/
+	cd viewer/web && npm test --silent
+	node --test --test-timeout=300000 viewer/web/tests/browser/
 
 docs: fmus
 	target/release/quadfmu-package docs $(MODEL_LIBS) --out docs/variables

@@ -22,7 +22,8 @@ def best_of(runner, ssp, repeat):
 def main():
     ssp = sys.argv[1]
     repeat = int(sys.argv[sys.argv.index("--repeat") + 1]) if "--repeat" in sys.argv else 1
-    result = {name: best_of(masters.RUNNERS[name], ssp, repeat) for name in ("gauss_seidel", "fmpy_ssp")}
+    runners = {"fmpy_loop": masters.feedthrough_loop, "fmpy_ssp": masters.fmpy_ssp}
+    result = {name: best_of(run, ssp, repeat) for name, run in runners.items()}
     print(json.dumps(result))
 
 

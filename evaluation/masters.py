@@ -1,8 +1,13 @@
 """Run an SSP system of FMI 2.0 Co-Simulation FMUs in several independent masters.
 
-- `gauss_seidel`: a plain fmpy FMU2Slave loop. Components are ordered by direct
-  feed-through, so the controller sees this step's plant outputs and the plant gets this
-  step's command (no one-step delay).
+- `feedthrough_loop`: a plain fmpy FMU2Slave loop, Jacobi stepping with the direct
+  feed-through resolved at each communication point: components without feed-through
+  give their outputs first, so the controller sees this step's plant outputs and the
+  plant gets this step's command (no one-step delay). What `quadfmu run` calls
+  jacobi-feedthrough.
+- `gauss_seidel`: a plain fmpy loop that steps the components one after another, each
+  with the newest outputs (true Gauss-Seidel), in the order quadfmu uses for the seed
+  system: trajectory, controller, plant.
 - `fmpy_ssp`: `fmpy.ssp.simulate_ssp`, a Jacobi scheme: every input is the output the
   connected component had at the end of the previous step.
 - `libcosim`: libcosimpy's `CosimExecution.from_ssp_file`, libcosim's fixed-step
@@ -32,7 +37,7 @@ ROLES = {
     "psi": "plant.psi",
 }
 
-MASTERS = ("gauss_seidel", "fmpy_ssp", "libcosim")
+MASTERS = ("feedthrough_loop", "fmpy_ssp", "libcosim")
 
 
 def with_roles(run):
@@ -83,13 +88,46 @@ def _ssd_connections(ssd):
     return [(c.startElement, c.startConnector, c.endElement, c.endConnector) for c in ssd.system.connections]
 
 
-def gauss_seidel(ssp, start_values=None, stop=10.0, step=1e-3):
-    """A plain fmpy loop over the SSP's FMUs: feed-through components after the others."""
+def _loop(ssp, start_values, stop, step, sequential):
+    """A plain fmpy loop over the SSP's FMUs. Connected inputs are exchanged during
+    initialization too (feed-through components' first). `sequential`: Gauss-Seidel
+    stepping; otherwise Jacobi stepping with the feed-through resolved."""
     start_values = start_values or {}
     ssd = read_ssd(ssp)
     unpacked = extract(ssp)
     try:
         comps = {e.name: _Component(e.name, os.path.join(unpacked, e.source)) for e in ssd.system.elements}
+        connections = _ssd_connections(ssd)
+        # Per end component: (source component, source vr, sink vr), all Real here.
+        feeds = {}
+        for a, ac, b, bc in connections:
+            feeds.setdefault(b, []).append((comps[a], comps[a].vars[ac].valueReference, comps[b].vars[bc].valueReference))
+
+        def set_inputs(c):
+            groups = {}
+            for source, svr, dvr in feeds.get(c.name, []):
+                groups.setdefault(source.name, (source, [], []))
+                groups[source.name][1].append(svr)
+                groups[source.name][2].append(dvr)
+            for source, svrs, dvrs in groups.values():
+                c.slave.setReal(dvrs, source.slave.getReal(svrs))
+
+        # Jacobi with feed-through: components without feed-through give their outputs
+        # first, the feed-through ones take theirs, then the others take theirs.
+        # Gauss-Seidel: components without inputs, then feed-through ones, then the rest.
+        has_inputs = lambda c: bool(feeds.get(c.name))
+        order = ([c for c in comps.values() if not has_inputs(c)]
+                 + [c for c in comps.values() if has_inputs(c) and c.feedthrough]
+                 + [c for c in comps.values() if has_inputs(c) and not c.feedthrough])
+
+        def exchange():
+            for c in order:
+                if c.feedthrough:
+                    set_inputs(c)
+            for c in order:
+                if not c.feedthrough:
+                    set_inputs(c)
+
         for c in comps.values():
             c.slave.instantiate()
             c.slave.setupExperiment(startTime=0.0)
@@ -98,31 +136,14 @@ def gauss_seidel(ssp, start_values=None, stop=10.0, step=1e-3):
                 name, var = key.split(".", 1)
                 if name == c.name:
                     c.set(var, value)
+        exchange()
+        for c in comps.values():
             c.slave.exitInitializationMode()
-        connections = _ssd_connections(ssd)
-        # Order: components without feed-through first (their outputs are already valid),
-        # then the feed-through ones, each after the components that feed it.
-        order = [c for c in comps.values() if not c.feedthrough] + [c for c in comps.values() if c.feedthrough]
-        # Per end component: vectors of (source component, source vrs, sink vrs), all Real here.
-        feeds = {}
-        for a, ac, b, bc in connections:
-            feeds.setdefault(b, []).append((comps[a], comps[a].vars[ac].valueReference, comps[b].vars[bc].valueReference))
         record = [(c, v) for c in comps.values() for v in c.inputs + c.outputs]
         record_vrs = {c.name: [v.valueReference for cc, v in record if cc is c] for c in comps.values()}
         names = ["time"] + [f"{c.name}.{v.name}" for c in comps.values() for v in c.inputs + c.outputs]
         n = round(stop / step)
         rows = np.empty((n + 1, len(names)))
-
-        def set_inputs(c):
-            for source, svr, dvr in feeds.get(c.name, []):
-                pass
-            groups = {}
-            for source, svr, dvr in feeds.get(c.name, []):
-                groups.setdefault(source.name, (source, [], []))
-                groups[source.name][1].append(svr)
-                groups[source.name][2].append(dvr)
-            for source, svrs, dvrs in groups.values():
-                c.slave.setReal(dvrs, source.slave.getReal(svrs))
 
         def sample(k, t):
             rows[k, 0] = t
@@ -132,26 +153,35 @@ def gauss_seidel(ssp, start_values=None, stop=10.0, step=1e-3):
                 rows[k, col:col + len(vals)] = vals
                 col += len(vals)
 
+        if not sequential:
+            exchange()
+        sample(0, 0.0)
         for k in range(n):
             t = k * step
-            for c in order:
-                if c.feedthrough:
+            if sequential:
+                for c in order:
                     set_inputs(c)
-            for c in order:
-                if not c.feedthrough:
-                    set_inputs(c)
-            sample(k, t)
-            for c in order:
-                c.slave.doStep(currentCommunicationPoint=t, communicationStepSize=step)
-        for c in order:
-            if c.feedthrough:
-                set_inputs(c)
-        sample(n, n * step)
+                    c.slave.doStep(currentCommunicationPoint=t, communicationStepSize=step)
+            else:
+                for c in order:
+                    c.slave.doStep(currentCommunicationPoint=t, communicationStepSize=step)
+                exchange()
+            sample(k + 1, (k + 1) * step)
         for c in comps.values():
             c.close()
     finally:
         shutil.rmtree(unpacked, ignore_errors=True)
     return with_roles({name: rows[:, i] for i, name in enumerate(names)})
+
+
+def feedthrough_loop(ssp, start_values=None, stop=10.0, step=1e-3):
+    """Jacobi stepping with the feed-through resolved at each communication point."""
+    return _loop(ssp, start_values, stop, step, sequential=False)
+
+
+def gauss_seidel(ssp, start_values=None, stop=10.0, step=1e-3):
+    """Gauss-Seidel: the components step one after another on the newest outputs."""
+    return _loop(ssp, start_values, stop, step, sequential=True)
 
 
 def fmpy_ssp(ssp, start_values=None, stop=10.0, step=1e-3):
@@ -217,4 +247,4 @@ def libcosim(ssp, start_values=None, stop=10.0, step=1e-3):
     return with_roles(run)
 
 
-RUNNERS = {"gauss_seidel": gauss_seidel, "fmpy_ssp": fmpy_ssp, "libcosim": libcosim}
+RUNNERS = {"feedthrough_loop": feedthrough_loop, "fmpy_ssp": fmpy_ssp, "libcosim": libcosim}

@@ -4,7 +4,7 @@ import math
 
 from .metrics import LABELS, SEED_TABLE3
 
-MASTER_LABELS = {"gauss_seidel": "GS loop", "fmpy_ssp": "fmpy.ssp", "libcosim": "libcosim"}
+MASTER_LABELS = {"feedthrough_loop": "fmpy loop", "fmpy_ssp": "fmpy.ssp", "libcosim": "libcosim"}
 MODE_LABELS = {"seed": "seed dyn.", "rigid_body": "rigid_body"}
 
 

@@ -44,7 +44,7 @@ def main():
     print("Seed scenario: take off from the origin, track x = cos t, y = sin t, z = 1 m, psi = 0")
     print(f"for 10 s, 1 ms steps, Table 2 gains ({len(runs)} runs in {elapsed:.1f} s)\n")
     print(text)
-    print("\nGS loop = plain fmpy loop, controller stepped before the plant (no delay);")
+    print("\nfmpy loop = a plain fmpy loop, feed-through resolved at each step (no delay);")
     print("fmpy.ssp and libcosim are Jacobi masters (one step of delay per connection).")
     print("Why each figure differs from the seed's: docs/seed-scenario.md")
 
@@ -56,12 +56,12 @@ def main():
         for (mode, master), r in results.items():
             w.writerow([mode, master] + [f"{r[k]:.6g}" for k in keys])
     for mode in MODES:
-        run = runs[(mode, "gauss_seidel")]
+        run = runs[(mode, "feedthrough_loop")]
         names = ["time"] + sorted(k for k in run if "." in k)
         np.savetxt(out / f"seed_scenario_{mode}.csv", np.column_stack([run[k] for k in names]),
                    delimiter=",", header=",".join(names), comments="", fmt="%.9g")
-    plot({mode: runs[(mode, "gauss_seidel")] for mode in MODES}, out / "seed_scenario.png",
-         "Seed scenario (GS loop): quadfmu vs reference")
+    plot({mode: runs[(mode, "feedthrough_loop")] for mode in MODES}, out / "seed_scenario.png",
+         "Seed scenario (fmpy loop): quadfmu vs reference")
     print(f"\nwrote {out}/seed_scenario.md, seed_scenario.csv, seed_scenario.png, "
           f"seed_scenario_<dynamics>.csv (time series)")
 

@@ -91,13 +91,13 @@ def test_seed_scenario_meets_the_bounds(results, mode, master):
 
 
 def test_masters_agree_within_the_coupling_band(runs, results):
-    """Gauss-Seidel vs the Jacobi masters differ by one 1 ms step of delay per connection.
+    """The feed-through-resolved loop vs the Jacobi masters differ by one 1 ms step of delay per connection.
     At the circle's 1 m/s that shifts the reference by 1 mm and adds ~0.02 rad of phase at
     the attitude loop's ~20 rad/s; the trajectories stay within 5 mm / 1 mrad, and the
     metrics within 1 mm (RMS) and 0.2 s (settling)."""
     t = np.linspace(0.01, 10.0, 2000)
     for mode in MODES:
-        reference = runs[(mode, "gauss_seidel")]
+        reference = runs[(mode, "feedthrough_loop")]
         for master in ("fmpy_ssp", "libcosim"):
             run = runs[(mode, master)]
             for var, band in (("x", 5e-3), ("y", 5e-3), ("z", 5e-3), ("psi", 1e-3)):
@@ -105,24 +105,24 @@ def test_masters_agree_within_the_coupling_band(runs, results):
                 b = np.interp(t, run["time"], run[var])
                 assert np.max(np.abs(a - b)) < band, f"{mode} {master} {var}"
             for key in ("rms_x", "rms_y", "rms_z"):
-                assert abs(results[(mode, master)][key] - results[(mode, "gauss_seidel")][key]) < 1e-3
-            assert abs(results[(mode, master)]["settling_s"] - results[(mode, "gauss_seidel")]["settling_s"]) < 0.2
+                assert abs(results[(mode, master)][key] - results[(mode, "feedthrough_loop")][key]) < 1e-3
+            assert abs(results[(mode, master)]["settling_s"] - results[(mode, "feedthrough_loop")]["settling_s"]) < 0.2
     # The masters are not trivially identical: Jacobi really does add a delay.
-    a, b = runs[("rigid_body", "gauss_seidel")], runs[("rigid_body", "fmpy_ssp")]
+    a, b = runs[("rigid_body", "feedthrough_loop")], runs[("rigid_body", "fmpy_ssp")]
     assert np.max(np.abs(np.interp(t, a["time"], a["z"]) - np.interp(t, b["time"], b["z"]))) > 1e-6
 
 
 def test_the_dynamics_modes_differ_where_the_models_do(results):
     # With Jx = Jy the seed's yaw equation has no coupling, so yaw stays exactly 0; the
     # rigid body's kinematics couple roll and pitch into yaw.
-    assert results[("seed", "gauss_seidel")]["max_yaw"] < 1e-12
-    assert results[("rigid_body", "gauss_seidel")]["max_yaw"] > 1e-5
+    assert results[("seed", "feedthrough_loop")]["max_yaw"] < 1e-12
+    assert results[("rigid_body", "feedthrough_loop")]["max_yaw"] > 1e-5
 
 
 def test_without_accel_feedforward_the_circle_lags_as_design_predicts(circle_tracking_ssp):
     """Seed erratum 3 (docs/conventions.md): without the reference acceleration a 1 rad/s unit circle lags by about
     0.3 m. For the linearised loop E/R = s³/(s³ + Kd s² + Kp s + Ki) at s = j·1 rad/s."""
-    run = masters.gauss_seidel(str(circle_tracking_ssp), {"controller.accel_feedforward": False})
+    run = masters.feedthrough_loop(str(circle_tracking_ssp), {"controller.accel_feedforward": False})
     r = tracking_metrics(run)
     kp, ki, kd, w = 2.5, 0.05, 1.8, 1.0
     predicted = w**3 / math.hypot(ki - kd * w * w, kp * w - w**3) / math.sqrt(2)

@@ -46,41 +46,80 @@ def test_run_without_arguments_prints_the_seed_table(quadfmu_bin, tmp_path):
         assert column in csv
 
 
-@pytest.fixture(scope="module")
-def fmpy_gauss_seidel(circle_tracking_ssp):
-    return masters.gauss_seidel(str(circle_tracking_ssp), {"plant.dynamics": 1})
-
-
-def test_native_equals_the_fmpy_gauss_seidel_loop(quadfmu_bin, circle_tracking_ssp, fmpy_gauss_seidel, tmp_path):
-    out = tmp_path / "native.csv"
-    done = run(quadfmu_bin, "run", circle_tracking_ssp, "--out", out, "--set", "plant.dynamics=seed", "--quiet")
+def native_run(quadfmu_bin, ssp, tmp_path, algorithm, *more):
+    out = tmp_path / f"{algorithm}.csv"
+    done = run(quadfmu_bin, "run", ssp, "--out", out, "--algorithm", algorithm, "--quiet", *more)
     assert done.returncode == 0, done.stderr
-    native = read_csv(out)
+    return read_csv(out)
+
+
+def agree(native, other, tolerance, expect_columns=36):
     compared = 0
     for column, values in native.items():
-        if column in fmpy_gauss_seidel and column != "time":
-            assert np.max(np.abs(values - fmpy_gauss_seidel[column])) <= 1e-9, column
+        if column in other and column != "time":
+            assert np.max(np.abs(values - other[column])) <= tolerance, column
             compared += 1
-    assert compared == 36  # every output of the three FMUs
-    assert np.max(np.abs(native["time"] - fmpy_gauss_seidel["time"])) < 1e-12
+    assert compared == expect_columns  # every output of the three FMUs
+    assert np.max(np.abs(native["time"] - other["time"])) < 1e-12
 
 
-def test_jacobi_differs_from_gauss_seidel_by_about_one_step(quadfmu_bin, circle_tracking_ssp, tmp_path):
-    runs = {}
-    for algorithm in ("gauss-seidel", "jacobi"):
-        out = tmp_path / f"{algorithm}.csv"
-        done = run(quadfmu_bin, "run", circle_tracking_ssp, "--out", out, "--algorithm", algorithm, "--quiet")
-        assert done.returncode == 0, done.stderr
-        runs[algorithm] = read_csv(out)
-    gs, j = runs["gauss-seidel"], runs["jacobi"]
-    diff = np.max(np.abs(gs["plant.z"] - j["plant.z"]))
+def test_jacobi_feedthrough_equals_a_plain_fmpy_loop(quadfmu_bin, circle_tracking_ssp, tmp_path):
+    native = native_run(quadfmu_bin, circle_tracking_ssp, tmp_path, "jacobi-feedthrough", "--set", "plant.dynamics=seed")
+    agree(native, masters.feedthrough_loop(str(circle_tracking_ssp), {"plant.dynamics": 1}), 1e-9)
+
+
+def test_gauss_seidel_equals_a_plain_fmpy_gauss_seidel_loop(quadfmu_bin, circle_tracking_ssp, tmp_path):
+    native = native_run(quadfmu_bin, circle_tracking_ssp, tmp_path, "gauss-seidel")
+    agree(native, masters.gauss_seidel(str(circle_tracking_ssp)), 1e-9)
+
+
+def test_jacobi_equals_libcosim(quadfmu_bin, circle_tracking_ssp, tmp_path):
+    """libcosim (written by DNV and NTNU, not here) runs the same SSP with its fixed-step
+    Jacobi algorithm, exchanging the connected values at initialization too: quadfmu's
+    jacobi gives the same numbers."""
+    native = native_run(quadfmu_bin, circle_tracking_ssp, tmp_path, "jacobi")
+    other = masters.libcosim(str(circle_tracking_ssp))
+    rows = np.searchsorted(native["time"], other["time"] - 1e-9)
+    assert len(other["time"]) >= 9999
+    compared = 0
+    for column, values in other.items():
+        if column in native and column != "time":
+            assert np.max(np.abs(native[column][rows] - values)) <= 1e-9, column
+            compared += 1
+    assert compared >= 36
+
+
+def test_jacobi_agrees_with_fmpy_ssp_after_its_first_step(quadfmu_bin, circle_tracking_ssp, tmp_path):
+    """fmpy.ssp starts every connection at 0 and exchanges nothing at initialization, so
+    its first step differs; from then on it is the same Jacobi scheme."""
+    native = native_run(quadfmu_bin, circle_tracking_ssp, tmp_path, "jacobi")
+    other = masters.fmpy_ssp(str(circle_tracking_ssp))
+    # fmpy adds up its time (one row more, past 10 s): compare where both have rows.
+    rows = np.searchsorted(native["time"], other["time"] - 1e-9)
+    inside = rows < len(native["time"])
+    for column in ("plant.x", "plant.y", "plant.z"):
+        assert np.max(np.abs(native[column][rows[inside]] - other[column][inside])) < 5e-3, column
+
+
+def test_jacobi_lags_jacobi_feedthrough_by_about_one_step(quadfmu_bin, circle_tracking_ssp, tmp_path):
+    ft = native_run(quadfmu_bin, circle_tracking_ssp, tmp_path, "jacobi-feedthrough")
+    j = native_run(quadfmu_bin, circle_tracking_ssp, tmp_path, "jacobi")
+    diff = np.max(np.abs(ft["plant.z"] - j["plant.z"]))
     assert 1e-7 < diff < 5e-3, diff
     # Jacobi holds each command one step longer: its controller output at step k is the
-    # Gauss-Seidel one computed from the previous step's plant state, to within the loop's
-    # small sensitivity.
-    lagged = np.max(np.abs(j["controller.u1"][1:2000] - gs["controller.u1"][:1999]))
-    same = np.max(np.abs(j["controller.u1"][1:2000] - gs["controller.u1"][1:2000]))
+    # feed-through one computed from the previous step's plant state, to within the
+    # loop's small sensitivity.
+    lagged = np.max(np.abs(j["controller.u1"][2:2000] - ft["controller.u1"][1:1999]))
+    same = np.max(np.abs(j["controller.u1"][2:2000] - ft["controller.u1"][2:2000]))
     assert lagged < same, (lagged, same)
+
+
+def test_connected_inputs_are_exchanged_during_initialization(quadfmu_bin, circle_tracking_ssp, tmp_path):
+    """The rotors start at the controller's first command: the plant's omega_cmd inputs
+    got it during initialization (they used to enter it at their start value 0)."""
+    native = native_run(quadfmu_bin, circle_tracking_ssp, tmp_path, "jacobi-feedthrough")
+    assert native["plant.omega[1]"][0] > 100
+    assert native["plant.omega[1]"][0] == native["controller.omega_cmd[1]"][0]
 
 
 def tracking_run(csv):
@@ -154,7 +193,8 @@ def test_errors_a_user_can_act_on(quadfmu_bin, circle_tracking_ssp, tmp_path):
     fails(circle_tracking_ssp, "--set", "plant.x=1", expect="plant.x: cannot be set, it is a continuous output")
     fails(circle_tracking_ssp, "--set", "plant.dynamics=quantum", expect='plant.dynamics: "quantum" is not one of seed, rigid_body')
     fails(circle_tracking_ssp, "--set", "plant.m=-1", expect="fmi2SetReal failed")
-    fails(circle_tracking_ssp, "--algorithm", "magic", expect="--algorithm magic: use gauss-seidel or jacobi")
+    done = run(quadfmu_bin, "run", circle_tracking_ssp, "--algorithm", "magic")
+    assert done.returncode == 2 and "invalid value 'magic' for '--algorithm" in done.stderr, done.stderr
 
 
 @pytest.fixture(scope="module")

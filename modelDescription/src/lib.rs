@@ -3,9 +3,12 @@
 //! A model lists its variables once as a table of [`Variable`]s. Everything else is
 //! derived from that table: the `modelDescription.xml` ([`xml::model_description`]), its
 //! GUID ([`xml::guid`]), the value-reference dispatch in the FMI export layer, and the
-//! variable reference in `docs/` ([`docs::variable_table`]).
+//! variable reference in `docs/` ([`docs::variable_table`]). With the `read` feature it
+//! also reads any FMU's modelDescription.xml ([`read`]).
 
 pub mod docs;
+#[cfg(feature = "read")]
+pub mod read;
 pub mod units;
 mod variable;
 pub mod xml;

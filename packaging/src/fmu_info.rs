@@ -1,6 +1,6 @@
-//! What the SSP generator needs to know of an FMU: read from its modelDescription.xml.
+//! What the SSP generator needs to know of an FMU: its inputs and outputs, from the
+//! shared modelDescription reader.
 
-use std::io::Read;
 use std::path::Path;
 
 #[derive(Debug, Clone)]
@@ -8,7 +8,7 @@ pub struct Port {
     pub name: String,
     /// "input" or "output".
     pub causality: String,
-    /// "Real", "Integer", "Boolean" or "String".
+    /// "Real", "Integer", "Boolean", "String" or "Enumeration".
     pub ty: String,
 }
 
@@ -18,42 +18,16 @@ pub struct FmuInfo {
 }
 
 pub fn read(path: &Path) -> Result<FmuInfo, String> {
-    let file = std::fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut zip = zip::ZipArchive::new(file)
-        .map_err(|e| format!("{}: not an FMU archive: {e}", path.display()))?;
-    let mut xml = String::new();
-    zip.by_name("modelDescription.xml")
-        .map_err(|e| format!("{}: no modelDescription.xml: {e}", path.display()))?
-        .read_to_string(&mut xml)
-        .map_err(|e| format!("{}: {e}", path.display()))?;
-    parse(&xml).map_err(|e| format!("{}: {e}", path.display()))
-}
-
-pub fn parse(xml: &str) -> Result<FmuInfo, String> {
-    let doc = roxmltree::Document::parse(xml).map_err(|e| format!("modelDescription.xml: {e}"))?;
-    let root = doc.root_element();
-    let mut ports = Vec::new();
-    for v in root
-        .descendants()
-        .filter(|n| n.has_tag_name("ScalarVariable"))
-    {
-        let causality = v.attribute("causality").unwrap_or("local");
-        if causality != "input" && causality != "output" {
-            continue;
-        }
-        let ty = v
-            .children()
-            .find(|c| c.is_element())
-            .map(|c| c.tag_name().name().to_string())
-            .ok_or("a ScalarVariable without a type element")?;
-        ports.push(Port {
-            name: v
-                .attribute("name")
-                .ok_or("a ScalarVariable without a name")?
-                .to_string(),
-            causality: causality.to_string(),
-            ty,
-        });
-    }
+    let md = model_description::read::from_fmu(path)?;
+    let ports = md
+        .variables
+        .iter()
+        .filter(|v| v.causality == "input" || v.causality == "output")
+        .map(|v| Port {
+            name: v.name.clone(),
+            causality: v.causality.clone(),
+            ty: v.ty.name().to_string(),
+        })
+        .collect();
     Ok(FmuInfo { ports })
 }

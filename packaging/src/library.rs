@@ -49,22 +49,19 @@ impl ModelLibrary {
         self.text(b"quadfmu_variable_docs")
     }
 
-    fn attribute(&self, name: &str) -> Result<String, String> {
-        let xml = self.model_description()?;
-        let key = format!(" {name}=\"");
-        let start = xml
-            .find(&key)
-            .ok_or_else(|| format!("{}: no {name} in the description", self.name))?
-            + key.len();
-        let end = xml[start..].find('"').ok_or("unterminated attribute")? + start;
-        Ok(xml[start..end].to_string())
+    fn described(&self) -> Result<model_description::read::ModelDescription, String> {
+        model_description::read::parse(&self.model_description()?)
+            .map_err(|e| format!("{}: {e}", self.name))
     }
 
     pub fn model_identifier(&self) -> Result<String, String> {
-        self.attribute("modelIdentifier")
+        self.described()?
+            .co_simulation
+            .map(|cs| cs.model_identifier)
+            .ok_or_else(|| format!("{}: the description has no CoSimulation element", self.name))
     }
 
     pub fn model_name(&self) -> Result<String, String> {
-        self.attribute("modelName")
+        Ok(self.described()?.model_name)
     }
 }

@@ -116,7 +116,7 @@ impl System {
 
     pub fn ssd(&self) -> Result<String, String> {
         let (connections, _) = self.connections()?;
-        let e = model_description_escape;
+        let e = model_description::xml::escape;
         let mut x = String::new();
         x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
         let _ = writeln!(
@@ -227,13 +227,6 @@ fn file_name(path: &Path) -> String {
     path.file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default()
-}
-
-fn model_description_escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
 }
 
 #[cfg(test)]

@@ -8,7 +8,6 @@
 
 pub mod dynamics;
 pub mod motors;
-pub mod telemetry;
 mod variables;
 
 use nalgebra::{Cholesky, Matrix3, UnitQuaternion, Vector3};

@@ -1,0 +1,87 @@
+//! The files `quadfmu` brings along: the bundled seed scenario and the stock Quadrotor
+//! FMU, from a checkout (target/fmu above the working directory or the binary) or, in a
+//! binary copied elsewhere, the copies embedded when it was built.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Result, anyhow};
+
+mod embedded {
+    include!(concat!(env!("OUT_DIR"), "/embedded.rs"));
+}
+
+/// The working directory, then the binary's: where a checkout's files are looked for.
+pub fn search_starts() -> Vec<PathBuf> {
+    std::env::current_dir()
+        .into_iter()
+        .chain(
+            std::env::current_exe()
+                .ok()
+                .and_then(|p| p.parent().map(Path::to_path_buf)),
+        )
+        .collect()
+}
+
+/// The first of `starts` and their ancestors that holds `relative`.
+pub fn find_upwards(starts: &[PathBuf], relative: &str) -> Option<PathBuf> {
+    starts
+        .iter()
+        .flat_map(|p| p.ancestors())
+        .find(|d| d.join(relative).is_file())
+        .map(|d| d.join(relative))
+}
+
+/// A file the binary carries, written to a temporary directory (kept while it is used).
+fn unpack(bytes: &[u8], name: &str) -> Result<(PathBuf, tempfile::TempDir)> {
+    let dir = tempfile::Builder::new().prefix("quadfmu-").tempdir()?;
+    let path = dir.path().join(name);
+    std::fs::write(&path, bytes)?;
+    Ok((path, dir))
+}
+
+/// The path of a bundled file: `$env`, else `target/fmu/<name>` in a checkout above the
+/// working directory or the binary, else the embedded copy. The error says where it looked.
+fn bundled(
+    env: &str,
+    name: &str,
+    embedded: Option<&[u8]>,
+    what: &str,
+) -> Result<(PathBuf, Option<tempfile::TempDir>)> {
+    if let Some(p) = std::env::var_os(env) {
+        return Ok((PathBuf::from(p), None));
+    }
+    let starts = search_starts();
+    let relative = format!("target/fmu/{name}");
+    if let Some(p) = find_upwards(&starts, &relative) {
+        return Ok((p, None));
+    }
+    if let Some(bytes) = embedded {
+        let (path, dir) = unpack(bytes, name)?;
+        return Ok((path, Some(dir)));
+    }
+    let places: Vec<String> = starts.iter().map(|s| s.display().to_string()).collect();
+    Err(anyhow!(
+        "no {what} found: looked at ${env} (not set), for {relative} in and above {}, and in this binary (built before `make fmus`, so it has none); run `make fmus`, or give the file",
+        places.join(" and ")
+    ))
+}
+
+/// The bundled seed scenario, CircleTracking.ssp.
+pub fn bundled_system() -> Result<(PathBuf, Option<tempfile::TempDir>)> {
+    bundled(
+        "QUADFMU_SSP",
+        "CircleTracking.ssp",
+        embedded::SYSTEM,
+        "system given and no bundled seed scenario",
+    )
+}
+
+/// The stock Quadrotor FMU (the binary `quadfmu import` builds on).
+pub fn quadrotor_fmu() -> Result<(PathBuf, Option<tempfile::TempDir>)> {
+    bundled(
+        "QUADFMU_QUADROTOR",
+        "Quadrotor.fmu",
+        embedded::QUADROTOR,
+        "stock Quadrotor FMU (--base)",
+    )
+}

@@ -1,0 +1,331 @@
+//! `quadfmu`: the command line. Each command is a thin layer over the libraries: `cosim`
+//! (the master), `metrics`, `viewer` and `cad-import`.
+//!
+//! Exit codes: 0 done, 1 a failed run (or command), 2 a usage error, 130 interrupted.
+
+mod bench;
+mod files;
+mod live;
+mod run;
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Args, CommandFactory, Parser, Subcommand, ValueEnum};
+
+/// Writes a line to stdout; a closed pipe (`quadfmu run | head -1`) ends the program
+/// quietly instead of with a panic.
+#[macro_export]
+macro_rules! say {
+    ($($arg:tt)*) => {
+        $crate::print_line(format_args!($($arg)*))
+    };
+}
+
+pub fn print_line(text: std::fmt::Arguments) {
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = writeln!(out, "{text}").and_then(|()| out.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("quadfmu: error: stdout: {e}");
+        std::process::exit(1);
+    }
+}
+
+/// Co-simulation of FMI 2.0 Co-Simulation FMUs wired by SSP 1.0 systems, with a 3D viewer
+/// and CAD import: the quadfmu quadrotor simulator.
+#[derive(Parser)]
+#[command(name = "quadfmu", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a system (an SSP file; by default the bundled seed scenario), write its results
+    /// and print the tracking metrics.
+    Run(RunArgs),
+    /// Time the native master against fmpy on the same system, in one run.
+    Bench(BenchArgs),
+    /// The 3D viewer in the browser: replay a results CSV, or show live telemetry.
+    View(ViewArgs),
+    /// A Quadrotor FMU of a CAD vehicle (Simscape Multibody XML or URDF).
+    Import(ImportArgs),
+    /// Print a shell completion script (e.g. `quadfmu completions bash > ~/.local/share/bash-completion/completions/quadfmu`).
+    Completions {
+        #[arg(value_enum)]
+        shell: clap_complete::Shell,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum AlgorithmArg {
+    /// Jacobi stepping; feed-through paths resolved at each communication point (default).
+    JacobiFeedthrough,
+    /// Plain Jacobi: every connection one step late where outputs depend on inputs.
+    Jacobi,
+    /// Sequential stepping, each FMU on the newest outputs of those before it.
+    GaussSeidel,
+}
+
+impl From<AlgorithmArg> for cosim::Algorithm {
+    fn from(a: AlgorithmArg) -> Self {
+        match a {
+            AlgorithmArg::JacobiFeedthrough => cosim::Algorithm::JacobiFeedthrough,
+            AlgorithmArg::Jacobi => cosim::Algorithm::Jacobi,
+            AlgorithmArg::GaussSeidel => cosim::Algorithm::GaussSeidel,
+        }
+    }
+}
+
+#[derive(Args)]
+pub struct ViewServerArgs {
+    /// The viewer's HTTP port (0: any free port).
+    #[arg(long, default_value_t = viewer::DEFAULT_PORT)]
+    port: u16,
+    /// The address the viewer listens on.
+    #[arg(long, default_value = "127.0.0.1")]
+    host: String,
+}
+
+#[derive(Args)]
+pub struct RunArgs {
+    /// The system (.ssp); without it, the bundled seed scenario.
+    system: Option<PathBuf>,
+    /// Results file: .csv, or .parquet [default: results/<system>.csv]
+    #[arg(long, short)]
+    out: Option<PathBuf>,
+    /// Start time [default: the system's, else 0]
+    #[arg(long)]
+    start: Option<f64>,
+    /// Stop time [default: the system's, else 10]
+    #[arg(long)]
+    stop: Option<f64>,
+    /// Communication step [default: the system's, else 0.001]
+    #[arg(long)]
+    step: Option<f64>,
+    /// Write a row every DT seconds (a multiple of the step) [default: every step]
+    #[arg(long, value_name = "DT")]
+    output_interval: Option<f64>,
+    /// Record only the outputs matching a wildcard (`plant.*`, `*.omega[?]`); repeatable.
+    #[arg(long, value_name = "PATTERN")]
+    record: Vec<String>,
+    /// A start value: INSTANCE.VARIABLE=VALUE (`*.VARIABLE` for every FMU that has it).
+    #[arg(long, value_name = "INSTANCE.VARIABLE=VALUE")]
+    set: Vec<String>,
+    /// How the FMUs are stepped and their values exchanged.
+    #[arg(long, value_enum, default_value = "jacobi-feedthrough")]
+    algorithm: AlgorithmArg,
+    /// Fly the system around this plant FMU (e.g. from `quadfmu import`): it replaces the
+    /// component `plant`, and the other components' vehicle constants follow it.
+    #[arg(long, value_name = "PLANT.fmu")]
+    plant: Option<PathBuf>,
+    /// Relative tolerance of the fixed-point iteration of algebraic loops.
+    #[arg(long, default_value_t = 1e-10)]
+    loop_tolerance: f64,
+    /// The most fixed-point iterations per communication point.
+    #[arg(long, default_value_t = 100)]
+    loop_iterations: usize,
+    /// Treat warnings (unconnected inputs, disagreeing parameters, …) as errors.
+    #[arg(long)]
+    strict: bool,
+    /// Print only errors and the results.
+    #[arg(long, short)]
+    quiet: bool,
+    /// Watch the run live in the 3D viewer.
+    #[arg(long)]
+    view: bool,
+    /// With --view: start stepping when the first viewer has connected.
+    #[arg(long, requires = "view")]
+    wait: bool,
+    /// Pace the run: simulated seconds per wall-clock second (1 = real time).
+    #[arg(long, value_name = "FACTOR")]
+    realtime: Option<f64>,
+    #[command(flatten)]
+    server: ViewServerArgs,
+}
+
+impl RunArgs {
+    /// The run `quadfmu bench` times: the system's own experiment, every output to `out`.
+    pub fn for_bench(system: &std::path::Path, out: &std::path::Path) -> Self {
+        RunArgs {
+            system: Some(system.to_path_buf()),
+            out: Some(out.to_path_buf()),
+            start: None,
+            stop: None,
+            step: None,
+            output_interval: None,
+            record: Vec::new(),
+            set: Vec::new(),
+            algorithm: AlgorithmArg::JacobiFeedthrough,
+            plant: None,
+            loop_tolerance: 1e-10,
+            loop_iterations: 100,
+            strict: false,
+            quiet: true,
+            view: false,
+            wait: false,
+            realtime: None,
+            server: ViewServerArgs {
+                port: 0,
+                host: "127.0.0.1".into(),
+            },
+        }
+    }
+}
+
+#[derive(Args)]
+pub struct BenchArgs {
+    /// The system (.ssp); without it, the bundled seed scenario.
+    system: Option<PathBuf>,
+    /// The Python with fmpy [default: the checkout's .venv, else python3]
+    #[arg(long)]
+    python: Option<PathBuf>,
+    /// Native runs (the best counts).
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
+    repeat: u32,
+}
+
+#[derive(Args)]
+pub struct ViewArgs {
+    /// A results CSV to replay (from quadfmu run, fmpy, or any tool).
+    results: Option<PathBuf>,
+    /// Show live telemetry arriving on this UDP port (the Quadrotor's telemetry_port).
+    #[arg(long, value_name = "PORT", conflicts_with = "results")]
+    listen: Option<u16>,
+    /// Draw the vehicle as this plant FMU describes it (arm, CAD meshes).
+    #[arg(long, value_name = "PLANT.fmu")]
+    fmu: Option<PathBuf>,
+    #[command(flatten)]
+    server: ViewServerArgs,
+}
+
+#[derive(Args)]
+pub struct ImportArgs {
+    /// A Simscape Multibody XML (ASSEMBLY.xml) or a URDF (ROBOT.urdf).
+    input: PathBuf,
+    /// The FMU to write [default: <name>.fmu]
+    #[arg(long, short)]
+    out: Option<PathBuf>,
+    /// The vehicle's name [default: the input's file name]
+    #[arg(long)]
+    name: Option<String>,
+    /// The stock Quadrotor FMU whose binary the new FMU carries [default: the bundled one]
+    #[arg(long, value_name = "Quadrotor.fmu")]
+    base: Option<PathBuf>,
+}
+
+/// A command's failure, with the exit code it asks for.
+pub struct Failure {
+    pub code: u8,
+    pub error: anyhow::Error,
+}
+
+impl From<anyhow::Error> for Failure {
+    fn from(error: anyhow::Error) -> Self {
+        Failure { code: 1, error }
+    }
+}
+
+pub type Outcome = Result<ExitCode, Failure>;
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        None => {
+            let mut help = Cli::command();
+            say!("{}", help.render_long_help());
+            Ok(ExitCode::SUCCESS)
+        }
+        Some(Command::Run(args)) => run::command(args),
+        Some(Command::Bench(args)) => bench::command(args),
+        Some(Command::View(args)) => view(args),
+        Some(Command::Import(args)) => import(args),
+        Some(Command::Completions { shell }) => {
+            clap_complete::generate(
+                shell,
+                &mut Cli::command(),
+                "quadfmu",
+                &mut std::io::stdout(),
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+    };
+    match result {
+        Ok(code) => code,
+        Err(Failure { code, error }) => {
+            eprintln!("quadfmu: error: {error:#}");
+            ExitCode::from(code)
+        }
+    }
+}
+
+fn view(args: ViewArgs) -> Outcome {
+    let options = viewer::Options {
+        host: args.server.host,
+        port: args.server.port,
+        ..Default::default()
+    };
+    let look = match &args.fmu {
+        Some(fmu) => viewer::look_from_fmu(fmu)?,
+        None => viewer::Look::default(),
+    };
+    let server = match (args.listen, &args.results) {
+        (Some(port), _) => {
+            let hub = std::sync::Arc::new(viewer::Hub::default());
+            let bound = viewer::listen_udp(port, std::sync::Arc::clone(&hub)).map_err(|e| {
+                anyhow::anyhow!("cannot listen for telemetry on 127.0.0.1:{port}: {e}")
+            })?;
+            let content = viewer::Content::Live {
+                source: format!("telemetry on udp 127.0.0.1:{bound}"),
+                hub,
+            };
+            let server = viewer::Server::start(&options, content, look)?;
+            say!(
+                "listening for telemetry on udp 127.0.0.1:{bound} (set the Quadrotor's telemetry_port = {bound})"
+            );
+            server
+        }
+        (None, Some(csv)) => viewer::Server::start(&options, viewer::Content::replay(csv)?, look)?,
+        (None, None) => {
+            return Err(Failure {
+                code: 2,
+                error: anyhow::anyhow!(
+                    "view: give a results CSV to replay, or --listen PORT for live telemetry"
+                ),
+            });
+        }
+    };
+    say!("quadfmu viewer: {}", server.url);
+    run::wait_for_interrupt();
+    Ok(ExitCode::SUCCESS)
+}
+
+fn import(args: ImportArgs) -> Outcome {
+    let name = args.name.unwrap_or_else(|| {
+        args.input
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or("Vehicle".into())
+    });
+    let out = args
+        .out
+        .unwrap_or_else(|| PathBuf::from(format!("{name}.fmu")));
+    let (base, _keep) = match args.base {
+        Some(b) => (b, None),
+        None => {
+            let (path, keep) = files::quadrotor_fmu()?;
+            (path, keep)
+        }
+    };
+    let report = cad_import::import(&args.input, &out, &name, &base)?;
+    say!("{}", report.summary.trim_end());
+    for w in &report.warnings {
+        eprintln!("quadfmu import: warning: {w}");
+    }
+    say!("wrote {}", report.out.display());
+    Ok(ExitCode::SUCCESS)
+}

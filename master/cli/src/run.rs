@@ -1,0 +1,476 @@
+//! `quadfmu run`: load a system, run it, write the results, print the tracking table.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use anyhow::{Context, Result, anyhow, bail};
+use cosim::results::{self, ColumnType, Writer};
+use cosim::{Observer, Plan, Simulation, ssp};
+
+use crate::live::{LiveView, Pacing};
+use crate::{Failure, Outcome, RunArgs, files, say};
+
+/// Set by Ctrl-C: the run stops at the next step.
+pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// Installs the Ctrl-C handler (once): the first press asks the run to stop cleanly, a
+/// second one ends the program at once.
+pub fn catch_interrupts() {
+    static INSTALLED: std::sync::Once = std::sync::Once::new();
+    INSTALLED.call_once(|| {
+        let _ = ctrlc::set_handler(|| {
+            if INTERRUPTED.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+        });
+    });
+}
+
+/// Serves until Ctrl-C (the viewer commands).
+pub fn wait_for_interrupt() {
+    catch_interrupts();
+    while !INTERRUPTED.load(Ordering::SeqCst) {
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+}
+
+/// A start value from the command line: `instance.variable=value`.
+pub fn parse_set(text: &str) -> Result<(String, String, String)> {
+    let (target, value) = text
+        .split_once('=')
+        .ok_or_else(|| anyhow!("--set {text}: expected INSTANCE.VARIABLE=VALUE"))?;
+    let (instance, variable) = target
+        .split_once('.')
+        .ok_or_else(|| anyhow!("--set {text}: expected INSTANCE.VARIABLE=VALUE"))?;
+    Ok((
+        instance.to_string(),
+        variable.to_string(),
+        value.to_string(),
+    ))
+}
+
+/// The metrics of a tracking system, computed as the run goes.
+struct Tracking {
+    reference: [usize; 4],
+    actual: [usize; 4],
+    tracker: metrics::Tracker,
+}
+
+impl Tracking {
+    fn of(sim: &Simulation) -> Option<Self> {
+        let four = |names: [&str; 4]| {
+            sim.columns_of(&names)
+                .and_then(|(_, c)| <[usize; 4]>::try_from(c).ok())
+        };
+        Some(Tracking {
+            reference: four(["x_ref", "y_ref", "z_ref", "psi_ref"])?,
+            actual: four(["x", "y", "z", "psi"])?,
+            tracker: metrics::Tracker::new(),
+        })
+    }
+}
+
+impl Observer for Tracking {
+    fn observe(&mut self, t: f64, row: &[f64]) -> Result<()> {
+        self.tracker.sample(
+            t,
+            self.reference.map(|i| row[i]),
+            self.actual.map(|i| row[i]),
+        );
+        Ok(())
+    }
+}
+
+/// The result file's rows: the selected columns, every `every`-th point.
+struct Results {
+    writer: Writer,
+    columns: Vec<usize>,
+    every: u64,
+    seen: u64,
+}
+
+impl Observer for Results {
+    fn observe(&mut self, t: f64, row: &[f64]) -> Result<()> {
+        let due = self.seen.is_multiple_of(self.every);
+        self.seen += 1;
+        if due {
+            self.writer.row(t, self.columns.iter().map(|&i| row[i]))?;
+        }
+        Ok(())
+    }
+}
+
+/// A one-line progress bar on a terminal, for runs long enough to want one.
+fn progress_bar(points: u64, quiet: bool) -> Option<indicatif::ProgressBar> {
+    if quiet || points < 100_000 || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let bar = indicatif::ProgressBar::new(points);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "[{bar:30}] {percent:>3}%  t = {msg} s  ({eta} left)",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("#>-"),
+    );
+    Some(bar)
+}
+
+/// "569x", "12.5x", "0.031x".
+pub fn factor(x: f64) -> String {
+    if x >= 100.0 {
+        format!("{x:.0}x")
+    } else if x >= 1.0 {
+        format!("{x:.1}x")
+    } else {
+        format!("{x:.3}x")
+    }
+}
+
+/// Everything a run needs, loaded and checked, before any step.
+pub struct Prepared {
+    pub sim: Simulation,
+    pub plan: Plan,
+    pub system: ssp::System,
+    pub label: String,
+    pub warnings: Vec<String>,
+    pub notes: Vec<String>,
+    _bundled: Option<tempfile::TempDir>,
+}
+
+/// Loads the system of `args`, builds the simulation and the plan, initializes.
+pub fn prepare(args: &RunArgs) -> Result<Prepared> {
+    let (path, bundled) = match &args.system {
+        Some(p) => (p.clone(), None),
+        None => files::bundled_system()?,
+    };
+    let label = match &args.system {
+        Some(p) => p.display().to_string(),
+        None => format!("{} (the bundled seed scenario)", path.display()),
+    };
+    let mut system = ssp::load(&path)?;
+    let mut notes = Vec::new();
+    let mut values: Vec<(String, String, String)> = Vec::new();
+    if let Some(plant) = &args.plant {
+        values.extend(use_plant(&mut system, plant, &args.set, &mut notes)?);
+    }
+    for text in &args.set {
+        values.push(parse_set(text)?);
+    }
+    let options = cosim::Options {
+        algorithm: args.algorithm.into(),
+        loop_tolerance: args.loop_tolerance,
+        loop_iterations: args.loop_iterations,
+    };
+    let mut sim = Simulation::new(&system, options)?;
+    let start = args.start.or(system.experiment.start).unwrap_or(0.0);
+    let stop = args.stop.or(system.experiment.stop).unwrap_or(10.0);
+    let step = args.step.or(system.experiment.step).unwrap_or(1e-3);
+    let fixed = sim
+        .slaves
+        .iter()
+        .find(|s| !s.can_vary_step())
+        .map(|s| s.label.clone());
+    let plan = Plan::new(start, stop, step, fixed.as_deref())?;
+    sim.initialize(start, Some(stop), &values)?;
+    let mut warnings = sim.warnings.clone();
+    notes.extend(sim.loops.iter().cloned());
+    // Parameters the user set on one FMU that another one has with another value.
+    let named: Vec<String> = values
+        .iter()
+        .filter(|(instance, ..)| instance != "*")
+        .map(|(_, v, _)| v.clone())
+        .collect();
+    for (name, list) in sim.disagreements(&named)? {
+        let values: Vec<String> = list
+            .iter()
+            .map(|(s, x)| format!("{s}.{name} = {x}"))
+            .collect();
+        warnings.push(format!(
+            "{}: the components disagree on {name}; set them together with --set '*.{name}=VALUE'",
+            values.join(", ")
+        ));
+    }
+    Ok(Prepared {
+        sim,
+        plan,
+        system,
+        label,
+        warnings,
+        notes,
+        _bundled: bundled,
+    })
+}
+
+/// `--plant FMU`: the FMU replaces component `plant`; every parameter another component
+/// shares with it (the vehicle constants m, l, kb, …) takes the plant's start value,
+/// unless the command line sets it.
+fn use_plant(
+    system: &mut ssp::System,
+    fmu: &Path,
+    sets: &[String],
+    notes: &mut Vec<String>,
+) -> Result<Vec<(String, String, String)>> {
+    let md = model_description::read::from_fmu(fmu).map_err(|e| anyhow!(e))?;
+    system
+        .replace_fmu("plant", fmu)
+        .map_err(|e| anyhow!("--plant {}: {e}", fmu.display()))?;
+    let mut values = Vec::new();
+    for c in system.components.iter().filter(|c| c.name != "plant") {
+        let theirs = model_description::read::from_fmu(&c.fmu).map_err(|e| anyhow!(e))?;
+        let mut copied = Vec::new();
+        for v in theirs
+            .variables
+            .iter()
+            .filter(|v| v.causality == "parameter" && v.ty == cosim::VarType::Real)
+        {
+            let explicit = sets.iter().any(|s| {
+                s.starts_with(&format!("{}.{}=", c.name, v.name))
+                    || s.starts_with(&format!("*.{}=", v.name))
+            });
+            let plant_value = md
+                .variable(&v.name)
+                .filter(|p| p.causality == "parameter")
+                .and_then(|p| p.start.clone());
+            if let (false, Some(x)) = (explicit, plant_value) {
+                copied.push(format!("{} = {x}", v.name));
+                values.push((c.name.clone(), v.name.clone(), x));
+            }
+        }
+        if !copied.is_empty() {
+            notes.push(format!(
+                "{} takes the plant's {} from {}",
+                c.name,
+                copied.join(", "),
+                fmu.display()
+            ));
+        }
+    }
+    Ok(values)
+}
+
+pub fn command(args: RunArgs) -> Outcome {
+    cosim::fmu_log::install(args.quiet);
+    catch_interrupts();
+    let mut p = prepare(&args)?;
+    for n in &p.notes {
+        if !args.quiet {
+            eprintln!("quadfmu: note: {n}");
+        }
+    }
+    for w in &p.warnings {
+        eprintln!("quadfmu: warning: {w}");
+    }
+    if args.strict && !p.warnings.is_empty() {
+        return Err(anyhow!(
+            "{} warning(s), and --strict makes them errors",
+            p.warnings.len()
+        )
+        .into());
+    }
+
+    // What to write, and how often.
+    let points = p.plan.count() + 1;
+    let every = match args.output_interval {
+        None => 1,
+        Some(dt) => {
+            let n = dt / p.plan.step;
+            if dt.is_nan()
+                || dt <= 0.0
+                || (n - n.round()).abs() > 1e-9 * n.max(1.0)
+                || n.round() < 1.0
+            {
+                return Err(anyhow!(
+                    "--output-interval {dt}: must be a positive multiple of the step {}",
+                    p.plan.step
+                )
+                .into());
+            }
+            n.round() as u64
+        }
+    };
+    let selected = results::select(&p.sim.columns, &args.record)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("results/{}.csv", p.system.name)));
+    let rows = points.div_ceil(every);
+    let bytes = results::csv_size(rows, selected.len());
+    if bytes > (1 << 30) {
+        eprintln!(
+            "quadfmu: warning: this run writes {rows} rows of {} columns to {}, about {:.1} GB as CSV; \
+             --output-interval or --record write less, a .parquet file takes about half",
+            selected.len() + 1,
+            out.display(),
+            bytes as f64 / 1e9
+        );
+    }
+    let names: Vec<String> = selected.iter().map(|&i| p.sim.columns[i].clone()).collect();
+    let types: Vec<ColumnType> = selected.iter().map(|&i| p.sim.column_type(i)).collect();
+    let mut writer = Results {
+        writer: Writer::create(&out, &names, &types)?,
+        columns: selected,
+        every,
+        seen: 0,
+    };
+    let mut tracking = Tracking::of(&p.sim);
+    let mut pacing = args.realtime.filter(|&f| f > 0.0).map(Pacing::new);
+    if let Some(f) = args.realtime
+        && !(f >= 0.0 && f.is_finite())
+    {
+        return Err(Failure {
+            code: 2,
+            error: anyhow!(
+                "--realtime {f}: give a factor >= 0 (1 = real time, 0 = as fast as possible)"
+            ),
+        });
+    }
+
+    let mut live = None;
+    let mut server = None;
+    if args.view {
+        let plant_fmu = p
+            .sim
+            .columns_of(&["x", "y", "z", "phi", "theta", "psi"])
+            .and_then(|(s, _)| {
+                p.system
+                    .component(&p.sim.slaves[s].name)
+                    .map(|c| c.fmu.clone())
+            });
+        let (view, look) = LiveView::new(&mut p.sim, plant_fmu.as_deref())?;
+        let options = viewer::Options {
+            host: args.server.host.clone(),
+            port: args.server.port,
+            ..Default::default()
+        };
+        let content = viewer::Content::Live {
+            source: p.label.clone(),
+            hub: std::sync::Arc::clone(&view.hub),
+        };
+        let s = viewer::Server::start(&options, content, look)?;
+        say!("quadfmu viewer (live): {}", s.url);
+        if args.wait {
+            say!("waiting for a viewer to connect before the first step");
+            view.hub.wait_for_viewer();
+        }
+        server = Some(s);
+        live = Some(view);
+    }
+
+    let bar = progress_bar(points, args.quiet);
+    let started = Instant::now();
+    let outcome = {
+        let mut observers: Vec<&mut dyn Observer> = vec![&mut writer];
+        if let Some(t) = tracking.as_mut() {
+            observers.push(t);
+        }
+        if let Some(v) = live.as_mut() {
+            observers.push(v);
+        }
+        if let Some(pc) = pacing.as_mut() {
+            observers.push(pc);
+        }
+        let mut progress = |k: u64, t: f64| {
+            if let Some(b) = &bar
+                && k.is_multiple_of(1000)
+            {
+                b.set_position(k);
+                b.set_message(format!("{t:.2}"));
+            }
+        };
+        cosim::run::run(
+            &mut p.sim,
+            &p.plan,
+            &mut observers,
+            &INTERRUPTED,
+            &mut progress,
+        )
+    };
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let wall = started.elapsed().as_secs_f64();
+    // Whatever happened, the rows written so far stay on disk.
+    let flushed = writer.writer.finish();
+    let outcome = match outcome {
+        Ok(o) => o,
+        Err(e) => {
+            return Err(
+                anyhow!("{e:#} (results up to the failure are in {})", out.display()).into(),
+            );
+        }
+    };
+    flushed?;
+    if !outcome.interrupted {
+        p.sim.terminate()?;
+    }
+    let simulated = outcome.end - p.plan.start;
+    let ran = if outcome.interrupted {
+        format!(
+            "interrupted at t = {} s after {} of {} steps",
+            outcome.end,
+            outcome.steps,
+            p.plan.count()
+        )
+    } else {
+        p.plan.describe()
+    };
+    say!(
+        "{}: {ran}, {} algorithm, {wall:.3} s wall time ({} real time)",
+        p.label,
+        p.sim.options.algorithm.name(),
+        factor(simulated / wall.max(1e-12))
+    );
+    say!("results: {}", out.display());
+    if let Some(m) = tracking.as_ref().and_then(|t| t.tracker.metrics()) {
+        say!("");
+        let label = if outcome.interrupted {
+            "so far".to_string()
+        } else {
+            format!("quadfmu run ({})", p.sim.options.algorithm.name())
+        };
+        say!("{}", metrics::table(&m, &label).trim_end());
+    }
+    if outcome.interrupted {
+        return Ok(ExitCode::from(130));
+    }
+    if server.is_some() {
+        say!("run finished; the viewer keeps serving until you stop quadfmu (Ctrl+C)");
+        wait_for_interrupt();
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The run as `quadfmu bench` times it: everything from loading the system to the last
+/// row written (the same loading every master's time includes).
+pub fn timed_run(system: &Path, out: &Path) -> Result<(f64, f64)> {
+    let started = Instant::now();
+    let args = RunArgs::for_bench(system, out);
+    let mut p = prepare(&args)?;
+    let selected = results::select(&p.sim.columns, &[])?;
+    let names: Vec<String> = selected.iter().map(|&i| p.sim.columns[i].clone()).collect();
+    let types: Vec<ColumnType> = selected.iter().map(|&i| p.sim.column_type(i)).collect();
+    let mut writer = Results {
+        writer: Writer::create(out, &names, &types)?,
+        columns: selected,
+        every: 1,
+        seen: 0,
+    };
+    let stop = AtomicBool::new(false);
+    let outcome = cosim::run::run(
+        &mut p.sim,
+        &p.plan,
+        &mut [&mut writer],
+        &stop,
+        &mut |_, _| {},
+    )?;
+    writer.writer.finish().context("results")?;
+    p.sim.terminate()?;
+    if outcome.interrupted {
+        bail!("interrupted");
+    }
+    Ok((started.elapsed().as_secs_f64(), p.plan.stop - p.plan.start))
+}

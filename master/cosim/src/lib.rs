@@ -1,0 +1,23 @@
+//! `cosim`: a co-simulation master for FMI 2.0 Co-Simulation FMUs wired by SSP 1.0
+//! systems. The `quadfmu` command line is a thin layer over it.
+//!
+//! - [`ssp`]: reading a system (components, connectors, connections with transformations,
+//!   units, parameter sets and mappings, the default experiment);
+//! - [`slave`]: one FMU instance;
+//! - [`schedule`]: the order of gets and sets from the variable-level dependency graph;
+//! - [`simulation`]: the system's FMUs and how they are stepped ([`Algorithm`]);
+//! - [`run`]: the communication points of a run and the loop that feeds observers;
+//! - [`results`]: CSV and Parquet result files.
+
+pub mod fmu_log;
+pub mod python_host;
+pub mod results;
+pub mod run;
+pub mod schedule;
+pub mod simulation;
+pub mod slave;
+pub mod ssp;
+
+pub use model_description::read::VarType;
+pub use run::{Observer, Outcome, Plan};
+pub use simulation::{Algorithm, Options, Simulation};

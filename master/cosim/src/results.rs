@@ -1,0 +1,384 @@
+//! Result files: `time` and one `instance.variable` column per recorded output, as CSV or
+//! Parquet, every communication point or every n-th.
+//!
+//! Formatting and compressing cost about as much as the simulation itself, so they run
+//! on a second thread: the step loop hands over blocks of rows and goes on. Rows are
+//! written as they come, so a failed or interrupted run keeps everything up to its end.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
+use std::thread::JoinHandle;
+
+use anyhow::{Context, Result, anyhow};
+
+const ROWS_PER_BLOCK: usize = 1024;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    Csv,
+    Parquet,
+}
+
+impl Format {
+    /// From the file name: `.parquet` is Parquet, anything else CSV.
+    pub fn of(path: &Path) -> Format {
+        match path.extension().and_then(|e| e.to_str()) {
+            Some("parquet" | "pq") => Format::Parquet,
+            _ => Format::Csv,
+        }
+    }
+}
+
+/// What a column holds, for typed formats (Parquet).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ColumnType {
+    Real,
+    Integer,
+    Boolean,
+}
+
+/// Whether `name` matches the wildcard `pattern` (`*` any run of characters, `?` one).
+/// Written here rather than with a glob crate: FMI names contain `[` and `]`
+/// (`omega[1]`), which glob syntax reads as character classes.
+pub fn matches(pattern: &str, name: &str) -> bool {
+    let (p, n): (Vec<char>, Vec<char>) = (pattern.chars().collect(), name.chars().collect());
+    // Classic two-pointer wildcard match with backtracking to the last `*`.
+    let (mut i, mut j, mut star, mut mark) = (0, 0, None, 0);
+    while j < n.len() {
+        if i < p.len() && (p[i] == '?' || p[i] == n[j]) {
+            i += 1;
+            j += 1;
+        } else if i < p.len() && p[i] == '*' {
+            star = Some(i);
+            mark = j;
+            i += 1;
+        } else if let Some(s) = star {
+            i = s + 1;
+            mark += 1;
+            j = mark;
+        } else {
+            return false;
+        }
+    }
+    p[i..].iter().all(|&c| c == '*')
+}
+
+/// The columns `patterns` select (all when there are none), in column order; a pattern
+/// that selects nothing is an error naming it.
+pub fn select(columns: &[String], patterns: &[String]) -> Result<Vec<usize>> {
+    if patterns.is_empty() {
+        return Ok((0..columns.len()).collect());
+    }
+    for p in patterns {
+        if !columns.iter().any(|c| matches(p, c)) {
+            return Err(anyhow!(
+                "--record {p}: matches no output (outputs are named instance.variable, e.g. {})",
+                columns.first().map(String::as_str).unwrap_or("plant.x")
+            ));
+        }
+    }
+    Ok((0..columns.len())
+        .filter(|&i| patterns.iter().any(|p| matches(p, &columns[i])))
+        .collect())
+}
+
+/// Writes rows of `time` and the selected columns on a second thread.
+pub struct Writer {
+    width: usize,
+    block: Vec<f64>,
+    to_writer: Option<SyncSender<Vec<f64>>>,
+    recycled: Receiver<Vec<f64>>,
+    writer: Option<JoinHandle<Result<()>>>,
+    pub path: PathBuf,
+}
+
+impl Writer {
+    /// A writer of `path` with these column names and types (time comes first, added).
+    pub fn create(path: &Path, names: &[String], types: &[ColumnType]) -> Result<Self> {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
+        }
+        let file = File::create(path).with_context(|| path.display().to_string())?;
+        let width = names.len() + 1;
+        let (to_writer, blocks) = sync_channel::<Vec<f64>>(4);
+        let (give_back, recycled) = sync_channel::<Vec<f64>>(8);
+        let label = path.display().to_string();
+        let writer = match Format::of(path) {
+            Format::Csv => {
+                let mut out = BufWriter::with_capacity(1 << 20, file);
+                let header = std::iter::once("time")
+                    .chain(names.iter().map(String::as_str))
+                    .collect::<Vec<_>>()
+                    .join(",");
+                writeln!(out, "{header}").with_context(|| label.clone())?;
+                std::thread::spawn(move || {
+                    write_csv(out, width, blocks, give_back).with_context(|| label)
+                })
+            }
+            Format::Parquet => {
+                let names: Vec<String> = std::iter::once("time".to_string())
+                    .chain(names.iter().cloned())
+                    .collect();
+                let types: Vec<ColumnType> = std::iter::once(ColumnType::Real)
+                    .chain(types.iter().copied())
+                    .collect();
+                std::thread::spawn(move || {
+                    write_parquet(file, &names, &types, blocks, give_back).with_context(|| label)
+                })
+            }
+        };
+        Ok(Writer {
+            width,
+            block: Vec::with_capacity(width * ROWS_PER_BLOCK),
+            to_writer: Some(to_writer),
+            recycled,
+            writer: Some(writer),
+            path: path.to_path_buf(),
+        })
+    }
+
+    /// One row: the time and the selected values of `row`.
+    #[inline]
+    pub fn row(&mut self, time: f64, values: impl Iterator<Item = f64>) -> Result<()> {
+        self.block.push(time);
+        self.block.extend(values);
+        debug_assert_eq!(self.block.len() % self.width, 0);
+        if self.block.len() >= self.width * ROWS_PER_BLOCK {
+            self.send()?;
+        }
+        Ok(())
+    }
+
+    fn send(&mut self) -> Result<()> {
+        let next = self
+            .recycled
+            .try_recv()
+            .unwrap_or_else(|_| Vec::with_capacity(self.width * ROWS_PER_BLOCK));
+        let full = std::mem::replace(&mut self.block, next);
+        let sent = self
+            .to_writer
+            .as_ref()
+            .is_some_and(|s| s.send(full).is_ok());
+        if !sent {
+            // The writer stopped: its error says why.
+            return self.finish_inner();
+        }
+        Ok(())
+    }
+
+    fn finish_inner(&mut self) -> Result<()> {
+        if !self.block.is_empty()
+            && let Some(sender) = &self.to_writer
+        {
+            let _ = sender.send(std::mem::take(&mut self.block));
+        }
+        self.to_writer = None;
+        match self.writer.take().map(JoinHandle::join) {
+            Some(Ok(result)) => result,
+            None => Ok(()),
+            Some(Err(_)) => Err(anyhow!(
+                "{}: the results writer crashed",
+                self.path.display()
+            )),
+        }
+    }
+
+    /// Writes what is left and closes the file.
+    pub fn finish(mut self) -> Result<()> {
+        self.finish_inner()
+    }
+}
+
+impl Drop for Writer {
+    fn drop(&mut self) {
+        let _ = self.finish_inner();
+    }
+}
+
+fn write_csv(
+    mut out: BufWriter<File>,
+    width: usize,
+    blocks: Receiver<Vec<f64>>,
+    give_back: SyncSender<Vec<f64>>,
+) -> Result<()> {
+    let mut floats = zmij::Buffer::new();
+    let mut line = Vec::with_capacity(32 * width);
+    for mut block in blocks {
+        for row in block.chunks(width) {
+            // The shortest text that reads back as the same f64 (zmij, like ryu but faster).
+            line.clear();
+            for (i, &v) in row.iter().enumerate() {
+                if i > 0 {
+                    line.push(b',');
+                }
+                if v == 0.0 {
+                    line.extend_from_slice(if v.is_sign_negative() {
+                        b"-0.0"
+                    } else {
+                        b"0.0"
+                    });
+                } else {
+                    line.extend_from_slice(floats.format(v).as_bytes());
+                }
+            }
+            line.push(b'\n');
+            out.write_all(&line)?;
+        }
+        block.clear();
+        let _ = give_back.try_send(block);
+    }
+    out.flush()?;
+    Ok(())
+}
+
+/// Rows per Parquet row group: large enough to compress well, small enough to stream.
+const PARQUET_ROWS: usize = 65_536;
+
+fn write_parquet(
+    file: File,
+    names: &[String],
+    types: &[ColumnType],
+    blocks: Receiver<Vec<f64>>,
+    give_back: SyncSender<Vec<f64>>,
+) -> Result<()> {
+    use parquet::basic::{Repetition, Type as Physical};
+    use parquet::data_type::{BoolType, DoubleType, Int32Type};
+    use parquet::file::properties::WriterProperties;
+    use parquet::file::writer::SerializedFileWriter;
+    use parquet::schema::types::Type;
+
+    let fields = names
+        .iter()
+        .zip(types)
+        .map(|(name, ty)| {
+            let physical = match ty {
+                ColumnType::Real => Physical::DOUBLE,
+                ColumnType::Integer => Physical::INT32,
+                ColumnType::Boolean => Physical::BOOLEAN,
+            };
+            Type::primitive_type_builder(name, physical)
+                .with_repetition(Repetition::REQUIRED)
+                .build()
+                .map(Arc::new)
+        })
+        .collect::<parquet::errors::Result<Vec<_>>>()?;
+    let schema = Arc::new(
+        Type::group_type_builder("quadfmu")
+            .with_fields(fields)
+            .build()?,
+    );
+    let props = Arc::new(
+        WriterProperties::builder()
+            .set_compression(parquet::basic::Compression::SNAPPY)
+            .build(),
+    );
+    let mut writer = SerializedFileWriter::new(file, schema, props)?;
+    let width = names.len();
+    let mut columns: Vec<Vec<f64>> = vec![Vec::with_capacity(PARQUET_ROWS); width];
+    let flush =
+        |columns: &mut Vec<Vec<f64>>, writer: &mut SerializedFileWriter<File>| -> Result<()> {
+            if columns[0].is_empty() {
+                return Ok(());
+            }
+            let mut group = writer.next_row_group()?;
+            let mut k = 0;
+            while let Some(mut column) = group.next_column()? {
+                let values = &columns[k];
+                match types[k] {
+                    ColumnType::Real => {
+                        column
+                            .typed::<DoubleType>()
+                            .write_batch(values, None, None)?;
+                    }
+                    ColumnType::Integer => {
+                        let ints: Vec<i32> = values.iter().map(|&v| v as i32).collect();
+                        column.typed::<Int32Type>().write_batch(&ints, None, None)?;
+                    }
+                    ColumnType::Boolean => {
+                        let bools: Vec<bool> = values.iter().map(|&v| v != 0.0).collect();
+                        column.typed::<BoolType>().write_batch(&bools, None, None)?;
+                    }
+                }
+                column.close()?;
+                k += 1;
+            }
+            group.close()?;
+            for c in columns.iter_mut() {
+                c.clear();
+            }
+            Ok(())
+        };
+    for mut block in blocks {
+        for row in block.chunks(width) {
+            for (c, &v) in columns.iter_mut().zip(row) {
+                c.push(v);
+            }
+            if columns[0].len() == PARQUET_ROWS {
+                flush(&mut columns, &mut writer)?;
+            }
+        }
+        block.clear();
+        let _ = give_back.try_send(block);
+    }
+    flush(&mut columns, &mut writer)?;
+    writer.close()?;
+    Ok(())
+}
+
+/// About how many bytes a CSV of `rows` rows of `columns` values takes (the size warning).
+pub fn csv_size(rows: u64, columns: usize) -> u64 {
+    rows.saturating_mul(columns as u64 + 1).saturating_mul(19)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wildcards_match_fmi_names() {
+        assert!(matches("plant.*", "plant.omega[1]"));
+        assert!(matches("*.omega[?]", "plant.omega[3]"));
+        assert!(matches("plant.omega[1]", "plant.omega[1]"));
+        assert!(!matches("plant.*", "controller.u1"));
+        assert!(matches("*", ""));
+        assert!(matches("a*b*c", "a-x-b-y-c"));
+        assert!(!matches("a*b*c", "a-x-b-y"));
+    }
+
+    #[test]
+    fn selection_keeps_column_order_and_names_a_pattern_that_selects_nothing() {
+        let cols: Vec<String> = ["trajectory.x_ref", "plant.x", "plant.z"]
+            .map(String::from)
+            .into();
+        assert_eq!(select(&cols, &["plant.*".into()]).unwrap(), vec![1, 2]);
+        assert_eq!(select(&cols, &[]).unwrap(), vec![0, 1, 2]);
+        let err = select(&cols, &["nope.*".into()]).unwrap_err().to_string();
+        assert!(err.contains("--record nope.*: matches no output"), "{err}");
+    }
+
+    #[test]
+    fn csv_and_parquet_round_trip() {
+        let dir = tempfile::tempdir().unwrap();
+        let names = vec!["a.x".to_string(), "a.n".to_string()];
+        let types = [ColumnType::Real, ColumnType::Integer];
+        for file in ["r.csv", "r.parquet"] {
+            let path = dir.path().join(file);
+            let mut w = Writer::create(&path, &names, &types).unwrap();
+            for k in 0..3000 {
+                w.row(k as f64 * 1e-3, [0.1 * k as f64, k as f64].into_iter())
+                    .unwrap();
+            }
+            w.finish().unwrap();
+            assert!(std::fs::metadata(&path).unwrap().len() > 100);
+        }
+        let text = std::fs::read_to_string(dir.path().join("r.csv")).unwrap();
+        let mut lines = text.lines();
+        assert_eq!(lines.next(), Some("time,a.x,a.n"));
+        assert_eq!(lines.next(), Some("0.0,0.0,0.0"));
+        assert_eq!(lines.nth(1), Some("0.002,0.2,2.0"));
+        assert_eq!(text.lines().count(), 3001);
+    }
+}

@@ -1,0 +1,243 @@
+//! One FMU instance in the system, imported with the `fmi` crate (rust-fmi); its
+//! variables and ModelStructure as the shared modelDescription reader gives them.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use anyhow::{Result, anyhow};
+use fmi::CS;
+use fmi::fmi2::import::Fmi2Import;
+use fmi::fmi2::instance::{CoSimulation, Common, Instance};
+use fmi::traits::FmiImport;
+use model_description::read::{ModelDescription, ScalarVariable, VarType};
+
+use crate::fmu_log;
+
+pub struct Slave {
+    pub name: String,
+    /// How messages name it: `instance (archive.ssp:resources/X.fmu)`.
+    pub label: String,
+    pub description: ModelDescription,
+    by_name: HashMap<String, usize>,
+    instance: Instance<CS>,
+    /// The unpacked FMU; must outlive the instance.
+    _import: Fmi2Import,
+}
+
+impl Slave {
+    /// Loads the FMU at `fmu` as instance `name`; `label` names it in messages.
+    pub fn load(name: &str, fmu: &Path, label: &str) -> Result<Self> {
+        if !fmu.exists() {
+            return Err(anyhow!("{label}: the FMU file is missing"));
+        }
+        let xml = model_description::read::text_of_fmu(fmu)
+            .map_err(|e| anyhow!("{label}: {}", strip_path(&e, fmu)))?;
+        let description =
+            model_description::read::parse(&xml).map_err(|e| anyhow!("{label}: {e}"))?;
+        let cs = description
+            .co_simulation
+            .as_ref()
+            .ok_or_else(|| anyhow!("{label}: not an FMI 2.0 Co-Simulation FMU"))?;
+        if description.fmi_version != "2.0" {
+            return Err(anyhow!(
+                "{label}: FMI {} is not supported (FMI 2.0 only)",
+                description.fmi_version
+            ));
+        }
+        let import: Fmi2Import = fmi::import::from_path(fmu)
+            .map_err(|e| anyhow!("{label}: cannot import the FMU: {e}"))?;
+        let library = import.archive_path().join(
+            import
+                .shared_lib_path(&cs.model_identifier)
+                .map_err(|e| anyhow!("{label}: {e}"))?,
+        );
+        crate::python_host::prepare(&library).map_err(|e| anyhow!("{label}: {e}"))?;
+        let instance = import.instantiate_cs(name, false, true).map_err(|e| {
+            anyhow!(
+                "{label}: fmi2Instantiate failed: {e}{}",
+                fmu_log::last_error(name)
+            )
+        })?;
+        let by_name = description
+            .variables
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (v.name.clone(), i))
+            .collect();
+        Ok(Slave {
+            name: name.to_string(),
+            label: label.to_string(),
+            description,
+            by_name,
+            instance,
+            _import: import,
+        })
+    }
+
+    /// The position of the variable `name` in the modelDescription.
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.by_name.get(name).copied()
+    }
+
+    pub fn variable(&self, name: &str) -> Option<&ScalarVariable> {
+        self.index(name).map(|i| &self.description.variables[i])
+    }
+
+    pub fn can_vary_step(&self) -> bool {
+        self.description
+            .co_simulation
+            .as_ref()
+            .is_some_and(|cs| cs.can_handle_variable_communication_step_size)
+    }
+
+    /// The label is built only on failure: this runs on every call in the step loop.
+    #[inline]
+    fn check(
+        &self,
+        what: impl FnOnce() -> String,
+        result: std::result::Result<fmi::fmi2::Fmi2Res, fmi::fmi2::Fmi2Error>,
+    ) -> Result<()> {
+        match result {
+            Ok(_) => Ok(()),
+            Err(e) => Err(anyhow!(
+                "{}: {} failed ({e}){}",
+                self.name,
+                what(),
+                fmu_log::last_error(&self.name)
+            )),
+        }
+    }
+
+    pub fn setup(&mut self, start: f64, stop: Option<f64>) -> Result<()> {
+        let r = self.instance.setup_experiment(None, start, stop);
+        self.check(|| "fmi2SetupExperiment".into(), r)
+    }
+
+    pub fn enter_initialization(&mut self) -> Result<()> {
+        let r = self.instance.enter_initialization_mode();
+        self.check(|| "fmi2EnterInitializationMode".into(), r)
+    }
+
+    pub fn exit_initialization(&mut self) -> Result<()> {
+        let r = self.instance.exit_initialization_mode();
+        self.check(|| "fmi2ExitInitializationMode".into(), r)
+    }
+
+    #[inline]
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<()> {
+        let r = self.instance.do_step(t, h, true);
+        self.check(|| format!("fmi2DoStep at t = {t} s"), r)
+    }
+
+    pub fn terminate(&mut self) -> Result<()> {
+        let r = self.instance.terminate();
+        self.check(|| "fmi2Terminate".into(), r)
+    }
+
+    #[inline]
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<()> {
+        let r = self.instance.get_real(vrs, out);
+        self.check(|| "fmi2GetReal".into(), r)
+    }
+
+    #[inline]
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<()> {
+        let r = self.instance.set_real(vrs, values);
+        self.check(|| "fmi2SetReal".into(), r)
+    }
+
+    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<()> {
+        let r = self.instance.get_integer(vrs, out);
+        self.check(|| "fmi2GetInteger".into(), r)
+    }
+
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<()> {
+        let r = self.instance.set_integer(vrs, values);
+        self.check(|| "fmi2SetInteger".into(), r)
+    }
+
+    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<()> {
+        let r = self.instance.get_boolean(vrs, out);
+        self.check(|| "fmi2GetBoolean".into(), r)
+    }
+
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Result<()> {
+        let r = self.instance.set_boolean(vrs, values);
+        self.check(|| "fmi2SetBoolean".into(), r)
+    }
+
+    pub fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Result<()> {
+        let owned: Vec<std::ffi::CString> = values
+            .iter()
+            .map(|v| std::ffi::CString::new(*v).unwrap_or_default())
+            .collect();
+        let r = self
+            .instance
+            .set_string(vrs, &owned)
+            .map(|()| fmi::fmi2::Fmi2Res::OK);
+        self.check(|| "fmi2SetString".into(), r)
+    }
+
+    /// Sets one start value given as text, converted for the variable's type (numbers,
+    /// true/false, enumeration item names).
+    pub fn set_text(&mut self, v: &ScalarVariable, text: &str) -> Result<()> {
+        match parse_value(v, text).map_err(|why| anyhow!(why))? {
+            Scalar::Real(x) => self.set_real(&[v.value_reference], &[x]),
+            Scalar::Integer(x) => self.set_integer(&[v.value_reference], &[x]),
+            Scalar::Boolean(x) => self.set_boolean(&[v.value_reference], &[i32::from(x)]),
+            Scalar::String(x) => self.set_string(&[v.value_reference], &[x.as_str()]),
+        }
+    }
+}
+
+/// A path in a message is the unpacked temporary file; the label already names it.
+fn strip_path(message: &str, path: &Path) -> String {
+    message
+        .strip_prefix(&format!("{}: ", path.display()))
+        .unwrap_or(message)
+        .to_string()
+}
+
+/// A value converted for a variable's type.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Scalar {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+    String(String),
+}
+
+/// `text` as a value of `v`: a number, an integer, true/false, an enumeration item (by
+/// name or number), or a string.
+pub fn parse_value(v: &ScalarVariable, text: &str) -> std::result::Result<Scalar, String> {
+    let text = text.trim();
+    match v.ty {
+        VarType::Real => text
+            .parse()
+            .map(Scalar::Real)
+            .map_err(|_| format!("\"{text}\" is not a number")),
+        VarType::Integer => text
+            .parse()
+            .map(Scalar::Integer)
+            .map_err(|_| format!("\"{text}\" is not an integer")),
+        VarType::Enumeration => {
+            if let Ok(x) = text.parse() {
+                return Ok(Scalar::Integer(x));
+            }
+            v.items
+                .iter()
+                .find(|(n, _)| n == text)
+                .map(|(_, x)| Scalar::Integer(*x))
+                .ok_or_else(|| {
+                    let names: Vec<&str> = v.items.iter().map(|(n, _)| n.as_str()).collect();
+                    format!("\"{text}\" is not one of {}", names.join(", "))
+                })
+        }
+        VarType::Boolean => match text {
+            "true" | "1" => Ok(Scalar::Boolean(true)),
+            "false" | "0" => Ok(Scalar::Boolean(false)),
+            _ => Err(format!("\"{text}\" is not true or false")),
+        },
+        VarType::String => Ok(Scalar::String(text.to_string())),
+    }
+}

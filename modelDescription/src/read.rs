@@ -1,0 +1,353 @@
+//! Reading any FMI 2.0 modelDescription.xml: the one reader the master, the packaging
+//! tool, the viewer and CAD import share (feature `read`).
+//!
+//! It keeps what tools act on: the Co-Simulation capabilities, the variables with their
+//! types, start values, units and enumeration items, the unit definitions, and the
+//! ModelStructure, where an absent `dependencies` attribute ("depends on all knowns") is
+//! told apart from an empty one ("depends on none").
+
+use std::io::Read;
+use std::path::Path;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VarType {
+    Real,
+    Integer,
+    Boolean,
+    String,
+    Enumeration,
+}
+
+impl VarType {
+    pub fn name(self) -> &'static str {
+        match self {
+            VarType::Real => "Real",
+            VarType::Integer => "Integer",
+            VarType::Boolean => "Boolean",
+            VarType::String => "String",
+            VarType::Enumeration => "Enumeration",
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct ScalarVariable {
+    pub name: String,
+    pub value_reference: u32,
+    pub ty: VarType,
+    /// "parameter", "calculatedParameter", "input", "output", "local", "independent".
+    pub causality: String,
+    pub variability: String,
+    pub start: Option<String>,
+    pub unit: Option<String>,
+    /// Enumeration items (name, value) of its declared type.
+    pub items: Vec<(String, i32)>,
+}
+
+/// A unit of `<UnitDefinitions>`: SI base-unit exponents, and `factor`, `offset` such that
+/// a value in this unit is `factor·v + offset` in the base units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UnitDefinition {
+    pub name: String,
+    /// kg, m, s, A, K, mol, cd, rad.
+    pub exponents: [i32; 8],
+    pub factor: f64,
+    pub offset: f64,
+}
+
+/// One `<Unknown>` of the ModelStructure: a 0-based variable position and its
+/// dependencies (0-based), `None` when the attribute is absent (depends on all knowns).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Unknown {
+    pub index: usize,
+    pub dependencies: Option<Vec<usize>>,
+}
+
+#[derive(Debug, Clone, Default)]
+pub struct CoSimulation {
+    pub model_identifier: String,
+    pub can_handle_variable_communication_step_size: bool,
+    pub can_get_and_set_fmu_state: bool,
+}
+
+#[derive(Debug, Clone, Default)]
+pub struct ModelDescription {
+    pub fmi_version: String,
+    pub model_name: String,
+    pub guid: String,
+    pub co_simulation: Option<CoSimulation>,
+    pub variables: Vec<ScalarVariable>,
+    pub units: Vec<UnitDefinition>,
+    pub outputs: Vec<Unknown>,
+    pub initial_unknowns: Vec<Unknown>,
+}
+
+fn boolean(v: Option<&str>) -> bool {
+    matches!(v, Some("true") | Some("1"))
+}
+
+fn indices(text: Option<&str>, what: &str, count: usize) -> Result<Option<Vec<usize>>, String> {
+    let Some(text) = text else { return Ok(None) };
+    text.split_whitespace()
+        .map(|d| match d.parse::<usize>() {
+            Ok(i) if (1..=count).contains(&i) => Ok(i - 1),
+            _ => Err(format!("{what}: \"{d}\" is not the index of a variable")),
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map(Some)
+}
+
+/// Parses the text of a modelDescription.xml.
+pub fn parse(xml: &str) -> Result<ModelDescription, String> {
+    let doc = roxmltree::Document::parse(xml).map_err(|e| format!("modelDescription.xml: {e}"))?;
+    let root = doc.root_element();
+    if root.tag_name().name() != "fmiModelDescription" {
+        return Err("modelDescription.xml: the root element is not fmiModelDescription".into());
+    }
+    let attr = |n: roxmltree::Node, a: &str| n.attribute(a).unwrap_or_default().to_string();
+    let mut md = ModelDescription {
+        fmi_version: attr(root, "fmiVersion"),
+        model_name: attr(root, "modelName"),
+        guid: attr(root, "guid"),
+        ..Default::default()
+    };
+    fn child<'a, 'i>(n: roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxmltree::Node<'a, 'i>> {
+        n.children().find(|c| c.has_tag_name(tag))
+    }
+    if let Some(cs) = child(root, "CoSimulation") {
+        md.co_simulation = Some(CoSimulation {
+            model_identifier: attr(cs, "modelIdentifier"),
+            can_handle_variable_communication_step_size: boolean(
+                cs.attribute("canHandleVariableCommunicationStepSize"),
+            ),
+            can_get_and_set_fmu_state: boolean(cs.attribute("canGetAndSetFMUstate")),
+        });
+    }
+    if let Some(units) = child(root, "UnitDefinitions") {
+        for u in units.children().filter(|c| c.has_tag_name("Unit")) {
+            let mut def = UnitDefinition {
+                name: attr(u, "name"),
+                exponents: [0; 8],
+                factor: 1.0,
+                offset: 0.0,
+            };
+            if let Some(b) = child(u, "BaseUnit") {
+                for (i, s) in ["kg", "m", "s", "A", "K", "mol", "cd", "rad"]
+                    .iter()
+                    .enumerate()
+                {
+                    def.exponents[i] = b.attribute(*s).and_then(|v| v.parse().ok()).unwrap_or(0);
+                }
+                def.factor = b
+                    .attribute("factor")
+                    .and_then(|v| v.parse().ok())
+                    .unwrap_or(1.0);
+                def.offset = b
+                    .attribute("offset")
+                    .and_then(|v| v.parse().ok())
+                    .unwrap_or(0.0);
+            }
+            md.units.push(def);
+        }
+    }
+    let mut enums: Vec<(&str, Vec<(String, i32)>)> = Vec::new();
+    let mut declared_units: Vec<(&str, &str)> = Vec::new();
+    if let Some(types) = child(root, "TypeDefinitions") {
+        for t in types.children().filter(|c| c.has_tag_name("SimpleType")) {
+            let name = t.attribute("name").unwrap_or_default();
+            if let Some(e) = child(t, "Enumeration") {
+                let items = e
+                    .children()
+                    .filter(|i| i.has_tag_name("Item"))
+                    .filter_map(|i| {
+                        Some((
+                            i.attribute("name")?.to_string(),
+                            i.attribute("value")?.parse().ok()?,
+                        ))
+                    })
+                    .collect();
+                enums.push((name, items));
+            }
+            if let Some(unit) = child(t, "Real").and_then(|r| r.attribute("unit")) {
+                declared_units.push((name, unit));
+            }
+        }
+    }
+    let list = child(root, "ModelVariables").ok_or("modelDescription.xml: no ModelVariables")?;
+    for v in list.children().filter(|n| n.has_tag_name("ScalarVariable")) {
+        let name = attr(v, "name");
+        let element = v.children().find(|c| c.is_element());
+        let ty = match element.map(|e| e.tag_name().name()) {
+            Some("Real") => VarType::Real,
+            Some("Integer") => VarType::Integer,
+            Some("Boolean") => VarType::Boolean,
+            Some("String") => VarType::String,
+            Some("Enumeration") => VarType::Enumeration,
+            _ => return Err(format!("modelDescription.xml: variable {name} has no type")),
+        };
+        let value_reference = v
+            .attribute("valueReference")
+            .and_then(|r| r.parse().ok())
+            .ok_or_else(|| {
+                format!("modelDescription.xml: variable {name} has no valueReference")
+            })?;
+        let declared = element.and_then(|e| e.attribute("declaredType"));
+        let items = match (ty, declared) {
+            (VarType::Enumeration, Some(d)) => enums
+                .iter()
+                .find(|(n, _)| *n == d)
+                .map(|(_, i)| i.clone())
+                .unwrap_or_default(),
+            _ => Vec::new(),
+        };
+        let unit = element
+            .and_then(|e| e.attribute("unit"))
+            .or_else(|| {
+                declared
+                    .and_then(|d| declared_units.iter().find(|(n, _)| *n == d))
+                    .map(|(_, u)| *u)
+            })
+            .map(str::to_string);
+        let default_variability = if ty == VarType::Real {
+            "continuous"
+        } else {
+            "discrete"
+        };
+        md.variables.push(ScalarVariable {
+            name,
+            value_reference,
+            ty,
+            causality: v.attribute("causality").unwrap_or("local").to_string(),
+            variability: v
+                .attribute("variability")
+                .unwrap_or(default_variability)
+                .to_string(),
+            start: element
+                .and_then(|e| e.attribute("start"))
+                .map(str::to_string),
+            unit,
+            items,
+        });
+    }
+    let count = md.variables.len();
+    if let Some(ms) = child(root, "ModelStructure") {
+        for (section, into) in [
+            ("Outputs", &mut md.outputs),
+            ("InitialUnknowns", &mut md.initial_unknowns),
+        ] {
+            let Some(s) = child(ms, section) else {
+                continue;
+            };
+            for u in s.children().filter(|c| c.has_tag_name("Unknown")) {
+                let index = indices(u.attribute("index"), section, count)?
+                    .and_then(|i| i.first().copied())
+                    .ok_or_else(|| {
+                        format!("modelDescription.xml: an {section} Unknown has no index")
+                    })?;
+                into.push(Unknown {
+                    index,
+                    dependencies: indices(u.attribute("dependencies"), section, count)?,
+                });
+            }
+        }
+    }
+    Ok(md)
+}
+
+/// The modelDescription.xml inside an FMU archive, parsed.
+pub fn from_fmu(path: &Path) -> Result<ModelDescription, String> {
+    parse(&text_of_fmu(path)?).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// The text of the modelDescription.xml inside an FMU archive.
+pub fn text_of_fmu(path: &Path) -> Result<String, String> {
+    let file = std::fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut zip = zip::ZipArchive::new(file)
+        .map_err(|e| format!("{}: not an FMU archive: {e}", path.display()))?;
+    let mut xml = String::new();
+    zip.by_name("modelDescription.xml")
+        .map_err(|_| format!("{}: no modelDescription.xml in the archive", path.display()))?
+        .read_to_string(&mut xml)
+        .map_err(|e| format!("{}: modelDescription.xml: {e}", path.display()))?;
+    Ok(xml)
+}
+
+impl ModelDescription {
+    pub fn variable(&self, name: &str) -> Option<&ScalarVariable> {
+        self.variables.iter().find(|v| v.name == name)
+    }
+
+    pub fn unit(&self, name: &str) -> Option<&UnitDefinition> {
+        self.units.iter().find(|u| u.name == name)
+    }
+
+    /// The start value of the Real variable `name`, if it has one.
+    pub fn real_start(&self, name: &str) -> Option<f64> {
+        self.variable(name)
+            .filter(|v| v.ty == VarType::Real)
+            .and_then(|v| v.start.as_deref()?.trim().parse().ok())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const XML: &str = r#"<?xml version="1.0"?>
+<fmiModelDescription fmiVersion="2.0" modelName="M" guid="{g}">
+  <CoSimulation modelIdentifier="M" canHandleVariableCommunicationStepSize="true"/>
+  <UnitDefinitions><Unit name="mm"><BaseUnit m="1" factor="0.001"/></Unit></UnitDefinitions>
+  <TypeDefinitions>
+    <SimpleType name="Mode"><Enumeration><Item name="a" value="1"/><Item name="b" value="2"/></Enumeration></SimpleType>
+    <SimpleType name="Length"><Real unit="mm"/></SimpleType>
+  </TypeDefinitions>
+  <ModelVariables>
+    <ScalarVariable name="u" valueReference="0" causality="input"><Real start="1.5" declaredType="Length"/></ScalarVariable>
+    <ScalarVariable name="y" valueReference="1" causality="output"><Real/></ScalarVariable>
+    <ScalarVariable name="z" valueReference="2" causality="output"><Real/></ScalarVariable>
+    <ScalarVariable name="mode" valueReference="3" causality="parameter" variability="fixed"><Enumeration declaredType="Mode" start="2"/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs><Unknown index="2" dependencies="1"/><Unknown index="3"/></Outputs>
+    <InitialUnknowns><Unknown index="2" dependencies=""/></InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>"#;
+
+    #[test]
+    fn reads_variables_units_and_structure() {
+        let md = parse(XML).unwrap();
+        let cs = md.co_simulation.as_ref().unwrap();
+        assert!(cs.can_handle_variable_communication_step_size);
+        assert_eq!(md.variable("u").unwrap().unit.as_deref(), Some("mm"));
+        assert_eq!(md.unit("mm").unwrap().factor, 0.001);
+        assert_eq!(md.real_start("u"), Some(1.5));
+        assert_eq!(
+            md.variable("mode").unwrap().items,
+            vec![("a".into(), 1), ("b".into(), 2)]
+        );
+        assert_eq!(
+            md.outputs,
+            vec![
+                Unknown {
+                    index: 1,
+                    dependencies: Some(vec![0])
+                },
+                Unknown {
+                    index: 2,
+                    dependencies: None
+                },
+            ]
+        );
+        assert_eq!(md.initial_unknowns[0].dependencies, Some(vec![]));
+    }
+
+    #[test]
+    fn refuses_indices_that_name_no_variable() {
+        let bad = XML.replace(r#"dependencies="1""#, r#"dependencies="9""#);
+        assert!(
+            parse(&bad)
+                .unwrap_err()
+                .contains("\"9\" is not the index of a variable")
+        );
+    }
+}

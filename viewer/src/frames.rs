@@ -1,0 +1,82 @@
+//! Frames the viewer draws: decoded from telemetry datagrams or taken from a running
+//! simulation, and the JSON the page reads.
+
+use serde_json::json;
+
+pub use telemetry::Rejected;
+
+/// A frame the page draws: the telemetry frame, plus the reference when the viewer runs
+/// the whole system itself.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Frame {
+    pub pose: telemetry::Frame,
+    pub reference: Option<[f64; 4]>,
+}
+
+/// Decodes one telemetry datagram (the format of the `telemetry` crate).
+pub fn decode(datagram: &[u8]) -> Result<Frame, Rejected> {
+    let pose = telemetry::Frame::decode(datagram)?;
+    Ok(Frame {
+        pose,
+        reference: None,
+    })
+}
+
+impl Frame {
+    pub fn to_json(self) -> String {
+        let p = &self.pose;
+        let mut v = json!({
+            "time": p.time,
+            "position": p.position,
+            "attitude": p.attitude,
+            "omega": p.omega,
+        });
+        if let Some(r) = self.reference {
+            v["reference"] = json!(r);
+        }
+        v.to_string()
+    }
+}
+
+/// `{"name": [values…], …}`; values that are not finite become null.
+pub fn columns_json(columns: &[(String, Vec<f64>)]) -> String {
+    let map: serde_json::Map<String, serde_json::Value> = columns
+        .iter()
+        .map(|(name, values)| (name.clone(), json!(values)))
+        .collect();
+    serde_json::Value::Object(map).to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn decodes_the_telemetry_datagrams() {
+        let sent = telemetry::Frame {
+            time: 1.5,
+            position: [1.0, 2.0, 3.0],
+            attitude: [0.1, 0.2, 0.3],
+            omega: [400.0, 401.0, 402.0, 403.0],
+        };
+        let f = decode(&sent.encode()).unwrap();
+        assert_eq!(f.pose, sent);
+        assert_eq!(f.reference, None);
+        let v: serde_json::Value = serde_json::from_str(&f.to_json()).unwrap();
+        assert_eq!(v["position"], json!([1.0, 2.0, 3.0]));
+        assert_eq!(v["omega"][3], json!(403.0));
+        assert!(v.get("reference").is_none());
+    }
+
+    #[test]
+    fn rejects_what_is_not_a_frame() {
+        assert_eq!(decode(b"hello"), Err(Rejected::Malformed));
+        assert_eq!(decode(&[0u8; 1500]), Err(Rejected::Oversized));
+    }
+
+    #[test]
+    fn non_finite_values_are_null() {
+        let text = columns_json(&[("x".into(), vec![1.0, f64::NAN])]);
+        assert_eq!(text, r#"{"x":[1.0,null]}"#);
+    }
+}

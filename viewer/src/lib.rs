@@ -1,0 +1,427 @@
+//! The 3D flight viewer's server: the page (built from web/ and embedded in the binary),
+//! a replay of a results CSV, or a live stream of frames, on 127.0.0.1.
+//!
+//! `GET /api/info` (mode, source, the vehicle's look), `GET /api/replay` (the run's
+//! columns as JSON), `GET /api/live` (server-sent events, one frame each),
+//! `GET /api/stats` (live counters), `GET /meshes/<file>` (CAD meshes), and the page.
+
+mod frames;
+mod live;
+mod replay;
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use anyhow::{Context, Result, anyhow};
+use serde_json::json;
+use tiny_http::{Header, Method, Response, Server as Http, StatusCode};
+
+pub use frames::Frame;
+pub use live::{Hub, listen_udp};
+
+pub const DEFAULT_PORT: u16 = 8765;
+
+mod assets {
+    include!(concat!(env!("OUT_DIR"), "/assets.rs"));
+}
+
+/// Whether this build carries the page.
+pub fn has_page() -> bool {
+    assets::ASSETS.iter().any(|(p, _)| *p == "index.html")
+}
+
+/// What the page draws the vehicle with: arm `l` and thrust coefficient `kb`, and CAD
+/// meshes (file name, bytes) that replace the procedural model.
+#[derive(Debug, Clone)]
+pub struct Look {
+    pub l: f64,
+    pub kb: f64,
+    pub meshes: Vec<(String, Vec<u8>)>,
+}
+
+impl Default for Look {
+    /// The seed's Table 1 vehicle, procedural.
+    fn default() -> Self {
+        Look {
+            l: 0.25,
+            kb: 1.5e-5,
+            meshes: Vec::new(),
+        }
+    }
+}
+
+/// The plant FMU's look: the start values of `l` and `kb` from its modelDescription, and
+/// `resources/body.*` and `resources/rotor.*` (glb, gltf, stl or obj).
+pub fn look_from_fmu(fmu: &Path) -> Result<Look> {
+    let md = model_description::read::from_fmu(fmu).map_err(|e| anyhow!(e))?;
+    let mut look = Look::default();
+    if let Some(l) = md.real_start("l") {
+        look.l = l;
+    }
+    if let Some(kb) = md.real_start("kb") {
+        look.kb = kb;
+    }
+    let file = std::fs::File::open(fmu).with_context(|| fmu.display().to_string())?;
+    let mut zip = zip::ZipArchive::new(file)
+        .map_err(|e| anyhow!("{}: not an FMU archive: {e}", fmu.display()))?;
+    for i in 0..zip.len() {
+        let Ok(mut entry) = zip.by_index(i) else {
+            continue;
+        };
+        let name = entry.name().to_string();
+        let Some(file) = name.strip_prefix("resources/") else {
+            continue;
+        };
+        let (stem, ext) = file.rsplit_once('.').unwrap_or((file, ""));
+        let known = matches!(stem, "body" | "rotor")
+            && matches!(
+                ext.to_ascii_lowercase().as_str(),
+                "glb" | "gltf" | "stl" | "obj"
+            );
+        if known {
+            let mut bytes = Vec::new();
+            entry
+                .read_to_end(&mut bytes)
+                .map_err(|e| anyhow!("{}: {name}: {e}", fmu.display()))?;
+            look.meshes.push((file.to_string(), bytes));
+        }
+    }
+    Ok(look)
+}
+
+/// What the server shows.
+pub enum Content {
+    Replay { source: String, json: String },
+    Live { source: String, hub: Arc<Hub> },
+}
+
+impl Content {
+    /// A results CSV to replay (thinned to what the page plays smoothly).
+    pub fn replay(csv: &Path) -> Result<Content> {
+        let json = frames::columns_json(&replay::load(csv)?);
+        Ok(Content::Replay {
+            source: csv.display().to_string(),
+            json,
+        })
+    }
+}
+
+/// Where the page comes from: the embedded build, or a directory ($QUADFMU_VIEWER, for
+/// working on the page).
+enum Assets {
+    Embedded,
+    Directory(PathBuf),
+}
+
+/// Where the server listens, and where the page comes from.
+#[derive(Debug, Clone)]
+pub struct Options {
+    pub host: String,
+    /// 0: any free port.
+    pub port: u16,
+    /// Serve the page from this directory instead of the embedded build (for working on
+    /// the page; `$QUADFMU_VIEWER` sets it for the command line).
+    pub page: Option<PathBuf>,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            host: "127.0.0.1".into(),
+            port: DEFAULT_PORT,
+            page: std::env::var_os("QUADFMU_VIEWER").map(PathBuf::from),
+        }
+    }
+}
+
+/// A running server.
+pub struct Server {
+    http: Arc<Http>,
+    pub url: String,
+}
+
+impl Server {
+    /// Serves `content` on background threads.
+    pub fn start(options: &Options, content: Content, look: Look) -> Result<Server> {
+        let (host, port) = (options.host.as_str(), options.port);
+        let assets = match &options.page {
+            Some(dir) => Assets::Directory(dir.clone()),
+            None if has_page() => Assets::Embedded,
+            None => {
+                return Err(anyhow!(
+                    "this quadfmu was built without the viewer page: run `make viewer` (it builds viewer/web/dist), then rebuild quadfmu"
+                ));
+            }
+        };
+        let http =
+            Http::http((host, port)).map_err(|e| anyhow!("cannot listen on {host}:{port}: {e}"))?;
+        let addr = http
+            .server_addr()
+            .to_ip()
+            .map(|a| a.to_string())
+            .unwrap_or_else(|| format!("{host}:{port}"));
+        let http = Arc::new(http);
+        let shared = Arc::new((content, look, assets));
+        let server = Arc::clone(&http);
+        std::thread::spawn(move || {
+            for request in server.incoming_requests() {
+                let shared = Arc::clone(&shared);
+                // One thread per request: the live stream stays open.
+                std::thread::spawn(move || {
+                    let (content, look, assets) = &*shared;
+                    let _ = handle(request, content, look, assets);
+                });
+            }
+        });
+        Ok(Server {
+            http,
+            url: format!("http://{addr}/"),
+        })
+    }
+
+    /// Stops accepting requests.
+    pub fn stop(&self) {
+        self.http.unblock();
+    }
+}
+
+fn header(name: &str, value: &str) -> Header {
+    Header::from_bytes(name.as_bytes(), value.as_bytes()).expect("valid header")
+}
+
+fn respond(
+    request: tiny_http::Request,
+    status: u16,
+    kind: &str,
+    body: Vec<u8>,
+) -> std::io::Result<()> {
+    request.respond(
+        Response::from_data(body)
+            .with_status_code(StatusCode(status))
+            .with_header(header("Content-Type", kind))
+            .with_header(header("Cache-Control", "no-store")),
+    )
+}
+
+fn kind_of(path: &str) -> &'static str {
+    match path.rsplit_once('.').map(|(_, e)| e) {
+        Some("html") => "text/html; charset=utf-8",
+        Some("js") => "text/javascript",
+        Some("css") => "text/css",
+        Some("svg") => "image/svg+xml",
+        Some("png") => "image/png",
+        Some("json") => "application/json",
+        Some("glb") => "model/gltf-binary",
+        Some("stl") => "model/stl",
+        _ => "application/octet-stream",
+    }
+}
+
+/// The live stream: the history, then each new frame, as server-sent events.
+struct Events {
+    pending: Vec<u8>,
+    at: usize,
+    updates: std::sync::mpsc::Receiver<String>,
+}
+
+impl Read for Events {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        while self.at == self.pending.len() {
+            // Blocks until the next frame; ends when the hub is gone.
+            let Ok(json) = self.updates.recv() else {
+                return Ok(0);
+            };
+            self.pending = format!("data: {json}\n\n").into_bytes();
+            self.at = 0;
+        }
+        let n = buf.len().min(self.pending.len() - self.at);
+        buf[..n].copy_from_slice(&self.pending[self.at..self.at + n]);
+        self.at += n;
+        Ok(n)
+    }
+}
+
+fn handle(
+    request: tiny_http::Request,
+    content: &Content,
+    look: &Look,
+    assets: &Assets,
+) -> std::io::Result<()> {
+    if *request.method() != Method::Get {
+        return respond(request, 405, "text/plain", b"GET only".to_vec());
+    }
+    let path = request.url().split('?').next().unwrap_or("/").to_string();
+    let (mode, source) = match content {
+        Content::Replay { source, .. } => ("replay", source),
+        Content::Live { source, .. } => ("live", source),
+    };
+    match (path.as_str(), content) {
+        ("/api/info", _) => {
+            let meshes: serde_json::Map<String, serde_json::Value> = look
+                .meshes
+                .iter()
+                .map(|(name, _)| {
+                    (
+                        name.split('.').next().unwrap_or("").to_string(),
+                        json!(format!("meshes/{name}")),
+                    )
+                })
+                .collect();
+            let body = json!({"mode": mode, "source": source, "l": look.l, "kb": look.kb, "meshes": meshes});
+            respond(
+                request,
+                200,
+                "application/json",
+                body.to_string().into_bytes(),
+            )
+        }
+        ("/api/replay", Content::Replay { json, .. }) => {
+            respond(request, 200, "application/json", json.clone().into_bytes())
+        }
+        ("/api/live", Content::Live { hub, .. }) => {
+            let (history, updates) = hub.subscribe();
+            let pending: Vec<u8> = history
+                .iter()
+                .flat_map(|j| format!("data: {j}\n\n").into_bytes())
+                .collect();
+            let events = Events {
+                pending,
+                at: 0,
+                updates,
+            };
+            let response = Response::new(
+                StatusCode(200),
+                vec![
+                    header("Content-Type", "text/event-stream"),
+                    header("Cache-Control", "no-cache"),
+                ],
+                events,
+                None,
+                None,
+            );
+            request.respond(response)
+        }
+        ("/api/stats", Content::Live { hub, .. }) => respond(
+            request,
+            200,
+            "application/json",
+            hub.stats_json().into_bytes(),
+        ),
+        _ if path.starts_with("/meshes/") => match look
+            .meshes
+            .iter()
+            .find(|(n, _)| path == format!("/meshes/{n}"))
+        {
+            Some((_, bytes)) => respond(request, 200, "application/octet-stream", bytes.clone()),
+            None => respond(request, 404, "text/plain", b"not found".to_vec()),
+        },
+        _ => {
+            let relative = if path == "/" {
+                "index.html"
+            } else {
+                path.trim_start_matches('/')
+            };
+            if relative
+                .split('/')
+                .any(|part| part == ".." || part.is_empty())
+            {
+                return respond(request, 404, "text/plain", b"not found".to_vec());
+            }
+            let body = match assets {
+                Assets::Embedded => assets::ASSETS
+                    .iter()
+                    .find(|(p, _)| *p == relative)
+                    .map(|(_, b)| b.to_vec()),
+                Assets::Directory(dir) => std::fs::read(dir.join(relative)).ok(),
+            };
+            match body {
+                Some(bytes) => respond(request, 200, kind_of(relative), bytes),
+                None => respond(request, 404, "text/plain", b"not found".to_vec()),
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+
+    #[test]
+    fn reads_the_plants_arm_and_meshes() {
+        let file = tempfile::NamedTempFile::new().unwrap();
+        let mut zip = zip::ZipWriter::new(std::fs::File::create(file.path()).unwrap());
+        let options = zip::write::SimpleFileOptions::default();
+        zip.start_file("modelDescription.xml", options).unwrap();
+        zip.write_all(
+            br#"<fmiModelDescription fmiVersion="2.0" modelName="Q" guid="g"><ModelVariables>
+            <ScalarVariable name="l" valueReference="1" causality="parameter"><Real start="0.4"/></ScalarVariable>
+            <ScalarVariable name="m" valueReference="2" causality="parameter"><Real start="2.0"/></ScalarVariable>
+            </ModelVariables></fmiModelDescription>"#,
+        )
+        .unwrap();
+        for name in [
+            "resources/body.stl",
+            "resources/rotor.glb",
+            "resources/other.stl",
+            "resources/notes.txt",
+        ] {
+            zip.start_file(name, options).unwrap();
+            zip.write_all(b"x").unwrap();
+        }
+        zip.finish().unwrap();
+        let look = look_from_fmu(file.path()).unwrap();
+        assert_eq!(look.l, 0.4);
+        assert_eq!(look.kb, 1.5e-5);
+        let names: Vec<&str> = look.meshes.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(names, vec!["body.stl", "rotor.glb"]);
+    }
+
+    /// The server answers on its own: info, the page (or its absence), 404s.
+    #[test]
+    fn serves_info_and_refuses_what_is_not_there() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("index.html"), "<html>quadfmu</html>").unwrap();
+        // A page directory keeps the test independent of whether web/dist was built.
+        let options = Options {
+            host: "127.0.0.1".into(),
+            port: 0,
+            page: Some(dir.path().to_path_buf()),
+        };
+        let content = Content::Replay {
+            source: "r.csv".into(),
+            json: "{}".into(),
+        };
+        let server = Server::start(&options, content, Look::default()).unwrap();
+        let get = |path: &str| -> (u16, String) {
+            let url = format!("{}{}", server.url, path.trim_start_matches('/'));
+            let addr = url
+                .trim_start_matches("http://")
+                .split('/')
+                .next()
+                .unwrap()
+                .to_string();
+            let mut s = std::net::TcpStream::connect(addr).unwrap();
+            write!(
+                s,
+                "GET {path} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"
+            )
+            .unwrap();
+            let mut text = String::new();
+            s.read_to_string(&mut text).unwrap();
+            let status = text.split_whitespace().nth(1).unwrap().parse().unwrap();
+            (status, text)
+        };
+        let (status, text) = get("/api/info");
+        assert_eq!(status, 200);
+        assert!(
+            text.contains("\"mode\":\"replay\"") && text.contains("\"l\":0.25"),
+            "{text}"
+        );
+        assert!(get("/").1.contains("quadfmu"));
+        assert_eq!(get("/../etc/passwd").0, 404);
+        assert_eq!(get("/meshes/none.stl").0, 404);
+        server.stop();
+    }
+}

@@ -1,0 +1,149 @@
+//! A results CSV (from `quadfmu run`, fmpy, or any tool) as the columns the viewer plays.
+
+use std::path::Path;
+
+use anyhow::{Result, anyhow};
+
+/// The most rows sent to the page: enough for 60 fps replay of a 10-minute run.
+pub const MAX_ROWS: usize = 50_000;
+
+const REQUIRED: [&str; 6] = ["x", "y", "z", "phi", "theta", "psi"];
+const OPTIONAL: [(&str, &str); 8] = [
+    ("omega1", "omega[1]"),
+    ("omega2", "omega[2]"),
+    ("omega3", "omega[3]"),
+    ("omega4", "omega[4]"),
+    ("x_ref", "x_ref"),
+    ("y_ref", "y_ref"),
+    ("z_ref", "z_ref"),
+    ("psi_ref", "psi_ref"),
+];
+
+/// The column named `name`, or `<instance>.<name>`.
+fn find(header: &[&str], name: &str) -> Option<usize> {
+    header.iter().position(|h| *h == name).or_else(|| {
+        let suffix = format!(".{name}");
+        header.iter().position(|h| h.ends_with(&suffix))
+    })
+}
+
+/// Reads `path`: `time`, the pose (required), rotor speeds and reference (when present),
+/// thinned evenly to at most MAX_ROWS rows (first and last kept).
+pub fn load(path: &Path) -> Result<Vec<(String, Vec<f64>)>> {
+    if matches!(
+        path.extension().and_then(|e| e.to_str()),
+        Some("parquet" | "pq")
+    ) {
+        return Err(anyhow!(
+            "{}: the viewer replays CSV result files; write one with quadfmu run --out run.csv",
+            path.display()
+        ));
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines
+        .next()
+        .unwrap_or("")
+        .split(',')
+        .map(|h| h.trim().trim_matches('"'))
+        .collect();
+    let time = find(&header, "time");
+    let required: Vec<Option<usize>> = REQUIRED.iter().map(|n| find(&header, n)).collect();
+    let missing: Vec<&str> = std::iter::once(("time", time))
+        .chain(REQUIRED.iter().copied().zip(required.iter().copied()))
+        .filter(|(_, c)| c.is_none())
+        .map(|(n, _)| n)
+        .collect();
+    if !missing.is_empty() {
+        return Err(anyhow!(
+            "{}: the viewer needs the columns time, x, y, z, phi, theta, psi (or instance.x …); missing: {}",
+            path.display(),
+            missing.join(", ")
+        ));
+    }
+    let mut wanted: Vec<(String, usize)> = vec![("time".into(), time.unwrap_or(0))];
+    wanted.extend(
+        REQUIRED
+            .iter()
+            .zip(&required)
+            .map(|(n, c)| (n.to_string(), c.unwrap_or(0))),
+    );
+    wanted.extend(
+        OPTIONAL
+            .iter()
+            .filter_map(|(key, name)| find(&header, name).map(|c| (key.to_string(), c))),
+    );
+
+    let rows: Vec<&str> = lines.filter(|l| !l.trim().is_empty()).collect();
+    let stride = rows.len().div_ceil(MAX_ROWS).max(1);
+    let mut columns: Vec<(String, Vec<f64>)> = wanted
+        .iter()
+        .map(|(n, _)| (n.clone(), Vec::new()))
+        .collect();
+    for (k, row) in rows.iter().enumerate() {
+        if k % stride != 0 && k + 1 != rows.len() {
+            continue;
+        }
+        let fields: Vec<&str> = row.split(',').collect();
+        for ((_, c), (_, values)) in wanted.iter().zip(columns.iter_mut()) {
+            let v = fields
+                .get(*c)
+                .and_then(|f| f.trim().parse::<f64>().ok())
+                .ok_or_else(|| {
+                    anyhow!(
+                        "{}: line {}: column {} is not a number",
+                        path.display(),
+                        k + 2,
+                        header[*c]
+                    )
+                })?;
+            values.push(v);
+        }
+    }
+    if columns[0].1.is_empty() {
+        return Err(anyhow!("{}: no data rows", path.display()));
+    }
+    Ok(columns)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write(text: &str) -> tempfile::NamedTempFile {
+        let f = tempfile::NamedTempFile::new().unwrap();
+        std::fs::write(f.path(), text).unwrap();
+        f
+    }
+
+    #[test]
+    fn reads_instance_prefixed_columns() {
+        let f = write(
+            "time,plant.x,plant.y,plant.z,plant.phi,plant.theta,plant.psi,plant.omega[1],trajectory.x_ref\n0,1,2,3,0,0,0,400,1\n0.5,1.5,2,3,0,0,0,410,0.9\n",
+        );
+        let cols = load(f.path()).unwrap();
+        let get = |n: &str| &cols.iter().find(|(k, _)| k == n).unwrap().1;
+        assert_eq!(get("x"), &vec![1.0, 1.5]);
+        assert_eq!(get("omega1"), &vec![400.0, 410.0]);
+        assert_eq!(get("x_ref"), &vec![1.0, 0.9]);
+        assert!(!cols.iter().any(|(k, _)| k == "y_ref"));
+    }
+
+    #[test]
+    fn names_the_missing_columns() {
+        let f = write("time,x,y,z\n0,0,0,0\n");
+        let err = load(f.path()).unwrap_err().to_string();
+        assert!(err.ends_with("missing: phi, theta, psi"), "{err}");
+    }
+
+    #[test]
+    fn thins_long_runs() {
+        let mut text = String::from("time,x,y,z,phi,theta,psi\n");
+        for k in 0..(3 * MAX_ROWS + 7) {
+            text += &format!("{k},0,0,0,0,0,0\n");
+        }
+        let cols = load(write(&text).path()).unwrap();
+        assert!(cols[0].1.len() <= MAX_ROWS + 1);
+        assert_eq!(*cols[0].1.last().unwrap(), (3 * MAX_ROWS + 6) as f64);
+    }
+}
