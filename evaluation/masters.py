@@ -22,6 +22,7 @@ connector, plus the short names the metrics use (`x_ref`, `x`, ...).
 import os
 import shutil
 import tempfile
+import time
 import zipfile
 
 import numpy as np
@@ -88,10 +89,13 @@ def _ssd_connections(ssd):
     return [(c.startElement, c.startConnector, c.endElement, c.endConnector) for c in ssd.system.connections]
 
 
-def _loop(ssp, start_values, stop, step, sequential):
+def _loop(ssp, start_values, stop, step, sequential, phases=None):
     """A plain fmpy loop over the SSP's FMUs. Connected inputs are exchanged during
     initialization too (feed-through components' first). `sequential`: Gauss-Seidel
-    stepping; otherwise Jacobi stepping with the feed-through resolved."""
+    stepping; otherwise Jacobi stepping with the feed-through resolved. `phases`, a
+    dict, receives the seconds spent loading (unpacking and instantiating) and running
+    (initializing and stepping), as `quadfmu bench` times its own phases."""
+    started = time.perf_counter()
     start_values = start_values or {}
     ssd = read_ssd(ssp)
     unpacked = extract(ssp)
@@ -130,6 +134,8 @@ def _loop(ssp, start_values, stop, step, sequential):
 
         for c in comps.values():
             c.slave.instantiate()
+        loaded = time.perf_counter()
+        for c in comps.values():
             c.slave.setupExperiment(startTime=0.0)
             c.slave.enterInitializationMode()
             for key, value in start_values.items():
@@ -167,6 +173,9 @@ def _loop(ssp, start_values, stop, step, sequential):
                     c.slave.doStep(currentCommunicationPoint=t, communicationStepSize=step)
                 exchange()
             sample(k + 1, (k + 1) * step)
+        if phases is not None:
+            phases["load"] = loaded - started
+            phases["run"] = time.perf_counter() - loaded
         for c in comps.values():
             c.close()
     finally:
@@ -174,9 +183,9 @@ def _loop(ssp, start_values, stop, step, sequential):
     return with_roles({name: rows[:, i] for i, name in enumerate(names)})
 
 
-def feedthrough_loop(ssp, start_values=None, stop=10.0, step=1e-3):
+def feedthrough_loop(ssp, start_values=None, stop=10.0, step=1e-3, phases=None):
     """Jacobi stepping with the feed-through resolved at each communication point."""
-    return _loop(ssp, start_values, stop, step, sequential=False)
+    return _loop(ssp, start_values, stop, step, sequential=False, phases=phases)
 
 
 def gauss_seidel(ssp, start_values=None, stop=10.0, step=1e-3):

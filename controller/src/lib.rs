@@ -195,6 +195,9 @@ impl Model for CascadedPid {
         },
     };
 
+    // The step integrates the errors of the sample the outputs were computed from.
+    const STEPS_FROM_OUTPUTS: bool = true;
+
     fn variables() -> Vec<fmu::model_description::Variable<Self>> {
         variables::table()
     }
@@ -228,8 +231,8 @@ impl Model for CascadedPid {
     }
 
     fn do_step(&mut self, _time: f64, step: f64, _log: &Logger) -> Result<(), ModelError> {
-        // The sample at the start of the step: its errors are held while integrating.
-        self.compute();
+        // The layer has run `compute` for the sample at the start of the step (see
+        // STEPS_FROM_OUTPUTS): its errors are held while integrating.
         self.integrate(step);
         Ok(())
     }

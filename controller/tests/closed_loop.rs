@@ -87,8 +87,9 @@ fn each_channel_pushes_the_right_way() {
 fn tilt_limit_and_integrator_clamp_hold() {
     let mut c = controller();
     c.reference.position = [100.0, 0.0, 1.0];
-    c.calculate_outputs().unwrap();
     for k in 0..5000 {
+        // As the export layer does for this model (STEPS_FROM_OUTPUTS).
+        c.calculate_outputs().unwrap();
         c.do_step(k as f64 * H, H, &Logger::silent()).unwrap();
     }
     c.compute();

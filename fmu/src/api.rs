@@ -822,6 +822,9 @@ pub unsafe fn do_step<M: Model>(
             )
             .into());
         }
+        if M::STEPS_FROM_OUTPUTS {
+            inst.refresh_outputs()?;
+        }
         inst.model
             .do_step(time, step, &inst.logger)
             .map_err(|e| format!("at t = {time}: {e}"))?;

@@ -59,6 +59,11 @@ impl From<&str> for ModelError {
 pub trait Model: Clone + Serialize + DeserializeOwned + Send + 'static {
     const INFO: ModelInfo;
 
+    /// Whether [`Model::do_step`] starts from the sample its outputs show: if so, the
+    /// layer brings the outputs up to date before each step (a no-op when a master has
+    /// just read them), and the step need not recompute what `calculate_outputs` did.
+    const STEPS_FROM_OUTPUTS: bool = false;
+
     /// The variable table. Value references are positions in this list.
     fn variables() -> Vec<Variable<Self>>;
 

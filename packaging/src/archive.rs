@@ -33,7 +33,11 @@ fn write_entries(path: &Path, xml: &str, identifier: &str, binary: &[u8]) -> Res
     zip.write_all(xml.as_bytes()).map_err(io)?;
     zip.add_directory(format!("binaries/{PLATFORM}/"), options)
         .map_err(zerr)?;
-    let executable = options.unix_permissions(0o755);
+    // The library is stored, not deflated: every master unpacks it on every run, and
+    // inflating a megabyte cost more than the rest of loading.
+    let executable = SimpleFileOptions::default()
+        .compression_method(CompressionMethod::Stored)
+        .unix_permissions(0o755);
     zip.start_file(format!("binaries/{PLATFORM}/{identifier}.so"), executable)
         .map_err(zerr)?;
     zip.write_all(binary).map_err(io)?;

@@ -8,7 +8,7 @@ use std::process::{Command, ExitCode};
 
 use anyhow::{Context, anyhow};
 
-use crate::run::{factor, timed_run};
+use crate::run::{Phases, factor, timed_run};
 use crate::{BenchArgs, Outcome, files, say};
 
 pub fn command(args: BenchArgs) -> Outcome {
@@ -21,15 +21,18 @@ pub fn command(args: BenchArgs) -> Outcome {
         .prefix("quadfmu-bench-")
         .tempdir()
         .context("temporary directory")?;
-    let mut walls = Vec::new();
-    let mut simulated = 0.0;
+    let mut runs = Vec::new();
     for _ in 0..args.repeat {
-        let (wall, sim) = timed_run(&system, &out.path().join("results.csv"))?;
-        simulated = sim;
-        walls.push(wall);
+        runs.push(timed_run(&system, &out.path().join("results.csv"))?);
     }
-    walls.sort_by(f64::total_cmp);
-    let native = walls[0];
+    // Each phase's best is the one least disturbed by the rest of the machine.
+    let best = |phase: fn(&Phases) -> f64| runs.iter().map(phase).fold(f64::INFINITY, f64::min);
+    let native = Phases {
+        load: best(|p| p.load),
+        run: best(|p| p.run),
+        simulated: runs[0].simulated,
+    };
+    let simulated = native.simulated;
 
     let root = files::find_upwards(&files::search_starts(), "evaluation/bench_python.py")
         .and_then(|p| p.parent()?.parent().map(|r| r.to_path_buf()))
@@ -68,43 +71,72 @@ pub fn command(args: BenchArgs) -> Outcome {
             String::from_utf8_lossy(&output.stdout)
         )
     })?;
-    let field = |name: &str| {
-        times[name]
+    let seconds = |master: &str, phase: &str| {
+        times[master][phase]
             .as_f64()
-            .ok_or_else(|| anyhow!("no {name} in {times}"))
+            .ok_or_else(|| anyhow!("no {master}.{phase} in {times}"))
     };
-    let (loop_time, ssp_time) = (field("fmpy_loop")?, field("fmpy_ssp")?);
+    let fmpy_loop = Phases {
+        load: seconds("fmpy_loop", "load")?,
+        run: seconds("fmpy_loop", "run")?,
+        simulated,
+    };
+    let fmpy_ssp = seconds("fmpy_ssp", "total")?;
 
     say!(
-        "{}: {simulated} s simulated; each time counts loading, initializing and running; best of {} native runs, one run of each Python master",
+        "{}: {simulated} s simulated; each phase the best of {} native runs, one run of each Python master",
         system.display(),
-        walls.len()
+        runs.len()
+    );
+    say!(
+        "load: unpacking the system and its FMUs, instantiating them; run: initializing, stepping and (native) writing the CSV of every output"
     );
     say!("");
-    say!("| master | wall time [s] | real-time factor | native is faster by |");
-    say!("|---|---|---|---|");
-    for (name, wall) in [
-        (
-            "quadfmu run (jacobi-feedthrough, CSV of every output)",
-            native,
-        ),
-        (
-            "plain fmpy FMU2Slave loop (jacobi-feedthrough, no file)",
-            loop_time,
-        ),
-        ("fmpy.ssp.simulate_ssp (jacobi)", ssp_time),
-    ] {
-        say!(
-            "| {name} | {wall:.4} | {} | {:.1}x |",
-            factor(simulated / wall),
-            wall / native
-        );
-    }
-    say!("");
     say!(
-        "native median of {} runs: {:.4} s",
-        walls.len(),
-        walls[walls.len() / 2]
+        "| master | load [s] | run [s] | total [s] | real-time factor, run | real-time factor, total | native is faster by, run / total |"
+    );
+    say!("|---|---|---|---|---|---|---|");
+    let row = |name: &str, load: Option<f64>, run: Option<f64>, total: f64| {
+        let show = |x: Option<f64>| x.map_or("–".to_string(), |x| format!("{x:.4}"));
+        let rtf = |x: Option<f64>| x.map_or("–".to_string(), |x| factor(simulated / x));
+        let ratio = |x: Option<f64>, native: f64| {
+            x.map_or("–".to_string(), |x| format!("{:.1}x", x / native))
+        };
+        say!(
+            "| {name} | {} | {} | {total:.4} | {} | {} | {} / {} |",
+            show(load),
+            show(run),
+            rtf(run),
+            factor(simulated / total),
+            ratio(run, native.run),
+            ratio(Some(total), native.load + native.run),
+        );
+    };
+    row(
+        "quadfmu run (jacobi-feedthrough, CSV of every output)",
+        Some(native.load),
+        Some(native.run),
+        native.load + native.run,
+    );
+    row(
+        "plain fmpy FMU2Slave loop (jacobi-feedthrough, no file)",
+        Some(fmpy_loop.load),
+        Some(fmpy_loop.run),
+        fmpy_loop.load + fmpy_loop.run,
+    );
+    row("fmpy.ssp.simulate_ssp (jacobi)", None, None, fmpy_ssp);
+    say!("");
+    let median = |phase: fn(&Phases) -> f64| {
+        let mut x: Vec<f64> = runs.iter().map(phase).collect();
+        x.sort_by(f64::total_cmp);
+        x[x.len() / 2]
+    };
+    say!(
+        "native median of {} runs: load {:.4} s, run {:.4} s ({})",
+        runs.len(),
+        median(|p| p.load),
+        median(|p| p.run),
+        factor(simulated / median(|p| p.run))
     );
     Ok(ExitCode::SUCCESS)
 }

@@ -138,6 +138,8 @@ pub struct Prepared {
     pub label: String,
     pub warnings: Vec<String>,
     pub notes: Vec<String>,
+    /// When the system and its FMUs were loaded and instantiated (the bench's phases).
+    pub loaded: Instant,
     _bundled: Option<tempfile::TempDir>,
 }
 
@@ -166,6 +168,7 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
         loop_iterations: args.loop_iterations,
     };
     let mut sim = Simulation::new(&system, options)?;
+    let loaded = Instant::now();
     let start = args.start.or(system.experiment.start).unwrap_or(0.0);
     let stop = args.stop.or(system.experiment.stop).unwrap_or(10.0);
     let step = args.step.or(system.experiment.step).unwrap_or(1e-3);
@@ -201,6 +204,7 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
         label,
         warnings,
         notes,
+        loaded,
         _bundled: bundled,
     })
 }
@@ -392,9 +396,9 @@ pub fn command(args: RunArgs) -> Outcome {
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    let wall = started.elapsed().as_secs_f64();
     // Whatever happened, the rows written so far stay on disk.
     let flushed = writer.writer.finish();
+    let wall = started.elapsed().as_secs_f64();
     let outcome = match outcome {
         Ok(o) => o,
         Err(e) => {
@@ -444,9 +448,20 @@ pub fn command(args: RunArgs) -> Outcome {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The run as `quadfmu bench` times it: everything from loading the system to the last
-/// row written (the same loading every master's time includes).
-pub fn timed_run(system: &Path, out: &Path) -> Result<(f64, f64)> {
+/// How long a run's phases took, in seconds.
+#[derive(Debug, Clone, Copy)]
+pub struct Phases {
+    /// Unpacking the system and its FMUs and instantiating them.
+    pub load: f64,
+    /// Initializing, stepping and writing the last row of results.
+    pub run: f64,
+    /// Simulated time.
+    pub simulated: f64,
+}
+
+/// The run as `quadfmu bench` times it: loading the system, then initializing, running
+/// and writing the CSV of every output, each phase timed on its own.
+pub fn timed_run(system: &Path, out: &Path) -> Result<Phases> {
     let started = Instant::now();
     let args = RunArgs::for_bench(system, out);
     let mut p = prepare(&args)?;
@@ -468,9 +483,14 @@ pub fn timed_run(system: &Path, out: &Path) -> Result<(f64, f64)> {
         &mut |_, _| {},
     )?;
     writer.writer.finish().context("results")?;
+    let finished = Instant::now();
     p.sim.terminate()?;
     if outcome.interrupted {
         bail!("interrupted");
     }
-    Ok((started.elapsed().as_secs_f64(), p.plan.stop - p.plan.start))
+    Ok(Phases {
+        load: (p.loaded - started).as_secs_f64(),
+        run: (finished - p.loaded).as_secs_f64(),
+        simulated: p.plan.stop - p.plan.start,
+    })
 }

@@ -12,8 +12,7 @@ use std::process::Command;
 /// If `library` needs the Python C API, loads libpython with RTLD_GLOBAL (kept for the
 /// life of the process).
 pub fn prepare(library: &Path) -> Result<(), String> {
-    let bytes = std::fs::read(library).map_err(|e| format!("{}: {e}", library.display()))?;
-    if !needs_python(&bytes) {
+    if !needs_python(library)? {
         return Ok(());
     }
     let path = locate_libpython()?;
@@ -29,10 +28,19 @@ pub fn prepare(library: &Path) -> Result<(), String> {
     Ok(())
 }
 
-/// Whether an ELF library refers to the Python C API (its symbol names are in the
-/// dynamic string table; memchr's searcher reads a few MB in well under a millisecond).
-fn needs_python(bytes: &[u8]) -> bool {
-    memchr::memmem::find(bytes, b"\0Py_Initialize").is_some()
+/// Whether an ELF library imports the Python C API. Only its dynamic symbol table is
+/// read (a library is a megabyte; the table a few kilobytes); a file that is not ELF
+/// (another platform's library) imports nothing this host could provide.
+fn needs_python(library: &Path) -> Result<bool, String> {
+    use object::{Object, ObjectSymbol};
+    let file = std::fs::File::open(library).map_err(|e| format!("{}: {e}", library.display()))?;
+    let data = object::ReadCache::new(file);
+    let Ok(elf) = object::File::parse(&data) else {
+        return Ok(false);
+    };
+    Ok(elf
+        .dynamic_symbols()
+        .any(|s| s.is_undefined() && s.name_bytes() == Ok(b"Py_Initialize")))
 }
 
 fn locate_libpython() -> Result<String, String> {
@@ -58,8 +66,15 @@ mod tests {
     use super::*;
 
     #[test]
-    fn recognises_a_library_that_needs_the_python_c_api() {
-        assert!(needs_python(b"\x7fELF\0\0PyBool_FromLong\0Py_Initialize\0"));
-        assert!(!needs_python(b"\x7fELF\0fmi2DoStep\0"));
+    fn a_library_without_the_python_c_api_needs_nothing() {
+        // This test binary is ELF and does not import Py_Initialize.
+        let me = std::env::current_exe().unwrap();
+        assert_eq!(needs_python(&me), Ok(false));
+        let dir = tempfile::tempdir().unwrap();
+        let text = dir.path().join("not-elf.so");
+        std::fs::write(&text, "Py_Initialize").unwrap();
+        assert_eq!(needs_python(&text), Ok(false));
+        let missing = needs_python(&dir.path().join("missing.so")).unwrap_err();
+        assert!(missing.contains("missing.so"), "{missing}");
     }
 }

@@ -204,38 +204,100 @@ fn write_csv(
     blocks: Receiver<Vec<f64>>,
     give_back: SyncSender<Vec<f64>>,
 ) -> Result<()> {
-    let mut floats = zmij::Buffer::new();
-    let mut line = Vec::with_capacity(32 * width);
+    // The header is in `out`'s buffer; it goes first, then each block's text in one write.
+    out.flush()?;
+    let mut out = out.into_inner().map_err(|e| e.into_error())?;
+    // One thread formats and writes: on two cores the simulation has the other one.
+    let mut text = Vec::new();
+    // Empty: the first value of each column is formatted.
+    let mut last = vec![
+        Last {
+            bits: 0,
+            len: 0,
+            text: [0; 24]
+        };
+        width
+    ];
     for mut block in blocks {
-        for row in block.chunks(width) {
-            // The shortest text that reads back as the same f64 (zmij, like ryu but faster).
-            line.clear();
-            for (i, &v) in row.iter().enumerate() {
-                if i > 0 {
-                    line.push(b',');
-                }
-                if v == 0.0 {
-                    line.extend_from_slice(if v.is_sign_negative() {
-                        b"-0.0"
-                    } else {
-                        b"0.0"
-                    });
-                } else {
-                    line.extend_from_slice(floats.format(v).as_bytes());
-                }
-            }
-            line.push(b'\n');
-            out.write_all(&line)?;
-        }
+        let end = csv_text(&block, width, &mut last, &mut text);
         block.clear();
         let _ = give_back.try_send(block);
+        out.write_all(&text[..end])?;
     }
-    out.flush()?;
     Ok(())
 }
 
-/// Rows per Parquet row group: large enough to compress well, small enough to stream.
-const PARQUET_ROWS: usize = 65_536;
+/// The text of each column's last number: a value that repeats (a constant reference, a
+/// parameter) is copied rather than formatted again.
+#[derive(Clone, Copy)]
+struct Last {
+    bits: u64,
+    len: u8,
+    text: [u8; 24],
+}
+
+/// Writes the rows of `block` (`width` values each) as CSV lines into `text` (grown as
+/// needed, never shrunk) and returns the length written. Each number is the shortest
+/// text that reads back as the same f64 (zmij), zeros `0.0`.
+fn csv_text(block: &[f64], width: usize, last: &mut [Last], text: &mut Vec<u8>) -> usize {
+    let mut floats = zmij::Buffer::new();
+    // A number takes at most 24 bytes and a separator: every copy below is of a fixed
+    // size (a few moves; a library call per number would cost half as much as zmij).
+    let need = block.len() * 25 + 24;
+    if text.len() < need {
+        text.resize(need, 0);
+    }
+    let mut end = 0;
+    for row in block.chunks(width) {
+        for (i, (&v, last)) in row.iter().zip(last.iter_mut()).enumerate() {
+            if v.to_bits() != last.bits || last.len == 0 {
+                let digits = if v == 0.0 {
+                    if v.is_sign_negative() { "-0.0" } else { "0.0" }
+                } else if v.is_finite() {
+                    floats.format_finite(v)
+                } else {
+                    floats.format(v)
+                };
+                copy_short(&mut last.text, digits.as_bytes());
+                last.len = digits.len() as u8;
+                last.bits = v.to_bits();
+            }
+            if i > 0 {
+                text[end] = b',';
+                end += 1;
+            }
+            text[end..end + 24].copy_from_slice(&last.text);
+            end += usize::from(last.len);
+        }
+        text[end] = b'\n';
+        end += 1;
+    }
+    end
+}
+
+/// Copies `src` (1 to 24 bytes) to the start of `dst` with fixed-size, overlapping moves.
+#[inline(always)]
+fn copy_short(dst: &mut [u8; 24], src: &[u8]) {
+    let n = src.len();
+    if n >= 16 {
+        dst[..16].copy_from_slice(&src[..16]);
+        dst[n - 8..n].copy_from_slice(&src[n - 8..]);
+    } else if n >= 8 {
+        dst[..8].copy_from_slice(&src[..8]);
+        dst[n - 8..n].copy_from_slice(&src[n - 8..]);
+    } else if n >= 4 {
+        dst[..4].copy_from_slice(&src[..4]);
+        dst[n - 4..n].copy_from_slice(&src[n - 4..]);
+    } else if n > 0 {
+        dst[0] = src[0];
+        dst[n / 2] = src[n / 2];
+        dst[n - 1] = src[n - 1];
+    }
+}
+
+/// Rows per Parquet row group: large enough to compress well, small enough that the
+/// writing overlaps the simulation (a run of 10,000 steps is two groups).
+const PARQUET_ROWS: usize = 8192;
 
 fn write_parquet(
     file: File,
@@ -273,6 +335,8 @@ fn write_parquet(
     let props = Arc::new(
         WriterProperties::builder()
             .set_compression(parquet::basic::Compression::SNAPPY)
+            // Sampled signals rarely repeat: a dictionary costs time and saves nothing.
+            .set_dictionary_enabled(false)
             .build(),
     );
     let mut writer = SerializedFileWriter::new(file, schema, props)?;
@@ -380,5 +444,65 @@ mod tests {
         assert_eq!(lines.next(), Some("0.0,0.0,0.0"));
         assert_eq!(lines.nth(1), Some("0.002,0.2,2.0"));
         assert_eq!(text.lines().count(), 3001);
+    }
+
+    #[test]
+    fn csv_numbers_read_back_exactly_whatever_their_length_and_repetition() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("r.csv");
+        let values = [
+            1.0,
+            -0.0,
+            0.0,
+            5e-324,
+            -1.2345678901234567e-300,
+            0.1,
+            1e22,
+            123456.789,
+            f64::MAX,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        let names: Vec<String> = (0..values.len()).map(|i| format!("c{i}")).collect();
+        let types = vec![ColumnType::Real; values.len()];
+        let mut w = Writer::create(&path, &names, &types).unwrap();
+        // More than one block and more than one write: the header must stay first.
+        let rows = 3 * ROWS_PER_BLOCK + 7;
+        for k in 0..rows {
+            // Every other row repeats the previous one (cached text), the others differ.
+            let shift = (k / 2) as f64;
+            w.row(k as f64, values.iter().map(|v| v * (1.0 + shift * 1e-3)))
+                .unwrap();
+        }
+        w.finish().unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let mut lines = text.lines();
+        assert_eq!(lines.next().unwrap(), format!("time,{}", names.join(",")));
+        let mut count = 0;
+        for (k, line) in lines.enumerate() {
+            let cells: Vec<f64> = line.split(',').map(|c| c.parse().unwrap()).collect();
+            assert_eq!(cells[0], k as f64);
+            let shift = (k / 2) as f64;
+            for (got, v) in cells[1..].iter().zip(values) {
+                let want = v * (1.0 + shift * 1e-3);
+                assert!(
+                    got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                    "row {k}: {got} for {want}"
+                );
+            }
+            count += 1;
+        }
+        assert_eq!(count, rows);
+    }
+
+    #[test]
+    fn short_copies_copy_exactly_the_text() {
+        for n in 1..=24 {
+            let src: Vec<u8> = (0..n as u8).map(|i| b'a' + i).collect();
+            let mut dst = [b'#'; 24];
+            copy_short(&mut dst, &src);
+            assert_eq!(&dst[..n], &src[..], "n = {n}");
+        }
     }
 }

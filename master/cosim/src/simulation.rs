@@ -13,7 +13,7 @@ use anyhow::{Result, anyhow, bail};
 use model_description::read::{ScalarVariable, VarType};
 
 use crate::schedule::{Graph, Node, Step};
-use crate::slave::{Scalar, Slave};
+use crate::slave::{Scalar, Slave, Unpacked};
 use crate::ssp::{self, ConnectorType, End, ParameterValue, System, Transformation, Value};
 
 /// How the FMUs are stepped and their values exchanged.
@@ -205,9 +205,26 @@ fn ty_index(ty: Ty) -> usize {
 impl Simulation {
     /// Loads every FMU of `system`, checks every connection, and plans the exchange.
     pub fn new(system: &System, options: Options) -> Result<Self> {
+        // Unpacking is most of the loading: every FMU at once, then instantiated here.
+        let unpacked: Vec<Result<Unpacked>> = std::thread::scope(|scope| {
+            let jobs: Vec<_> = system
+                .components
+                .iter()
+                .map(|c| {
+                    let label = system.component_label(c);
+                    scope.spawn(move || Slave::unpack(&c.name, &c.fmu, &label))
+                })
+                .collect();
+            jobs.into_iter()
+                .map(|j| {
+                    j.join()
+                        .unwrap_or_else(|_| Err(anyhow!("unpacking an FMU crashed")))
+                })
+                .collect()
+        });
         let mut slaves = Vec::new();
-        for c in &system.components {
-            slaves.push(Slave::load(&c.name, &c.fmu, &system.component_label(c))?);
+        for u in unpacked {
+            slaves.push(u?.instantiate()?);
         }
         let index: HashMap<&str, usize> = slaves
             .iter()

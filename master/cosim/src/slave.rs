@@ -24,9 +24,55 @@ pub struct Slave {
     _import: Fmi2Import,
 }
 
+/// An FMU unpacked, its modelDescription read and its library checked: the slow part of
+/// loading, which may run on any thread (several FMUs unpack in parallel).
+pub struct Unpacked {
+    name: String,
+    label: String,
+    description: ModelDescription,
+    import: Fmi2Import,
+}
+
+impl Unpacked {
+    /// Instantiates the FMU (on the thread that will drive it).
+    pub fn instantiate(self) -> Result<Slave> {
+        let Unpacked {
+            name,
+            label,
+            description,
+            import,
+        } = self;
+        let instance = import.instantiate_cs(&name, false, true).map_err(|e| {
+            anyhow!(
+                "{label}: fmi2Instantiate failed: {e}{}",
+                fmu_log::last_error(&name)
+            )
+        })?;
+        let by_name = description
+            .variables
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (v.name.clone(), i))
+            .collect();
+        Ok(Slave {
+            name,
+            label,
+            description,
+            by_name,
+            instance,
+            _import: import,
+        })
+    }
+}
+
 impl Slave {
     /// Loads the FMU at `fmu` as instance `name`; `label` names it in messages.
     pub fn load(name: &str, fmu: &Path, label: &str) -> Result<Self> {
+        Self::unpack(name, fmu, label)?.instantiate()
+    }
+
+    /// Unpacks the FMU at `fmu` for instance `name` and reads its modelDescription.
+    pub fn unpack(name: &str, fmu: &Path, label: &str) -> Result<Unpacked> {
         if !fmu.exists() {
             return Err(anyhow!("{label}: the FMU file is missing"));
         }
@@ -52,25 +98,11 @@ impl Slave {
                 .map_err(|e| anyhow!("{label}: {e}"))?,
         );
         crate::python_host::prepare(&library).map_err(|e| anyhow!("{label}: {e}"))?;
-        let instance = import.instantiate_cs(name, false, true).map_err(|e| {
-            anyhow!(
-                "{label}: fmi2Instantiate failed: {e}{}",
-                fmu_log::last_error(name)
-            )
-        })?;
-        let by_name = description
-            .variables
-            .iter()
-            .enumerate()
-            .map(|(i, v)| (v.name.clone(), i))
-            .collect();
-        Ok(Slave {
+        Ok(Unpacked {
             name: name.to_string(),
             label: label.to_string(),
             description,
-            by_name,
-            instance,
-            _import: import,
+            import,
         })
     }
 

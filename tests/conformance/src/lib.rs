@@ -353,10 +353,18 @@ pub fn check_against_the_model<M: Model>(
             let i = index(n);
             status(n, set_api(i as u32, &variables[i], x));
             set(&mut shadow, &variables[i], x);
+            // Half the time the master steps without reading first.
+            if random.uniform() < 0.5 {
+                continue;
+            }
         } else if r < 0.8 {
             let h = sample.step * (1.0 + (random.uniform() * 3.0).floor());
             // SAFETY: `c` is a live instance.
             status("fmi2DoStep", unsafe { api::do_step::<M>(c, t, h, 1) });
+            // What the layer promises such a model (`Model::STEPS_FROM_OUTPUTS`).
+            if M::STEPS_FROM_OUTPUTS {
+                shadow.calculate_outputs().unwrap();
+            }
             shadow.do_step(t, h, &log).unwrap();
             t += h;
         }
