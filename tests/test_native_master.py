@@ -3,7 +3,6 @@
 import os
 import pathlib
 import re
-import shutil
 import subprocess
 import sys
 import zipfile
@@ -14,24 +13,7 @@ import pytest
 from evaluation import masters
 from evaluation.metrics import tracking_metrics
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
-PACKAGE = ROOT / "target" / "release" / "quadfmu-package"
-
-
-def run(binary, *args, cwd=None, env=None):
-    return subprocess.run([str(binary), *map(str, args)], capture_output=True, text=True, cwd=cwd, env=env)
-
-
-def read_csv(path):
-    data = np.genfromtxt(path, delimiter=",", names=True, deletechars="", dtype=float)
-    return {name: data[name] for name in data.dtype.names}
-
-
-def make_ssp(out, **components):
-    args = [PACKAGE, "ssp", out] + [f"{name}={path}" for name, path in components.items()]
-    done = subprocess.run([str(a) for a in args], capture_output=True, text=True)
-    assert done.returncode == 0, done.stderr
-    return out
+from master_helpers import PACKAGE, ROOT, make_ssp, read_csv, run
 
 
 def test_run_without_arguments_prints_the_seed_table(quadfmu_bin, tmp_path):
@@ -177,7 +159,11 @@ def test_errors_a_user_can_act_on(quadfmu_bin, circle_tracking_ssp, tmp_path):
 
     fails(variant("missing", ssd, drop="resources/CascadedPid.fmu"), expect="controller (")
     fails(variant("missing2", ssd, drop="resources/CascadedPid.fmu"), expect="the FMU file is missing")
-    fails(variant("corrupt", ssd, corrupt="resources/Quadrotor.fmu"), expect="plant (")
+    # Messages name the archive member, not where it was unpacked.
+    last = fails(variant("corrupt", ssd, corrupt="resources/Quadrotor.fmu"),
+                 expect="corrupt.ssp:resources/Quadrotor.fmu): not an FMU archive")
+    assert "quadfmu-ssp-" not in last and "fmi-rs" not in last, last
+    fails(tmp_path, expect="is a directory; give an SSP archive (.ssp)")
     fails(variant("badroot", ssd.replace("ssd:SystemStructureDescription", "ssd:Nonsense")),
           expect="invalid SSD: the root element must be ssd:SystemStructureDescription")
     unknown = ssd.replace('endElement="controller" endConnector="x_ref"', 'endElement="controller" endConnector="x_rf"')

@@ -85,3 +85,45 @@ pub fn quadrotor_fmu() -> Result<(PathBuf, Option<tempfile::TempDir>)> {
         "stock Quadrotor FMU (--base)",
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_missing_bundled_file_says_where_it_looked() {
+        let err = bundled(
+            "QUADFMU_TEST_NEVER_SET",
+            "NoSuchSystem.ssp",
+            None,
+            "system given and no bundled seed scenario",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            err.starts_with("no system given and no bundled seed scenario found"),
+            "{err}"
+        );
+        assert!(err.contains("$QUADFMU_TEST_NEVER_SET (not set)"), "{err}");
+        assert!(
+            err.contains("target/fmu/NoSuchSystem.ssp in and above"),
+            "{err}"
+        );
+        let cwd = std::env::current_dir().unwrap();
+        assert!(err.contains(&cwd.display().to_string()), "{err}");
+        assert!(err.contains("run `make fmus`"), "{err}");
+    }
+
+    #[test]
+    fn an_embedded_copy_is_unpacked_when_nothing_else_is_found() {
+        let (path, dir) = bundled(
+            "QUADFMU_TEST_NEVER_SET",
+            "NoSuchSystem.ssp",
+            Some(b"bytes"),
+            "test file",
+        )
+        .unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"bytes");
+        assert!(dir.is_some());
+    }
+}

@@ -91,6 +91,44 @@ pub struct ViewServerArgs {
     host: String,
 }
 
+/// A finite number (a time).
+fn finite(text: &str) -> Result<f64, String> {
+    let x: f64 = text
+        .parse()
+        .map_err(|_| format!("\"{text}\" is not a number"))?;
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(format!("{text} is not a finite number"))
+    }
+}
+
+/// A finite number, zero or above.
+fn non_negative(text: &str) -> Result<f64, String> {
+    let x = finite(text)?;
+    if x >= 0.0 {
+        Ok(x)
+    } else {
+        Err(format!("{text} must not be negative"))
+    }
+}
+
+/// `INSTANCE.VARIABLE=VALUE`, checked for its shape.
+fn assignment(text: &str) -> Result<String, String> {
+    run::parse_set(text).map_err(|e| e.to_string())?;
+    Ok(text.to_string())
+}
+
+/// A finite number above zero (a step, an interval, a factor, a tolerance).
+fn positive(text: &str) -> Result<f64, String> {
+    let x = finite(text)?;
+    if x > 0.0 {
+        Ok(x)
+    } else {
+        Err(format!("{text} must be above 0"))
+    }
+}
+
 #[derive(Args)]
 pub struct RunArgs {
     /// The system (.ssp); without it, the bundled seed scenario.
@@ -99,22 +137,22 @@ pub struct RunArgs {
     #[arg(long, short)]
     out: Option<PathBuf>,
     /// Start time [default: the system's, else 0]
-    #[arg(long)]
+    #[arg(long, value_parser = finite, allow_hyphen_values = true)]
     start: Option<f64>,
     /// Stop time [default: the system's, else 10]
-    #[arg(long)]
+    #[arg(long, value_parser = finite, allow_hyphen_values = true)]
     stop: Option<f64>,
     /// Communication step [default: the system's, else 0.001]
-    #[arg(long)]
+    #[arg(long, value_parser = positive, allow_hyphen_values = true)]
     step: Option<f64>,
     /// Write a row every DT seconds (a multiple of the step) [default: every step]
-    #[arg(long, value_name = "DT")]
+    #[arg(long, value_name = "DT", value_parser = positive, allow_hyphen_values = true)]
     output_interval: Option<f64>,
     /// Record only the outputs matching a wildcard (`plant.*`, `*.omega[?]`); repeatable.
     #[arg(long, value_name = "PATTERN")]
     record: Vec<String>,
     /// A start value: INSTANCE.VARIABLE=VALUE (`*.VARIABLE` for every FMU that has it).
-    #[arg(long, value_name = "INSTANCE.VARIABLE=VALUE")]
+    #[arg(long, value_name = "INSTANCE.VARIABLE=VALUE", value_parser = assignment)]
     set: Vec<String>,
     /// How the FMUs are stepped and their values exchanged.
     #[arg(long, value_enum, default_value = "jacobi-feedthrough")]
@@ -124,11 +162,11 @@ pub struct RunArgs {
     #[arg(long, value_name = "PLANT.fmu")]
     plant: Option<PathBuf>,
     /// Relative tolerance of the fixed-point iteration of algebraic loops.
-    #[arg(long, default_value_t = 1e-10)]
+    #[arg(long, default_value_t = 1e-10, value_parser = positive, allow_hyphen_values = true)]
     loop_tolerance: f64,
     /// The most fixed-point iterations per communication point.
-    #[arg(long, default_value_t = 100)]
-    loop_iterations: usize,
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u32).range(1..))]
+    loop_iterations: u32,
     /// Treat warnings (unconnected inputs, disagreeing parameters, …) as errors.
     #[arg(long)]
     strict: bool,
@@ -141,8 +179,9 @@ pub struct RunArgs {
     /// With --view: start stepping when the first viewer has connected.
     #[arg(long, requires = "view")]
     wait: bool,
-    /// Pace the run: simulated seconds per wall-clock second (1 = real time).
-    #[arg(long, value_name = "FACTOR")]
+    /// Pace the run: simulated seconds per wall-clock second (1 = real time, 0 = as fast
+    /// as possible).
+    #[arg(long, value_name = "FACTOR", value_parser = non_negative, allow_hyphen_values = true)]
     realtime: Option<f64>,
     #[command(flatten)]
     server: ViewServerArgs,
@@ -227,6 +266,13 @@ pub struct Failure {
 impl From<anyhow::Error> for Failure {
     fn from(error: anyhow::Error) -> Self {
         Failure { code: 1, error }
+    }
+}
+
+impl Failure {
+    /// A usage error (exit code 2): arguments that make no sense for this system.
+    pub fn usage(error: anyhow::Error) -> Self {
+        Failure { code: 2, error }
     }
 }
 

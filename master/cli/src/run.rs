@@ -165,7 +165,7 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
     let options = cosim::Options {
         algorithm: args.algorithm.into(),
         loop_tolerance: args.loop_tolerance,
-        loop_iterations: args.loop_iterations,
+        loop_iterations: args.loop_iterations as usize,
     };
     let mut sim = Simulation::new(&system, options)?;
     let loaded = Instant::now();
@@ -287,16 +287,15 @@ pub fn command(args: RunArgs) -> Outcome {
                 || (n - n.round()).abs() > 1e-9 * n.max(1.0)
                 || n.round() < 1.0
             {
-                return Err(anyhow!(
+                return Err(Failure::usage(anyhow!(
                     "--output-interval {dt}: must be a positive multiple of the step {}",
                     p.plan.step
-                )
-                .into());
+                )));
             }
             n.round() as u64
         }
     };
-    let selected = results::select(&p.sim.columns, &args.record)?;
+    let selected = results::select(&p.sim.columns, &args.record).map_err(Failure::usage)?;
     let out = args
         .out
         .clone()
@@ -322,16 +321,6 @@ pub fn command(args: RunArgs) -> Outcome {
     };
     let mut tracking = Tracking::of(&p.sim);
     let mut pacing = args.realtime.filter(|&f| f > 0.0).map(Pacing::new);
-    if let Some(f) = args.realtime
-        && !(f >= 0.0 && f.is_finite())
-    {
-        return Err(Failure {
-            code: 2,
-            error: anyhow!(
-                "--realtime {f}: give a factor >= 0 (1 = real time, 0 = as fast as possible)"
-            ),
-        });
-    }
 
     let mut live = None;
     let mut server = None;
@@ -415,7 +404,7 @@ pub fn command(args: RunArgs) -> Outcome {
     let ran = if outcome.interrupted {
         format!(
             "interrupted at t = {} s after {} of {} steps",
-            outcome.end,
+            cosim::run::seconds(outcome.end),
             outcome.steps,
             p.plan.count()
         )
@@ -493,4 +482,28 @@ pub fn timed_run(system: &Path, out: &Path) -> Result<Phases> {
         run: (finished - p.loaded).as_secs_f64(),
         simulated: p.plan.stop - p.plan.start,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn real_time_factors_keep_three_figures_below_one() {
+        assert_eq!(factor(1234.4), "1234x");
+        assert_eq!(factor(12.46), "12.5x");
+        assert_eq!(factor(0.0312), "0.031x");
+        assert_eq!(factor(0.5), "0.500x");
+    }
+
+    #[test]
+    fn set_needs_an_instance_a_variable_and_a_value() {
+        assert_eq!(
+            parse_set("plant.m=1.5").unwrap(),
+            ("plant".into(), "m".into(), "1.5".into())
+        );
+        assert_eq!(parse_set("*.omega[1]=3").unwrap().1, "omega[1]");
+        assert!(parse_set("plant=1").is_err());
+        assert!(parse_set("plant.m").is_err());
+    }
 }

@@ -99,15 +99,24 @@ impl Plan {
                 plural(self.steps),
                 self.step
             ),
-            Some(last) if self.steps == 0 => format!("1 step of {last} s"),
+            Some(last) if self.steps == 0 => format!("1 step of {} s", seconds(last)),
             Some(last) => format!(
-                "{} step{} of {} s and a last one of {last:.6} s",
+                "{} step{} of {} s and a last one of {} s",
                 self.steps,
                 plural(self.steps),
-                self.step
+                self.step,
+                seconds(last)
             ),
         }
     }
+}
+
+/// A computed duration for people: nine significant digits at most, so that the
+/// rounding of `10 − 6666 · 0.0015` shows as 0.001.
+pub fn seconds(x: f64) -> String {
+    let text = format!("{:.*e}", 8, x);
+    let value: f64 = text.parse().unwrap_or(x);
+    format!("{value}")
 }
 
 /// What watches a run: gets every communication point's time and recorded row.
@@ -189,7 +198,14 @@ mod tests {
         assert_eq!(p.time(3), 9.0);
         assert!((p.length(3) - 1.0).abs() < 1e-12);
         assert_eq!(p.time(4), 10.0);
+        assert_eq!(p.describe(), "3 steps of 3 s and a last one of 1 s");
+        let p = Plan::new(0.0, 10.0, 0.0015, None).unwrap();
+        assert_eq!(
+            p.describe(),
+            "6666 steps of 0.0015 s and a last one of 0.001 s"
+        );
         let p = Plan::new(0.0, 0.4, 1.0, None).unwrap();
+        assert_eq!(p.describe(), "1 step of 0.4 s");
         assert_eq!((p.steps, p.count()), (0, 1));
         assert!((p.length(0) - 0.4).abs() < 1e-15);
         let err = Plan::new(0.0, 10.0, 0.0015, Some("plant"))

@@ -1,0 +1,52 @@
+"""Helpers for the tests that drive the `quadfmu` binary: run it, read its CSV, make SSPs."""
+
+import contextlib
+import pathlib
+import signal
+import subprocess
+import zipfile
+
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+PACKAGE = ROOT / "target" / "release" / "quadfmu-package"
+
+
+def run(binary, *args, cwd=None, env=None):
+    return subprocess.run([str(binary), *map(str, args)], capture_output=True, text=True, cwd=cwd, env=env)
+
+
+@contextlib.contextmanager
+def started(binary, *args, cwd=None, env=None):
+    """`binary args` running in the background, killed on the way out whatever happened."""
+    process = subprocess.Popen([str(binary), *map(str, args)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True, cwd=cwd, env=env)
+    try:
+        yield process
+    finally:
+        if process.poll() is None:
+            process.send_signal(signal.SIGKILL)
+        process.communicate()
+
+
+def read_csv(path):
+    data = np.genfromtxt(path, delimiter=",", names=True, deletechars="", dtype=float)
+    return {name: np.atleast_1d(data[name]) for name in data.dtype.names}
+
+
+def make_ssp(out, **components):
+    args = [PACKAGE, "ssp", out] + [f"{name}={path}" for name, path in components.items()]
+    done = subprocess.run([str(a) for a in args], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    return out
+
+
+def rewrite_member(archive, out, member, edit):
+    """A copy of the zip `archive` at `out` with `member`'s text replaced by `edit(text)`."""
+    with zipfile.ZipFile(archive) as src, zipfile.ZipFile(out, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item.filename)
+            if item.filename == member:
+                data = edit(data.decode()).encode()
+            dst.writestr(item, data)
+    return out
