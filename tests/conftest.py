@@ -44,3 +44,22 @@ def quadfmu_bin():
     if not path.exists():
         pytest.fail(f"{path} is missing: run `make master` (or `make test`) first")
     return path
+
+
+@pytest.fixture(autouse=True)
+def working_directory_stays():
+    """No test may leave the process in another working directory: libraries that change
+    it while loading an FMU (fmpy does, and back) race on threads, and a directory deleted
+    later breaks every test after."""
+    import os
+
+    before = os.getcwd()
+    yield
+    try:
+        now = os.getcwd()
+    except FileNotFoundError:
+        os.chdir(before)
+        pytest.fail("the working directory was changed to one that has since been deleted")
+    if now != before:
+        os.chdir(before)
+        pytest.fail(f"the working directory was changed to {now}")

@@ -3,6 +3,7 @@
 import math
 import shutil
 import tempfile
+import threading
 from ctypes import byref
 
 from fmpy import extract, read_model_description
@@ -37,6 +38,9 @@ class LogCapture:
         return "\n".join(m for _, _, m in self.messages)
 
 
+_LOADING = threading.Lock()
+
+
 class Fmu:
     """An extracted FMU: its model description and variable references by name."""
 
@@ -50,12 +54,16 @@ class Fmu:
     def slave(self, name="instance", guid=None, logging_on=False):
         """A freshly instantiated FMU2Slave and the log capture it reports to."""
         log = LogCapture()
-        s = FMU2Slave(
-            guid=guid or self.md.guid,
-            unzipDirectory=self.dir,
-            modelIdentifier=self.md.coSimulation.modelIdentifier,
-            instanceName=name,
-        )
+        # fmpy changes the process's working directory while it loads the library, and
+        # back: on several threads at once, one thread's "back" can be another's library
+        # folder, deleted later. Loading is serialized; the instances run concurrently.
+        with _LOADING:
+            s = FMU2Slave(
+                guid=guid or self.md.guid,
+                unzipDirectory=self.dir,
+                modelIdentifier=self.md.coSimulation.modelIdentifier,
+                instanceName=name,
+            )
         s.instantiate(callbacks=log.callbacks, loggingOn=logging_on)
         return s, log
 
