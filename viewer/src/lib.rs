@@ -9,9 +9,10 @@ mod frames;
 mod live;
 mod replay;
 
-use std::io::Read;
+use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+use std::sync::mpsc::Receiver;
 
 use anyhow::{Context, Result, anyhow};
 use serde_json::json;
@@ -218,28 +219,29 @@ fn kind_of(path: &str) -> &'static str {
     }
 }
 
-/// The live stream: the history, then each new frame, as server-sent events.
-struct Events {
-    pending: Vec<u8>,
-    at: usize,
-    updates: std::sync::mpsc::Receiver<String>,
-}
-
-impl Read for Events {
-    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
-        while self.at == self.pending.len() {
-            // Blocks until the next frame; ends when the hub is gone.
-            let Ok(json) = self.updates.recv() else {
-                return Ok(0);
-            };
-            self.pending = format!("data: {json}\n\n").into_bytes();
-            self.at = 0;
-        }
-        let n = buf.len().min(self.pending.len() - self.at);
-        buf[..n].copy_from_slice(&self.pending[self.at..self.at + n]);
-        self.at += n;
-        Ok(n)
+/// The live stream: the history, then each new frame, as server-sent events, each
+/// flushed as it is written. (tiny_http's own responses go through a chunked encoder
+/// that holds 8 KB before sending: a frame could wait seconds, or forever.)
+fn stream_events(
+    request: tiny_http::Request,
+    history: Vec<String>,
+    updates: Receiver<String>,
+) -> std::io::Result<()> {
+    let mut out = request.into_writer();
+    // No length and no chunking: the stream ends when the connection closes.
+    out.write_all(
+        b"HTTP/1.1 200 OK\r\nContent-Type: text/event-stream\r\nCache-Control: no-cache\r\nConnection: close\r\n\r\n",
+    )?;
+    for json in history {
+        write!(out, "data: {json}\n\n")?;
     }
+    out.flush()?;
+    // Blocks until the next frame; ends when the hub is gone or the page has left.
+    while let Ok(json) = updates.recv() {
+        write!(out, "data: {json}\n\n")?;
+        out.flush()?;
+    }
+    Ok(())
 }
 
 fn handle(
@@ -281,26 +283,7 @@ fn handle(
         }
         ("/api/live", Content::Live { hub, .. }) => {
             let (history, updates) = hub.subscribe();
-            let pending: Vec<u8> = history
-                .iter()
-                .flat_map(|j| format!("data: {j}\n\n").into_bytes())
-                .collect();
-            let events = Events {
-                pending,
-                at: 0,
-                updates,
-            };
-            let response = Response::new(
-                StatusCode(200),
-                vec![
-                    header("Content-Type", "text/event-stream"),
-                    header("Cache-Control", "no-cache"),
-                ],
-                events,
-                None,
-                None,
-            );
-            request.respond(response)
+            stream_events(request, history, updates)
         }
         ("/api/stats", Content::Live { hub, .. }) => respond(
             request,
@@ -422,6 +405,63 @@ mod tests {
         assert!(get("/").1.contains("quadfmu"));
         assert_eq!(get("/../etc/passwd").0, 404);
         assert_eq!(get("/meshes/none.stl").0, 404);
+        server.stop();
+    }
+
+    /// One frame published reaches an open stream at once: nothing waits for more
+    /// data to fill a buffer (it did, behind an 8 KB chunked encoder).
+    #[test]
+    fn a_single_live_frame_reaches_the_page() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("index.html"), "<html></html>").unwrap();
+        let options = Options {
+            host: "127.0.0.1".into(),
+            port: 0,
+            page: Some(dir.path().to_path_buf()),
+        };
+        let hub = Arc::new(Hub::default());
+        let content = Content::Live {
+            source: "test".into(),
+            hub: Arc::clone(&hub),
+        };
+        let server = Server::start(&options, content, Look::default()).unwrap();
+        let addr = server
+            .url
+            .trim_start_matches("http://")
+            .trim_end_matches('/');
+        let mut s = std::net::TcpStream::connect(addr).unwrap();
+        write!(s, "GET /api/live HTTP/1.1\r\nHost: x\r\n\r\n").unwrap();
+        hub.wait_for_viewer();
+        hub.publish(&Frame {
+            pose: telemetry::Frame {
+                time: 0.25,
+                position: [1.0, 2.0, 3.0],
+                attitude: [0.0; 3],
+                omega: [0.0; 4],
+            },
+            reference: None,
+        });
+        // Reads until the frame is there; the stream stays open, so this would block for
+        // ever if the frame were held back (the guard turns that into a failure).
+        s.set_read_timeout(Some(std::time::Duration::from_secs(120)))
+            .unwrap();
+        let mut text = Vec::new();
+        let mut buf = [0u8; 4096];
+        while !String::from_utf8_lossy(&text).contains("\n\n")
+            || !String::from_utf8_lossy(&text).contains("data: ")
+        {
+            let n = s.read(&mut buf).expect("the frame arrives");
+            assert!(
+                n > 0,
+                "the stream ended: {}",
+                String::from_utf8_lossy(&text)
+            );
+            text.extend_from_slice(&buf[..n]);
+        }
+        let text = String::from_utf8_lossy(&text);
+        assert!(text.starts_with("HTTP/1.1 200"), "{text}");
+        assert!(text.contains("text/event-stream"), "{text}");
+        assert!(text.contains("\"time\":0.25"), "{text}");
         server.stop();
     }
 }

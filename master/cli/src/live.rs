@@ -84,11 +84,8 @@ impl LiveView {
     }
 }
 
-impl Observer for LiveView {
-    fn observe(&mut self, t: f64, row: &[f64]) -> Result<()> {
-        if !self.limiter.ready(Instant::now()) {
-            return Ok(());
-        }
+impl LiveView {
+    fn publish(&self, t: f64, row: &[f64]) {
         let p = self.pose;
         self.hub.publish(&viewer::Frame {
             pose: telemetry::Frame {
@@ -99,6 +96,20 @@ impl Observer for LiveView {
             },
             reference: self.reference.map(|c| c.map(|i| row[i])),
         });
+    }
+}
+
+impl Observer for LiveView {
+    fn observe(&mut self, t: f64, row: &[f64]) -> Result<()> {
+        if self.limiter.ready(Instant::now()) {
+            self.publish(t, row);
+        }
+        Ok(())
+    }
+
+    /// The last point always shows, however fast the run went.
+    fn finish(&mut self, t: f64, row: &[f64]) -> Result<()> {
+        self.publish(t, row);
         Ok(())
     }
 }

@@ -122,6 +122,12 @@ pub fn seconds(x: f64) -> String {
 /// What watches a run: gets every communication point's time and recorded row.
 pub trait Observer {
     fn observe(&mut self, t: f64, row: &[f64]) -> Result<()>;
+
+    /// The run has ended (done or interrupted) at `t` with `row`, the last point
+    /// observed: an observer that skips points (a live view) shows this one.
+    fn finish(&mut self, _t: f64, _row: &[f64]) -> Result<()> {
+        Ok(())
+    }
 }
 
 /// How a run ended.
@@ -154,10 +160,19 @@ pub fn run(
             }
             Ok(())
         };
+    let finish =
+        |sim: &mut Simulation, observers: &mut [&mut dyn Observer], t: f64| -> Result<()> {
+            let row = sim.row();
+            for o in observers.iter_mut() {
+                o.finish(t, row)?;
+            }
+            Ok(())
+        };
     observe(sim, observers, plan.start)?;
     let n = plan.count();
     for k in 0..n {
         if stop.load(Ordering::Relaxed) {
+            finish(sim, observers, plan.time(k))?;
             return Ok(Outcome {
                 steps: k,
                 end: plan.time(k),
@@ -170,6 +185,7 @@ pub fn run(
         observe(sim, observers, next)?;
         progress(k + 1, next);
     }
+    finish(sim, observers, plan.stop)?;
     Ok(Outcome {
         steps: n,
         end: plan.stop,

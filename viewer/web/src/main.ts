@@ -1,7 +1,7 @@
 // The viewer app: replay of a results CSV or a live stream, played in the 3D scene and
 // the plots. `window.quadfmu` is a small page API for scripts and tests:
 //   state() → {time, position, attitude, omega, mode, ready}
-//   seek(t), play(), pause(), setSpeed(f), fps(), hubs(), plotPoints()
+//   seek(t), play(), pause(), setSpeed(f), fps(), frames(), hubs(), plotPoints()
 
 import { type Frame, Series } from "./data";
 import { Plots } from "./plots";
@@ -27,6 +27,8 @@ class Viewer {
   private scene: DroneScene;
   private plots = new Plots($("plots"));
   private frameTimes: number[] = [];
+  /** Frames drawn since the page loaded (tests check that drawing goes on). */
+  private frameCount = 0;
   private last = performance.now();
   private lastPlot = 0;
   private lastHud = 0;
@@ -82,6 +84,7 @@ class Viewer {
     const dt = Math.min((now - this.last) / 1000, 0.25);
     this.last = now;
     this.frameTimes.push(now);
+    this.frameCount++;
     while (this.frameTimes.length && now - this.frameTimes[0] > 2000) this.frameTimes.shift();
     const s = this.series;
     if (this.info.mode === "replay" && this.playing && s.length) {
@@ -203,6 +206,7 @@ class Viewer {
       pause: () => this.pause(),
       setSpeed: (f: number) => (this.speed = f),
       fps: () => this.fps(),
+      frames: () => this.frameCount,
       hubs: () => this.scene.hubWorldPositions(),
       plotPoints: () => this.plots.pointCounts(),
       cursorTimes: () => this.plots.cursorTimes(),

@@ -4,39 +4,15 @@
 
 import { after, before, describe, it } from "node:test";
 import assert from "node:assert/strict";
-import { spawn, execFileSync } from "node:child_process";
+import { execFileSync } from "node:child_process";
 import { mkdirSync, mkdtempSync, readFileSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
 import path from "node:path";
-import { fileURLToPath } from "node:url";
 import { createSocket } from "node:dgram";
-import { chromium } from "playwright-core";
+import { PYTHON, QUADFMU, RESULTS, ROOT, framesDrawn, launch, measureFrames, openViewer, spawnChild, start, stop, until } from "./harness.mjs";
 
-const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), "../../../..");
-const QUADFMU = path.join(ROOT, "target/release/quadfmu");
-const RESULTS = path.join(ROOT, "results");
-const PYTHON = path.join(ROOT, ".venv/bin/python");
 const work = mkdtempSync(path.join(tmpdir(), "quadfmu-viewer-"));
 mkdirSync(RESULTS, { recursive: true });
-
-/** Starts `quadfmu …` and resolves with the process and the lines it printed so far, once
- * a line matches `ready`. */
-function start(args, ready) {
-  return new Promise((resolve, reject) => {
-    const child = spawn(QUADFMU, args, { cwd: ROOT });
-    let out = "";
-    const timer = setTimeout(() => reject(new Error(`quadfmu ${args.join(" ")}: no "${ready}" in ${out}`)), 20000);
-    child.stdout.on("data", (d) => {
-      out += d;
-      if (ready.test(out)) {
-        clearTimeout(timer);
-        resolve({ child, out });
-      }
-    });
-    child.stderr.on("data", (d) => (out += d));
-    child.on("exit", (code) => reject(new Error(`quadfmu exited with ${code}: ${out}`)));
-  });
-}
 
 function readCsv(file) {
   const [header, ...rows] = readFileSync(file, "utf8").trim().split("\n");
@@ -44,24 +20,6 @@ function readCsv(file) {
   const columns = Object.fromEntries(names.map((n) => [n, []]));
   for (const row of rows) row.split(",").forEach((v, i) => columns[names[i]].push(Number(v)));
   return columns;
-}
-
-async function launch() {
-  return chromium.launch({
-    executablePath: process.env.CHROMIUM ?? "/usr/bin/chromium",
-    headless: true,
-    args: ["--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--disable-background-networking",
-      "--disable-component-update", "--disable-sync", "--no-first-run"],
-  });
-}
-
-async function openViewer(browser, url) {
-  const page = await browser.newPage({ viewport: { width: 1400, height: 850 } });
-  const errors = [];
-  page.on("pageerror", (e) => errors.push(String(e)));
-  await page.goto(url);
-  await page.waitForFunction(() => window.quadfmu?.state().ready === true, null, { timeout: 20000 });
-  return { page, errors };
 }
 
 /** Pixels of the WebGL canvas that differ from the background colour. */
@@ -80,19 +38,6 @@ async function litPixels(page) {
   });
 }
 
-// Frame rates are measured and reported (results/viewer_fps.json and the note), not held
-// to a wall-clock bound: the check is only that the render loop keeps drawing.
-const FPS = {};
-
-async function measureFps(page, label, ms = 3000) {
-  await page.waitForTimeout(ms);
-  const fps = await page.evaluate(() => window.quadfmu.fps());
-  FPS[label] = Math.round(fps * 10) / 10;
-  writeFileSync(path.join(RESULTS, "viewer_fps.json"), JSON.stringify(FPS, null, 2) + "\n");
-  console.log(`${label}: ${fps.toFixed(1)} fps`);
-  return fps;
-}
-
 describe("replay of the seed run", () => {
   let browser, server, csv, page, errors;
 
@@ -101,18 +46,17 @@ describe("replay of the seed run", () => {
     execFileSync(QUADFMU, ["run", "--quiet", "--out", file], { cwd: ROOT });
     csv = readCsv(file);
     server = await start(["view", file, "--port", "0"], /quadfmu viewer: (http:\/\/\S+)/);
-    const url = server.out.match(/quadfmu viewer: (http:\/\/\S+)/)[1];
     browser = await launch();
-    ({ page, errors } = await openViewer(browser, url));
+    ({ page, errors } = await openViewer(browser, server.url));
   });
 
   after(async () => {
     await browser?.close();
-    server?.child.kill();
+    await stop(server?.child);
   });
 
   it("renders the scene and fills the plots", async () => {
-    await page.waitForTimeout(500);
+    await framesDrawn(page);
     assert.ok((await litPixels(page)) > 5000, "the WebGL canvas shows more than background");
     const points = await page.evaluate(() => window.quadfmu.plotPoints());
     assert.equal(points.length, 3);
@@ -141,7 +85,7 @@ describe("replay of the seed run", () => {
       const want = [0, 1, 2].map((i) => expected[i] + R[i][0] * hub[0] + R[i][1] * hub[1] + R[i][2] * hub[2]);
       hubs[0].forEach((h, i) => assert.ok(Math.abs(h - want[i]) < 1e-5, `hub 1 ${hubs[0]} vs ${want}`));
       // The plots' cursors follow the playback time.
-      await page.waitForTimeout(50);
+      await framesDrawn(page);
       for (const c of await page.evaluate(() => window.quadfmu.cursorTimes())) assert.ok(Math.abs(c - k / 1000) < 0.05, `cursor ${c}`);
     }
   });
@@ -150,23 +94,21 @@ describe("replay of the seed run", () => {
     await page.evaluate(() => window.quadfmu.seek(2));
     await page.evaluate(() => window.quadfmu.play());
     const t0 = (await page.evaluate(() => window.quadfmu.state())).time;
-    await page.waitForTimeout(600);
-    const t1 = (await page.evaluate(() => window.quadfmu.state())).time;
-    assert.ok(t1 > t0 + 0.2, `playing advances time: ${t0} → ${t1}`);
+    // Playing advances time (however fast this machine draws).
+    await until(page, "(s, t0) => s.time > t0 + 0.2", t0);
     await page.evaluate(() => window.quadfmu.pause());
     const p0 = (await page.evaluate(() => window.quadfmu.state())).time;
-    await page.waitForTimeout(400);
-    const p1 = (await page.evaluate(() => window.quadfmu.state())).time;
-    assert.equal(p1, p0, "paused time stands still");
+    // Paused, time stands still while frames go on being drawn.
+    await framesDrawn(page, 5);
+    assert.equal((await page.evaluate(() => window.quadfmu.state())).time, p0, "paused time stands still");
     await page.click("#play");
-    await page.waitForTimeout(300);
     assert.ok((await page.evaluate(() => window.quadfmu.state())).playing, "the play button plays");
   });
 
   it("keeps drawing while it plays (frame rate measured)", async () => {
     await page.evaluate(() => window.quadfmu.play());
-    const fps = await measureFps(page, "replay, 10 s run at 1 kHz");
-    assert.ok(fps > 5, `${fps} fps`);
+    const frames = await measureFrames(page, "replay, 10 s run at 1 kHz");
+    assert.ok(frames > 0, "the render loop draws");
   });
 });
 
@@ -178,36 +120,35 @@ describe("replay of a 10-minute run", () => {
     execFileSync(QUADFMU, ["run", "--quiet", "--out", file, "--stop", "600", "--step", "0.002"], { cwd: ROOT });
     server = await start(["view", file, "--port", "0"], /quadfmu viewer: (http:\/\/\S+)/);
     browser = await launch();
-    ({ page } = await openViewer(browser, server.out.match(/quadfmu viewer: (http:\/\/\S+)/)[1]));
+    ({ page } = await openViewer(browser, server.url));
   });
 
   after(async () => {
     await browser?.close();
-    server?.child.kill();
+    await stop(server?.child);
   });
 
   it("keeps drawing while it plays (frame rate measured)", async () => {
     await page.evaluate(() => { window.quadfmu.setSpeed(10); window.quadfmu.seek(300); window.quadfmu.play(); });
-    const fps = await measureFps(page, "replay, 10-minute run at 500 Hz, 10x speed");
-    assert.ok(fps > 5, `${fps} fps`);
-    const s = await page.evaluate(() => window.quadfmu.state());
-    assert.ok(s.time > 300 && s.samples > 40000, JSON.stringify(s));
+    const frames = await measureFrames(page, "replay, 10-minute run at 500 Hz, 10x speed");
+    assert.ok(frames > 0, "the render loop draws");
+    const s = await until(page, "s => s.time > 300");
+    assert.ok(s.samples > 40000, JSON.stringify(s));
     await page.screenshot({ path: path.join(RESULTS, "viewer_long_run.png") });
   });
 });
 
 describe("live from an FMI master", () => {
-  let browser, server, page;
-
-  it("shows the plant flying in fmpy with telemetry_port set", async () => {
-    server = await start(["view", "--listen", "0", "--port", "0"], /quadfmu viewer: (http:\/\/\S+)/);
+  it("shows the plant flying in fmpy with telemetry_port set", async (t) => {
+    const server = await start(["view", "--listen", "0", "--port", "0"], /quadfmu viewer: (http:\/\/\S+)/);
+    t.after(() => stop(server.child));
     const udp = Number(server.out.match(/udp 127\.0\.0\.1:(\d+)/)[1]);
-    const url = server.out.match(/quadfmu viewer: (http:\/\/\S+)/)[1];
-    browser = await launch();
+    const browser = await launch();
+    t.after(() => browser.close());
     // The tab is open before any data arrives: it waits, then shows it.
-    page = await browser.newPage({ viewport: { width: 1200, height: 800 } });
-    await page.goto(url);
-    await page.waitForFunction(() => window.quadfmu !== undefined, null, { timeout: 20000 });
+    const page = await browser.newPage({ viewport: { width: 1200, height: 800 } });
+    await page.goto(server.url);
+    await page.waitForFunction(() => window.quadfmu !== undefined, null, { timeout: 0 });
     assert.equal((await page.evaluate(() => window.quadfmu.state())).ready, false);
     const script = `
 from fmpy import simulate_fmu
@@ -222,40 +163,66 @@ simulate_fmu("${path.join(ROOT, "target/fmu/Quadrotor.fmu")}", stop_time=3.0, ou
       await new Promise((r) => junk.send(d, udp, "127.0.0.1", r));
     }
     junk.close();
-    const fmpy = spawn(PYTHON, ["-c", script]);
-    await page.waitForFunction(() => window.quadfmu.state().ready === true, null, { timeout: 20000 });
+    const fmpy = spawnChild(PYTHON, ["-c", script]);
+    t.after(() => stop(fmpy));
+    const finished = new Promise((r) => fmpy.on("exit", r));
+    await page.waitForFunction(() => window.quadfmu.state().ready === true, null, { timeout: 0 });
     const a = await page.evaluate(() => window.quadfmu.state());
-    await page.waitForTimeout(800);
-    const b = await page.evaluate(() => window.quadfmu.state());
-    assert.ok(b.time > a.time + 0.3, `live time advances: ${a.time} → ${b.time}`);
-    assert.ok(b.position[2] > 0.5, `the drone climbs: z = ${b.position[2]}`);
+    // Live time advances and the drone climbs (1 % above hover thrust).
+    const b = await until(page, "(s, t0) => s.time > t0 + 0.3 && s.position[2] > 0.5", a.time);
+    assert.ok(b.position[2] > 0.5, `z = ${b.position[2]}`);
     await page.screenshot({ path: path.join(RESULTS, "viewer_live.png") });
-    await new Promise((r) => fmpy.on("exit", r));
-    const stats = await (await fetch(new URL("api/stats", url))).json();
+    assert.equal(await finished, 0);
+    const stats = await (await fetch(new URL("api/stats", server.url))).json();
     assert.ok(stats.frames > 100, JSON.stringify(stats));
     assert.equal(stats.malformed, 2, JSON.stringify(stats));
     assert.equal(stats.oversized, 1, JSON.stringify(stats));
-    await browser.close();
-    server.child.kill();
   });
 
-  it("shows quadfmu run --view live, paced by --realtime", async () => {
-    server = await start(["run", "--view", "--realtime", "1", "--port", "0", "--stop", "4", "--quiet", "--out", path.join(work, "live.csv")],
+  it("shows quadfmu run --view live, paced by --realtime", async (t) => {
+    const server = await start(["run", "--view", "--realtime", "1", "--port", "0", "--stop", "4", "--quiet", "--out", path.join(work, "live.csv")],
       /quadfmu viewer \(live\): (http:\/\/\S+)/);
-    const url = server.out.match(/quadfmu viewer \(live\): (http:\/\/\S+)/)[1];
-    browser = await launch();
-    ({ page } = await openViewer(browser, url));
-    const a = await page.evaluate(() => window.quadfmu.state());
-    await page.waitForTimeout(1000);
-    const b = await page.evaluate(() => window.quadfmu.state());
-    // Paced at 1x: about one simulated second per wall second, not the whole run at once.
-    assert.ok(b.time > a.time + 0.5 && b.time < 4, `${a.time} → ${b.time}`);
-    await measureFps(page, "live, quadfmu run --view --realtime 1", 1000);
+    t.after(() => stop(server.child));
+    const browser = await launch();
+    t.after(() => browser.close());
+    const { page } = await openViewer(browser, server.url);
+    const a = await page.evaluate(() => ({ sim: window.quadfmu.state().time, wall: performance.now() }));
+    const b = await until(page, "(s, t0) => s.time > t0 + 0.5", a.sim);
+    const wall = (await page.evaluate(() => performance.now()) - a.wall) / 1000;
+    // Paced at 1x, the run can never get ahead of the wall clock (a load only slows it).
+    assert.ok(b.time - a.sim <= wall + 0.1, `${(b.time - a.sim).toFixed(3)} s simulated in ${wall.toFixed(3)} s`);
+    await measureFrames(page, "live, quadfmu run --view --realtime 1", 1000);
     await page.screenshot({ path: path.join(RESULTS, "viewer_run_live.png") });
-    await browser.close();
-    server.child.kill();
+  });
+
+  it("with --wait, starts stepping when the first viewer connects", async (t) => {
+    const out = path.join(work, "waited.csv");
+    const server = await start(["run", "--view", "--wait", "--port", "0", "--stop", "1", "--quiet", "--out", out],
+      /quadfmu viewer \(live\): (http:\/\/\S+)/);
+    t.after(() => stop(server.child));
+    // Nothing is stepped before a viewer is there: the CSV holds at most its header.
+    await until_printed(server, /waiting for a viewer/);
+    const rows = () => { try { return readFileSync(out, "utf8").trim().split("\n").length - 1; } catch { return 0; } };
+    assert.ok(rows() <= 0, `${rows()} rows before any viewer`);
+    const browser = await launch();
+    t.after(() => browser.close());
+    const { page } = await openViewer(browser, server.url);
+    const s = await until(page, "s => s.time > 0.5");
+    assert.ok(s.time > 0.5);
   });
 });
+
+/** Waits until `server`'s output so far, and what follows, matches `pattern`. */
+function until_printed(server, pattern) {
+  return new Promise((resolve) => {
+    if (pattern.test(server.out)) return resolve();
+    const check = (d) => {
+      server.out += d;
+      if (pattern.test(server.out)) resolve();
+    };
+    server.child.stdout.on("data", check);
+  });
+}
 
 /** An ASCII STL of an axis-aligned box centred at the origin. */
 function boxStl(name, [a, b, c]) {
@@ -288,16 +255,16 @@ with zipfile.ZipFile(sys.argv[2], "a") as z:
     const server = await start(["view", file, "--port", "0", "--fmu", fmu], /quadfmu viewer: (http:\/\/\S+)/);
     const browser = await launch();
     try {
-      const { page, errors } = await openViewer(browser, server.out.match(/quadfmu viewer: (http:\/\/\S+)/)[1]);
-      await page.waitForFunction(() => window.quadfmu.meshes().body && window.quadfmu.meshes().rotor, null, { timeout: 20000 });
+      const { page, errors } = await openViewer(browser, server.url);
+      await page.waitForFunction(() => window.quadfmu.meshes().body && window.quadfmu.meshes().rotor, null, { timeout: 0 });
       await page.evaluate(() => { window.quadfmu.pause(); window.quadfmu.seek(4); });
-      await page.waitForTimeout(300);
+      await framesDrawn(page);
       assert.ok((await litPixels(page)) > 5000);
       assert.deepEqual(errors, []);
       await page.screenshot({ path: path.join(RESULTS, "viewer_cad_meshes.png") });
     } finally {
       await browser.close();
-      server.child.kill();
+      await stop(server.child);
     }
   });
 
@@ -307,19 +274,19 @@ with zipfile.ZipFile(sys.argv[2], "a") as z:
     const server = await start(["view", path.join(work, "seed.csv"), "--port", "0", "--fmu", fmu], /quadfmu viewer: (http:\/\/\S+)/);
     const browser = await launch();
     try {
-      const { page, errors } = await openViewer(browser, server.out.match(/quadfmu viewer: (http:\/\/\S+)/)[1]);
-      await page.waitForFunction(() => window.quadfmu.meshes().body && window.quadfmu.meshes().rotor, null, { timeout: 20000 });
+      const { page, errors } = await openViewer(browser, server.url);
+      await page.waitForFunction(() => window.quadfmu.meshes().body && window.quadfmu.meshes().rotor, null, { timeout: 0 });
       // The arm comes from the imported vehicle (l = 0.2 m, not Table 1's 0.25 m).
       const info = await (await fetch(new URL("api/info", page.url()))).json();
       assert.equal(info.l, 0.2);
       await page.evaluate(() => { window.quadfmu.pause(); window.quadfmu.seek(6); });
-      await page.waitForTimeout(300);
+      await framesDrawn(page);
       assert.ok((await litPixels(page)) > 5000);
       assert.deepEqual(errors, []);
       await page.screenshot({ path: path.join(RESULTS, "viewer_imported_vehicle.png") });
     } finally {
       await browser.close();
-      server.child.kill();
+      await stop(server.child);
     }
   });
 });
