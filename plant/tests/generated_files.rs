@@ -1,6 +1,6 @@
 //! What the variable table generates for the Quadrotor.
 
-use quadrotor_plant::Quadrotor;
+use plant::Quadrotor;
 
 #[test]
 fn every_real_variable_has_a_unit() {

@@ -3,8 +3,8 @@
 use nalgebra::{Matrix3, Vector3};
 
 use fmu::{Logger, Model};
-use quadrotor_plant::dynamics::{self, RigidState, RotorLoad, rk4};
-use quadrotor_plant::{Dynamics, Quadrotor};
+use plant::dynamics::{self, RigidState, RotorLoad, rk4};
+use plant::{Dynamics, Quadrotor};
 
 const STEP: f64 = 1e-3;
 const MODES: [Dynamics; 2] = [Dynamics::Seed, Dynamics::RigidBody];

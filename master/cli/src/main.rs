@@ -63,11 +63,13 @@ enum Command {
 
 #[derive(Clone, Copy, ValueEnum)]
 enum AlgorithmArg {
-    /// Jacobi stepping; feed-through paths resolved at each communication point (default).
+    /// Every FMU steps from the same point; there, outputs that depend directly on inputs
+    /// are brought up to date in dependency order (no step of delay; loops iterated).
     JacobiFeedthrough,
-    /// Plain Jacobi: every connection one step late where outputs depend on inputs.
+    /// Plain Jacobi, as libcosim and fmpy.ssp: all outputs are read, then all inputs set,
+    /// so an output that depends on an input sees it one step late.
     Jacobi,
-    /// Sequential stepping, each FMU on the newest outputs of those before it.
+    /// Sequential stepping: each FMU steps on the newest outputs of those before it.
     GaussSeidel,
 }
 

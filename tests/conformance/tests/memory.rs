@@ -70,7 +70,7 @@ fn live_bytes<M: Model>() -> isize {
 #[test]
 fn a_live_instance_holds_at_most_4_kib() {
     for (name, bytes) in [
-        ("Quadrotor", live_bytes::<quadrotor_plant::Quadrotor>()),
+        ("Quadrotor", live_bytes::<plant::Quadrotor>()),
         ("CascadedPid", live_bytes::<cascaded_pid::CascadedPid>()),
         ("Trajectory", live_bytes::<trajectory::Trajectory>()),
     ] {

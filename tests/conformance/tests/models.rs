@@ -4,7 +4,7 @@
 use conformance::{Sample, check_against_the_model, check_dependencies};
 
 use cascaded_pid::CascadedPid;
-use quadrotor_plant::Quadrotor;
+use plant::Quadrotor;
 use trajectory::Trajectory;
 
 fn hover() -> f64 {

@@ -7,8 +7,8 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use fmu::sys::*;
+use plant::{Dynamics, Quadrotor};
 use quadrotor_fmu::*;
-use quadrotor_plant::{Dynamics, Quadrotor};
 
 const STEP: f64 = 1e-3;
 

@@ -3,7 +3,7 @@
 
 use cascaded_pid::CascadedPid;
 use fmu::{Logger, Model};
-use quadrotor_plant::{Dynamics, Quadrotor};
+use plant::{Dynamics, Quadrotor};
 use trajectory::{Shape, Trajectory};
 
 const H: f64 = 1e-3;

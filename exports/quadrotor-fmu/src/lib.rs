@@ -2,4 +2,4 @@
 //! model lives in its own crate, so other Rust code can link the model without these
 //! symbols (two FMUs' exports in one binary would clash).
 
-fmu::export_fmu!(quadrotor_plant::Quadrotor);
+fmu::export_fmu!(plant::Quadrotor);
