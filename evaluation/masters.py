@@ -21,9 +21,7 @@ connector, plus the short names the metrics use (`x_ref`, `x`, ...).
 
 import os
 import shutil
-import tempfile
 import time
-import zipfile
 
 import numpy as np
 from fmpy import extract, read_model_description

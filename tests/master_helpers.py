@@ -4,6 +4,7 @@ import contextlib
 import pathlib
 import signal
 import subprocess
+import sys
 import zipfile
 
 import numpy as np
@@ -50,3 +51,13 @@ def rewrite_member(archive, out, member, edit):
                 data = edit(data.decode()).encode()
             dst.writestr(item, data)
     return out
+
+
+def build_pythonfmu(script, where):
+    """The FMU pythonfmu builds from `tests/third_party/<script>` in the folder `where`."""
+    source = where / script
+    source.write_text((ROOT / "tests" / "third_party" / script).read_text())
+    done = subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(source), "-d", str(where)],
+                          capture_output=True, text=True, cwd=where)
+    assert done.returncode == 0, done.stderr
+    return where / (source.stem + ".fmu")

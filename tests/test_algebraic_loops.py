@@ -2,23 +2,16 @@
 FMU (pythonfmu) in systems written by hand: `Affine`, y1 = a·u1 + b (feed-through from u1
 only), y2 = u2 held over each step (no feed-through)."""
 
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 
-from master_helpers import ROOT, read_csv, rewrite_member, run
+from master_helpers import build_pythonfmu, read_csv, rewrite_member, run
 
 
 @pytest.fixture(scope="module")
 def affine(tmp_path_factory):
     where = tmp_path_factory.mktemp("affine")
-    script = where / "Affine.py"
-    script.write_text((ROOT / "tests" / "third_party" / "Affine.py").read_text())
-    done = subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(script), "-d", str(where)],
-                          capture_output=True, text=True, cwd=where)
-    assert done.returncode == 0, done.stderr
+    built = build_pythonfmu("Affine.py", where)
     # pythonfmu declares no dependencies (every output on every input); say what the
     # model does: y1 (index 5) on u1 (index 1), y2 (index 6) on nothing.
     def exact(xml):
@@ -26,7 +19,7 @@ def affine(tmp_path_factory):
         edited = edited.replace('<Unknown index="6"/>', '<Unknown index="6" dependencies=""/>')
         assert edited.count("dependencies=") == 2, xml
         return edited
-    return rewrite_member(where / "Affine.fmu", where / "AffineExact.fmu", "modelDescription.xml", exact)
+    return rewrite_member(built, where / "AffineExact.fmu", "modelDescription.xml", exact)
 
 
 def system(path, fmu, names, connections, parameters=None):

@@ -3,7 +3,6 @@
 import os
 import pathlib
 import re
-import subprocess
 import sys
 import zipfile
 
@@ -13,7 +12,7 @@ import pytest
 from evaluation import masters
 from evaluation.metrics import tracking_metrics
 
-from master_helpers import PACKAGE, ROOT, make_ssp, read_csv, run
+from master_helpers import build_pythonfmu, make_ssp, read_csv, run
 
 
 def test_run_without_arguments_prints_the_seed_table(quadfmu_bin, tmp_path):
@@ -187,13 +186,7 @@ def test_errors_a_user_can_act_on(quadfmu_bin, circle_tracking_ssp, tmp_path):
 def python_fmu(tmp_path_factory):
     """A PD altitude controller FMU built with pythonfmu, which we did not write the
     export layer of."""
-    where = tmp_path_factory.mktemp("pythonfmu")
-    script = where / "AltitudeP.py"
-    script.write_text((ROOT / "tests" / "third_party" / "AltitudeP.py").read_text())
-    done = subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(script), "-d", str(where)],
-                          capture_output=True, text=True, cwd=where)
-    assert done.returncode == 0, done.stderr
-    return where / "AltitudeP.fmu"
+    return build_pythonfmu("AltitudeP.py", tmp_path_factory.mktemp("pythonfmu"))
 
 
 def test_a_pythonfmu_controller_flies_our_plant(quadfmu_bin, quadrotor_fmu, python_fmu, tmp_path):

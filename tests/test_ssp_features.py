@@ -3,7 +3,6 @@ parameter sets (.ssv) with units, parameter mappings (.ssm) with transformations
 transformations and units on connections, and system-level connectors. Each result is
 compared with the same run set up another way (`--set`), exactly."""
 
-import pathlib
 import zipfile
 
 import numpy as np

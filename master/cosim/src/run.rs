@@ -152,22 +152,20 @@ pub fn run(
     progress: &mut dyn FnMut(u64, f64),
 ) -> Result<Outcome> {
     sim.start()?;
-    let observe =
-        |sim: &mut Simulation, observers: &mut [&mut dyn Observer], t: f64| -> Result<()> {
-            let row = sim.row();
-            for o in observers.iter_mut() {
-                o.observe(t, row)?;
-            }
-            Ok(())
-        };
-    let finish =
-        |sim: &mut Simulation, observers: &mut [&mut dyn Observer], t: f64| -> Result<()> {
-            let row = sim.row();
-            for o in observers.iter_mut() {
-                o.finish(t, row)?;
-            }
-            Ok(())
-        };
+    // Every observer hears each point (`observe`), then the end (`finish`).
+    type Hear = fn(&mut dyn Observer, f64, &[f64]) -> Result<()>;
+    let tell = |sim: &mut Simulation, observers: &mut [&mut dyn Observer], t: f64, hear: Hear| {
+        let row = sim.row();
+        observers
+            .iter_mut()
+            .try_for_each(|o| hear(&mut **o, t, row))
+    };
+    let observe = |sim: &mut Simulation, observers: &mut [&mut dyn Observer], t: f64| {
+        tell(sim, observers, t, |o, t, row| o.observe(t, row))
+    };
+    let finish = |sim: &mut Simulation, observers: &mut [&mut dyn Observer], t: f64| {
+        tell(sim, observers, t, |o, t, row| o.finish(t, row))
+    };
     observe(sim, observers, plan.start)?;
     let n = plan.count();
     for k in 0..n {

@@ -172,8 +172,8 @@ pub struct System {
     /// Units defined in the SSD and in the parameter sets it binds.
     pub units: Vec<Unit>,
     pub experiment: Experiment,
-    /// Keeps the unpacked archive alive as long as the system.
-    _dir: tempfile::TempDir,
+    /// The unpacked archive, kept as long as the system (when `load` unpacked it).
+    _dir: Option<tempfile::TempDir>,
 }
 
 impl System {
@@ -226,31 +226,12 @@ pub fn load(path: &Path) -> Result<System> {
         .map_err(|_| anyhow!("{}: no SystemStructure.ssd in the archive", path.display()))?
         .read_to_string(&mut text)
         .map_err(|e| anyhow!("{}: SystemStructure.ssd: {e}", path.display()))?;
-    let parsed = parse(&text, path, dir.path())?;
-    Ok(System {
-        name: parsed.name,
-        archive: path.to_path_buf(),
-        components: parsed.components,
-        connectors: parsed.connectors,
-        connections: parsed.connections,
-        parameters: parsed.parameters,
-        units: parsed.units,
-        experiment: parsed.experiment,
-        _dir: dir,
-    })
+    let mut system = parse(&text, path, dir.path())?;
+    system._dir = Some(dir);
+    Ok(system)
 }
 
 /// What an SSD says, before it is tied to an unpacked archive.
-#[derive(Debug)]
-pub struct Parsed {
-    pub name: String,
-    pub components: Vec<Component>,
-    pub connectors: Vec<Connector>,
-    pub connections: Vec<Connection>,
-    pub parameters: Vec<ParameterValue>,
-    pub units: Vec<Unit>,
-    pub experiment: Experiment,
-}
 
 type Node<'a, 'i> = roxmltree::Node<'a, 'i>;
 
@@ -309,8 +290,8 @@ fn children<'a, 'i>(
 }
 
 /// Parses and checks an SSD. `archive` names the .ssp for messages; `root_dir` is where
-/// it was unpacked (FMUs, .ssv and .ssm files are found there).
-pub fn parse(text: &str, archive: &Path, root_dir: &Path) -> Result<Parsed> {
+/// it was unpacked (FMUs, .ssv and .ssm files are found there), which the caller keeps.
+pub fn parse(text: &str, archive: &Path, root_dir: &Path) -> Result<System> {
     let label = format!("{}:SystemStructure.ssd", archive.display());
     let doc = roxmltree::Document::parse(text)
         .map_err(|e| anyhow!("{label}: not well-formed XML: {e}"))?;
@@ -465,14 +446,16 @@ pub fn parse(text: &str, archive: &Path, root_dir: &Path) -> Result<Parsed> {
             }
         }
     }
-    Ok(Parsed {
+    Ok(System {
         name,
+        archive: archive.to_path_buf(),
         components,
         connectors,
         connections,
         parameters,
         units,
         experiment,
+        _dir: None,
     })
 }
 
@@ -919,7 +902,7 @@ mod tests {
   </ssd:Annotations></ssd:DefaultExperiment>
 </ssd:SystemStructureDescription>"#;
 
-    fn parsed(text: &str) -> Result<Parsed> {
+    fn parsed(text: &str) -> Result<System> {
         parse(text, Path::new("t.ssp"), Path::new("/x"))
     }
 
