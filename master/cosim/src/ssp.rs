@@ -231,8 +231,6 @@ pub fn load(path: &Path) -> Result<System> {
     Ok(system)
 }
 
-/// What an SSD says, before it is tied to an unpacked archive.
-
 type Node<'a, 'i> = roxmltree::Node<'a, 'i>;
 
 /// A document being read: its label for messages (`archive:member`) and line numbers.
