@@ -256,7 +256,8 @@ def test_a_copied_binary_runs_imports_and_views(quadfmu_bin, tmp_path):
     env = {k: v for k, v in os.environ.items() if not k.startswith("QUADFMU_")}
     done = run(binary, "run", "--stop", "1", "--out", home / "r.csv", cwd=home, env=env)
     assert done.returncode == 0, done.stderr
-    assert "the bundled seed scenario" in done.stdout and "target/fmu" not in done.stdout, done.stdout
+    assert done.stdout.startswith("CircleTracking.ssp (the seed scenario built into quadfmu)"), done.stdout
+    assert "quadfmu-" not in done.stdout + done.stderr, done.stdout  # no unpacked copy named
     done = run(binary, "import", ROOT / "tests" / "cad" / "quad.urdf", "--out", home / "Drone.fmu", cwd=home, env=env)
     assert done.returncode == 0, done.stderr
     assert zipfile.ZipFile(home / "Drone.fmu").read("modelDescription.xml")

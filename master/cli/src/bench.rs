@@ -13,9 +13,13 @@ use crate::{BenchArgs, Outcome, files, say};
 
 pub fn command(args: BenchArgs) -> Outcome {
     cosim::fmu_log::install(true);
-    let (system, _bundled) = match &args.system {
+    let (system, bundled) = match &args.system {
         Some(p) => (p.clone(), None),
         None => files::bundled_system()?,
+    };
+    let shown = match &bundled {
+        Some(_) => "CircleTracking.ssp (the seed scenario built into quadfmu)".to_string(),
+        None => system.display().to_string(),
     };
     let out = tempfile::Builder::new()
         .prefix("quadfmu-bench-")
@@ -84,8 +88,7 @@ pub fn command(args: BenchArgs) -> Outcome {
     let fmpy_ssp = seconds("fmpy_ssp", "total")?;
 
     say!(
-        "{}: {simulated} s simulated; each phase the best of {} native runs, one run of each Python master",
-        system.display(),
+        "{shown}: {simulated} s simulated; each phase the best of {} native runs, one run of each Python master",
         runs.len()
     );
     say!(

@@ -149,11 +149,17 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
         Some(p) => (p.clone(), None),
         None => files::bundled_system()?,
     };
-    let label = match &args.system {
-        Some(p) => p.display().to_string(),
-        None => format!("{} (the bundled seed scenario)", path.display()),
+    // A copy unpacked from the binary is named as what it is, not where it was written.
+    let shown = match &bundled {
+        Some(_) => PathBuf::from("CircleTracking.ssp"),
+        None => path.clone(),
     };
-    let mut system = ssp::load(&path)?;
+    let label = match (&args.system, &bundled) {
+        (Some(p), _) => p.display().to_string(),
+        (None, Some(_)) => "CircleTracking.ssp (the seed scenario built into quadfmu)".to_string(),
+        (None, None) => format!("{} (the bundled seed scenario)", path.display()),
+    };
+    let mut system = ssp::load_as(&path, &shown)?;
     let mut notes = Vec::new();
     let mut values: Vec<(String, String, String)> = Vec::new();
     if let Some(plant) = &args.plant {

@@ -206,27 +206,33 @@ impl System {
 
 /// Unpacks `path` (an .ssp archive) and reads its SystemStructure.ssd.
 pub fn load(path: &Path) -> Result<System> {
+    load_as(path, path)
+}
+
+/// As [`load`], with messages naming the archive `shown` (e.g. a copy unpacked from the
+/// binary is named as the file it was, not as where it was written).
+pub fn load_as(path: &Path, shown: &Path) -> Result<System> {
     if path.is_dir() {
         bail!(
             "{} is a directory; give an SSP archive (.ssp), e.g. target/fmu/CircleTracking.ssp",
-            path.display()
+            shown.display()
         );
     }
-    let file = std::fs::File::open(path).with_context(|| path.display().to_string())?;
+    let file = std::fs::File::open(path).with_context(|| shown.display().to_string())?;
     let mut zip = zip::ZipArchive::new(file)
-        .map_err(|e| anyhow!("{}: not an SSP archive ({e})", path.display()))?;
+        .map_err(|e| anyhow!("{}: not an SSP archive ({e})", shown.display()))?;
     let dir = tempfile::Builder::new()
         .prefix("quadfmu-ssp-")
         .tempdir()
         .context("cannot create a temporary directory")?;
     zip.extract(dir.path())
-        .map_err(|e| anyhow!("{}: cannot unpack ({e})", path.display()))?;
+        .map_err(|e| anyhow!("{}: cannot unpack ({e})", shown.display()))?;
     let mut text = String::new();
     zip.by_name("SystemStructure.ssd")
-        .map_err(|_| anyhow!("{}: no SystemStructure.ssd in the archive", path.display()))?
+        .map_err(|_| anyhow!("{}: no SystemStructure.ssd in the archive", shown.display()))?
         .read_to_string(&mut text)
-        .map_err(|e| anyhow!("{}: SystemStructure.ssd: {e}", path.display()))?;
-    let mut system = parse(&text, path, dir.path())?;
+        .map_err(|e| anyhow!("{}: SystemStructure.ssd: {e}", shown.display()))?;
+    let mut system = parse(&text, shown, dir.path())?;
     system._dir = Some(dir);
     Ok(system)
 }
