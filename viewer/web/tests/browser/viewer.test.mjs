@@ -180,17 +180,18 @@ simulate_fmu("${path.join(ROOT, "target/fmu/Quadrotor.fmu")}", stop_time=3.0, ou
   });
 
   it("shows quadfmu run --view live, paced by --realtime", async (t) => {
+    // The run cannot start before it is spawned: paced at 1x, its simulated time can never
+    // exceed the wall time since then (a load only slows it; the page may show it later).
+    const spawned = performance.now();
     const server = await start(["run", "--view", "--realtime", "1", "--port", "0", "--stop", "4", "--quiet", "--out", path.join(work, "live.csv")],
       /quadfmu viewer \(live\): (http:\/\/\S+)/);
     t.after(() => stop(server.child));
     const browser = await launch();
     t.after(() => browser.close());
     const { page } = await openViewer(browser, server.url);
-    const a = await page.evaluate(() => ({ sim: window.quadfmu.state().time, wall: performance.now() }));
-    const b = await until(page, "(s, t0) => s.time > t0 + 0.5", a.sim);
-    const wall = (await page.evaluate(() => performance.now()) - a.wall) / 1000;
-    // Paced at 1x, the run can never get ahead of the wall clock (a load only slows it).
-    assert.ok(b.time - a.sim <= wall + 0.1, `${(b.time - a.sim).toFixed(3)} s simulated in ${wall.toFixed(3)} s`);
+    const b = await until(page, "s => s.time > 1");
+    const wall = (performance.now() - spawned) / 1000;
+    assert.ok(b.time <= wall + 0.05, `${b.time.toFixed(3)} s simulated ${wall.toFixed(3)} s after the run was started`);
     await measureFrames(page, "live, quadfmu run --view --realtime 1", 1000);
     await page.screenshot({ path: path.join(RESULTS, "viewer_run_live.png") });
   });
