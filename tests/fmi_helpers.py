@@ -84,12 +84,19 @@ class Fmu:
         shutil.rmtree(self.dir, ignore_errors=True)
 
 
-def initialized(fmu, start=None, stop=None, logging_on=False):
-    """A fresh instance of `fmu` in StepComplete at t = 0 with the `start` values (and a
-    stop time if given), and the log capture it reports to."""
+def in_initialization(fmu, stop=None, logging_on=False):
+    """A fresh instance of `fmu` in Initialization Mode for a start at t = 0 (and a stop
+    time if given), and the log capture it reports to."""
     s, log = fmu.slave(logging_on=logging_on)
     s.setupExperiment(startTime=0.0, stopTime=stop)
     s.enterInitializationMode()
+    return s, log
+
+
+def initialized(fmu, start=None, stop=None, logging_on=False):
+    """A fresh instance of `fmu` in StepComplete at t = 0 with the `start` values (and a
+    stop time if given), and the log capture it reports to."""
+    s, log = in_initialization(fmu, stop=stop, logging_on=logging_on)
     fmu.set(s, start or {})
     s.exitInitializationMode()
     return s, log

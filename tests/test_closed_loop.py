@@ -13,7 +13,7 @@ from fmpy.validation import validate_fmu
 from evaluation import masters
 from evaluation.metrics import tracking_metrics
 from evaluation.seed_scenario import MODES, run_all
-from fmi_helpers import HOVER_SPEED, Fmu
+from fmi_helpers import HOVER_SPEED, Fmu, in_initialization
 
 # Issue bounds for the seed scenario over 3-10 s.
 BOUNDS = {"rms_x": 0.04, "rms_y": 0.04, "rms_z": 0.03, "max_yaw": 0.05}
@@ -139,9 +139,7 @@ def controller(controller_fmu):
 
 
 def initialized(fmu):
-    s, log = fmu.slave()
-    s.setupExperiment(startTime=0.0)
-    s.enterInitializationMode()
+    s, log = in_initialization(fmu)
     s.exitInitializationMode()
     return s
 

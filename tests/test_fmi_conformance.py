@@ -15,7 +15,7 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2FMUstate
 
-from fmi_helpers import HOVER_SPEED, Fmu, LogCapture, expect_error, initialized
+from fmi_helpers import HOVER_SPEED, Fmu, LogCapture, expect_error, in_initialization, initialized
 
 DISCARD = 2
 NAMES = ("CascadedPid", "Trajectory", "Quadrotor")
@@ -139,9 +139,7 @@ def test_an_earlier_fmu_state_recovers_from_the_error_state(fmus):
 
 def test_a_refused_set_writes_nothing(fmus):
     f = fmus["Quadrotor"]
-    s, log = f.slave()
-    s.setupExperiment(startTime=0.0)
-    s.enterInitializationMode()
+    s, log = in_initialization(f)
     vrs = [f.vr["z0"], f.vr["m"]]
     expect_error(lambda: s.setReal(vrs, [5.0, -1.0]), log, "m = -1 must be > 0")
     assert s.getReal([f.vr["z0"]]) == [0.0]
@@ -317,23 +315,17 @@ def test_a_tunable_parameter_is_checked_after_initialization_too(fmus):
     s, log = initialized(f)
     expect_error(lambda: s.setReal([f.vr["max_tilt"]], [3.0]), log, "max_tilt")
     s.freeInstance()
-    s, log = f.slave()
-    s.setupExperiment(startTime=0.0)
-    s.enterInitializationMode()
+    s, log = in_initialization(f)
     expect_error(lambda: s.setReal([f.vr["max_tilt"]], [math.pi / 2]), log, "max_tilt = 1.5707963267948966 must be below pi/2")
     s.freeInstance()
 
 
 def test_a_non_positive_definite_inertia_is_refused_when_set(fmus):
     f = fmus["Quadrotor"]
-    s, log = f.slave()
-    s.setupExperiment(startTime=0.0)
-    s.enterInitializationMode()
+    s, log = in_initialization(f)
     expect_error(lambda: s.setReal([f.vr["Jxy"]], [0.05]), log, "not positive definite")
     s.freeInstance()
-    s, log = f.slave()
-    s.setupExperiment(startTime=0.0)
-    s.enterInitializationMode()
+    s, log = in_initialization(f)
     s.setReal([f.vr["Jx"], f.vr["Jy"], f.vr["Jxy"]], [0.1, 0.1, 0.05])  # together: fine
     s.exitInitializationMode()
     s.freeInstance()

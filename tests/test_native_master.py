@@ -12,7 +12,7 @@ import pytest
 from evaluation import masters
 from evaluation.metrics import tracking_metrics
 
-from master_helpers import build_pythonfmu, make_ssp, read_csv, run
+from master_helpers import build_pythonfmu, make_ssp, read_csv, rewrite_member, run
 
 
 def test_run_without_arguments_prints_the_seed_table(quadfmu_bin, tmp_path):
@@ -220,17 +220,12 @@ OPTIONAL = {
 def test_an_fmu_with_optional_attributes_runs(quadfmu_bin, quadrotor_fmu, controller_fmu, trajectory_fmu, tmp_path):
     """The Quadrotor's modelDescription rewritten with optional FMI 2.0 attributes and
     elements quadfmu's own generator never writes; the GUID is untouched."""
-    fancy = tmp_path / "Quadrotor.fmu"
-    with zipfile.ZipFile(quadrotor_fmu) as src, zipfile.ZipFile(fancy, "w") as dst:
-        for item in src.namelist():
-            data = src.read(item)
-            if item == "modelDescription.xml":
-                text = data.decode()
-                for old, new in OPTIONAL.items():
-                    assert old in text, old
-                    text = text.replace(old, new)
-                data = text.encode()
-            dst.writestr(item, data)
+    def optional(text):
+        for old, new in OPTIONAL.items():
+            assert old in text, old
+            text = text.replace(old, new)
+        return text
+    fancy = rewrite_member(quadrotor_fmu, tmp_path / "Quadrotor.fmu", "modelDescription.xml", optional)
     from fmpy.validation import validate_fmu
 
     assert validate_fmu(str(fancy)) == []

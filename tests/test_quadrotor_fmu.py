@@ -9,7 +9,7 @@ from fmpy import simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
-from fmi_helpers import G, HOVER_SPEED, Fmu, expect_error, initialized, run
+from fmi_helpers import G, HOVER_SPEED, Fmu, expect_error, in_initialization, initialized, run
 
 HOVER = {f"omega_cmd[{i}]": HOVER_SPEED for i in range(1, 5)}
 MODES = {"seed": 1, "rigid_body": 2}
@@ -205,9 +205,7 @@ def test_bad_values_are_refused_with_a_message(fmu):
         s.exitInitializationMode()
     s.freeInstance()
 
-    s, log = fmu.slave()
-    s.setupExperiment(startTime=0.0)
-    s.enterInitializationMode()
+    s, log = in_initialization(fmu)
     for call, words in [
         (lambda: s.setReal([fmu.vr["m"]], [0.0]), "m = 0 must be > 0"),
         (lambda: s.setReal([fmu.vr["Jx"]], [-0.1]), "Jx = -0.1 must be > 0"),
@@ -223,9 +221,7 @@ def test_bad_values_are_refused_with_a_message(fmu):
 
 
 def test_non_positive_definite_inertia_is_refused(fmu):
-    s, log = fmu.slave()
-    s.setupExperiment(startTime=0.0)
-    s.enterInitializationMode()
+    s, log = in_initialization(fmu)
     expect_error(lambda: fmu.set(s, {"Jxy": 0.05}), log, "not positive definite")
     s.freeInstance()
 

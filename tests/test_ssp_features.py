@@ -35,6 +35,12 @@ def derived(base, out, resources=(), edit=None):
     return out
 
 
+def binding(ssv, ssm):
+    """A parameter binding of the archive's `resources/<ssv>` through `resources/<ssm>`."""
+    return ParameterBinding(source=f"resources/{ssv.name}",
+                            parameter_mapping=ParameterMapping(source=f"resources/{ssm.name}"))
+
+
 def component(ssd, name):
     return next(c for c in ssd.system.elements if c.name == name)
 
@@ -75,9 +81,7 @@ def test_a_parameter_set_with_units_through_a_mapping(quadfmu_bin, circle_tracki
         m.add_mapping("r_cm", "radius")
 
     def bind(ssd):
-        component(ssd, "trajectory").parameter_bindings = [
-            ParameterBinding(source="resources/Radius.ssv",
-                             parameter_mapping=ParameterMapping(source="resources/Radius.ssm"))]
+        component(ssd, "trajectory").parameter_bindings = [binding(ssv, ssm)]
     ssp = derived(circle_tracking_ssp, tmp_path / "Radius.ssp", [ssv, ssm], bind)
     mapped = fly(quadfmu_bin, ssp, tmp_path / "mapped.csv")
     x = mapped["trajectory.x_ref"]
@@ -105,10 +109,8 @@ def test_mapping_transformations_linear_integer_enumeration_and_boolean(quadfmu_
     add_map_entries(ctrl_ssm, "Boolean", "accel_feedforward", [("true", "false"), ("false", "true")])
 
     def bind(ssd):
-        component(ssd, "trajectory").parameter_bindings = [
-            ParameterBinding(source="resources/Set.ssv", parameter_mapping=ParameterMapping(source="resources/Map.ssm"))]
-        component(ssd, "controller").parameter_bindings = [
-            ParameterBinding(source="resources/Ctrl.ssv", parameter_mapping=ParameterMapping(source="resources/Ctrl.ssm"))]
+        component(ssd, "trajectory").parameter_bindings = [binding(ssv, ssm)]
+        component(ssd, "controller").parameter_bindings = [binding(ctrl_ssv, ctrl_ssm)]
     ssp = derived(circle_tracking_ssp, tmp_path / "Mapped.ssp", [ssv, ssm, ctrl_ssv, ctrl_ssm], bind)
     mapped = fly(quadfmu_bin, ssp, tmp_path / "mapped.csv")
     direct = fly(quadfmu_bin, circle_tracking_ssp, tmp_path / "direct.csv", "--set", "trajectory.altitude=1.5",
@@ -126,8 +128,7 @@ def test_an_enumeration_mapping(quadfmu_bin, circle_tracking_ssp, tmp_path):
     add_map_entries(ssm, "Enumeration", "shape", [("still", "hover"), ("eight", "lissajous")])
 
     def bind(ssd):
-        component(ssd, "trajectory").parameter_bindings = [
-            ParameterBinding(source="resources/Shape.ssv", parameter_mapping=ParameterMapping(source="resources/Shape.ssm"))]
+        component(ssd, "trajectory").parameter_bindings = [binding(ssv, ssm)]
     ssp = derived(circle_tracking_ssp, tmp_path / "Shape.ssp", [ssv, ssm], bind)
     mapped = fly(quadfmu_bin, ssp, tmp_path / "mapped.csv")
     assert np.ptp(mapped["trajectory.x_ref"]) == 0.0  # hovering

@@ -334,50 +334,46 @@ impl<M: Model> Instance<M> {
 
     /// `fmi2SetBoolean`: rarely on a hot path, so through the accessors.
     pub fn set_booleans(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), String> {
-        let table = self.table;
-        let mut undo: Vec<(u32, bool)> = Vec::with_capacity(vrs.len());
-        let (mut parameter, mut moves) = (false, false);
-        let mut result = Ok(());
-        for (&vr, &x) in vrs.iter().zip(values) {
-            let slot = match table.settable_slot(vr, ScalarType::Boolean, self.state) {
-                Ok(s) => s,
-                Err(e) => {
-                    result = Err(e);
-                    break;
-                }
-            };
-            let field = self.boolean_field(vr);
-            undo.push((vr, std::mem::replace(field, x)));
-            parameter |= slot.parameter;
-            moves |= slot.moves_outputs;
-        }
-        if result.is_ok() {
-            result = self.after_set(parameter, moves);
-        }
-        if result.is_err() {
-            for &(vr, old) in undo.iter().rev() {
-                *self.boolean_field(vr) = old;
-            }
-        }
-        result
+        self.set_fields(
+            vrs,
+            values.iter().copied(),
+            ScalarType::Boolean,
+            Self::boolean_field,
+        )
     }
 
     /// `fmi2SetString`, as [`Instance::set_booleans`].
     pub fn set_strings(&mut self, vrs: &[u32], values: &[&str]) -> Result<(), String> {
+        self.set_fields(
+            vrs,
+            values.iter().map(|x| x.to_string()),
+            ScalarType::String,
+            Self::string_field,
+        )
+    }
+
+    /// The shared body of the non-numeric setters: one pass that checks and writes each
+    /// value through `field`, remembering the old ones so a refused call changes nothing.
+    fn set_fields<T>(
+        &mut self,
+        vrs: &[u32],
+        values: impl Iterator<Item = T>,
+        ty: ScalarType,
+        field: fn(&mut Self, u32) -> &mut T,
+    ) -> Result<(), String> {
         let table = self.table;
-        let mut undo: Vec<(u32, String)> = Vec::with_capacity(vrs.len());
+        let mut undo: Vec<(u32, T)> = Vec::with_capacity(vrs.len());
         let (mut parameter, mut moves) = (false, false);
         let mut result = Ok(());
-        for (&vr, &x) in vrs.iter().zip(values) {
-            let slot = match table.settable_slot(vr, ScalarType::String, self.state) {
+        for (&vr, x) in vrs.iter().zip(values) {
+            let slot = match table.settable_slot(vr, ty, self.state) {
                 Ok(s) => s,
                 Err(e) => {
                     result = Err(e);
                     break;
                 }
             };
-            let field = self.string_field(vr);
-            undo.push((vr, std::mem::replace(field, x.to_string())));
+            undo.push((vr, std::mem::replace(field(self, vr), x)));
             parameter |= slot.parameter;
             moves |= slot.moves_outputs;
         }
@@ -386,7 +382,7 @@ impl<M: Model> Instance<M> {
         }
         if result.is_err() {
             for (vr, old) in undo.into_iter().rev() {
-                *self.string_field(vr) = old;
+                *field(self, vr) = old;
             }
         }
         result

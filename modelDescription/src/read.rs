@@ -55,6 +55,39 @@ pub struct UnitDefinition {
     pub offset: f64,
 }
 
+impl UnitDefinition {
+    /// A `Unit` element with its optional `BaseUnit` (FMI 2.0, and SSP 1.0's `ssc:Unit`,
+    /// which has the same attributes): elements are matched by their local names.
+    pub fn from_node(unit: roxmltree::Node) -> UnitDefinition {
+        let mut def = UnitDefinition {
+            name: unit.attribute("name").unwrap_or_default().to_string(),
+            exponents: [0; 8],
+            factor: 1.0,
+            offset: 0.0,
+        };
+        if let Some(b) = unit
+            .children()
+            .find(|c| c.is_element() && c.tag_name().name() == "BaseUnit")
+        {
+            for (i, s) in ["kg", "m", "s", "A", "K", "mol", "cd", "rad"]
+                .iter()
+                .enumerate()
+            {
+                def.exponents[i] = b.attribute(*s).and_then(|v| v.parse().ok()).unwrap_or(0);
+            }
+            def.factor = b
+                .attribute("factor")
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(1.0);
+            def.offset = b
+                .attribute("offset")
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(0.0);
+        }
+        def
+    }
+}
+
 /// One `<Unknown>` of the ModelStructure: a 0-based variable position and its
 /// dependencies (0-based), `None` when the attribute is absent (depends on all knowns).
 #[derive(Debug, Clone, PartialEq)]
@@ -125,28 +158,7 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
     }
     if let Some(units) = child(root, "UnitDefinitions") {
         for u in units.children().filter(|c| c.has_tag_name("Unit")) {
-            let mut def = UnitDefinition {
-                name: attr(u, "name"),
-                exponents: [0; 8],
-                factor: 1.0,
-                offset: 0.0,
-            };
-            if let Some(b) = child(u, "BaseUnit") {
-                for (i, s) in ["kg", "m", "s", "A", "K", "mol", "cd", "rad"]
-                    .iter()
-                    .enumerate()
-                {
-                    def.exponents[i] = b.attribute(*s).and_then(|v| v.parse().ok()).unwrap_or(0);
-                }
-                def.factor = b
-                    .attribute("factor")
-                    .and_then(|v| v.parse().ok())
-                    .unwrap_or(1.0);
-                def.offset = b
-                    .attribute("offset")
-                    .and_then(|v| v.parse().ok())
-                    .unwrap_or(0.0);
-            }
+            let def = UnitDefinition::from_node(u);
             md.units.push(def);
         }
     }

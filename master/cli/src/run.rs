@@ -92,6 +92,20 @@ struct Results {
     seen: u64,
 }
 
+impl Results {
+    /// A writer of `out` with the `columns` of `sim`, a row every `every`-th point.
+    fn create(sim: &Simulation, out: &Path, columns: Vec<usize>, every: u64) -> Result<Self> {
+        let names: Vec<String> = columns.iter().map(|&i| sim.columns[i].clone()).collect();
+        let types: Vec<ColumnType> = columns.iter().map(|&i| sim.column_type(i)).collect();
+        Ok(Results {
+            writer: Writer::create(out, &names, &types)?,
+            columns,
+            every,
+            seen: 0,
+        })
+    }
+}
+
 impl Observer for Results {
     fn observe(&mut self, t: f64, row: &[f64]) -> Result<()> {
         let due = self.seen.is_multiple_of(self.every);
@@ -159,7 +173,7 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
         (None, Some(_)) => "CircleTracking.ssp (the seed scenario built into quadfmu)".to_string(),
         (None, None) => format!("{} (the bundled seed scenario)", path.display()),
     };
-    let mut system = ssp::load_as(&path, &shown)?;
+    let mut system = ssp::load(&path, &shown)?;
     let mut notes = Vec::new();
     let mut values: Vec<(String, String, String)> = Vec::new();
     if let Some(plant) = &args.plant {
@@ -317,14 +331,7 @@ pub fn command(args: RunArgs) -> Outcome {
             bytes as f64 / 1e9
         );
     }
-    let names: Vec<String> = selected.iter().map(|&i| p.sim.columns[i].clone()).collect();
-    let types: Vec<ColumnType> = selected.iter().map(|&i| p.sim.column_type(i)).collect();
-    let mut writer = Results {
-        writer: Writer::create(&out, &names, &types)?,
-        columns: selected,
-        every,
-        seen: 0,
-    };
+    let mut writer = Results::create(&p.sim, &out, selected, every)?;
     let mut tracking = Tracking::of(&p.sim);
     let mut pacing = args.realtime.filter(|&f| f > 0.0).map(Pacing::new);
 
@@ -461,14 +468,7 @@ pub fn timed_run(system: &Path, out: &Path) -> Result<Phases> {
     let args = RunArgs::for_bench(system, out);
     let mut p = prepare(&args)?;
     let selected = results::select(&p.sim.columns, &[])?;
-    let names: Vec<String> = selected.iter().map(|&i| p.sim.columns[i].clone()).collect();
-    let types: Vec<ColumnType> = selected.iter().map(|&i| p.sim.column_type(i)).collect();
-    let mut writer = Results {
-        writer: Writer::create(out, &names, &types)?,
-        columns: selected,
-        every: 1,
-        seen: 0,
-    };
+    let mut writer = Results::create(&p.sim, out, selected, 1)?;
     let stop = AtomicBool::new(false);
     let outcome = cosim::run::run(
         &mut p.sim,

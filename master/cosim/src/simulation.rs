@@ -14,7 +14,7 @@ use model_description::read::{ScalarVariable, VarType};
 
 use crate::schedule::{Graph, Node, Step};
 use crate::slave::{Scalar, Slave, Unpacked};
-use crate::ssp::{self, ConnectorType, End, ParameterValue, System, Transformation, Value};
+use crate::ssp::{self, ConnectorType, End, ParameterValue, System, Transformation, Unit, Value};
 
 /// How the FMUs are stepped and their values exchanged.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -1079,13 +1079,12 @@ fn unit_of(v: &ScalarVariable, connector: Option<String>) -> Option<String> {
 
 /// SI exponents, factor and offset of unit `name`, from the SSD's (and parameter sets')
 /// definitions, else from the FMUs'.
-fn unit_definition(system: &System, fmus: &[&Slave], name: &str) -> Option<([i32; 8], f64, f64)> {
-    if let Some(u) = system.units.iter().find(|u| u.name == name) {
-        return Some((u.exponents, u.factor, u.offset));
-    }
-    fmus.iter()
-        .find_map(|s| s.description.unit(name))
-        .map(|u| (u.exponents, u.factor, u.offset))
+fn unit_definition<'a>(system: &'a System, fmus: &[&'a Slave], name: &str) -> Option<&'a Unit> {
+    system
+        .units
+        .iter()
+        .find(|u| u.name == name)
+        .or_else(|| fmus.iter().find_map(|s| s.description.unit(name)))
 }
 
 /// `(factor, offset)` taking a value in unit `from` to unit `to`.
@@ -1106,11 +1105,11 @@ fn unit_conversion(
         unit_definition(system, fmus, u).ok_or_else(|| anyhow!("{label}: the unit {u} has no definition (in the SSD, its parameter sets or the FMUs), so {from} cannot be converted to {to}"))
     };
     let (a, b) = (defined(from)?, defined(to)?);
-    if a.0 != b.0 {
+    if a.exponents != b.exponents {
         bail!("{label}: {from} cannot be converted to {to}: they measure different quantities");
     }
     // SI = f_a·x + o_a = f_b·y + o_b  →  y = (f_a/f_b)·x + (o_a − o_b)/f_b
-    Ok((a.1 / b.1, (a.2 - b.2) / b.1))
+    Ok((a.factor / b.factor, (a.offset - b.offset) / b.factor))
 }
 
 /// The conversion a connection applies: unit conversion (unless suppressed), then its

@@ -66,11 +66,6 @@ impl Unpacked {
 }
 
 impl Slave {
-    /// Loads the FMU at `fmu` as instance `name`; `label` names it in messages.
-    pub fn load(name: &str, fmu: &Path, label: &str) -> Result<Self> {
-        Self::unpack(name, fmu, label)?.instantiate()
-    }
-
     /// Unpacks the FMU at `fmu` for instance `name` and reads its modelDescription.
     pub fn unpack(name: &str, fmu: &Path, label: &str) -> Result<Unpacked> {
         if !fmu.exists() {

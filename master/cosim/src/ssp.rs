@@ -143,14 +143,9 @@ pub struct ParameterValue {
     pub at: String,
 }
 
-/// A unit as SSP defines it (`ssc:Unit`): SI exponents, factor and offset.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Unit {
-    pub name: String,
-    pub exponents: [i32; 8],
-    pub factor: f64,
-    pub offset: f64,
-}
+/// A unit as SSP defines it (`ssc:Unit`): the same SI exponents, factor and offset as an
+/// FMU's unit definitions, read by the same code.
+pub use model_description::read::UnitDefinition as Unit;
 
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Experiment {
@@ -204,14 +199,10 @@ impl System {
     }
 }
 
-/// Unpacks `path` (an .ssp archive) and reads its SystemStructure.ssd.
-pub fn load(path: &Path) -> Result<System> {
-    load_as(path, path)
-}
-
-/// As [`load`], with messages naming the archive `shown` (e.g. a copy unpacked from the
-/// binary is named as the file it was, not as where it was written).
-pub fn load_as(path: &Path, shown: &Path) -> Result<System> {
+/// Unpacks `path` (an .ssp archive) and reads its SystemStructure.ssd. Messages name the
+/// archive `shown`: usually `path`, but a copy unpacked from the binary is named as the
+/// file it was, not as where it was written.
+pub fn load(path: &Path, shown: &Path) -> Result<System> {
     if path.is_dir() {
         bail!(
             "{} is a directory; give an SSP archive (.ssp), e.g. target/fmu/CircleTracking.ssp",
@@ -468,31 +459,7 @@ fn read_units(list: Node, into: &mut Vec<Unit>) {
         .children()
         .filter(|c| c.is_element() && c.tag_name().name() == "Unit")
     {
-        let mut unit = Unit {
-            name: u.attribute("name").unwrap_or_default().to_string(),
-            exponents: [0; 8],
-            factor: 1.0,
-            offset: 0.0,
-        };
-        if let Some(b) = u
-            .children()
-            .find(|c| c.is_element() && c.tag_name().name() == "BaseUnit")
-        {
-            for (i, s) in ["kg", "m", "s", "A", "K", "mol", "cd", "rad"]
-                .iter()
-                .enumerate()
-            {
-                unit.exponents[i] = b.attribute(*s).and_then(|v| v.parse().ok()).unwrap_or(0);
-            }
-            unit.factor = b
-                .attribute("factor")
-                .and_then(|v| v.parse().ok())
-                .unwrap_or(1.0);
-            unit.offset = b
-                .attribute("offset")
-                .and_then(|v| v.parse().ok())
-                .unwrap_or(0.0);
-        }
+        let unit = Unit::from_node(u);
         if !into.iter().any(|k: &Unit| k.name == unit.name) {
             into.push(unit);
         }
