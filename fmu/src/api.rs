@@ -12,6 +12,7 @@
 //! NULL pointers, unknown FMU states and wrong values are detected and refused.
 #![allow(clippy::missing_safety_doc)]
 
+use std::path::PathBuf;
 use std::ffi::{CStr, CString, c_char};
 
 use crate::Model;
@@ -245,8 +246,9 @@ pub unsafe fn set_debug_logging<M: Model>(
     })
 }
 
-/// The text of resources/parameters.txt under `uri`, if there is one.
-fn resource_parameters(uri: &str, log: &Logger) -> Result<Option<String>, String> {
+/// The resources folder `uri` names, if it is one, and the text of its parameters.txt,
+/// if there is one.
+fn resource_parameters(uri: &str, log: &Logger) -> Result<(Option<PathBuf>, Option<String>), String> {
     let dir = crate::defaults::resource_dir(uri).ok_or_else(|| {
         format!(
             "fmuResourceLocation {uri} is not a file: URI; this FMU reads its resources \
@@ -258,15 +260,14 @@ fn resource_parameters(uri: &str, log: &Logger) -> Result<Option<String>, String
             "fmuResourceLocation {uri}: {} is not a directory; the built-in start values are used",
             dir.display()
         ));
-        return Ok(None);
+        return Ok((None, None));
     }
     let path = dir.join(crate::defaults::PARAMETERS_FILE);
     if !path.exists() {
-        return Ok(None);
+        return Ok((Some(dir), None));
     }
-    std::fs::read_to_string(&path)
-        .map(Some)
-        .map_err(|e| format!("{}: {e}", path.display()))
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok((Some(dir), Some(text)))
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -310,12 +311,12 @@ pub unsafe fn instantiate<M: Model>(
             ));
         }
         let given = guid?;
-        let parameters = match resources {
+        let (dir, parameters) = match resources {
             Some(uri) => resource_parameters(uri?, &logger)?,
-            None => None,
+            None => (None, None),
         };
         let table = Table::<M>::get()?;
-        let (defaults, expected) = match &parameters {
+        let (mut defaults, expected) = match &parameters {
             Some(text) => {
                 let mut defaults = crate::defaults::apply::<M>(text)?;
                 let guid = crate::guid_with(&mut defaults)?;
@@ -323,6 +324,9 @@ pub unsafe fn instantiate<M: Model>(
             }
             None => (M::new(), table.default_guid()?),
         };
+        if let Some(dir) = &dir {
+            defaults.set_resources(dir);
+        }
         if given != expected {
             let read = if parameters.is_some() {
                 "with the start values of its resources/parameters.txt"

@@ -70,6 +70,10 @@ pub trait Model: Clone + Serialize + DeserializeOwned + Send + 'static {
     /// The model with every variable at its start value.
     fn new() -> Self;
 
+    /// Tells the model where the FMU's resources folder is (from `fmuResourceLocation`),
+    /// once, before any value is set; models that read files from it keep the path.
+    fn set_resources(&mut self, _dir: &std::path::Path) {}
+
     /// Checks the parameters together (what a single variable's range cannot say). Runs
     /// after every change of a parameter, in every state, and at the end of
     /// initialization; a refusal leaves the values as they were.

@@ -53,6 +53,8 @@ pub const SECOND: Unit = unit("s", 0, 0, 1, 0);
 pub const METER: Unit = unit("m", 0, 1, 0, 0);
 pub const METER_PER_SECOND: Unit = unit("m/s", 0, 1, -1, 0);
 pub const METER_PER_SECOND2: Unit = unit("m/s2", 0, 1, -2, 0);
+pub const METER_PER_SECOND3: Unit = unit("m/s3", 0, 1, -3, 0);
+pub const METER_PER_SECOND4: Unit = unit("m/s4", 0, 1, -4, 0);
 pub const RADIAN: Unit = shown(unit("rad", 0, 0, 0, 1), &[DEGREE]);
 /// Body rates and other angular velocities, shown in deg/s.
 pub const RADIAN_PER_SECOND: Unit = shown(unit("rad/s", 0, 0, -1, 1), &[DEGREE_PER_SECOND, RPM]);
@@ -84,3 +86,16 @@ pub const PER_SECOND: Unit = unit("1/s", 0, 0, -1, 0);
 pub const NEWTON_METER_PER_RADIAN: Unit = unit("N.m/rad", 1, 2, -2, -1);
 pub const NEWTON_METER_PER_RADIAN_SECOND: Unit = unit("N.m/(rad.s)", 1, 2, -3, -1);
 pub const NEWTON_METER_SECOND_PER_RADIAN: Unit = unit("N.m.s/rad", 1, 2, -1, -1);
+// Gains of laws written in forces and moments (Lee et al. 2010).
+pub const NEWTON_PER_METER: Unit = unit("N/m", 1, 0, -2, 0);
+pub const NEWTON_SECOND_PER_METER: Unit = unit("N.s/m", 1, 0, -1, 0);
+/// Weights of a quadratic cost on rates and integrals: 1/m2, s2/m2, 1/(m2.s2), ...
+pub const PER_METER2: Unit = unit("1/m2", 0, -2, 0, 0);
+pub const SECOND2_PER_METER2: Unit = unit("s2/m2", 0, -2, 2, 0);
+pub const PER_METER2_SECOND2: Unit = unit("1/(m2.s2)", 0, -2, -2, 0);
+pub const PER_RADIAN2: Unit = unit("1/rad2", 0, 0, 0, -2);
+pub const SECOND2_PER_RADIAN2: Unit = unit("s2/rad2", 0, 0, 2, -2);
+pub const PER_NEWTON2: Unit = unit("1/N2", -2, -2, 4, 0);
+pub const PER_NEWTON_METER2: Unit = unit("1/(N.m)2", -2, -4, 4, 0);
+pub const SECOND4_PER_METER2: Unit = unit("s4/m2", 0, -2, 4, 0);
+pub const NEWTON_PER_METER_SECOND: Unit = unit("N/(m.s)", 1, 0, -3, 0);

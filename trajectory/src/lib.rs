@@ -1,7 +1,10 @@
-//! `Trajectory`: the reference the vehicle tracks, with analytic velocity
-//! and acceleration. The default is the seed's circle `x = cos t, y = sin t, z = 1, psi = 0`.
+//! `Trajectory`: the reference the vehicle tracks, with analytic velocity, acceleration,
+//! jerk and snap. The default is the seed's circle `x = cos t, y = sin t, z = 1, psi = 0`.
 
+pub mod min_snap;
 mod variables;
+
+use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
@@ -16,7 +19,15 @@ pub enum Shape {
     Step = 2,
     Circle = 3,
     Lissajous = 4,
+    FigureEight = 5,
+    Helix = 6,
+    MinSnap = 7,
 }
+
+/// The waypoint file `waypoints_file` names by default; a copy is built in for when the
+/// FMU's resources cannot be reached (the model used in-process).
+pub const DEFAULT_WAYPOINTS_FILE: &str = "waypoints.csv";
+pub const BUILT_IN_WAYPOINTS: &str = include_str!("../resources/waypoints.csv");
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Parameters {
@@ -32,6 +43,11 @@ pub struct Parameters {
     pub step: [f64; 3],
     pub amplitude: [f64; 2],
     pub frequency_ratio: f64,
+    pub climb_rate: f64,
+    /// Inline waypoints (`t x y z; …`); empty: read `waypoints_file`.
+    pub waypoints: String,
+    /// A waypoint file, relative to the FMU's resources folder.
+    pub waypoints_file: String,
 }
 
 impl Default for Parameters {
@@ -49,6 +65,9 @@ impl Default for Parameters {
             step: [1.0, 0.0, 0.0],
             amplitude: [1.0, 0.5],
             frequency_ratio: 2.0,
+            climb_rate: 0.1,
+            waypoints: String::new(),
+            waypoints_file: DEFAULT_WAYPOINTS_FILE.into(),
         }
     }
 }
@@ -64,29 +83,71 @@ impl Parameters {
             1 => Shape::Hover,
             2 => Shape::Step,
             4 => Shape::Lissajous,
+            5 => Shape::FigureEight,
+            6 => Shape::Helix,
+            7 => Shape::MinSnap,
             _ => Shape::Circle,
         }
     }
 }
 
-/// Position, velocity and acceleration of the reference, and its yaw.
+/// Position and its derivatives up to snap, and the yaw.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Reference {
     pub position: [f64; 3],
     pub velocity: [f64; 3],
     pub acceleration: [f64; 3],
+    pub jerk: [f64; 3],
+    pub snap: [f64; 3],
     pub psi: f64,
 }
 
-/// One sinusoidal axis `c + a·sin(w·t + phase)` with its derivatives.
-fn sine(c: f64, a: f64, w: f64, t: f64, phase: f64) -> (f64, f64, f64) {
+/// One sinusoidal axis `c + a·sin(w·t + phase)` and its first four derivatives.
+fn sine(c: f64, a: f64, w: f64, t: f64, phase: f64) -> [f64; 5] {
     let (s, co) = (w * t + phase).sin_cos();
-    (c + a * s, a * w * co, -a * w * w * s)
+    let w2 = w * w;
+    [c + a * s, a * w * co, -a * w2 * s, -a * w2 * w * co, a * w2 * w2 * s]
+}
+
+impl Reference {
+    /// Sets axis `i` from its derivatives 0..=4.
+    fn set_axis(&mut self, i: usize, d: [f64; 5]) {
+        self.position[i] = d[0];
+        self.velocity[i] = d[1];
+        self.acceleration[i] = d[2];
+        self.jerk[i] = d[3];
+        self.snap[i] = d[4];
+    }
 }
 
 impl Parameters {
-    /// The reference at time `t`.
-    pub fn at(&self, t: f64) -> Reference {
+    /// The waypoints of the `min_snap` shape: inline, else the file in `resources`, else
+    /// (default file name, no resources folder known) the built-in tour.
+    pub fn waypoint_text(&self, resources: Option<&std::path::Path>) -> Result<String, String> {
+        if !self.waypoints.trim().is_empty() {
+            return Ok(self.waypoints.clone());
+        }
+        match resources {
+            Some(dir) => {
+                let path = dir.join(&self.waypoints_file);
+                std::fs::read_to_string(&path).map_err(|e| {
+                    format!("waypoints_file {}: {e}", path.display())
+                })
+            }
+            None if self.waypoints_file == DEFAULT_WAYPOINTS_FILE => {
+                Ok(BUILT_IN_WAYPOINTS.to_string())
+            }
+            None => Err(format!(
+                "waypoints_file = \"{}\" cannot be read: the master gave no resources folder \
+                 (set waypoints inline instead)",
+                self.waypoints_file
+            )),
+        }
+    }
+
+    /// The reference at time `t`; `spline` is the minimum-snap trajectory of the
+    /// waypoints (used by the `min_snap` shape only).
+    pub fn at(&self, t: f64, spline: Option<&min_snap::MinSnap>) -> Reference {
         let [cx, cy] = self.center;
         let hold = [cx, cy, self.altitude];
         let mut r = Reference {
@@ -107,24 +168,41 @@ impl Parameters {
                 // cos(θ) = sin(θ + π/2): the x axis is a sine a quarter turn ahead.
                 let quarter = std::f64::consts::FRAC_PI_2;
                 let (w, p) = (self.angular_rate, self.phase);
-                let (x, vx, ax) = sine(cx, self.radius, w, t, p + quarter);
-                let (y, vy, ay) = sine(cy, self.radius, w, t, p);
-                r.position = [x, y, self.altitude];
-                r.velocity = [vx, vy, 0.0];
-                r.acceleration = [ax, ay, 0.0];
+                r.set_axis(0, sine(cx, self.radius, w, t, p + quarter));
+                r.set_axis(1, sine(cy, self.radius, w, t, p));
             }
-            Shape::Lissajous => {
+            Shape::Helix => {
+                let quarter = std::f64::consts::FRAC_PI_2;
+                let (w, p) = (self.angular_rate, self.phase);
+                r.set_axis(0, sine(cx, self.radius, w, t, p + quarter));
+                r.set_axis(1, sine(cy, self.radius, w, t, p));
+                r.set_axis(2, [self.altitude + self.climb_rate * t, self.climb_rate, 0.0, 0.0, 0.0]);
+            }
+            Shape::Lissajous | Shape::FigureEight => {
                 let w = self.angular_rate;
-                let (x, vx, ax) = sine(cx, self.amplitude[0], w, t, self.phase);
-                let (y, vy, ay) = sine(cy, self.amplitude[1], w * self.frequency_ratio, t, 0.0);
-                r.position = [x, y, self.altitude];
-                r.velocity = [vx, vy, 0.0];
-                r.acceleration = [ax, ay, 0.0];
+                let ratio = if self.shape() == Shape::FigureEight {
+                    2.0
+                } else {
+                    self.frequency_ratio
+                };
+                r.set_axis(0, sine(cx, self.amplitude[0], w, t, self.phase));
+                r.set_axis(1, sine(cy, self.amplitude[1], w * ratio, t, 0.0));
+            }
+            Shape::MinSnap => {
+                if let Some(spline) = spline {
+                    let d = spline.at(t);
+                    for i in 0..3 {
+                        r.set_axis(i, [d[0][i], d[1][i], d[2][i], d[3][i], d[4][i]]);
+                    }
+                }
             }
         }
         r
     }
 }
+
+/// Inline waypoints, waypoint file name, resources folder.
+type SplineKey = (String, String, Option<PathBuf>);
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Trajectory {
@@ -132,6 +210,32 @@ pub struct Trajectory {
     pub out: Reference,
     /// The time the outputs are for.
     pub time: f64,
+    /// The FMU's resources folder, where `waypoints_file` is looked up.
+    pub resources: Option<PathBuf>,
+    /// The minimum-snap trajectory and what it was built from.
+    spline: Option<(SplineKey, min_snap::MinSnap)>,
+}
+
+impl Trajectory {
+    /// Builds the minimum-snap trajectory when the shape needs it and its waypoints
+    /// (inline text, file name or resources folder) changed since it was built.
+    fn refresh_spline(&mut self) -> Result<(), String> {
+        if self.params.shape() != Shape::MinSnap {
+            return Ok(());
+        }
+        let key = (
+            self.params.waypoints.clone(),
+            self.params.waypoints_file.clone(),
+            self.resources.clone(),
+        );
+        if self.spline.as_ref().is_some_and(|(built_for, _)| *built_for == key) {
+            return Ok(());
+        }
+        let text = self.params.waypoint_text(self.resources.as_deref())?;
+        let spline = min_snap::MinSnap::through(&min_snap::parse(&text)?)?;
+        self.spline = Some((key, spline));
+        Ok(())
+    }
 }
 
 impl Model for Trajectory {
@@ -154,12 +258,26 @@ impl Model for Trajectory {
 
     fn new() -> Self {
         let params = Parameters::default();
-        let out = params.at(0.0);
+        let out = params.at(0.0, None);
         Trajectory {
             params,
             out,
             time: 0.0,
+            resources: None,
+            spline: None,
         }
+    }
+
+    fn set_resources(&mut self, dir: &std::path::Path) {
+        self.resources = Some(dir.to_path_buf());
+    }
+
+    fn validate(&self) -> Result<(), ModelError> {
+        if self.params.shape() == Shape::MinSnap {
+            let text = self.params.waypoint_text(self.resources.as_deref())?;
+            min_snap::parse(&text)?;
+        }
+        Ok(())
     }
 
     fn initialize(&mut self, start_time: f64, _log: &Logger) -> Result<(), ModelError> {
@@ -173,7 +291,9 @@ impl Model for Trajectory {
     }
 
     fn calculate_outputs(&mut self) -> Result<(), ModelError> {
-        self.out = self.params.at(self.time);
+        self.refresh_spline()?;
+        let spline = self.spline.as_ref().map(|(_, s)| s);
+        self.out = self.params.at(self.time, spline);
         Ok(())
     }
 }
@@ -186,21 +306,20 @@ mod tests {
     #[test]
     fn derivatives_are_consistent() {
         let mut p = Parameters::default();
-        for shape in [Shape::Circle, Shape::Lissajous] {
+        for shape in [Shape::Circle, Shape::Lissajous, Shape::FigureEight, Shape::Helix] {
             p.shape = shape as i32;
             p.center = [0.3, -0.2];
             p.phase = 0.4;
             let h = 1e-5;
             for &t in &[0.0, 0.7, 3.1, 9.0] {
-                let (a, b, c) = (p.at(t - h), p.at(t), p.at(t + h));
-                for i in 0..3 {
-                    let v = (c.position[i] - a.position[i]) / (2.0 * h);
-                    let acc = (c.velocity[i] - a.velocity[i]) / (2.0 * h);
-                    assert!((v - b.velocity[i]).abs() < 1e-8, "{shape:?} v{i} at {t}");
-                    assert!(
-                        (acc - b.acceleration[i]).abs() < 1e-8,
-                        "{shape:?} a{i} at {t}"
-                    );
+                let (a, b, c) = (p.at(t - h, None), p.at(t, None), p.at(t + h, None));
+                let d = |r: &Reference| [r.position, r.velocity, r.acceleration, r.jerk, r.snap];
+                let (da, db, dc) = (d(&a), d(&b), d(&c));
+                for k in 1..5 {
+                    for i in 0..3 {
+                        let fd = (dc[k - 1][i] - da[k - 1][i]) / (2.0 * h);
+                        assert!((fd - db[k][i]).abs() < 1e-7, "{shape:?} d{k}/dt{k} axis {i} at {t}");
+                    }
                 }
             }
         }
@@ -210,13 +329,54 @@ mod tests {
     fn default_is_the_seed_circle() {
         let p = Parameters::default();
         for &t in &[0.0, 1.0, 2.5, 10.0] {
-            let r = p.at(t);
+            let r = p.at(t, None);
             assert!((r.position[0] - t.cos()).abs() < 1e-15);
             assert!((r.position[1] - t.sin()).abs() < 1e-15);
             assert_eq!(r.position[2], 1.0);
             assert_eq!(r.psi, 0.0);
             assert!((r.acceleration[0] + t.cos()).abs() < 1e-15);
         }
+    }
+
+    #[test]
+    fn figure_eight_helix_and_min_snap() {
+        let mut p = Parameters {
+            shape: Shape::FigureEight as i32,
+            frequency_ratio: 3.0,
+            ..Default::default()
+        };
+        // The figure-eight is the Lissajous with ratio 2 whatever frequency_ratio says.
+        let r = p.at(0.4, None);
+        assert!((r.position[1] - 0.5 * (2.0f64 * 0.4).sin()).abs() < 1e-15);
+        p.shape = Shape::Helix as i32;
+        let r = p.at(5.0, None);
+        assert!((r.position[2] - 1.5).abs() < 1e-12 && r.velocity[2] == 0.1);
+        assert!((r.position[0] - 5.0f64.cos()).abs() < 1e-12);
+
+        let mut t = Trajectory::new();
+        t.params.shape = Shape::MinSnap as i32;
+        t.validate().unwrap();
+        t.time = 2.5;
+        t.calculate_outputs().unwrap();
+        assert!((t.out.position[0] - 1.0).abs() < 1e-9 && (t.out.position[2] - 1.2).abs() < 1e-9);
+        t.params.waypoints = "0 0 0 1; 4 2 0 1".into();
+        t.time = 2.0;
+        t.calculate_outputs().unwrap();
+        assert!((t.out.position[0] - 1.0).abs() < 1e-9, "the new waypoints are used: {:?}", t.out);
+        t.params.waypoints = "0 0 0 1".into();
+        assert!(t.validate().is_err());
+        t.params.waypoints.clear();
+        t.params.waypoints_file = "mine.csv".into();
+        assert!(t.validate().unwrap_err().0.contains("no resources folder"));
+        let dir = std::env::temp_dir().join(format!("quadfmu-waypoints-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("mine.csv"), "0,0,0,2\n1,0,0,3\n").unwrap();
+        t.set_resources(&dir);
+        t.validate().unwrap();
+        t.time = 1.0;
+        t.calculate_outputs().unwrap();
+        assert!((t.out.position[2] - 3.0).abs() < 1e-9);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
@@ -236,10 +396,10 @@ mod tests {
             shape: Shape::Step as i32,
             ..Default::default()
         };
-        assert_eq!(p.at(0.99).position, [0.0, 0.0, 1.0]);
-        assert_eq!(p.at(1.0).position, [1.0, 0.0, 1.0]);
+        assert_eq!(p.at(0.99, None).position, [0.0, 0.0, 1.0]);
+        assert_eq!(p.at(1.0, None).position, [1.0, 0.0, 1.0]);
         p.shape = Shape::Hover as i32;
-        assert_eq!(p.at(5.0).position, [0.0, 0.0, 1.0]);
-        assert_eq!(p.at(5.0).velocity, [0.0; 3]);
+        assert_eq!(p.at(5.0, None).position, [0.0, 0.0, 1.0]);
+        assert_eq!(p.at(5.0, None).velocity, [0.0; 3]);
     }
 }

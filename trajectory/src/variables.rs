@@ -29,46 +29,80 @@ pub static SHAPE: Enumeration = Enumeration {
             value: 4,
             description: "x = amplitude_x sin(w t + phase), y = amplitude_y sin(frequency_ratio w t); ratio 2 = figure-eight",
         },
+        EnumItem {
+            name: "figure_eight",
+            value: 5,
+            description: "The Lissajous figure with frequency ratio 2: x = amplitude_x sin(w t + phase), y = amplitude_y sin(2 w t)",
+        },
+        EnumItem {
+            name: "helix",
+            value: 6,
+            description: "The circle, climbing: z = altitude + climb_rate t",
+        },
+        EnumItem {
+            name: "min_snap",
+            value: 7,
+            description: "Minimum-snap polynomials through timed waypoints (Mellinger & Kumar 2011), at rest at the first and last",
+        },
     ],
 };
 
 type V = Variable<Trajectory>;
 
+// In Initialization Mode the outputs depend on the parameters of the shapes that use
+// them (the String parameters waypoints and waypoints_file too, for min_snap; FMI 2.0
+// lists them like any known).
+const X: &[&str] = &["shape", "shape_override", "center_x", "radius", "angular_rate", "phase", "step_time", "step_x", "amplitude_x", "waypoints", "waypoints_file"];
+const Y: &[&str] = &["shape", "shape_override", "center_y", "radius", "angular_rate", "phase", "step_time", "step_y", "amplitude_y", "frequency_ratio", "waypoints", "waypoints_file"];
+const Z: &[&str] = &["shape", "shape_override", "altitude", "step_time", "step_z", "climb_rate", "waypoints", "waypoints_file"];
+const DX: &[&str] = &["shape", "shape_override", "radius", "angular_rate", "phase", "amplitude_x", "waypoints", "waypoints_file"];
+const DY: &[&str] = &["shape", "shape_override", "radius", "angular_rate", "phase", "amplitude_y", "frequency_ratio", "waypoints", "waypoints_file"];
+const VZ: &[&str] = &["shape", "shape_override", "climb_rate", "waypoints", "waypoints_file"];
+const DZ: &[&str] = &["shape", "shape_override", "waypoints", "waypoints_file"];
+
 /// One row per variable, kept on one line each so the table reads as a table. The
-/// outputs have no inputs to depend on; in Initialization Mode they depend on the
-/// parameters of the shapes that use them (vz_ref and az_ref are 0 for every shape).
+/// outputs have no inputs to depend on.
 #[rustfmt::skip]
 pub fn table() -> Vec<V> {
     use Check::*;
     let unit = Some;
     vec![
         // Outputs
-        V::output("x_ref", METER, "Reference position x", field!(out.position[0])).initially_depends_on(&["shape", "shape_override", "center_x", "radius", "angular_rate", "phase", "step_time", "step_x", "amplitude_x"]),
-        V::output("y_ref", METER, "Reference position y", field!(out.position[1])).initially_depends_on(&["shape", "shape_override", "center_y", "radius", "angular_rate", "phase", "step_time", "step_y", "amplitude_y", "frequency_ratio"]),
-        V::output("z_ref", METER, "Reference altitude z", field!(out.position[2])).initially_depends_on(&["shape", "shape_override", "altitude", "step_time", "step_z"]),
-        V::output("vx_ref", METER_PER_SECOND, "Reference velocity x", field!(out.velocity[0])).initially_depends_on(&["shape", "shape_override", "radius", "angular_rate", "phase", "amplitude_x"]),
-        V::output("vy_ref", METER_PER_SECOND, "Reference velocity y", field!(out.velocity[1])).initially_depends_on(&["shape", "shape_override", "radius", "angular_rate", "phase", "amplitude_y", "frequency_ratio"]),
-        V::output("vz_ref", METER_PER_SECOND, "Reference velocity z", field!(out.velocity[2])),
-        V::output("ax_ref", METER_PER_SECOND2, "Reference acceleration x", field!(out.acceleration[0])).initially_depends_on(&["shape", "shape_override", "radius", "angular_rate", "phase", "amplitude_x"]),
-        V::output("ay_ref", METER_PER_SECOND2, "Reference acceleration y", field!(out.acceleration[1])).initially_depends_on(&["shape", "shape_override", "radius", "angular_rate", "phase", "amplitude_y", "frequency_ratio"]),
-        V::output("az_ref", METER_PER_SECOND2, "Reference acceleration z", field!(out.acceleration[2])),
+        V::output("x_ref", METER, "Reference position x", field!(out.position[0])).initially_depends_on(X),
+        V::output("y_ref", METER, "Reference position y", field!(out.position[1])).initially_depends_on(Y),
+        V::output("z_ref", METER, "Reference altitude z", field!(out.position[2])).initially_depends_on(Z),
+        V::output("vx_ref", METER_PER_SECOND, "Reference velocity x", field!(out.velocity[0])).initially_depends_on(DX),
+        V::output("vy_ref", METER_PER_SECOND, "Reference velocity y", field!(out.velocity[1])).initially_depends_on(DY),
+        V::output("vz_ref", METER_PER_SECOND, "Reference velocity z", field!(out.velocity[2])).initially_depends_on(VZ),
+        V::output("ax_ref", METER_PER_SECOND2, "Reference acceleration x", field!(out.acceleration[0])).initially_depends_on(DX),
+        V::output("ay_ref", METER_PER_SECOND2, "Reference acceleration y", field!(out.acceleration[1])).initially_depends_on(DY),
+        V::output("az_ref", METER_PER_SECOND2, "Reference acceleration z", field!(out.acceleration[2])).initially_depends_on(DZ),
         V::output("psi_ref", RADIAN, "Reference yaw angle", field!(out.psi)).initially_depends_on(&["yaw"]),
+        V::output("jx_ref", METER_PER_SECOND3, "Reference jerk x", field!(out.jerk[0])).initially_depends_on(DX),
+        V::output("jy_ref", METER_PER_SECOND3, "Reference jerk y", field!(out.jerk[1])).initially_depends_on(DY),
+        V::output("jz_ref", METER_PER_SECOND3, "Reference jerk z", field!(out.jerk[2])).initially_depends_on(DZ),
+        V::output("sx_ref", METER_PER_SECOND4, "Reference snap x", field!(out.snap[0])).initially_depends_on(DX),
+        V::output("sy_ref", METER_PER_SECOND4, "Reference snap y", field!(out.snap[1])).initially_depends_on(DY),
+        V::output("sz_ref", METER_PER_SECOND4, "Reference snap z", field!(out.snap[2])).initially_depends_on(DZ),
         // Shape
         V::enumeration_parameter("shape", &SHAPE, "Reference shape", field!(params.shape)),
-        V::integer_parameter("shape_override", Range(0.0, 4.0), "Integer twin of shape for masters without Enumeration support (libcosim): 0 = use shape, 1 hover, 2 step, 3 circle, 4 lissajous", field!(params.shape_override)),
-        V::parameter("center_x", unit(METER), Finite, "Centre (circle, Lissajous) or hover point x", field!(params.center[0])),
-        V::parameter("center_y", unit(METER), Finite, "Centre (circle, Lissajous) or hover point y", field!(params.center[1])),
-        V::parameter("altitude", unit(METER), Finite, "Reference altitude z", field!(params.altitude)),
+        V::integer_parameter("shape_override", Range(0.0, 7.0), "Integer twin of shape for masters without Enumeration support (libcosim): 0 = use shape, else the shape's value (1 hover ... 7 min_snap)", field!(params.shape_override)),
+        V::parameter("center_x", unit(METER), Finite, "Centre (circle, Lissajous, helix) or hover point x", field!(params.center[0])),
+        V::parameter("center_y", unit(METER), Finite, "Centre (circle, Lissajous, helix) or hover point y", field!(params.center[1])),
+        V::parameter("altitude", unit(METER), Finite, "Reference altitude z (helix: at t = 0)", field!(params.altitude)),
         V::parameter("yaw", unit(RADIAN), Finite, "Reference yaw angle psi_ref", field!(params.yaw)),
-        V::parameter("radius", unit(METER), NonNegative, "Circle radius", field!(params.radius)),
-        V::parameter("angular_rate", unit(RADIAN_PER_SECOND), Finite, "Circle angular rate (negative = clockwise); Lissajous x frequency", field!(params.angular_rate)),
+        V::parameter("radius", unit(METER), NonNegative, "Circle and helix radius", field!(params.radius)),
+        V::parameter("angular_rate", unit(RADIAN_PER_SECOND), Finite, "Circle and helix angular rate (negative = clockwise); Lissajous x frequency", field!(params.angular_rate)),
         V::parameter("phase", unit(RADIAN), Finite, "Phase at t = 0 (circle: angle of the start point)", field!(params.phase)),
         V::parameter("step_time", unit(SECOND), Finite, "Time of the step", field!(params.step_time)),
         V::parameter("step_x", unit(METER), Finite, "Step size in x", field!(params.step[0])),
         V::parameter("step_y", unit(METER), Finite, "Step size in y", field!(params.step[1])),
         V::parameter("step_z", unit(METER), Finite, "Step size in z", field!(params.step[2])),
-        V::parameter("amplitude_x", unit(METER), Finite, "Lissajous amplitude in x", field!(params.amplitude[0])),
-        V::parameter("amplitude_y", unit(METER), Finite, "Lissajous amplitude in y", field!(params.amplitude[1])),
+        V::parameter("amplitude_x", unit(METER), Finite, "Lissajous and figure-eight amplitude in x", field!(params.amplitude[0])),
+        V::parameter("amplitude_y", unit(METER), Finite, "Lissajous and figure-eight amplitude in y", field!(params.amplitude[1])),
         V::parameter("frequency_ratio", None, Finite, "Lissajous y/x frequency ratio (2 = figure-eight)", field!(params.frequency_ratio)),
+        V::parameter("climb_rate", unit(METER_PER_SECOND), Finite, "Helix climb rate", field!(params.climb_rate)),
+        V::string_parameter("waypoints", "min_snap waypoints inline, \"t x y z; t x y z; ...\" (s, m); empty = read waypoints_file", field!(params.waypoints)),
+        V::string_parameter("waypoints_file", "min_snap waypoint file in the FMU's resources folder, one \"t,x,y,z\" per line (# comments, a header allowed)", field!(params.waypoints_file)),
     ]
 }

@@ -1,0 +1,80 @@
+//! Rotations as the controllers need them (ZYX Euler angles as in docs/conventions.md).
+
+use nalgebra::{Matrix3, Vector3};
+
+/// The body-to-inertial rotation of the measured Euler angles.
+pub fn rotation(attitude: [f64; 3]) -> Matrix3<f64> {
+    airframe::rotation_zyx(attitude[0], attitude[1], attitude[2])
+}
+
+/// `hat(a)·b = a × b`.
+pub fn hat(a: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
+}
+
+/// The inverse of [`hat`] on skew-symmetric matrices.
+pub fn vee(m: &Matrix3<f64>) -> Vector3<f64> {
+    Vector3::new(m[(2, 1)], m[(0, 2)], m[(1, 0)])
+}
+
+/// A desired thrust vector `f` (inertial, N) tipped back to at most `max_tilt` from the
+/// vertical, keeping its vertical part (and a small upward one if it pointed down).
+pub fn limit_tilt(f: Vector3<f64>, max_tilt: f64) -> Vector3<f64> {
+    let up = f.z.max(1e-6);
+    let horizontal = Vector3::new(f.x, f.y, 0.0);
+    let limit = up * max_tilt.tan();
+    let n = horizontal.norm();
+    let horizontal = if n > limit { horizontal * (limit / n) } else { horizontal };
+    Vector3::new(horizontal.x, horizontal.y, up)
+}
+
+/// The attitude whose thrust axis `b3` is along `f` and whose heading is `psi`
+/// (Lee, Leok & McClamroch 2010: `b2 = b3 × b1c / |b3 × b1c|`, `b1 = b2 × b3`).
+pub fn desired_attitude(f: &Vector3<f64>, psi: f64) -> Matrix3<f64> {
+    let b3 = f.normalize();
+    let b1c = Vector3::new(psi.cos(), psi.sin(), 0.0);
+    let b2 = b3.cross(&b1c).normalize();
+    let b1 = b2.cross(&b3);
+    Matrix3::from_columns(&[b1, b2, b3])
+}
+
+/// Roll and pitch of a rotation (its ZYX angles without the heading).
+pub fn roll_pitch(r: &Matrix3<f64>) -> (f64, f64) {
+    let (phi, theta, _) = airframe::euler_zyx(r);
+    (phi, theta)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hat_and_vee_are_the_cross_product_and_its_inverse() {
+        let a = Vector3::new(0.3, -1.2, 2.0);
+        let b = Vector3::new(-0.7, 0.4, 0.9);
+        assert!((hat(&a) * b - a.cross(&b)).norm() < 1e-15);
+        assert_eq!(vee(&hat(&a)), a);
+    }
+
+    #[test]
+    fn desired_attitude_points_thrust_along_f_with_the_heading() {
+        let f = Vector3::new(1.0, -2.0, 11.0);
+        let r = desired_attitude(&f, 0.4);
+        assert!((r.column(2) - f.normalize()).norm() < 1e-12);
+        assert!((r.transpose() * r - Matrix3::identity()).norm() < 1e-12);
+        assert!((r.determinant() - 1.0).abs() < 1e-12);
+        // The heading of b1 projected on the ground is psi.
+        let (_, _, psi) = airframe::euler_zyx(&r);
+        assert!((psi - 0.4).abs() < 1e-12);
+    }
+
+    #[test]
+    fn tilt_is_limited_and_vertical_thrust_kept() {
+        let f = limit_tilt(Vector3::new(30.0, 40.0, 10.0), 0.5);
+        assert_eq!(f.z, 10.0);
+        let tilt = (f.x.hypot(f.y) / f.z).atan();
+        assert!((tilt - 0.5).abs() < 1e-12);
+        assert!((f.y / f.x - 4.0 / 3.0).abs() < 1e-12);
+        assert_eq!(limit_tilt(Vector3::new(0.1, 0.0, 10.0), 0.5).x, 0.1);
+    }
+}

@@ -1,0 +1,226 @@
+//! The drop-in interface every controller FMU has, so an SSP swaps one for another by
+//! name: the reference (Trajectory's outputs) and the measured state (Quadrotor's outputs)
+//! in; `omega_cmd[1..4]` (Quadrotor's inputs) and the diagnostics `u1..u4`, `phi_des`,
+//! `theta_des` out; the vehicle constants the law assumes as parameters.
+
+use serde::{Deserialize, Serialize};
+
+use airframe::Airframe;
+use fmu::model_description::units::*;
+use fmu::model_description::{Check, Field, Variable};
+
+/// Reference: position, velocity, acceleration, jerk, yaw.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Reference {
+    pub position: [f64; 3],
+    pub velocity: [f64; 3],
+    pub acceleration: [f64; 3],
+    pub jerk: [f64; 3],
+    pub psi: f64,
+}
+
+/// The plant's measured state.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Measurement {
+    pub position: [f64; 3],
+    /// ZYX Euler angles φ, θ, ψ.
+    pub attitude: [f64; 3],
+    /// Inertial velocity.
+    pub velocity: [f64; 3],
+    /// Body rates p, q, r.
+    pub rates: [f64; 3],
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Outputs {
+    pub omega_cmd: [f64; 4],
+    /// Requested thrust and moments (before the rotor limits).
+    pub u: [f64; 4],
+    pub phi_des: f64,
+    pub theta_des: f64,
+}
+
+/// The vehicle constants a controller assumes (nominal: they need not be the plant's).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Vehicle {
+    pub frame: Airframe,
+    pub omega_max: f64,
+}
+
+impl Default for Vehicle {
+    fn default() -> Self {
+        Vehicle {
+            frame: airframe::TABLE1,
+            omega_max: 1000.0,
+        }
+    }
+}
+
+impl Vehicle {
+    /// The diagonal inertia matrix.
+    pub fn inertia(&self) -> nalgebra::Matrix3<f64> {
+        let f = &self.frame;
+        nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(f.jx, f.jy, f.jz))
+    }
+}
+
+/// Everything on a controller's ports.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Ports {
+    pub reference: Reference,
+    pub measured: Measurement,
+    pub out: Outputs,
+    pub vehicle: Vehicle,
+}
+
+/// A controller with the drop-in ports.
+pub trait DropIn {
+    fn ports(&mut self) -> &mut Ports;
+}
+
+/// What one output depends on: inputs (and, in Initialization Mode, parameters) by name.
+#[derive(Debug, Clone, Copy)]
+pub struct Deps {
+    pub inputs: &'static [&'static str],
+    pub initially: &'static [&'static str],
+}
+
+/// The dependencies of the ten outputs, read off the control law.
+#[derive(Debug, Clone, Copy)]
+pub struct OutputDeps {
+    pub omega_cmd: Deps,
+    pub u: [Deps; 4],
+    pub phi_des: Deps,
+    pub theta_des: Deps,
+}
+
+/// The input names in the order of the variable table.
+pub const REFERENCE_INPUTS: [&str; 10] = [
+    "x_ref", "y_ref", "z_ref", "vx_ref", "vy_ref", "vz_ref", "ax_ref", "ay_ref", "az_ref",
+    "psi_ref",
+];
+pub const JERK_INPUTS: [&str; 3] = ["jx_ref", "jy_ref", "jz_ref"];
+pub const MEASURED_INPUTS: [&str; 12] = [
+    "x", "y", "z", "phi", "theta", "psi", "vx", "vy", "vz", "p", "q", "r",
+];
+
+const HALF_PI: f64 = std::f64::consts::FRAC_PI_2;
+
+/// Which optional ports a controller has.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Options {
+    /// Inputs `jx_ref, jy_ref, jz_ref` (for laws with jerk feed-forward).
+    pub jerk: bool,
+    /// Parameters `Jx, Jy, Jz` (for laws that model the rotational dynamics).
+    pub inertia: bool,
+}
+
+/// The rows of the drop-in ports: inputs, then outputs.
+#[rustfmt::skip]
+pub fn port_variables<M: DropIn>(deps: &OutputDeps, options: Options) -> Vec<Variable<M>> {
+    macro_rules! port {
+        ($($path:tt)+) => { Field::new(|m: &mut M| &mut m.ports().$($path)+) };
+    }
+    type V<M> = Variable<M>;
+    let mut rows = vec![
+        V::input("x_ref", METER, "Reference position x", port!(reference.position[0])),
+        V::input("y_ref", METER, "Reference position y", port!(reference.position[1])),
+        V::input("z_ref", METER, "Reference altitude z", port!(reference.position[2])),
+        V::input("vx_ref", METER_PER_SECOND, "Reference velocity x", port!(reference.velocity[0])),
+        V::input("vy_ref", METER_PER_SECOND, "Reference velocity y", port!(reference.velocity[1])),
+        V::input("vz_ref", METER_PER_SECOND, "Reference velocity z", port!(reference.velocity[2])),
+        V::input("ax_ref", METER_PER_SECOND2, "Reference acceleration x (feed-forward)", port!(reference.acceleration[0])),
+        V::input("ay_ref", METER_PER_SECOND2, "Reference acceleration y (feed-forward)", port!(reference.acceleration[1])),
+        V::input("az_ref", METER_PER_SECOND2, "Reference acceleration z (feed-forward)", port!(reference.acceleration[2])),
+        V::input("psi_ref", RADIAN, "Reference yaw angle", port!(reference.psi)),
+    ];
+    if options.jerk {
+        rows.extend([
+            V::input("jx_ref", METER_PER_SECOND3, "Reference jerk x (feed-forward of the body rates)", port!(reference.jerk[0])),
+            V::input("jy_ref", METER_PER_SECOND3, "Reference jerk y (feed-forward of the body rates)", port!(reference.jerk[1])),
+            V::input("jz_ref", METER_PER_SECOND3, "Reference jerk z (feed-forward of the body rates)", port!(reference.jerk[2])),
+        ]);
+    }
+    rows.extend([
+        V::input("x", METER, "Measured position x", port!(measured.position[0])),
+        V::input("y", METER, "Measured position y", port!(measured.position[1])),
+        V::input("z", METER, "Measured altitude z", port!(measured.position[2])),
+        V::input("phi", RADIAN, "Measured roll angle", port!(measured.attitude[0])),
+        V::input("theta", RADIAN, "Measured pitch angle", port!(measured.attitude[1])),
+        V::input("psi", RADIAN, "Measured yaw angle", port!(measured.attitude[2])),
+        V::input("vx", METER_PER_SECOND, "Measured velocity x (inertial)", port!(measured.velocity[0])),
+        V::input("vy", METER_PER_SECOND, "Measured velocity y (inertial)", port!(measured.velocity[1])),
+        V::input("vz", METER_PER_SECOND, "Measured velocity z (inertial)", port!(measured.velocity[2])),
+        V::input("p", RADIAN_PER_SECOND, "Measured roll rate", port!(measured.rates[0])),
+        V::input("q", RADIAN_PER_SECOND, "Measured pitch rate", port!(measured.rates[1])),
+        V::input("r", RADIAN_PER_SECOND, "Measured yaw rate", port!(measured.rates[2])),
+        // Outputs: sampled, held over the step, fed through from the inputs
+        V::output("omega_cmd[1]", ROTOR_SPEED, "Rotor 1 speed command", port!(out.omega_cmd[0])).within(Check::NonNegative).discrete().depends_on(deps.omega_cmd.inputs).initially_depends_on(deps.omega_cmd.initially),
+        V::output("omega_cmd[2]", ROTOR_SPEED, "Rotor 2 speed command", port!(out.omega_cmd[1])).within(Check::NonNegative).discrete().depends_on(deps.omega_cmd.inputs).initially_depends_on(deps.omega_cmd.initially),
+        V::output("omega_cmd[3]", ROTOR_SPEED, "Rotor 3 speed command", port!(out.omega_cmd[2])).within(Check::NonNegative).discrete().depends_on(deps.omega_cmd.inputs).initially_depends_on(deps.omega_cmd.initially),
+        V::output("omega_cmd[4]", ROTOR_SPEED, "Rotor 4 speed command", port!(out.omega_cmd[3])).within(Check::NonNegative).discrete().depends_on(deps.omega_cmd.inputs).initially_depends_on(deps.omega_cmd.initially),
+        V::output("u1", NEWTON, "Total thrust command u1", port!(out.u[0])).discrete().depends_on(deps.u[0].inputs).initially_depends_on(deps.u[0].initially),
+        V::output("u2", NEWTON_METER, "Roll moment command u2", port!(out.u[1])).discrete().depends_on(deps.u[1].inputs).initially_depends_on(deps.u[1].initially),
+        V::output("u3", NEWTON_METER, "Pitch moment command u3", port!(out.u[2])).discrete().depends_on(deps.u[2].inputs).initially_depends_on(deps.u[2].initially),
+        V::output("u4", NEWTON_METER, "Yaw moment command u4", port!(out.u[3])).discrete().depends_on(deps.u[3].inputs).initially_depends_on(deps.u[3].initially),
+        V::output("phi_des", RADIAN, "Desired roll angle", port!(out.phi_des)).within(Check::Range(-HALF_PI, HALF_PI)).discrete().depends_on(deps.phi_des.inputs).initially_depends_on(deps.phi_des.initially),
+        V::output("theta_des", RADIAN, "Desired pitch angle", port!(out.theta_des)).within(Check::Range(-HALF_PI, HALF_PI)).discrete().depends_on(deps.theta_des.inputs).initially_depends_on(deps.theta_des.initially),
+    ]);
+    rows
+}
+
+/// The rows of the vehicle constants: `m, g, kb, kd, l, omega_max` and, with
+/// `options.inertia`, `Jx, Jy, Jz`.
+#[rustfmt::skip]
+pub fn vehicle_variables<M: DropIn>(options: Options) -> Vec<Variable<M>> {
+    use Check::*;
+    macro_rules! port {
+        ($($path:tt)+) => { Field::new(|m: &mut M| &mut m.ports().$($path)+) };
+    }
+    type V<M> = Variable<M>;
+    let unit = Some;
+    let mut rows = vec![
+        V::parameter("m", unit(KILOGRAM), Positive, "Vehicle mass", port!(vehicle.frame.m)),
+        V::parameter("g", unit(METER_PER_SECOND2), NonNegative, "Gravitational acceleration", port!(vehicle.frame.g)),
+    ];
+    if options.inertia {
+        rows.extend([
+            V::parameter("Jx", unit(KILOGRAM_METER2), Positive, "Moment of inertia about the body x axis", port!(vehicle.frame.jx)),
+            V::parameter("Jy", unit(KILOGRAM_METER2), Positive, "Moment of inertia about the body y axis", port!(vehicle.frame.jy)),
+            V::parameter("Jz", unit(KILOGRAM_METER2), Positive, "Moment of inertia about the body z axis", port!(vehicle.frame.jz)),
+        ]);
+    }
+    rows.extend([
+        V::parameter("kb", unit(THRUST_COEFFICIENT), Positive, "Thrust coefficient: F_i = kb*omega_i^2", port!(vehicle.frame.kb)),
+        V::parameter("kd", unit(TORQUE_COEFFICIENT), Positive, "Drag-torque coefficient: T_i = kd*omega_i^2", port!(vehicle.frame.kd)),
+        V::parameter("l", unit(METER), Positive, "Rotor moment arm about the body x and y axes", port!(vehicle.frame.l)),
+        V::parameter("omega_max", unit(ROTOR_SPEED), Positive, "Largest rotor speed command", port!(vehicle.omega_max)),
+    ]);
+    rows
+}
+
+/// `0 < max_tilt < π/2`, the range every tilt limit must be in.
+pub fn check_tilt(max_tilt: f64) -> Result<(), fmu::ModelError> {
+    if max_tilt > 0.0 && max_tilt < HALF_PI {
+        Ok(())
+    } else {
+        Err(format!("max_tilt = {max_tilt} must be below pi/2 and above 0").into())
+    }
+}
+
+/// `a` then `b`, as a constant (for dependency lists built from shared parts); `N` must
+/// be their total length (checked at compile time where used in a constant).
+pub const fn join<const N: usize>(a: &[&'static str], b: &[&'static str]) -> [&'static str; N] {
+    assert!(a.len() + b.len() == N, "join: N is not the total length");
+    let mut out = [""; N];
+    let mut i = 0;
+    while i < a.len() {
+        out[i] = a[i];
+        i += 1;
+    }
+    while i < N {
+        out[i] = b[i - a.len()];
+        i += 1;
+    }
+    out
+}

@@ -1,0 +1,95 @@
+//! A controller, the `Trajectory` and the `Quadrotor` models in one loop, stepped as the
+//! native master's default algorithm does (reference and plant outputs at t → controller
+//! sample → every model over [t, t + h]), with the tracking metrics of the run.
+
+use fmu::{Logger, Model};
+use metrics::{Metrics, Tracker};
+use plant::Quadrotor;
+use shared::DropIn;
+use trajectory::Trajectory;
+
+pub const H: f64 = 1e-3;
+
+/// What changes between runs: the plant, the reference, the controller.
+pub struct Setup<C> {
+    pub plant: Quadrotor,
+    pub trajectory: Trajectory,
+    pub controller: C,
+    pub duration: f64,
+}
+
+impl<C: Model + DropIn> Setup<C> {
+    /// The seed scenario: rigid-body plant at rest at the origin, the seed's circle, 10 s.
+    pub fn seed() -> Self {
+        Setup {
+            plant: Quadrotor::new(),
+            trajectory: Trajectory::new(),
+            controller: C::new(),
+            duration: 10.0,
+        }
+    }
+}
+
+/// The result of one flight.
+pub struct Flight {
+    pub metrics: Metrics,
+    /// Largest tilt of the body from the vertical (rad).
+    pub max_tilt: f64,
+    /// Largest position error anywhere in the run (m).
+    pub max_error: f64,
+    pub finite: bool,
+}
+
+pub fn fly<C: Model + DropIn>(mut s: Setup<C>) -> Flight {
+    let log = Logger::silent();
+    s.trajectory.initialize(0.0, &log).expect("trajectory");
+    s.controller.initialize(0.0, &log).expect("controller");
+    s.plant.initialize(0.0, &log).expect("plant");
+    let mut tracker = Tracker::new();
+    let (mut max_tilt, mut max_error, mut finite) = (0.0f64, 0.0f64, true);
+    let steps = (s.duration / H).round() as usize;
+    for k in 0..=steps {
+        let t = k as f64 * H;
+        s.trajectory.calculate_outputs().unwrap();
+        s.plant.calculate_outputs().unwrap();
+        let (r, o) = (&s.trajectory.out, &s.plant.out);
+        tracker.sample(
+            t,
+            [r.position[0], r.position[1], r.position[2], r.psi],
+            [o.position[0], o.position[1], o.position[2], o.attitude[2]],
+        );
+        let [phi, theta, _] = o.attitude;
+        max_tilt = max_tilt.max((phi.cos() * theta.cos()).clamp(-1.0, 1.0).acos());
+        let e: f64 = (0..3).map(|i| (r.position[i] - o.position[i]).powi(2)).sum();
+        max_error = max_error.max(e.sqrt());
+        finite &= o.position.iter().all(|v| v.is_finite());
+        if k == steps || !finite {
+            break;
+        }
+        let ports = s.controller.ports();
+        ports.reference = shared::Reference {
+            position: r.position,
+            velocity: r.velocity,
+            acceleration: r.acceleration,
+            jerk: r.jerk,
+            psi: r.psi,
+        };
+        ports.measured = shared::Measurement {
+            position: o.position,
+            attitude: o.attitude,
+            velocity: o.velocity,
+            rates: o.rates,
+        };
+        s.controller.calculate_outputs().unwrap();
+        s.plant.omega_cmd = s.controller.ports().out.omega_cmd;
+        s.trajectory.do_step(t, H, &log).unwrap();
+        s.controller.do_step(t, H, &log).unwrap();
+        s.plant.do_step(t, H, &log).unwrap();
+    }
+    Flight {
+        metrics: tracker.metrics().expect("a run over the window"),
+        max_tilt,
+        max_error,
+        finite,
+    }
+}

@@ -1,0 +1,40 @@
+//! Every drop-in controller on the seed circle with the rigid-body plant: RMS x, y, z
+//! ≤ 0.02 m over 3–10 s, and stable with +30 % unmodelled mass and a 40 ms motor lag.
+
+use closed_loop::{Flight, Setup, fly};
+use fmu::Model;
+use shared::DropIn;
+
+fn nominal<C: Model + DropIn>() -> Flight {
+    fly(Setup::<C>::seed())
+}
+
+fn perturbed<C: Model + DropIn>(mass: f64, lag: f64) -> Flight {
+    let mut s = Setup::<C>::seed();
+    s.plant.params.frame.m *= mass;
+    s.plant.params.motor_time_constant = lag;
+    fly(s)
+}
+
+fn check<C: Model + DropIn>() {
+    let name = C::INFO.model_name;
+    let f = nominal::<C>();
+    let m = f.metrics;
+    eprintln!("{name}: nominal RMS {:?}, max tilt {:.3}", m.rms, f.max_tilt);
+    for (axis, e) in ["x", "y", "z"].iter().zip(m.rms) {
+        assert!(e <= 0.02, "{name}: RMS {axis} {e} > 0.02 m");
+    }
+    for (mass, lag) in [(1.3, 0.0), (1.0, 0.04), (1.3, 0.04)] {
+        let f = perturbed::<C>(mass, lag);
+        eprintln!("{name}: mass x{mass}, lag {lag}: RMS {:?}, max error {:.3}", f.metrics.rms, f.max_error);
+        assert!(f.finite, "{name}: diverged with mass x{mass}, lag {lag}");
+        // Stable: the vehicle stays on the circle (errors bounded, no growth to the end).
+        let worst = f.metrics.rms.iter().cloned().fold(0.0, f64::max);
+        assert!(worst < 0.3, "{name}: mass x{mass}, lag {lag}: RMS {:?}", f.metrics.rms);
+    }
+}
+
+#[test]
+fn se3_geometric() {
+    check::<se3_geometric::Se3Geometric>();
+}
