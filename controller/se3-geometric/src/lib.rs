@@ -27,6 +27,7 @@ use serde::{Deserialize, Serialize};
 use fmu::model_description::{DefaultExperiment, ModelInfo};
 use fmu::{Logger, Model, ModelError};
 use shared::attitude::{desired_attitude, hat, limit_tilt, roll_pitch, rotation, vee};
+use shared::integral::Integral;
 use shared::{DropIn, Ports, mixer};
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -69,7 +70,7 @@ pub struct Se3Geometric {
     pub max_tilt: f64,
     pub jerk_feedforward: bool,
     /// `∫e_x dt`, and the error of the current sample it integrates.
-    pub integral: [f64; 3],
+    pub integral: Integral,
     error: [f64; 3],
 }
 
@@ -91,7 +92,7 @@ impl Se3Geometric {
         let e_x = v3(y.position) - v3(r.position);
         let e_v = v3(y.velocity) - v3(r.velocity);
         let f_d = limit_tilt(
-            -k.kx * e_x - k.kv * e_v - k.ki * v3(self.integral) + m * g * e3
+            -k.kx * e_x - k.kv * e_v - k.ki * v3(self.integral.value) + m * g * e3
                 + m * v3(r.acceleration),
             self.max_tilt,
         );
@@ -152,7 +153,7 @@ impl Model for Se3Geometric {
             gains: Gains::default(),
             max_tilt: 0.6,
             jerk_feedforward: true,
-            integral: [0.0; 3],
+            integral: Integral::default(),
             error: [0.0; 3],
         };
         c.compute();
@@ -164,17 +165,13 @@ impl Model for Se3Geometric {
     }
 
     fn initialize(&mut self, _start_time: f64, _log: &Logger) -> Result<(), ModelError> {
-        self.integral = [0.0; 3];
+        self.integral = Integral::default();
         Ok(())
     }
 
     fn do_step(&mut self, _time: f64, step: f64, _log: &Logger) -> Result<(), ModelError> {
-        let (limit, zone) = (self.gains.integral_limit, self.gains.integral_zone);
-        for (i, e) in self.integral.iter_mut().zip(self.error) {
-            if e.abs() <= zone {
-                *i = (*i + e * step).clamp(-limit, limit);
-            }
-        }
+        let k = &self.gains;
+        self.integral.advance(self.error, step, k.integral_limit, k.integral_zone);
         Ok(())
     }
 

@@ -4,9 +4,11 @@
 //!   rotor speed commands and diagnostics out), its variable rows and the vehicle constants;
 //! - [`mixer`]: `u → ω_cmd` through the exact inverse rotor map, saturated;
 //! - [`attitude`]: rotations, `hat`/`vee`, the desired attitude of a thrust vector;
+//! - [`integral`]: a position-error integral with anti-windup;
 //! - [`sat`]: the boundary-layer saturation.
 
 pub mod attitude;
+pub mod integral;
 pub mod mixer;
 pub mod ports;
 

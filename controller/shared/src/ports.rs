@@ -224,3 +224,33 @@ pub const fn join<const N: usize>(a: &[&'static str], b: &[&'static str]) -> [&'
     }
     out
 }
+
+/// The dependencies of a cascaded law with jerk feed-forward and the plant's Euler
+/// equations in the attitude loop (SlidingMode, Backstepping): desired tilt from the
+/// horizontal channels, thrust from the vertical one and the tilt, each moment from its
+/// angle, the desired angle and the rates (gyroscopic terms). In Initialization Mode
+/// every output may depend on every parameter in `parameters`.
+pub const fn law_deps(parameters: &'static [&'static str]) -> OutputDeps {
+    const HORIZONTAL: [&str; 11] = [
+        "x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref", "psi_ref", "x", "y", "vx", "vy",
+    ];
+    const ROLL: [&str; 17] = join(&HORIZONTAL, &["jx_ref", "jy_ref", "phi", "p", "q", "r"]);
+    const PITCH: [&str; 17] = join(&HORIZONTAL, &["jx_ref", "jy_ref", "theta", "p", "q", "r"]);
+    const THRUST: [&str; 7] = ["z_ref", "vz_ref", "az_ref", "z", "vz", "phi", "theta"];
+    const YAW: [&str; 5] = ["psi_ref", "psi", "p", "q", "r"];
+    const ALL: [&str; 24] = join(
+        &HORIZONTAL,
+        &["jx_ref", "jy_ref", "z_ref", "vz_ref", "az_ref", "z", "vz", "phi", "theta", "psi", "p", "q", "r"],
+    );
+    OutputDeps {
+        omega_cmd: Deps { inputs: &ALL, initially: parameters },
+        u: [
+            Deps { inputs: &THRUST, initially: parameters },
+            Deps { inputs: &ROLL, initially: parameters },
+            Deps { inputs: &PITCH, initially: parameters },
+            Deps { inputs: &YAW, initially: parameters },
+        ],
+        phi_des: Deps { inputs: &HORIZONTAL, initially: parameters },
+        theta_des: Deps { inputs: &HORIZONTAL, initially: parameters },
+    }
+}

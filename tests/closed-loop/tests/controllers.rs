@@ -38,3 +38,18 @@ fn check<C: Model + DropIn>() {
 fn se3_geometric() {
     check::<se3_geometric::Se3Geometric>();
 }
+
+#[test]
+fn lqr() {
+    check::<lqr::Lqr>();
+}
+
+#[test]
+fn sliding_mode() {
+    check::<sliding_mode::SlidingMode>();
+}
+
+#[test]
+fn backstepping() {
+    check::<backstepping::Backstepping>();
+}
