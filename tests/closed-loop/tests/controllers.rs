@@ -53,3 +53,8 @@ fn sliding_mode() {
 fn backstepping() {
     check::<backstepping::Backstepping>();
 }
+
+#[test]
+fn mpc() {
+    check::<mpc::Mpc>();
+}
