@@ -76,7 +76,7 @@ impl Default for Parameters {
         Parameters {
             horizon: 20,
             prediction_step: 0.05,
-            control_period: 0.01,
+            control_period: 0.001,
             q_position: 20.0,
             q_velocity: 2.0,
             r_acceleration: 0.05,

@@ -55,7 +55,7 @@ pub fn table() -> Vec<V> {
     let mut rows = port_variables(&DEPS, OPTIONS);
     rows.extend([
         // A wall-clock measurement, not a function of the inputs: no dependencies.
-        V::output("solve_time", SECOND, "Wall-clock time of the last QP solve (0 when measure_solve_time is false)", field!(report.solve_time)).within(NonNegative).discrete(),
+        V::output("solve_time", SECOND, "Wall-clock time of the last QP solve (0 when measure_solve_time is false)", field!(report.solve_time)).within(NonNegative).discrete().initially_depends_on(&["measure_solve_time"]),
         V::integer_parameter("horizon", Range(1.0, 500.0), "Prediction horizon N, in prediction steps", field!(params.horizon)),
         V::parameter("prediction_step", unit(SECOND), Positive, "Length of one prediction step (horizon N x prediction_step is the preview time)", field!(params.prediction_step)),
         V::parameter("control_period", unit(SECOND), Positive, "The QP is solved every control_period (at the first communication point at or after it); its first move is held in between", field!(params.control_period)).tunable(),

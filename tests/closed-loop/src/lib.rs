@@ -38,6 +38,9 @@ pub struct Flight {
     /// Largest position error anywhere in the run (m).
     pub max_error: f64,
     pub finite: bool,
+    /// Reversals per second of the roll-moment command over 3–10 s (sign changes of its
+    /// increments): a smooth law tracking the circle has a few, a chattering one hundreds.
+    pub reversals_per_second: f64,
 }
 
 pub fn fly<C: Model + DropIn>(mut s: Setup<C>) -> Flight {
@@ -47,6 +50,7 @@ pub fn fly<C: Model + DropIn>(mut s: Setup<C>) -> Flight {
     s.plant.initialize(0.0, &log).expect("plant");
     let mut tracker = Tracker::new();
     let (mut max_tilt, mut max_error, mut finite) = (0.0f64, 0.0f64, true);
+    let (mut last_u2, mut last_delta, mut reversals) = (None::<f64>, 0.0f64, 0usize);
     let steps = (s.duration / H).round() as usize;
     for k in 0..=steps {
         let t = k as f64 * H;
@@ -81,6 +85,19 @@ pub fn fly<C: Model + DropIn>(mut s: Setup<C>) -> Flight {
             rates: o.rates,
         };
         s.controller.calculate_outputs().unwrap();
+        let u2 = s.controller.ports().out.u[1];
+        if (metrics::WINDOW.0..=metrics::WINDOW.1).contains(&t) {
+            if let Some(last) = last_u2 {
+                let delta = u2 - last;
+                if delta * last_delta < 0.0 {
+                    reversals += 1;
+                }
+                if delta != 0.0 {
+                    last_delta = delta;
+                }
+            }
+            last_u2 = Some(u2);
+        }
         s.plant.omega_cmd = s.controller.ports().out.omega_cmd;
         s.trajectory.do_step(t, H, &log).unwrap();
         s.controller.do_step(t, H, &log).unwrap();
@@ -91,5 +108,6 @@ pub fn fly<C: Model + DropIn>(mut s: Setup<C>) -> Flight {
         max_tilt,
         max_error,
         finite,
+        reversals_per_second: reversals as f64 / (metrics::WINDOW.1 - metrics::WINDOW.0),
     }
 }

@@ -20,7 +20,11 @@ fn check<C: Model + DropIn>() {
     let name = C::INFO.model_name;
     let f = nominal::<C>();
     let m = f.metrics;
-    eprintln!("{name}: nominal RMS {:?}, max tilt {:.3}", m.rms, f.max_tilt);
+    eprintln!(
+        "{name}: nominal RMS {:?}, max tilt {:.3}, u2 reversals {:.1}/s",
+        m.rms, f.max_tilt, f.reversals_per_second
+    );
+    assert!(f.reversals_per_second < 20.0, "{name} chatters: {} reversals/s", f.reversals_per_second);
     for (axis, e) in ["x", "y", "z"].iter().zip(m.rms) {
         assert!(e <= 0.02, "{name}: RMS {axis} {e} > 0.02 m");
     }
@@ -57,4 +61,15 @@ fn backstepping() {
 #[test]
 fn mpc() {
     check::<mpc::Mpc>();
+}
+
+/// The boundary layer is what keeps SlidingMode smooth: with a layer 10⁴ times thinner
+/// (`sat` ≈ `sign`) the same law chatters at the sample rate.
+#[test]
+fn sliding_mode_without_boundary_layer_chatters() {
+    let mut s = Setup::<sliding_mode::SlidingMode>::seed();
+    s.controller.attitude.boundary *= 1e-4;
+    let f = fly(s);
+    eprintln!("SlidingMode, thin layer: {:.1} reversals/s", f.reversals_per_second);
+    assert!(f.reversals_per_second > 100.0, "{}", f.reversals_per_second);
 }
