@@ -6,7 +6,9 @@ PY := $(VENV)/bin/python
 CARGO ?= cargo
 FMU_DIR := target/fmu
 # Model libraries (crate output name) packaged into FMUs.
-MODEL_LIBS := target/release/libquadrotor_fmu.so target/release/libcascaded_pid_fmu.so target/release/libtrajectory_fmu.so
+CONTROLLERS := cascaded_pid se3_geometric lqr sliding_mode backstepping mpc
+MODEL_LIBS := target/release/libquadrotor_fmu.so target/release/libtrajectory_fmu.so $(foreach c,$(CONTROLLERS),target/release/lib$(c)_fmu.so)
+FMU_CRATES := -p quadrotor-fmu -p trajectory-fmu $(foreach c,$(CONTROLLERS),-p $(subst _,-,$(c))-fmu)
 SSP := $(FMU_DIR)/CircleTracking.ssp
 
 .PHONY: all demo test fmus master viewer viewer-test browser-deps docs check-docs bench lint rust-test python-test system-deps venv clean hover-drop
@@ -28,8 +30,8 @@ $(VENV)/.installed: tests/requirements.txt | system-deps
 	touch $@
 
 fmus: system-deps
-	$(CARGO) build --release -p quadrotor-fmu -p cascaded-pid-fmu -p trajectory-fmu -p packaging
-	target/release/quadfmu-package fmu $(MODEL_LIBS) --out $(FMU_DIR)
+	$(CARGO) build --release $(FMU_CRATES) -p packaging
+	target/release/quadfmu-package fmu $(MODEL_LIBS) --out $(FMU_DIR) --resources Trajectory=trajectory/resources
 	target/release/quadfmu-package ssp $(SSP) --name CircleTracking --start 0 --stop 10 --step 0.001 \
 	  trajectory=$(FMU_DIR)/Trajectory.fmu controller=$(FMU_DIR)/CascadedPid.fmu plant=$(FMU_DIR)/Quadrotor.fmu
 

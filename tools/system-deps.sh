@@ -42,6 +42,10 @@ has_libclang() {
 missing=()
 has_libclang || missing+=(libclang-dev)
 command -v xmllint >/dev/null || missing+=(libxml2-utils)
+# cmake builds the OSQP solver's C sources (the Mpc controller, crate osqp-sys).
+command -v cmake >/dev/null || missing+=(cmake)
+# The TrueType font `quadfmu compare` writes its plots' text with.
+[ -f "$root"/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf ] || missing+=(fonts-dejavu-core)
 python3 -c 'import venv, ensurepip' 2>/dev/null || missing+=(python3-venv)
 if $browser && ! command -v chromium >/dev/null; then missing+=(chromium); fi
 

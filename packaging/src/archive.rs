@@ -11,9 +11,16 @@ pub const PLATFORM: &str = "linux64";
 
 /// Writes the archive next to `path` and renames it into place, so a failure never
 /// leaves a partial FMU behind.
-pub fn write_fmu(path: &Path, xml: &str, identifier: &str, binary: &[u8]) -> Result<(), String> {
+/// `resources` are (file name, contents) pairs placed under resources/.
+pub fn write_fmu(
+    path: &Path,
+    xml: &str,
+    identifier: &str,
+    binary: &[u8],
+    resources: &[(String, Vec<u8>)],
+) -> Result<(), String> {
     let partial = path.with_extension("fmu.partial");
-    let result = write_entries(&partial, xml, identifier, binary)
+    let result = write_entries(&partial, xml, identifier, binary, resources)
         .and_then(|()| std::fs::rename(&partial, path).map_err(|e| e.to_string()));
     if result.is_err() {
         let _ = std::fs::remove_file(&partial);
@@ -21,7 +28,13 @@ pub fn write_fmu(path: &Path, xml: &str, identifier: &str, binary: &[u8]) -> Res
     result.map_err(|e| format!("{}: {e}", path.display()))
 }
 
-fn write_entries(path: &Path, xml: &str, identifier: &str, binary: &[u8]) -> Result<(), String> {
+fn write_entries(
+    path: &Path,
+    xml: &str,
+    identifier: &str,
+    binary: &[u8],
+    resources: &[(String, Vec<u8>)],
+) -> Result<(), String> {
     let file = std::fs::File::create(path).map_err(|e| e.to_string())?;
     let mut zip = ZipWriter::new(file);
     let options = SimpleFileOptions::default().compression_method(CompressionMethod::Deflated);
@@ -42,6 +55,11 @@ fn write_entries(path: &Path, xml: &str, identifier: &str, binary: &[u8]) -> Res
         .map_err(zerr)?;
     zip.write_all(binary).map_err(io)?;
     zip.add_directory("resources/", options).map_err(zerr)?;
+    for (name, contents) in resources {
+        zip.start_file(format!("resources/{name}"), options)
+            .map_err(zerr)?;
+        zip.write_all(contents).map_err(io)?;
+    }
     zip.finish().map_err(zerr)?;
     Ok(())
 }

@@ -5,7 +5,9 @@
 //! archive always describes exactly the binary it carries.
 //!
 //! ```text
-//! quadfmu-package fmu  LIBRARY... [--out DIR]   # DIR/<modelIdentifier>.fmu (default target/fmu)
+//! quadfmu-package fmu  LIBRARY... [--out DIR] [--resources ID=DIR]...
+//!                                               # DIR/<modelIdentifier>.fmu (default target/fmu),
+//!                                               # the files of DIR in the resources/ of model ID
 //! quadfmu-package docs LIBRARY... [--out DIR]   # DIR/<modelName>.md (default docs/variables)
 //! quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H]
 //! ```
@@ -34,7 +36,7 @@ fn main() -> ExitCode {
 }
 
 fn run(args: Vec<String>) -> Result<(), String> {
-    let usage = "usage: quadfmu-package fmu|docs LIBRARY... [--out DIR]\n       \
+    let usage = "usage: quadfmu-package fmu|docs LIBRARY... [--out DIR] [--resources ID=DIR]\n       \
                  quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H]";
     let (command, rest) = args.split_first().ok_or(usage)?;
     if command == "ssp" {
@@ -42,10 +44,17 @@ fn run(args: Vec<String>) -> Result<(), String> {
     }
     let mut libraries = Vec::new();
     let mut out = None;
+    let mut resources: Vec<(String, PathBuf)> = Vec::new();
     let mut it = rest.iter();
     while let Some(arg) = it.next() {
         if arg == "--out" {
             out = Some(PathBuf::from(it.next().ok_or("--out needs a directory")?));
+        } else if arg == "--resources" {
+            let given = it.next().ok_or("--resources needs ID=DIR")?;
+            let (id, dir) = given
+                .split_once('=')
+                .ok_or(format!("--resources {given}: expected MODEL_IDENTIFIER=DIR"))?;
+            resources.push((id.to_string(), PathBuf::from(dir)));
         } else {
             libraries.push(PathBuf::from(arg));
         }
@@ -56,11 +65,15 @@ fn run(args: Vec<String>) -> Result<(), String> {
     match command.as_str() {
         "fmu" => {
             let out = out.unwrap_or_else(|| PathBuf::from("target/fmu"));
+            let mut used = vec![false; resources.len()];
             for lib in &libraries {
-                let path = package(lib, &out)?;
+                let path = package(lib, &out, &resources, &mut used)?;
                 println!("{}", path.display());
             }
-            Ok(())
+            match resources.iter().zip(&used).find(|(_, used)| !**used) {
+                Some(((id, _), _)) => Err(format!("--resources {id}=...: no library given is model {id}")),
+                None => Ok(()),
+            }
         }
         "docs" => {
             let out = out.unwrap_or_else(|| PathBuf::from("docs/variables"));
@@ -78,15 +91,39 @@ fn run(args: Vec<String>) -> Result<(), String> {
     }
 }
 
-/// Writes `<out>/<modelIdentifier>.fmu` for the model in `library`.
-fn package(library: &Path, out: &Path) -> Result<PathBuf, String> {
+/// Writes `<out>/<modelIdentifier>.fmu` for the model in `library`, with the files of the
+/// `resources` folders given for its identifier (marked in `used`).
+fn package(
+    library: &Path,
+    out: &Path,
+    resources: &[(String, PathBuf)],
+    used: &mut [bool],
+) -> Result<PathBuf, String> {
     let model = ModelLibrary::open(library)?;
     let xml = model.model_description()?;
     let identifier = model.model_identifier()?;
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let binary = std::fs::read(library).map_err(|e| format!("{}: {e}", library.display()))?;
+    let mut files = Vec::new();
+    for ((id, dir), used) in resources.iter().zip(used.iter_mut()) {
+        if *id != identifier {
+            continue;
+        }
+        *used = true;
+        let entries = std::fs::read_dir(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        let mut names: Vec<PathBuf> = entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.is_file())
+            .collect();
+        names.sort();
+        for file in names {
+            let name = file.file_name().unwrap_or_default().to_string_lossy().into_owned();
+            let contents = std::fs::read(&file).map_err(|e| format!("{}: {e}", file.display()))?;
+            files.push((name, contents));
+        }
+    }
     let path = out.join(format!("{identifier}.fmu"));
-    archive::write_fmu(&path, &xml, &identifier, &binary)?;
+    archive::write_fmu(&path, &xml, &identifier, &binary, &files)?;
     Ok(path)
 }
 
