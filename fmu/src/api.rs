@@ -12,8 +12,8 @@
 //! NULL pointers, unknown FMU states and wrong values are detected and refused.
 #![allow(clippy::missing_safety_doc)]
 
-use std::path::PathBuf;
 use std::ffi::{CStr, CString, c_char};
+use std::path::PathBuf;
 
 use crate::Model;
 use crate::instance::{ALL_STATES, Instance, State};
@@ -248,7 +248,10 @@ pub unsafe fn set_debug_logging<M: Model>(
 
 /// The resources folder `uri` names, if it is one, and the text of its parameters.txt,
 /// if there is one.
-fn resource_parameters(uri: &str, log: &Logger) -> Result<(Option<PathBuf>, Option<String>), String> {
+fn resource_parameters(
+    uri: &str,
+    log: &Logger,
+) -> Result<(Option<PathBuf>, Option<String>), String> {
     let dir = crate::defaults::resource_dir(uri).ok_or_else(|| {
         format!(
             "fmuResourceLocation {uri} is not a file: URI; this FMU reads its resources \

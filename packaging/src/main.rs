@@ -15,10 +15,7 @@
 //! `ssp` wires the FMUs by equal names: every input is connected to the output of the
 //! same name of another component.
 
-mod archive;
-mod fmu_info;
-mod library;
-mod ssp;
+use packaging::{archive, library, ssp};
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -51,9 +48,9 @@ fn run(args: Vec<String>) -> Result<(), String> {
             out = Some(PathBuf::from(it.next().ok_or("--out needs a directory")?));
         } else if arg == "--resources" {
             let given = it.next().ok_or("--resources needs ID=DIR")?;
-            let (id, dir) = given
-                .split_once('=')
-                .ok_or(format!("--resources {given}: expected MODEL_IDENTIFIER=DIR"))?;
+            let (id, dir) = given.split_once('=').ok_or(format!(
+                "--resources {given}: expected MODEL_IDENTIFIER=DIR"
+            ))?;
             resources.push((id.to_string(), PathBuf::from(dir)));
         } else {
             libraries.push(PathBuf::from(arg));
@@ -71,7 +68,9 @@ fn run(args: Vec<String>) -> Result<(), String> {
                 println!("{}", path.display());
             }
             match resources.iter().zip(&used).find(|(_, used)| !**used) {
-                Some(((id, _), _)) => Err(format!("--resources {id}=...: no library given is model {id}")),
+                Some(((id, _), _)) => Err(format!(
+                    "--resources {id}=...: no library given is model {id}"
+                )),
                 None => Ok(()),
             }
         }
@@ -117,7 +116,11 @@ fn package(
             .collect();
         names.sort();
         for file in names {
-            let name = file.file_name().unwrap_or_default().to_string_lossy().into_owned();
+            let name = file
+                .file_name()
+                .unwrap_or_default()
+                .to_string_lossy()
+                .into_owned();
             let contents = std::fs::read(&file).map_err(|e| format!("{}: {e}", file.display()))?;
             files.push((name, contents));
         }

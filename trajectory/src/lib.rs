@@ -106,7 +106,13 @@ pub struct Reference {
 fn sine(c: f64, a: f64, w: f64, t: f64, phase: f64) -> [f64; 5] {
     let (s, co) = (w * t + phase).sin_cos();
     let w2 = w * w;
-    [c + a * s, a * w * co, -a * w2 * s, -a * w2 * w * co, a * w2 * w2 * s]
+    [
+        c + a * s,
+        a * w * co,
+        -a * w2 * s,
+        -a * w2 * w * co,
+        a * w2 * w2 * s,
+    ]
 }
 
 impl Reference {
@@ -130,9 +136,8 @@ impl Parameters {
         match resources {
             Some(dir) => {
                 let path = dir.join(&self.waypoints_file);
-                std::fs::read_to_string(&path).map_err(|e| {
-                    format!("waypoints_file {}: {e}", path.display())
-                })
+                std::fs::read_to_string(&path)
+                    .map_err(|e| format!("waypoints_file {}: {e}", path.display()))
             }
             None if self.waypoints_file == DEFAULT_WAYPOINTS_FILE => {
                 Ok(BUILT_IN_WAYPOINTS.to_string())
@@ -176,7 +181,16 @@ impl Parameters {
                 let (w, p) = (self.angular_rate, self.phase);
                 r.set_axis(0, sine(cx, self.radius, w, t, p + quarter));
                 r.set_axis(1, sine(cy, self.radius, w, t, p));
-                r.set_axis(2, [self.altitude + self.climb_rate * t, self.climb_rate, 0.0, 0.0, 0.0]);
+                r.set_axis(
+                    2,
+                    [
+                        self.altitude + self.climb_rate * t,
+                        self.climb_rate,
+                        0.0,
+                        0.0,
+                        0.0,
+                    ],
+                );
             }
             Shape::Lissajous | Shape::FigureEight => {
                 let w = self.angular_rate;
@@ -228,7 +242,11 @@ impl Trajectory {
             self.params.waypoints_file.clone(),
             self.resources.clone(),
         );
-        if self.spline.as_ref().is_some_and(|(built_for, _)| *built_for == key) {
+        if self
+            .spline
+            .as_ref()
+            .is_some_and(|(built_for, _)| *built_for == key)
+        {
             return Ok(());
         }
         let text = self.params.waypoint_text(self.resources.as_deref())?;
@@ -306,7 +324,12 @@ mod tests {
     #[test]
     fn derivatives_are_consistent() {
         let mut p = Parameters::default();
-        for shape in [Shape::Circle, Shape::Lissajous, Shape::FigureEight, Shape::Helix] {
+        for shape in [
+            Shape::Circle,
+            Shape::Lissajous,
+            Shape::FigureEight,
+            Shape::Helix,
+        ] {
             p.shape = shape as i32;
             p.center = [0.3, -0.2];
             p.phase = 0.4;
@@ -318,7 +341,10 @@ mod tests {
                 for k in 1..5 {
                     for i in 0..3 {
                         let fd = (dc[k - 1][i] - da[k - 1][i]) / (2.0 * h);
-                        assert!((fd - db[k][i]).abs() < 1e-7, "{shape:?} d{k}/dt{k} axis {i} at {t}");
+                        assert!(
+                            (fd - db[k][i]).abs() < 1e-7,
+                            "{shape:?} d{k}/dt{k} axis {i} at {t}"
+                        );
                     }
                 }
             }
@@ -362,7 +388,11 @@ mod tests {
         t.params.waypoints = "0 0 0 1; 4 2 0 1".into();
         t.time = 2.0;
         t.calculate_outputs().unwrap();
-        assert!((t.out.position[0] - 1.0).abs() < 1e-9, "the new waypoints are used: {:?}", t.out);
+        assert!(
+            (t.out.position[0] - 1.0).abs() < 1e-9,
+            "the new waypoints are used: {:?}",
+            t.out
+        );
         t.params.waypoints = "0 0 0 1".into();
         assert!(t.validate().is_err());
         t.params.waypoints.clear();

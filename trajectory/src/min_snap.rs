@@ -195,7 +195,13 @@ impl MinSnap {
         let h = (t1 - t0) / n as f64;
         (0..=n)
             .map(|i| {
-                let w = if i == 0 || i == n { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+                let w = if i == 0 || i == n {
+                    1.0
+                } else if i % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
                 let snap = self.at(t0 + i as f64 * h)[4];
                 w * snap.iter().map(|v| v * v).sum::<f64>()
             })
@@ -220,12 +226,18 @@ mod tests {
         for p in &points {
             let here = traj.at(p.t)[0];
             for axis in 0..3 {
-                assert!((here[axis] - p.position[axis]).abs() < 1e-9, "{p:?}: {here:?}");
+                assert!(
+                    (here[axis] - p.position[axis]).abs() < 1e-9,
+                    "{p:?}: {here:?}"
+                );
             }
         }
         for t in [points[0].t, points.last().unwrap().t] {
             for k in 1..=3 {
-                assert!(traj.at(t)[k].iter().all(|v| v.abs() < 1e-9), "derivative {k} at {t}");
+                assert!(
+                    traj.at(t)[k].iter().all(|v| v.abs() < 1e-9),
+                    "derivative {k} at {t}"
+                );
             }
         }
     }
@@ -289,20 +301,33 @@ mod tests {
         let points = tour();
         let traj = MinSnap::through(&points).unwrap();
         for (i, axis) in [(1, 0), (2, 2), (3, 1), (2, 0)] {
-            let (ti, a, b) = (points[i].t, points[i - 1].t - points[i].t, points[i + 1].t - points[i].t);
+            let (ti, a, b) = (
+                points[i].t,
+                points[i - 1].t - points[i].t,
+                points[i + 1].t - points[i].t,
+            );
             let mut poly = vec![0.0, 1.0];
             for _ in 0..4 {
                 poly = times(&poly, &[-a, 1.0]);
                 poly = times(&poly, &[b, -1.0]);
             }
             let d4 = |u: f64| -> f64 {
-                poly.iter().enumerate().map(|(n, c)| c * monomial(n, 4, u)).sum()
+                poly.iter()
+                    .enumerate()
+                    .map(|(n, c)| c * monomial(n, 4, u))
+                    .sum()
             };
             let n = 8000;
             let h = (b - a) / n as f64;
             let (mut cross, mut own, mut base) = (0.0, 0.0, 0.0);
             for k in 0..=n {
-                let w = if k == 0 || k == n { 1.0 } else if k % 2 == 1 { 4.0 } else { 2.0 };
+                let w = if k == 0 || k == n {
+                    1.0
+                } else if k % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
                 let u = a + k as f64 * h;
                 let p4 = traj.at(ti + u)[4][axis];
                 cross += w * p4 * d4(u);
@@ -320,8 +345,15 @@ mod tests {
     fn bad_waypoints_are_refused_with_a_reason() {
         assert!(parse("0 0 0 1").unwrap_err().contains("at least two"));
         assert!(parse("0 0 0 1; 0 1 1 1").unwrap_err().contains("increase"));
-        assert!(parse("0 0 0 1; 1 1 x 1").unwrap_err().contains("four finite numbers"));
+        assert!(
+            parse("0 0 0 1; 1 1 x 1")
+                .unwrap_err()
+                .contains("four finite numbers")
+        );
         assert_eq!(parse("t,x,y,z\n0,0,0,1\n1,1,1,1\n").unwrap().len(), 2);
-        assert_eq!(parse("0 0 0 1; 2 1 0 1 # comment").unwrap()[1].position, [1.0, 0.0, 1.0]);
+        assert_eq!(
+            parse("0 0 0 1; 2 1 0 1 # comment").unwrap()[1].position,
+            [1.0, 0.0, 1.0]
+        );
     }
 }

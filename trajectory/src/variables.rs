@@ -52,12 +52,71 @@ type V = Variable<Trajectory>;
 // In Initialization Mode the outputs depend on the parameters of the shapes that use
 // them (the String parameters waypoints and waypoints_file too, for min_snap; FMI 2.0
 // lists them like any known).
-const X: &[&str] = &["shape", "shape_override", "center_x", "radius", "angular_rate", "phase", "step_time", "step_x", "amplitude_x", "waypoints", "waypoints_file"];
-const Y: &[&str] = &["shape", "shape_override", "center_y", "radius", "angular_rate", "phase", "step_time", "step_y", "amplitude_y", "frequency_ratio", "waypoints", "waypoints_file"];
-const Z: &[&str] = &["shape", "shape_override", "altitude", "step_time", "step_z", "climb_rate", "waypoints", "waypoints_file"];
-const DX: &[&str] = &["shape", "shape_override", "radius", "angular_rate", "phase", "amplitude_x", "waypoints", "waypoints_file"];
-const DY: &[&str] = &["shape", "shape_override", "radius", "angular_rate", "phase", "amplitude_y", "frequency_ratio", "waypoints", "waypoints_file"];
-const VZ: &[&str] = &["shape", "shape_override", "climb_rate", "waypoints", "waypoints_file"];
+const X: &[&str] = &[
+    "shape",
+    "shape_override",
+    "center_x",
+    "radius",
+    "angular_rate",
+    "phase",
+    "step_time",
+    "step_x",
+    "amplitude_x",
+    "waypoints",
+    "waypoints_file",
+];
+const Y: &[&str] = &[
+    "shape",
+    "shape_override",
+    "center_y",
+    "radius",
+    "angular_rate",
+    "phase",
+    "step_time",
+    "step_y",
+    "amplitude_y",
+    "frequency_ratio",
+    "waypoints",
+    "waypoints_file",
+];
+const Z: &[&str] = &[
+    "shape",
+    "shape_override",
+    "altitude",
+    "step_time",
+    "step_z",
+    "climb_rate",
+    "waypoints",
+    "waypoints_file",
+];
+const DX: &[&str] = &[
+    "shape",
+    "shape_override",
+    "radius",
+    "angular_rate",
+    "phase",
+    "amplitude_x",
+    "waypoints",
+    "waypoints_file",
+];
+const DY: &[&str] = &[
+    "shape",
+    "shape_override",
+    "radius",
+    "angular_rate",
+    "phase",
+    "amplitude_y",
+    "frequency_ratio",
+    "waypoints",
+    "waypoints_file",
+];
+const VZ: &[&str] = &[
+    "shape",
+    "shape_override",
+    "climb_rate",
+    "waypoints",
+    "waypoints_file",
+];
 const DZ: &[&str] = &["shape", "shape_override", "waypoints", "waypoints_file"];
 
 /// One row per variable, kept on one line each so the table reads as a table. The

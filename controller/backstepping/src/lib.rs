@@ -74,9 +74,15 @@ impl Backstepping {
         let f = &p.vehicle.frame;
         let chi = self.integral.value;
         let desired = |i: usize| [r.position[i], r.velocity[i], r.acceleration[i]];
-        let ax = self.horizontal.law(desired(0), y.position[0], y.velocity[0], chi[0]);
-        let ay = self.horizontal.law(desired(1), y.position[1], y.velocity[1], chi[1]);
-        let az = self.vertical.law(desired(2), y.position[2], y.velocity[2], chi[2]);
+        let ax = self
+            .horizontal
+            .law(desired(0), y.position[0], y.velocity[0], chi[0]);
+        let ay = self
+            .horizontal
+            .law(desired(1), y.position[1], y.velocity[1], chi[1]);
+        let az = self
+            .vertical
+            .law(desired(2), y.position[2], y.velocity[2], chi[2]);
         let tilt = self.max_tilt;
         let (phi_d, theta_d) = tilt_for(ax, ay, r.psi, f.g);
         let (phi_d, theta_d) = (phi_d.clamp(-tilt, tilt), theta_d.clamp(-tilt, tilt));
@@ -86,7 +92,9 @@ impl Backstepping {
         let [pr, qr, rr] = y.rates;
         let u1 = thrust_for(f.m, f.g, az, phi, theta);
         let phi_dd = self.attitude.law([phi_d, phi_d_dot, 0.0], phi, pr, 0.0);
-        let theta_dd = self.attitude.law([theta_d, theta_d_dot, 0.0], theta, qr, 0.0);
+        let theta_dd = self
+            .attitude
+            .law([theta_d, theta_d_dot, 0.0], theta, qr, 0.0);
         let psi_dd = self.yaw.law([r.psi, 0.0, 0.0], psi, rr, 0.0);
         let u = [
             u1,
@@ -121,10 +129,26 @@ impl Model for Backstepping {
     fn new() -> Self {
         let mut c = Backstepping {
             ports: Ports::default(),
-            horizontal: Step { c1: 2.0, c2: 3.0, lambda: 1.0 },
-            vertical: Step { c1: 2.0, c2: 3.0, lambda: 3.0 },
-            attitude: Step { c1: 8.0, c2: 8.0, lambda: 0.0 },
-            yaw: Step { c1: 4.0, c2: 4.0, lambda: 0.0 },
+            horizontal: Step {
+                c1: 2.0,
+                c2: 3.0,
+                lambda: 1.0,
+            },
+            vertical: Step {
+                c1: 2.0,
+                c2: 3.0,
+                lambda: 3.0,
+            },
+            attitude: Step {
+                c1: 8.0,
+                c2: 8.0,
+                lambda: 0.0,
+            },
+            yaw: Step {
+                c1: 4.0,
+                c2: 4.0,
+                lambda: 0.0,
+            },
             max_tilt: 0.6,
             integral_limit: 1.0,
             integral_zone: 0.5,
@@ -164,7 +188,11 @@ mod tests {
     /// `−c₁z₁² − c₂z₂²` (checked at random points, reference at rest).
     #[test]
     fn the_lyapunov_function_decreases_at_the_designed_rate() {
-        let s = Step { c1: 2.0, c2: 3.0, lambda: 0.0 };
+        let s = Step {
+            c1: 2.0,
+            c2: 3.0,
+            lambda: 0.0,
+        };
         for (x, v) in [(0.3, -1.0), (-2.0, 0.5), (1.0, 1.0)] {
             let z1 = -x;
             let z2 = v - s.c1 * z1;

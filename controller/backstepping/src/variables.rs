@@ -15,12 +15,33 @@ const HALF_PI: f64 = std::f64::consts::FRAC_PI_2;
 
 /// Every parameter that may move the first outputs (the integral starts at zero).
 const PARAMETERS: &[&str] = &[
-    "c1_xy", "c2_xy", "lambda_xy", "c1_z", "c2_z", "lambda_z", "c1_attitude", "c2_attitude", "c1_yaw", "c2_yaw", "max_tilt",
-    "m", "g", "Jx", "Jy", "Jz", "kb", "kd", "l", "omega_max",
+    "c1_xy",
+    "c2_xy",
+    "lambda_xy",
+    "c1_z",
+    "c2_z",
+    "lambda_z",
+    "c1_attitude",
+    "c2_attitude",
+    "c1_yaw",
+    "c2_yaw",
+    "max_tilt",
+    "m",
+    "g",
+    "Jx",
+    "Jy",
+    "Jz",
+    "kb",
+    "kd",
+    "l",
+    "omega_max",
 ];
 const DEPS: OutputDeps = law_deps(PARAMETERS);
 
-const OPTIONS: Options = Options { jerk: true, inertia: true };
+const OPTIONS: Options = Options {
+    jerk: true,
+    inertia: true,
+};
 
 #[rustfmt::skip]
 pub fn table() -> Vec<V> {

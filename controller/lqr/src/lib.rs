@@ -100,7 +100,12 @@ impl Lqr {
             q[INT + i] = w.integral;
         }
         let r = DVector::from_vec(vec![w.thrust, w.moment, w.moment, w.moment]);
-        let (_, k) = riccati::care(&a, &b, &DMatrix::from_diagonal(&q), &DMatrix::from_diagonal(&r))?;
+        let (_, k) = riccati::care(
+            &a,
+            &b,
+            &DMatrix::from_diagonal(&q),
+            &DMatrix::from_diagonal(&r),
+        )?;
         let largest = k.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         self.gain = (0..INPUTS)
             .flat_map(|i| (0..STATES).map(move |j| (i, j)))
@@ -134,7 +139,10 @@ impl Lqr {
         let theta_ff = (ax * c + ay * s) / g;
 
         let translational: [f64; INPUTS] = std::array::from_fn(|input| {
-            (POS..ATT).chain(INT..STATES).map(|j| self.k(input, j) * x[j]).sum()
+            (POS..ATT)
+                .chain(INT..STATES)
+                .map(|j| self.k(input, j) * x[j])
+                .sum()
         });
         // The attitude at which the translational columns ask no moment, limited.
         let tilt = self.max_tilt;
@@ -197,7 +205,9 @@ impl Model for Lqr {
             return Err("r_thrust and r_moment must be positive (R must be invertible)".into());
         }
         if !(w.position > 0.0 && w.attitude > 0.0) {
-            return Err("q_position and q_attitude must be positive (every mode must be seen)".into());
+            return Err(
+                "q_position and q_attitude must be positive (every mode must be seen)".into(),
+            );
         }
         Ok(())
     }

@@ -16,7 +16,11 @@ pub fn hover(vehicle: &Vehicle) -> (DMatrix<f64>, DMatrix<f64>) {
     let frame = vehicle.frame;
     let u0 = [frame.m * frame.g, 0.0, 0.0, 0.0];
     let f = |x: &SeedState, u: [f64; 4]| {
-        let load = RotorLoad { u, h: 0.0, h_dot: 0.0 };
+        let load = RotorLoad {
+            u,
+            h: 0.0,
+            h_dot: 0.0,
+        };
         seed(&frame, x, &load)
     };
     let x0 = SVector::<f64, 12>::zeros();
@@ -65,7 +69,10 @@ mod tests {
         assert!(close(b[(9, 1)], 1.0 / v.frame.jx) && close(b[(10, 2)], 1.0 / v.frame.jy));
         assert!(close(b[(11, 3)], 1.0 / v.frame.jz));
         for i in 0..6 {
-            assert!(close(a[(i, i + 6)], if i < 3 { 0.0 } else { a[(i, i + 6)] }));
+            assert!(close(
+                a[(i, i + 6)],
+                if i < 3 { 0.0 } else { a[(i, i + 6)] }
+            ));
             if i < 3 {
                 assert!(close(a[(i, i + 3)], 1.0), "ṗ = v");
             }

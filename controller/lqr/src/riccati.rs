@@ -74,7 +74,11 @@ pub fn care(
     let k = r_inv * b.transpose() * &p;
     // An unstabilisable mode still gives a solution of the iteration, not a stabilising one.
     let closed = a - b * &k;
-    if let Some(ev) = closed.complex_eigenvalues().iter().find(|ev| !(ev.re < 0.0)) {
+    if let Some(ev) = closed
+        .complex_eigenvalues()
+        .iter()
+        .find(|ev| !(ev.re < 0.0))
+    {
         return Err(format!(
             "no stabilising Riccati solution (closed-loop eigenvalue {ev}): (A, B) is not \
              stabilisable or (A, Q) not detectable"
@@ -87,7 +91,13 @@ pub fn care(
 mod tests {
     use super::*;
 
-    fn residual(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>, p: &DMatrix<f64>) -> f64 {
+    fn residual(
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        q: &DMatrix<f64>,
+        r: &DMatrix<f64>,
+        p: &DMatrix<f64>,
+    ) -> f64 {
         let r_inv = r.clone().try_inverse().unwrap();
         (a.transpose() * p + p * a - p * b * r_inv * b.transpose() * p + q).norm()
     }
@@ -103,7 +113,10 @@ mod tests {
         let (p, k) = care(&a, &b, &q, &rm).unwrap();
         let k1 = (q1 / r).sqrt();
         let k2 = (q2 / r + 2.0 * k1).sqrt();
-        assert!((k[(0, 0)] - k1).abs() < 1e-10 && (k[(0, 1)] - k2).abs() < 1e-10, "{k}");
+        assert!(
+            (k[(0, 0)] - k1).abs() < 1e-10 && (k[(0, 1)] - k2).abs() < 1e-10,
+            "{k}"
+        );
         assert!(residual(&a, &b, &q, &rm, &p) < 1e-10);
     }
 

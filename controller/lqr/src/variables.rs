@@ -23,28 +23,65 @@ const THRUST: &[&str] = &["z_ref", "vz_ref", "az_ref", "z", "vz", "phi", "theta"
 const YAW: &[&str] = &["psi_ref", "psi", "r"];
 const ALL: &[&str] = &join::<22>(
     &HORIZONTAL,
-    &["z_ref", "vz_ref", "az_ref", "z", "vz", "phi", "theta", "psi", "p", "q", "r"],
+    &[
+        "z_ref", "vz_ref", "az_ref", "z", "vz", "phi", "theta", "psi", "p", "q", "r",
+    ],
 );
 // K depends on every weight and on the vehicle constants of the linearisation.
 const DESIGN: [&str; 13] = [
-    "q_position", "q_velocity", "q_attitude", "q_rate", "q_integral", "r_thrust", "r_moment", "m",
-    "g", "Jx", "Jy", "Jz", "max_tilt",
+    "q_position",
+    "q_velocity",
+    "q_attitude",
+    "q_rate",
+    "q_integral",
+    "r_thrust",
+    "r_moment",
+    "m",
+    "g",
+    "Jx",
+    "Jy",
+    "Jz",
+    "max_tilt",
 ];
 const MIXER: &[&str] = &join::<17>(&DESIGN, &["kb", "kd", "l", "omega_max"]);
 
 const DEPS: OutputDeps = OutputDeps {
-    omega_cmd: Deps { inputs: ALL, initially: MIXER },
+    omega_cmd: Deps {
+        inputs: ALL,
+        initially: MIXER,
+    },
     u: [
-        Deps { inputs: THRUST, initially: &DESIGN },
-        Deps { inputs: ROLL, initially: &DESIGN },
-        Deps { inputs: PITCH, initially: &DESIGN },
-        Deps { inputs: YAW, initially: &DESIGN },
+        Deps {
+            inputs: THRUST,
+            initially: &DESIGN,
+        },
+        Deps {
+            inputs: ROLL,
+            initially: &DESIGN,
+        },
+        Deps {
+            inputs: PITCH,
+            initially: &DESIGN,
+        },
+        Deps {
+            inputs: YAW,
+            initially: &DESIGN,
+        },
     ],
-    phi_des: Deps { inputs: &HORIZONTAL, initially: &DESIGN },
-    theta_des: Deps { inputs: &HORIZONTAL, initially: &DESIGN },
+    phi_des: Deps {
+        inputs: &HORIZONTAL,
+        initially: &DESIGN,
+    },
+    theta_des: Deps {
+        inputs: &HORIZONTAL,
+        initially: &DESIGN,
+    },
 };
 
-const OPTIONS: Options = Options { jerk: false, inertia: true };
+const OPTIONS: Options = Options {
+    jerk: false,
+    inertia: true,
+};
 
 #[rustfmt::skip]
 pub fn table() -> Vec<V> {

@@ -12,7 +12,11 @@ fn samples() -> Vec<Sample> {
             let t = k as f64 * 0.01;
             let e = 0.05 * (-t).exp();
             Sample {
-                error: [[e * t.cos(), -0.02 * t.sin()], [e * t.sin(), 0.02 * t.cos()], [0.01 * e, 0.0]],
+                error: [
+                    [e * t.cos(), -0.02 * t.sin()],
+                    [e * t.sin(), 0.02 * t.cos()],
+                    [0.01 * e, 0.0],
+                ],
                 reference_acceleration: [-t.cos(), -t.sin(), 0.0],
                 vertical: (2.0 / 1.2 - 9.81, 30.0 / 1.2 - 9.81),
                 g: 9.81,

@@ -46,7 +46,11 @@ impl Clone for Solver {
 
 impl std::fmt::Debug for Solver {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(if self.0.is_some() { "Solver(ready)" } else { "Solver(none)" })
+        f.write_str(if self.0.is_some() {
+            "Solver(ready)"
+        } else {
+            "Solver(none)"
+        })
     }
 }
 
@@ -143,7 +147,12 @@ impl Mpc {
 
     fn solver(&mut self) -> Result<&mut Qp, String> {
         let design = self.design();
-        if self.solver.0.as_ref().is_none_or(|qp| *qp.design() != design) {
+        if self
+            .solver
+            .0
+            .as_ref()
+            .is_none_or(|qp| *qp.design() != design)
+        {
             self.solver.0 = Some(Qp::new(design)?);
         }
         Ok(self.solver.0.as_mut().expect("just built"))
@@ -173,7 +182,11 @@ impl Mpc {
             qp.solve(&sample, warm.as_ref().map(|s| (&s.x[..], &s.y[..])))
         };
         self.report = Report {
-            solve_time: if measure { started.elapsed().as_secs_f64() } else { 0.0 },
+            solve_time: if measure {
+                started.elapsed().as_secs_f64()
+            } else {
+                0.0
+            },
             iterations: solution.iterations as f64,
             solved: solution.solved,
         };

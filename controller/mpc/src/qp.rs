@@ -134,7 +134,14 @@ impl Qp {
             .check_termination(Some(5));
         let problem = Problem::new(&p, &q, &a, &l, &u, &settings)
             .map_err(|e| format!("MPC: the QP cannot be set up: {e:?}"))?;
-        Ok(Qp { design, problem, linear, l, u, q })
+        Ok(Qp {
+            design,
+            problem,
+            linear,
+            l,
+            u,
+            q,
+        })
     }
 
     pub fn design(&self) -> &Design {
@@ -272,10 +279,16 @@ mod tests {
             qbar[(2 * k, 2 * k)] = d.q_position;
             qbar[(2 * k + 1, 2 * k + 1)] = d.q_velocity;
         }
-        let h = gamma.transpose() * &qbar * &gamma + DMatrix::<f64>::identity(n, n) * d.r_acceleration;
+        let h =
+            gamma.transpose() * &qbar * &gamma + DMatrix::<f64>::identity(n, n) * d.r_acceleration;
         let lin = gamma.transpose() * &qbar * &phi;
         let w = -h.lu().solve(&(lin * Vector2::new(0.1, 0.0))).unwrap();
-        assert!((s.first[0] - w[0]).abs() < 1e-3 * (1.0 + w[0].abs()), "{} vs {}", s.first[0], w[0]);
+        assert!(
+            (s.first[0] - w[0]).abs() < 1e-3 * (1.0 + w[0].abs()),
+            "{} vs {}",
+            s.first[0],
+            w[0]
+        );
         assert!(s.first[0] < 0.0, "a positive error is pushed back");
     }
 
@@ -287,7 +300,10 @@ mod tests {
         let s = qp.solve(&sample([[-5.0, 0.0], [0.0, 0.0], [-5.0, 0.0]]), None);
         let [wx, _, wz] = s.first;
         assert!(wz <= 15.0 + 1e-3, "thrust bound: {wz}");
-        assert!(wx.abs() <= d.tan_tilt * (9.81 + wz) + 1e-3, "tilt bound: {wx} at {wz}");
+        assert!(
+            wx.abs() <= d.tan_tilt * (9.81 + wz) + 1e-3,
+            "tilt bound: {wx} at {wz}"
+        );
         assert!(wx > 5.0, "the horizontal move uses the tilt it has: {wx}");
         // Downward: the vertical lower bound.
         let s = qp.solve(&sample([[0.0, 0.0], [0.0, 0.0], [5.0, 0.0]]), None);
@@ -302,7 +318,12 @@ mod tests {
         let smp = sample([[0.3, -0.1], [-0.2, 0.1], [0.1, 0.0]]);
         let cold = qp.solve(&smp, None);
         let warm = qp.solve(&smp, Some((&cold.x, &cold.y)));
-        assert!(warm.iterations < cold.iterations, "{} vs {}", warm.iterations, cold.iterations);
+        assert!(
+            warm.iterations < cold.iterations,
+            "{} vs {}",
+            warm.iterations,
+            cold.iterations
+        );
         let again = qp.solve(&smp, Some((&cold.x, &cold.y)));
         assert_eq!(again, warm);
     }

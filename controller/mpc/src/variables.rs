@@ -21,32 +21,82 @@ const TRANSLATIONAL: [&str; 15] = [
 ];
 const DESIRED: &[&str] = &join::<16>(&TRANSLATIONAL, &["psi_ref"]);
 const THRUST: &[&str] = &join::<17>(&TRANSLATIONAL, &["phi", "theta"]);
-const ROLL: &[&str] = &join::<22>(&TRANSLATIONAL, &["psi_ref", "jx_ref", "jy_ref", "phi", "p", "q", "r"]);
-const PITCH: &[&str] = &join::<22>(&TRANSLATIONAL, &["psi_ref", "jx_ref", "jy_ref", "theta", "p", "q", "r"]);
+const ROLL: &[&str] = &join::<22>(
+    &TRANSLATIONAL,
+    &["psi_ref", "jx_ref", "jy_ref", "phi", "p", "q", "r"],
+);
+const PITCH: &[&str] = &join::<22>(
+    &TRANSLATIONAL,
+    &["psi_ref", "jx_ref", "jy_ref", "theta", "p", "q", "r"],
+);
 const YAW: &[&str] = &["psi_ref", "psi", "p", "q", "r"];
 const ALL: &[&str] = &join::<24>(
     &TRANSLATIONAL,
-    &["psi_ref", "jx_ref", "jy_ref", "phi", "theta", "psi", "p", "q", "r"],
+    &[
+        "psi_ref", "jx_ref", "jy_ref", "phi", "theta", "psi", "p", "q", "r",
+    ],
 );
 const PARAMETERS: &[&str] = &[
-    "horizon", "prediction_step", "q_position", "q_velocity", "r_acceleration", "thrust_min",
-    "thrust_max", "max_tilt", "attitude_frequency", "attitude_damping", "yaw_frequency",
-    "yaw_damping", "m", "g", "Jx", "Jy", "Jz", "kb", "kd", "l", "omega_max",
+    "horizon",
+    "prediction_step",
+    "q_position",
+    "q_velocity",
+    "r_acceleration",
+    "thrust_min",
+    "thrust_max",
+    "max_tilt",
+    "attitude_frequency",
+    "attitude_damping",
+    "yaw_frequency",
+    "yaw_damping",
+    "m",
+    "g",
+    "Jx",
+    "Jy",
+    "Jz",
+    "kb",
+    "kd",
+    "l",
+    "omega_max",
 ];
 
 const DEPS: OutputDeps = OutputDeps {
-    omega_cmd: Deps { inputs: ALL, initially: PARAMETERS },
+    omega_cmd: Deps {
+        inputs: ALL,
+        initially: PARAMETERS,
+    },
     u: [
-        Deps { inputs: THRUST, initially: PARAMETERS },
-        Deps { inputs: ROLL, initially: PARAMETERS },
-        Deps { inputs: PITCH, initially: PARAMETERS },
-        Deps { inputs: YAW, initially: PARAMETERS },
+        Deps {
+            inputs: THRUST,
+            initially: PARAMETERS,
+        },
+        Deps {
+            inputs: ROLL,
+            initially: PARAMETERS,
+        },
+        Deps {
+            inputs: PITCH,
+            initially: PARAMETERS,
+        },
+        Deps {
+            inputs: YAW,
+            initially: PARAMETERS,
+        },
     ],
-    phi_des: Deps { inputs: DESIRED, initially: PARAMETERS },
-    theta_des: Deps { inputs: DESIRED, initially: PARAMETERS },
+    phi_des: Deps {
+        inputs: DESIRED,
+        initially: PARAMETERS,
+    },
+    theta_des: Deps {
+        inputs: DESIRED,
+        initially: PARAMETERS,
+    },
 };
 
-const OPTIONS: Options = Options { jerk: true, inertia: true };
+const OPTIONS: Options = Options {
+    jerk: true,
+    inertia: true,
+};
 
 #[rustfmt::skip]
 pub fn table() -> Vec<V> {

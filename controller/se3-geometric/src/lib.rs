@@ -7,7 +7,8 @@
 //! F_d = −k_x e_x − k_v e_v + m g e3 + m ẍ_d          (tilted back to max_tilt)
 //! f   = F_d · R e3
 //! R_d = [b1d, b3d × b1d, b3d],  b3d = F_d/|F_d|,  heading ψ_d
-//! Ω_d = vee(R_dᵀ Ṙ_d)  from  Ḟ_d = −k_x e_v − k_v e_a + m x⃛_d   (jerk feed-forward)
+//! Ω_d = vee(R_dᵀ Ṙ_d)  from  Ḟ_d = −k_x e_v − k_v e_a + m x⃛_d   (jerk feed-forward;
+//!                                                      0 while the tilt limit acts)
 //! e_R = ½ vee(R_dᵀ R − Rᵀ R_d),  e_Ω = Ω − Rᵀ R_d Ω_d
 //! M   = −k_R e_R − k_Ω e_Ω + Ω × JΩ − J (Ω̂ Rᵀ R_d Ω_d − Rᵀ R_d Ω̇_d),  Ω̇_d = 0
 //! ```
@@ -91,17 +92,17 @@ impl Se3Geometric {
 
         let e_x = v3(y.position) - v3(r.position);
         let e_v = v3(y.velocity) - v3(r.velocity);
-        let f_d = limit_tilt(
-            -k.kx * e_x - k.kv * e_v - k.ki * v3(self.integral.value) + m * g * e3
-                + m * v3(r.acceleration),
-            self.max_tilt,
-        );
+        let wanted = -k.kx * e_x - k.kv * e_v - k.ki * v3(self.integral.value)
+            + m * g * e3
+            + m * v3(r.acceleration);
+        let f_d = limit_tilt(wanted, self.max_tilt);
         let rot = rotation(y.attitude);
         let f = f_d.dot(&(rot * e3));
         let r_d = desired_attitude(&f_d, r.psi);
 
         // Ω_d from the rate of F_d: the acceleration the thrust f gives now, e_a = a − ẍ_d.
-        let omega_d = if self.jerk_feedforward {
+        // Not while the tilt limit holds F_d back: then F_d does not move as Ḟ_d says.
+        let omega_d = if self.jerk_feedforward && f_d == wanted {
             let a = rot * e3 * (f / m) - g * e3;
             let e_a = a - v3(r.acceleration);
             let f_d_dot = -k.kx * e_v - k.kv * e_a + m * v3(r.jerk);
@@ -171,7 +172,8 @@ impl Model for Se3Geometric {
 
     fn do_step(&mut self, _time: f64, step: f64, _log: &Logger) -> Result<(), ModelError> {
         let k = &self.gains;
-        self.integral.advance(self.error, step, k.integral_limit, k.integral_zone);
+        self.integral
+            .advance(self.error, step, k.integral_limit, k.integral_zone);
         Ok(())
     }
 

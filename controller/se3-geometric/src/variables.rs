@@ -26,31 +26,80 @@ const DESIRED: &[&str] = &join::<16>(&FORCE, &["psi_ref"]);
 /// The moments: everything.
 const MOMENTS: &[&str] = &join::<25>(
     &FORCE,
-    &["psi_ref", "jx_ref", "jy_ref", "jz_ref", "phi", "theta", "psi", "p", "q", "r"],
+    &[
+        "psi_ref", "jx_ref", "jy_ref", "jz_ref", "phi", "theta", "psi", "p", "q", "r",
+    ],
 );
 const FORCE_GAINS: &[&str] = &["kx", "kv", "max_tilt", "m", "g"];
 // (The integral starts at zero: ki and integral_limit do not enter in Initialization Mode.)
 const MOMENT_GAINS: &[&str] = &[
-    "kx", "kv", "max_tilt", "m", "g", "kR", "kOmega", "jerk_feedforward", "Jx", "Jy", "Jz",
+    "kx",
+    "kv",
+    "max_tilt",
+    "m",
+    "g",
+    "kR",
+    "kOmega",
+    "jerk_feedforward",
+    "Jx",
+    "Jy",
+    "Jz",
 ];
 const MIXER_GAINS: &[&str] = &[
-    "kx", "kv", "max_tilt", "m", "g", "kR", "kOmega", "jerk_feedforward", "Jx", "Jy", "Jz", "kb",
-    "kd", "l", "omega_max",
+    "kx",
+    "kv",
+    "max_tilt",
+    "m",
+    "g",
+    "kR",
+    "kOmega",
+    "jerk_feedforward",
+    "Jx",
+    "Jy",
+    "Jz",
+    "kb",
+    "kd",
+    "l",
+    "omega_max",
 ];
 
 const DEPS: OutputDeps = OutputDeps {
-    omega_cmd: Deps { inputs: MOMENTS, initially: MIXER_GAINS },
+    omega_cmd: Deps {
+        inputs: MOMENTS,
+        initially: MIXER_GAINS,
+    },
     u: [
-        Deps { inputs: THRUST, initially: FORCE_GAINS },
-        Deps { inputs: MOMENTS, initially: MOMENT_GAINS },
-        Deps { inputs: MOMENTS, initially: MOMENT_GAINS },
-        Deps { inputs: MOMENTS, initially: MOMENT_GAINS },
+        Deps {
+            inputs: THRUST,
+            initially: FORCE_GAINS,
+        },
+        Deps {
+            inputs: MOMENTS,
+            initially: MOMENT_GAINS,
+        },
+        Deps {
+            inputs: MOMENTS,
+            initially: MOMENT_GAINS,
+        },
+        Deps {
+            inputs: MOMENTS,
+            initially: MOMENT_GAINS,
+        },
     ],
-    phi_des: Deps { inputs: DESIRED, initially: FORCE_GAINS },
-    theta_des: Deps { inputs: DESIRED, initially: FORCE_GAINS },
+    phi_des: Deps {
+        inputs: DESIRED,
+        initially: FORCE_GAINS,
+    },
+    theta_des: Deps {
+        inputs: DESIRED,
+        initially: FORCE_GAINS,
+    },
 };
 
-const OPTIONS: Options = Options { jerk: true, inertia: true };
+const OPTIONS: Options = Options {
+    jerk: true,
+    inertia: true,
+};
 
 #[rustfmt::skip]
 pub fn table() -> Vec<V> {

@@ -24,7 +24,11 @@ pub fn limit_tilt(f: Vector3<f64>, max_tilt: f64) -> Vector3<f64> {
     let horizontal = Vector3::new(f.x, f.y, 0.0);
     let limit = up * max_tilt.tan();
     let n = horizontal.norm();
-    let horizontal = if n > limit { horizontal * (limit / n) } else { horizontal };
+    let horizontal = if n > limit {
+        horizontal * (limit / n)
+    } else {
+        horizontal
+    };
     Vector3::new(horizontal.x, horizontal.y, up)
 }
 

@@ -12,7 +12,7 @@ pub mod integral;
 pub mod mixer;
 pub mod ports;
 
-pub use ports::{DropIn, Deps, Measurement, OutputDeps, Outputs, Ports, Reference, Vehicle};
+pub use ports::{Deps, DropIn, Measurement, OutputDeps, Outputs, Ports, Reference, Vehicle};
 
 /// `sat(x) = x` for `|x| ≤ 1`, `sign(x)` beyond: the boundary-layer replacement of `sign`.
 pub fn sat(x: f64) -> f64 {

@@ -240,17 +240,41 @@ pub const fn law_deps(parameters: &'static [&'static str]) -> OutputDeps {
     const YAW: [&str; 5] = ["psi_ref", "psi", "p", "q", "r"];
     const ALL: [&str; 24] = join(
         &HORIZONTAL,
-        &["jx_ref", "jy_ref", "z_ref", "vz_ref", "az_ref", "z", "vz", "phi", "theta", "psi", "p", "q", "r"],
+        &[
+            "jx_ref", "jy_ref", "z_ref", "vz_ref", "az_ref", "z", "vz", "phi", "theta", "psi", "p",
+            "q", "r",
+        ],
     );
     OutputDeps {
-        omega_cmd: Deps { inputs: &ALL, initially: parameters },
+        omega_cmd: Deps {
+            inputs: &ALL,
+            initially: parameters,
+        },
         u: [
-            Deps { inputs: &THRUST, initially: parameters },
-            Deps { inputs: &ROLL, initially: parameters },
-            Deps { inputs: &PITCH, initially: parameters },
-            Deps { inputs: &YAW, initially: parameters },
+            Deps {
+                inputs: &THRUST,
+                initially: parameters,
+            },
+            Deps {
+                inputs: &ROLL,
+                initially: parameters,
+            },
+            Deps {
+                inputs: &PITCH,
+                initially: parameters,
+            },
+            Deps {
+                inputs: &YAW,
+                initially: parameters,
+            },
         ],
-        phi_des: Deps { inputs: &HORIZONTAL, initially: parameters },
-        theta_des: Deps { inputs: &HORIZONTAL, initially: parameters },
+        phi_des: Deps {
+            inputs: &HORIZONTAL,
+            initially: parameters,
+        },
+        theta_des: Deps {
+            inputs: &HORIZONTAL,
+            initially: parameters,
+        },
     }
 }

@@ -110,10 +110,26 @@ impl Model for SlidingMode {
     fn new() -> Self {
         let mut c = SlidingMode {
             ports: Ports::default(),
-            horizontal: Surface { lambda: 2.0, k: 4.0, boundary: 0.4 },
-            vertical: Surface { lambda: 2.0, k: 4.0, boundary: 0.4 },
-            attitude: Surface { lambda: 8.0, k: 40.0, boundary: 2.0 },
-            yaw: Surface { lambda: 4.0, k: 10.0, boundary: 1.0 },
+            horizontal: Surface {
+                lambda: 2.0,
+                k: 4.0,
+                boundary: 0.4,
+            },
+            vertical: Surface {
+                lambda: 2.0,
+                k: 4.0,
+                boundary: 0.4,
+            },
+            attitude: Surface {
+                lambda: 8.0,
+                k: 40.0,
+                boundary: 2.0,
+            },
+            yaw: Surface {
+                lambda: 4.0,
+                k: 10.0,
+                boundary: 1.0,
+            },
             max_tilt: 0.6,
         };
         c.compute();
@@ -146,7 +162,11 @@ mod tests {
     /// ë = law(e, ė) (ṡ = ë + λė = −k·sign(s)).
     #[test]
     fn the_surface_attracts_outside_the_layer() {
-        let s = Surface { lambda: 2.0, k: 4.0, boundary: 0.4 };
+        let s = Surface {
+            lambda: 2.0,
+            k: 4.0,
+            boundary: 0.4,
+        };
         for (e, e_dot) in [(1.0, 0.5), (-2.0, 0.3), (0.1, -3.0)] {
             let surface = e_dot + s.lambda * e;
             let s_dot = s.law(e, e_dot) + s.lambda * e_dot;

@@ -4,9 +4,9 @@
 use fmu::field;
 use fmu::model_description::units::*;
 use fmu::model_description::{Check, Variable};
-use shared::ports::{Options, port_variables, vehicle_variables};
 use shared::OutputDeps;
 use shared::ports::law_deps;
+use shared::ports::{Options, port_variables, vehicle_variables};
 
 use crate::SlidingMode;
 
@@ -16,13 +16,35 @@ const HALF_PI: f64 = std::f64::consts::FRAC_PI_2;
 
 /// Every parameter may move the first outputs.
 const PARAMETERS: &[&str] = &[
-    "lambda_xy", "k_xy", "boundary_xy", "lambda_z", "k_z", "boundary_z", "lambda_attitude",
-    "k_attitude", "boundary_attitude", "lambda_yaw", "k_yaw", "boundary_yaw", "max_tilt", "m",
-    "g", "Jx", "Jy", "Jz", "kb", "kd", "l", "omega_max",
+    "lambda_xy",
+    "k_xy",
+    "boundary_xy",
+    "lambda_z",
+    "k_z",
+    "boundary_z",
+    "lambda_attitude",
+    "k_attitude",
+    "boundary_attitude",
+    "lambda_yaw",
+    "k_yaw",
+    "boundary_yaw",
+    "max_tilt",
+    "m",
+    "g",
+    "Jx",
+    "Jy",
+    "Jz",
+    "kb",
+    "kd",
+    "l",
+    "omega_max",
 ];
 const DEPS: OutputDeps = law_deps(PARAMETERS);
 
-const OPTIONS: Options = Options { jerk: true, inertia: true };
+const OPTIONS: Options = Options {
+    jerk: true,
+    inertia: true,
+};
 
 #[rustfmt::skip]
 pub fn table() -> Vec<V> {

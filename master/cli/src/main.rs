@@ -4,6 +4,7 @@
 //! Exit codes: 0 done, 1 a failed run (or command), 2 a usage error, 130 interrupted.
 
 mod bench;
+mod compare;
 mod files;
 mod live;
 mod run;
@@ -50,6 +51,9 @@ enum Command {
     Run(RunArgs),
     /// Time the native master against fmpy on the same system, in one run.
     Bench(BenchArgs),
+    /// Every controller on every trajectory under every plant condition, in parallel:
+    /// one table per trajectory, results/compare.md, a CSV and plots.
+    Compare(CompareArgs),
     /// The 3D viewer in the browser: replay a results CSV, or show live telemetry.
     View(ViewArgs),
     /// A Quadrotor FMU of a CAD vehicle (Simscape Multibody XML or URDF).
@@ -231,6 +235,41 @@ pub struct BenchArgs {
 }
 
 #[derive(Args)]
+pub struct CompareArgs {
+    /// Controller FMUs by model name, comma-separated, or `all`
+    /// (CascadedPid, Se3Geometric, Lqr, SlidingMode, Backstepping, Mpc).
+    #[arg(long, default_value = "all")]
+    controllers: String,
+    /// Trajectories, comma-separated, or `all`: circle, figure8, helix, waypoints, step.
+    #[arg(long, default_value = "circle,figure8,waypoints,step")]
+    trajectories: String,
+    /// Plant conditions, comma-separated: nominal, mass+30%, inertia-20%, thrust-10%,
+    /// motor-lag-40ms, PARAMETER=VALUE, or several joined by & (the plant changes, the
+    /// controllers keep their nominal constants). The first is the one plotted.
+    #[arg(long, default_value = "nominal,mass+30%,motor-lag-40ms")]
+    conditions: String,
+    /// Length of each run.
+    #[arg(long, default_value_t = 10.0, value_parser = positive)]
+    stop: f64,
+    /// Communication step.
+    #[arg(long, default_value_t = 1e-3, value_parser = positive)]
+    step: f64,
+    /// The folder with Quadrotor.fmu, Trajectory.fmu and the controllers' FMUs
+    /// [default: target/fmu of the checkout]
+    #[arg(long, value_name = "DIR")]
+    fmus: Option<PathBuf>,
+    /// Where compare.md, compare.csv and the plots go.
+    #[arg(long, short, default_value = "results")]
+    out: PathBuf,
+    /// Exit with status 1 when a run failed (its row says why either way).
+    #[arg(long)]
+    strict: bool,
+    /// No progress bar.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+#[derive(Args)]
 pub struct ViewArgs {
     /// A results CSV to replay (from quadfmu run, fmpy, or any tool).
     results: Option<PathBuf>,
@@ -290,6 +329,7 @@ fn main() -> ExitCode {
         }
         Some(Command::Run(args)) => run::command(args),
         Some(Command::Bench(args)) => bench::command(args),
+        Some(Command::Compare(args)) => compare::command(args),
         Some(Command::View(args)) => view(args),
         Some(Command::Import(args)) => import(args),
         Some(Command::Completions { shell }) => {

@@ -64,7 +64,9 @@ pub fn fly<C: Model + DropIn>(mut s: Setup<C>) -> Flight {
         );
         let [phi, theta, _] = o.attitude;
         max_tilt = max_tilt.max((phi.cos() * theta.cos()).clamp(-1.0, 1.0).acos());
-        let e: f64 = (0..3).map(|i| (r.position[i] - o.position[i]).powi(2)).sum();
+        let e: f64 = (0..3)
+            .map(|i| (r.position[i] - o.position[i]).powi(2))
+            .sum();
         max_error = max_error.max(e.sqrt());
         finite &= o.position.iter().all(|v| v.is_finite());
         if k == steps || !finite {

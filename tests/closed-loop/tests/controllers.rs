@@ -24,17 +24,48 @@ fn check<C: Model + DropIn>() {
         "{name}: nominal RMS {:?}, max tilt {:.3}, u2 reversals {:.1}/s",
         m.rms, f.max_tilt, f.reversals_per_second
     );
-    assert!(f.reversals_per_second < 20.0, "{name} chatters: {} reversals/s", f.reversals_per_second);
+    assert!(
+        f.reversals_per_second < 20.0,
+        "{name} chatters: {} reversals/s",
+        f.reversals_per_second
+    );
     for (axis, e) in ["x", "y", "z"].iter().zip(m.rms) {
         assert!(e <= 0.02, "{name}: RMS {axis} {e} > 0.02 m");
     }
+    // Every other reference shape, nominal plant: stable and close. (Se3Geometric's jerk
+    // feed-forward diverged on the figure-eight while its tilt limit acted, until Ω_d was
+    // dropped there.)
+    for shape in [
+        trajectory::Shape::FigureEight,
+        trajectory::Shape::Helix,
+        trajectory::Shape::MinSnap,
+        trajectory::Shape::Step,
+    ] {
+        let mut s = Setup::<C>::seed();
+        s.trajectory.params.shape = shape as i32;
+        let f = fly(s);
+        let worst = f.metrics.rms.iter().cloned().fold(0.0, f64::max);
+        eprintln!("{name}: {shape:?}: RMS {:?}", f.metrics.rms);
+        assert!(
+            f.finite && worst < 0.1,
+            "{name} on {shape:?}: RMS {:?}",
+            f.metrics.rms
+        );
+    }
     for (mass, lag) in [(1.3, 0.0), (1.0, 0.04), (1.3, 0.04)] {
         let f = perturbed::<C>(mass, lag);
-        eprintln!("{name}: mass x{mass}, lag {lag}: RMS {:?}, max error {:.3}", f.metrics.rms, f.max_error);
+        eprintln!(
+            "{name}: mass x{mass}, lag {lag}: RMS {:?}, max error {:.3}",
+            f.metrics.rms, f.max_error
+        );
         assert!(f.finite, "{name}: diverged with mass x{mass}, lag {lag}");
         // Stable: the vehicle stays on the circle (errors bounded, no growth to the end).
         let worst = f.metrics.rms.iter().cloned().fold(0.0, f64::max);
-        assert!(worst < 0.3, "{name}: mass x{mass}, lag {lag}: RMS {:?}", f.metrics.rms);
+        assert!(
+            worst < 0.3,
+            "{name}: mass x{mass}, lag {lag}: RMS {:?}",
+            f.metrics.rms
+        );
     }
 }
 
@@ -70,6 +101,9 @@ fn sliding_mode_without_boundary_layer_chatters() {
     let mut s = Setup::<sliding_mode::SlidingMode>::seed();
     s.controller.attitude.boundary *= 1e-4;
     let f = fly(s);
-    eprintln!("SlidingMode, thin layer: {:.1} reversals/s", f.reversals_per_second);
+    eprintln!(
+        "SlidingMode, thin layer: {:.1} reversals/s",
+        f.reversals_per_second
+    );
     assert!(f.reversals_per_second > 100.0, "{}", f.reversals_per_second);
 }

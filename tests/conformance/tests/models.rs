@@ -213,7 +213,13 @@ const MPC: &[(&str, f64)] = &[("control_period", 1e-3), ("measure_solve_time", 0
 fn mpc_samples() -> Vec<Sample> {
     let mut samples = drop_in_samples(true, true, MPC);
     let mut far: Vec<(&'static str, f64)> = MPC.to_vec();
-    far.extend([("x_ref", 0.4), ("y_ref", -0.4), ("z_ref", -0.3), ("psi_ref", 0.02), ("thrust_min", 0.0)]);
+    far.extend([
+        ("x_ref", 0.4),
+        ("y_ref", -0.4),
+        ("z_ref", -0.3),
+        ("psi_ref", 0.02),
+        ("thrust_min", 0.0),
+    ]);
     samples.push(Sample::new(&far).after(3, 1e-2));
     samples
 }

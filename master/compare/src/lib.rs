@@ -1,0 +1,147 @@
+//! `quadfmu compare`: a comparative study in one call. Every controller flies every
+//! trajectory under every plant condition, each combination a run of the native master
+//! on a system wired by name (Trajectory → controller → Quadrotor), all in parallel in
+//! one process (rayon); the metrics of each run go into one table per trajectory, a CSV
+//! and, for the nominal plant, plots of the tracking.
+//!
+//! - [`study`]: what to compare (controllers, trajectories, conditions) and how names parse;
+//! - [`flight`]: one run and its metrics;
+//! - [`report`]: the tables, the CSV and the Markdown report;
+//! - [`plot`]: the PNG plots.
+
+pub mod flight;
+pub mod plot;
+pub mod report;
+pub mod study;
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use rayon::prelude::*;
+
+pub use flight::{Flight, Metrics};
+pub use study::{Condition, Study, TrajectoryKind};
+
+/// One combination and how it went (`Err` holds why the run failed; the study goes on).
+pub struct Outcome {
+    pub controller: String,
+    pub trajectory: TrajectoryKind,
+    pub condition: Condition,
+    pub flight: Result<Flight, String>,
+}
+
+/// Everything a study produced, in the order controllers × trajectories × conditions.
+pub struct Results {
+    pub study: Study,
+    pub outcomes: Vec<Outcome>,
+}
+
+/// The systems of a study: one SSP per controller, the FMUs wired by equal names.
+struct Systems {
+    _dir: tempfile::TempDir,
+    paths: Vec<(String, PathBuf)>,
+}
+
+fn systems(study: &Study) -> Result<Systems> {
+    let dir = tempfile::Builder::new()
+        .prefix("quadfmu-compare-")
+        .tempdir()
+        .context("cannot create a temporary directory")?;
+    let mut paths = Vec::new();
+    for controller in &study.controllers {
+        let fmu = |name: &str| study.fmus.join(format!("{name}.fmu"));
+        let components = [
+            ("trajectory".to_string(), fmu("Trajectory")),
+            ("controller".to_string(), fmu(controller)),
+            ("plant".to_string(), fmu("Quadrotor")),
+        ];
+        for (_, path) in &components {
+            if !path.is_file() {
+                anyhow::bail!(
+                    "{} is missing: `quadfmu compare` flies the FMUs of {} (run `make fmus`, or give --fmus DIR)",
+                    path.display(),
+                    study.fmus.display()
+                );
+            }
+        }
+        let system =
+            packaging::ssp::System::new(controller, &components, 0.0, study.stop, study.step)
+                .map_err(|e| anyhow::anyhow!("{controller}: {e}"))?;
+        let (_, unconnected) = system
+            .connections()
+            .map_err(|e| anyhow::anyhow!("{controller}: {e}"))?;
+        if let Some(input) = unconnected.iter().find(|i| i.starts_with("controller.")) {
+            anyhow::bail!(
+                "{controller} is not a drop-in controller: its input {input} has no output of the same name in Trajectory or Quadrotor"
+            );
+        }
+        let path = dir.path().join(format!("{controller}.ssp"));
+        system
+            .write(&path)
+            .map_err(|e| anyhow::anyhow!("{controller}: {e}"))?;
+        paths.push((controller.clone(), path));
+    }
+    Ok(Systems { _dir: dir, paths })
+}
+
+/// Runs the whole study, `progress` told after each run (runs done, runs in all).
+pub fn run(study: Study, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Results> {
+    let systems = systems(&study)?;
+    let mut jobs = Vec::new();
+    for (controller, path) in &systems.paths {
+        for trajectory in &study.trajectories {
+            for condition in &study.conditions {
+                jobs.push((
+                    controller.clone(),
+                    path.clone(),
+                    *trajectory,
+                    condition.clone(),
+                ));
+            }
+        }
+    }
+    let total = jobs.len();
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let outcomes = jobs
+        .into_par_iter()
+        .map(|(controller, path, trajectory, condition)| {
+            let flight =
+                flight::fly(&path, &study, trajectory, &condition).map_err(|e| format!("{e:#}"));
+            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            progress(n, total);
+            Outcome {
+                controller,
+                trajectory,
+                condition,
+                flight,
+            }
+        })
+        .collect();
+    Ok(Results { study, outcomes })
+}
+
+/// Writes `compare.md`, `compare.csv` and one `compare_<trajectory>.png` per trajectory
+/// into `out`; returns the paths written and the plots that could not be drawn (why).
+pub fn write(results: &Results, out: &Path) -> Result<(Vec<PathBuf>, Vec<String>)> {
+    std::fs::create_dir_all(out).with_context(|| out.display().to_string())?;
+    let mut written = Vec::new();
+    let mut problems = Vec::new();
+    let mut plots = Vec::new();
+    for trajectory in &results.study.trajectories {
+        let path = out.join(format!("compare_{}.png", trajectory.name()));
+        match plot::tracking(results, *trajectory, &path) {
+            Ok(()) => {
+                plots.push((*trajectory, path.clone()));
+                written.push(path);
+            }
+            Err(e) => problems.push(format!("{}: {e:#}", path.display())),
+        }
+    }
+    let md = out.join("compare.md");
+    std::fs::write(&md, report::markdown(results, &plots))
+        .with_context(|| md.display().to_string())?;
+    let csv = out.join("compare.csv");
+    std::fs::write(&csv, report::csv(results)).with_context(|| csv.display().to_string())?;
+    written.splice(0..0, [md, csv]);
+    Ok((written, problems))
+}

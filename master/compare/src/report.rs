@@ -1,0 +1,144 @@
+//! The study's tables (one per trajectory), its CSV and its Markdown report.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use crate::study::TrajectoryKind;
+use crate::{Outcome, Results};
+
+const HEADER: &str = "| controller | condition | RMS x [m] | RMS y [m] | RMS z [m] | RMS 3-D [m] | max error [m] | max tilt [deg] | effort [10⁶ rad²/s] | saturated [s] | settled [s] |";
+
+fn number(v: f64) -> String {
+    if v.is_infinite() {
+        "never".into()
+    } else if v == 0.0 {
+        "0".into()
+    } else if v.abs() >= 100.0 {
+        format!("{v:.0}")
+    } else if v.abs() >= 1.0 {
+        format!("{v:.2}")
+    } else {
+        format!("{v:.4}")
+    }
+}
+
+fn row(o: &Outcome) -> String {
+    match &o.flight {
+        Ok(f) => {
+            let m = &f.metrics;
+            format!(
+                "| {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.3} | {} | {} |",
+                o.controller,
+                o.condition.name,
+                number(m.rms[0]),
+                number(m.rms[1]),
+                number(m.rms[2]),
+                number(m.rms[3]),
+                number(m.max_error),
+                m.max_tilt.to_degrees(),
+                m.effort / 1e6,
+                number(m.saturated),
+                number(m.settling),
+            )
+        }
+        Err(e) => format!(
+            "| {} | {} | failed: {} | | | | | | | | |",
+            o.controller,
+            o.condition.name,
+            e.replace('|', "/").replace('\n', " ")
+        ),
+    }
+}
+
+/// The table of one trajectory.
+pub fn table(results: &Results, trajectory: TrajectoryKind) -> String {
+    let mut out = format!("{HEADER}\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for o in results
+        .outcomes
+        .iter()
+        .filter(|o| o.trajectory == trajectory)
+    {
+        out.push_str(&row(o));
+        out.push('\n');
+    }
+    out
+}
+
+/// Every table, each under its trajectory's name (what `quadfmu compare` prints).
+pub fn tables(results: &Results) -> String {
+    let mut out = String::new();
+    for &t in &results.study.trajectories {
+        let _ = writeln!(out, "## {} — {}\n", t.name(), t.describe());
+        out.push_str(&table(results, t));
+        out.push('\n');
+    }
+    out
+}
+
+pub fn markdown(results: &Results, plots: &[(TrajectoryKind, PathBuf)]) -> String {
+    let s = &results.study;
+    let mut out = String::from("# quadfmu compare\n\n");
+    let _ = writeln!(
+        out,
+        "{} controllers × {} trajectories × {} plant conditions = {} runs of {} s at a {} s step on the native master. \
+         RMS and max error over 3–10 s; max tilt, effort (∫Σω² dt of the actual rotor speeds), time with a rotor command \
+         at a limit over the whole run; settled: when the 3-D error entered {} m for good. Conditions change the plant \
+         only: each controller keeps its nominal vehicle constants.\n",
+        s.controllers.len(),
+        s.trajectories.len(),
+        s.conditions.len(),
+        s.runs(),
+        s.stop,
+        s.step,
+        crate::flight::SETTLED,
+    );
+    out.push_str(&tables(results));
+    for (t, path) in plots {
+        let name = path.file_name().unwrap_or_default().to_string_lossy();
+        let _ = writeln!(
+            out,
+            "![{} tracking, {}]({name})\n",
+            t.name(),
+            s.conditions[0].name
+        );
+    }
+    out
+}
+
+/// One row per run.
+pub fn csv(results: &Results) -> String {
+    let mut out = String::from(
+        "controller,trajectory,condition,rms_x,rms_y,rms_z,rms_3d,max_error,max_tilt,effort,saturated,settling,error\n",
+    );
+    for o in &results.outcomes {
+        let _ = write!(
+            out,
+            "{},{},\"{}\",",
+            o.controller,
+            o.trajectory.name(),
+            o.condition.name
+        );
+        match &o.flight {
+            Ok(f) => {
+                let m = &f.metrics;
+                let _ = writeln!(
+                    out,
+                    "{},{},{},{},{},{},{},{},{},",
+                    m.rms[0],
+                    m.rms[1],
+                    m.rms[2],
+                    m.rms[3],
+                    m.max_error,
+                    m.max_tilt,
+                    m.effort,
+                    m.saturated,
+                    m.settling
+                );
+            }
+            Err(e) => {
+                let _ = writeln!(out, ",,,,,,,,,\"{}\"", e.replace('"', "'"));
+            }
+        }
+    }
+    out
+}
