@@ -70,6 +70,9 @@ demo: fmus master viewer venv
 	@echo "The same system in the native master: target/release/quadfmu run"
 	target/release/quadfmu run $(SSP)
 	@echo
+	@echo "Six controllers, four trajectories, three plant conditions: target/release/quadfmu compare"
+	target/release/quadfmu compare --quiet
+	@echo
 	@echo "Watch it fly: target/release/quadfmu view results/CircleTracking.csv  (then open the URL it prints)"
 
 hover-drop: fmus venv
@@ -89,6 +92,7 @@ test: lint rust-test check-docs python-test viewer-test
 
 bench: fmus master venv
 	$(CARGO) bench -p quadrotor-fmu
+	$(CARGO) bench -p mpc
 	target/release/quadfmu bench $(SSP)
 
 clean:

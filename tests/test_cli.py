@@ -165,7 +165,8 @@ def test_a_huge_run_warns_and_ctrl_c_ends_it_cleanly(quadfmu_bin, tmp_path):
     out = tmp_path / "big.csv"
     with started(quadfmu_bin, "run", "--stop", "100000", "--out", out) as process:
         warning = process.stderr.readline()
-        assert "warning: this run writes 100000001 rows of 37 columns" in warning, warning
+        # 42 outputs of the three FMUs and the time.
+        assert "warning: this run writes 100000001 rows of 43 columns" in warning, warning
         assert "GB as CSV" in warning and "--output-interval or --record" in warning
         # Let it write some rows, then press Ctrl-C.
         while process.poll() is None and (not out.exists() or out.stat().st_size < 1_000_000):
@@ -176,7 +177,7 @@ def test_a_huge_run_warns_and_ctrl_c_ends_it_cleanly(quadfmu_bin, tmp_path):
     stopped = float(re.search(r"interrupted at t = ([0-9.]+) s after (\d+) of 100000000 steps", stdout).group(1))
     assert "| metric" in stdout and "so far" in stdout, stdout
     lines = out.read_text().splitlines()
-    assert all(line.count(",") == 36 for line in lines), "a row was cut"
+    assert all(line.count(",") == 42 for line in lines), "a row was cut"
     assert float(lines[-1].split(",")[0]) == pytest.approx(stopped, abs=1e-9)
 
 

@@ -206,7 +206,7 @@ impl Parameters {
                 if let Some(spline) = spline {
                     let d = spline.at(t);
                     for i in 0..3 {
-                        r.set_axis(i, [d[0][i], d[1][i], d[2][i], d[3][i], d[4][i]]);
+                        r.set_axis(i, d.map(|derivative| derivative[i]));
                     }
                 }
             }

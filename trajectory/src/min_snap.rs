@@ -81,7 +81,7 @@ pub fn parse(text: &str) -> Result<Vec<Waypoint>, String> {
         ));
     }
     for pair in points.windows(2) {
-        if !(pair[1].t > pair[0].t) {
+        if pair[1].t <= pair[0].t {
             return Err(format!(
                 "waypoint times must increase: {} is followed by {}",
                 pair[0].t, pair[1].t
@@ -179,10 +179,9 @@ impl MinSnap {
             if hold && k > 0 {
                 continue;
             }
-            for axis in 0..3 {
-                let c = &self.coefficients[segment][axis];
+            for (value, c) in derivative.iter_mut().zip(&self.coefficients[segment]) {
                 let v: f64 = (0..N).map(|n| c[n] * monomial(n, k, s)).sum();
-                derivative[axis] = v / duration.powi(k as i32);
+                *value = v / duration.powi(k as i32);
             }
         }
         out

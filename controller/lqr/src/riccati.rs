@@ -77,7 +77,7 @@ pub fn care(
     if let Some(ev) = closed
         .complex_eigenvalues()
         .iter()
-        .find(|ev| !(ev.re < 0.0))
+        .find(|ev| ev.re >= 0.0 || ev.re.is_nan())
     {
         return Err(format!(
             "no stabilising Riccati solution (closed-loop eigenvalue {ev}): (A, B) is not \

@@ -280,7 +280,7 @@ impl Model for Mpc {
         if !(p.horizon >= 1 && p.horizon <= 500) {
             return Err(format!("horizon = {} must be within 1..=500 steps", p.horizon).into());
         }
-        if !(p.thrust_min < p.thrust_max) {
+        if p.thrust_min >= p.thrust_max || p.thrust_min.is_nan() || p.thrust_max.is_nan() {
             return Err(format!(
                 "thrust_min = {} must be below thrust_max = {}",
                 p.thrust_min, p.thrust_max

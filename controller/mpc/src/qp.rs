@@ -259,7 +259,7 @@ mod tests {
         for k in 0..d.horizon {
             e += v * d.dt + w[k] * d.dt * d.dt / 2.0;
             v += w[k] * d.dt;
-            let predicted = &phi.view((2 * k, 0), (2, 2)) * Vector2::new(0.3, -0.2)
+            let predicted = phi.view((2 * k, 0), (2, 2)) * Vector2::new(0.3, -0.2)
                 + gamma.view((2 * k, 0), (2, d.horizon)) * nalgebra::DVector::from_vec(w.clone());
             assert!((predicted[0] - e).abs() < 1e-12 && (predicted[1] - v).abs() < 1e-12);
         }

@@ -48,6 +48,22 @@ pub fn roll_pitch(r: &Matrix3<f64>) -> (f64, f64) {
     (phi, theta)
 }
 
+/// Roll and pitch that point the thrust for the horizontal acceleration `(ax, ay)` at
+/// heading `psi`, linearised about hover (the seed's position-loop map):
+/// `φ = (a_x sψ − a_y cψ)/g`, `θ = (a_x cψ + a_y sψ)/g`. Applied to the jerk it gives
+/// their rates.
+pub fn tilt_for(ax: f64, ay: f64, psi: f64, g: f64) -> (f64, f64) {
+    let (s, c) = psi.sin_cos();
+    ((ax * s - ay * c) / g, (ax * c + ay * s) / g)
+}
+
+/// The thrust that gives vertical acceleration `az` at roll `phi` and pitch `theta`:
+/// `m·(g + a_z)/(cos φ cos θ)`, the tilt factor bounded so a steep attitude cannot ask
+/// for unbounded thrust.
+pub fn thrust_for(m: f64, g: f64, az: f64, phi: f64, theta: f64) -> f64 {
+    m * (g + az) / (phi.cos() * theta.cos()).max(0.1)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -81,20 +97,4 @@ mod tests {
         assert!((f.y / f.x - 4.0 / 3.0).abs() < 1e-12);
         assert_eq!(limit_tilt(Vector3::new(0.1, 0.0, 10.0), 0.5).x, 0.1);
     }
-}
-
-/// Roll and pitch that point the thrust for the horizontal acceleration `(ax, ay)` at
-/// heading `psi`, linearised about hover (the seed's position-loop map):
-/// `φ = (a_x sψ − a_y cψ)/g`, `θ = (a_x cψ + a_y sψ)/g`. Applied to the jerk it gives
-/// their rates.
-pub fn tilt_for(ax: f64, ay: f64, psi: f64, g: f64) -> (f64, f64) {
-    let (s, c) = psi.sin_cos();
-    ((ax * s - ay * c) / g, (ax * c + ay * s) / g)
-}
-
-/// The thrust that gives vertical acceleration `az` at roll `phi` and pitch `theta`:
-/// `m·(g + a_z)/(cos φ cos θ)`, the tilt factor bounded so a steep attitude cannot ask
-/// for unbounded thrust.
-pub fn thrust_for(m: f64, g: f64, az: f64, phi: f64, theta: f64) -> f64 {
-    m * (g + az) / (phi.cos() * theta.cos()).max(0.1)
 }

@@ -78,8 +78,8 @@ impl Observer for Watch {
         let e3 = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt();
         if t >= self.window.0 - 1e-9 && t <= self.window.1 + 1e-9 {
             self.count += 1;
-            for i in 0..3 {
-                self.squares[i] += e[i] * e[i];
+            for (square, e) in self.squares.iter_mut().zip(e) {
+                *square += e * e;
             }
             self.squares[3] += e3 * e3;
             self.max_error = self.max_error.max(e3);
@@ -100,7 +100,7 @@ impl Observer for Watch {
                 self.saturated += h;
             }
         }
-        if !(e3 <= SETTLED) {
+        if e3 > SETTLED || e3.is_nan() {
             self.last_unsettled = Some(t);
         }
         if self.seen.is_multiple_of(self.every) {

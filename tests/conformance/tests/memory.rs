@@ -73,8 +73,18 @@ fn a_live_instance_holds_at_most_4_kib() {
         ("Quadrotor", live_bytes::<plant::Quadrotor>()),
         ("CascadedPid", live_bytes::<cascaded_pid::CascadedPid>()),
         ("Trajectory", live_bytes::<trajectory::Trajectory>()),
+        ("Se3Geometric", live_bytes::<se3_geometric::Se3Geometric>()),
+        ("Lqr", live_bytes::<lqr::Lqr>()),
+        ("SlidingMode", live_bytes::<sliding_mode::SlidingMode>()),
+        ("Backstepping", live_bytes::<backstepping::Backstepping>()),
     ] {
         println!("{name}: {bytes} bytes per live instance");
         assert!(bytes <= 4096, "{name}: {bytes} bytes per live instance");
     }
+    // In the same test: the allocation counter is global, tests run in parallel.
+    // The Mpc also keeps its QP's data and two warm starts (N = 20: 60 variables, 100
+    // constraints); OSQP's own workspace is allocated by its C code and not counted here.
+    let bytes = live_bytes::<mpc::Mpc>();
+    println!("Mpc: {bytes} bytes per live instance (without OSQP's C workspace)");
+    assert!(bytes <= 32 * 1024, "Mpc: {bytes} bytes per live instance");
 }

@@ -1,0 +1,88 @@
+"""`quadfmu compare`: the default study (6 controllers x 4 trajectories x 3 plant
+conditions) in one process; its tables, CSV, report and plots, and a failed run kept as a
+row instead of ending the study."""
+
+import csv
+
+import pytest
+
+from master_helpers import run
+
+CONTROLLERS = ["CascadedPid", "Se3Geometric", "Lqr", "SlidingMode", "Backstepping", "Mpc"]
+
+
+@pytest.fixture(scope="module")
+def study(quadfmu_bin, tmp_path_factory):
+    out = tmp_path_factory.mktemp("compare")
+    done = run(quadfmu_bin, "compare", "--out", out)
+    assert done.returncode == 0, done.stderr
+    with open(out / "compare.csv") as f:
+        rows = list(csv.DictReader(f))
+    return out, done, rows
+
+
+def test_every_combination_ran(study):
+    _, _, rows = study
+    assert len(rows) == 6 * 4 * 3
+    assert {r["controller"] for r in rows} == set(CONTROLLERS)
+    assert {r["trajectory"] for r in rows} == {"circle", "figure8", "waypoints", "step"}
+    assert {r["condition"] for r in rows} == {"nominal", "mass+30%", "motor-lag-40ms"}
+    assert all(r["error"] == "" for r in rows), [r for r in rows if r["error"]]
+
+
+def test_new_controllers_meet_the_tracking_bound_on_the_seed_circle(study):
+    _, _, rows = study
+    for r in rows:
+        if r["trajectory"] == "circle" and r["condition"] == "nominal" and r["controller"] != "CascadedPid":
+            for axis in "xyz":
+                assert float(r[f"rms_{axis}"]) <= 0.02, r
+
+
+def test_every_controller_stays_stable_under_the_perturbed_plants(study):
+    _, _, rows = study
+    for r in rows:
+        if r["trajectory"] == "circle":
+            assert float(r["rms_3d"]) < 0.2 and float(r["max_tilt"]) < 1.2, r
+
+
+def test_the_plant_conditions_change_the_plant_only(study):
+    """+30 % mass needs +30 % thrust: the effort (sum of squared rotor speeds) grows by
+    that much, whichever controller flies; a 40 ms motor lag changes it little."""
+    _, _, rows = study
+    by = {(r["controller"], r["trajectory"], r["condition"]): float(r["effort"]) for r in rows}
+    for c in CONTROLLERS:
+        nominal = by[(c, "waypoints", "nominal")]
+        assert abs(by[(c, "waypoints", "mass+30%")] / nominal - 1.3) < 0.01, c
+        assert abs(by[(c, "waypoints", "motor-lag-40ms")] / nominal - 1.0) < 0.01, c
+
+
+def test_tables_report_and_plots(study):
+    out, done, _ = study
+    for t in ("circle", "figure8", "waypoints", "step"):
+        assert f"## {t} " in done.stdout
+        png = out / f"compare_{t}.png"
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert f"(compare_{t}.png)" in (out / "compare.md").read_text()
+    assert done.stdout.count("| Mpc | motor-lag-40ms |") == 4
+    assert "72 runs in" in done.stderr
+
+
+def test_a_failed_run_is_a_row_not_the_end(quadfmu_bin, tmp_path):
+    args = ["compare", "--controllers", "Lqr", "--trajectories", "step",
+            "--conditions", "nominal,omega_max=-5", "--stop", "4", "--out", tmp_path]
+    done = run(quadfmu_bin, *args)
+    assert done.returncode == 0, done.stderr
+    rows = list(csv.DictReader(open(tmp_path / "compare.csv")))
+    assert rows[0]["error"] == "" and "omega_max" in rows[1]["error"], rows
+    assert "failed:" in done.stdout
+    assert run(quadfmu_bin, *args, "--strict").returncode == 1
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--trajectories", "spiral"], "choose from"),
+    (["--conditions", "wind"], "expected nominal"),
+    (["--controllers", "Nope"], "Nope.fmu is missing"),
+])
+def test_bad_arguments_are_refused_with_a_reason(quadfmu_bin, tmp_path, args, message):
+    done = run(quadfmu_bin, "compare", "--out", tmp_path, *args)
+    assert done.returncode != 0 and message in done.stderr, done.stderr
