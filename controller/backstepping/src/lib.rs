@@ -24,7 +24,7 @@ use serde::{Deserialize, Serialize};
 
 use fmu::model_description::{DefaultExperiment, ModelInfo};
 use fmu::{Logger, Model, ModelError};
-use shared::attitude::{thrust_for, tilt_for};
+use shared::attitude::{euler_moments, thrust_for, tilt_for};
 use shared::integral::Integral;
 use shared::{DropIn, Ports, mixer};
 
@@ -96,12 +96,8 @@ impl Backstepping {
             .attitude
             .law([theta_d, theta_d_dot, 0.0], theta, qr, 0.0);
         let psi_dd = self.yaw.law([r.psi, 0.0, 0.0], psi, rr, 0.0);
-        let u = [
-            u1,
-            f.jx * phi_dd + (f.jz - f.jy) * qr * rr,
-            f.jy * theta_dd + (f.jx - f.jz) * pr * rr,
-            f.jz * psi_dd + (f.jy - f.jx) * pr * qr,
-        ];
+        let [u2, u3, u4] = euler_moments(f, [phi_dd, theta_dd, psi_dd], y.rates);
+        let u = [u1, u2, u3, u4];
         self.z1 = std::array::from_fn(|i| r.position[i] - y.position[i]);
         self.ports.out = mixer::mix(&self.ports.vehicle, u, phi_d, theta_d);
     }

@@ -11,10 +11,10 @@ mod variables;
 
 use serde::{Deserialize, Serialize};
 
-use airframe::Airframe;
 use fmu::model_description::{DefaultExperiment, ModelInfo};
 use fmu::{Logger, Model, ModelError};
 pub use pid::{Gains, Pid};
+use shared::{DropIn, Ports, mixer};
 
 /// The seed's Table 2.
 pub const TABLE2: [Gains; 6] = [
@@ -43,8 +43,6 @@ pub struct Parameters {
     pub integral_limit_xy: f64,
     pub integral_limit_z: f64,
     pub integral_limit_attitude: f64,
-    pub frame: Airframe,
-    pub omega_max: f64,
 }
 
 impl Default for Parameters {
@@ -57,44 +55,15 @@ impl Default for Parameters {
             integral_limit_xy: 1.0,
             integral_limit_z: 0.5,
             integral_limit_attitude: 0.5,
-            frame: airframe::TABLE1,
-            omega_max: 1000.0,
         }
     }
 }
 
-/// Reference: position, velocity, acceleration, yaw.
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-pub struct Reference {
-    pub position: [f64; 3],
-    pub velocity: [f64; 3],
-    pub acceleration: [f64; 3],
-    pub psi: f64,
-}
-
-/// Measured plant state.
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-pub struct Measurement {
-    pub position: [f64; 3],
-    pub attitude: [f64; 3],
-    pub velocity: [f64; 3],
-    pub rates: [f64; 3],
-}
-
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-pub struct Outputs {
-    pub omega_cmd: [f64; 4],
-    pub u: [f64; 4],
-    pub phi_des: f64,
-    pub theta_des: f64,
-}
-
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct CascadedPid {
+    /// The drop-in ports and the vehicle constants (shared with every controller).
+    pub ports: Ports,
     pub params: Parameters,
-    pub reference: Reference,
-    pub measured: Measurement,
-    pub out: Outputs,
     pids: [Pid; 6],
     /// Errors of the current sample, and of the previous one with its period (for the
     /// finite-difference attitude derivative).
@@ -102,12 +71,19 @@ pub struct CascadedPid {
     previous_errors: Option<([f64; 6], f64)>,
 }
 
+impl DropIn for CascadedPid {
+    fn ports(&mut self) -> &mut Ports {
+        &mut self.ports
+    }
+}
+
 impl CascadedPid {
     /// The control law at the current sample: sets the errors and all outputs.
     pub fn compute(&mut self) {
         let p = &self.params;
-        let (r, m) = (&self.reference, &self.measured);
-        let g = p.frame.g;
+        let (r, m) = (&self.ports.reference, &self.ports.measured);
+        let frame = &self.ports.vehicle.frame;
+        let g = frame.g;
         let k = &p.gains;
         let mut e = [0.0; 6];
         for (e, (want, have)) in e.iter_mut().zip(r.position.iter().zip(&m.position)) {
@@ -133,7 +109,7 @@ impl CascadedPid {
         let [phi, theta, psi] = m.attitude;
         let az = r.acceleration[Z] + self.pids[Z].output(&k[Z], e[Z], e_dot(Z));
         let tilt = (phi.cos() * theta.cos()).max(0.1);
-        let u1 = p.frame.m * (g + az) / tilt;
+        let u1 = frame.m * (g + az) / tilt;
 
         // Attitude loop.
         e[PHI] = phi_des - phi;
@@ -149,14 +125,7 @@ impl CascadedPid {
         let u4 = self.pids[PSI].output(&k[PSI], e[PSI], attitude_rate(PSI));
 
         let u = [u1, u2, u3, u4];
-        let w_max2 = p.omega_max * p.omega_max;
-        let w2 = p.frame.inverse_map(u).map(|w2| w2.clamp(0.0, w_max2));
-        self.out = Outputs {
-            omega_cmd: w2.map(f64::sqrt),
-            u,
-            phi_des,
-            theta_des,
-        };
+        self.ports.out = mixer::mix(&self.ports.vehicle, u, phi_des, theta_des);
         self.errors = e;
     }
 
@@ -204,10 +173,8 @@ impl Model for CascadedPid {
 
     fn new() -> Self {
         let mut c = CascadedPid {
+            ports: Ports::default(),
             params: Parameters::default(),
-            reference: Reference::default(),
-            measured: Measurement::default(),
-            out: Outputs::default(),
             pids: Default::default(),
             errors: [0.0; 6],
             previous_errors: None,

@@ -4,6 +4,8 @@
 use fmu::field;
 use fmu::model_description::units::*;
 use fmu::model_description::{Check, Variable};
+use shared::ports::{Options, port_variables, vehicle_variables};
+use shared::{Deps, OutputDeps};
 
 use crate::CascadedPid;
 
@@ -92,47 +94,52 @@ const MIXER_GAINS: &[&str] = &[
     "omega_max",
 ];
 
+const DEPS: OutputDeps = OutputDeps {
+    omega_cmd: Deps {
+        inputs: MIXER,
+        initially: MIXER_GAINS,
+    },
+    u: [
+        Deps {
+            inputs: ALTITUDE_LOOP,
+            initially: ALTITUDE_GAINS,
+        },
+        Deps {
+            inputs: ROLL_LOOP,
+            initially: ROLL_GAINS,
+        },
+        Deps {
+            inputs: PITCH_LOOP,
+            initially: PITCH_GAINS,
+        },
+        Deps {
+            inputs: YAW_LOOP,
+            initially: YAW_GAINS,
+        },
+    ],
+    phi_des: Deps {
+        inputs: POSITION_LOOP,
+        initially: POSITION_GAINS,
+    },
+    theta_des: Deps {
+        inputs: POSITION_LOOP,
+        initially: POSITION_GAINS,
+    },
+};
+
+/// The seed's ports: no jerk feed-forward, no inertia in the law.
+const OPTIONS: Options = Options {
+    jerk: false,
+    inertia: false,
+};
+
 /// One row per variable, kept on one line each so the table reads as a table.
 #[rustfmt::skip]
 pub fn table() -> Vec<V> {
     use Check::*;
     let unit = Some;
-    vec![
-        // Inputs: the reference
-        V::input("x_ref", METER, "Reference position x", field!(reference.position[0])),
-        V::input("y_ref", METER, "Reference position y", field!(reference.position[1])),
-        V::input("z_ref", METER, "Reference altitude z", field!(reference.position[2])),
-        V::input("vx_ref", METER_PER_SECOND, "Reference velocity x", field!(reference.velocity[0])),
-        V::input("vy_ref", METER_PER_SECOND, "Reference velocity y", field!(reference.velocity[1])),
-        V::input("vz_ref", METER_PER_SECOND, "Reference velocity z", field!(reference.velocity[2])),
-        V::input("ax_ref", METER_PER_SECOND2, "Reference acceleration x (feed-forward)", field!(reference.acceleration[0])),
-        V::input("ay_ref", METER_PER_SECOND2, "Reference acceleration y (feed-forward)", field!(reference.acceleration[1])),
-        V::input("az_ref", METER_PER_SECOND2, "Reference acceleration z (feed-forward)", field!(reference.acceleration[2])),
-        V::input("psi_ref", RADIAN, "Reference yaw angle", field!(reference.psi)),
-        // Inputs: the plant's outputs
-        V::input("x", METER, "Measured position x", field!(measured.position[0])),
-        V::input("y", METER, "Measured position y", field!(measured.position[1])),
-        V::input("z", METER, "Measured altitude z", field!(measured.position[2])),
-        V::input("phi", RADIAN, "Measured roll angle", field!(measured.attitude[0])),
-        V::input("theta", RADIAN, "Measured pitch angle", field!(measured.attitude[1])),
-        V::input("psi", RADIAN, "Measured yaw angle", field!(measured.attitude[2])),
-        V::input("vx", METER_PER_SECOND, "Measured velocity x (inertial)", field!(measured.velocity[0])),
-        V::input("vy", METER_PER_SECOND, "Measured velocity y (inertial)", field!(measured.velocity[1])),
-        V::input("vz", METER_PER_SECOND, "Measured velocity z (inertial)", field!(measured.velocity[2])),
-        V::input("p", RADIAN_PER_SECOND, "Measured roll rate", field!(measured.rates[0])),
-        V::input("q", RADIAN_PER_SECOND, "Measured pitch rate", field!(measured.rates[1])),
-        V::input("r", RADIAN_PER_SECOND, "Measured yaw rate", field!(measured.rates[2])),
-        // Outputs: sampled, held over the step, fed through from the inputs
-        V::output("omega_cmd[1]", ROTOR_SPEED, "Rotor 1 speed command", field!(out.omega_cmd[0])).within(NonNegative).discrete().depends_on(MIXER).initially_depends_on(MIXER_GAINS),
-        V::output("omega_cmd[2]", ROTOR_SPEED, "Rotor 2 speed command", field!(out.omega_cmd[1])).within(NonNegative).discrete().depends_on(MIXER).initially_depends_on(MIXER_GAINS),
-        V::output("omega_cmd[3]", ROTOR_SPEED, "Rotor 3 speed command", field!(out.omega_cmd[2])).within(NonNegative).discrete().depends_on(MIXER).initially_depends_on(MIXER_GAINS),
-        V::output("omega_cmd[4]", ROTOR_SPEED, "Rotor 4 speed command", field!(out.omega_cmd[3])).within(NonNegative).discrete().depends_on(MIXER).initially_depends_on(MIXER_GAINS),
-        V::output("u1", NEWTON, "Total thrust command u1", field!(out.u[0])).discrete().depends_on(ALTITUDE_LOOP).initially_depends_on(ALTITUDE_GAINS),
-        V::output("u2", NEWTON_METER, "Roll moment command u2", field!(out.u[1])).discrete().depends_on(ROLL_LOOP).initially_depends_on(ROLL_GAINS),
-        V::output("u3", NEWTON_METER, "Pitch moment command u3", field!(out.u[2])).discrete().depends_on(PITCH_LOOP).initially_depends_on(PITCH_GAINS),
-        V::output("u4", NEWTON_METER, "Yaw moment command u4", field!(out.u[3])).discrete().depends_on(YAW_LOOP).initially_depends_on(YAW_GAINS),
-        V::output("phi_des", RADIAN, "Desired roll angle from the position loop", field!(out.phi_des)).within(Range(-HALF_PI, HALF_PI)).discrete().depends_on(POSITION_LOOP).initially_depends_on(POSITION_GAINS),
-        V::output("theta_des", RADIAN, "Desired pitch angle from the position loop", field!(out.theta_des)).within(Range(-HALF_PI, HALF_PI)).discrete().depends_on(POSITION_LOOP).initially_depends_on(POSITION_GAINS),
+    let mut rows = port_variables(&DEPS, OPTIONS);
+    rows.extend([
         // Gains (seed Table 2)
         V::parameter("kp_x", unit(PER_SECOND2), NonNegative, "Proportional gain, x channel", field!(params.gains[0].kp)).tunable(),
         V::parameter("ki_x", unit(PER_SECOND3), NonNegative, "Integral gain, x channel", field!(params.gains[0].ki)).tunable(),
@@ -159,12 +166,8 @@ pub fn table() -> Vec<V> {
         V::parameter("integral_limit_xy", Some(METER_SECOND), NonNegative, "Anti-windup: bound on the x and y error integrals", field!(params.integral_limit_xy)).tunable(),
         V::parameter("integral_limit_z", Some(METER_SECOND), NonNegative, "Anti-windup: bound on the z error integral", field!(params.integral_limit_z)).tunable(),
         V::parameter("integral_limit_attitude", Some(RADIAN_SECOND), NonNegative, "Anti-windup: bound on the roll, pitch and yaw error integrals", field!(params.integral_limit_attitude)).tunable(),
-        // Vehicle (seed Table 1), for the thrust law and the mixer
-        V::parameter("m", unit(KILOGRAM), Positive, "Vehicle mass", field!(params.frame.m)),
-        V::parameter("g", unit(METER_PER_SECOND2), NonNegative, "Gravitational acceleration", field!(params.frame.g)),
-        V::parameter("kb", unit(THRUST_COEFFICIENT), Positive, "Thrust coefficient: F_i = kb*omega_i^2", field!(params.frame.kb)),
-        V::parameter("kd", unit(TORQUE_COEFFICIENT), Positive, "Drag-torque coefficient: T_i = kd*omega_i^2", field!(params.frame.kd)),
-        V::parameter("l", unit(METER), Positive, "Rotor moment arm about the body x and y axes", field!(params.frame.l)),
-        V::parameter("omega_max", unit(ROTOR_SPEED), Positive, "Largest rotor speed command", field!(params.omega_max)),
-    ]
+    ]);
+    // Vehicle (seed Table 1), for the thrust law and the mixer
+    rows.extend(vehicle_variables(OPTIONS));
+    rows
 }

@@ -17,36 +17,36 @@ fn controller() -> CascadedPid {
 #[test]
 fn zero_error_gives_the_hover_speeds() {
     let mut c = controller();
-    c.reference.position = [0.4, -0.3, 2.0];
-    c.measured.position = [0.4, -0.3, 2.0];
+    c.ports.reference.position = [0.4, -0.3, 2.0];
+    c.ports.measured.position = [0.4, -0.3, 2.0];
     c.compute();
     let w = airframe::TABLE1.hover_speed();
-    for cmd in c.out.omega_cmd {
-        assert!((cmd - w).abs() < 1e-9, "{:?} vs {w}", c.out.omega_cmd);
+    for cmd in c.ports.out.omega_cmd {
+        assert!((cmd - w).abs() < 1e-9, "{:?} vs {w}", c.ports.out.omega_cmd);
     }
-    assert_eq!(c.out.phi_des, 0.0);
-    assert_eq!(c.out.theta_des, 0.0);
+    assert_eq!(c.ports.out.phi_des, 0.0);
+    assert_eq!(c.ports.out.theta_des, 0.0);
 }
 
 #[test]
 fn rotor_commands_reproduce_the_requested_u() {
     let mut c = controller();
-    c.reference.position = [0.2, 0.1, 1.2];
-    c.measured.attitude = [0.01, -0.02, 0.001];
-    c.measured.position[2] = 1.0;
+    c.ports.reference.position = [0.2, 0.1, 1.2];
+    c.ports.measured.attitude = [0.01, -0.02, 0.001];
+    c.ports.measured.position[2] = 1.0;
     c.compute();
-    let w2 = c.out.omega_cmd.map(|w| w * w);
-    let limit = c.params.omega_max * c.params.omega_max;
+    let w2 = c.ports.out.omega_cmd.map(|w| w * w);
+    let limit = c.ports.vehicle.omega_max * c.ports.vehicle.omega_max;
     assert!(
         w2.iter().all(|&w| w > 0.0 && w < limit),
         "the request must be feasible: {w2:?}"
     );
-    let u = c.params.frame.forward_map(w2);
+    let u = c.ports.vehicle.frame.forward_map(w2);
     for i in 0..4 {
         assert!(
-            (u[i] - c.out.u[i]).abs() < 1e-9 * (1.0 + c.out.u[i].abs()),
+            (u[i] - c.ports.out.u[i]).abs() < 1e-9 * (1.0 + c.ports.out.u[i].abs()),
             "{u:?} vs {:?}",
-            c.out.u
+            c.ports.out.u
         );
     }
 }
@@ -54,46 +54,49 @@ fn rotor_commands_reproduce_the_requested_u() {
 #[test]
 fn each_channel_pushes_the_right_way() {
     let mut c = controller();
-    c.reference.position = [1.0, 0.0, 0.0];
+    c.ports.reference.position = [1.0, 0.0, 0.0];
     c.compute();
     assert!(
-        c.out.theta_des > 0.0 && c.out.phi_des == 0.0,
+        c.ports.out.theta_des > 0.0 && c.ports.out.phi_des == 0.0,
         "+e_x must pitch nose down toward +x"
     );
-    c.reference.position = [0.0, 1.0, 0.0];
+    c.ports.reference.position = [0.0, 1.0, 0.0];
     c.compute();
     assert!(
-        c.out.phi_des < 0.0 && c.out.theta_des == 0.0,
+        c.ports.out.phi_des < 0.0 && c.ports.out.theta_des == 0.0,
         "+e_y must roll toward +y (phi < 0)"
     );
-    c.reference.position = [0.0, 0.0, 1.0];
+    c.ports.reference.position = [0.0, 0.0, 1.0];
     c.compute();
-    let weight = c.params.frame.m * c.params.frame.g;
-    assert!(c.out.u[0] > weight, "+e_z must raise the thrust");
-    c.reference.position = [0.0; 3];
-    c.reference.psi = 0.3;
+    let weight = c.ports.vehicle.frame.m * c.ports.vehicle.frame.g;
+    assert!(c.ports.out.u[0] > weight, "+e_z must raise the thrust");
+    c.ports.reference.position = [0.0; 3];
+    c.ports.reference.psi = 0.3;
     c.compute();
     assert!(
-        c.out.u[3] > 0.0 && c.out.u[1] == 0.0 && c.out.u[2] == 0.0,
+        c.ports.out.u[3] > 0.0 && c.ports.out.u[1] == 0.0 && c.ports.out.u[2] == 0.0,
         "+e_psi must yaw positive"
     );
-    c.reference.psi = 0.0;
-    c.measured.attitude = [0.1, 0.0, 0.0];
+    c.ports.reference.psi = 0.0;
+    c.ports.measured.attitude = [0.1, 0.0, 0.0];
     c.compute();
-    assert!(c.out.u[1] < 0.0, "a positive roll must be rolled back");
+    assert!(
+        c.ports.out.u[1] < 0.0,
+        "a positive roll must be rolled back"
+    );
 }
 
 #[test]
 fn tilt_limit_and_integrator_clamp_hold() {
     let mut c = controller();
-    c.reference.position = [100.0, 0.0, 1.0];
+    c.ports.reference.position = [100.0, 0.0, 1.0];
     for k in 0..5000 {
         // As the export layer does for this model (STEPS_FROM_OUTPUTS).
         c.calculate_outputs().unwrap();
         c.do_step(k as f64 * H, H, &Logger::silent()).unwrap();
     }
     c.compute();
-    assert_eq!(c.out.theta_des, c.params.max_tilt);
+    assert_eq!(c.ports.out.theta_des, c.params.max_tilt);
     let i = c.integrals();
     assert_eq!(i[0], c.params.integral_limit_xy);
     assert_eq!(i[2], c.params.integral_limit_z);
@@ -142,20 +145,21 @@ fn fly(
         if k == steps {
             break;
         }
-        ctrl.reference = cascaded_pid::Reference {
+        ctrl.ports.reference = shared::Reference {
             position: r.position,
             velocity: r.velocity,
             acceleration: r.acceleration,
+            jerk: r.jerk,
             psi: r.psi,
         };
-        ctrl.measured = cascaded_pid::Measurement {
+        ctrl.ports.measured = shared::Measurement {
             position: o.position,
             attitude: o.attitude,
             velocity: o.velocity,
             rates: o.rates,
         };
         ctrl.calculate_outputs().unwrap();
-        plant.omega_cmd = ctrl.out.omega_cmd;
+        plant.omega_cmd = ctrl.ports.out.omega_cmd;
         traj.do_step(t, H, &log).unwrap();
         ctrl.do_step(t, H, &log).unwrap();
         plant.do_step(t, H, &log).unwrap();

@@ -229,3 +229,55 @@ impl Model for Lqr {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The yaw channel decouples at hover: `ψ̈ = u4/Jz` with weights q_attitude on ψ,
+    /// q_rate on r and r_moment on u4. With `u = Jz·v` it is the double integrator
+    /// `ψ̈ = v` with `R' = r_moment·Jz²`, whose gain is `[√(q/R'), √(q_r/R' + 2√(q/R'))]`;
+    /// so `K_u4 = Jz·[√(q/R'), √(q_r/R' + 2√(q/R'))]`.
+    #[test]
+    fn yaw_gains_are_the_double_integrators_closed_form() {
+        let c = Lqr::new();
+        let w = &c.weights;
+        let jz = c.ports.vehicle.frame.jz;
+        let r = w.moment * jz * jz;
+        let k1 = (w.attitude / r).sqrt();
+        let k2 = (w.rate / r + 2.0 * k1).sqrt();
+        let (angle, rate) = (c.k(3, ATT + 2), c.k(3, RATE + 2));
+        assert!(
+            (angle - jz * k1).abs() < 1e-6 * jz * k1,
+            "{angle} vs {}",
+            jz * k1
+        );
+        assert!(
+            (rate - jz * k2).abs() < 1e-6 * jz * k2,
+            "{rate} vs {}",
+            jz * k2
+        );
+        // Nothing else reaches the yaw moment, and yaw reaches nothing else.
+        for j in 0..STATES {
+            if j != ATT + 2 && j != RATE + 2 {
+                assert_eq!(c.k(3, j), 0.0, "K[u4][{j}]");
+            }
+        }
+        for i in 0..3 {
+            assert_eq!(c.k(i, ATT + 2), 0.0, "K[u{}][psi]", i + 1);
+        }
+    }
+
+    /// At zero error the outputs are hover: every rotor at the hover speed.
+    #[test]
+    fn zero_error_is_hover() {
+        let mut c = Lqr::new();
+        c.ports.reference.position = [0.3, -0.2, 1.5];
+        c.ports.measured.position = [0.3, -0.2, 1.5];
+        c.compute();
+        let w = c.ports.vehicle.frame.hover_speed();
+        for cmd in c.ports.out.omega_cmd {
+            assert!((cmd - w).abs() < 1e-9, "{cmd} vs {w}");
+        }
+    }
+}

@@ -26,7 +26,7 @@ use serde::{Deserialize, Serialize};
 
 use fmu::model_description::{DefaultExperiment, ModelInfo};
 use fmu::{Logger, Model, ModelError};
-use shared::attitude::{thrust_for, tilt_for};
+use shared::attitude::{euler_moments, thrust_for, tilt_for};
 use shared::integral::Integral;
 use shared::{DropIn, Ports, mixer};
 
@@ -219,12 +219,13 @@ impl Mpc {
         let pd = |w: f64, zeta: f64, e: f64, e_dot: f64| w * w * e + 2.0 * zeta * w * e_dot;
         let (wa, za) = (prm.attitude_frequency, prm.attitude_damping);
         let (wy, zy) = (prm.yaw_frequency, prm.yaw_damping);
-        let u = [
-            thrust_for(f.m, f.g, a[2], phi, theta),
-            f.jx * pd(wa, za, phi_d - phi, phi_d_dot - pr) + (f.jz - f.jy) * qr * rr,
-            f.jy * pd(wa, za, theta_d - theta, theta_d_dot - qr) + (f.jx - f.jz) * pr * rr,
-            f.jz * pd(wy, zy, r.psi - psi, -rr) + (f.jy - f.jx) * pr * qr,
+        let accel = [
+            pd(wa, za, phi_d - phi, phi_d_dot - pr),
+            pd(wa, za, theta_d - theta, theta_d_dot - qr),
+            pd(wy, zy, r.psi - psi, -rr),
         ];
+        let [u2, u3, u4] = euler_moments(f, accel, y.rates);
+        let u = [thrust_for(f.m, f.g, a[2], phi, theta), u2, u3, u4];
         let error = std::array::from_fn(|i| y.position[i] - r.position[i]);
         self.error = error;
         self.ports.out = mixer::mix(&self.ports.vehicle, u, phi_d, theta_d);

@@ -57,6 +57,18 @@ pub fn tilt_for(ax: f64, ay: f64, psi: f64, g: f64) -> (f64, f64) {
     ((ax * s - ay * c) / g, (ax * c + ay * s) / g)
 }
 
+/// The moments that give the Euler-angle accelerations `accel` (φ̈, θ̈, ψ̈) at body rates
+/// `(p, q, r)` through the plant's Euler equations (η̇ ≈ Ω, as the seed's model):
+/// `u2 = Jx φ̈ + (Jz − Jy) q r`, `u3 = Jy θ̈ + (Jx − Jz) p r`, `u4 = Jz ψ̈ + (Jy − Jx) p q`.
+pub fn euler_moments(f: &airframe::Airframe, accel: [f64; 3], rates: [f64; 3]) -> [f64; 3] {
+    let [p, q, r] = rates;
+    [
+        f.jx * accel[0] + (f.jz - f.jy) * q * r,
+        f.jy * accel[1] + (f.jx - f.jz) * p * r,
+        f.jz * accel[2] + (f.jy - f.jx) * p * q,
+    ]
+}
+
 /// The thrust that gives vertical acceleration `az` at roll `phi` and pitch `theta`:
 /// `m·(g + a_z)/(cos φ cos θ)`, the tilt factor bounded so a steep attitude cannot ask
 /// for unbounded thrust.

@@ -24,7 +24,7 @@ use serde::{Deserialize, Serialize};
 
 use fmu::model_description::{DefaultExperiment, ModelInfo};
 use fmu::{Logger, Model, ModelError};
-use shared::attitude::{thrust_for, tilt_for};
+use shared::attitude::{euler_moments, thrust_for, tilt_for};
 use shared::{DropIn, Ports, mixer, sat};
 
 /// One sliding surface: slope `λ` (1/s), switching gain `k`, boundary layer `Φ`.
@@ -80,12 +80,8 @@ impl SlidingMode {
         let v_phi = self.attitude.law(phi - phi_d, pr - phi_d_dot);
         let v_theta = self.attitude.law(theta - theta_d, qr - theta_d_dot);
         let v_psi = self.yaw.law(psi - r.psi, rr);
-        let u = [
-            u1,
-            f.jx * v_phi + (f.jz - f.jy) * qr * rr,
-            f.jy * v_theta + (f.jx - f.jz) * pr * rr,
-            f.jz * v_psi + (f.jy - f.jx) * pr * qr,
-        ];
+        let [u2, u3, u4] = euler_moments(f, [v_phi, v_theta, v_psi], y.rates);
+        let u = [u1, u2, u3, u4];
         self.ports.out = mixer::mix(&self.ports.vehicle, u, phi_d, theta_d);
     }
 }
