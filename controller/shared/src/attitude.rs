@@ -95,9 +95,12 @@ mod tests {
         assert!((r.column(2) - f.normalize()).norm() < 1e-12);
         assert!((r.transpose() * r - Matrix3::identity()).norm() < 1e-12);
         assert!((r.determinant() - 1.0).abs() < 1e-12);
-        // The heading of b1 projected on the ground is psi.
-        let (_, _, psi) = airframe::euler_zyx(&r);
-        assert!((psi - 0.4).abs() < 1e-12);
+        // Lee's heading: b1 is b1c = (cos ψ, sin ψ, 0) projected on the plane normal to
+        // b3 (so b2 ⊥ b1c, and b1, b1c, b3 are coplanar).
+        let b1c = Vector3::new(0.4f64.cos(), 0.4f64.sin(), 0.0);
+        assert!(r.column(1).dot(&b1c).abs() < 1e-12);
+        assert!(r.column(0).cross(&b1c).dot(&r.column(2)).abs() < 1e-12);
+        assert!(r.column(0).dot(&b1c) > 0.9);
     }
 
     #[test]
