@@ -142,3 +142,73 @@ pub fn csv(results: &Results) -> String {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::study::{Condition, Study};
+    use crate::{Flight, Metrics};
+
+    fn results() -> Results {
+        let metrics = Metrics {
+            rms: [0.01, 0.02, 0.03, 0.04],
+            max_error: 0.1,
+            max_tilt: 0.5,
+            effort: 7.9e6,
+            saturated: 0.0,
+            settling: f64::INFINITY,
+        };
+        let study = Study::parse("A,B", "circle", "nominal", 10.0, 1e-3, "f".into()).unwrap();
+        let outcome = |controller: &str, flight| Outcome {
+            controller: controller.into(),
+            trajectory: TrajectoryKind::Circle,
+            condition: Condition::nominal(),
+            flight,
+        };
+        Results {
+            study,
+            outcomes: vec![
+                outcome(
+                    "A",
+                    Ok(Flight {
+                        metrics,
+                        series: vec![],
+                    }),
+                ),
+                outcome("B", Err("diverged, \"badly\" | here".into())),
+            ],
+        }
+    }
+
+    #[test]
+    fn every_csv_row_has_every_column() {
+        let text = csv(&results());
+        let lines: Vec<&str> = text.lines().collect();
+        let columns = lines[0].split(',').count();
+        // Commas inside quotes do not count: the error is the only quoted field with one.
+        for line in &lines[1..] {
+            let outside_quotes = line
+                .split('"')
+                .step_by(2)
+                .map(|s| s.matches(',').count())
+                .sum::<usize>();
+            assert_eq!(outside_quotes + 1, columns, "{line}");
+        }
+        assert!(lines[1].ends_with(",inf,"), "{}", lines[1]);
+        assert!(lines[2].contains("'badly'"), "{}", lines[2]);
+    }
+
+    #[test]
+    fn a_failed_run_is_a_row_of_the_table() {
+        let table = table(&results(), TrajectoryKind::Circle);
+        assert!(table.contains("| A | nominal | 0.0100 | 0.0200 | 0.0300 | 0.0400 | 0.1000 | 28.6 | 7.900 | 0 | never |"), "{table}");
+        assert!(
+            table.contains("| B | nominal | failed: diverged, \"badly\" / here |"),
+            "{table}"
+        );
+        // Every row has the header's cells.
+        let cells = |l: &str| l.matches('|').count();
+        let header = cells(table.lines().next().unwrap());
+        assert!(table.lines().all(|l| cells(l) == header), "{table}");
+    }
+}
