@@ -7,8 +7,8 @@
 //! F_d = −k_x e_x − k_v e_v + m g e3 + m ẍ_d          (tilted back to max_tilt)
 //! f   = F_d · R e3
 //! R_d = [b1d, b3d × b1d, b3d],  b3d = F_d/|F_d|,  heading ψ_d
-//! Ω_d = vee(R_dᵀ Ṙ_d)  from  Ḟ_d = −k_x e_v − k_v e_a + m x⃛_d   (jerk feed-forward;
-//!                                                      0 while the tilt limit acts)
+//! Ω_d = vee(R_dᵀ Ṙ_d)  from  Ḟ_d = −k_x e_v − k_v e_a − k_i e_x + m x⃛_d  (jerk
+//!                              feed-forward), against |F_d| ≥ m g
 //! e_R = ½ vee(R_dᵀ R − Rᵀ R_d),  e_Ω = Ω − Rᵀ R_d Ω_d
 //! M   = −k_R e_R − k_Ω e_Ω + Ω × JΩ − J (Ω̂ Rᵀ R_d Ω_d − Rᵀ R_d Ω̇_d),  Ω̇_d = 0
 //! ```
@@ -95,19 +95,23 @@ impl Se3Geometric {
         let wanted = -k.kx * e_x - k.kv * e_v - k.ki * v3(self.integral.value)
             + m * g * e3
             + m * v3(r.acceleration);
-        let f_d = limit_tilt(wanted, self.max_tilt);
+        // At least a tenth of the weight: in a dive the desired attitude stays defined
+        // (Ω_d divides by |F_d|).
+        let min_up = 0.1 * m * g;
+        let f_d = limit_tilt(wanted, self.max_tilt, min_up);
         let rot = rotation(y.attitude);
         let f = f_d.dot(&(rot * e3));
         let r_d = desired_attitude(&f_d, r.psi);
 
-        // Ω_d from the rate of F_d: the acceleration the thrust f gives now, e_a = a − ẍ_d.
-        // Not while the tilt limit holds F_d back: then F_d does not move as Ḟ_d says.
-        let omega_d = if self.jerk_feedforward && f_d == wanted {
+        // Ω_d from the rate of F_d, with the acceleration the thrust f gives now,
+        // e_a = a − ẍ_d. A feed-forward must not blow up where the desired thrust is small
+        // (a dive): the rate of the thrust direction is taken against at least the weight.
+        let omega_d = if self.jerk_feedforward {
             let a = rot * e3 * (f / m) - g * e3;
             let e_a = a - v3(r.acceleration);
-            let f_d_dot = -k.kx * e_v - k.kv * e_a + m * v3(r.jerk);
+            let f_d_dot = -k.kx * e_v - k.kv * e_a - k.ki * e_x + m * v3(r.jerk);
             let (b1d, b2d, b3d) = (r_d.column(0), r_d.column(1), r_d.column(2));
-            let h = (f_d_dot - b3d * b3d.dot(&f_d_dot)) / f_d.norm();
+            let h = (f_d_dot - b3d * b3d.dot(&f_d_dot)) / f_d.norm().max(m * g);
             Vector3::new(-h.dot(&b2d), h.dot(&b1d), 0.0)
         } else {
             Vector3::zeros()

@@ -31,10 +31,11 @@ const MOMENTS: &[&str] = &join::<25>(
     ],
 );
 const FORCE_GAINS: &[&str] = &["kx", "kv", "max_tilt", "m", "g"];
-// (The integral starts at zero: ki and integral_limit do not enter in Initialization Mode.)
+// (The integral starts at zero, but the rate feed-forward has k_i·e_x: ki enters the moments.)
 const MOMENT_GAINS: &[&str] = &[
     "kx",
     "kv",
+    "ki",
     "max_tilt",
     "m",
     "g",
@@ -48,6 +49,7 @@ const MOMENT_GAINS: &[&str] = &[
 const MIXER_GAINS: &[&str] = &[
     "kx",
     "kv",
+    "ki",
     "max_tilt",
     "m",
     "g",

@@ -18,9 +18,10 @@ pub fn vee(m: &Matrix3<f64>) -> Vector3<f64> {
 }
 
 /// A desired thrust vector `f` (inertial, N) tipped back to at most `max_tilt` from the
-/// vertical, keeping its vertical part (and a small upward one if it pointed down).
-pub fn limit_tilt(f: Vector3<f64>, max_tilt: f64) -> Vector3<f64> {
-    let up = f.z.max(1e-6);
+/// vertical, keeping its vertical part but at least `min_up` (N, > 0): a dive asks for
+/// little thrust, never none, so the desired attitude stays defined.
+pub fn limit_tilt(f: Vector3<f64>, max_tilt: f64, min_up: f64) -> Vector3<f64> {
+    let up = f.z.max(min_up);
     let horizontal = Vector3::new(f.x, f.y, 0.0);
     let limit = up * max_tilt.tan();
     let n = horizontal.norm();
@@ -105,11 +106,12 @@ mod tests {
 
     #[test]
     fn tilt_is_limited_and_vertical_thrust_kept() {
-        let f = limit_tilt(Vector3::new(30.0, 40.0, 10.0), 0.5);
+        let f = limit_tilt(Vector3::new(30.0, 40.0, 10.0), 0.5, 1.0);
         assert_eq!(f.z, 10.0);
         let tilt = (f.x.hypot(f.y) / f.z).atan();
         assert!((tilt - 0.5).abs() < 1e-12);
         assert!((f.y / f.x - 4.0 / 3.0).abs() < 1e-12);
-        assert_eq!(limit_tilt(Vector3::new(0.1, 0.0, 10.0), 0.5).x, 0.1);
+        assert_eq!(limit_tilt(Vector3::new(0.1, 0.0, 10.0), 0.5, 1.0).x, 0.1);
+        assert_eq!(limit_tilt(Vector3::new(0.0, 0.0, -5.0), 0.5, 1.0).z, 1.0);
     }
 }

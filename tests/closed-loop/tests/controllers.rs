@@ -32,9 +32,7 @@ fn check<C: Model + DropIn>() {
     for (axis, e) in ["x", "y", "z"].iter().zip(m.rms) {
         assert!(e <= 0.02, "{name}: RMS {axis} {e} > 0.02 m");
     }
-    // Every other reference shape, nominal plant: stable and close. (Se3Geometric's jerk
-    // feed-forward diverged on the figure-eight while its tilt limit acted, until Ω_d was
-    // dropped there.)
+    // Every other reference shape, nominal plant: stable and close.
     for shape in [
         trajectory::Shape::FigureEight,
         trajectory::Shape::Helix,
@@ -106,4 +104,20 @@ fn sliding_mode_without_boundary_layer_chatters() {
         f.reversals_per_second
     );
     assert!(f.reversals_per_second > 100.0, "{}", f.reversals_per_second);
+}
+
+/// The 2010 law as printed (no integral) on the figure-eight's fast start: its rate
+/// feed-forward divided by |F_d|, which the take-off's dive brought near zero, and the
+/// vehicle tumbled (RMS 52 m) until the division was bounded below by the weight.
+#[test]
+fn se3_geometric_without_integral_flies_the_figure_eight() {
+    let mut s = Setup::<se3_geometric::Se3Geometric>::seed();
+    s.trajectory.params.shape = trajectory::Shape::FigureEight as i32;
+    s.controller.gains.ki = 0.0;
+    let f = fly(s);
+    assert!(
+        f.finite && f.metrics.rms.iter().all(|&e| e < 0.02),
+        "{:?}",
+        f.metrics.rms
+    );
 }
