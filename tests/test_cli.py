@@ -165,11 +165,12 @@ def test_a_huge_run_warns_and_ctrl_c_ends_it_cleanly(quadfmu_bin, tmp_path):
     out = tmp_path / "big.csv"
     with started(quadfmu_bin, "run", "--stop", "100000", "--out", out) as process:
         warning = process.stderr.readline()
-        # 42 outputs of the three FMUs and the time.
-        assert "warning: this run writes 100000001 rows of 43 columns" in warning, warning
+        # 52 outputs of the three FMUs and the time.
+        assert "warning: this run writes 100000001 rows of 53 columns" in warning, warning
         assert "GB as CSV" in warning and "--output-interval or --record" in warning
-        # Let it write some rows, then press Ctrl-C.
-        while process.poll() is None and (not out.exists() or out.stat().st_size < 1_000_000):
+        # Let it write rows past the metric window's start (t = 3 s: about 1 kB a row),
+        # then press Ctrl-C.
+        while process.poll() is None and (not out.exists() or out.stat().st_size < 5_000_000):
             time.sleep(0.05)
         process.send_signal(signal.SIGINT)
         stdout, stderr = process.communicate()
@@ -177,7 +178,7 @@ def test_a_huge_run_warns_and_ctrl_c_ends_it_cleanly(quadfmu_bin, tmp_path):
     stopped = float(re.search(r"interrupted at t = ([0-9.]+) s after (\d+) of 100000000 steps", stdout).group(1))
     assert "| metric" in stdout and "so far" in stdout, stdout
     lines = out.read_text().splitlines()
-    assert all(line.count(",") == 42 for line in lines), "a row was cut"
+    assert all(line.count(",") == 52 for line in lines), "a row was cut"
     assert float(lines[-1].split(",")[0]) == pytest.approx(stopped, abs=1e-9)
 
 
@@ -203,7 +204,9 @@ def test_output_interval_and_record_choose_rows_and_columns(quadfmu_bin, tmp_pat
     assert len(csv["time"]) == 1001 and csv["time"][1] == pytest.approx(0.01)
     assert set(csv) == {"time", "controller.u1"} | {f"plant.{v}" for v in
                                                     ("x", "y", "z", "phi", "theta", "psi", "vx", "vy", "vz", "p", "q", "r",
-                                                     "omega[1]", "omega[2]", "omega[3]", "omega[4]")}
+                                                     "omega[1]", "omega[2]", "omega[3]", "omega[4]", "ax", "ay", "az",
+                                                     "specific_force_x", "specific_force_y", "specific_force_z",
+                                                     "q_w", "q_x", "q_y", "q_z")}
     full = tmp_path / "full.csv"
     assert run(quadfmu_bin, "run", "--out", full).returncode == 0
     every = read_csv(full)

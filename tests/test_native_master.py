@@ -34,7 +34,7 @@ def native_run(quadfmu_bin, ssp, tmp_path, algorithm, *more):
     return read_csv(out)
 
 
-def agree(native, other, tolerance, expect_columns=42):
+def agree(native, other, tolerance, expect_columns=52):
     compared = 0
     for column, values in native.items():
         if column in other and column != "time":
@@ -67,7 +67,7 @@ def test_jacobi_equals_libcosim(quadfmu_bin, circle_tracking_ssp, tmp_path):
         if column in native and column != "time":
             assert np.max(np.abs(native[column][rows] - values)) <= 1e-9, column
             compared += 1
-    assert compared >= 42
+    assert compared >= 52
 
 
 def test_jacobi_agrees_with_fmpy_ssp_after_its_first_step(quadfmu_bin, circle_tracking_ssp, tmp_path):

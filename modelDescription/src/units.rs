@@ -99,3 +99,8 @@ pub const PER_NEWTON2: Unit = unit("1/N2", -2, -2, 4, 0);
 pub const PER_NEWTON_METER2: Unit = unit("1/(N.m)2", -2, -4, 4, 0);
 pub const SECOND4_PER_METER2: Unit = unit("s4/m2", 0, -2, 4, 0);
 pub const NEWTON_PER_METER_SECOND: Unit = unit("N/(m.s)", 1, 0, -3, 0);
+// Aerodynamic coefficients: parasitic drag (N/(m/s)²), rotor drag (N/((rad/s)·(m/s))),
+// flapping (N·m/((rad/s)·(m/s))).
+pub const KILOGRAM_PER_METER: Unit = unit("kg/m", 1, -1, 0, 0);
+pub const KILOGRAM_PER_RADIAN: Unit = unit("kg/rad", 1, 0, 0, -1);
+pub const KILOGRAM_METER_PER_RADIAN: Unit = unit("kg.m/rad", 1, 1, 0, -1);

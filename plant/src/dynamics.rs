@@ -8,6 +8,8 @@ use nalgebra::{Matrix3, Quaternion, SVector, UnitQuaternion, Vector3};
 
 use airframe::{Airframe, SPIN, rotation_zyx};
 
+use crate::aero::Air;
+
 /// Seed state: position, velocity, Euler angles `η = (φ, θ, ψ)`, their rates `η̇`.
 pub type SeedState = SVector<f64, 12>;
 /// Rigid-body state: position, velocity, attitude quaternion (w, x, y, z), body rates.
@@ -21,6 +23,10 @@ pub struct RotorLoad {
     /// Rotor angular momentum along z_b, `h_r`, and its rate `ḣ_r`.
     pub h: f64,
     pub h_dot: f64,
+    /// The rotor speeds, and the air (wind, aerodynamic coefficients) when any
+    /// aerodynamic effect is on.
+    pub omega: [f64; 4],
+    pub air: Option<Air>,
 }
 
 impl RotorLoad {
@@ -31,6 +37,34 @@ impl RotorLoad {
             u,
             h: rotor_inertia * signed(omega),
             h_dot: rotor_inertia * signed(omega_dot),
+            omega,
+            air: None,
+        }
+    }
+
+    /// Only the virtual inputs `u` (no rotor inertia, no air): for linearisations.
+    pub fn ideal(u: [f64; 4]) -> Self {
+        RotorLoad {
+            u,
+            h: 0.0,
+            h_dot: 0.0,
+            omega: [0.0; 4],
+            air: None,
+        }
+    }
+
+    /// The aerodynamic force and moment (body frame) in this state; zero without air.
+    fn aero(
+        &self,
+        frame: &Airframe,
+        r: &Matrix3<f64>,
+        v: &Vector3<f64>,
+        w: &Vector3<f64>,
+        z: f64,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        match &self.air {
+            Some(air) => air.wrench(frame, r, v, w, z, &self.omega),
+            None => (Vector3::zeros(), Vector3::zeros()),
         }
     }
 
@@ -43,8 +77,9 @@ impl RotorLoad {
     }
 }
 
-fn translation(frame: &Airframe, r: &Matrix3<f64>, u1: f64) -> Vector3<f64> {
-    r * Vector3::new(0.0, 0.0, u1 / frame.m) - Vector3::new(0.0, 0.0, frame.g)
+/// `r̈ = R·([0, 0, u1] + F_aero)/m − g·e_z`.
+fn translation(frame: &Airframe, r: &Matrix3<f64>, u1: f64, aero: &Vector3<f64>) -> Vector3<f64> {
+    r * ((Vector3::new(0.0, 0.0, u1) + aero) / frame.m) - Vector3::new(0.0, 0.0, frame.g)
 }
 
 /// The seed's boxed equations, with `η̇ ≈ Ω` (so `p, q, r` are the Euler rates):
@@ -54,8 +89,11 @@ pub fn seed(frame: &Airframe, x: &SeedState, load: &RotorLoad) -> SeedState {
     let rates = Vector3::new(x[9], x[10], x[11]);
     let (dphi, dtheta, dpsi) = (rates.x, rates.y, rates.z);
     let (jx, jy, jz) = (frame.jx, frame.jy, frame.jz);
-    let acc = translation(frame, &rotation_zyx(phi, theta, psi), load.u[0]);
-    let m = load.moments(&rates);
+    let r = rotation_zyx(phi, theta, psi);
+    let v = Vector3::new(x[3], x[4], x[5]);
+    let (f_aero, m_aero) = load.aero(frame, &r, &v, &rates, x[2]);
+    let acc = translation(frame, &r, load.u[0], &f_aero);
+    let m = load.moments(&rates) + m_aero;
     let mut dx = SeedState::zeros();
     dx.fixed_rows_mut::<3>(0).copy_from(&x.fixed_rows::<3>(3));
     dx.fixed_rows_mut::<3>(3).copy_from(&acc);
@@ -80,9 +118,11 @@ pub fn rigid_body(
     let r = UnitQuaternion::new_normalize(q)
         .to_rotation_matrix()
         .into_inner();
-    let acc = translation(frame, &r, load.u[0]);
+    let v = Vector3::new(x[3], x[4], x[5]);
+    let (f_aero, m_aero) = load.aero(frame, &r, &v, &w, x[2]);
+    let acc = translation(frame, &r, load.u[0], &f_aero);
     let q_dot = q * Quaternion::from_imag(w) * 0.5;
-    let w_dot = j_inv * (load.moments(&w) - w.cross(&(j * w)));
+    let w_dot = j_inv * (load.moments(&w) + m_aero - w.cross(&(j * w)));
     let mut dx = RigidState::zeros();
     dx.fixed_rows_mut::<3>(0).copy_from(&x.fixed_rows::<3>(3));
     dx.fixed_rows_mut::<3>(3).copy_from(&acc);

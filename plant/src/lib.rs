@@ -6,6 +6,7 @@
 //! (default) the full Newton–Euler equations with a quaternion attitude. Both use RK4
 //! with steps no longer than `max_solver_step`.
 
+pub mod aero;
 pub mod dynamics;
 pub mod motors;
 mod variables;
@@ -13,6 +14,7 @@ mod variables;
 use nalgebra::{Cholesky, Matrix3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
+use aero::{Aero, Air};
 use airframe::{Airframe, ContinuousYaw, canonical_euler, euler_zyx};
 use dynamics::{RigidState, RotorLoad, SeedState, rk4};
 use fmu::model_description::{DefaultExperiment, ModelInfo};
@@ -54,6 +56,8 @@ pub struct Parameters {
     pub telemetry_port: i32,
     /// Simulated seconds per wall-clock second; 0 = as fast as possible.
     pub realtime_factor: f64,
+    /// Aerodynamic effects (all off by default).
+    pub aero: Aero,
 }
 
 impl Default for Parameters {
@@ -76,6 +80,7 @@ impl Default for Parameters {
             rates0: [0.0; 3],
             telemetry_port: 0,
             realtime_factor: 0.0,
+            aero: Aero::default(),
         }
     }
 }
@@ -110,6 +115,12 @@ pub struct Outputs {
     pub velocity: [f64; 3],
     pub rates: [f64; 3],
     pub omega: [f64; 4],
+    /// Inertial acceleration of the centre of mass.
+    pub acceleration: [f64; 3],
+    /// What an accelerometer at the centre of mass measures: `Rᵀ(a + g·e_z)`, body frame.
+    pub specific_force: [f64; 3],
+    /// The attitude quaternion (w, x, y, z), body to inertial.
+    pub quaternion: [f64; 4],
 }
 
 /// The body's state in the representation of the selected `dynamics`.
@@ -123,6 +134,9 @@ pub enum Body {
 pub struct Quadrotor {
     pub params: Parameters,
     pub omega_cmd: [f64; 4],
+    /// Wind velocity at the vehicle, inertial frame. Still air (0) in the FMU for now: the
+    /// wind inputs come with the Wind FMU and the systems that connect them.
+    pub wind: [f64; 3],
     pub out: Outputs,
     pub body: Body,
     /// Actual rotor speeds (the motor state).
@@ -216,9 +230,13 @@ impl Quadrotor {
             p.omega_max,
             p.motor_time_constant,
         );
+        let air = self.air();
         let load = |s: f64| {
             let (w, w_dot) = motors.at(s);
-            RotorLoad::new(frame, p.rotor_inertia, w, w_dot)
+            RotorLoad {
+                air,
+                ..RotorLoad::new(frame, p.rotor_inertia, w, w_dot)
+            }
         };
         match &mut self.body {
             Body::Seed(x) => *x = rk4(x, h, |s, x| dynamics::seed(frame, x, &load(s))),
@@ -259,8 +277,47 @@ impl Quadrotor {
         }
     }
 
+    /// The air the vehicle flies in, when any aerodynamic effect is on.
+    fn air(&self) -> Option<Air> {
+        (!self.params.aero.is_off()).then(|| Air {
+            aero: self.params.aero,
+            wind: Vector3::from(self.wind),
+        })
+    }
+
+    /// The inertial acceleration in the current state, with the current rotor speeds and
+    /// wind; a body resting on the ground (contact on, pressed down) does not accelerate.
+    fn acceleration(&self) -> Vector3<f64> {
+        let p = &self.params;
+        let load = RotorLoad {
+            air: self.air(),
+            ..RotorLoad::new(&p.frame, p.rotor_inertia, self.omega, [0.0; 4])
+        };
+        let a = match &self.body {
+            Body::Seed(x) => {
+                let d = dynamics::seed(&p.frame, x, &load);
+                Vector3::new(d[3], d[4], d[5])
+            }
+            Body::Rigid(x) => {
+                let d =
+                    dynamics::rigid_body(&p.frame, &p.inertia(), &self.inertia_inverse, x, &load);
+                Vector3::new(d[3], d[4], d[5])
+            }
+        };
+        let x = state_slice(&self.body);
+        if p.ground_contact && x[2] <= 0.0 && x[5] <= 0.0 && a.z <= 0.0 {
+            Vector3::zeros()
+        } else {
+            a
+        }
+    }
+
     /// The outputs of the current state.
     fn update_outputs(&mut self) {
+        let a = self.acceleration();
+        let q = self.attitude();
+        let g = self.params.frame.g;
+        let specific = q.inverse_transform_vector(&(a + Vector3::new(0.0, 0.0, g)));
         let [phi, theta, _] = self.euler();
         let x = state_slice(&self.body);
         let o = &mut self.out;
@@ -272,6 +329,9 @@ impl Quadrotor {
             Body::Rigid(x) => [x[10], x[11], x[12]],
         };
         o.omega = self.omega;
+        o.acceleration = a.into();
+        o.specific_force = specific.into();
+        o.quaternion = [q.w, q.i, q.j, q.k];
     }
 
     /// The attitude quaternion (rigid_body) or the one the Euler angles give (seed).
@@ -350,6 +410,7 @@ impl Model for Quadrotor {
         let mut model = Quadrotor {
             params: Parameters::default(),
             omega_cmd: [0.0; 4],
+            wind: [0.0; 3],
             out: Outputs::default(),
             body: Body::Rigid(RigidState::zeros()),
             omega: [0.0; 4],

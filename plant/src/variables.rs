@@ -36,6 +36,13 @@ pub fn table() -> Vec<V> {
     use Check::*;
     let unit = Some;
     const ATTITUDE0: &[&str] = &["phi0", "theta0", "psi0", "dynamics", "dynamics_override"];
+    // The acceleration is the equations of motion at the current state and rotor speeds.
+    const ACCELERATION0: &[&str] = &[
+        "omega_cmd[1]", "omega_cmd[2]", "omega_cmd[3]", "omega_cmd[4]", "omega_max", "m", "kb", "l", "g",
+        "Jx", "Jy", "Jz", "Jxy", "Jxz", "Jyz", "dynamics", "dynamics_override", "ground_contact",
+        "x0", "y0", "z0", "phi0", "theta0", "psi0", "vx0", "vy0", "vz0", "p0", "q0", "r0",
+        "drag_x", "drag_y", "drag_z", "rotor_drag", "rotor_drag_axial", "flapping", "rotor_radius",
+    ];
     vec![
         // Inputs
         V::input("omega_cmd[1]", ROTOR_SPEED, "Commanded speed of rotor 1 (CCW, at (-l, -l))", field!(omega_cmd[0])),
@@ -95,5 +102,23 @@ pub fn table() -> Vec<V> {
         V::parameter("p0", unit(RADIAN_PER_SECOND), Finite, "Initial body roll rate", field!(params.rates0[0])),
         V::parameter("q0", unit(RADIAN_PER_SECOND), Finite, "Initial body pitch rate", field!(params.rates0[1])),
         V::parameter("r0", unit(RADIAN_PER_SECOND), Finite, "Initial body yaw rate", field!(params.rates0[2])),
+        // Sensor outputs and aerodynamics (appended, so the value references above stay)
+        V::output("ax", METER_PER_SECOND2, "Inertial acceleration x of the centre of mass (0 while resting on the ground)", field!(out.acceleration[0])).initially_depends_on(ACCELERATION0),
+        V::output("ay", METER_PER_SECOND2, "Inertial acceleration y of the centre of mass", field!(out.acceleration[1])).initially_depends_on(ACCELERATION0),
+        V::output("az", METER_PER_SECOND2, "Inertial acceleration z of the centre of mass", field!(out.acceleration[2])).initially_depends_on(ACCELERATION0),
+        V::output("specific_force_x", METER_PER_SECOND2, "Specific force (what an accelerometer at the CoM reads) along x_b: R^T (a + g e_z)", field!(out.specific_force[0])).initially_depends_on(ACCELERATION0),
+        V::output("specific_force_y", METER_PER_SECOND2, "Specific force along y_b", field!(out.specific_force[1])).initially_depends_on(ACCELERATION0),
+        V::output("specific_force_z", METER_PER_SECOND2, "Specific force along z_b (+g at rest)", field!(out.specific_force[2])).initially_depends_on(ACCELERATION0),
+        V::output("q_w", ONE, "Attitude quaternion, scalar part (body to inertial)", field!(out.quaternion[0])).initially_depends_on(ATTITUDE0),
+        V::output("q_x", ONE, "Attitude quaternion, x part", field!(out.quaternion[1])).initially_depends_on(ATTITUDE0),
+        V::output("q_y", ONE, "Attitude quaternion, y part", field!(out.quaternion[2])).initially_depends_on(ATTITUDE0),
+        V::output("q_z", ONE, "Attitude quaternion, z part", field!(out.quaternion[3])).initially_depends_on(ATTITUDE0),
+        V::parameter("drag_x", unit(KILOGRAM_PER_METER), NonNegative, "Parasitic drag coefficient of the body along x_b: D = -|v_a| c_D v_a (air-relative velocity v_a); 0 = off", field!(params.aero.body_drag[0])),
+        V::parameter("drag_y", unit(KILOGRAM_PER_METER), NonNegative, "Parasitic drag coefficient along y_b", field!(params.aero.body_drag[1])),
+        V::parameter("drag_z", unit(KILOGRAM_PER_METER), NonNegative, "Parasitic drag coefficient along z_b", field!(params.aero.body_drag[2])),
+        V::parameter("rotor_drag", unit(KILOGRAM_PER_RADIAN), NonNegative, "Rotor (induced) drag in the rotor plane: H_i = -omega_i k_h v_i, per rotor at its hub; 0 = off", field!(params.aero.rotor_drag)),
+        V::parameter("rotor_drag_axial", unit(KILOGRAM_PER_RADIAN), NonNegative, "Rotor drag along the rotor axis (inflow term), k_z", field!(params.aero.rotor_drag_axial)),
+        V::parameter("flapping", unit(KILOGRAM_METER_PER_RADIAN), NonNegative, "Blade flapping moment: M_i = -k_flap omega_i (v_i x e3), per rotor; 0 = off", field!(params.aero.flapping)),
+        V::parameter("rotor_radius", unit(METER), NonNegative, "Rotor radius for ground effect (Cheeseman-Bennett, bounded below half a radius); 0 = off", field!(params.aero.rotor_radius)),
     ]
 }

@@ -200,11 +200,7 @@ fn tumble(duration: f64, mut check: impl FnMut(&RigidState)) {
     let j = q.params.inertia();
     let j_inv = j.try_inverse().unwrap();
     let frame = q.params.frame;
-    let load = RotorLoad {
-        u: [0.0; 4],
-        h: 0.0,
-        h_dot: 0.0,
-    };
+    let load = RotorLoad::ideal([0.0; 4]);
     let mut x = RigidState::zeros();
     x[6] = 1.0;
     x[10] = 1.0;

@@ -16,11 +16,7 @@ pub fn hover(vehicle: &Vehicle) -> (DMatrix<f64>, DMatrix<f64>) {
     let frame = vehicle.frame;
     let u0 = [frame.m * frame.g, 0.0, 0.0, 0.0];
     let f = |x: &SeedState, u: [f64; 4]| {
-        let load = RotorLoad {
-            u,
-            h: 0.0,
-            h_dot: 0.0,
-        };
+        let load = RotorLoad::ideal(u);
         seed(&frame, x, &load)
     };
     let x0 = SVector::<f64, 12>::zeros();

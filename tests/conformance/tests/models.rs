@@ -43,6 +43,18 @@ fn plant_samples() -> Vec<Sample> {
         samples.push(Sample::new(&values).after(20, 1e-3));
     }
     samples.push(Sample::new(&[]).after(5, 1e-3));
+    // Aerodynamics on: the acceleration outputs depend on every coefficient.
+    let mut windy = flying.to_vec();
+    windy.extend([
+        ("drag_x", 0.1),
+        ("drag_y", 0.12),
+        ("drag_z", 0.2),
+        ("rotor_drag", 1e-3),
+        ("rotor_drag_axial", 5e-4),
+        ("flapping", 1e-4),
+        ("rotor_radius", 0.12),
+    ]);
+    samples.push(Sample::new(&windy).after(20, 1e-3));
     samples
 }
 
