@@ -247,3 +247,38 @@ fn mpc_outputs_through_the_c_api_are_the_models() {
         check_against_the_model::<mpc::Mpc>(&sample, &drop_in_ranges(true), 400);
     }
 }
+
+// --- Wind ----------------------------------------------------------------------------------
+
+/// Calm, a mean wind with a gust, and turbulence (whose intensities follow the altitude).
+fn wind_samples() -> Vec<Sample> {
+    vec![
+        Sample::new(&[]).after(3, 1e-2),
+        Sample::new(&[
+            ("mean_x", 2.0),
+            ("gust_y", 1.5),
+            ("gust_start", 0.01),
+            ("gust_duration", 0.1),
+        ])
+        .after(4, 1e-2),
+        Sample::new(&[
+            ("w20", 15.4),
+            ("z", 20.0),
+            ("seed", 5.0),
+            ("turbulence_airspeed", 8.0),
+        ])
+        .after(10, 1e-2),
+    ]
+}
+
+#[test]
+fn wind_declares_exactly_its_dependencies() {
+    check_dependencies::<wind::Wind>(&wind_samples());
+}
+
+#[test]
+fn wind_outputs_through_the_c_api_are_the_models() {
+    for sample in wind_samples() {
+        check_against_the_model::<wind::Wind>(&sample, &[("z", 5.0, 200.0)], 300);
+    }
+}
