@@ -237,18 +237,22 @@ impl Trajectory {
         if self.params.shape() != Shape::MinSnap {
             return Ok(());
         }
-        let key = (
-            self.params.waypoints.clone(),
-            self.params.waypoints_file.clone(),
-            self.resources.clone(),
-        );
+        // Compared in place: this runs before every output of the shape.
+        let p = &self.params;
         if self
             .spline
             .as_ref()
-            .is_some_and(|(built_for, _)| *built_for == key)
+            .is_some_and(|((waypoints, file, dir), _)| {
+                *waypoints == p.waypoints && *file == p.waypoints_file && *dir == self.resources
+            })
         {
             return Ok(());
         }
+        let key = (
+            p.waypoints.clone(),
+            p.waypoints_file.clone(),
+            self.resources.clone(),
+        );
         let text = self.params.waypoint_text(self.resources.as_deref())?;
         let spline = min_snap::MinSnap::through(&min_snap::parse(&text)?)?;
         self.spline = Some((key, spline));

@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 use fmu::model_description::{DefaultExperiment, ModelInfo};
 use fmu::{Logger, Model, ModelError};
 pub use pid::{Gains, Pid};
+use shared::attitude::{thrust_for, tilt_for};
 use shared::{DropIn, Ports, mixer};
 
 /// The seed's Table 2.
@@ -100,16 +101,17 @@ impl CascadedPid {
         };
         let ax = feedforward(X) + self.pids[X].output(&k[X], e[X], e_dot(X));
         let ay = feedforward(Y) + self.pids[Y].output(&k[Y], e[Y], e_dot(Y));
-        let (s, c) = r.psi.sin_cos();
-        let phi_des = ((ax * s - ay * c) / g).clamp(-p.max_tilt, p.max_tilt);
-        let theta_des = ((ax * c + ay * s) / g).clamp(-p.max_tilt, p.max_tilt);
+        let (phi_des, theta_des) = tilt_for(ax, ay, r.psi, g);
+        let (phi_des, theta_des) = (
+            phi_des.clamp(-p.max_tilt, p.max_tilt),
+            theta_des.clamp(-p.max_tilt, p.max_tilt),
+        );
 
         // Altitude: the seed's law with z̈_ref and the tilt compensation 1/(cos φ·cos θ),
         // bounded so a steep measured attitude cannot demand unbounded thrust.
         let [phi, theta, psi] = m.attitude;
         let az = r.acceleration[Z] + self.pids[Z].output(&k[Z], e[Z], e_dot(Z));
-        let tilt = (phi.cos() * theta.cos()).max(0.1);
-        let u1 = frame.m * (g + az) / tilt;
+        let u1 = thrust_for(frame.m, g, az, phi, theta);
 
         // Attitude loop.
         e[PHI] = phi_des - phi;

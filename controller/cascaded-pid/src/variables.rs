@@ -4,7 +4,7 @@
 use fmu::field;
 use fmu::model_description::units::*;
 use fmu::model_description::{Check, Variable};
-use shared::ports::{Options, port_variables, vehicle_variables};
+use shared::ports::{Options, join, port_variables, vehicle_variables};
 use shared::{Deps, OutputDeps};
 
 use crate::CascadedPid;
@@ -15,17 +15,11 @@ type V = Variable<CascadedPid>;
 
 // What each output depends on, read off the control law (`CascadedPid::compute`).
 /// The position loop: desired roll and pitch.
-const POSITION_LOOP: &[&str] = &[
+const POSITION_LOOP: [&str; 11] = [
     "x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref", "psi_ref", "x", "y", "vx", "vy",
 ];
-const ROLL_LOOP: &[&str] = &[
-    "x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref", "psi_ref", "x", "y", "vx", "vy",
-    "phi", "p",
-];
-const PITCH_LOOP: &[&str] = &[
-    "x_ref", "y_ref", "vx_ref", "vy_ref", "ax_ref", "ay_ref", "psi_ref", "x", "y", "vx", "vy",
-    "theta", "q",
-];
+const ROLL_LOOP: &[&str] = &join::<13>(&POSITION_LOOP, &["phi", "p"]);
+const PITCH_LOOP: &[&str] = &join::<13>(&POSITION_LOOP, &["theta", "q"]);
 const ALTITUDE_LOOP: &[&str] = &["z_ref", "vz_ref", "az_ref", "z", "vz", "phi", "theta"];
 const YAW_LOOP: &[&str] = &["psi_ref", "psi", "r"];
 /// The mixer needs all four: every input.
@@ -35,7 +29,7 @@ const MIXER: &[&str] = &[
 ];
 // In Initialization Mode also the gains and constants (the integrals start at zero, so
 // the integral gains and limits do not enter).
-const POSITION_GAINS: &[&str] = &[
+const POSITION_GAINS: [&str; 7] = [
     "kp_x",
     "kd_x",
     "kp_y",
@@ -44,55 +38,32 @@ const POSITION_GAINS: &[&str] = &[
     "max_tilt",
     "g",
 ];
-const ROLL_GAINS: &[&str] = &[
-    "kp_x",
-    "kd_x",
-    "kp_y",
-    "kd_y",
-    "accel_feedforward",
-    "max_tilt",
-    "g",
-    "kp_phi",
-    "kd_phi",
-    "derivative_on_measurement",
-];
-const PITCH_GAINS: &[&str] = &[
-    "kp_x",
-    "kd_x",
-    "kp_y",
-    "kd_y",
-    "accel_feedforward",
-    "max_tilt",
-    "g",
-    "kp_theta",
-    "kd_theta",
-    "derivative_on_measurement",
-];
+const ROLL_GAINS: &[&str] = &join::<10>(
+    &POSITION_GAINS,
+    &["kp_phi", "kd_phi", "derivative_on_measurement"],
+);
+const PITCH_GAINS: &[&str] = &join::<10>(
+    &POSITION_GAINS,
+    &["kp_theta", "kd_theta", "derivative_on_measurement"],
+);
 const ALTITUDE_GAINS: &[&str] = &["kp_z", "kd_z", "m", "g"];
 const YAW_GAINS: &[&str] = &["kp_psi", "kd_psi", "derivative_on_measurement"];
-const MIXER_GAINS: &[&str] = &[
-    "kp_x",
-    "kd_x",
-    "kp_y",
-    "kd_y",
-    "accel_feedforward",
-    "max_tilt",
-    "g",
-    "kp_phi",
-    "kd_phi",
-    "kp_theta",
-    "kd_theta",
-    "kp_z",
-    "kd_z",
-    "m",
-    "kp_psi",
-    "kd_psi",
-    "derivative_on_measurement",
-    "kb",
-    "kd",
-    "l",
-    "omega_max",
-];
+const MIXER_GAINS: &[&str] = &join::<21>(
+    ROLL_GAINS,
+    &[
+        "kp_theta",
+        "kd_theta",
+        "kp_z",
+        "kd_z",
+        "m",
+        "kp_psi",
+        "kd_psi",
+        "kb",
+        "kd",
+        "l",
+        "omega_max",
+    ],
+);
 
 const DEPS: OutputDeps = OutputDeps {
     omega_cmd: Deps {
@@ -118,12 +89,12 @@ const DEPS: OutputDeps = OutputDeps {
         },
     ],
     phi_des: Deps {
-        inputs: POSITION_LOOP,
-        initially: POSITION_GAINS,
+        inputs: &POSITION_LOOP,
+        initially: &POSITION_GAINS,
     },
     theta_des: Deps {
-        inputs: POSITION_LOOP,
-        initially: POSITION_GAINS,
+        inputs: &POSITION_LOOP,
+        initially: &POSITION_GAINS,
     },
 };
 

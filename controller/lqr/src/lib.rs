@@ -29,6 +29,7 @@ use serde::{Deserialize, Serialize};
 
 use fmu::model_description::{DefaultExperiment, ModelInfo};
 use fmu::{Logger, Model, ModelError};
+use shared::attitude::tilt_for;
 use shared::integral::Integral;
 use shared::{DropIn, Ports, mixer};
 
@@ -135,8 +136,7 @@ impl Lqr {
         x[INT..INT + 3].copy_from_slice(&heading(self.integral.value));
         x[RATE..RATE + 3].copy_from_slice(&y.rates);
         let [ax, ay, az] = r.acceleration;
-        let phi_ff = (ax * s - ay * c) / g;
-        let theta_ff = (ax * c + ay * s) / g;
+        let (phi_ff, theta_ff) = tilt_for(ax, ay, r.psi, g);
 
         let translational: [f64; INPUTS] = std::array::from_fn(|input| {
             (POS..ATT)

@@ -26,7 +26,7 @@ use serde::{Deserialize, Serialize};
 
 use fmu::model_description::{DefaultExperiment, ModelInfo};
 use fmu::{Logger, Model, ModelError};
-use shared::attitude::{euler_moments, thrust_for, tilt_for};
+use shared::attitude::{desired_tilt, euler_moments, thrust_for};
 use shared::integral::Integral;
 use shared::{DropIn, Ports, mixer};
 
@@ -211,9 +211,8 @@ impl Mpc {
         let integral = self.integral.value;
         let a: [f64; 3] = std::array::from_fn(|i| r.acceleration[i] + w[i] - prm.ki * integral[i]);
         let tilt = prm.max_tilt;
-        let (phi_d, theta_d) = tilt_for(a[0], a[1], r.psi, f.g);
-        let (phi_d, theta_d) = (phi_d.clamp(-tilt, tilt), theta_d.clamp(-tilt, tilt));
-        let (phi_d_dot, theta_d_dot) = tilt_for(r.jerk[0], r.jerk[1], r.psi, f.g);
+        let ([phi_d, theta_d], [phi_d_dot, theta_d_dot]) =
+            desired_tilt([a[0], a[1]], [r.jerk[0], r.jerk[1]], r.psi, f.g, tilt);
         let [phi, theta, psi] = y.attitude;
         let [pr, qr, rr] = y.rates;
         let pd = |w: f64, zeta: f64, e: f64, e_dot: f64| w * w * e + 2.0 * zeta * w * e_dot;

@@ -32,38 +32,11 @@ const MOMENTS: &[&str] = &join::<25>(
 );
 const FORCE_GAINS: &[&str] = &["kx", "kv", "max_tilt", "m", "g"];
 // (The integral starts at zero, but the rate feed-forward has k_i·e_x: ki enters the moments.)
-const MOMENT_GAINS: &[&str] = &[
-    "kx",
-    "kv",
-    "ki",
-    "max_tilt",
-    "m",
-    "g",
-    "kR",
-    "kOmega",
-    "jerk_feedforward",
-    "Jx",
-    "Jy",
-    "Jz",
-];
-const MIXER_GAINS: &[&str] = &[
-    "kx",
-    "kv",
-    "ki",
-    "max_tilt",
-    "m",
-    "g",
-    "kR",
-    "kOmega",
-    "jerk_feedforward",
-    "Jx",
-    "Jy",
-    "Jz",
-    "kb",
-    "kd",
-    "l",
-    "omega_max",
-];
+const MOMENT_GAINS: &[&str] = &join::<12>(
+    FORCE_GAINS,
+    &["ki", "kR", "kOmega", "jerk_feedforward", "Jx", "Jy", "Jz"],
+);
+const MIXER_GAINS: &[&str] = &join::<16>(MOMENT_GAINS, &["kb", "kd", "l", "omega_max"]);
 
 const DEPS: OutputDeps = OutputDeps {
     omega_cmd: Deps {

@@ -58,6 +58,26 @@ pub fn tilt_for(ax: f64, ay: f64, psi: f64, g: f64) -> (f64, f64) {
     ((ax * s - ay * c) / g, (ax * c + ay * s) / g)
 }
 
+/// The desired roll and pitch for the horizontal acceleration `a`, each limited to
+/// `±max_tilt`, and their rates from the reference jerk `jerk` (the feed-forward part).
+pub fn desired_tilt(
+    a: [f64; 2],
+    jerk: [f64; 2],
+    psi: f64,
+    g: f64,
+    max_tilt: f64,
+) -> ([f64; 2], [f64; 2]) {
+    let (phi, theta) = tilt_for(a[0], a[1], psi, g);
+    let (phi_dot, theta_dot) = tilt_for(jerk[0], jerk[1], psi, g);
+    (
+        [
+            phi.clamp(-max_tilt, max_tilt),
+            theta.clamp(-max_tilt, max_tilt),
+        ],
+        [phi_dot, theta_dot],
+    )
+}
+
 /// The moments that give the Euler-angle accelerations `accel` (φ̈, θ̈, ψ̈) at body rates
 /// `(p, q, r)` through the plant's Euler equations (η̇ ≈ Ω, as the seed's model):
 /// `u2 = Jx φ̈ + (Jz − Jy) q r`, `u3 = Jy θ̈ + (Jx − Jz) p r`, `u4 = Jz ψ̈ + (Jy − Jx) p q`.

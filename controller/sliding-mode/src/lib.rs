@@ -24,7 +24,7 @@ use serde::{Deserialize, Serialize};
 
 use fmu::model_description::{DefaultExperiment, ModelInfo};
 use fmu::{Logger, Model, ModelError};
-use shared::attitude::{euler_moments, thrust_for, tilt_for};
+use shared::attitude::{desired_tilt, euler_moments, thrust_for};
 use shared::{DropIn, Ports, mixer, sat};
 
 /// One sliding surface: slope `λ` (1/s), switching gain `k`, boundary layer `Φ`.
@@ -70,9 +70,8 @@ impl SlidingMode {
         let ay = r.acceleration[1] + self.horizontal.law(e(1), e_dot(1));
         let az = r.acceleration[2] + self.vertical.law(e(2), e_dot(2));
         let tilt = self.max_tilt;
-        let (phi_d, theta_d) = tilt_for(ax, ay, r.psi, f.g);
-        let (phi_d, theta_d) = (phi_d.clamp(-tilt, tilt), theta_d.clamp(-tilt, tilt));
-        let (phi_d_dot, theta_d_dot) = tilt_for(r.jerk[0], r.jerk[1], r.psi, f.g);
+        let ([phi_d, theta_d], [phi_d_dot, theta_d_dot]) =
+            desired_tilt([ax, ay], [r.jerk[0], r.jerk[1]], r.psi, f.g, tilt);
 
         let [phi, theta, psi] = y.attitude;
         let [pr, qr, rr] = y.rates;

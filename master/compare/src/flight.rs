@@ -111,11 +111,11 @@ impl Observer for Watch {
     }
 }
 
-fn start_of(md: &model_description::read::ModelDescription, name: &str) -> Result<f64> {
+/// The start value of the Real variable `name`, if the FMU declares one.
+fn start_of(md: &model_description::read::ModelDescription, name: &str) -> Option<f64> {
     md.variable(name)
         .and_then(|v| v.start.as_deref())
         .and_then(|s| s.parse().ok())
-        .ok_or_else(|| anyhow!("the plant has no Real parameter {name} with a start value"))
 }
 
 /// Flies the system at `path` (trajectory, controller, plant wired by name) on
@@ -138,11 +138,7 @@ pub fn fly(
         model_description::read::from_fmu(&component("plant")?.fmu).map_err(|e| anyhow!(e))?;
     let controller =
         model_description::read::from_fmu(&component("controller")?.fmu).map_err(|e| anyhow!(e))?;
-    let omega_max = controller
-        .variable("omega_max")
-        .and_then(|v| v.start.as_deref())
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(f64::INFINITY);
+    let omega_max = start_of(&controller, "omega_max").unwrap_or(f64::INFINITY);
 
     let mut values: Vec<(String, String, String)> = trajectory
         .start_values()
@@ -151,7 +147,12 @@ pub fn fly(
         .collect();
     for change in &condition.changes {
         let (name, value) = match change {
-            Change::Scale(name, f) => (name.to_string(), start_of(&plant, name)? * f),
+            Change::Scale(name, f) => {
+                let start = start_of(&plant, name).ok_or_else(|| {
+                    anyhow!("the plant has no Real parameter {name} with a start value")
+                })?;
+                (name.to_string(), start * f)
+            }
             Change::Set(name, v) => (name.clone(), *v),
         };
         if plant
