@@ -56,8 +56,8 @@ def plant(quadrotor_fmu):
 def test_acceleration_and_angular_acceleration_match_rotorpy(plant, seed):
     rng = np.random.default_rng(seed)
     phi, theta, psi = rng.uniform(-0.4, 0.4, 3)
-    # Still air (the wind inputs come with the Wind FMU): the airspeed is the velocity.
-    v, wind, w = rng.uniform(-5, 5, 3), np.zeros(3), rng.uniform(-1, 1, 3)
+    # Through the wind inputs: every term acts on the airspeed v - wind.
+    v, wind, w = rng.uniform(-5, 5, 3), rng.uniform(-6, 6, 3), rng.uniform(-1, 1, 3)
     z = rng.uniform(0.05, 0.6) if seed % 2 else 20.0
     omega = rng.uniform(350, 520, 4)
     c = {"drag_x": rng.uniform(0, 0.2), "drag_y": rng.uniform(0, 0.2), "drag_z": rng.uniform(0, 0.3),
@@ -66,7 +66,8 @@ def test_acceleration_and_angular_acceleration_match_rotorpy(plant, seed):
     start = {"dynamics": 2, "ground_contact": False, "x0": 0.0, "y0": 0.0, "z0": z,
              "phi0": phi, "theta0": theta, "psi0": psi, "vx0": v[0], "vy0": v[1], "vz0": v[2],
              "p0": w[0], "q0": w[1], "r0": w[2],
-             **{f"omega_cmd[{i + 1}]": omega[i] for i in range(4)}, **c}
+             **{f"omega_cmd[{i + 1}]": omega[i] for i in range(4)}, **c,
+             "wind_x": wind[0], "wind_y": wind[1], "wind_z": wind[2]}
     s, _ = initialized(plant, start)
     vr = lambda names: [plant.vr[n] for n in names]
     a = np.array(s.getReal(vr(["ax", "ay", "az"])))
@@ -83,6 +84,31 @@ def test_acceleration_and_angular_acceleration_match_rotorpy(plant, seed):
     J = np.diag([JX, JY, JZ])
     w_dot = np.linalg.solve(J, moment - np.cross(w, J @ w))
     assert np.allclose((w1 - w) / h, w_dot, rtol=1e-4, atol=1e-3), ((w1 - w) / h, w_dot)
+    s.terminate()
+    s.freeInstance()
+
+
+def test_the_wind_input_acts_at_once_and_a_vehicle_moving_with_it_feels_none(plant):
+    """Body drag only, hovering still: a 5 m/s wind along x pushes with c|v_a|v_a at once
+    (a feed-through: set between steps, read back without a step); flying at the wind's
+    velocity there is no drag."""
+    hover = (M * G / (4 * KB)) ** 0.5
+    start = {"z0": 1.0, "drag_x": 0.1, "drag_y": 0.1, "drag_z": 0.1,
+             **{f"omega_cmd[{i}]": hover for i in range(1, 5)}}
+    s, _ = initialized(plant, start)
+    vr = lambda names: [plant.vr[n] for n in names]
+    assert s.getReal(vr(["ax"])) == [0.0]
+    s.setReal(vr(["wind_x"]), [5.0])
+    assert s.getReal(vr(["ax"]))[0] == pytest.approx(0.1 * 5.0 * 5.0 / M, rel=1e-12)
+    s.doStep(0.0, 1e-3)
+    vx = s.getReal(vr(["vx"]))[0]
+    assert vx == pytest.approx(0.1 * 25.0 / M * 1e-3, rel=1e-3)
+    s.terminate()
+    s.freeInstance()
+    s, _ = initialized(plant, {**start, "vx0": 5.0, "wind_x": 5.0})
+    for k in range(50):
+        s.doStep(k * 1e-3, 1e-3)
+    assert s.getReal(vr(["vx", "ax"])) == [5.0, 0.0]
     s.terminate()
     s.freeInstance()
 

@@ -375,7 +375,10 @@ def test_every_unknown_declares_its_dependencies(fmus):
     assert outs["u4"] == {"psi_ref", "psi", "r"}
     assert outs["omega_cmd[1]"] == {v.name for v in inputs(fmus["CascadedPid"])}
     outs, initial = structure(fmus["Quadrotor"])
-    assert all(d == set() for d in outs.values())
+    # Only the acceleration feels an input at once: the wind, through the drag.
+    feel_wind = {"ax", "ay", "az", "specific_force_x", "specific_force_y", "specific_force_z"}
+    assert all(d == set() for o, d in outs.items() if o not in feel_wind)
+    assert all(outs[o] == {"wind_x", "wind_y", "wind_z"} for o in feel_wind)
     assert initial["z"] == {"z0"} and initial["omega[2]"] == {"omega_cmd[2]", "omega_max"}
 
 

@@ -18,6 +18,13 @@ pub struct Unit {
     pub m: i32,
     pub s: i32,
     pub rad: i32,
+    /// Ampere, for magnetic fields.
+    pub a: i32,
+    /// `value in SI = factor · value` (µT: 1e-6).
+    pub factor: f64,
+    /// False for units that no integer powers of the base units express (noise densities,
+    /// per square root of hertz): they are declared without a `<BaseUnit>`.
+    pub si: bool,
     pub displays: &'static [DisplayUnit],
 }
 
@@ -28,8 +35,18 @@ const fn unit(name: &'static str, kg: i32, m: i32, s: i32, rad: i32) -> Unit {
         m,
         s,
         rad,
+        a: 0,
+        factor: 1.0,
+        si: true,
         displays: &[],
     }
+}
+
+/// A unit with a name only (FMI 2.0's base-unit exponents are integers).
+const fn named(name: &'static str) -> Unit {
+    let mut u = unit(name, 0, 0, 0, 0);
+    u.si = false;
+    u
 }
 
 const fn shown(mut u: Unit, displays: &'static [DisplayUnit]) -> Unit {
@@ -101,6 +118,18 @@ pub const SECOND4_PER_METER2: Unit = unit("s4/m2", 0, -2, 4, 0);
 pub const NEWTON_PER_METER_SECOND: Unit = unit("N/(m.s)", 1, 0, -3, 0);
 // Aerodynamic coefficients: parasitic drag (N/(m/s)²), rotor drag (N/((rad/s)·(m/s))),
 // flapping (N·m/((rad/s)·(m/s))).
+pub const PASCAL: Unit = unit("Pa", 1, -1, -2, 0);
+pub const HERTZ: Unit = unit("Hz", 0, 0, -1, 0);
+pub const MICROTESLA: Unit = Unit {
+    a: -1,
+    factor: 1e-6,
+    ..unit("uT", 1, 0, -2, 0)
+};
+// Sensor noise: white-noise densities and bias random walks, per square root of hertz.
+pub const ACCEL_NOISE_DENSITY: Unit = named("m/(s2.sqrt(Hz))");
+pub const ACCEL_RANDOM_WALK: Unit = named("m/(s3.sqrt(Hz))");
+pub const GYRO_NOISE_DENSITY: Unit = named("rad/(s.sqrt(Hz))");
+pub const GYRO_RANDOM_WALK: Unit = named("rad/(s2.sqrt(Hz))");
 pub const KILOGRAM_PER_METER: Unit = unit("kg/m", 1, -1, 0, 0);
 pub const KILOGRAM_PER_RADIAN: Unit = unit("kg/rad", 1, 0, 0, -1);
 pub const KILOGRAM_METER_PER_RADIAN: Unit = unit("kg.m/rad", 1, 1, 0, -1);

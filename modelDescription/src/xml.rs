@@ -156,12 +156,25 @@ fn write_units<M>(x: &mut String, variables: &[Variable<M>]) {
     x.push_str("  <UnitDefinitions>\n");
     for (u, displays) in units {
         let mut base = String::new();
-        for (symbol, exp) in [("kg", u.kg), ("m", u.m), ("s", u.s), ("rad", u.rad)] {
+        let exponents = [
+            ("kg", u.kg),
+            ("m", u.m),
+            ("s", u.s),
+            ("A", u.a),
+            ("rad", u.rad),
+        ];
+        for (symbol, exp) in exponents {
             if exp != 0 {
                 let _ = write!(base, " {symbol}=\"{exp}\"");
             }
         }
-        let _ = write!(x, "    <Unit name=\"{}\"><BaseUnit{base}/>", escape(u.name));
+        if u.factor != 1.0 {
+            let _ = write!(base, " factor=\"{}\"", format_real(u.factor));
+        }
+        let _ = write!(x, "    <Unit name=\"{}\">", escape(u.name));
+        if u.si {
+            let _ = write!(x, "<BaseUnit{base}/>");
+        }
         for d in displays {
             let _ = write!(
                 x,

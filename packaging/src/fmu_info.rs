@@ -3,6 +3,8 @@
 
 use std::path::Path;
 
+pub use model_description::read::UnitDefinition;
+
 #[derive(Debug, Clone)]
 pub struct Port {
     pub name: String,
@@ -10,6 +12,10 @@ pub struct Port {
     pub causality: String,
     /// "Real", "Integer", "Boolean", "String" or "Enumeration".
     pub ty: String,
+    /// The declared start value, as written in the modelDescription.
+    pub start: Option<String>,
+    /// The unit of a Real, as its `<UnitDefinitions>` entry defines it.
+    pub unit: Option<UnitDefinition>,
 }
 
 #[derive(Debug, Clone)]
@@ -27,6 +33,8 @@ pub fn read(path: &Path) -> Result<FmuInfo, String> {
             name: v.name.clone(),
             causality: v.causality.clone(),
             ty: v.ty.name().to_string(),
+            start: v.start.clone(),
+            unit: v.unit.as_deref().and_then(|u| md.unit(u)).cloned(),
         })
         .collect();
     Ok(FmuInfo { ports })

@@ -163,7 +163,9 @@ fn make_ssp(args: &[String]) -> Result<(), String> {
     let system = ssp::System::new(&name, &components, start, stop, step)?;
     let (connections, unconnected) = system.connections()?;
     for input in &unconnected {
-        eprintln!("quadfmu-package: note: {input} is not connected and keeps its start value");
+        eprintln!(
+            "quadfmu-package: note: {input} is not connected: the system states its start value"
+        );
     }
     system.write(&out)?;
     println!(

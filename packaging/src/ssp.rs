@@ -115,7 +115,7 @@ impl System {
     }
 
     pub fn ssd(&self) -> Result<String, String> {
-        let (connections, _) = self.connections()?;
+        let (connections, unconnected) = self.connections()?;
         let e = model_description::xml::escape;
         let mut x = String::new();
         x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
@@ -125,6 +125,7 @@ impl System {
              xmlns:ssd=\"http://ssp-standard.org/SSP1/SystemStructureDescription\" \
              xmlns:oms=\"https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd\" \
              xmlns:osp=\"http://opensimulationplatform.com/SSP/OSPAnnotations\" \
+             xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" \
              version=\"1.0\" name=\"{}\" generationTool=\"quadfmu-package\">",
             e(&self.name)
         );
@@ -149,7 +150,9 @@ impl System {
                     );
                 }
             }
-            x.push_str("        </ssd:Connectors>\n      </ssd:Component>\n");
+            x.push_str("        </ssd:Connectors>\n");
+            open_inputs(&mut x, c, &unconnected);
+            x.push_str("      </ssd:Component>\n");
         }
         x.push_str("    </ssd:Elements>\n    <ssd:Connections>\n");
         for c in &connections {
@@ -223,6 +226,85 @@ impl System {
     }
 }
 
+/// An input nothing feeds keeps its start value. The system says so, in an inline parameter
+/// binding, so that a master (and its user) can tell a value the system states from a
+/// connection that was forgotten: SSP 1.0 lets bindings set inputs.
+fn open_inputs(x: &mut String, c: &Component, unconnected: &[String]) {
+    let e = model_description::xml::escape;
+    let open: Vec<&fmu_info::Port> = c
+        .info
+        .ports
+        .iter()
+        .filter(|p| {
+            p.causality == "input" && unconnected.contains(&format!("{}.{}", c.name, p.name))
+        })
+        .filter(|p| {
+            p.start.is_some() && matches!(p.ty.as_str(), "Real" | "Integer" | "Boolean" | "String")
+        })
+        .collect();
+    if open.is_empty() {
+        return;
+    }
+    x.push_str(
+        "        <ssd:ParameterBindings>\n          <ssd:ParameterBinding>\n            <ssd:ParameterValues>\n              \
+         <ssv:ParameterSet version=\"1.0\" name=\"open inputs\">\n                <ssv:Parameters>\n",
+    );
+    let mut units: Vec<&fmu_info::UnitDefinition> = Vec::new();
+    for p in &open {
+        // Reals carry their unit (defined below), as SSP tools that read ssv:Real expect.
+        let unit = match (&p.unit, p.ty.as_str()) {
+            (Some(u), "Real") => {
+                if !units.iter().any(|k| k.name == u.name) {
+                    units.push(u);
+                }
+                format!(" unit=\"{}\"", e(&u.name))
+            }
+            _ => String::new(),
+        };
+        let _ = writeln!(
+            x,
+            "                  <ssv:Parameter name=\"{}\"><ssv:{} value=\"{}\"{unit}/></ssv:Parameter>",
+            e(&p.name),
+            p.ty,
+            e(p.start.as_deref().unwrap_or_default())
+        );
+    }
+    x.push_str("                </ssv:Parameters>\n");
+    if !units.is_empty() {
+        x.push_str("                <ssv:Units>\n");
+        for u in units {
+            let _ = writeln!(
+                x,
+                "                  <ssc:Unit name=\"{}\"><ssc:BaseUnit{}/></ssc:Unit>",
+                e(&u.name),
+                base_unit_attributes(u)
+            );
+        }
+        x.push_str("                </ssv:Units>\n");
+    }
+    x.push_str(
+        "              </ssv:ParameterSet>\n            </ssd:ParameterValues>\n          \
+         </ssd:ParameterBinding>\n        </ssd:ParameterBindings>\n",
+    );
+}
+
+fn base_unit_attributes(u: &fmu_info::UnitDefinition) -> String {
+    let symbols = ["kg", "m", "s", "A", "K", "mol", "cd", "rad"];
+    let mut a = String::new();
+    for (symbol, exp) in symbols.iter().zip(u.exponents) {
+        if exp != 0 {
+            let _ = write!(a, " {symbol}=\"{exp}\"");
+        }
+    }
+    if u.factor != 1.0 {
+        let _ = write!(a, " factor=\"{:?}\"", u.factor);
+    }
+    if u.offset != 0.0 {
+        let _ = write!(a, " offset=\"{:?}\"", u.offset);
+    }
+    a
+}
+
 fn file_name(path: &Path) -> String {
     path.file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -245,6 +327,8 @@ mod tests {
                         name: n.to_string(),
                         causality: c.to_string(),
                         ty: "Real".into(),
+                        start: Some("0.5".into()),
+                        unit: None,
                     })
                     .collect(),
             },
@@ -285,6 +369,11 @@ mod tests {
         let ssd = s.ssd().unwrap();
         assert!(ssd.contains("<ssd:Connection startElement=\"b\" startConnector=\"u\" endElement=\"a\" endConnector=\"u\"/>"));
         assert!(ssd.contains("<osp:FixedStepAlgorithm baseStepSize=\"0.1\"/>"));
+        // The open input's start value is stated by the system, on b only.
+        assert_eq!(ssd.matches("<ssd:ParameterBinding>").count(), 1);
+        assert!(
+            ssd.contains("<ssv:Parameter name=\"w\"><ssv:Real value=\"0.5\"/></ssv:Parameter>")
+        );
     }
 
     #[test]

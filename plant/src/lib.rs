@@ -134,8 +134,8 @@ pub enum Body {
 pub struct Quadrotor {
     pub params: Parameters,
     pub omega_cmd: [f64; 4],
-    /// Wind velocity at the vehicle, inertial frame. Still air (0) in the FMU for now: the
-    /// wind inputs come with the Wind FMU and the systems that connect them.
+    /// Wind velocity at the vehicle, inertial frame (inputs `wind_x, wind_y, wind_z`), held
+    /// over a communication step.
     pub wind: [f64; 3],
     pub out: Outputs,
     pub body: Body,

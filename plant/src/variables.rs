@@ -28,8 +28,9 @@ type V = Variable<Quadrotor>;
 const PI: f64 = std::f64::consts::PI;
 const HALF_PI: f64 = std::f64::consts::FRAC_PI_2;
 
-/// One row per variable, one line each, so the table reads as a table. No output depends
-/// directly on an input (the rotor speeds follow a command only over a step); in
+/// One row per variable, one line each, so the table reads as a table. Only the acceleration
+/// and specific force depend directly on an input, the wind (the rotor speeds follow a
+/// command only over a step); in
 /// Initialization Mode each output depends on the parameters of its initial state.
 #[rustfmt::skip]
 pub fn table() -> Vec<V> {
@@ -43,6 +44,8 @@ pub fn table() -> Vec<V> {
         "x0", "y0", "z0", "phi0", "theta0", "psi0", "vx0", "vy0", "vz0", "p0", "q0", "r0",
         "drag_x", "drag_y", "drag_z", "rotor_drag", "rotor_drag_axial", "flapping", "rotor_radius",
     ];
+    // With aerodynamics on, the acceleration feels the wind at once: the only feed-through.
+    const WIND: &[&str] = &["wind_x", "wind_y", "wind_z"];
     vec![
         // Inputs
         V::input("omega_cmd[1]", ROTOR_SPEED, "Commanded speed of rotor 1 (CCW, at (-l, -l))", field!(omega_cmd[0])),
@@ -103,12 +106,12 @@ pub fn table() -> Vec<V> {
         V::parameter("q0", unit(RADIAN_PER_SECOND), Finite, "Initial body pitch rate", field!(params.rates0[1])),
         V::parameter("r0", unit(RADIAN_PER_SECOND), Finite, "Initial body yaw rate", field!(params.rates0[2])),
         // Sensor outputs and aerodynamics (appended, so the value references above stay)
-        V::output("ax", METER_PER_SECOND2, "Inertial acceleration x of the centre of mass (0 while resting on the ground)", field!(out.acceleration[0])).initially_depends_on(ACCELERATION0),
-        V::output("ay", METER_PER_SECOND2, "Inertial acceleration y of the centre of mass", field!(out.acceleration[1])).initially_depends_on(ACCELERATION0),
-        V::output("az", METER_PER_SECOND2, "Inertial acceleration z of the centre of mass", field!(out.acceleration[2])).initially_depends_on(ACCELERATION0),
-        V::output("specific_force_x", METER_PER_SECOND2, "Specific force (what an accelerometer at the CoM reads) along x_b: R^T (a + g e_z)", field!(out.specific_force[0])).initially_depends_on(ACCELERATION0),
-        V::output("specific_force_y", METER_PER_SECOND2, "Specific force along y_b", field!(out.specific_force[1])).initially_depends_on(ACCELERATION0),
-        V::output("specific_force_z", METER_PER_SECOND2, "Specific force along z_b (+g at rest)", field!(out.specific_force[2])).initially_depends_on(ACCELERATION0),
+        V::output("ax", METER_PER_SECOND2, "Inertial acceleration x of the centre of mass (0 while resting on the ground)", field!(out.acceleration[0])).depends_on(WIND).initially_depends_on(ACCELERATION0),
+        V::output("ay", METER_PER_SECOND2, "Inertial acceleration y of the centre of mass", field!(out.acceleration[1])).depends_on(WIND).initially_depends_on(ACCELERATION0),
+        V::output("az", METER_PER_SECOND2, "Inertial acceleration z of the centre of mass", field!(out.acceleration[2])).depends_on(WIND).initially_depends_on(ACCELERATION0),
+        V::output("specific_force_x", METER_PER_SECOND2, "Specific force (what an accelerometer at the CoM reads) along x_b: R^T (a + g e_z)", field!(out.specific_force[0])).depends_on(WIND).initially_depends_on(ACCELERATION0),
+        V::output("specific_force_y", METER_PER_SECOND2, "Specific force along y_b", field!(out.specific_force[1])).depends_on(WIND).initially_depends_on(ACCELERATION0),
+        V::output("specific_force_z", METER_PER_SECOND2, "Specific force along z_b (+g at rest)", field!(out.specific_force[2])).depends_on(WIND).initially_depends_on(ACCELERATION0),
         V::output("q_w", ONE, "Attitude quaternion, scalar part (body to inertial)", field!(out.quaternion[0])).initially_depends_on(ATTITUDE0),
         V::output("q_x", ONE, "Attitude quaternion, x part", field!(out.quaternion[1])).initially_depends_on(ATTITUDE0),
         V::output("q_y", ONE, "Attitude quaternion, y part", field!(out.quaternion[2])).initially_depends_on(ATTITUDE0),
@@ -120,5 +123,8 @@ pub fn table() -> Vec<V> {
         V::parameter("rotor_drag_axial", unit(KILOGRAM_PER_RADIAN), NonNegative, "Rotor drag along the rotor axis (inflow term), k_z", field!(params.aero.rotor_drag_axial)),
         V::parameter("flapping", unit(KILOGRAM_METER_PER_RADIAN), NonNegative, "Blade flapping moment: M_i = -k_flap omega_i (v_i x e3), per rotor; 0 = off", field!(params.aero.flapping)),
         V::parameter("rotor_radius", unit(METER), NonNegative, "Rotor radius for ground effect (Cheeseman-Bennett, bounded below half a radius); 0 = off", field!(params.aero.rotor_radius)),
+        V::input("wind_x", METER_PER_SECOND, "Wind velocity x at the vehicle, inertial frame (the Wind FMU's output); the aerodynamic terms act on the air-relative velocity", field!(wind[0])),
+        V::input("wind_y", METER_PER_SECOND, "Wind velocity y at the vehicle, inertial frame", field!(wind[1])),
+        V::input("wind_z", METER_PER_SECOND, "Wind velocity z at the vehicle, inertial frame (up)", field!(wind[2])),
     ]
 }

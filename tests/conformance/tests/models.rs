@@ -53,6 +53,9 @@ fn plant_samples() -> Vec<Sample> {
         ("rotor_drag_axial", 5e-4),
         ("flapping", 1e-4),
         ("rotor_radius", 0.12),
+        ("wind_x", 3.0),
+        ("wind_y", -2.0),
+        ("wind_z", 0.5),
     ]);
     samples.push(Sample::new(&windy).after(20, 1e-3));
     samples
@@ -79,6 +82,11 @@ fn quadrotor_outputs_through_the_c_api_are_the_models() {
                 1.1 * w,
             )
         })
+        .chain([
+            ("wind_x", -3.0, 3.0),
+            ("wind_y", -3.0, 3.0),
+            ("wind_z", -1.0, 1.0),
+        ])
         .collect();
     for sample in plant_samples() {
         check_against_the_model::<Quadrotor>(&sample, &ranges, 400);
@@ -280,5 +288,63 @@ fn wind_declares_exactly_its_dependencies() {
 fn wind_outputs_through_the_c_api_are_the_models() {
     for sample in wind_samples() {
         check_against_the_model::<wind::Wind>(&sample, &[("z", 5.0, 200.0)], 300);
+    }
+}
+
+// --- Sensors -------------------------------------------------------------------------------
+
+/// A flying truth (every input away from 0), sampled where every sensor is due (0.1 s: the
+/// IMU, GPS, barometer and magnetometer grids meet), with and without GPS latency.
+fn sensor_samples() -> Vec<Sample> {
+    let truth = [
+        ("specific_force_x", 0.3),
+        ("specific_force_y", -0.2),
+        ("specific_force_z", 9.9),
+        ("p", 0.1),
+        ("q", -0.05),
+        ("r", 0.02),
+        ("x", 1.0),
+        ("y", -2.0),
+        ("z", 3.0),
+        ("vx", 0.5),
+        ("vy", 0.4),
+        ("vz", -0.1),
+        ("q_w", 0.98),
+        ("q_x", 0.1),
+        ("q_y", -0.1),
+        ("q_z", 0.15),
+    ];
+    let mut immediate = truth.to_vec();
+    immediate.push(("gps_latency", 0.0));
+    let mut scaled = immediate.clone();
+    scaled.extend([
+        ("accel_scale_error", 0.01),
+        ("gyro_scale_error", -0.02),
+        ("seed", 7.0),
+    ]);
+    vec![
+        Sample::new(&truth).after(100, 1e-3),
+        Sample::new(&immediate).after(100, 1e-3),
+        Sample::new(&scaled).after(200, 1e-3),
+        Sample::new(&immediate).after(102, 1e-3),
+    ]
+}
+
+#[test]
+fn sensors_declare_exactly_their_dependencies() {
+    check_dependencies::<sensors::Sensors>(&sensor_samples());
+}
+
+#[test]
+fn sensor_outputs_through_the_c_api_are_the_models() {
+    let ranges = [
+        ("specific_force_z", 9.0, 10.5),
+        ("p", -0.2, 0.2),
+        ("x", -1.0, 1.0),
+        ("z", 0.0, 2.0),
+        ("q_z", 0.1, 0.2),
+    ];
+    for sample in sensor_samples() {
+        check_against_the_model::<sensors::Sensors>(&sample, &ranges, 300);
     }
 }
