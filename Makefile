@@ -7,8 +7,9 @@ CARGO ?= cargo
 FMU_DIR := target/fmu
 # Model libraries (crate output name) packaged into FMUs.
 CONTROLLERS := cascaded_pid se3_geometric lqr sliding_mode backstepping mpc
-MODEL_LIBS := target/release/libquadrotor_fmu.so target/release/libtrajectory_fmu.so $(foreach c,$(CONTROLLERS),target/release/lib$(c)_fmu.so) target/release/libwind_fmu.so
-FMU_CRATES := -p quadrotor-fmu -p trajectory-fmu $(foreach c,$(CONTROLLERS),-p $(subst _,-,$(c))-fmu) -p wind-fmu
+ENVIRONMENT := wind sensors
+MODEL_LIBS := target/release/libquadrotor_fmu.so target/release/libtrajectory_fmu.so $(foreach c,$(CONTROLLERS) $(ENVIRONMENT),target/release/lib$(c)_fmu.so)
+FMU_CRATES := -p quadrotor-fmu -p trajectory-fmu $(foreach c,$(CONTROLLERS) $(ENVIRONMENT),-p $(subst _,-,$(c))-fmu)
 SSP := $(FMU_DIR)/CircleTracking.ssp
 
 .PHONY: all demo test fmus master viewer viewer-test browser-deps docs check-docs bench lint rust-test python-test system-deps venv clean hover-drop
