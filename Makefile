@@ -7,10 +7,17 @@ CARGO ?= cargo
 FMU_DIR := target/fmu
 # Model libraries (crate output name) packaged into FMUs.
 CONTROLLERS := cascaded_pid se3_geometric lqr sliding_mode backstepping mpc
-ENVIRONMENT := wind sensors
+ENVIRONMENT := wind sensors ekf
 MODEL_LIBS := target/release/libquadrotor_fmu.so target/release/libtrajectory_fmu.so $(foreach c,$(CONTROLLERS) $(ENVIRONMENT),target/release/lib$(c)_fmu.so)
 FMU_CRATES := -p quadrotor-fmu -p trajectory-fmu $(foreach c,$(CONTROLLERS) $(ENVIRONMENT),-p $(subst _,-,$(c))-fmu)
 SSP := $(FMU_DIR)/CircleTracking.ssp
+# The seed system in a realistic world: the plant's aerodynamics (RotorPy's Hummingbird
+# scaled to this vehicle) in moderate Dryden turbulence (W20 = 15.4 m/s); and flown on the
+# Ekf's estimate in light turbulence (W20 = 1 m/s: Table 2's gains leave 0.18 m of offset
+# per m/s of steady wind, see docs/sensors.md).
+AERO := --set plant.rotor_drag=3e-4 --set plant.rotor_drag_axial=5.9e-4 \
+  --set plant.drag_x=0.009 --set plant.drag_y=0.009 --set plant.drag_z=0.018
+SEED_COMPONENTS := trajectory=$(FMU_DIR)/Trajectory.fmu controller=$(FMU_DIR)/CascadedPid.fmu plant=$(FMU_DIR)/Quadrotor.fmu
 
 .PHONY: all demo test fmus master viewer viewer-test browser-deps docs check-docs bench lint rust-test python-test system-deps venv clean hover-drop
 
@@ -33,8 +40,13 @@ $(VENV)/.installed: tests/requirements.txt | system-deps
 fmus: system-deps
 	$(CARGO) build --release $(FMU_CRATES) -p packaging
 	target/release/quadfmu-package fmu $(MODEL_LIBS) --out $(FMU_DIR) --resources Trajectory=trajectory/resources
-	target/release/quadfmu-package ssp $(SSP) --name CircleTracking --start 0 --stop 10 --step 0.001 \
-	  trajectory=$(FMU_DIR)/Trajectory.fmu controller=$(FMU_DIR)/CascadedPid.fmu plant=$(FMU_DIR)/Quadrotor.fmu
+	target/release/quadfmu-package ssp $(SSP) --name CircleTracking --start 0 --stop 10 --step 0.001 $(SEED_COMPONENTS)
+	target/release/quadfmu-package ssp $(FMU_DIR)/CircleTrackingWind.ssp --name CircleTrackingWind \
+	  --start 0 --stop 10 --step 0.001 $(SEED_COMPONENTS) wind=$(FMU_DIR)/Wind.fmu --feed wind=plant $(AERO) --set wind.w20=15.4
+	target/release/quadfmu-package ssp $(FMU_DIR)/CircleTrackingSensors.ssp --name CircleTrackingSensors \
+	  --start 0 --stop 10 --step 0.001 $(SEED_COMPONENTS) wind=$(FMU_DIR)/Wind.fmu \
+	  sensors=$(FMU_DIR)/Sensors.fmu ekf=$(FMU_DIR)/Ekf.fmu \
+	  --feed wind=plant --feed sensors=plant --feed controller=ekf $(AERO) --set wind.w20=1
 
 # The command line, target/release/quadfmu. Built after the FMUs and the page, which it
 # embeds (the bundled seed scenario, the stock Quadrotor for import, the viewer).

@@ -16,7 +16,9 @@
 Each runner returns a dict of numpy arrays: `time` and `<component>.<variable>` for every
 connector, plus the short names the metrics use (`x_ref`, `x`, ...).
 
-`start_values` maps `component.variable` to a value, applied before initialization.
+`start_values` maps `component.variable` to a value, applied before initialization, over
+the values the SSD's inline parameter bindings state (libcosim applies those itself;
+fmpy.ssp does not, so they are passed to it).
 """
 
 import os
@@ -94,25 +96,33 @@ def _loop(ssp, start_values, stop, step, sequential, phases=None):
     dict, receives the seconds spent loading (unpacking and instantiating) and running
     (initializing and stepping), as `quadfmu bench` times its own phases."""
     started = time.perf_counter()
-    start_values = start_values or {}
+    # The values the SSD's bindings state, as the native master and libcosim apply them.
+    start_values = {**stated_values(ssp), **(start_values or {})}
     ssd = read_ssd(ssp)
     unpacked = extract(ssp)
     try:
         comps = {e.name: _Component(e.name, os.path.join(unpacked, e.source)) for e in ssd.system.elements}
         connections = _ssd_connections(ssd)
-        # Per end component: (source component, source vr, sink vr), all Real here.
+        # Per end component: (source component, source vr, sink vr, type).
         feeds = {}
         for a, ac, b, bc in connections:
-            feeds.setdefault(b, []).append((comps[a], comps[a].vars[ac].valueReference, comps[b].vars[bc].valueReference))
+            ty = comps[b].vars[bc].type
+            feeds.setdefault(b, []).append((comps[a], comps[a].vars[ac].valueReference,
+                                            comps[b].vars[bc].valueReference, ty))
 
         def set_inputs(c):
             groups = {}
-            for source, svr, dvr in feeds.get(c.name, []):
-                groups.setdefault(source.name, (source, [], []))
-                groups[source.name][1].append(svr)
-                groups[source.name][2].append(dvr)
-            for source, svrs, dvrs in groups.values():
-                c.slave.setReal(dvrs, source.slave.getReal(svrs))
+            for source, svr, dvr, ty in feeds.get(c.name, []):
+                groups.setdefault((source.name, ty), (source, ty, [], []))
+                groups[(source.name, ty)][2].append(svr)
+                groups[(source.name, ty)][3].append(dvr)
+            for source, ty, svrs, dvrs in groups.values():
+                if ty == "Real":
+                    c.slave.setReal(dvrs, source.slave.getReal(svrs))
+                elif ty in ("Integer", "Enumeration"):
+                    c.slave.setInteger(dvrs, source.slave.getInteger(svrs))
+                else:
+                    c.slave.setBoolean(dvrs, source.slave.getBoolean(svrs))
 
         # Jacobi with feed-through: components without feed-through give their outputs
         # first, the feed-through ones take theirs, then the others take theirs.
@@ -122,9 +132,13 @@ def _loop(ssp, start_values, stop, step, sequential, phases=None):
                  + [c for c in comps.values() if has_inputs(c) and c.feedthrough]
                  + [c for c in comps.values() if has_inputs(c) and not c.feedthrough])
 
+        # Feed-through components may feed each other (plant -> sensors -> estimator ->
+        # controller): as many passes as there are of them settle any acyclic chain.
+        through = [c for c in order if c.feedthrough]
+
         def exchange():
-            for c in order:
-                if c.feedthrough:
+            for _ in range(max(1, len(through))):
+                for c in through:
                     set_inputs(c)
             for c in order:
                 if not c.feedthrough:
@@ -143,9 +157,9 @@ def _loop(ssp, start_values, stop, step, sequential, phases=None):
         exchange()
         for c in comps.values():
             c.slave.exitInitializationMode()
-        record = [(c, v) for c in comps.values() for v in c.inputs + c.outputs]
+        record = [(c, v) for c in comps.values() for v in c.inputs + c.outputs if v.type == "Real"]
         record_vrs = {c.name: [v.valueReference for cc, v in record if cc is c] for c in comps.values()}
-        names = ["time"] + [f"{c.name}.{v.name}" for c in comps.values() for v in c.inputs + c.outputs]
+        names = ["time"] + [f"{c.name}.{v.name}" for c, v in record]
         n = round(stop / step)
         rows = np.empty((n + 1, len(names)))
 
@@ -196,8 +210,10 @@ def fmpy_ssp(ssp, start_values=None, stop=10.0, step=1e-3):
     from fmpy.ssp.simulation import simulate_ssp
     from fmpy.ssp.ssd import Parameter, ParameterSet
 
+    # fmpy.ssp applies only the parameter set it is given, not the SSD's own parameter
+    # bindings: pass the values the system states (inline bindings on components) too.
     parameters = ParameterSet(name="start_values")
-    for key, value in (start_values or {}).items():
+    for key, value in {**stated_values(ssp), **(start_values or {})}.items():
         parameters.parameters.append(Parameter(name=key, value=value))
     r = simulate_ssp(ssp, stop_time=stop, step_size=step, parameter_set=parameters)
     run = {name: np.asarray(r[name], dtype=float) for name in r.dtype.names}
@@ -205,6 +221,17 @@ def fmpy_ssp(ssp, start_values=None, stop=10.0, step=1e-3):
     # those read after it: shift the labels to the time the values belong to.
     run["time"] = run["time"] + step
     return with_roles(run)
+
+
+def stated_values(ssp):
+    """`component.name -> value` of the inline parameter bindings on the SSD's components."""
+    values = {}
+    for e in read_ssd(str(ssp)).system.elements:
+        for binding in getattr(e, "parameterBindings", []):
+            for pset in binding.parameterValues:
+                for p in pset.parameters:
+                    values[f"{e.name}.{p.name}"] = p.value
+    return values
 
 
 def libcosim(ssp, start_values=None, stop=10.0, step=1e-3):

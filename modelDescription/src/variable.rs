@@ -282,6 +282,25 @@ impl<M> Variable<M> {
         )
     }
 
+    /// A discrete Integer input.
+    pub fn integer_input(
+        name: impl Into<String>,
+        description: &'static str,
+        field: Field<M, i32>,
+    ) -> Self {
+        let kind = Kind::Integer {
+            check: Check::Finite,
+            field,
+        };
+        Self::new(
+            name,
+            Causality::Input,
+            Variability::Discrete,
+            description,
+            kind,
+        )
+    }
+
     /// A discrete Integer output (a count, say), calculated by the model.
     pub fn integer_output(
         name: impl Into<String>,

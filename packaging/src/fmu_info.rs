@@ -8,7 +8,7 @@ pub use model_description::read::UnitDefinition;
 #[derive(Debug, Clone)]
 pub struct Port {
     pub name: String,
-    /// "input" or "output".
+    /// "input", "output" or "parameter".
     pub causality: String,
     /// "Real", "Integer", "Boolean", "String" or "Enumeration".
     pub ty: String,
@@ -28,7 +28,7 @@ pub fn read(path: &Path) -> Result<FmuInfo, String> {
     let ports = md
         .variables
         .iter()
-        .filter(|v| v.causality == "input" || v.causality == "output")
+        .filter(|v| matches!(v.causality.as_str(), "input" | "output" | "parameter"))
         .map(|v| Port {
             name: v.name.clone(),
             causality: v.causality.clone(),

@@ -9,7 +9,7 @@
 //!                                               # DIR/<modelIdentifier>.fmu (default target/fmu),
 //!                                               # the files of DIR in the resources/ of model ID
 //! quadfmu-package docs LIBRARY... [--out DIR]   # DIR/<modelName>.md (default docs/variables)
-//! quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H]
+//! quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H] [--feed SINK=SOURCE] [--set INSTANCE.NAME=VALUE]
 //! ```
 //!
 //! `ssp` wires the FMUs by equal names: every input is connected to the output of the
@@ -34,7 +34,7 @@ fn main() -> ExitCode {
 
 fn run(args: Vec<String>) -> Result<(), String> {
     let usage = "usage: quadfmu-package fmu|docs LIBRARY... [--out DIR] [--resources ID=DIR]\n       \
-                 quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H]";
+                 quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H] [--feed SINK=SOURCE] [--set INSTANCE.NAME=VALUE]";
     let (command, rest) = args.split_first().ok_or(usage)?;
     if command == "ssp" {
         return make_ssp(rest).map_err(|e| format!("{e}\n{usage}"));
@@ -130,7 +130,7 @@ fn package(
     Ok(path)
 }
 
-/// `quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H]`
+/// `quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H] [--feed SINK=SOURCE] [--set INSTANCE.NAME=VALUE]`
 fn make_ssp(args: &[String]) -> Result<(), String> {
     let (out, rest) = args.split_first().ok_or("ssp needs an output path")?;
     let out = PathBuf::from(out);
@@ -140,6 +140,7 @@ fn make_ssp(args: &[String]) -> Result<(), String> {
         .unwrap_or_default();
     let (mut start, mut stop, mut step) = (0.0, 10.0, 1e-3);
     let mut components = Vec::new();
+    let (mut feeds, mut values) = (Vec::new(), Vec::new());
     let mut it = rest.iter();
     while let Some(arg) = it.next() {
         let mut number = |flag: &str| -> Result<f64, String> {
@@ -152,6 +153,26 @@ fn make_ssp(args: &[String]) -> Result<(), String> {
             "--stop" => stop = number("--stop")?,
             "--step" => step = number("--step")?,
             "--name" => name = it.next().ok_or("--name needs a value")?.clone(),
+            "--feed" => {
+                let text = it.next().ok_or("--feed needs SINK=SOURCE")?;
+                let (sink, source) = text
+                    .split_once('=')
+                    .ok_or(format!("--feed {text}: give it as SINK=SOURCE"))?;
+                feeds.push((sink.to_string(), source.to_string()));
+            }
+            "--set" => {
+                let text = it.next().ok_or("--set needs INSTANCE.NAME=VALUE")?;
+                let parsed = text
+                    .split_once('=')
+                    .and_then(|(lhs, v)| lhs.split_once('.').map(|(i, n)| (i, n, v)));
+                let (instance, variable, value) =
+                    parsed.ok_or(format!("--set {text}: give it as INSTANCE.NAME=VALUE"))?;
+                values.push((
+                    instance.to_string(),
+                    variable.to_string(),
+                    value.to_string(),
+                ));
+            }
             component => {
                 let (instance, path) = component.split_once('=').ok_or(format!(
                     "\"{component}\": components are given as NAME=path/to.fmu"
@@ -160,7 +181,13 @@ fn make_ssp(args: &[String]) -> Result<(), String> {
             }
         }
     }
-    let system = ssp::System::new(&name, &components, start, stop, step)?;
+    let mut system = ssp::System::new(&name, &components, start, stop, step)?;
+    for (sink, source) in &feeds {
+        system.feed(sink, source)?;
+    }
+    for (instance, variable, value) in &values {
+        system.set(instance, variable, value)?;
+    }
     let (connections, unconnected) = system.connections()?;
     for input in &unconnected {
         eprintln!(

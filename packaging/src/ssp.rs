@@ -26,6 +26,12 @@ pub struct System {
     pub start: f64,
     pub stop: f64,
     pub step: f64,
+    /// Where several outputs share an input's name: (sink, source) — the sink's inputs
+    /// come from the source component.
+    pub feeds: Vec<(String, String)>,
+    /// Values the system states for a component's parameters or inputs: (instance, name,
+    /// value as text).
+    pub values: Vec<(String, String, String)>,
 }
 
 /// A connection from `from.0`'s output `from.1` to `to.0`'s input `to.1`.
@@ -65,7 +71,58 @@ impl System {
             start,
             stop,
             step,
+            feeds: Vec::new(),
+            values: Vec::new(),
         })
+    }
+
+    fn component(&self, name: &str) -> Result<&Component, String> {
+        self.components
+            .iter()
+            .find(|c| c.name == name)
+            .ok_or_else(|| format!("there is no component \"{name}\""))
+    }
+
+    /// `sink`'s inputs come from `source` where other components have outputs of the same
+    /// names too.
+    pub fn feed(&mut self, sink: &str, source: &str) -> Result<(), String> {
+        self.component(sink)?;
+        self.component(source)?;
+        self.feeds.push((sink.to_string(), source.to_string()));
+        Ok(())
+    }
+
+    /// States `instance.name = value` in the system (an inline parameter binding).
+    pub fn set(&mut self, instance: &str, name: &str, value: &str) -> Result<(), String> {
+        let c = self.component(instance)?;
+        let port = c
+            .info
+            .ports
+            .iter()
+            .find(|p| p.name == name)
+            .ok_or_else(|| format!("{instance} has no variable \"{name}\""))?;
+        if port.causality == "output" {
+            return Err(format!(
+                "{instance}.{name} is an output: only parameters and inputs take values"
+            ));
+        }
+        let ok = match port.ty.as_str() {
+            "Real" => value.parse::<f64>().is_ok_and(f64::is_finite),
+            "Integer" | "Enumeration" => value.parse::<i32>().is_ok(),
+            "Boolean" => matches!(value, "true" | "false"),
+            _ => true,
+        };
+        if !ok {
+            return Err(format!(
+                "{instance}.{name} = {value}: not a {} value",
+                port.ty
+            ));
+        }
+        self.values
+            .retain(|(i, n, _)| !(i == instance && n == name));
+        self.values
+            .push((instance.to_string(), name.to_string(), value.to_string()));
+        Ok(())
     }
 
     /// Every input is fed by the one output of another component that has its name.
@@ -75,13 +132,29 @@ impl System {
         let mut unconnected = Vec::new();
         for sink in &self.components {
             for input in sink.info.ports.iter().filter(|p| p.causality == "input") {
-                let sources: Vec<(&Component, &fmu_info::Port)> = self
+                let mut sources: Vec<(&Component, &fmu_info::Port)> = self
                     .components
                     .iter()
                     .filter(|c| c.name != sink.name)
                     .flat_map(|c| c.info.ports.iter().map(move |p| (c, p)))
                     .filter(|(_, p)| p.causality == "output" && p.name == input.name)
                     .collect();
+                let preferred: Vec<&String> = self
+                    .feeds
+                    .iter()
+                    .filter(|(s, _)| *s == sink.name)
+                    .map(|(_, source)| source)
+                    .collect();
+                if sources.len() > 1 && !preferred.is_empty() {
+                    sources.retain(|(c, _)| preferred.contains(&&c.name));
+                    if sources.is_empty() {
+                        return Err(format!(
+                            "{}.{} could be fed by several components, none of them one that \
+                             --feed names for {}",
+                            sink.name, input.name, sink.name
+                        ));
+                    }
+                }
                 match sources.as_slice() {
                     [] => unconnected.push(format!("{}.{}", sink.name, input.name)),
                     [(c, p)] => {
@@ -151,7 +224,7 @@ impl System {
                 }
             }
             x.push_str("        </ssd:Connectors>\n");
-            open_inputs(&mut x, c, &unconnected);
+            stated_values(&mut x, c, &unconnected, &self.values);
             x.push_str("      </ssd:Component>\n");
         }
         x.push_str("    </ssd:Elements>\n    <ssd:Connections>\n");
@@ -226,20 +299,35 @@ impl System {
     }
 }
 
-/// An input nothing feeds keeps its start value. The system says so, in an inline parameter
-/// binding, so that a master (and its user) can tell a value the system states from a
-/// connection that was forgotten: SSP 1.0 lets bindings set inputs.
-fn open_inputs(x: &mut String, c: &Component, unconnected: &[String]) {
+/// The values the system states for a component, in one inline parameter binding: those
+/// set with [`System::set`], and the start value of each input nothing feeds — so that a
+/// master (and its user) can tell a value the system states from a connection that was
+/// forgotten (SSP 1.0 lets bindings set inputs).
+fn stated_values(
+    x: &mut String,
+    c: &Component,
+    unconnected: &[String],
+    values: &[(String, String, String)],
+) {
     let e = model_description::xml::escape;
-    let open: Vec<&fmu_info::Port> = c
+    let value_of = |p: &fmu_info::Port| {
+        values
+            .iter()
+            .find(|(i, n, _)| *i == c.name && *n == p.name)
+            .map(|(_, _, v)| v.clone())
+    };
+    let open: Vec<(&fmu_info::Port, String)> = c
         .info
         .ports
         .iter()
-        .filter(|p| {
-            p.causality == "input" && unconnected.contains(&format!("{}.{}", c.name, p.name))
-        })
-        .filter(|p| {
-            p.start.is_some() && matches!(p.ty.as_str(), "Real" | "Integer" | "Boolean" | "String")
+        .filter(|p| matches!(p.ty.as_str(), "Real" | "Integer" | "Boolean" | "String"))
+        .filter_map(|p| {
+            if let Some(v) = value_of(p) {
+                return Some((p, v));
+            }
+            let open =
+                p.causality == "input" && unconnected.contains(&format!("{}.{}", c.name, p.name));
+            open.then(|| p.start.clone()).flatten().map(|v| (p, v))
         })
         .collect();
     if open.is_empty() {
@@ -247,10 +335,10 @@ fn open_inputs(x: &mut String, c: &Component, unconnected: &[String]) {
     }
     x.push_str(
         "        <ssd:ParameterBindings>\n          <ssd:ParameterBinding>\n            <ssd:ParameterValues>\n              \
-         <ssv:ParameterSet version=\"1.0\" name=\"open inputs\">\n                <ssv:Parameters>\n",
+         <ssv:ParameterSet version=\"1.0\" name=\"stated values\">\n                <ssv:Parameters>\n",
     );
     let mut units: Vec<&fmu_info::UnitDefinition> = Vec::new();
-    for p in &open {
+    for (p, value) in &open {
         // Reals carry their unit (defined below), as SSP tools that read ssv:Real expect.
         let unit = match (&p.unit, p.ty.as_str()) {
             (Some(u), "Real") => {
@@ -266,7 +354,7 @@ fn open_inputs(x: &mut String, c: &Component, unconnected: &[String]) {
             "                  <ssv:Parameter name=\"{}\"><ssv:{} value=\"{}\"{unit}/></ssv:Parameter>",
             e(&p.name),
             p.ty,
-            e(p.start.as_deref().unwrap_or_default())
+            e(value)
         );
     }
     x.push_str("                </ssv:Parameters>\n");
@@ -342,6 +430,8 @@ mod tests {
             start: 0.0,
             stop: 1.0,
             step: 0.1,
+            feeds: Vec::new(),
+            values: Vec::new(),
         }
     }
 
@@ -385,5 +475,25 @@ mod tests {
         ]);
         let err = s.connections().unwrap_err();
         assert!(err.contains("c.y could be fed by a.y or b.y"), "{err}");
+    }
+
+    #[test]
+    fn feed_picks_the_source_and_set_states_values() {
+        let mut s = system(vec![
+            component("a", &[("y", "output")]),
+            component("b", &[("y", "output")]),
+            component("c", &[("y", "input"), ("k", "parameter")]),
+        ]);
+        s.feed("c", "b").unwrap();
+        let (connections, _) = s.connections().unwrap();
+        assert_eq!(connections[0].from, ("b".into(), "y".into()));
+        s.set("c", "k", "2.5").unwrap();
+        assert!(s.set("c", "k", "fast").unwrap_err().contains("not a Real"));
+        assert!(s.set("a", "y", "1").unwrap_err().contains("is an output"));
+        assert!(s.set("c", "nope", "1").is_err() && s.feed("c", "d").is_err());
+        let ssd = s.ssd().unwrap();
+        assert!(
+            ssd.contains("<ssv:Parameter name=\"k\"><ssv:Real value=\"2.5\"/></ssv:Parameter>")
+        );
     }
 }

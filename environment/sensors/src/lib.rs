@@ -187,6 +187,15 @@ fn saturate(x: f64, range: f64) -> f64 {
 }
 
 impl Sensors {
+    /// The true accelerometer and gyroscope biases now (turn-on plus drift), for checking
+    /// estimators against.
+    pub fn biases(&self) -> ([f64; 3], [f64; 3]) {
+        (
+            std::array::from_fn(|i| self.accel_turn_on[i] + self.accel_bias[i].value),
+            std::array::from_fn(|i| self.gyro_turn_on[i] + self.gyro_bias[i].value),
+        )
+    }
+
     fn normal(&mut self) -> f64 {
         StandardNormal.sample(&mut self.rng)
     }
@@ -211,9 +220,16 @@ impl Sensors {
         })
     }
 
+    /// The true attitude. A zero quaternion, which masters that start every connection at
+    /// 0 pass before the first exchange (fmpy.ssp), reads as level.
     fn attitude(&self) -> UnitQuaternion<f64> {
         let [w, x, y, z] = self.truth.quaternion;
-        UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z))
+        let q = Quaternion::new(w, x, y, z);
+        if q.norm() < 1e-9 {
+            UnitQuaternion::identity()
+        } else {
+            UnitQuaternion::from_quaternion(q)
+        }
     }
 
     fn measure_fix(&self) -> Fix {
@@ -263,10 +279,10 @@ impl Sensors {
         }
         if p.gps_latency == 0.0 && self.gps.due(t, p.gps_rate) {
             self.out.gps = self.measure_fix();
-        } else if let Some(fix) = self.fixes.front() {
-            if fix.time + p.gps_latency <= t + 1e-9 * t.abs().max(1.0) {
-                self.out.gps = *fix;
-            }
+        } else if let Some(fix) = self.fixes.front()
+            && fix.time + p.gps_latency <= t + 1e-9 * t.abs().max(1.0)
+        {
+            self.out.gps = *fix;
         }
         if self.baro.due(t, p.baro_rate) {
             let sigma = white_sigma(p.baro_noise, 1.0);

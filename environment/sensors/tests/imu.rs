@@ -265,3 +265,14 @@ fn same_seed_same_readings_and_samples_hold_between_instants() {
     assert!(a.chunks(4).all(|c| c.iter().all(|o| *o == c[0])));
     assert_ne!(a[0].0, a[4].0);
 }
+
+/// fmpy.ssp starts every connection at 0: a zero quaternion reads as level, not NaN.
+#[test]
+fn a_zero_quaternion_reads_as_level() {
+    let mut s = Sensors::new();
+    s.params.mag_noise = 0.0;
+    s.truth.quaternion = [0.0; 4];
+    s.initialize(0.0, &Logger::silent()).unwrap();
+    s.calculate_outputs().unwrap();
+    assert_eq!(s.out.mag, [20.0, 0.0, -45.0]);
+}

@@ -348,3 +348,56 @@ fn sensor_outputs_through_the_c_api_are_the_models() {
         check_against_the_model::<sensors::Sensors>(&sample, &ranges, 300);
     }
 }
+
+// --- Ekf -------------------------------------------------------------------------------------
+
+/// A first IMU sample and measurements in the inputs, then the horizon moved past them.
+fn ekf_samples() -> Vec<Sample> {
+    let inputs = [
+        ("accel_x", 0.2),
+        ("accel_y", -0.1),
+        ("accel_z", 9.9),
+        ("gyro_x", 0.02),
+        ("gyro_y", -0.01),
+        ("gyro_z", 0.03),
+        ("imu_count", 1.0),
+        ("gps_x", 0.1),
+        ("gps_y", 0.05),
+        ("gps_z", -0.02),
+        ("gps_vx", 0.1),
+        ("gps_count", 1.0),
+        ("baro_pressure", 101_320.0),
+        ("baro_count", 1.0),
+        ("mag_x", 19.0),
+        ("mag_y", 1.0),
+        ("mag_z", -45.0),
+        ("mag_count", 1.0),
+        ("psi0", 0.2),
+        ("z0", 0.5),
+    ];
+    let mut late = inputs.to_vec();
+    late.extend([("fusion_delay", 0.0), ("use_mag", 0.0)]);
+    vec![
+        Sample::new(&[]).after(5, 1e-3),
+        Sample::new(&inputs).after(200, 1e-3),
+        Sample::new(&late).after(50, 1e-3),
+    ]
+}
+
+#[test]
+fn ekf_declares_exactly_its_dependencies() {
+    check_dependencies::<ekf::Ekf>(&ekf_samples());
+}
+
+#[test]
+fn ekf_outputs_through_the_c_api_are_the_models() {
+    let ranges = [
+        ("accel_z", 9.5, 10.1),
+        ("gyro_x", -0.05, 0.05),
+        ("gps_x", -0.1, 0.1),
+        ("mag_y", -1.0, 1.0),
+    ];
+    for sample in ekf_samples() {
+        check_against_the_model::<ekf::Ekf>(&sample, &ranges, 300);
+    }
+}
