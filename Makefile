@@ -83,6 +83,9 @@ demo: fmus master viewer venv
 	@echo "The same system in the native master: target/release/quadfmu run"
 	target/release/quadfmu run $(SSP)
 	@echo
+	@echo "The same scenario with aerodynamics and wind, and flown on the Ekf's estimate: python -m evaluation.world"
+	$(PY) -m evaluation.world $(FMU_DIR)
+	@echo
 	@echo "Six controllers, four trajectories, three plant conditions: target/release/quadfmu compare"
 	target/release/quadfmu compare --quiet
 	@echo

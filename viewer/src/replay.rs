@@ -19,11 +19,47 @@ const OPTIONAL: [(&str, &str); 8] = [
     ("psi_ref", "psi_ref"),
 ];
 
-/// The column named `name`, or `<instance>.<name>`.
+/// An estimate's pose (an Ekf beside the plant), sent as `est_<name>`, and the wind at the
+/// vehicle (`wind_x`, … of any instance).
+const ESTIMATED: [&str; 6] = REQUIRED;
+const WIND: [&str; 3] = ["wind_x", "wind_y", "wind_z"];
+
+/// The column named `name`, `plant.<name>`, or else `<instance>.<name>` of the first
+/// instance that has it.
 fn find(header: &[&str], name: &str) -> Option<usize> {
-    header.iter().position(|h| *h == name).or_else(|| {
-        let suffix = format!(".{name}");
-        header.iter().position(|h| h.ends_with(&suffix))
+    let plant = format!("plant.{name}");
+    header
+        .iter()
+        .position(|h| *h == name)
+        .or_else(|| header.iter().position(|h| *h == plant))
+        .or_else(|| {
+            let suffix = format!(".{name}");
+            header.iter().position(|h| h.ends_with(&suffix))
+        })
+}
+
+/// The columns of an instance other than the one the pose came from that has a whole pose
+/// of its own: a state estimate flown beside the truth.
+fn estimate(header: &[&str], pose: &[Option<usize>]) -> Option<Vec<usize>> {
+    let truth: Option<&str> = pose
+        .first()
+        .copied()
+        .flatten()
+        .and_then(|c| header[c].rsplit_once('.'))
+        .map(|(instance, _)| instance);
+    let instances: Vec<&str> = header
+        .iter()
+        .filter_map(|h| h.rsplit_once('.').map(|(i, _)| i))
+        .filter(|i| Some(*i) != truth)
+        .collect();
+    instances.iter().find_map(|instance| {
+        ESTIMATED
+            .iter()
+            .map(|n| {
+                let full = format!("{instance}.{n}");
+                header.iter().position(|h| *h == full)
+            })
+            .collect::<Option<Vec<usize>>>()
     })
 }
 
@@ -73,6 +109,18 @@ pub fn load(path: &Path) -> Result<Vec<(String, Vec<f64>)>> {
             .iter()
             .filter_map(|(key, name)| find(&header, name).map(|c| (key.to_string(), c))),
     );
+    if let Some(columns) = estimate(&header, &required) {
+        wanted.extend(
+            ESTIMATED
+                .iter()
+                .zip(columns)
+                .map(|(n, c)| (format!("est_{n}"), c)),
+        );
+    }
+    let wind: Option<Vec<usize>> = WIND.iter().map(|n| find(&header, n)).collect();
+    if let Some(columns) = wind {
+        wanted.extend(WIND.iter().zip(columns).map(|(n, c)| (n.to_string(), c)));
+    }
 
     let rows: Vec<&str> = lines.filter(|l| !l.trim().is_empty()).collect();
     let stride = rows.len().div_ceil(MAX_ROWS).max(1);
@@ -127,6 +175,25 @@ mod tests {
         assert_eq!(get("omega1"), &vec![400.0, 410.0]);
         assert_eq!(get("x_ref"), &vec![1.0, 0.9]);
         assert!(!cols.iter().any(|(k, _)| k == "y_ref"));
+    }
+
+    #[test]
+    fn finds_the_estimate_and_the_wind_beside_the_plant() {
+        let f = write(
+            "time,controller.x,plant.x,plant.y,plant.z,plant.phi,plant.theta,plant.psi,wind.wind_x,wind.wind_y,wind.wind_z,\
+             ekf.x,ekf.y,ekf.z,ekf.phi,ekf.theta,ekf.psi\n0,9,1,2,3,0.1,0.2,0.3,4,5,6,1.1,2.1,3.1,0.11,0.21,0.31\n",
+        );
+        let cols = load(f.path()).unwrap();
+        let get = |n: &str| cols.iter().find(|(k, _)| k == n).map(|(_, v)| v[0]);
+        // The plant's pose, not the first column that ends in .x.
+        assert_eq!(get("x"), Some(1.0));
+        assert_eq!(get("est_x"), Some(1.1));
+        assert_eq!(get("est_psi"), Some(0.31));
+        assert_eq!(get("wind_z"), Some(6.0));
+        // Without an estimate or wind: neither is sent.
+        let f = write("time,x,y,z,phi,theta,psi\n0,0,0,0,0,0,0\n");
+        let cols = load(f.path()).unwrap();
+        assert!(!cols.iter().any(|(k, _)| k.starts_with("est_") || k.starts_with("wind")));
     }
 
     #[test]

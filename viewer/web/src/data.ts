@@ -7,6 +7,10 @@ export interface Frame {
   attitude: [number, number, number];
   omega: [number, number, number, number];
   reference?: [number, number, number, number]; // x_ref, y_ref, z_ref, psi_ref
+  /** A state estimate flown beside the truth (an Ekf's outputs), when the results have one. */
+  estimate?: { position: [number, number, number]; attitude: [number, number, number] };
+  /** The wind velocity at the vehicle (inertial, m/s), when the results have it. */
+  wind?: [number, number, number];
 }
 
 export class Series {
@@ -20,6 +24,9 @@ export class Series {
   omega: number[][] = [[], [], [], []];
   ref: number[][] = [[], [], [], []];
   hasReference = false;
+  /** est_x … est_psi, when the results carry an estimate. */
+  est: number[][] | null = null;
+  wind: number[][] | null = null;
 
   get length(): number {
     return this.time.length;
@@ -82,6 +89,11 @@ export class Series {
       omega: [0, 1, 2, 3].map((k) => lerp(this.omega[k])) as Frame["omega"],
     };
     if (this.hasReference) frame.reference = [0, 1, 2, 3].map((k) => lerp(this.ref[k])) as Frame["reference"];
+    if (this.est) {
+      const e = this.est.map(lerp);
+      frame.estimate = { position: [e[0], e[1], e[2]], attitude: [e[3], e[4], e[5]] };
+    }
+    if (this.wind) frame.wind = this.wind.map(lerp) as Frame["wind"];
     return frame;
   }
 
@@ -97,6 +109,10 @@ export class Series {
     s.omega = [1, 2, 3, 4].map((i) => c[`omega${i}`] ?? c.time.map(() => 0));
     s.hasReference = "x_ref" in c;
     s.ref = ["x_ref", "y_ref", "z_ref", "psi_ref"].map((k) => c[k] ?? c.time.map(() => NaN));
+    const est = ["est_x", "est_y", "est_z", "est_phi", "est_theta", "est_psi"];
+    if (est.every((k) => k in c)) s.est = est.map((k) => c[k]);
+    const wind = ["wind_x", "wind_y", "wind_z"];
+    if (wind.every((k) => k in c)) s.wind = wind.map((k) => c[k]);
     return s;
   }
 }

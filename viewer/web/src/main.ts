@@ -1,6 +1,6 @@
 // The viewer app: replay of a results CSV or a live stream, played in the 3D scene and
 // the plots. `window.quadfmu` is a small page API for scripts and tests:
-//   state() → {time, position, attitude, omega, mode, ready}
+//   state() → {time, position, attitude, omega, estimate, wind, mode, ready}
 //   seek(t), play(), pause(), setSpeed(f), fps(), frames(), hubs(), plotPoints()
 
 import { type Frame, Series } from "./data";
@@ -151,6 +151,13 @@ class Viewer {
       const e = [0, 1, 2].map((i) => f.reference![i] - f.position[i]);
       text += `error     x ${m(e[0])}  y ${m(e[1])}  z ${m(e[2])} m   |e| ${Math.hypot(...e).toFixed(3)} m\n`;
     }
+    if (f.estimate) {
+      const e = [0, 1, 2].map((i) => f.estimate!.position[i] - f.position[i]);
+      text += `estimate  x ${m(f.estimate.position[0])}  y ${m(f.estimate.position[1])}  z ${m(f.estimate.position[2])} m   off by ${Math.hypot(...e).toFixed(3)} m (magenta wireframe)\n`;
+    }
+    if (f.wind) {
+      text += `wind      x ${m(f.wind[0])}  y ${m(f.wind[1])}  z ${m(f.wind[2])} m/s |w| ${Math.hypot(...f.wind).toFixed(2)} m/s (blue arrow)\n`;
+    }
     text += `rotors    ${f.omega.map((w) => w.toFixed(0).padStart(5)).join(" ")} rad/s`;
     $("hud").textContent = text;
     $("status").textContent = `${this.fps().toFixed(0)} fps`;
@@ -196,6 +203,8 @@ class Viewer {
         position: this.current?.position ?? [0, 0, 0],
         attitude: this.current?.attitude ?? [0, 0, 0],
         omega: this.current?.omega ?? [0, 0, 0, 0],
+        estimate: this.current?.estimate ?? null,
+        wind: this.current?.wind ?? null,
         playing: this.playing,
         mode: this.info.mode,
         ready: this.ready,
@@ -212,6 +221,14 @@ class Viewer {
       cursorTimes: () => this.plots.cursorTimes(),
       trailLength: () => this.scene.trailLength,
       meshes: () => ({ ...this.scene.loaded }),
+      ghost: () => {
+        const g = this.scene.ghost;
+        return { visible: g.visible, position: [g.position.x, g.position.y, g.position.z] };
+      },
+      windArrow: () => {
+        const a = this.scene.windArrow;
+        return { visible: a.visible, length: this.scene.windLength };
+      },
     };
   }
 }

@@ -17,6 +17,9 @@ const CCW_COLOUR = 0x4c9be8;
 const CW_COLOUR = 0xe8a04c;
 // Enough for a smooth 10-minute trail; more only costs a software rasteriser frames.
 const TRAIL_MAX = 8000;
+/** Metres of wind arrow per m/s of wind, up to WIND_MAX metres (the HUD gives the value). */
+export const WIND_SCALE = 0.5;
+export const WIND_MAX = 2.5;
 
 export class DroneScene {
   readonly renderer: THREE.WebGLRenderer;
@@ -35,6 +38,11 @@ export class DroneScene {
   private trailStep = 1;
   private path: THREE.Line | null = null;
   private mode: CameraMode = "orbit";
+  /** The estimated pose, drawn as a translucent wireframe of the body and arms. */
+  readonly ghost = new THREE.Group();
+  /** The wind at the vehicle: an arrow above it, WIND_SCALE m per m/s. */
+  readonly windArrow = new THREE.ArrowHelper(new THREE.Vector3(1, 0, 0), new THREE.Vector3(), 0.1, 0x88c0d0);
+  windLength = 0;
 
   constructor(canvas: HTMLCanvasElement, private l: number, private kb: number) {
     THREE.Object3D.DEFAULT_UP.set(0, 0, 1);
@@ -61,6 +69,11 @@ export class DroneScene {
 
     this.buildDrone();
     this.scene.add(this.drone);
+    this.buildGhost();
+    this.ghost.visible = false;
+    this.scene.add(this.ghost);
+    this.windArrow.visible = false;
+    this.scene.add(this.windArrow);
 
     const trailGeometry = new THREE.BufferGeometry();
     trailGeometry.setAttribute("position", new THREE.BufferAttribute(new Float32Array(TRAIL_MAX * 3), 3));
@@ -109,6 +122,21 @@ export class DroneScene {
       this.drone.add(arrow);
       this.arrows.push(arrow);
     });
+  }
+
+  private buildGhost(): void {
+    const l = this.l;
+    const material = new THREE.MeshBasicMaterial({ color: 0xff66ff, wireframe: true, transparent: true, opacity: 0.9 });
+    this.ghost.add(new THREE.Mesh(new THREE.BoxGeometry(0.5 * l, 0.5 * l, 0.15 * l), material));
+    for (const [ax, ay] of [[1, 1], [1, -1]]) {
+      const arm = new THREE.Mesh(new THREE.BoxGeometry(2 * Math.SQRT2 * l, 0.06 * l, 0.04 * l), material);
+      arm.rotation.z = Math.atan2(ay, ax);
+      this.ghost.add(arm);
+    }
+    const nose = new THREE.Mesh(new THREE.ConeGeometry(0.06 * l, 0.3 * l, 8), material);
+    nose.rotation.z = -Math.PI / 2;
+    nose.position.set(0.4 * l, 0, 0);
+    this.ghost.add(nose);
   }
 
   /**
@@ -192,6 +220,24 @@ export class DroneScene {
       this.rotors[i].rotation.z = this.spin[i];
       this.arrows[i].setLength(Math.max(thrustArrow(this.kb, w), 1e-3), 0.04, 0.025);
     });
+    this.ghost.visible = !!frame.estimate;
+    if (frame.estimate) {
+      const [ex, ey, ez] = frame.estimate.position;
+      const [ephi, etheta, epsi] = frame.estimate.attitude;
+      this.ghost.position.set(ex, ey, ez);
+      this.ghost.rotation.set(ephi, etheta, epsi, "ZYX");
+    }
+    const wind = frame.wind ? new THREE.Vector3(...frame.wind) : null;
+    const speed = wind?.length() ?? 0;
+    this.windArrow.visible = speed > 1e-3;
+    if (wind && speed > 1e-3) {
+      // Drawn above the vehicle, pointing where the air goes.
+      const length = Math.min(WIND_SCALE * speed, WIND_MAX);
+      this.windArrow.position.set(x - wind.x / speed * length / 2, y - wind.y / speed * length / 2, z + 0.5);
+      this.windArrow.setDirection(wind.clone().divideScalar(speed));
+      this.windArrow.setLength(length, Math.min(0.12, 0.3 * length), Math.min(0.06, 0.15 * length));
+      this.windLength = length;
+    }
     if (this.mode === "follow") {
       const offset = new THREE.Vector3(-2.2, -2.2, 1.4);
       this.camera.position.copy(this.drone.position).add(offset);

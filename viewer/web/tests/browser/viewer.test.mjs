@@ -112,6 +112,66 @@ describe("replay of the seed run", () => {
   });
 });
 
+describe("replay of a flight on the estimate, in wind", () => {
+  let browser, server, csv, page, errors;
+
+  before(async () => {
+    const file = path.join(work, "sensors.csv");
+    execFileSync(QUADFMU, ["run", path.join(ROOT, "target/fmu/CircleTrackingSensors.ssp"), "--quiet", "--out", file], { cwd: ROOT });
+    csv = readCsv(file);
+    server = await start(["view", file, "--port", "0"], /quadfmu viewer: (http:\/\/\S+)/);
+    browser = await launch();
+    ({ page, errors } = await openViewer(browser, server.url));
+  });
+
+  after(async () => {
+    await browser?.close();
+    await stop(server?.child);
+  });
+
+  it("draws the estimated pose as a ghost and the wind as an arrow", async () => {
+    await page.evaluate(() => window.quadfmu.pause());
+    for (const t of [2, 6.5]) {
+      const k = Math.round(t * 1000);
+      await page.evaluate((t) => window.quadfmu.seek(t), t);
+      const s = await page.evaluate(() => window.quadfmu.state());
+      // The truth is the plant's pose, the ghost the Ekf's.
+      ["x", "y", "z"].forEach((v, i) => assert.ok(Math.abs(s.position[i] - csv[`plant.${v}`][k]) < 1e-9, `plant.${v}`));
+      ["x", "y", "z"].forEach((v, i) => assert.ok(Math.abs(s.estimate.position[i] - csv[`ekf.${v}`][k]) < 1e-9, `ekf.${v}`));
+      ["x", "y", "z"].forEach((v, i) => assert.ok(Math.abs(s.wind[i] - csv[`wind.wind_${v}`][k]) < 1e-9, `wind_${v}`));
+      await framesDrawn(page);
+      const ghost = await page.evaluate(() => window.quadfmu.ghost());
+      assert.ok(ghost.visible);
+      ghost.position.forEach((p, i) => assert.ok(Math.abs(p - s.estimate.position[i]) < 1e-6));
+      const arrow = await page.evaluate(() => window.quadfmu.windArrow());
+      const speed = Math.hypot(...s.wind);
+      assert.ok(arrow.visible && Math.abs(arrow.length - Math.min(0.5 * speed, 2.5)) < 1e-6, JSON.stringify({ arrow, speed }));
+      const hud = await page.evaluate(() => document.getElementById("hud").textContent);
+      assert.match(hud, /estimate .* off by 0\.0\d\d m/);
+      assert.match(hud, /wind .* m\/s \|w\|/);
+    }
+    assert.deepEqual(errors, []);
+    await page.screenshot({ path: path.join(RESULTS, "viewer_sensors_wind.png") });
+  });
+
+  it("the seed run has neither", async () => {
+    const seed = path.join(work, "plain.csv");
+    execFileSync(QUADFMU, ["run", "--quiet", "--out", seed], { cwd: ROOT });
+    const plain = await start(["view", seed, "--port", "0"], /quadfmu viewer: (http:\/\/\S+)/);
+    try {
+      const other = await openViewer(browser, plain.url);
+      await framesDrawn(other.page);
+      const s = await other.page.evaluate(() => window.quadfmu.state());
+      assert.equal(s.estimate, null);
+      assert.equal(s.wind, null);
+      assert.equal((await other.page.evaluate(() => window.quadfmu.ghost())).visible, false);
+      await other.page.close();
+    } finally {
+      await stop(plain.child);
+    }
+  });
+});
+
 describe("replay of a 10-minute run", () => {
   let browser, server, page;
 
