@@ -193,7 +193,11 @@ mod tests {
         // Without an estimate or wind: neither is sent.
         let f = write("time,x,y,z,phi,theta,psi\n0,0,0,0,0,0,0\n");
         let cols = load(f.path()).unwrap();
-        assert!(!cols.iter().any(|(k, _)| k.starts_with("est_") || k.starts_with("wind")));
+        assert!(
+            !cols
+                .iter()
+                .any(|(k, _)| k.starts_with("est_") || k.starts_with("wind"))
+        );
     }
 
     #[test]
