@@ -134,6 +134,28 @@ pub fn rigid_body(
     dx
 }
 
+/// The translational acceleration alone, `dx[3..6]` of [`seed`] (the same operations,
+/// so the same bits), without the angular dynamics: for the acceleration outputs.
+pub fn seed_acceleration(frame: &Airframe, x: &SeedState, load: &RotorLoad) -> Vector3<f64> {
+    let r = rotation_zyx(x[6], x[7], x[8]);
+    let rates = Vector3::new(x[9], x[10], x[11]);
+    let v = Vector3::new(x[3], x[4], x[5]);
+    let (f_aero, _) = load.aero(frame, &r, &v, &rates, x[2]);
+    translation(frame, &r, load.u[0], &f_aero)
+}
+
+/// The translational acceleration alone, `dx[3..6]` of [`rigid_body`].
+pub fn rigid_body_acceleration(frame: &Airframe, x: &RigidState, load: &RotorLoad) -> Vector3<f64> {
+    let q = Quaternion::new(x[6], x[7], x[8], x[9]);
+    let w = Vector3::new(x[10], x[11], x[12]);
+    let r = UnitQuaternion::new_normalize(q)
+        .to_rotation_matrix()
+        .into_inner();
+    let v = Vector3::new(x[3], x[4], x[5]);
+    let (f_aero, _) = load.aero(frame, &r, &v, &w, x[2]);
+    translation(frame, &r, load.u[0], &f_aero)
+}
+
 /// One classical Runge–Kutta step of `dx/dt = f(t, x)` from local time 0 to `h`.
 pub fn rk4<const N: usize>(
     x: &SVector<f64, N>,
@@ -145,4 +167,55 @@ pub fn rk4<const N: usize>(
     let k3 = f(h / 2.0, &(x + k2 * (h / 2.0)));
     let k4 = f(h, &(x + k3 * h));
     x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The acceleration alone is the derivative's, bit for bit, with and without air.
+    #[test]
+    fn the_acceleration_alone_is_the_derivatives() {
+        let frame = airframe::TABLE1;
+        let mut load = RotorLoad::new(
+            &frame,
+            3e-5,
+            [430.0, 450.0, 440.0, 445.0],
+            [1.0, -2.0, 3.0, 0.5],
+        );
+        let q = UnitQuaternion::from_euler_angles(0.2, -0.3, 0.7);
+        let rigid = RigidState::from_column_slice(&[
+            0.1, 0.2, 1.5, 1.0, -0.5, 0.2, q.w, q.i, q.j, q.k, 0.3, -0.2, 0.1,
+        ]);
+        let seed_x = SeedState::from_column_slice(&[
+            0.1, 0.2, 1.5, 1.0, -0.5, 0.2, 0.2, -0.3, 0.7, 0.3, -0.2, 0.1,
+        ]);
+        let j = Matrix3::from_diagonal(&Vector3::new(frame.jx, frame.jy, frame.jz));
+        let j_inv = j.try_inverse().unwrap();
+        for air in [
+            None,
+            Some(crate::aero::Air {
+                aero: crate::aero::Aero {
+                    body_drag: [0.1, 0.1, 0.2],
+                    rotor_drag: 3e-4,
+                    rotor_drag_axial: 6e-4,
+                    flapping: 1e-4,
+                    rotor_radius: 0.12,
+                },
+                wind: Vector3::new(2.0, -1.0, 0.3),
+            }),
+        ] {
+            load.air = air;
+            let d = rigid_body(&frame, &j, &j_inv, &rigid, &load);
+            assert_eq!(
+                rigid_body_acceleration(&frame, &rigid, &load),
+                Vector3::new(d[3], d[4], d[5])
+            );
+            let d = seed(&frame, &seed_x, &load);
+            assert_eq!(
+                seed_acceleration(&frame, &seed_x, &load),
+                Vector3::new(d[3], d[4], d[5])
+            );
+        }
+    }
 }

@@ -143,6 +143,8 @@ pub struct Quadrotor {
     pub omega: [f64; 4],
     /// The yaw output's whole turns, followed through every solver step.
     yaw: ContinuousYaw,
+    /// The ZYX Euler angles of the current attitude (computed once per solver step).
+    angles: [f64; 3],
     inertia_inverse: Matrix3<f64>,
     /// Live telemetry and wall-clock pacing: not part of the FMU state.
     #[serde(skip)]
@@ -196,7 +198,8 @@ impl Quadrotor {
             .0;
         // psi0 may be any angle: the output keeps its whole turns.
         self.yaw = ContinuousYaw::new(psi);
-        let [_, theta, psi] = self.euler();
+        self.angles = self.euler();
+        let [_, theta, psi] = self.angles;
         self.yaw.update(psi, theta);
         Ok(())
     }
@@ -253,7 +256,8 @@ impl Quadrotor {
         if p.ground_contact {
             self.contact_ground(on_ground.then_some((x0, y0)));
         }
-        let [_, theta, psi] = self.euler();
+        self.angles = self.euler();
+        let [_, theta, psi] = self.angles;
         self.yaw.update(psi, theta);
     }
 
@@ -294,15 +298,8 @@ impl Quadrotor {
             ..RotorLoad::new(&p.frame, p.rotor_inertia, self.omega, [0.0; 4])
         };
         let a = match &self.body {
-            Body::Seed(x) => {
-                let d = dynamics::seed(&p.frame, x, &load);
-                Vector3::new(d[3], d[4], d[5])
-            }
-            Body::Rigid(x) => {
-                let d =
-                    dynamics::rigid_body(&p.frame, &p.inertia(), &self.inertia_inverse, x, &load);
-                Vector3::new(d[3], d[4], d[5])
-            }
+            Body::Seed(x) => dynamics::seed_acceleration(&p.frame, x, &load),
+            Body::Rigid(x) => dynamics::rigid_body_acceleration(&p.frame, x, &load),
         };
         let x = state_slice(&self.body);
         if p.ground_contact && x[2] <= 0.0 && x[5] <= 0.0 && a.z <= 0.0 {
@@ -318,7 +315,7 @@ impl Quadrotor {
         let q = self.attitude();
         let g = self.params.frame.g;
         let specific = q.inverse_transform_vector(&(a + Vector3::new(0.0, 0.0, g)));
-        let [phi, theta, _] = self.euler();
+        let [phi, theta, _] = self.angles;
         let x = state_slice(&self.body);
         let o = &mut self.out;
         o.position = [x[0], x[1], x[2]];
@@ -415,6 +412,7 @@ impl Model for Quadrotor {
             body: Body::Rigid(RigidState::zeros()),
             omega: [0.0; 4],
             yaw: ContinuousYaw::new(0.0),
+            angles: [0.0; 3],
             inertia_inverse: Matrix3::identity(),
             telemetry: None,
             pacer: Pacer::new(),

@@ -75,6 +75,9 @@ pub fn command(args: BenchArgs) -> Outcome {
             String::from_utf8_lossy(&output.stdout)
         )
     })?;
+    // Campaigns: many runs of the system in one process, as `quadfmu sweep` runs them.
+    let workers = rayon::current_num_threads();
+    let campaign = sweep::throughput(&system, args.campaign_runs, workers)?;
     let seconds = |master: &str, phase: &str| {
         times[master][phase]
             .as_f64()
@@ -128,6 +131,20 @@ pub fn command(args: BenchArgs) -> Outcome {
         fmpy_loop.load + fmpy_loop.run,
     );
     row("fmpy.ssp.simulate_ssp (jacobi)", None, None, fmpy_ssp);
+    say!("");
+    let c = &campaign;
+    say!(
+        "campaign (quadfmu sweep, no time series): {} runs of {} steps on {} workers in {:.3} s: \
+         {:.3} M drone-steps/s, {:.1}x one run alone ({:.3} M drone-steps/s); {:.0} kB per vehicle",
+        c.runs,
+        c.steps_per_run,
+        c.workers,
+        c.wall,
+        c.rate / 1e6,
+        c.rate / c.single_rate,
+        c.single_rate / 1e6,
+        c.memory_per_vehicle / 1e3
+    );
     say!("");
     let median = |phase: fn(&Phases) -> f64| {
         let mut x: Vec<f64> = runs.iter().map(phase).collect();

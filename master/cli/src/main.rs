@@ -8,6 +8,7 @@ mod compare;
 mod files;
 mod live;
 mod run;
+mod sweep;
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -54,6 +55,9 @@ enum Command {
     /// Every controller on every trajectory under every plant condition, in parallel:
     /// one table per trajectory, results/compare.md, a CSV and plots.
     Compare(CompareArgs),
+    /// A campaign: parameter grids and Monte Carlo samples over any SSP (a TOML file),
+    /// run in parallel in this process; one table (CSV, Parquet), a summary, plots.
+    Sweep(SweepArgs),
     /// The 3D viewer in the browser: replay a results CSV, or show live telemetry.
     View(ViewArgs),
     /// A Quadrotor FMU of a CAD vehicle (Simscape Multibody XML or URDF).
@@ -232,6 +236,9 @@ pub struct BenchArgs {
     /// Native runs (the best counts).
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
     repeat: u32,
+    /// Runs of the campaign measurement (drone-steps per second in `quadfmu sweep`).
+    #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u64).range(1..))]
+    campaign_runs: u64,
 }
 
 #[derive(Args)]
@@ -265,6 +272,34 @@ pub struct CompareArgs {
     #[arg(long)]
     strict: bool,
     /// No progress bar.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+#[derive(Args)]
+pub struct SweepArgs {
+    /// The campaign file (TOML; see docs/sweep.md).
+    campaign: PathBuf,
+    /// Parallel workers [default: one per core].
+    #[arg(long, short = 'j')]
+    workers: Option<usize>,
+    /// Where CAMPAIGN.csv, .parquet, .md, the plots and the progress file go.
+    #[arg(long, short, default_value = "results")]
+    out: PathBuf,
+    /// Run only runs A..B (B excluded) into --table, nothing else: a shard of the
+    /// campaign (what the Ray runner gives each task).
+    #[arg(long, value_name = "A..B")]
+    runs: Option<String>,
+    /// The shard's table (CSV, or Parquet for .parquet).
+    #[arg(long, value_name = "FILE")]
+    table: Option<PathBuf>,
+    /// Print the number of runs and exit.
+    #[arg(long)]
+    count: bool,
+    /// Exit with status 1 when a run failed (its row says why either way).
+    #[arg(long)]
+    strict: bool,
+    /// No progress bar, no summary.
     #[arg(long, short)]
     quiet: bool,
 }
@@ -330,6 +365,7 @@ fn main() -> ExitCode {
         Some(Command::Run(args)) => run::command(args),
         Some(Command::Bench(args)) => bench::command(args),
         Some(Command::Compare(args)) => compare::command(args),
+        Some(Command::Sweep(args)) => sweep::command(args),
         Some(Command::View(args)) => view(args),
         Some(Command::Import(args)) => import(args),
         Some(Command::Completions { shell }) => {

@@ -12,6 +12,7 @@ use cosim::{Observer, Plan, Simulation, ssp};
 
 use crate::live::{LiveView, Pacing};
 use crate::{Failure, Outcome, RunArgs, files, say};
+use sweep::Tracking;
 
 /// Set by Ctrl-C: the run stops at the next step.
 pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
@@ -50,38 +51,6 @@ pub fn parse_set(text: &str) -> Result<(String, String, String)> {
         variable.to_string(),
         value.to_string(),
     ))
-}
-
-/// The metrics of a tracking system, computed as the run goes.
-struct Tracking {
-    reference: [usize; 4],
-    actual: [usize; 4],
-    tracker: metrics::Tracker,
-}
-
-impl Tracking {
-    fn of(sim: &Simulation) -> Option<Self> {
-        let four = |names: [&str; 4]| {
-            sim.columns_of(&names)
-                .and_then(|(_, c)| <[usize; 4]>::try_from(c).ok())
-        };
-        Some(Tracking {
-            reference: four(["x_ref", "y_ref", "z_ref", "psi_ref"])?,
-            actual: four(["x", "y", "z", "psi"])?,
-            tracker: metrics::Tracker::new(),
-        })
-    }
-}
-
-impl Observer for Tracking {
-    fn observe(&mut self, t: f64, row: &[f64]) -> Result<()> {
-        self.tracker.sample(
-            t,
-            self.reference.map(|i| row[i]),
-            self.actual.map(|i| row[i]),
-        );
-        Ok(())
-    }
 }
 
 /// The result file's rows: the selected columns, every `every`-th point.

@@ -20,7 +20,7 @@ const FONTS: [&str; 3] = [
 ];
 
 /// Registers the font once; the error says where it looked.
-fn font() -> Result<()> {
+pub fn font() -> Result<()> {
     static DONE: OnceLock<Result<(), String>> = OnceLock::new();
     DONE.get_or_init(|| {
         let path = FONTS

@@ -20,4 +20,4 @@ pub mod ssp;
 
 pub use model_description::read::VarType;
 pub use run::{Observer, Outcome, Plan};
-pub use simulation::{Algorithm, Options, Simulation};
+pub use simulation::{Algorithm, Library, Options, Simulation};

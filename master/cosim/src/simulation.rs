@@ -141,6 +141,14 @@ struct Ports {
     in_sources: [Vec<Source>; 3],
 }
 
+impl Ports {
+    /// The exchanged values as a fresh simulation has them.
+    fn forget(&mut self) {
+        self.real_out.iter_mut().for_each(|v| *v = 0.0);
+        self.int_out.iter_mut().flatten().for_each(|v| *v = 0);
+    }
+}
+
 /// A batch of the schedule, ready to run: value references and the positions they fill.
 struct Batch {
     slave: usize,
@@ -175,37 +183,15 @@ struct Column {
     conversion: Conversion,
 }
 
-pub struct Simulation {
-    pub slaves: Vec<Slave>,
-    ports: Vec<Ports>,
-    /// The exchange at a communication point (Jacobi schemes) or one whole step
-    /// (Gauss-Seidel: sets, step and reads per FMU).
-    exchange: Vec<Op>,
-    /// Reading every output once (Gauss-Seidel, after initialization).
-    read_all: Vec<Op>,
-    /// The exchange during initialization.
-    init_exchange: Vec<Op>,
-    pub options: Options,
-    /// `instance.variable` of each recorded column, in row order.
-    pub columns: Vec<String>,
-    column_sources: Vec<Column>,
-    row: Vec<f64>,
-    /// Start values from the system (parameter bindings, system parameters and inputs).
-    start_values: Vec<(usize, usize, Scalar, String)>,
-    /// What the user should hear about the system (unconnected inputs, loops, …).
-    pub warnings: Vec<String>,
-    /// Algebraic loops found, described.
-    pub loops: Vec<String>,
+/// The FMUs of a system, unpacked once (in parallel): simulations made from it share
+/// each FMU's folder and library.
+pub struct Library {
+    fmus: Vec<Unpacked>,
 }
 
-fn ty_index(ty: Ty) -> usize {
-    ty as usize
-}
-
-impl Simulation {
-    /// Loads every FMU of `system`, checks every connection, and plans the exchange.
-    pub fn new(system: &System, options: Options) -> Result<Self> {
-        // Unpacking is most of the loading: every FMU at once, then instantiated here.
+impl Library {
+    pub fn load(system: &System) -> Result<Self> {
+        // Unpacking is most of the loading: every FMU at once.
         let unpacked: Vec<Result<Unpacked>> = std::thread::scope(|scope| {
             let jobs: Vec<_> = system
                 .components
@@ -222,9 +208,53 @@ impl Simulation {
                 })
                 .collect()
         });
+        Ok(Library {
+            fmus: unpacked.into_iter().collect::<Result<Vec<_>>>()?,
+        })
+    }
+}
+
+pub struct Simulation {
+    pub slaves: Vec<Slave>,
+    ports: Vec<Ports>,
+    /// The exchange at a communication point (Jacobi schemes) or one whole step
+    /// (Gauss-Seidel: sets, step and reads per FMU).
+    exchange: Vec<Op>,
+    /// Reading every output once (Gauss-Seidel, after initialization).
+    read_all: Vec<Op>,
+    /// The exchange during initialization.
+    init_exchange: Vec<Op>,
+    pub options: Options,
+    /// `instance.variable` of each recorded column, in row order.
+    pub columns: Vec<String>,
+    column_sources: Vec<Column>,
+    row: Vec<f64>,
+    /// The columns `row` fills (all when `None`).
+    filled: Option<Vec<usize>>,
+    /// Start values from the system (parameter bindings, system parameters and inputs).
+    start_values: Vec<(usize, usize, Scalar, String)>,
+    /// What the user should hear about the system (unconnected inputs, loops, …).
+    pub warnings: Vec<String>,
+    /// Algebraic loops found, described.
+    pub loops: Vec<String>,
+}
+
+fn ty_index(ty: Ty) -> usize {
+    ty as usize
+}
+
+impl Simulation {
+    /// Loads every FMU of `system`, checks every connection, and plans the exchange.
+    pub fn new(system: &System, options: Options) -> Result<Self> {
+        Self::from_library(system, &Library::load(system)?, options)
+    }
+
+    /// A simulation of `system` whose FMUs are instantiated from `library` (unpacked
+    /// once, shared by every simulation made from it).
+    pub fn from_library(system: &System, library: &Library, options: Options) -> Result<Self> {
         let mut slaves = Vec::new();
-        for u in unpacked {
-            slaves.push(u?.instantiate()?);
+        for u in &library.fmus {
+            slaves.push(u.instantiate()?);
         }
         let index: HashMap<&str, usize> = slaves
             .iter()
@@ -493,6 +523,7 @@ impl Simulation {
             columns,
             column_sources,
             row: vec![0.0; width],
+            filled: None,
             start_values,
             warnings,
             loops: Vec::new(),
@@ -939,8 +970,27 @@ impl Simulation {
         )
     }
 
+    /// Fill only these columns of [`Simulation::row`] from now on (the others keep 0):
+    /// for runs whose observers look at a few columns only (a campaign without time
+    /// series). `None`: every column again.
+    pub fn fill_only(&mut self, columns: Option<Vec<usize>>) {
+        self.filled = columns;
+    }
+
     /// The recorded values at the current communication point (from the caches).
     pub fn row(&mut self) -> &[f64] {
+        if let Some(only) = &self.filled {
+            for &i in only {
+                let c = &self.column_sources[i];
+                let p = &self.ports[c.slave];
+                self.row[i] = match c.ty {
+                    Ty::Real => c.conversion.real(p.real_out[c.pos]),
+                    Ty::Integer => f64::from(p.int_out[0][c.pos]),
+                    Ty::Boolean => f64::from(p.int_out[1][c.pos]),
+                };
+            }
+            return &self.row;
+        }
         for (slot, c) in self.row.iter_mut().zip(&self.column_sources) {
             let p = &self.ports[c.slave];
             *slot = match c.ty {
@@ -956,6 +1006,20 @@ impl Simulation {
         for s in &mut self.slaves {
             s.terminate()?;
         }
+        Ok(())
+    }
+
+    /// Back to before initialization (fmi2Reset on every FMU, the exchanged values
+    /// forgotten), for another run with other start values: [`Simulation::initialize`]
+    /// then starts it as a new simulation would.
+    pub fn reset(&mut self) -> Result<()> {
+        for s in &mut self.slaves {
+            s.reset()?;
+        }
+        for p in &mut self.ports {
+            p.forget();
+        }
+        self.row.iter_mut().for_each(|v| *v = 0.0);
         Ok(())
     }
 

@@ -3,6 +3,7 @@
 
 use std::collections::HashMap;
 use std::path::Path;
+use std::sync::Arc;
 
 use anyhow::{Result, anyhow};
 use fmi::CS;
@@ -21,27 +22,31 @@ pub struct Slave {
     by_name: HashMap<String, usize>,
     instance: Instance<CS>,
     /// The unpacked FMU; must outlive the instance.
-    _import: Fmi2Import,
+    _import: Arc<Fmi2Import>,
 }
 
 /// An FMU unpacked, its modelDescription read and its library checked: the slow part of
 /// loading, which may run on any thread (several FMUs unpack in parallel).
+///
+/// Instances made from one `Unpacked` share its folder, so the operating system loads
+/// the FMU's library once however many instances (on however many threads) there are.
 pub struct Unpacked {
     name: String,
     label: String,
     description: ModelDescription,
-    import: Fmi2Import,
+    import: Arc<Fmi2Import>,
 }
 
 impl Unpacked {
     /// Instantiates the FMU (on the thread that will drive it).
-    pub fn instantiate(self) -> Result<Slave> {
+    pub fn instantiate(&self) -> Result<Slave> {
         let Unpacked {
             name,
             label,
             description,
             import,
         } = self;
+        let (name, label, description) = (name.clone(), label.clone(), description.clone());
         let instance = import.instantiate_cs(&name, false, true).map_err(|e| {
             anyhow!(
                 "{label}: fmi2Instantiate failed: {e}{}",
@@ -60,7 +65,7 @@ impl Unpacked {
             description,
             by_name,
             instance,
-            _import: import,
+            _import: Arc::clone(import),
         })
     }
 }
@@ -97,7 +102,7 @@ impl Slave {
             name: name.to_string(),
             label: label.to_string(),
             description,
-            import,
+            import: Arc::new(import),
         })
     }
 
@@ -159,6 +164,12 @@ impl Slave {
     pub fn terminate(&mut self) -> Result<()> {
         let r = self.instance.terminate();
         self.check(|| "fmi2Terminate".into(), r)
+    }
+
+    /// fmi2Reset: back to the state after instantiation, every variable at its start.
+    pub fn reset(&mut self) -> Result<()> {
+        let r = self.instance.reset();
+        self.check(|| "fmi2Reset".into(), r)
     }
 
     #[inline]

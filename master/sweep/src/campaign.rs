@@ -1,0 +1,457 @@
+//! A campaign file (TOML) and the runs it stands for.
+//!
+//! ```toml
+//! name = "mass"                          # default: the file's stem
+//! system = "target/fmu/CircleTracking.ssp"  # relative to the file; default: the seed system
+//! stop = 10.0                            # start, stop, step: default the system's experiment
+//! samples = 20                           # Monte Carlo samples per grid point (default 1)
+//! seed = 1                               # seeds the samples (default 1)
+//! time_series = false                    # each run's outputs as a CSV too
+//!
+//! [set]                                  # the same in every run
+//! "plant.motor_time_constant" = 0.02
+//!
+//! [grid]                                 # every combination (the first key slowest)
+//! "plant.m" = [1.0, 1.2, 1.4]
+//! "controller.kp_x" = { linspace = [1.0, 3.0, 5] }
+//! "controller.ki_x" = { logspace = [-3.0, -1.0, 3] }   # 10^-3 … 10^-1
+//!
+//! [random]                               # drawn for each run
+//! "plant.Jx" = { uniform = [0.02, 0.026] }
+//! "plant.kb" = { normal = [1.5e-5, 1e-6] }
+//! "wind.w20" = { lognormal = [0.0, 0.5] }   # exp(N(μ, σ²))
+//! ```
+//!
+//! Runs are numbered: grid points in order, each with `samples` draws. Run k's draws come
+//! from a PCG64 stream of its own (`seed`, stream k), so a run's values depend on nothing
+//! but the file and k — not on how many workers there are or which ran first.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, anyhow, bail};
+use rand_distr::{Distribution, LogNormal, Normal, Uniform};
+use serde::Deserialize;
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct File {
+    name: Option<String>,
+    system: Option<PathBuf>,
+    start: Option<f64>,
+    stop: Option<f64>,
+    step: Option<f64>,
+    samples: Option<u64>,
+    seed: Option<u64>,
+    #[serde(default)]
+    time_series: bool,
+    output_interval: Option<f64>,
+    #[serde(default)]
+    set: toml::Table,
+    #[serde(default)]
+    grid: toml::Table,
+    #[serde(default)]
+    random: toml::Table,
+}
+
+/// How a parameter varies over the runs.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Axis {
+    /// Grid values, in order.
+    Values(Vec<Value>),
+    Uniform(f64, f64),
+    Normal(f64, f64),
+    LogNormal(f64, f64),
+}
+
+/// A start value as the command line gives it: the text `--set` would take, and its
+/// number when it has one (for the table and the plots).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Value {
+    pub text: String,
+    pub number: Option<f64>,
+}
+
+impl Value {
+    fn real(x: f64) -> Value {
+        // Rust's shortest round-trip form: `quadfmu run --set` parses it to the same bits.
+        Value {
+            text: format!("{x:?}"),
+            number: Some(x),
+        }
+    }
+
+    fn of(v: &toml::Value, key: &str) -> Result<Value> {
+        Ok(match v {
+            toml::Value::Float(x) => Value::real(*x),
+            toml::Value::Integer(i) => Value {
+                text: i.to_string(),
+                number: Some(*i as f64),
+            },
+            toml::Value::Boolean(b) => Value {
+                text: b.to_string(),
+                number: Some(f64::from(u8::from(*b))),
+            },
+            toml::Value::String(s) => Value {
+                text: s.clone(),
+                number: s.parse().ok(),
+            },
+            other => bail!("{key}: a value must be a number, a boolean or a string, not {other}"),
+        })
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Campaign {
+    pub name: String,
+    /// The system; `None`: the seed system (the caller knows where that is).
+    pub system: Option<PathBuf>,
+    pub start: Option<f64>,
+    pub stop: Option<f64>,
+    pub step: Option<f64>,
+    pub samples: u64,
+    pub seed: u64,
+    pub time_series: bool,
+    pub output_interval: Option<f64>,
+    /// Fixed start values: (instance.variable, value).
+    pub set: Vec<(String, Value)>,
+    /// The varied parameters in file order: grid axes first, then random ones.
+    pub axes: Vec<(String, Axis)>,
+}
+
+/// One run: its number and every start value it sets (the fixed ones first).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Run {
+    pub index: u64,
+    pub values: Vec<(String, Value)>,
+}
+
+impl Run {
+    /// As `quadfmu run --set` takes them: (instance, variable, text).
+    pub fn start_values(&self) -> Vec<(String, String, String)> {
+        self.values
+            .iter()
+            .map(|(key, v)| {
+                let (instance, variable) = key.split_once('.').unwrap_or(("*", key));
+                (instance.to_string(), variable.to_string(), v.text.clone())
+            })
+            .collect()
+    }
+}
+
+fn check_key(key: &str) -> Result<()> {
+    match key.split_once('.') {
+        Some((i, v)) if !i.is_empty() && !v.is_empty() => Ok(()),
+        _ => bail!("\"{key}\": parameters are named INSTANCE.VARIABLE (or *.VARIABLE)"),
+    }
+}
+
+fn pair(v: &toml::Value, key: &str, what: &str) -> Result<(f64, f64)> {
+    let list = v
+        .as_array()
+        .filter(|a| a.len() == 2)
+        .ok_or_else(|| anyhow!("{key}: {what} takes [a, b]"))?;
+    let num = |x: &toml::Value| {
+        x.as_float()
+            .or_else(|| x.as_integer().map(|i| i as f64))
+            .ok_or_else(|| anyhow!("{key}: {what} takes numbers"))
+    };
+    Ok((num(&list[0])?, num(&list[1])?))
+}
+
+fn grid_axis(key: &str, v: &toml::Value) -> Result<Axis> {
+    if let Some(list) = v.as_array() {
+        if list.is_empty() {
+            bail!("{key}: an empty list of values");
+        }
+        return Ok(Axis::Values(
+            list.iter()
+                .map(|x| Value::of(x, key))
+                .collect::<Result<_>>()?,
+        ));
+    }
+    let table = v
+        .as_table()
+        .filter(|t| t.len() == 1)
+        .ok_or_else(|| anyhow!("{key}: a grid axis is a list of values, {{ linspace = [a, b, n] }} or {{ logspace = [a, b, n] }}"))?;
+    let (kind, spec) = table.iter().next().expect("one entry");
+    let list = spec
+        .as_array()
+        .filter(|a| a.len() == 3)
+        .ok_or_else(|| anyhow!("{key}: {kind} takes [a, b, n]"))?;
+    let num = |x: &toml::Value| {
+        x.as_float()
+            .or_else(|| x.as_integer().map(|i| i as f64))
+            .ok_or_else(|| anyhow!("{key}: {kind} takes numbers"))
+    };
+    let (a, b) = (num(&list[0])?, num(&list[1])?);
+    let n = list[2]
+        .as_integer()
+        .filter(|&n| n >= 1)
+        .ok_or_else(|| anyhow!("{key}: {kind}'s n must be a whole number ≥ 1"))?
+        as usize;
+    // numpy's linspace: both ends included, the last exactly b.
+    let at = |k: usize| {
+        if n == 1 {
+            a
+        } else if k + 1 == n {
+            b
+        } else {
+            a + (b - a) * k as f64 / (n - 1) as f64
+        }
+    };
+    let values: Vec<f64> = match kind.as_str() {
+        "linspace" => (0..n).map(at).collect(),
+        "logspace" => (0..n).map(|k| 10f64.powf(at(k))).collect(),
+        other => bail!("{key}: unknown grid \"{other}\" (linspace or logspace)"),
+    };
+    Ok(Axis::Values(values.into_iter().map(Value::real).collect()))
+}
+
+fn random_axis(key: &str, v: &toml::Value) -> Result<Axis> {
+    let table = v
+        .as_table()
+        .filter(|t| t.len() == 1)
+        .ok_or_else(|| anyhow!("{key}: a random parameter is {{ uniform = [a, b] }}, {{ normal = [mean, sd] }} or {{ lognormal = [mu, sigma] }}"))?;
+    let (kind, spec) = table.iter().next().expect("one entry");
+    let (a, b) = pair(spec, key, kind)?;
+    let axis = match kind.as_str() {
+        "uniform" if a < b => Axis::Uniform(a, b),
+        "uniform" => bail!("{key}: uniform needs a < b (got {a}, {b})"),
+        "normal" if b >= 0.0 => Axis::Normal(a, b),
+        "lognormal" if b >= 0.0 => Axis::LogNormal(a, b),
+        "normal" | "lognormal" => bail!("{key}: {kind}'s spread must be ≥ 0 (got {b})"),
+        other => bail!("{key}: unknown distribution \"{other}\" (uniform, normal or lognormal)"),
+    };
+    Ok(axis)
+}
+
+impl Campaign {
+    pub fn read(path: &Path) -> Result<Campaign> {
+        let text = std::fs::read_to_string(path).with_context(|| format!("{}", path.display()))?;
+        let mut c = Campaign::parse(&text).with_context(|| format!("{}", path.display()))?;
+        if c.name.is_empty() {
+            c.name = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "campaign".into());
+        }
+        // The system is where the file says, relative to the file.
+        if let Some(s) = &c.system
+            && s.is_relative()
+        {
+            let base = path.parent().unwrap_or(Path::new("."));
+            let beside = base.join(s);
+            if beside.exists() || !s.exists() {
+                c.system = Some(beside);
+            }
+        }
+        Ok(c)
+    }
+
+    pub fn parse(text: &str) -> Result<Campaign> {
+        let f: File = toml::from_str(text)?;
+        let mut set = Vec::new();
+        for (key, v) in &f.set {
+            check_key(key)?;
+            set.push((key.clone(), Value::of(v, key)?));
+        }
+        let mut axes = Vec::new();
+        for (key, v) in &f.grid {
+            check_key(key)?;
+            axes.push((key.clone(), grid_axis(key, v)?));
+        }
+        for (key, v) in &f.random {
+            check_key(key)?;
+            if f.grid.contains_key(key) {
+                bail!("{key}: both on the grid and random");
+            }
+            axes.push((key.clone(), random_axis(key, v)?));
+        }
+        let samples = f.samples.unwrap_or(1);
+        if samples == 0 {
+            bail!("samples must be ≥ 1");
+        }
+        if let Some(name) = &f.name
+            && (name.is_empty() || name.contains(['/', '\\']))
+        {
+            bail!("name \"{name}\": a file name, without slashes");
+        }
+        Ok(Campaign {
+            name: f.name.unwrap_or_default(),
+            system: f.system,
+            start: f.start,
+            stop: f.stop,
+            step: f.step,
+            samples,
+            seed: f.seed.unwrap_or(1),
+            time_series: f.time_series,
+            output_interval: f.output_interval,
+            set,
+            axes,
+        })
+    }
+
+    /// The varied parameters' names, in table order.
+    pub fn parameters(&self) -> Vec<&str> {
+        self.axes.iter().map(|(k, _)| k.as_str()).collect()
+    }
+
+    /// How many runs: the grid's points times the samples.
+    pub fn count(&self) -> u64 {
+        let points: u64 = self
+            .axes
+            .iter()
+            .map(|(_, a)| match a {
+                Axis::Values(v) => v.len() as u64,
+                _ => 1,
+            })
+            .product();
+        points * self.samples
+    }
+
+    /// Run `index` (0 ≤ index < count).
+    pub fn run(&self, index: u64) -> Run {
+        let grid: Vec<&Vec<Value>> = self
+            .axes
+            .iter()
+            .filter_map(|(_, a)| match a {
+                Axis::Values(v) => Some(v),
+                _ => None,
+            })
+            .collect();
+        // Mixed radix, the last grid axis fastest; samples innermost.
+        let mut point = index / self.samples;
+        let mut chosen = vec![0usize; grid.len()];
+        for (slot, values) in chosen.iter_mut().zip(&grid).rev() {
+            *slot = (point % values.len() as u64) as usize;
+            point /= values.len() as u64;
+        }
+        let mut rng = rand_pcg::Pcg64::new(u128::from(self.seed), u128::from(index));
+        let mut values = self.set.clone();
+        let mut g = 0;
+        for (key, axis) in &self.axes {
+            let v = match axis {
+                Axis::Values(list) => {
+                    g += 1;
+                    list[chosen[g - 1]].clone()
+                }
+                Axis::Uniform(a, b) => {
+                    Value::real(Uniform::new(*a, *b).expect("a < b").sample(&mut rng))
+                }
+                Axis::Normal(m, s) => {
+                    Value::real(Normal::new(*m, *s).expect("s ≥ 0").sample(&mut rng))
+                }
+                Axis::LogNormal(m, s) => {
+                    Value::real(LogNormal::new(*m, *s).expect("s ≥ 0").sample(&mut rng))
+                }
+            };
+            values.push((key.clone(), v));
+        }
+        Run { index, values }
+    }
+
+    /// The varied values of run `index` by parameter, for the table.
+    pub fn varied(&self, run: &Run) -> BTreeMap<String, Value> {
+        run.values[self.set.len()..].iter().cloned().collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const FILE: &str = r#"
+        name = "t"
+        samples = 3
+        seed = 9
+        [set]
+        "plant.motor_time_constant" = 0.02
+        [grid]
+        "plant.m" = [1.0, 1.2]
+        "controller.kp_x" = { linspace = [1.0, 3.0, 3] }
+        [random]
+        "plant.Jx" = { uniform = [0.02, 0.026] }
+    "#;
+
+    #[test]
+    fn expands_the_grid_times_the_samples() {
+        let c = Campaign::parse(FILE).unwrap();
+        assert_eq!(c.count(), 2 * 3 * 3);
+        assert_eq!(c.parameters(), ["plant.m", "controller.kp_x", "plant.Jx"]);
+        let r = c.run(4);
+        // index 4 = grid point 1 (m = 1.0, kp_x = 2.0), sample 1.
+        let text = |k: &str| {
+            r.values
+                .iter()
+                .find(|(n, _)| n == k)
+                .unwrap()
+                .1
+                .text
+                .clone()
+        };
+        assert_eq!(text("plant.m"), "1.0");
+        assert_eq!(text("controller.kp_x"), "2.0");
+        assert_eq!(text("plant.motor_time_constant"), "0.02");
+        let jx: f64 = text("plant.Jx").parse().unwrap();
+        assert!((0.02..0.026).contains(&jx));
+        assert_eq!(c.run(17).values[1].1.text, "1.2");
+        // A run's draws depend on its index only.
+        assert_eq!(c.run(4), Campaign::parse(FILE).unwrap().run(4));
+        assert_ne!(c.run(4).values[3], c.run(5).values[3]);
+        assert_eq!(
+            r.start_values()[0],
+            ("plant".into(), "motor_time_constant".into(), "0.02".into())
+        );
+    }
+
+    #[test]
+    fn linspace_and_logspace_end_exactly() {
+        let c = Campaign::parse(
+            "[grid]\n\"a.x\" = { logspace = [-3, -1, 3] }\n\"a.y\" = { linspace = [0.1, 0.3, 3] }",
+        )
+        .unwrap();
+        let Axis::Values(v) = &c.axes[0].1 else {
+            panic!()
+        };
+        assert_eq!(
+            v.iter().map(|v| v.number.unwrap()).collect::<Vec<_>>(),
+            [1e-3, 1e-2, 1e-1]
+        );
+        let Axis::Values(v) = &c.axes[1].1 else {
+            panic!()
+        };
+        assert_eq!(v[2].number, Some(0.3));
+    }
+
+    #[test]
+    fn the_sample_distributions_have_their_moments() {
+        let c = Campaign::parse("samples = 20000\n[random]\n\"a.n\" = { normal = [2.0, 0.5] }\n\"a.l\" = { lognormal = [0.0, 0.25] }").unwrap();
+        let draws: Vec<(f64, f64)> = (0..c.count())
+            .map(|k| {
+                let r = c.run(k);
+                (r.values[0].1.number.unwrap(), r.values[1].1.number.unwrap())
+            })
+            .collect();
+        let n = draws.len() as f64;
+        let mean = draws.iter().map(|d| d.0).sum::<f64>() / n;
+        let sd = (draws.iter().map(|d| (d.0 - mean).powi(2)).sum::<f64>() / n).sqrt();
+        assert!(
+            (mean - 2.0).abs() < 0.02 && (sd - 0.5).abs() < 0.02,
+            "{mean} {sd}"
+        );
+        let log_mean = draws.iter().map(|d| d.1.ln()).sum::<f64>() / n;
+        assert!(log_mean.abs() < 0.01);
+    }
+
+    #[test]
+    fn says_what_is_wrong() {
+        let err = |text: &str| Campaign::parse(text).unwrap_err().to_string();
+        assert!(err("[grid]\nm = [1]").contains("INSTANCE.VARIABLE"));
+        assert!(err("[grid]\n\"a.m\" = []").contains("empty"));
+        assert!(err("[random]\n\"a.m\" = { uniform = [2, 1] }").contains("a < b"));
+        assert!(err("[random]\n\"a.m\" = { beta = [2, 1] }").contains("unknown distribution"));
+        assert!(err("samples = 0").contains("samples"));
+        assert!(err("colour = 1").contains("unknown field"));
+    }
+}

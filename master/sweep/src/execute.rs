@@ -1,0 +1,252 @@
+//! Running a campaign's runs in one process: a pool of workers (rayon), each with FMU
+//! instances of its own, made once from FMUs unpacked once for all (each library is
+//! loaded once) and reset between runs. A run is exactly `quadfmu run --set …` with its
+//! values: the same system start values, the same plan, the same algorithm.
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use anyhow::{Result, anyhow};
+use cosim::results::{self, Writer};
+use cosim::{Library, Observer, Plan, Simulation, ssp};
+
+use crate::campaign::{Campaign, Run};
+
+/// The tracking metrics of a run, computed as it goes (the one definition, `metrics`).
+pub struct Tracking {
+    reference: [usize; 4],
+    actual: [usize; 4],
+    pub tracker: metrics::Tracker,
+}
+
+impl Tracking {
+    /// For a system with a reference (`x_ref`, …) and a pose (`x`, …); `None` otherwise.
+    pub fn of(sim: &Simulation) -> Option<Self> {
+        let four = |names: [&str; 4]| {
+            sim.columns_of(&names)
+                .and_then(|(_, c)| <[usize; 4]>::try_from(c).ok())
+        };
+        Some(Tracking {
+            reference: four(["x_ref", "y_ref", "z_ref", "psi_ref"])?,
+            actual: four(["x", "y", "z", "psi"])?,
+            tracker: metrics::Tracker::new(),
+        })
+    }
+}
+
+impl Tracking {
+    /// The columns it reads.
+    pub fn columns(&self) -> Vec<usize> {
+        self.reference.iter().chain(&self.actual).copied().collect()
+    }
+}
+
+impl Observer for Tracking {
+    fn observe(&mut self, t: f64, row: &[f64]) -> Result<()> {
+        self.tracker.sample(
+            t,
+            self.reference.map(|i| row[i]),
+            self.actual.map(|i| row[i]),
+        );
+        Ok(())
+    }
+}
+
+/// Each run's outputs, when the campaign keeps them.
+struct Series {
+    writer: Writer,
+    columns: Vec<usize>,
+    every: u64,
+    seen: u64,
+}
+
+impl Observer for Series {
+    fn observe(&mut self, t: f64, row: &[f64]) -> Result<()> {
+        let due = self.seen.is_multiple_of(self.every);
+        self.seen += 1;
+        if due {
+            self.writer.row(t, self.columns.iter().map(|&i| row[i]))?;
+        }
+        Ok(())
+    }
+}
+
+/// What a run gave: its metrics (none for a system without a reference), or its error.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    pub index: u64,
+    pub result: std::result::Result<Option<metrics::Metrics>, String>,
+}
+
+/// A campaign ready to run: its system loaded and its FMUs unpacked once.
+pub struct Setup {
+    pub campaign: Campaign,
+    pub system: ssp::System,
+    library: Library,
+    pub plan: Plan,
+    every: u64,
+    /// Where each run's outputs go, when the campaign keeps them.
+    pub series: Option<PathBuf>,
+}
+
+impl Setup {
+    /// `system`: the campaign's system file (the caller resolves the default).
+    pub fn new(campaign: Campaign, system: &Path, series: Option<PathBuf>) -> Result<Setup> {
+        let loaded = ssp::load(system, system)?;
+        let library = Library::load(&loaded)?;
+        let e = &loaded.experiment;
+        let start = campaign.start.or(e.start).unwrap_or(0.0);
+        let stop = campaign.stop.or(e.stop).unwrap_or(10.0);
+        let step = campaign.step.or(e.step).unwrap_or(1e-3);
+        // As `quadfmu run`: a shorter last step only if every FMU can take one.
+        let probe = Simulation::from_library(&loaded, &library, cosim::Options::default())?;
+        let fixed = probe
+            .slaves
+            .iter()
+            .find(|s| !s.can_vary_step())
+            .map(|s| s.label.clone());
+        drop(probe);
+        let plan = Plan::new(start, stop, step, fixed.as_deref())?;
+        let every = match campaign.output_interval {
+            None => 1,
+            Some(dt) => {
+                let n = dt / step;
+                if !(n >= 1.0 && (n - n.round()).abs() <= 1e-9 * n) {
+                    return Err(anyhow!(
+                        "output_interval {dt}: must be a positive multiple of the step {step}"
+                    ));
+                }
+                n.round() as u64
+            }
+        };
+        let series = series.filter(|_| campaign.time_series);
+        Ok(Setup {
+            campaign,
+            system: loaded,
+            library,
+            plan,
+            every,
+            series,
+        })
+    }
+
+    /// The file run `index`'s outputs go to.
+    pub fn series_file(&self, index: u64) -> Option<PathBuf> {
+        self.series
+            .as_ref()
+            .map(|d| d.join(format!("run_{index:06}.csv")))
+    }
+
+    pub fn simulation(&self) -> Result<Simulation> {
+        Simulation::from_library(&self.system, &self.library, cosim::Options::default())
+    }
+
+    /// One run on `sim` (fresh or reset).
+    fn fly(
+        &self,
+        sim: &mut Simulation,
+        run: &Run,
+        stop: &AtomicBool,
+    ) -> Result<Option<metrics::Metrics>> {
+        let p = &self.plan;
+        sim.initialize(p.start, Some(p.stop), &run.start_values())?;
+        let mut tracking = Tracking::of(sim);
+        // Without a time series only the tracking's columns are looked at.
+        sim.fill_only(match (&tracking, self.series.is_some()) {
+            (Some(t), false) => Some(t.columns()),
+            _ => None,
+        });
+        let mut series = match self.series_file(run.index) {
+            Some(file) => {
+                let columns = results::select(&sim.columns, &[])?;
+                let names: Vec<String> = columns.iter().map(|&i| sim.columns[i].clone()).collect();
+                let types: Vec<_> = columns.iter().map(|&i| sim.column_type(i)).collect();
+                Some(Series {
+                    writer: Writer::create(&file, &names, &types)?,
+                    columns,
+                    every: self.every,
+                    seen: 0,
+                })
+            }
+            None => None,
+        };
+        let outcome = {
+            let mut observers: Vec<&mut dyn Observer> = Vec::new();
+            if let Some(t) = tracking.as_mut() {
+                observers.push(t);
+            }
+            if let Some(s) = series.as_mut() {
+                observers.push(s);
+            }
+            cosim::run::run(sim, p, &mut observers, stop, &mut |_, _| {})
+        };
+        if let Some(s) = series {
+            s.writer.finish()?;
+        }
+        let outcome = outcome?;
+        if outcome.interrupted {
+            return Err(anyhow!("interrupted"));
+        }
+        sim.terminate()?;
+        Ok(tracking.and_then(|t| t.tracker.metrics()))
+    }
+
+    /// Runs `todo` (run numbers) on `workers` threads; `done` hears each outcome as it
+    /// comes (from any thread). Stops taking runs when `stop` is set; a run cut short is
+    /// not reported. Returns the outcomes in run order.
+    pub fn execute(
+        &self,
+        todo: &[u64],
+        workers: usize,
+        stop: &AtomicBool,
+        done: &(dyn Fn(&Outcome) + Sync),
+    ) -> Result<Vec<Outcome>> {
+        let next = AtomicUsize::new(0);
+        let outcomes = Mutex::new(Vec::with_capacity(todo.len()));
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(workers.max(1))
+            .build()?;
+        pool.broadcast(|_| {
+            // This worker's FMU instances, made on first use and reset between runs; after
+            // a failure they are dropped and made anew.
+            let mut sim: Option<Simulation> = None;
+            let mut used = false;
+            loop {
+                if stop.load(Ordering::Relaxed) {
+                    break;
+                }
+                let k = next.fetch_add(1, Ordering::Relaxed);
+                let Some(&index) = todo.get(k) else { break };
+                let run = self.campaign.run(index);
+                let result = (|| -> Result<Option<metrics::Metrics>> {
+                    if sim.is_none() {
+                        sim = Some(self.simulation()?);
+                        used = false;
+                    }
+                    let s = sim.as_mut().expect("made above");
+                    if used {
+                        s.reset()?;
+                    }
+                    used = true;
+                    self.fly(s, &run, stop)
+                })();
+                if result.is_err() {
+                    sim = None;
+                    if stop.load(Ordering::Relaxed) {
+                        break;
+                    }
+                }
+                let outcome = Outcome {
+                    index,
+                    result: result.map_err(|e| format!("{e:#}")),
+                };
+                done(&outcome);
+                outcomes.lock().expect("no panics hold it").push(outcome);
+            }
+        });
+        let mut outcomes = outcomes.into_inner().expect("no panics hold it");
+        outcomes.sort_by_key(|o| o.index);
+        Ok(outcomes)
+    }
+}

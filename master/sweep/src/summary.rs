@@ -1,0 +1,304 @@
+//! The campaign's summary: the distribution of each metric over the runs that succeeded
+//! (quantiles), as Markdown, and plots — a histogram per metric, and each metric against
+//! each varied parameter.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Result, anyhow};
+use plotters::prelude::*;
+
+use crate::campaign::{Axis, Campaign};
+use crate::table::Row;
+
+const LABELS: [&str; 6] = [
+    "RMS x error, 3-10 s [m]",
+    "RMS y error, 3-10 s [m]",
+    "RMS z error, 3-10 s [m]",
+    "max abs yaw error, 3-10 s [rad]",
+    "altitude overshoot [%]",
+    "z settling time, 2 % band [s]",
+];
+
+/// The p-quantile of sorted `v` by linear interpolation (numpy's default).
+pub fn quantile(v: &[f64], p: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let x = p * (v.len() - 1) as f64;
+    let (i, f) = (x.floor() as usize, x - x.floor());
+    if i + 1 < v.len() {
+        v[i] + (v[i + 1] - v[i]) * f
+    } else {
+        v[i]
+    }
+}
+
+fn values(rows: &[Row], m: usize) -> Vec<f64> {
+    let mut v: Vec<f64> = rows
+        .iter()
+        .filter(|r| r.ok())
+        .map(|r| r.metrics[m])
+        .filter(|x| x.is_finite())
+        .collect();
+    v.sort_by(f64::total_cmp);
+    v
+}
+
+fn fmt(x: f64) -> String {
+    if x.is_nan() {
+        "-".into()
+    } else if x.abs() >= 100.0 {
+        format!("{x:.1}")
+    } else {
+        format!("{x:.4}")
+    }
+}
+
+fn describe(axis: &Axis) -> String {
+    match axis {
+        Axis::Values(v) if v.len() <= 6 => format!(
+            "grid: {}",
+            v.iter()
+                .map(|x| x.text.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        Axis::Values(v) => format!(
+            "grid: {} values, {} … {}",
+            v.len(),
+            v[0].text,
+            v[v.len() - 1].text
+        ),
+        Axis::Uniform(a, b) => format!("uniform on [{a}, {b}]"),
+        Axis::Normal(m, s) => format!("normal, mean {m}, sd {s}"),
+        Axis::LogNormal(m, s) => format!("lognormal, exp(N({m}, {s}²))"),
+    }
+}
+
+pub fn markdown(campaign: &Campaign, system: &Path, rows: &[Row], plots: &[PathBuf]) -> String {
+    let ok = rows.iter().filter(|r| r.ok()).count();
+    let mut s = format!("# Campaign `{}`\n\n", campaign.name);
+    s += &format!(
+        "System `{}`; {} runs ({} ok, {} failed); {} Monte Carlo sample(s) per grid point, seed {}.\n\n",
+        system.display(),
+        rows.len(),
+        ok,
+        rows.len() - ok,
+        campaign.samples,
+        campaign.seed
+    );
+    if !campaign.set.is_empty() {
+        s += "Set in every run: ";
+        s += &campaign
+            .set
+            .iter()
+            .map(|(k, v)| format!("`{k} = {}`", v.text))
+            .collect::<Vec<_>>()
+            .join(", ");
+        s += "\n\n";
+    }
+    for (k, a) in &campaign.axes {
+        s += &format!("- `{k}`: {}\n", describe(a));
+    }
+    s += "\nThe metrics over the runs that succeeded (quantiles interpolated linearly):\n\n";
+    s += "| metric | n | mean | min | 5 % | 25 % | median | 75 % | 95 % | max |\n";
+    s += "|---|---|---|---|---|---|---|---|---|---|\n";
+    for (m, label) in LABELS.iter().enumerate() {
+        let v = values(rows, m);
+        let mean = if v.is_empty() {
+            f64::NAN
+        } else {
+            v.iter().sum::<f64>() / v.len() as f64
+        };
+        let q: Vec<String> = [0.0, 0.05, 0.25, 0.5, 0.75, 0.95, 1.0]
+            .iter()
+            .map(|&p| fmt(quantile(&v, p)))
+            .collect();
+        s += &format!(
+            "| {label} | {} | {} | {} |\n",
+            v.len(),
+            fmt(mean),
+            q.join(" | ")
+        );
+    }
+    let failed: Vec<&Row> = rows.iter().filter(|r| !r.ok()).collect();
+    if !failed.is_empty() {
+        s += "\nFailed runs:\n\n";
+        for r in failed.iter().take(20) {
+            s += &format!("- run {}: {}\n", r.run, r.error);
+        }
+        if failed.len() > 20 {
+            s += &format!("- … and {} more (see the table)\n", failed.len() - 20);
+        }
+    }
+    if !plots.is_empty() {
+        s += "\n";
+        for p in plots {
+            let name = p
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            s += &format!("![{name}]({name})\n");
+        }
+    }
+    s
+}
+
+fn file_safe(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '.' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+const BLUE: RGBColor = RGBColor(31, 119, 180);
+
+/// A histogram per metric, and for each numeric varied parameter every metric against
+/// it: PNG files beside `stem`. Returns the files written.
+pub fn plots(campaign: &Campaign, rows: &[Row], dir: &Path) -> Result<Vec<PathBuf>> {
+    compare::plot::font()?;
+    let mut files = Vec::new();
+    let hist = dir.join(format!("{}_histograms.png", file_safe(&campaign.name)));
+    grid(
+        &hist,
+        &format!("{}: metric distributions", campaign.name),
+        |m, area| {
+            let v = values(rows, m);
+            histogram(area, LABELS[m], &v)
+        },
+    )?;
+    files.push(hist);
+    for (p, name) in campaign.parameters().iter().enumerate() {
+        let points: Vec<(f64, [f64; 6])> = rows
+            .iter()
+            .filter(|r| r.ok())
+            .filter_map(|r| r.values[p].number.map(|x| (x, r.metrics)))
+            .collect();
+        if points.is_empty() {
+            continue;
+        }
+        let file = dir.join(format!(
+            "{}_vs_{}.png",
+            file_safe(&campaign.name),
+            file_safe(name)
+        ));
+        grid(
+            &file,
+            &format!("{}: metrics against {name}", campaign.name),
+            |m, area| {
+                let xy: Vec<(f64, f64)> = points
+                    .iter()
+                    .map(|(x, ms)| (*x, ms[m]))
+                    .filter(|(_, y)| y.is_finite())
+                    .collect();
+                scatter(area, name, LABELS[m], &xy)
+            },
+        )?;
+        files.push(file);
+    }
+    Ok(files)
+}
+
+type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
+
+fn grid(path: &Path, title: &str, mut each: impl FnMut(usize, &Area) -> Result<()>) -> Result<()> {
+    let root = BitMapBackend::new(path, (1500, 900)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    let root = root
+        .titled(title, ("sans-serif", 24))
+        .map_err(|e| anyhow!("{e}"))?;
+    for (m, area) in root.split_evenly((2, 3)).iter().enumerate() {
+        each(m, area)?;
+    }
+    root.present()
+        .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    Ok(())
+}
+
+fn range(v: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
+    let lo = v.clone().fold(f64::INFINITY, f64::min);
+    let hi = v.fold(f64::NEG_INFINITY, f64::max);
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let pad = if hi > lo {
+        0.05 * (hi - lo)
+    } else {
+        0.5 * lo.abs().max(1e-6)
+    };
+    (lo - pad, hi + pad)
+}
+
+fn histogram(area: &Area, label: &str, v: &[f64]) -> Result<()> {
+    let (lo, hi) = range(v.iter().copied());
+    let bins = 20usize;
+    let width = (hi - lo) / bins as f64;
+    let mut counts = vec![0u32; bins];
+    for x in v {
+        let b = (((x - lo) / width) as usize).min(bins - 1);
+        counts[b] += 1;
+    }
+    let top = counts.iter().copied().max().unwrap_or(1).max(1);
+    let mut chart = ChartBuilder::on(area)
+        .margin(12)
+        .caption(label, ("sans-serif", 16))
+        .x_label_area_size(30)
+        .y_label_area_size(40)
+        .build_cartesian_2d(lo..hi, 0u32..top + 1)
+        .map_err(|e| anyhow!("{e}"))?;
+    chart
+        .configure_mesh()
+        .y_desc("runs")
+        .draw()
+        .map_err(|e| anyhow!("{e}"))?;
+    chart
+        .draw_series(counts.iter().enumerate().map(|(b, &c)| {
+            let x0 = lo + b as f64 * width;
+            Rectangle::new([(x0, 0), (x0 + width, c)], BLUE.mix(0.7).filled())
+        }))
+        .map_err(|e| anyhow!("{e}"))?;
+    Ok(())
+}
+
+fn scatter(area: &Area, x_label: &str, y_label: &str, xy: &[(f64, f64)]) -> Result<()> {
+    let (x0, x1) = range(xy.iter().map(|p| p.0));
+    let (y0, y1) = range(xy.iter().map(|p| p.1));
+    let mut chart = ChartBuilder::on(area)
+        .margin(12)
+        .caption(y_label, ("sans-serif", 16))
+        .x_label_area_size(30)
+        .y_label_area_size(50)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| anyhow!("{e}"))?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .draw()
+        .map_err(|e| anyhow!("{e}"))?;
+    chart
+        .draw_series(
+            xy.iter()
+                .map(|&(x, y)| Circle::new((x, y), 3, BLUE.filled())),
+        )
+        .map_err(|e| anyhow!("{e}"))?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quantiles_interpolate_as_numpy() {
+        let v = [1.0, 2.0, 3.0, 4.0];
+        assert_eq!(quantile(&v, 0.5), 2.5);
+        assert_eq!(quantile(&v, 0.0), 1.0);
+        assert_eq!(quantile(&v, 1.0), 4.0);
+        assert!((quantile(&v, 0.25) - 1.75).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,399 @@
+//! The campaign's result table: a row per run, keyed by the run number and the values
+//! it varied, with its status, error and metrics; as CSV and as Parquet. While a
+//! campaign runs, each finished run is appended to a progress file, which a campaign
+//! started again reads to skip what is done.
+
+use std::collections::BTreeMap;
+use std::fs::{File, OpenOptions};
+use std::io::{BufRead, BufReader, Write};
+use std::path::Path;
+use std::sync::Arc;
+
+use anyhow::{Context, Result, anyhow, bail};
+
+use crate::campaign::{Campaign, Value};
+use crate::execute::Outcome;
+
+/// The metric columns, in order.
+pub const METRICS: [&str; 6] = [
+    "rms_x",
+    "rms_y",
+    "rms_z",
+    "max_yaw",
+    "overshoot_pct",
+    "settling_s",
+];
+
+/// One row: the run, its varied values, and how it went.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    pub run: u64,
+    pub values: Vec<Value>,
+    /// "ok" or "failed".
+    pub status: String,
+    pub error: String,
+    /// NaN where there is no metric (a failed run, a system without a reference).
+    pub metrics: [f64; 6],
+}
+
+impl Row {
+    pub fn of(campaign: &Campaign, outcome: &Outcome) -> Row {
+        let run = campaign.run(outcome.index);
+        let varied = campaign.varied(&run);
+        let values = campaign
+            .parameters()
+            .iter()
+            .map(|p| varied[*p].clone())
+            .collect();
+        let (status, error, metrics) = match &outcome.result {
+            Ok(Some(m)) => (
+                "ok",
+                String::new(),
+                [
+                    m.rms[0],
+                    m.rms[1],
+                    m.rms[2],
+                    m.max_yaw,
+                    m.overshoot_pct,
+                    m.settling_s,
+                ],
+            ),
+            Ok(None) => ("ok", String::new(), [f64::NAN; 6]),
+            Err(e) => ("failed", e.clone(), [f64::NAN; 6]),
+        };
+        Row {
+            run: outcome.index,
+            values,
+            status: status.into(),
+            error,
+            metrics,
+        }
+    }
+
+    pub fn ok(&self) -> bool {
+        self.status == "ok"
+    }
+}
+
+pub fn header(campaign: &Campaign) -> Vec<String> {
+    let mut h = vec!["run".to_string()];
+    h.extend(campaign.parameters().iter().map(|p| p.to_string()));
+    h.extend(["status".to_string(), "error".to_string()]);
+    h.extend(METRICS.iter().map(|m| m.to_string()));
+    h
+}
+
+/// A CSV field: quoted when it must be (RFC 4180), newlines made spaces.
+fn field(text: &str) -> String {
+    let text = text.replace(['\n', '\r'], " ");
+    if text.contains([',', '"']) {
+        format!("\"{}\"", text.replace('"', "\"\""))
+    } else {
+        text
+    }
+}
+
+/// Numbers as Rust's shortest round-trip text: the CSV reads back to the same bits.
+fn number(x: f64) -> String {
+    if x.is_nan() {
+        String::new()
+    } else {
+        format!("{x:?}")
+    }
+}
+
+pub fn csv_line(row: &Row) -> String {
+    let mut cells = vec![row.run.to_string()];
+    cells.extend(row.values.iter().map(|v| field(&v.text)));
+    cells.push(row.status.clone());
+    cells.push(field(&row.error));
+    cells.extend(row.metrics.iter().map(|&m| number(m)));
+    cells.join(",")
+}
+
+/// Splits a CSV line written by [`csv_line`] into its fields.
+fn split(line: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut cur = String::new();
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                cur.push('"');
+                chars.next();
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => out.push(std::mem::take(&mut cur)),
+            (c, _) => cur.push(c),
+        }
+    }
+    out.push(cur);
+    out
+}
+
+pub fn write_csv(path: &Path, campaign: &Campaign, rows: &[Row]) -> Result<()> {
+    let mut text = header(campaign)
+        .iter()
+        .map(|h| field(h))
+        .collect::<Vec<_>>()
+        .join(",");
+    text.push('\n');
+    for r in rows {
+        text.push_str(&csv_line(r));
+        text.push('\n');
+    }
+    std::fs::write(path, text).with_context(|| format!("{}", path.display()))
+}
+
+/// Reads a table written by [`write_csv`] (or the progress file) back into rows.
+pub fn read_csv(path: &Path, campaign: &Campaign) -> Result<Vec<Row>> {
+    let file = File::open(path).with_context(|| format!("{}", path.display()))?;
+    let mut lines = BufReader::new(file).lines();
+    let want = header(campaign)
+        .iter()
+        .map(|h| field(h))
+        .collect::<Vec<_>>()
+        .join(",");
+    match lines.next().transpose()? {
+        Some(h) if h == want => {}
+        _ => bail!(
+            "{}: not this campaign's table (its header differs)",
+            path.display()
+        ),
+    }
+    let n = campaign.parameters().len();
+    let mut rows = Vec::new();
+    for (k, line) in lines.enumerate() {
+        let line = line?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let f = split(&line);
+        // A line cut short by an interruption is not a row.
+        if f.len() != 3 + n + METRICS.len() {
+            continue;
+        }
+        let run: u64 = f[0]
+            .parse()
+            .map_err(|_| anyhow!("{}: line {}: bad run number", path.display(), k + 2))?;
+        let values = f[1..=n]
+            .iter()
+            .map(|t| Value {
+                text: t.clone(),
+                number: t.parse().ok(),
+            })
+            .collect();
+        let mut metrics = [f64::NAN; 6];
+        for (m, t) in metrics.iter_mut().zip(&f[3 + n..]) {
+            *m = if t.is_empty() {
+                f64::NAN
+            } else {
+                t.parse().unwrap_or(f64::NAN)
+            };
+        }
+        rows.push(Row {
+            run,
+            values,
+            status: f[1 + n].clone(),
+            error: f[2 + n].clone(),
+            metrics,
+        });
+    }
+    Ok(rows)
+}
+
+/// The progress file: finished runs appended as they come, flushed each time.
+pub struct Progress {
+    file: File,
+}
+
+impl Progress {
+    /// Opens (or starts) `path` for `campaign`; returns the rows already there.
+    pub fn open(path: &Path, campaign: &Campaign) -> Result<(Progress, Vec<Row>)> {
+        let done = if path.exists() {
+            read_csv(path, campaign)?
+        } else {
+            let mut f = File::create(path).with_context(|| format!("{}", path.display()))?;
+            let h: Vec<String> = header(campaign).iter().map(|h| field(h)).collect();
+            writeln!(f, "{}", h.join(","))?;
+            Vec::new()
+        };
+        let mut file = OpenOptions::new().append(true).open(path)?;
+        // A line an interruption cut short ends here: the next row starts on its own line.
+        let text = std::fs::read(path)?;
+        if text.last().is_some_and(|&b| b != b'\n') {
+            writeln!(file)?;
+        }
+        Ok((Progress { file }, done))
+    }
+
+    pub fn append(&mut self, row: &Row) -> Result<()> {
+        writeln!(self.file, "{}", csv_line(row))?;
+        self.file.flush()?;
+        Ok(())
+    }
+}
+
+/// The table as Parquet: `run` Int64, numeric parameters and metrics Double, text
+/// parameters, `status` and `error` UTF-8 strings.
+pub fn write_parquet(path: &Path, campaign: &Campaign, rows: &[Row]) -> Result<()> {
+    use parquet::basic::{ConvertedType, Repetition, Type as Physical};
+    use parquet::data_type::{ByteArray, ByteArrayType, DoubleType, Int64Type};
+    use parquet::file::properties::WriterProperties;
+    use parquet::file::writer::SerializedFileWriter;
+    use parquet::schema::types::Type;
+
+    let params = campaign.parameters();
+    // A parameter is numeric when every run's value is a number.
+    let numeric: Vec<bool> = (0..params.len())
+        .map(|i| rows.iter().all(|r| r.values[i].number.is_some()))
+        .collect();
+    let double = |name: &str| {
+        Type::primitive_type_builder(name, Physical::DOUBLE)
+            .with_repetition(Repetition::REQUIRED)
+            .build()
+    };
+    let text = |name: &str| {
+        Type::primitive_type_builder(name, Physical::BYTE_ARRAY)
+            .with_converted_type(ConvertedType::UTF8)
+            .with_repetition(Repetition::REQUIRED)
+            .build()
+    };
+    let mut fields = vec![
+        Type::primitive_type_builder("run", Physical::INT64)
+            .with_repetition(Repetition::REQUIRED)
+            .build()?,
+    ];
+    for (p, &num) in params.iter().zip(&numeric) {
+        fields.push(if num { double(p)? } else { text(p)? });
+    }
+    fields.push(text("status")?);
+    fields.push(text("error")?);
+    for m in METRICS {
+        fields.push(double(m)?);
+    }
+    let schema = Arc::new(
+        Type::group_type_builder("campaign")
+            .with_fields(fields.into_iter().map(Arc::new).collect())
+            .build()?,
+    );
+    let props = Arc::new(WriterProperties::builder().build());
+    let file = File::create(path).with_context(|| format!("{}", path.display()))?;
+    let mut writer = SerializedFileWriter::new(file, schema, props)?;
+    let mut group = writer.next_row_group()?;
+    let mut k = 0;
+    let strings = |f: &dyn Fn(&Row) -> String| -> Vec<ByteArray> {
+        rows.iter()
+            .map(|r| ByteArray::from(f(r).as_str()))
+            .collect()
+    };
+    while let Some(mut column) = group.next_column()? {
+        match k {
+            0 => {
+                let v: Vec<i64> = rows.iter().map(|r| r.run as i64).collect();
+                column.typed::<Int64Type>().write_batch(&v, None, None)?;
+            }
+            k if k <= params.len() => {
+                let i = k - 1;
+                if numeric[i] {
+                    let v: Vec<f64> = rows
+                        .iter()
+                        .map(|r| r.values[i].number.unwrap_or(f64::NAN))
+                        .collect();
+                    column.typed::<DoubleType>().write_batch(&v, None, None)?;
+                } else {
+                    let v = strings(&|r: &Row| r.values[i].text.clone());
+                    column
+                        .typed::<ByteArrayType>()
+                        .write_batch(&v, None, None)?;
+                }
+            }
+            k if k == params.len() + 1 => {
+                let v = strings(&|r: &Row| r.status.clone());
+                column
+                    .typed::<ByteArrayType>()
+                    .write_batch(&v, None, None)?;
+            }
+            k if k == params.len() + 2 => {
+                let v = strings(&|r: &Row| r.error.clone());
+                column
+                    .typed::<ByteArrayType>()
+                    .write_batch(&v, None, None)?;
+            }
+            k => {
+                let m = k - params.len() - 3;
+                let v: Vec<f64> = rows.iter().map(|r| r.metrics[m]).collect();
+                column.typed::<DoubleType>().write_batch(&v, None, None)?;
+            }
+        }
+        column.close()?;
+        k += 1;
+    }
+    group.close()?;
+    writer.close()?;
+    Ok(())
+}
+
+/// The rows by run number (the last of duplicates wins).
+pub fn by_run(rows: Vec<Row>) -> Vec<Row> {
+    let map: BTreeMap<u64, Row> = rows.into_iter().map(|r| (r.run, r)).collect();
+    map.into_values().collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_rows_read_back_exactly() {
+        let c =
+            Campaign::parse("[grid]\n\"plant.m\" = [1.0, 1.2]\n\"a.s\" = [\"x,y\", \"q\\\"r\"]")
+                .unwrap();
+        let rows = vec![
+            Row {
+                run: 0,
+                values: vec![
+                    Value {
+                        text: "1.0".into(),
+                        number: Some(1.0),
+                    },
+                    Value {
+                        text: "x,y".into(),
+                        number: None,
+                    },
+                ],
+                status: "ok".into(),
+                error: String::new(),
+                metrics: [0.1, 0.2 + 1e-17, 1.0 / 3.0, 0.0, 7.5, f64::INFINITY],
+            },
+            Row {
+                run: 3,
+                values: vec![
+                    Value {
+                        text: "1.2".into(),
+                        number: Some(1.2),
+                    },
+                    Value {
+                        text: "q\"r".into(),
+                        number: None,
+                    },
+                ],
+                status: "failed".into(),
+                error: "plant: fmi2DoStep failed, \"badly\"\nsecond line".into(),
+                metrics: [f64::NAN; 6],
+            },
+        ];
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.csv");
+        write_csv(&path, &c, &rows).unwrap();
+        let back = read_csv(&path, &c).unwrap();
+        assert_eq!(back[0], rows[0]);
+        assert_eq!(
+            back[1].error,
+            "plant: fmi2DoStep failed, \"badly\" second line"
+        );
+        assert!(back[1].metrics.iter().all(|m| m.is_nan()));
+        write_parquet(&dir.path().join("t.parquet"), &c, &rows).unwrap();
+    }
+}

@@ -1,0 +1,171 @@
+"""`quadfmu sweep`: a campaign's runs are exactly `quadfmu run --set`; failed runs are
+rows; an interrupted campaign resumes; shards add up to the whole; the Parquet table is
+the CSV; and on a local Ray cluster (127.0.0.1, started and stopped here) the same
+200-run campaign gives the same table."""
+
+import os
+import pathlib
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from master_helpers import read_csv, run, started
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+SSP = ROOT / "target" / "fmu" / "CircleTracking.ssp"
+
+
+def campaign(tmp_path, name, body):
+    path = tmp_path / f"{name}.toml"
+    path.write_text(f'name = "{name}"\nsystem = "{SSP}"\n' + body)
+    return path
+
+
+MASS = """
+samples = 3
+seed = 5
+time_series = true
+[grid]
+"plant.m" = [1.1, 1.3]
+[random]
+"plant.Jx" = { uniform = [0.02, 0.026] }
+"""
+
+
+def table(path):
+    return pd.read_csv(path, keep_default_na=False)
+
+
+def test_a_run_in_a_sweep_is_quadfmu_run_with_its_values(quadfmu_bin, tmp_path):
+    c = campaign(tmp_path, "mass", MASS)
+    done = run(quadfmu_bin, "sweep", c, "--out", tmp_path / "out", "-j", "2")
+    assert done.returncode == 0, done.stderr
+    assert "| RMS x error, 3-10 s [m] | 6 |" in done.stdout
+    t = table(tmp_path / "out" / "mass.csv")
+    assert list(t["run"]) == list(range(6)) and set(t["status"]) == {"ok"}
+    # Every run (on fresh and on reset instances): the same series, byte for byte, and
+    # the same metrics as `quadfmu run --set` prints.
+    for _, row in t.iterrows():
+        k = int(row["run"])
+        out = tmp_path / f"direct{k}.csv"
+        direct = run(quadfmu_bin, "run", SSP, "--set", f"plant.m={row['plant.m']}",
+                     "--set", f"plant.Jx={row['plant.Jx']}", "--out", out)
+        assert direct.returncode == 0, direct.stderr
+        assert out.read_bytes() == (tmp_path / "out" / "mass" / f"run_{k:06d}.csv").read_bytes(), k
+        printed = [line for line in direct.stdout.splitlines() if line.startswith("| RMS x")][0]
+        assert printed.split("|")[3].strip() == f"{row['rms_x']:.4f}"
+    # The Parquet table is the CSV's.
+    p = pd.read_parquet(tmp_path / "out" / "mass.parquet")
+    assert list(p.columns) == list(t.columns)
+    assert np.array_equal(p["rms_z"].to_numpy(), t["rms_z"].to_numpy())
+    assert np.array_equal(p["plant.Jx"].to_numpy(), t["plant.Jx"].to_numpy())
+    md = (tmp_path / "out" / "mass.md").read_text()
+    assert "| RMS z error, 3-10 s [m] | 6 |" in md and "mass_histograms.png" in md
+    assert (tmp_path / "out" / "mass_vs_plant.m.png").stat().st_size > 10_000
+
+
+def test_a_failed_run_is_a_row_with_its_error(quadfmu_bin, tmp_path):
+    c = campaign(tmp_path, "bad", '[grid]\n"plant.m" = [1.2, -1.0, 1.3]\n')
+    done = run(quadfmu_bin, "sweep", c, "--out", tmp_path, "-q")
+    assert done.returncode == 0, done.stderr
+    t = table(tmp_path / "bad.csv")
+    assert list(t["status"]) == ["ok", "failed", "ok"]
+    assert "plant.m" in t["error"][1] and t["rms_x"][1] == ""
+    assert run(quadfmu_bin, "sweep", c, "--out", tmp_path, "-q", "--strict").returncode == 1
+
+
+def test_shards_add_up_to_the_whole_campaign(quadfmu_bin, tmp_path):
+    c = campaign(tmp_path, "mc", 'samples = 7\n[random]\n"plant.kb" = { normal = [1.5e-5, 3e-7] }\n')
+    assert run(quadfmu_bin, "sweep", c, "--count").stdout.strip() == "7"
+    assert run(quadfmu_bin, "sweep", c, "--out", tmp_path, "-q").returncode == 0
+    for a, b in [(0, 3), (3, 7)]:
+        done = run(quadfmu_bin, "sweep", c, "--runs", f"{a}..{b}", "--table", tmp_path / f"s{a}.csv", "-j", "1")
+        assert done.returncode == 0, done.stderr
+    whole = (tmp_path / "mc.csv").read_text().splitlines()
+    parts = (tmp_path / "s0.csv").read_text().splitlines() + (tmp_path / "s3.csv").read_text().splitlines()[1:]
+    assert parts == whole
+    bad = run(quadfmu_bin, "sweep", c, "--runs", "5..9", "--table", tmp_path / "x.csv")
+    assert bad.returncode != 0 and "0..7" in bad.stderr
+
+
+def test_an_interrupted_campaign_resumes_where_it_stopped(quadfmu_bin, tmp_path):
+    body = 'samples = 40\nstop = 20.0\n[random]\n"plant.m" = { uniform = [1.1, 1.3] }\n'
+    c = campaign(tmp_path, "long", body)
+    out = tmp_path / "out"
+    progress = out / "long.progress.csv"
+    with started(quadfmu_bin, "sweep", c, "--out", out, "-j", "1", "-q") as child:
+        # Interrupt once a few runs are recorded (however long that takes here).
+        while not (progress.exists() and len(progress.read_text().splitlines()) >= 4):
+            assert child.poll() is None, child.communicate()
+            time.sleep(0.05)
+        child.send_signal(signal.SIGINT)
+        _, err = child.communicate()
+    assert child.returncode == 130, err
+    assert "the same command resumes" in err
+    assert not (out / "long.csv").exists()
+    done_before = len(progress.read_text().splitlines()) - 1
+    resumed = run(quadfmu_bin, "sweep", c, "--out", out, "-q")
+    assert resumed.returncode == 0, resumed.stderr
+    assert f"{40 - done_before} runs" in resumed.stderr and f"({done_before} done before, resumed)" in resumed.stderr
+    assert not progress.exists()
+    # The same table as a campaign never interrupted.
+    fresh = run(quadfmu_bin, "sweep", c, "--out", tmp_path / "fresh", "-q")
+    assert fresh.returncode == 0
+    assert (out / "long.csv").read_text() == (tmp_path / "fresh" / "long.csv").read_text()
+    # A changed campaign does not mix with an old progress file.
+    shutil.copy(tmp_path / "fresh" / "long.csv", out / "long.progress.csv")
+    (out / "long.progress.toml").write_text("other")
+    changed = run(quadfmu_bin, "sweep", c, "--out", out, "-q")
+    assert changed.returncode != 0 and "another version" in changed.stderr
+
+
+def test_campaign_errors_are_usage_errors(quadfmu_bin, tmp_path):
+    c = campaign(tmp_path, "e", '[grid]\n"m" = [1]\n')
+    done = run(quadfmu_bin, "sweep", c)
+    assert done.returncode == 2 and "INSTANCE.VARIABLE" in done.stderr
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture
+def ray_head():
+    ray = pathlib.Path(sys.executable).parent / "ray"
+    port = free_port()
+    # Ray's socket paths must stay under 108 bytes: a short folder of its own.
+    temp = tempfile.mkdtemp(prefix="ray", dir="/tmp")
+    env = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0"}
+    start = subprocess.run([str(ray), "start", "--head", "--node-ip-address=127.0.0.1", f"--port={port}",
+                            "--num-cpus=2", "--include-dashboard=false", "--disable-usage-stats",
+                            f"--temp-dir={temp}"], capture_output=True, text=True, env=env)
+    try:
+        assert start.returncode == 0, start.stderr + start.stdout
+        yield f"127.0.0.1:{port}"
+    finally:
+        subprocess.run([str(ray), "stop", "--force"], capture_output=True, env=env)
+        shutil.rmtree(temp, ignore_errors=True)
+
+
+def test_ray_gives_the_local_table_on_200_runs(quadfmu_bin, ray_head, tmp_path):
+    body = 'samples = 50\n[grid]\n"plant.m" = [1.1, 1.3]\n[random]\n"plant.Jx" = { uniform = [0.02, 0.026] }\n"controller.kp_x" = { normal = [2.5, 0.2] }\n'
+    body = body.replace("samples = 50", "samples = 100")
+    c = campaign(tmp_path, "ray200", body)
+    local = run(quadfmu_bin, "sweep", c, "--out", tmp_path / "local", "-q")
+    assert local.returncode == 0, local.stderr
+    sys.path.insert(0, str(ROOT))
+    from evaluation import ray_sweep
+
+    path = ray_sweep.run(c, address=ray_head, shard_size=20, quadfmu=quadfmu_bin, out=tmp_path / "ray")
+    assert path.read_text() == (tmp_path / "local" / "ray200.csv").read_text()
+    assert len(path.read_text().splitlines()) == 201
