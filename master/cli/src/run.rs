@@ -155,6 +155,7 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
         algorithm: args.algorithm.into(),
         loop_tolerance: args.loop_tolerance,
         loop_iterations: args.loop_iterations as usize,
+        outputs: None,
     };
     let mut sim = Simulation::new(&system, options)?;
     let loaded = Instant::now();

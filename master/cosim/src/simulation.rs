@@ -58,6 +58,10 @@ pub struct Options {
     /// Fixed-point iteration of algebraic loops: relative tolerance and most iterations.
     pub loop_tolerance: f64,
     pub loop_iterations: usize,
+    /// The outputs read and recorded: every output of every FMU (`None`, what a result
+    /// file wants), or only those connected and these `instance.variable` (a campaign
+    /// that looks at a few metrics reads less through the FMI boundary).
+    pub outputs: Option<Vec<String>>,
 }
 
 impl Default for Options {
@@ -66,6 +70,7 @@ impl Default for Options {
             algorithm: Algorithm::JacobiFeedthrough,
             loop_tolerance: 1e-10,
             loop_iterations: 100,
+            outputs: None,
         }
     }
 }
@@ -229,8 +234,6 @@ pub struct Simulation {
     pub columns: Vec<String>,
     column_sources: Vec<Column>,
     row: Vec<f64>,
-    /// The columns `row` fills (all when `None`).
-    filled: Option<Vec<usize>>,
     /// Start values from the system (parameter bindings, system parameters and inputs).
     start_values: Vec<(usize, usize, Scalar, String)>,
     /// What the user should hear about the system (unconnected inputs, loops, …).
@@ -263,12 +266,23 @@ impl Simulation {
             .collect();
         let mut warnings = Vec::new();
 
-        // Every output of every FMU is of interest (recorded); inputs as connected.
+        // Every output of every FMU is of interest (recorded), unless the options name the
+        // few wanted; inputs as connected.
+        let wanted = |slave: &Slave, name: &str| match &options.outputs {
+            None => true,
+            Some(list) => {
+                list.iter().any(|o| *o == format!("{}.{name}", slave.name))
+                    || system.connections.iter().any(|c| {
+                        c.from.element.as_deref() == Some(slave.name.as_str())
+                            && c.from.connector == name
+                    })
+            }
+        };
         let mut ports: Vec<Ports> = slaves.iter().map(|_| Ports::default()).collect();
         let mut out_pos: HashMap<(usize, usize), (Ty, usize)> = HashMap::new();
         for (s, slave) in slaves.iter().enumerate() {
             for (vi, v) in slave.description.variables.iter().enumerate() {
-                if v.causality != "output" {
+                if v.causality != "output" || !wanted(slave, &v.name) {
                     continue;
                 }
                 let Some(ty) = ty_of(v) else { continue };
@@ -523,7 +537,6 @@ impl Simulation {
             columns,
             column_sources,
             row: vec![0.0; width],
-            filled: None,
             start_values,
             warnings,
             loops: Vec::new(),
@@ -970,27 +983,8 @@ impl Simulation {
         )
     }
 
-    /// Fill only these columns of [`Simulation::row`] from now on (the others keep 0):
-    /// for runs whose observers look at a few columns only (a campaign without time
-    /// series). `None`: every column again.
-    pub fn fill_only(&mut self, columns: Option<Vec<usize>>) {
-        self.filled = columns;
-    }
-
     /// The recorded values at the current communication point (from the caches).
     pub fn row(&mut self) -> &[f64] {
-        if let Some(only) = &self.filled {
-            for &i in only {
-                let c = &self.column_sources[i];
-                let p = &self.ports[c.slave];
-                self.row[i] = match c.ty {
-                    Ty::Real => c.conversion.real(p.real_out[c.pos]),
-                    Ty::Integer => f64::from(p.int_out[0][c.pos]),
-                    Ty::Boolean => f64::from(p.int_out[1][c.pos]),
-                };
-            }
-            return &self.row;
-        }
         for (slot, c) in self.row.iter_mut().zip(&self.column_sources) {
             let p = &self.ports[c.slave];
             *slot = match c.ty {

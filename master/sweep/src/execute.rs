@@ -88,6 +88,8 @@ pub struct Setup {
     every: u64,
     /// Where each run's outputs go, when the campaign keeps them.
     pub series: Option<PathBuf>,
+    /// The `instance.variable` columns the tracking metrics read, if the system has them.
+    tracked: Option<Vec<String>>,
 }
 
 impl Setup {
@@ -106,6 +108,12 @@ impl Setup {
             .iter()
             .find(|s| !s.can_vary_step())
             .map(|s| s.label.clone());
+        let tracked = Tracking::of(&probe).map(|t| {
+            t.columns()
+                .into_iter()
+                .map(|i| probe.columns[i].clone())
+                .collect()
+        });
         drop(probe);
         let plan = Plan::new(start, stop, step, fixed.as_deref())?;
         let every = match campaign.output_interval {
@@ -128,6 +136,7 @@ impl Setup {
             plan,
             every,
             series,
+            tracked,
         })
     }
 
@@ -139,7 +148,20 @@ impl Setup {
     }
 
     pub fn simulation(&self) -> Result<Simulation> {
-        Simulation::from_library(&self.system, &self.library, cosim::Options::default())
+        Simulation::from_library(&self.system, &self.library, self.options())
+    }
+
+    /// Without a time series a run reads only the connected outputs and the tracking's:
+    /// less through the FMI boundary, the same values.
+    fn options(&self) -> cosim::Options {
+        let outputs = match (&self.series, &self.tracked) {
+            (None, Some(names)) => Some(names.clone()),
+            _ => None,
+        };
+        cosim::Options {
+            outputs,
+            ..cosim::Options::default()
+        }
     }
 
     /// One run on `sim` (fresh or reset).
@@ -152,11 +174,6 @@ impl Setup {
         let p = &self.plan;
         sim.initialize(p.start, Some(p.stop), &run.start_values())?;
         let mut tracking = Tracking::of(sim);
-        // Without a time series only the tracking's columns are looked at.
-        sim.fill_only(match (&tracking, self.series.is_some()) {
-            (Some(t), false) => Some(t.columns()),
-            _ => None,
-        });
         let mut series = match self.series_file(run.index) {
             Some(file) => {
                 let columns = results::select(&sim.columns, &[])?;
