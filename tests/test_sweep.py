@@ -3,21 +3,18 @@ rows; an interrupted campaign resumes; shards add up to the whole; the Parquet t
 the CSV; and on a local Ray cluster (127.0.0.1, started and stopped here) the same
 200-run campaign gives the same table."""
 
-import os
 import pathlib
 import shutil
 import signal
-import socket
 import subprocess
 import sys
-import tempfile
 import time
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from master_helpers import read_csv, run, started
+from master_helpers import run, started
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SSP = ROOT / "target" / "fmu" / "CircleTracking.ssp"
@@ -133,39 +130,21 @@ def test_campaign_errors_are_usage_errors(quadfmu_bin, tmp_path):
     assert done.returncode == 2 and "INSTANCE.VARIABLE" in done.stderr
 
 
-def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-@pytest.fixture
-def ray_head():
-    ray = pathlib.Path(sys.executable).parent / "ray"
-    port = free_port()
-    # Ray's socket paths must stay under 108 bytes: a short folder of its own.
-    temp = tempfile.mkdtemp(prefix="ray", dir="/tmp")
-    env = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0"}
-    start = subprocess.run([str(ray), "start", "--head", "--node-ip-address=127.0.0.1", f"--port={port}",
-                            "--num-cpus=2", "--include-dashboard=false", "--disable-usage-stats",
-                            f"--temp-dir={temp}"], capture_output=True, text=True, env=env)
-    try:
-        assert start.returncode == 0, start.stderr + start.stdout
-        yield f"127.0.0.1:{port}"
-    finally:
-        subprocess.run([str(ray), "stop", "--force"], capture_output=True, env=env)
-        shutil.rmtree(temp, ignore_errors=True)
-
-
-def test_ray_gives_the_local_table_on_200_runs(quadfmu_bin, ray_head, tmp_path):
-    body = 'samples = 50\n[grid]\n"plant.m" = [1.1, 1.3]\n[random]\n"plant.Jx" = { uniform = [0.02, 0.026] }\n"controller.kp_x" = { normal = [2.5, 0.2] }\n'
-    body = body.replace("samples = 50", "samples = 100")
+def test_ray_gives_the_local_table_on_200_runs(quadfmu_bin, tmp_path):
+    body = 'samples = 100\n[grid]\n"plant.m" = [1.1, 1.3]\n[random]\n"plant.Jx" = { uniform = [0.02, 0.026] }\n"controller.kp_x" = { normal = [2.5, 0.2] }\n'
     c = campaign(tmp_path, "ray200", body)
     local = run(quadfmu_bin, "sweep", c, "--out", tmp_path / "local", "-q")
     assert local.returncode == 0, local.stderr
-    sys.path.insert(0, str(ROOT))
-    from evaluation import ray_sweep
-
-    path = ray_sweep.run(c, address=ray_head, shard_size=20, quadfmu=quadfmu_bin, out=tmp_path / "ray")
+    # The Ray head in a network namespace of its own, with only the loopback: nothing it
+    # starts can listen on another interface. Whatever happens, no Ray process stays.
+    ray = pathlib.Path(sys.executable).parent / "ray"
+    script = [sys.executable, str(ROOT / "tests" / "ray_isolated.py"), str(c), str(quadfmu_bin), str(tmp_path / "ray")]
+    isolated = ["unshare", "--net", "sh", "-c", 'ip link set lo up && exec "$@"', "sh", *script]
+    try:
+        done = subprocess.run(isolated, capture_output=True, text=True, start_new_session=True)
+    finally:
+        subprocess.run([str(ray), "stop", "--force"], capture_output=True)
+    assert done.returncode == 0, done.stderr[-3000:]
+    path = pathlib.Path(done.stdout.strip().splitlines()[-1])
     assert path.read_text() == (tmp_path / "local" / "ray200.csv").read_text()
     assert len(path.read_text().splitlines()) == 201

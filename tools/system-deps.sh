@@ -47,6 +47,9 @@ command -v cmake >/dev/null || missing+=(cmake)
 # The TrueType font `quadfmu compare` writes its plots' text with.
 [ -f "$root"/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf ] || missing+=(fonts-dejavu-core)
 python3 -c 'import venv, ensurepip' 2>/dev/null || missing+=(python3-venv)
+# The Ray test runs its head in a network namespace with only the loopback (unshare, ip).
+command -v unshare >/dev/null || missing+=(util-linux)
+command -v ip >/dev/null || missing+=(iproute2)
 if $browser && ! command -v chromium >/dev/null; then missing+=(chromium); fi
 
 if [ ${#missing[@]} -eq 0 ]; then
