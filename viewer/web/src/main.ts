@@ -25,7 +25,7 @@ class Viewer {
   loop = true;
   ready = false;
   private scene: DroneScene;
-  private plots = new Plots($("plots"));
+  private plots = new Plots($("plots"), (t) => this.seek(t));
   private frameTimes: number[] = [];
   /** Frames drawn since the page loaded (tests check that drawing goes on). */
   private frameCount = 0;
@@ -35,6 +35,7 @@ class Viewer {
   private current: Frame | null = null;
 
   constructor(private info: Info) {
+    document.body.classList.toggle("live", info.mode === "live");
     this.scene = new DroneScene($("scene") as unknown as HTMLCanvasElement, info.l, info.kb);
     this.bindControls();
     this.scene.useMeshes(info.meshes ?? {}).catch((e) => ($("status").textContent = `mesh: ${e}`));
@@ -43,6 +44,8 @@ class Viewer {
 
   setSeries(series: Series): void {
     this.series = series;
+    document.body.classList.toggle("has-estimate", !!series.est);
+    document.body.classList.toggle("has-wind", !!series.wind);
     this.ready = series.length > 0;
     this.updatePath();
     this.plots.setData(series);
@@ -119,6 +122,7 @@ class Viewer {
       if (now - this.lastHud > 100) {
         this.lastHud = now;
         this.updateHud();
+        this.plots.showValuesAt(this.time);
         const scrub = $("scrub") as HTMLInputElement;
         if (s.duration > 0) scrub.value = String(Math.round(((this.time - s.time[0]) / s.duration) * 1000));
       }
@@ -177,6 +181,14 @@ class Viewer {
       const s = this.series;
       this.seek(s.time[0] + (Number((e.target as HTMLInputElement).value) / 1000) * s.duration);
     };
+    // Space plays and pauses (not while typing in or working a control).
+    document.addEventListener("keydown", (e) => {
+      const target = e.target as HTMLElement;
+      if (e.code !== "Space" || this.info.mode !== "replay" || /^(INPUT|SELECT|TEXTAREA|BUTTON)$/.test(target.tagName)) return;
+      e.preventDefault();
+      if (this.playing) this.pause();
+      else this.play();
+    });
     document.querySelectorAll<HTMLButtonElement>("#camera-modes button").forEach((b) => {
       b.onclick = () => {
         document.querySelectorAll("#camera-modes button").forEach((o) => o.classList.remove("active"));
@@ -221,6 +233,14 @@ class Viewer {
       cursorTimes: () => this.plots.cursorTimes(),
       trailLength: () => this.scene.trailLength,
       meshes: () => ({ ...this.scene.loaded }),
+      plotTitles: () => this.plots.titles(),
+      plotLegends: () => this.plots.legendText(),
+      firstPlotValue: (k: number) => this.plots.firstValue(k),
+      labels: () => [...this.scene.labels],
+      dropLine: () => {
+        const a = this.scene.dropLine.geometry.getAttribute("position");
+        return [[a.getX(0), a.getY(0), a.getZ(0)], [a.getX(1), a.getY(1), a.getZ(1)]];
+      },
       ghost: () => {
         const g = this.scene.ghost;
         return { visible: g.visible, position: [g.position.x, g.position.y, g.position.z] };

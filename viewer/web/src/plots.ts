@@ -5,6 +5,8 @@ import "uplot/dist/uPlot.min.css";
 
 import type { Series } from "./data";
 
+const deg = (r: number) => (r * 180) / Math.PI;
+
 interface PlotSpec {
   title: string;
   series: { label: string; values: (s: Series) => number[]; stroke: string; dash?: number[] }[];
@@ -23,11 +25,12 @@ const SPECS: PlotSpec[] = [
     ],
   },
   {
-    title: "attitude [rad]",
+    // Degrees, as the HUD reads them.
+    title: "attitude [deg]",
     series: [
-      { label: "phi", values: (s) => s.phi, stroke: "#bf616a" },
-      { label: "theta", values: (s) => s.theta, stroke: "#2e7d32" },
-      { label: "psi", values: (s) => s.psi, stroke: "#3b6ea5" },
+      { label: "phi", values: (s) => s.phi.map(deg), stroke: "#bf616a" },
+      { label: "theta", values: (s) => s.theta.map(deg), stroke: "#2e7d32" },
+      { label: "psi", values: (s) => s.psi.map(deg), stroke: "#3b6ea5" },
     ],
   },
   {
@@ -54,21 +57,47 @@ function thin(values: number[], step: number): number[] {
 export class Plots {
   private plots: uPlot[] = [];
   private cursors: HTMLDivElement[] = [];
+  private times: number[] = [];
 
-  constructor(private root: HTMLElement) {}
+  /** `seek` hears the time of a click on a plot. */
+  constructor(
+    private root: HTMLElement,
+    private seek: (t: number) => void = () => {},
+  ) {}
+
+  /** Three plots fill the column's height, between 80 and 190 px each. */
+  private height(): number {
+    const h = (this.root.clientHeight - 3 * 75) / 3;
+    return Math.round(Math.min(190, Math.max(80, h)));
+  }
+
+  /** Sizes the plots so that, titles and legends included, they fit the column. */
+  private fit(width: number): void {
+    const available = this.root.clientHeight;
+    const drawn = this.plots.reduce((sum, u) => sum + u.height, 0);
+    const used = this.plots.reduce((sum, u) => sum + u.root.getBoundingClientRect().height, 0);
+    const extra = used - drawn;
+    const h = Math.round(Math.min(190, Math.max(80, (available - extra - 4) / this.plots.length)));
+    // Within a few pixels is fitting: no redraw for rounding.
+    if (this.plots.every((u) => Math.abs(u.height - h) <= 2 && u.width === width)) return;
+    this.plots.forEach((u) => {
+      if (u.height !== h || u.width !== width) u.setSize({ width, height: h });
+    });
+  }
 
   /** (Re)draws every plot from `series`. */
   setData(series: Series): void {
     const width = Math.max(this.root.clientWidth - 16, 200);
     const step = Math.ceil(series.length / MAX_POINTS);
+    this.times = thin(series.time, step);
     const data = (spec: PlotSpec) =>
-      [thin(series.time, step), ...spec.series.map((p) => thin(p.values(series), step))] as uPlot.AlignedData;
+      [this.times, ...spec.series.map((p) => thin(p.values(series), step))] as uPlot.AlignedData;
     if (this.plots.length === 0) {
       for (const spec of SPECS) {
         const options: uPlot.Options = {
           title: spec.title,
           width,
-          height: 190,
+          height: this.height(),
           scales: { x: { time: false } },
           series: [{ label: "t [s]" }, ...spec.series.map((p) => ({ label: p.label, stroke: p.stroke, dash: p.dash, width: 1.2 }))],
         };
@@ -77,12 +106,15 @@ export class Plots {
         const line = document.createElement("div");
         line.style.cssText = "position:absolute;top:0;bottom:0;width:2px;background:#d08770;pointer-events:none;left:0;will-change:transform";
         u.over.appendChild(line);
+        // A click on a plot seeks there.
+        u.over.addEventListener("click", (e) => this.seek(u.posToVal(e.offsetX, "x")));
         this.plots.push(u);
         this.cursors.push(line);
       }
     } else {
       this.plots.forEach((u, k) => u.setData(data(SPECS[k])));
     }
+    this.fit(width);
   }
 
   /** Moves the playback cursor to time t. */
@@ -90,6 +122,38 @@ export class Plots {
     this.plots.forEach((u, k) => {
       this.cursors[k].style.transform = `translateX(${u.valToPos(t, "x")}px)`;
     });
+  }
+
+  /** Shows the values at time t in the plots' legends, without hovering. */
+  showValuesAt(t: number): void {
+    const ts = this.times;
+    if (!ts.length) return;
+    let lo = 0;
+    let hi = ts.length - 1;
+    while (hi - lo > 1) {
+      const mid = (lo + hi) >> 1;
+      if (ts[mid] <= t) lo = mid;
+      else hi = mid;
+    }
+    const idx = Math.abs(ts[hi] - t) < Math.abs(ts[lo] - t) ? hi : lo;
+    this.plots.forEach((u) => u.setLegend({ idx }));
+    // The legends' values change their height: keep the plots fitting the column.
+    if (this.plots.length) this.fit(this.plots[0].width);
+  }
+
+  /** The legends' text (for tests). */
+  legendText(): string[] {
+    return this.plots.map((u) => u.root.querySelector(".u-legend")?.textContent ?? "");
+  }
+
+  /** The plots' titles (for tests). */
+  titles(): string[] {
+    return this.plots.map((u) => u.root.querySelector(".u-title")?.textContent ?? "");
+  }
+
+  /** The first value of the first series of plot k (for tests). */
+  firstValue(k: number): number {
+    return (this.plots[k].data[1] as number[])[0];
   }
 
   /** Where each cursor stands, as a time (for tests). */

@@ -43,6 +43,11 @@ export class DroneScene {
   /** The wind at the vehicle: an arrow above it, WIND_SCALE m per m/s. */
   readonly windArrow = new THREE.ArrowHelper(new THREE.Vector3(1, 0, 0), new THREE.Vector3(), 0.1, 0x88c0d0);
   windLength = 0;
+  /** A line from the vehicle down to the ground and its shadow there: height at a glance. */
+  readonly dropLine: THREE.Line;
+  readonly shadow: THREE.Mesh;
+  /** The axis and scale labels drawn (for tests). */
+  readonly labels: string[] = [];
 
   constructor(canvas: HTMLCanvasElement, private l: number, private kb: number) {
     THREE.Object3D.DEFAULT_UP.set(0, 0, 1);
@@ -66,6 +71,24 @@ export class DroneScene {
     grid.rotation.x = Math.PI / 2; // GridHelper lies in XZ; ours is the XY ground
     this.scene.add(grid);
     this.scene.add(new THREE.AxesHelper(1)); // x red, y green, z blue
+    // Axis names at the axes' tips, metres along x and y every metre.
+    this.addLabel("x", [1.15, 0, 0], "#e06c75", 0.22);
+    this.addLabel("y", [0, 1.15, 0], "#98c379", 0.22);
+    this.addLabel("z", [0, 0, 1.15], "#61afef", 0.22);
+    for (const m of [-4, -2, 2, 4]) {
+      this.addLabel(`${m} m`, [m, -0.25, 0], "#8899aa", 0.16);
+      this.addLabel(`${m} m`, [-0.35, m, 0], "#8899aa", 0.16);
+    }
+    const drop = new THREE.BufferGeometry().setFromPoints([new THREE.Vector3(), new THREE.Vector3()]);
+    this.dropLine = new THREE.Line(drop, new THREE.LineDashedMaterial({ color: 0x9aa5b1, dashSize: 0.04, gapSize: 0.04 }));
+    this.dropLine.frustumCulled = false;
+    this.scene.add(this.dropLine);
+    this.shadow = new THREE.Mesh(
+      new THREE.CircleGeometry(0.9 * l, 32),
+      new THREE.MeshBasicMaterial({ color: 0x000000, transparent: true, opacity: 0.35, depthWrite: false }),
+    );
+    this.shadow.position.z = 0.002;
+    this.scene.add(this.shadow);
 
     this.buildDrone();
     this.scene.add(this.drone);
@@ -122,6 +145,25 @@ export class DroneScene {
       this.drone.add(arrow);
       this.arrows.push(arrow);
     });
+  }
+
+  /** A text label facing the camera at `at`, `height` metres tall. */
+  private addLabel(text: string, at: [number, number, number], colour: string, height: number): void {
+    const canvas = document.createElement("canvas");
+    const ctx = canvas.getContext("2d")!;
+    ctx.font = "bold 48px sans-serif";
+    canvas.width = Math.ceil(ctx.measureText(text).width) + 8;
+    canvas.height = 64;
+    ctx.font = "bold 48px sans-serif";
+    ctx.fillStyle = colour;
+    ctx.textBaseline = "middle";
+    ctx.fillText(text, 4, 32);
+    const texture = new THREE.CanvasTexture(canvas);
+    const sprite = new THREE.Sprite(new THREE.SpriteMaterial({ map: texture, depthTest: false, transparent: true }));
+    sprite.scale.set((height * canvas.width) / canvas.height, height, 1);
+    sprite.position.set(...at);
+    this.scene.add(sprite);
+    this.labels.push(text);
   }
 
   private buildGhost(): void {
@@ -220,6 +262,12 @@ export class DroneScene {
       this.rotors[i].rotation.z = this.spin[i];
       this.arrows[i].setLength(Math.max(thrustArrow(this.kb, w), 1e-3), 0.04, 0.025);
     });
+    const ends = this.dropLine.geometry.getAttribute("position") as THREE.BufferAttribute;
+    ends.setXYZ(0, x, y, z);
+    ends.setXYZ(1, x, y, 0);
+    ends.needsUpdate = true;
+    this.dropLine.computeLineDistances();
+    this.shadow.position.set(x, y, 0.002);
     this.ghost.visible = !!frame.estimate;
     if (frame.estimate) {
       const [ex, ey, ez] = frame.estimate.position;

@@ -172,6 +172,87 @@ describe("replay of a flight on the estimate, in wind", () => {
   });
 });
 
+describe("what a user of Gazebo or the PyBullet GUI expects", () => {
+  let browser, server, csv, page, errors;
+
+  before(async () => {
+    const file = path.join(work, "ux.csv");
+    execFileSync(QUADFMU, ["run", "--quiet", "--out", file], { cwd: ROOT });
+    csv = readCsv(file);
+    server = await start(["view", file, "--port", "0"], /quadfmu viewer: (http:\/\/\S+)/);
+    browser = await launch();
+    ({ page, errors } = await openViewer(browser, server.url));
+    await page.evaluate(() => window.quadfmu.pause());
+  });
+
+  after(async () => {
+    await browser?.close();
+    await stop(server?.child);
+  });
+
+  it("labels the axes and the ground, says what each line is, and drops a line to the ground", async () => {
+    const labels = await page.evaluate(() => window.quadfmu.labels());
+    for (const l of ["x", "y", "z", "2 m", "-4 m"]) assert.ok(labels.includes(l), `${l} in ${labels}`);
+    const legend = await page.evaluate(() => document.getElementById("legend").innerText);
+    assert.match(legend, /reference/);
+    assert.match(legend, /flown/);
+    assert.match(legend, /grid 0\.5 m/);
+    assert.doesNotMatch(legend, /estimate|wind/, "no estimate or wind in the seed run");
+    await page.evaluate(() => window.quadfmu.seek(5));
+    await framesDrawn(page);
+    const [top, bottom] = await page.evaluate(() => window.quadfmu.dropLine());
+    const k = 5000;
+    assert.ok(Math.abs(top[2] - csv["plant.z"][k]) < 1e-6 && bottom[2] === 0 && top[0] === bottom[0], JSON.stringify([top, bottom]));
+    // The favicon is inline: no request for one fails.
+    assert.ok(await page.evaluate(() => document.querySelector("link[rel=icon]")?.href.startsWith("data:image/svg+xml")));
+    assert.deepEqual(errors, []);
+  });
+
+  it("plots attitude in degrees, shows values without hovering, seeks on a click", async () => {
+    const titles = await page.evaluate(() => window.quadfmu.plotTitles());
+    assert.deepEqual(titles, ["position [m]", "attitude [deg]", "rotor speeds [rad/s]"]);
+    const phi0 = await page.evaluate(() => window.quadfmu.firstPlotValue(1));
+    assert.ok(Math.abs(phi0 - (csv["plant.phi"][0] * 180) / Math.PI) < 1e-9);
+    await page.evaluate(() => window.quadfmu.seek(3));
+    await framesDrawn(page, 10);
+    const legends = await page.evaluate(() => window.quadfmu.plotLegends());
+    for (const l of legends) assert.doesNotMatch(l, /--/, `a value in every legend: ${l}`);
+    // A click at the middle of the position plot seeks to the middle of the run.
+    const over = (await page.$$(".u-over"))[0];
+    const box = await over.boundingBox();
+    await page.mouse.click(box.x + box.width / 2, box.y + box.height / 2);
+    const t = (await page.evaluate(() => window.quadfmu.state())).time;
+    assert.ok(Math.abs(t - 5) < 0.1, `clicked to ${t}`);
+  });
+
+  it("plays and pauses with Space", async () => {
+    await page.evaluate(() => window.quadfmu.pause());
+    await page.locator("#scene").click({ position: { x: 5, y: 5 } });
+    await page.keyboard.press("Space");
+    assert.equal((await page.evaluate(() => window.quadfmu.state())).playing, true);
+    await page.keyboard.press("Space");
+    assert.equal((await page.evaluate(() => window.quadfmu.state())).playing, false);
+  });
+
+  it("still fits at 1024x640", async () => {
+    const small = await openViewer(browser, server.url, { width: 1024, height: 640 });
+    await framesDrawn(small.page);
+    const fit = await small.page.evaluate(() => {
+      const r = (id) => document.getElementById(id).getBoundingClientRect();
+      const plots = [...document.querySelectorAll("#plots .uplot")].map((p) => p.getBoundingClientRect());
+      return {
+        scroll: document.documentElement.scrollHeight, controls: r("controls").bottom, scene: r("scene").width,
+        plotsBottom: Math.max(...plots.map((p) => p.bottom)), plotsRight: Math.max(...plots.map((p) => p.right)), hud: r("hud").right,
+      };
+    });
+    assert.ok(fit.scroll <= 640 && fit.controls <= 640, JSON.stringify(fit));
+    assert.ok(fit.plotsBottom <= fit.controls && fit.plotsRight <= 1024, JSON.stringify(fit));
+    assert.ok(fit.scene >= 600 && fit.hud < fit.scene, JSON.stringify(fit));
+    await small.page.screenshot({ path: path.join(RESULTS, "viewer_1024x640.png") });
+    await small.page.close();
+  });
+});
+
 describe("replay of a 10-minute run", () => {
   let browser, server, page;
 
@@ -232,6 +313,11 @@ simulate_fmu("${path.join(ROOT, "target/fmu/Quadrotor.fmu")}", stop_time=3.0, ou
     const b = await until(page, "(s, t0) => s.time > t0 + 0.3 && s.position[2] > 0.5", a.time);
     assert.ok(b.position[2] > 0.5, `z = ${b.position[2]}`);
     await page.screenshot({ path: path.join(RESULTS, "viewer_live.png") });
+    // Live: nothing to play, loop or scrub.
+    for (const id of ["play", "loop", "scrub"]) {
+      assert.equal(await page.evaluate((id) => getComputedStyle(document.getElementById(id)).display === "none"
+        || getComputedStyle(document.getElementById(id).closest(".replay-only")).display === "none", id), true, id);
+    }
     assert.equal(await finished, 0);
     const stats = await (await fetch(new URL("api/stats", server.url))).json();
     assert.ok(stats.frames > 100, JSON.stringify(stats));
