@@ -33,6 +33,9 @@ class Viewer {
   private lastPlot = 0;
   private lastHud = 0;
   private current: Frame | null = null;
+  /** A recording of the replay in progress, and the videos made so far. */
+  private recorder: MediaRecorder | null = null;
+  private videos: { size: number; type: string; name: string }[] = [];
 
   constructor(private info: Info) {
     document.body.classList.toggle("live", info.mode === "live");
@@ -94,7 +97,11 @@ class Viewer {
       this.time += dt * this.speed;
       const end = s.time[s.length - 1];
       if (this.time > end) {
-        if (this.loop) this.time = s.time[0];
+        if (this.recorder) {
+          this.time = end;
+          this.playing = false;
+          this.recorder.stop();
+        } else if (this.loop) this.time = s.time[0];
         else {
           this.time = end;
           this.playing = false;
@@ -175,6 +182,7 @@ class Viewer {
   private bindControls(): void {
     const play = $("play") as HTMLButtonElement;
     play.onclick = () => (this.playing ? this.pause() : this.play());
+    ($("record") as HTMLButtonElement).onclick = () => this.record();
     ($("speed") as HTMLSelectElement).onchange = (e) => (this.speed = Number((e.target as HTMLSelectElement).value));
     ($("loop") as HTMLInputElement).onchange = (e) => (this.loop = (e.target as HTMLInputElement).checked);
     ($("scrub") as HTMLInputElement).oninput = (e) => {
@@ -201,6 +209,37 @@ class Viewer {
   play(): void {
     this.playing = true;
     $("play").textContent = "pause";
+  }
+
+  /** Records one pass of the replay, from the start at the current speed, as a WebM
+   * video of the 3D view, and downloads it. */
+  record(): void {
+    if (this.recorder) {
+      this.recorder.stop();
+      return;
+    }
+    const canvas = $("scene") as unknown as HTMLCanvasElement;
+    const type = ["video/webm;codecs=vp9", "video/webm;codecs=vp8", "video/webm"].find((t) => MediaRecorder.isTypeSupported(t)) ?? "";
+    const recorder = new MediaRecorder(canvas.captureStream(30), type ? { mimeType: type } : undefined);
+    const chunks: Blob[] = [];
+    recorder.ondataavailable = (e) => e.data.size && chunks.push(e.data);
+    recorder.onstop = () => {
+      this.recorder = null;
+      $("record").textContent = "record";
+      const blob = new Blob(chunks, { type: recorder.mimeType || "video/webm" });
+      const name = `${this.info.source.split("/").pop()?.replace(/\.[^.]*$/, "") || "flight"}.webm`;
+      this.videos.push({ size: blob.size, type: blob.type, name });
+      const a = document.createElement("a");
+      a.href = URL.createObjectURL(blob);
+      a.download = name;
+      a.click();
+      setTimeout(() => URL.revokeObjectURL(a.href), 60_000);
+    };
+    this.recorder = recorder;
+    $("record").textContent = "stop recording";
+    this.seek(this.series.time[0] ?? 0);
+    recorder.start(250);
+    this.play();
   }
 
   pause(): void {
@@ -233,6 +272,8 @@ class Viewer {
       cursorTimes: () => this.plots.cursorTimes(),
       trailLength: () => this.scene.trailLength,
       meshes: () => ({ ...this.scene.loaded }),
+      recordings: () => [...this.videos],
+      recording: () => this.recorder !== null,
       plotTitles: () => this.plots.titles(),
       plotLegends: () => this.plots.legendText(),
       firstPlotValue: (k: number) => this.plots.firstValue(k),

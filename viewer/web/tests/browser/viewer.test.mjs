@@ -234,6 +234,25 @@ describe("what a user of Gazebo or the PyBullet GUI expects", () => {
     assert.equal((await page.evaluate(() => window.quadfmu.state())).playing, false);
   });
 
+  it("records one pass of the replay as a WebM video", async () => {
+    await page.evaluate(() => window.quadfmu.setSpeed(10));
+    const download = page.waitForEvent("download", { timeout: 0 });
+    await page.click("#record");
+    assert.equal(await page.evaluate(() => window.quadfmu.recording()), true);
+    const file = await download;
+    assert.equal(file.suggestedFilename(), "ux.webm");
+    const saved = path.join(RESULTS, "viewer_replay.webm");
+    await file.saveAs(saved);
+    const [video] = await page.evaluate(() => window.quadfmu.recordings());
+    assert.match(video.type, /^video\/webm/);
+    assert.ok(video.size > 1000 && readFileSync(saved).length === video.size, JSON.stringify(video));
+    // WebM is Matroska: the EBML magic.
+    assert.deepEqual([...readFileSync(saved).subarray(0, 4)], [0x1a, 0x45, 0xdf, 0xa3]);
+    const s = await page.evaluate(() => window.quadfmu.state());
+    assert.equal(s.playing, false, "the recording stops at the end of the run");
+    await page.evaluate(() => window.quadfmu.setSpeed(1));
+  });
+
   it("still fits at 1024x640", async () => {
     const small = await openViewer(browser, server.url, { width: 1024, height: 640 });
     await framesDrawn(small.page);
