@@ -9,7 +9,7 @@
 //!                                               # DIR/<modelIdentifier>.fmu (default target/fmu),
 //!                                               # the files of DIR in the resources/ of model ID
 //! quadfmu-package docs LIBRARY... [--out DIR]   # DIR/<modelName>.md (default docs/variables)
-//! quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H] [--feed SINK=SOURCE] [--set INSTANCE.NAME=VALUE]
+//! quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H] [--feed SINK=SOURCE] [--set INSTANCE.NAME=VALUE] [--vehicles N [--spacing D] [--shared NAME]]
 //! ```
 //!
 //! `ssp` wires the FMUs by equal names: every input is connected to the output of the
@@ -34,7 +34,7 @@ fn main() -> ExitCode {
 
 fn run(args: Vec<String>) -> Result<(), String> {
     let usage = "usage: quadfmu-package fmu|docs LIBRARY... [--out DIR] [--resources ID=DIR]\n       \
-                 quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H] [--feed SINK=SOURCE] [--set INSTANCE.NAME=VALUE]";
+                 quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H] [--feed SINK=SOURCE] [--set INSTANCE.NAME=VALUE] [--vehicles N [--spacing D] [--shared NAME]]";
     let (command, rest) = args.split_first().ok_or(usage)?;
     if command == "ssp" {
         return make_ssp(rest).map_err(|e| format!("{e}\n{usage}"));
@@ -130,7 +130,7 @@ fn package(
     Ok(path)
 }
 
-/// `quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H] [--feed SINK=SOURCE] [--set INSTANCE.NAME=VALUE]`
+/// `quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H] [--feed SINK=SOURCE] [--set INSTANCE.NAME=VALUE] [--vehicles N [--spacing D] [--shared NAME]]`
 fn make_ssp(args: &[String]) -> Result<(), String> {
     let (out, rest) = args.split_first().ok_or("ssp needs an output path")?;
     let out = PathBuf::from(out);
@@ -141,6 +141,7 @@ fn make_ssp(args: &[String]) -> Result<(), String> {
     let (mut start, mut stop, mut step) = (0.0, 10.0, 1e-3);
     let mut components = Vec::new();
     let (mut feeds, mut values) = (Vec::new(), Vec::new());
+    let (mut vehicles, mut spacing, mut shared) = (None::<usize>, 3.0, Vec::new());
     let mut it = rest.iter();
     while let Some(arg) = it.next() {
         let mut number = |flag: &str| -> Result<f64, String> {
@@ -153,6 +154,15 @@ fn make_ssp(args: &[String]) -> Result<(), String> {
             "--stop" => stop = number("--stop")?,
             "--step" => step = number("--step")?,
             "--name" => name = it.next().ok_or("--name needs a value")?.clone(),
+            "--vehicles" => {
+                let text = it.next().ok_or("--vehicles needs a number")?;
+                vehicles = Some(
+                    text.parse()
+                        .map_err(|_| format!("--vehicles {text}: not a whole number"))?,
+                );
+            }
+            "--spacing" => spacing = number("--spacing")?,
+            "--shared" => shared.push(it.next().ok_or("--shared needs a component name")?.clone()),
             "--feed" => {
                 let text = it.next().ok_or("--feed needs SINK=SOURCE")?;
                 let (sink, source) = text
@@ -188,6 +198,9 @@ fn make_ssp(args: &[String]) -> Result<(), String> {
     for (instance, variable, value) in &values {
         system.set(instance, variable, value)?;
     }
+    if let Some(n) = vehicles {
+        system.formation(n, spacing, &shared)?;
+    }
     let (connections, unconnected) = system.connections()?;
     for input in &unconnected {
         eprintln!(
@@ -198,7 +211,7 @@ fn make_ssp(args: &[String]) -> Result<(), String> {
     println!(
         "{} ({} components, {} connections)",
         out.display(),
-        components.len(),
+        system.components.len(),
         connections.len()
     );
     Ok(())

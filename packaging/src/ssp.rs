@@ -18,6 +18,10 @@ pub struct Component {
     pub name: String,
     pub fmu: PathBuf,
     pub info: FmuInfo,
+    /// The vehicle it belongs to in a system of several (`plant_3`: vehicle 3, base name
+    /// `plant`); `None`: a component of the whole system.
+    pub vehicle: Option<usize>,
+    pub base: String,
 }
 
 pub struct System {
@@ -58,6 +62,8 @@ impl System {
                 name: instance.clone(),
                 fmu: path.clone(),
                 info: fmu_info::read(path)?,
+                vehicle: None,
+                base: instance.clone(),
             });
         }
         if !(step > 0.0 && stop > start) {
@@ -76,6 +82,86 @@ impl System {
         })
     }
 
+    /// `vehicles` vehicles: every component not in `shared` once per vehicle, as
+    /// `NAME_k` (k = 1 … vehicles), wired within its vehicle (and to the shared ones),
+    /// the vehicles on a square grid `spacing` apart centred on the origin: each
+    /// vehicle's `x0, y0` and `center_x, center_y` (where its components have them) are its
+    /// place, and its `seed` (where they have one) is k, so no two vehicles share noise.
+    pub fn formation(
+        &mut self,
+        vehicles: usize,
+        spacing: f64,
+        shared: &[String],
+    ) -> Result<(), String> {
+        if vehicles < 2 {
+            return Err(format!("--vehicles {vehicles}: a formation has 2 or more"));
+        }
+        if !(spacing.is_finite() && spacing > 0.0) {
+            return Err(format!("--spacing {spacing}: must be a positive distance"));
+        }
+        for s in shared {
+            self.component(s)?;
+        }
+        let cols = (vehicles as f64).sqrt().ceil() as usize;
+        let rows = vehicles.div_ceil(cols);
+        let place = |k: usize| {
+            let (i, j) = ((k - 1) % cols, (k - 1) / cols);
+            (
+                (i as f64 - (cols as f64 - 1.0) / 2.0) * spacing,
+                ((rows as f64 - 1.0) / 2.0 - j as f64) * spacing,
+            )
+        };
+        let mut list = Vec::new();
+        let mut values = Vec::new();
+        for c in std::mem::take(&mut self.components) {
+            if shared.contains(&c.name) {
+                list.push(c);
+                continue;
+            }
+            for k in 1..=vehicles {
+                let name = format!("{}_{k}", c.name);
+                let (x, y) = place(k);
+                let has = |n: &str| {
+                    c.info
+                        .ports
+                        .iter()
+                        .any(|p| p.name == n && p.causality == "parameter")
+                };
+                for (n, v) in [("x0", x), ("y0", y), ("center_x", x), ("center_y", y)] {
+                    if has(n) {
+                        values.push((name.clone(), n.to_string(), format!("{v:?}")));
+                    }
+                }
+                if has("seed") {
+                    values.push((name.clone(), "seed".to_string(), k.to_string()));
+                }
+                list.push(Component {
+                    name,
+                    fmu: c.fmu.clone(),
+                    info: c.info.clone(),
+                    vehicle: Some(k),
+                    base: c.name.clone(),
+                });
+            }
+        }
+        self.components = list;
+        // Values already stated for a base name apply to each of its vehicles.
+        let before = std::mem::take(&mut self.values);
+        self.values = values;
+        for (instance, name, value) in before {
+            let copies: Vec<String> = self
+                .components
+                .iter()
+                .filter(|c| c.base == instance)
+                .map(|c| c.name.clone())
+                .collect();
+            for i in copies {
+                self.set(&i, &name, &value)?;
+            }
+        }
+        Ok(())
+    }
+
     fn component(&self, name: &str) -> Result<&Component, String> {
         self.components
             .iter()
@@ -86,8 +172,12 @@ impl System {
     /// `sink`'s inputs come from `source` where other components have outputs of the same
     /// names too.
     pub fn feed(&mut self, sink: &str, source: &str) -> Result<(), String> {
-        self.component(sink)?;
-        self.component(source)?;
+        let known = |n: &str| self.components.iter().any(|c| c.name == n || c.base == n);
+        for n in [sink, source] {
+            if !known(n) {
+                return Err(format!("there is no component \"{n}\""));
+            }
+        }
         self.feeds.push((sink.to_string(), source.to_string()));
         Ok(())
     }
@@ -136,17 +226,23 @@ impl System {
                     .components
                     .iter()
                     .filter(|c| c.name != sink.name)
+                    // Within a vehicle, and to and from the system's shared components.
+                    .filter(|c| {
+                        sink.vehicle.is_none() || c.vehicle.is_none() || c.vehicle == sink.vehicle
+                    })
                     .flat_map(|c| c.info.ports.iter().map(move |p| (c, p)))
                     .filter(|(_, p)| p.causality == "output" && p.name == input.name)
                     .collect();
                 let preferred: Vec<&String> = self
                     .feeds
                     .iter()
-                    .filter(|(s, _)| *s == sink.name)
+                    .filter(|(s, _)| *s == sink.name || *s == sink.base)
                     .map(|(_, source)| source)
                     .collect();
                 if sources.len() > 1 && !preferred.is_empty() {
-                    sources.retain(|(c, _)| preferred.contains(&&c.name));
+                    sources.retain(|(c, _)| {
+                        preferred.contains(&&c.name) || preferred.contains(&&c.base)
+                    });
                     if sources.is_empty() {
                         return Err(format!(
                             "{}.{} could be fed by several components, none of them one that \
@@ -286,9 +382,14 @@ impl System {
             .map_err(zerr)?;
         zip.write_all(ssd.as_bytes()).map_err(|e| e.to_string())?;
         zip.add_directory("resources/", options).map_err(zerr)?;
-        // An FMU is itself a zip: store it as it is.
+        // An FMU is itself a zip: store it as it is, once however many components use it.
         let stored = SimpleFileOptions::default().compression_method(CompressionMethod::Stored);
+        let mut written: Vec<String> = Vec::new();
         for c in &self.components {
+            if written.contains(&file_name(&c.fmu)) {
+                continue;
+            }
+            written.push(file_name(&c.fmu));
             let bytes = std::fs::read(&c.fmu).map_err(|e| format!("{}: {e}", c.fmu.display()))?;
             zip.start_file(format!("resources/{}", file_name(&c.fmu)), stored)
                 .map_err(zerr)?;
@@ -420,6 +521,8 @@ mod tests {
                     })
                     .collect(),
             },
+            vehicle: None,
+            base: name.into(),
         }
     }
 
@@ -475,6 +578,62 @@ mod tests {
         ]);
         let err = s.connections().unwrap_err();
         assert!(err.contains("c.y could be fed by a.y or b.y"), "{err}");
+    }
+
+    #[test]
+    fn a_formation_wires_each_vehicle_within_itself() {
+        let mut s = system(vec![
+            component(
+                "traj",
+                &[
+                    ("r", "output"),
+                    ("center_x", "parameter"),
+                    ("center_y", "parameter"),
+                ],
+            ),
+            component(
+                "plant",
+                &[
+                    ("u", "input"),
+                    ("y", "output"),
+                    ("x0", "parameter"),
+                    ("seed", "parameter"),
+                ],
+            ),
+            component(
+                "ctl",
+                &[
+                    ("r", "input"),
+                    ("y", "input"),
+                    ("u", "output"),
+                    ("k", "parameter"),
+                ],
+            ),
+            component("world", &[("w", "output")]),
+        ]);
+        s.set("ctl", "k", "2.0").unwrap();
+        s.formation(4, 2.0, &["world".to_string()]).unwrap();
+        assert_eq!(s.components.len(), 3 * 4 + 1);
+        let (connections, _) = s.connections().unwrap();
+        assert_eq!(connections.len(), 3 * 4);
+        assert!(
+            connections
+                .iter()
+                .all(|c| c.from.0.rsplit('_').next() == c.to.0.rsplit('_').next())
+        );
+        let value = |i: &str, n: &str| {
+            s.values
+                .iter()
+                .find(|(a, b, _)| a == i && b == n)
+                .map(|(_, _, v)| v.clone())
+        };
+        // A 2 x 2 grid 2 m apart around the origin, k = 1 top left.
+        assert_eq!(value("plant_1", "x0").as_deref(), Some("-1.0"));
+        assert_eq!(value("traj_4", "center_y").as_deref(), Some("-1.0"));
+        assert_eq!(value("plant_3", "seed").as_deref(), Some("3"));
+        // A value set on the base name holds for every vehicle.
+        assert_eq!(value("ctl_2", "k").as_deref(), Some("2.0"));
+        assert!(s.formation(1, 2.0, &[]).is_err());
     }
 
     #[test]

@@ -39,7 +39,8 @@ fn find(header: &[&str], name: &str) -> Option<usize> {
 }
 
 /// The columns of an instance other than the one the pose came from that has a whole pose
-/// of its own: a state estimate flown beside the truth.
+/// of its own and no rotor speeds: a state estimate flown beside the truth (another
+/// vehicle of a formation has rotors).
 fn estimate(header: &[&str], pose: &[Option<usize>]) -> Option<Vec<usize>> {
     let truth: Option<&str> = pose
         .first()
@@ -53,6 +54,10 @@ fn estimate(header: &[&str], pose: &[Option<usize>]) -> Option<Vec<usize>> {
         .filter(|i| Some(*i) != truth)
         .collect();
     instances.iter().find_map(|instance| {
+        let rotors = format!("{instance}.omega[1]");
+        if header.contains(&rotors.as_str()) {
+            return None;
+        }
         ESTIMATED
             .iter()
             .map(|n| {
@@ -190,6 +195,13 @@ mod tests {
         assert_eq!(get("est_x"), Some(1.1));
         assert_eq!(get("est_psi"), Some(0.31));
         assert_eq!(get("wind_z"), Some(6.0));
+        // Another vehicle (it has rotors) is not an estimate.
+        let f = write(
+            "time,plant_1.x,plant_1.y,plant_1.z,plant_1.phi,plant_1.theta,plant_1.psi,plant_1.omega[1],\
+             plant_2.x,plant_2.y,plant_2.z,plant_2.phi,plant_2.theta,plant_2.psi,plant_2.omega[1]\n0,1,2,3,0,0,0,400,5,6,7,0,0,0,400\n",
+        );
+        let cols = load(f.path()).unwrap();
+        assert!(!cols.iter().any(|(k, _)| k.starts_with("est_")));
         // Without an estimate or wind: neither is sent.
         let f = write("time,x,y,z,phi,theta,psi\n0,0,0,0,0,0,0\n");
         let cols = load(f.path()).unwrap();
