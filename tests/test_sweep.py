@@ -138,6 +138,12 @@ def test_ray_gives_the_local_table_on_200_runs(quadfmu_bin, tmp_path):
     # The Ray head in a network namespace of its own, with only the loopback: nothing it
     # starts can listen on another interface. Whatever happens, no Ray process stays.
     ray = pathlib.Path(sys.executable).parent / "ray"
+    # A network namespace needs root (CAP_SYS_ADMIN): say so rather than let Ray listen
+    # on every interface of the machine.
+    probe = subprocess.run(["unshare", "--net", "true"], capture_output=True, text=True)
+    if probe.returncode != 0:
+        pytest.skip(f"no network namespace here (unshare --net: {probe.stderr.strip()}): "
+                    "Ray would listen on every interface, and tests bind to 127.0.0.1 only")
     script = [sys.executable, str(ROOT / "tests" / "ray_isolated.py"), str(c), str(quadfmu_bin), str(tmp_path / "ray")]
     isolated = ["unshare", "--net", "sh", "-c", 'ip link set lo up && exec "$@"', "sh", *script]
     try:
