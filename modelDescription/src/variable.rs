@@ -288,17 +288,7 @@ impl<M> Variable<M> {
         description: &'static str,
         field: Field<M, i32>,
     ) -> Self {
-        let kind = Kind::Integer {
-            check: Check::Finite,
-            field,
-        };
-        Self::new(
-            name,
-            Causality::Input,
-            Variability::Discrete,
-            description,
-            kind,
-        )
+        Self::discrete_integer(name, Causality::Input, description, field)
     }
 
     /// A discrete Integer output (a count, say), calculated by the model.
@@ -307,17 +297,20 @@ impl<M> Variable<M> {
         description: &'static str,
         field: Field<M, i32>,
     ) -> Self {
+        Self::discrete_integer(name, Causality::Output, description, field)
+    }
+
+    fn discrete_integer(
+        name: impl Into<String>,
+        causality: Causality,
+        description: &'static str,
+        field: Field<M, i32>,
+    ) -> Self {
         let kind = Kind::Integer {
             check: Check::Finite,
             field,
         };
-        Self::new(
-            name,
-            Causality::Output,
-            Variability::Discrete,
-            description,
-            kind,
-        )
+        Self::new(name, causality, Variability::Discrete, description, kind)
     }
 
     /// A fixed Real parameter (set before initialization only).

@@ -21,6 +21,7 @@ use airframe::{ContinuousYaw, euler_zyx};
 use filter::{Cov, Imu, Nominal, ProcessNoise};
 use fmu::model_description::{DefaultExperiment, ModelInfo};
 use fmu::{Logger, Model, ModelError};
+use sensors::noise::slack;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Parameters {
@@ -181,14 +182,9 @@ pub struct Ekf {
     time: f64,
 }
 
-/// Communication points are sums of floating-point steps: compare with a tolerance.
-fn slack(t: f64) -> f64 {
-    1e-9 * t.abs().max(1.0)
-}
-
 impl Ekf {
-    fn initial(&self, start_time: f64) -> (Estimate, Cov) {
-        let p = &self.params;
+    /// The estimate and covariance the parameters start from.
+    fn initial(p: &Parameters, start_time: f64) -> (Estimate, Cov) {
         let [phi, theta, psi] = p.attitude0;
         let x = Nominal {
             p: Vector3::from(p.position0),
@@ -429,33 +425,14 @@ impl Model for Ekf {
 
     fn new() -> Self {
         let params = Parameters::default();
+        let (estimate, covariance) = Self::initial(&params, 0.0);
         let mut ekf = Ekf {
             params,
             input: Inputs::default(),
             out: Outputs::default(),
-            filter: Estimate {
-                x: Nominal {
-                    p: Vector3::zeros(),
-                    v: Vector3::zeros(),
-                    q: UnitQuaternion::identity(),
-                    ba: Vector3::zeros(),
-                    bg: Vector3::zeros(),
-                },
-                time: 0.0,
-                imu: None,
-            },
-            covariance: Cov::zeros(),
-            head: Estimate {
-                x: Nominal {
-                    p: Vector3::zeros(),
-                    v: Vector3::zeros(),
-                    q: UnitQuaternion::identity(),
-                    ba: Vector3::zeros(),
-                    bg: Vector3::zeros(),
-                },
-                time: 0.0,
-                imu: None,
-            },
+            filter: estimate,
+            covariance,
+            head: estimate,
             imu: VecDeque::new(),
             pending: Vec::new(),
             seen: Counts::default(),
@@ -477,7 +454,7 @@ impl Model for Ekf {
     }
 
     fn initialize(&mut self, start_time: f64, _log: &Logger) -> Result<(), ModelError> {
-        let (estimate, cov) = self.initial(start_time);
+        let (estimate, cov) = Self::initial(&self.params, start_time);
         self.filter = estimate;
         self.head = estimate;
         self.covariance = cov;

@@ -25,7 +25,7 @@ use serde::{Deserialize, Serialize};
 
 use fmu::model_description::{DefaultExperiment, ModelInfo};
 use fmu::{Logger, Model, ModelError};
-use noise::{Drift, Sampler, isa_pressure, white_sigma};
+use noise::{Drift, Sampler, isa_pressure, slack, white_sigma};
 
 /// One inertial sensor's (accelerometer's or gyroscope's) error model.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
@@ -280,7 +280,7 @@ impl Sensors {
         if p.gps_latency == 0.0 && self.gps.due(t, p.gps_rate) {
             self.out.gps = self.measure_fix();
         } else if let Some(fix) = self.fixes.front()
-            && fix.time + p.gps_latency <= t + 1e-9 * t.abs().max(1.0)
+            && fix.time + p.gps_latency <= t + slack(t)
         {
             self.out.gps = *fix;
         }
@@ -430,7 +430,7 @@ impl Model for Sensors {
         }
         self.time = time + step;
         // Keep the newest fix that can be shown at the new time, and the ones still to come.
-        let now = self.time + 1e-9 * self.time.abs().max(1.0);
+        let now = self.time + slack(self.time);
         while self.fixes.len() >= 2 && self.fixes[1].time + p.gps_latency <= now {
             self.fixes.pop_front();
         }

@@ -39,7 +39,7 @@ pub struct Sampler {
 }
 
 /// Communication points are sums of floating-point steps: compare with a tolerance.
-fn slack(t: f64) -> f64 {
+pub fn slack(t: f64) -> f64 {
     1e-9 * t.abs().max(1.0)
 }
 

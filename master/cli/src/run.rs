@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use anyhow::{Context, Result, anyhow, bail};
-use cosim::results::{self, ColumnType, Writer};
+use cosim::results::{self, Recorder};
 use cosim::{Observer, Plan, Simulation, ssp};
 
 use crate::live::{LiveView, Pacing};
@@ -51,39 +51,6 @@ pub fn parse_set(text: &str) -> Result<(String, String, String)> {
         variable.to_string(),
         value.to_string(),
     ))
-}
-
-/// The result file's rows: the selected columns, every `every`-th point.
-struct Results {
-    writer: Writer,
-    columns: Vec<usize>,
-    every: u64,
-    seen: u64,
-}
-
-impl Results {
-    /// A writer of `out` with the `columns` of `sim`, a row every `every`-th point.
-    fn create(sim: &Simulation, out: &Path, columns: Vec<usize>, every: u64) -> Result<Self> {
-        let names: Vec<String> = columns.iter().map(|&i| sim.columns[i].clone()).collect();
-        let types: Vec<ColumnType> = columns.iter().map(|&i| sim.column_type(i)).collect();
-        Ok(Results {
-            writer: Writer::create(out, &names, &types)?,
-            columns,
-            every,
-            seen: 0,
-        })
-    }
-}
-
-impl Observer for Results {
-    fn observe(&mut self, t: f64, row: &[f64]) -> Result<()> {
-        let due = self.seen.is_multiple_of(self.every);
-        self.seen += 1;
-        if due {
-            self.writer.row(t, self.columns.iter().map(|&i| row[i]))?;
-        }
-        Ok(())
-    }
 }
 
 /// A one-line progress bar on a terminal, for runs long enough to want one.
@@ -301,7 +268,7 @@ pub fn command(args: RunArgs) -> Outcome {
             bytes as f64 / 1e9
         );
     }
-    let mut writer = Results::create(&p.sim, &out, selected, every)?;
+    let mut writer = Recorder::create(&p.sim, &out, selected, every)?;
     let mut tracking = Tracking::of(&p.sim);
     let mut pacing = args.realtime.filter(|&f| f > 0.0).map(Pacing::new);
 
@@ -369,7 +336,7 @@ pub fn command(args: RunArgs) -> Outcome {
         b.finish_and_clear();
     }
     // Whatever happened, the rows written so far stay on disk.
-    let flushed = writer.writer.finish();
+    let flushed = writer.finish();
     let wall = started.elapsed().as_secs_f64();
     let outcome = match outcome {
         Ok(o) => o,
@@ -438,7 +405,7 @@ pub fn timed_run(system: &Path, out: &Path) -> Result<Phases> {
     let args = RunArgs::for_bench(system, out);
     let mut p = prepare(&args)?;
     let selected = results::select(&p.sim.columns, &[])?;
-    let mut writer = Results::create(&p.sim, out, selected, 1)?;
+    let mut writer = Recorder::create(&p.sim, out, selected, 1)?;
     let stop = AtomicBool::new(false);
     let outcome = cosim::run::run(
         &mut p.sim,
@@ -447,7 +414,7 @@ pub fn timed_run(system: &Path, out: &Path) -> Result<Phases> {
         &stop,
         &mut |_, _| {},
     )?;
-    writer.writer.finish().context("results")?;
+    writer.finish().context("results")?;
     let finished = Instant::now();
     p.sim.terminate()?;
     if outcome.interrupted {

@@ -40,6 +40,50 @@ pub enum ColumnType {
     Boolean,
 }
 
+/// A result file as an observer of a run: the selected columns of a simulation's rows,
+/// every `every`-th point.
+pub struct Recorder {
+    writer: Writer,
+    columns: Vec<usize>,
+    every: u64,
+    seen: u64,
+}
+
+impl Recorder {
+    /// A writer of `out` with the `columns` of `sim`, a row every `every`-th point.
+    pub fn create(
+        sim: &crate::Simulation,
+        out: &Path,
+        columns: Vec<usize>,
+        every: u64,
+    ) -> Result<Self> {
+        let names: Vec<String> = columns.iter().map(|&i| sim.columns[i].clone()).collect();
+        let types: Vec<ColumnType> = columns.iter().map(|&i| sim.column_type(i)).collect();
+        Ok(Recorder {
+            writer: Writer::create(out, &names, &types)?,
+            columns,
+            every,
+            seen: 0,
+        })
+    }
+
+    /// Writes what is left and closes the file.
+    pub fn finish(self) -> Result<()> {
+        self.writer.finish()
+    }
+}
+
+impl crate::Observer for Recorder {
+    fn observe(&mut self, t: f64, row: &[f64]) -> Result<()> {
+        let due = self.seen.is_multiple_of(self.every);
+        self.seen += 1;
+        if due {
+            self.writer.row(t, self.columns.iter().map(|&i| row[i]))?;
+        }
+        Ok(())
+    }
+}
+
 /// Whether `name` matches the wildcard `pattern` (`*` any run of characters, `?` one).
 /// Written here rather than with a glob crate: FMI names contain `[` and `]`
 /// (`omega[1]`), which glob syntax reads as character classes.

@@ -146,17 +146,19 @@ fn check_key(key: &str) -> Result<()> {
     }
 }
 
+/// A number of a grid or distribution spec (TOML integers count).
+fn number(x: &toml::Value, key: &str, what: &str) -> Result<f64> {
+    x.as_float()
+        .or_else(|| x.as_integer().map(|i| i as f64))
+        .ok_or_else(|| anyhow!("{key}: {what} takes numbers"))
+}
+
 fn pair(v: &toml::Value, key: &str, what: &str) -> Result<(f64, f64)> {
     let list = v
         .as_array()
         .filter(|a| a.len() == 2)
         .ok_or_else(|| anyhow!("{key}: {what} takes [a, b]"))?;
-    let num = |x: &toml::Value| {
-        x.as_float()
-            .or_else(|| x.as_integer().map(|i| i as f64))
-            .ok_or_else(|| anyhow!("{key}: {what} takes numbers"))
-    };
-    Ok((num(&list[0])?, num(&list[1])?))
+    Ok((number(&list[0], key, what)?, number(&list[1], key, what)?))
 }
 
 fn grid_axis(key: &str, v: &toml::Value) -> Result<Axis> {
@@ -179,12 +181,7 @@ fn grid_axis(key: &str, v: &toml::Value) -> Result<Axis> {
         .as_array()
         .filter(|a| a.len() == 3)
         .ok_or_else(|| anyhow!("{key}: {kind} takes [a, b, n]"))?;
-    let num = |x: &toml::Value| {
-        x.as_float()
-            .or_else(|| x.as_integer().map(|i| i as f64))
-            .ok_or_else(|| anyhow!("{key}: {kind} takes numbers"))
-    };
-    let (a, b) = (num(&list[0])?, num(&list[1])?);
+    let (a, b) = (number(&list[0], key, kind)?, number(&list[1], key, kind)?);
     let n = list[2]
         .as_integer()
         .filter(|&n| n >= 1)

@@ -8,7 +8,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use anyhow::{Result, anyhow};
-use cosim::results::{self, Writer};
+use cosim::results::{self, Recorder};
 use cosim::{Library, Observer, Plan, Simulation, ssp};
 
 use crate::campaign::{Campaign, Run};
@@ -49,25 +49,6 @@ impl Observer for Tracking {
             self.reference.map(|i| row[i]),
             self.actual.map(|i| row[i]),
         );
-        Ok(())
-    }
-}
-
-/// Each run's outputs, when the campaign keeps them.
-struct Series {
-    writer: Writer,
-    columns: Vec<usize>,
-    every: u64,
-    seen: u64,
-}
-
-impl Observer for Series {
-    fn observe(&mut self, t: f64, row: &[f64]) -> Result<()> {
-        let due = self.seen.is_multiple_of(self.every);
-        self.seen += 1;
-        if due {
-            self.writer.row(t, self.columns.iter().map(|&i| row[i]))?;
-        }
         Ok(())
     }
 }
@@ -177,14 +158,7 @@ impl Setup {
         let mut series = match self.series_file(run.index) {
             Some(file) => {
                 let columns = results::select(&sim.columns, &[])?;
-                let names: Vec<String> = columns.iter().map(|&i| sim.columns[i].clone()).collect();
-                let types: Vec<_> = columns.iter().map(|&i| sim.column_type(i)).collect();
-                Some(Series {
-                    writer: Writer::create(&file, &names, &types)?,
-                    columns,
-                    every: self.every,
-                    seen: 0,
-                })
+                Some(Recorder::create(sim, &file, columns, self.every)?)
             }
             None => None,
         };
@@ -199,7 +173,7 @@ impl Setup {
             cosim::run::run(sim, p, &mut observers, stop, &mut |_, _| {})
         };
         if let Some(s) = series {
-            s.writer.finish()?;
+            s.finish()?;
         }
         let outcome = outcome?;
         if outcome.interrupted {

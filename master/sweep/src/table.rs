@@ -83,6 +83,15 @@ pub fn header(campaign: &Campaign) -> Vec<String> {
     h
 }
 
+/// The header as the CSV's first line.
+fn header_line(campaign: &Campaign) -> String {
+    header(campaign)
+        .iter()
+        .map(|h| field(h))
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
 /// A CSV field: quoted when it must be (RFC 4180), newlines made spaces.
 fn field(text: &str) -> String {
     let text = text.replace(['\n', '\r'], " ");
@@ -133,11 +142,7 @@ fn split(line: &str) -> Vec<String> {
 }
 
 pub fn write_csv(path: &Path, campaign: &Campaign, rows: &[Row]) -> Result<()> {
-    let mut text = header(campaign)
-        .iter()
-        .map(|h| field(h))
-        .collect::<Vec<_>>()
-        .join(",");
+    let mut text = header_line(campaign);
     text.push('\n');
     for r in rows {
         text.push_str(&csv_line(r));
@@ -150,13 +155,8 @@ pub fn write_csv(path: &Path, campaign: &Campaign, rows: &[Row]) -> Result<()> {
 pub fn read_csv(path: &Path, campaign: &Campaign) -> Result<Vec<Row>> {
     let file = File::open(path).with_context(|| format!("{}", path.display()))?;
     let mut lines = BufReader::new(file).lines();
-    let want = header(campaign)
-        .iter()
-        .map(|h| field(h))
-        .collect::<Vec<_>>()
-        .join(",");
     match lines.next().transpose()? {
-        Some(h) if h == want => {}
+        Some(h) if h == header_line(campaign) => {}
         _ => bail!(
             "{}: not this campaign's table (its header differs)",
             path.display()
@@ -215,8 +215,7 @@ impl Progress {
             read_csv(path, campaign)?
         } else {
             let mut f = File::create(path).with_context(|| format!("{}", path.display()))?;
-            let h: Vec<String> = header(campaign).iter().map(|h| field(h)).collect();
-            writeln!(f, "{}", h.join(","))?;
+            writeln!(f, "{}", header_line(campaign))?;
             Vec::new()
         };
         let mut file = OpenOptions::new().append(true).open(path)?;
