@@ -7,8 +7,8 @@ CARGO ?= cargo
 FMU_DIR := target/fmu
 # Model libraries (crate output name) packaged into FMUs.
 CONTROLLERS := cascaded_pid se3_geometric lqr sliding_mode backstepping mpc
-ENVIRONMENT := wind sensors ekf
-MODEL_LIBS := target/release/libquadrotor_fmu.so target/release/libtrajectory_fmu.so $(foreach c,$(CONTROLLERS) $(ENVIRONMENT),target/release/lib$(c)_fmu.so)
+ENVIRONMENT := wind sensors ekf world
+MODEL_LIBS := target/dist/libquadrotor_fmu.so target/dist/libtrajectory_fmu.so $(foreach c,$(CONTROLLERS) $(ENVIRONMENT),target/dist/lib$(c)_fmu.so)
 FMU_CRATES := -p quadrotor-fmu -p trajectory-fmu $(foreach c,$(CONTROLLERS) $(ENVIRONMENT),-p $(subst _,-,$(c))-fmu)
 SSP := $(FMU_DIR)/CircleTracking.ssp
 # The seed system in a realistic world: the plant's aerodynamics (RotorPy's Hummingbird
@@ -38,8 +38,9 @@ $(VENV)/.installed: tests/requirements.txt | system-deps
 	touch $@
 
 fmus: system-deps
-	$(CARGO) build --release $(FMU_CRATES) -p packaging
-	target/release/quadfmu-package fmu $(MODEL_LIBS) --out $(FMU_DIR) --resources Trajectory=trajectory/resources
+	$(CARGO) build --release -p packaging
+	$(CARGO) build --profile dist $(FMU_CRATES)
+	target/release/quadfmu-package fmu $(MODEL_LIBS) --out $(FMU_DIR) --resources Trajectory=trajectory/resources --resources World=environment/world/resources
 	target/release/quadfmu-package ssp $(SSP) --name CircleTracking --start 0 --stop 10 --step 0.001 $(SEED_COMPONENTS)
 	target/release/quadfmu-package ssp $(FMU_DIR)/CircleTrackingWind.ssp --name CircleTrackingWind \
 	  --start 0 --stop 10 --step 0.001 $(SEED_COMPONENTS) wind=$(FMU_DIR)/Wind.fmu --feed wind=plant $(AERO) --set wind.w20=15.4

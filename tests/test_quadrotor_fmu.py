@@ -370,7 +370,7 @@ def description_with(parameters):
     import ctypes
     import pathlib
 
-    lib = ctypes.CDLL(str(pathlib.Path(__file__).resolve().parent.parent / "target/release/libquadrotor_fmu.so"))
+    lib = ctypes.CDLL(str(pathlib.Path(__file__).resolve().parent.parent / "target/dist/libquadrotor_fmu.so"))
     f = lib.quadfmu_model_description_with
     f.restype = ctypes.c_size_t
     n = f(parameters.encode(), None, 0)

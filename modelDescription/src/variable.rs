@@ -300,6 +300,22 @@ impl<M> Variable<M> {
         Self::discrete_integer(name, Causality::Output, description, field)
     }
 
+    /// A discrete Boolean output (a flag), calculated by the model.
+    pub fn boolean_output(
+        name: impl Into<String>,
+        description: &'static str,
+        field: Field<M, bool>,
+    ) -> Self {
+        let kind = Kind::Boolean { field };
+        Self::new(
+            name,
+            Causality::Output,
+            Variability::Discrete,
+            description,
+            kind,
+        )
+    }
+
     fn discrete_integer(
         name: impl Into<String>,
         causality: Causality,

@@ -115,6 +115,12 @@ impl System {
         let mut values = Vec::new();
         for c in std::mem::take(&mut self.components) {
             if shared.contains(&c.name) {
+                // A shared component that takes every vehicle (a World) is told how many.
+                if c.info.ports.iter().any(|p| {
+                    p.name == "vehicles" && p.causality == "parameter" && p.ty == "Integer"
+                }) {
+                    values.push((c.name.clone(), "vehicles".into(), vehicles.to_string()));
+                }
                 list.push(c);
                 continue;
             }
@@ -222,16 +228,24 @@ impl System {
         let mut unconnected = Vec::new();
         for sink in &self.components {
             for input in sink.info.ports.iter().filter(|p| p.causality == "input") {
+                // A shared component's input `NAME_k` takes vehicle k's output `NAME`.
+                let per_vehicle = self.per_vehicle(sink, &input.name);
+                let wanted = per_vehicle.map_or(input.name.as_str(), |(name, _)| name);
                 let mut sources: Vec<(&Component, &fmu_info::Port)> = self
                     .components
                     .iter()
                     .filter(|c| c.name != sink.name)
                     // Within a vehicle, and to and from the system's shared components.
-                    .filter(|c| {
-                        sink.vehicle.is_none() || c.vehicle.is_none() || c.vehicle == sink.vehicle
+                    .filter(|c| match per_vehicle {
+                        Some((_, k)) => c.vehicle == Some(k),
+                        None => {
+                            sink.vehicle.is_none()
+                                || c.vehicle.is_none()
+                                || c.vehicle == sink.vehicle
+                        }
                     })
                     .flat_map(|c| c.info.ports.iter().map(move |p| (c, p)))
-                    .filter(|(_, p)| p.causality == "output" && p.name == input.name)
+                    .filter(|(_, p)| p.causality == "output" && p.name == wanted)
                     .collect();
                 let preferred: Vec<&String> = self
                     .feeds
@@ -281,6 +295,20 @@ impl System {
             }
         }
         Ok((connections, unconnected))
+    }
+
+    /// For an input `NAME_k` of a shared component in a system of vehicles, where vehicle
+    /// k exists: `(NAME, k)`.
+    fn per_vehicle<'a>(&self, sink: &Component, input: &'a str) -> Option<(&'a str, usize)> {
+        if sink.vehicle.is_some() {
+            return None;
+        }
+        let (name, k) = input.rsplit_once('_')?;
+        let k: usize = k.parse().ok()?;
+        self.components
+            .iter()
+            .any(|c| c.vehicle == Some(k))
+            .then_some((name, k))
     }
 
     pub fn ssd(&self) -> Result<String, String> {
@@ -634,6 +662,42 @@ mod tests {
         // A value set on the base name holds for every vehicle.
         assert_eq!(value("ctl_2", "k").as_deref(), Some("2.0"));
         assert!(s.formation(1, 2.0, &[]).is_err());
+    }
+
+    /// A shared World takes each vehicle's `y` as `y_k`, and is told how many there are.
+    #[test]
+    fn a_shared_component_takes_each_vehicle_by_its_number() {
+        let mut world = component(
+            "world",
+            &[("y_1", "input"), ("y_2", "input"), ("y_3", "input")],
+        );
+        world.info.ports.push(Port {
+            name: "vehicles".into(),
+            causality: "parameter".into(),
+            ty: "Integer".into(),
+            start: Some("1".into()),
+            unit: None,
+        });
+        let mut s = system(vec![component("plant", &[("y", "output")]), world]);
+        s.formation(2, 2.0, &["world".to_string()]).unwrap();
+        let (connections, unconnected) = s.connections().unwrap();
+        let wired: Vec<(String, String)> = connections
+            .iter()
+            .map(|c| (c.from.0.clone(), c.to.1.clone()))
+            .collect();
+        assert_eq!(
+            wired,
+            [
+                ("plant_1".into(), "y_1".into()),
+                ("plant_2".into(), "y_2".into())
+            ]
+        );
+        // No vehicle 3: its slot keeps its start value.
+        assert_eq!(unconnected, ["world.y_3"]);
+        assert!(
+            s.values
+                .contains(&("world".into(), "vehicles".into(), "2".into()))
+        );
     }
 
     #[test]

@@ -241,6 +241,9 @@ impl Quadrotor {
                 ..RotorLoad::new(frame, p.rotor_inertia, w, w_dot)
             }
         };
+        // Ideal motors hold their speeds through the step: one load for all four stages.
+        let held = (p.motor_time_constant <= 0.0).then(|| load(0.0));
+        let load = |s: f64| held.unwrap_or_else(|| load(s));
         match &mut self.body {
             Body::Seed(x) => *x = rk4(x, h, |s, x| dynamics::seed(frame, x, &load(s))),
             Body::Rigid(x) => {

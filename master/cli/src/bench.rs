@@ -77,7 +77,7 @@ pub fn command(args: BenchArgs) -> Outcome {
     })?;
     // Campaigns: many runs of the system in one process, as `quadfmu sweep` runs them.
     let workers = rayon::current_num_threads();
-    let campaign = sweep::throughput(&system, args.campaign_runs, workers)?;
+    let campaign = sweep::throughput(&system, args.campaign_runs, workers, args.repeat as usize)?;
     let seconds = |master: &str, phase: &str| {
         times[master][phase]
             .as_f64()
@@ -134,13 +134,15 @@ pub fn command(args: BenchArgs) -> Outcome {
     say!("");
     let c = &campaign;
     say!(
-        "campaign (quadfmu sweep, no time series): {} runs of {} steps on {} workers in {:.3} s: \
-         {:.3} M drone-steps/s, {:.1}x one run alone ({:.3} M drone-steps/s); {:.0} kB per vehicle",
+        "campaign (quadfmu sweep, no time series; best of {}): {} runs of {} steps on {} workers in {:.3} s: \
+         {:.3} M drone-steps/s (median {:.3}), {:.1}x one run alone ({:.3} M drone-steps/s); {:.0} kB per vehicle",
+        c.repeats,
         c.runs,
         c.steps_per_run,
         c.workers,
         c.wall,
         c.rate / 1e6,
+        c.median_rate / 1e6,
         c.rate / c.single_rate,
         c.single_rate / 1e6,
         c.memory_per_vehicle / 1e3

@@ -269,7 +269,13 @@ pub fn command(args: RunArgs) -> Outcome {
         );
     }
     let mut writer = Recorder::create(&p.sim, &out, selected, every)?;
-    let mut tracking = Tracking::of(&p.sim);
+    let mut vehicles = Tracking::each(&p.sim);
+    let mut tracking = if vehicles.is_empty() {
+        Tracking::of(&p.sim)
+    } else {
+        None
+    };
+    let mut worlds = cosim::collisions::Collisions::of(&mut p.sim, &p.system)?;
     let mut pacing = args.realtime.filter(|&f| f > 0.0).map(Pacing::new);
 
     let mut live = None;
@@ -309,6 +315,12 @@ pub fn command(args: RunArgs) -> Outcome {
         let mut observers: Vec<&mut dyn Observer> = vec![&mut writer];
         if let Some(t) = tracking.as_mut() {
             observers.push(t);
+        }
+        for (_, t) in vehicles.iter_mut() {
+            observers.push(t);
+        }
+        for w in worlds.iter_mut() {
+            observers.push(w);
         }
         if let Some(v) = live.as_mut() {
             observers.push(v);
@@ -377,6 +389,35 @@ pub fn command(args: RunArgs) -> Outcome {
         };
         say!("{}", metrics::table(&m, &label).trim_end());
     }
+    let each: Vec<(String, metrics::Metrics)> = vehicles
+        .iter()
+        .filter_map(|(name, t)| Some((name.clone(), t.tracker.metrics()?)))
+        .collect();
+    if !each.is_empty() {
+        say!("");
+        say!("{}", metrics::vehicles_table(&each).trim_end());
+    }
+    for w in &worlds {
+        let scene = world_file(&out);
+        say!("");
+        match w.events.len() {
+            0 => say!("{}: no collision", w.scene.instance),
+            n => {
+                say!("{}: {n} collision(s)", w.scene.instance);
+                say!("{}", w.table().trim_end());
+            }
+        }
+        let json = serde_json::json!({"scene": w.scene, "collisions": w.events});
+        std::fs::write(
+            &scene,
+            serde_json::to_string_pretty(&json).map_err(anyhow::Error::from)?,
+        )
+        .with_context(|| scene.display().to_string())?;
+        say!(
+            "obstacles and collisions for the viewer: {}",
+            scene.display()
+        );
+    }
     if outcome.interrupted {
         return Ok(ExitCode::from(130));
     }
@@ -385,6 +426,12 @@ pub fn command(args: RunArgs) -> Outcome {
         wait_for_interrupt();
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Where the World's obstacles and collisions go beside the results: `NAME.world.json`
+/// for `NAME.csv` (the viewer finds them there).
+pub fn world_file(results: &Path) -> PathBuf {
+    results.with_extension("world.json")
 }
 
 /// How long a run's phases took, in seconds.

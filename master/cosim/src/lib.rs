@@ -7,8 +7,10 @@
 //! - [`schedule`]: the order of gets and sets from the variable-level dependency graph;
 //! - [`simulation`]: the system's FMUs and how they are stepped ([`Algorithm`]);
 //! - [`run`]: the communication points of a run and the loop that feeds observers;
-//! - [`results`]: CSV and Parquet result files.
+//! - [`results`]: CSV and Parquet result files;
+//! - [`collisions`]: collision reports from the system's World FMUs.
 
+pub mod collisions;
 pub mod fmu_log;
 pub mod python_host;
 pub mod results;

@@ -59,8 +59,8 @@ pub struct Options {
     pub loop_tolerance: f64,
     pub loop_iterations: usize,
     /// The outputs read and recorded: every output of every FMU (`None`, what a result
-    /// file wants), or only those connected and these `instance.variable` (a campaign
-    /// that looks at a few metrics reads less through the FMI boundary).
+    /// file wants), or only these `instance.variable` recorded, read with those the
+    /// exchange needs (a campaign that looks at a few metrics reads and copies less).
     pub outputs: Option<Vec<String>>,
 }
 
@@ -312,7 +312,16 @@ impl Simulation {
         for (s, slave) in slaves.iter().enumerate() {
             for t in [Ty::Real, Ty::Integer, Ty::Boolean] {
                 for (pos, name) in ports[s].out_names[ty_index(t)].iter().enumerate() {
-                    columns.push(format!("{}.{name}", slave.name));
+                    let column = format!("{}.{name}", slave.name);
+                    // Read for the exchange, but not asked for: not recorded.
+                    if options
+                        .outputs
+                        .as_ref()
+                        .is_some_and(|o| !o.contains(&column))
+                    {
+                        continue;
+                    }
+                    columns.push(column);
                     column_sources.push(Column {
                         slave: s,
                         ty: t,

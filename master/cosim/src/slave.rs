@@ -204,6 +204,24 @@ impl Slave {
         self.check(|| "fmi2SetBoolean".into(), r)
     }
 
+    pub fn get_string(&mut self, vrs: &[u32]) -> Result<Vec<String>> {
+        let mut out = vec![std::ffi::CString::default(); vrs.len()];
+        let r = self.instance.get_string(vrs, &mut out);
+        self.check(
+            || "fmi2GetString".into(),
+            r.map(|()| fmi::fmi2::Fmi2Res::OK),
+        )?;
+        Ok(out
+            .into_iter()
+            .map(|s| s.to_string_lossy().into_owned())
+            .collect())
+    }
+
+    /// The FMU's unpacked resources folder.
+    pub fn resources(&self) -> std::path::PathBuf {
+        self._import.resource_path()
+    }
+
     pub fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Result<()> {
         let owned: Vec<std::ffi::CString> = values
             .iter()

@@ -207,6 +207,27 @@ pub fn table(ours: &Metrics, label: &str) -> String {
     out
 }
 
+/// The metrics of several vehicles, a row each (what `quadfmu run` prints for a system of
+/// several).
+pub fn vehicles_table(rows: &[(String, Metrics)]) -> String {
+    let mut out = String::from(
+        "| vehicle | RMS x [m] | RMS y [m] | RMS z [m] | max abs yaw [rad] | overshoot [%] | settling [s] |\n\
+         |---|---|---|---|---|---|---|\n",
+    );
+    for (name, m) in rows {
+        out += &format!(
+            "| {name} | {} | {} | {} | {} | {} | {} |\n",
+            fmt(m.rms[0]),
+            fmt(m.rms[1]),
+            fmt(m.rms[2]),
+            fmt(m.max_yaw),
+            fmt(m.overshoot_pct),
+            fmt(m.settling_s)
+        );
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

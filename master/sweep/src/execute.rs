@@ -36,6 +36,48 @@ impl Tracking {
 }
 
 impl Tracking {
+    /// One per vehicle of a system of several (`plant_k` tracking `trajectory_k`: the
+    /// same number after the last `_`), the first pose of each number; empty when fewer
+    /// than two.
+    pub fn each(sim: &Simulation) -> Vec<(String, Self)> {
+        let with = |names: [&str; 4]| -> Vec<(String, [usize; 4])> {
+            sim.slaves
+                .iter()
+                .filter_map(|s| {
+                    let cols: Option<Vec<usize>> = names
+                        .iter()
+                        .map(|n| sim.column(&format!("{}.{n}", s.name)))
+                        .collect();
+                    Some((s.name.clone(), cols?.try_into().ok()?))
+                })
+                .collect()
+        };
+        let number = |name: &str| {
+            name.rsplit_once('_')
+                .and_then(|(_, k)| k.parse::<usize>().ok())
+        };
+        let references = with(["x_ref", "y_ref", "z_ref", "psi_ref"]);
+        let mut out: Vec<(String, Self)> = Vec::new();
+        for (pose, actual) in with(["x", "y", "z", "psi"]) {
+            let Some(k) = number(&pose) else { continue };
+            if out.iter().any(|(p, _)| number(p) == Some(k)) {
+                continue;
+            }
+            if let Some((_, reference)) = references.iter().find(|(r, _)| number(r) == Some(k)) {
+                let tracker = metrics::Tracker::new();
+                out.push((
+                    pose,
+                    Tracking {
+                        reference: *reference,
+                        actual,
+                        tracker,
+                    },
+                ));
+            }
+        }
+        if out.len() < 2 { Vec::new() } else { out }
+    }
+
     /// The columns it reads.
     pub fn columns(&self) -> Vec<usize> {
         self.reference.iter().chain(&self.actual).copied().collect()

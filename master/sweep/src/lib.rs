@@ -182,8 +182,11 @@ pub struct Throughput {
     pub runs: u64,
     pub workers: usize,
     pub steps_per_run: u64,
+    /// The best of `repeats` measurements; `median_rate` their median.
     pub wall: f64,
     pub rate: f64,
+    pub median_rate: f64,
+    pub repeats: usize,
     pub single_rate: f64,
     /// Resident memory per simulation (its FMU instances and the master's buffers), bytes.
     pub memory_per_vehicle: f64,
@@ -195,21 +198,32 @@ fn resident_bytes() -> Option<f64> {
     Some(pages * 4096.0)
 }
 
-pub fn throughput(system: &Path, runs: u64, workers: usize) -> Result<Throughput> {
+pub fn throughput(system: &Path, runs: u64, workers: usize, repeat: usize) -> Result<Throughput> {
     let campaign = Campaign::parse(&format!("name = \"throughput\"\nsamples = {runs}"))?;
     let setup = Setup::new(campaign, system, None)?;
     let stop = AtomicBool::new(false);
     let steps = setup.plan.count();
-    let alone = std::time::Instant::now();
-    setup.execute(&[0], 1, &stop, &|_| {})?;
-    let single = alone.elapsed().as_secs_f64();
     let todo: Vec<u64> = (0..runs).collect();
-    let started = std::time::Instant::now();
-    let outcomes = setup.execute(&todo, workers, &stop, &|_| {})?;
-    let wall = started.elapsed().as_secs_f64();
-    if let Some(o) = outcomes.iter().find(|o| o.result.is_err()) {
-        bail!("run {} failed: {:?}", o.index, o.result);
+    // Each measurement repeated, the best kept (as for single runs: the machine's other
+    // work only ever slows a run down); the median is reported beside it.
+    let (mut singles, mut walls) = (Vec::new(), Vec::new());
+    for _ in 0..repeat.max(1) {
+        let alone = std::time::Instant::now();
+        setup.execute(&[0], 1, &stop, &|_| {})?;
+        singles.push(alone.elapsed().as_secs_f64());
+        let started = std::time::Instant::now();
+        let outcomes = setup.execute(&todo, workers, &stop, &|_| {})?;
+        walls.push(started.elapsed().as_secs_f64());
+        if let Some(o) = outcomes.iter().find(|o| o.result.is_err()) {
+            bail!("run {} failed: {:?}", o.index, o.result);
+        }
     }
+    let sorted = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v
+    };
+    let (singles, walls) = (sorted(singles), sorted(walls));
+    let (single, wall, median_wall) = (singles[0], walls[0], walls[walls.len() / 2]);
     // Memory: what 32 more simulations cost, each.
     let before = resident_bytes();
     let sims: Vec<cosim::Simulation> =
@@ -226,6 +240,8 @@ pub fn throughput(system: &Path, runs: u64, workers: usize) -> Result<Throughput
         steps_per_run: steps,
         wall,
         rate: (runs * steps) as f64 / wall,
+        median_rate: (runs * steps) as f64 / median_wall,
+        repeats: walls.len(),
         single_rate: steps as f64 / single,
         memory_per_vehicle: memory,
     })

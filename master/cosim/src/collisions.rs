@@ -1,0 +1,193 @@
+//! Collision reports from a system's `World` FMUs: when a vehicle's collision flag rises,
+//! which vehicle (the component that feeds the World its position), with what (the
+//! obstacle by name, or the other vehicle) and how deep, until the flag falls again.
+//!
+//! The obstacles are named as the World names them: its `world` and `world_file`
+//! parameters, read back from the instance, parsed by the World's own reader.
+
+use anyhow::{Context, Result};
+use serde::Serialize;
+
+use crate::run::Observer;
+use crate::simulation::Simulation;
+use crate::ssp::System;
+
+/// One collision: from `start` until `end` (`None`: still at the end of the run).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Event {
+    pub start: f64,
+    pub end: Option<f64>,
+    /// The World's slot (1-based) and the component in it.
+    pub slot: usize,
+    pub vehicle: String,
+    /// `obstacle "NAME"` or `vehicle INSTANCE`.
+    pub with: String,
+    /// The most negative clearance while it lasted (m).
+    pub deepest: f64,
+}
+
+/// A World as the viewer draws it: its obstacles, the vehicles in its slots.
+#[derive(Debug, Clone, Serialize)]
+pub struct Scene {
+    pub instance: String,
+    pub vehicle_radius: f64,
+    pub obstacles: Vec<world::Obstacle>,
+    /// `(slot, instance)` of every slot in use.
+    pub vehicles: Vec<(usize, String)>,
+}
+
+struct Slot {
+    number: usize,
+    vehicle: String,
+    /// Columns: collision, clearance, obstacle clearance, vehicle clearance, nearest
+    /// obstacle, nearest vehicle.
+    columns: [usize; 6],
+    open: Option<usize>,
+}
+
+/// Watches one World through a run.
+pub struct Collisions {
+    pub scene: Scene,
+    slots: Vec<Slot>,
+    pub events: Vec<Event>,
+}
+
+impl Collisions {
+    /// One per World FMU of `sim` (initialized: its parameters are read back), for the
+    /// slots that some component feeds; none without a World or without its columns.
+    pub fn of(sim: &mut Simulation, system: &System) -> Result<Vec<Collisions>> {
+        let mut out = Vec::new();
+        for s in 0..sim.slaves.len() {
+            let slave = &sim.slaves[s];
+            if slave.description.model_name != "World" || slave.variable("collision_1").is_none() {
+                continue;
+            }
+            let name = slave.name.clone();
+            let vr = |n: &str| {
+                slave
+                    .variable(n)
+                    .map(|v| v.value_reference)
+                    .with_context(|| format!("{name} has no {n}"))
+            };
+            let vrs = [vr("world")?, vr("world_file")?];
+            let radius_vr = vr("vehicle_radius")?;
+            let resources = slave.resources();
+            let slave = &mut sim.slaves[s];
+            let text = slave.get_string(&vrs)?;
+            let mut radius = [0.0];
+            slave.get_real(&[radius_vr], &mut radius)?;
+            let obstacles = world::description(&text[0], &text[1], Some(&resources))
+                .and_then(|t| world::obstacles::parse(&t))
+                .map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+            let mut slots = Vec::new();
+            for k in 1..=world::MAX_VEHICLES {
+                let Some(vehicle) = system.connections.iter().find_map(|c| {
+                    (c.to.element.as_deref() == Some(name.as_str())
+                        && c.to.connector == format!("x_{k}"))
+                    .then(|| c.from.element.clone().unwrap_or(c.from.connector.clone()))
+                }) else {
+                    continue;
+                };
+                let column = |v: &str| sim.column(&format!("{name}.{v}_{k}"));
+                let names = [
+                    "collision",
+                    "clearance",
+                    "obstacle_clearance",
+                    "vehicle_clearance",
+                    "nearest_obstacle",
+                    "nearest_vehicle",
+                ];
+                let columns: Option<Vec<usize>> = names.iter().map(|v| column(v)).collect();
+                let Some(columns) = columns else { continue };
+                slots.push(Slot {
+                    number: k,
+                    vehicle,
+                    columns: columns.try_into().expect("six columns"),
+                    open: None,
+                });
+            }
+            out.push(Collisions {
+                scene: Scene {
+                    instance: name,
+                    vehicle_radius: radius[0],
+                    obstacles,
+                    vehicles: slots
+                        .iter()
+                        .map(|s| (s.number, s.vehicle.clone()))
+                        .collect(),
+                },
+                slots,
+                events: Vec::new(),
+            });
+        }
+        Ok(out)
+    }
+
+    fn vehicle_in(&self, slot: usize) -> String {
+        self.slots
+            .iter()
+            .find(|s| s.number == slot)
+            .map_or_else(|| format!("slot {slot}"), |s| s.vehicle.clone())
+    }
+
+    /// The events as a Markdown table (empty when there were none).
+    pub fn table(&self) -> String {
+        let mut t = String::from(
+            "| from [s] | until [s] | vehicle | with | deepest [m] |\n|---|---|---|---|---|\n",
+        );
+        for e in &self.events {
+            let end = e.end.map_or("(end)".to_string(), |t| format!("{t:.3}"));
+            t.push_str(&format!(
+                "| {:.3} | {end} | {} | {} | {:.3} |\n",
+                e.start, e.vehicle, e.with, e.deepest
+            ));
+        }
+        t
+    }
+}
+
+impl Observer for Collisions {
+    fn observe(&mut self, t: f64, row: &[f64]) -> Result<()> {
+        for i in 0..self.slots.len() {
+            let [
+                hit,
+                clearance,
+                obstacle,
+                vehicle,
+                nearest_obstacle,
+                nearest_vehicle,
+            ] = self.slots[i].columns.map(|c| row[c]);
+            match (hit != 0.0, self.slots[i].open) {
+                (true, None) => {
+                    let with = if obstacle <= vehicle {
+                        let o = self.scene.obstacles.get(nearest_obstacle as usize - 1);
+                        o.map_or("an obstacle".to_string(), |o| {
+                            format!("obstacle \"{}\"", o.name)
+                        })
+                    } else {
+                        format!("vehicle {}", self.vehicle_in(nearest_vehicle as usize))
+                    };
+                    self.events.push(Event {
+                        start: t,
+                        end: None,
+                        slot: self.slots[i].number,
+                        vehicle: self.slots[i].vehicle.clone(),
+                        with,
+                        deepest: clearance,
+                    });
+                    self.slots[i].open = Some(self.events.len() - 1);
+                }
+                (true, Some(e)) => {
+                    let e = &mut self.events[e];
+                    e.deepest = e.deepest.min(clearance);
+                }
+                (false, Some(e)) => {
+                    self.events[e].end = Some(t);
+                    self.slots[i].open = None;
+                }
+                (false, None) => {}
+            }
+        }
+        Ok(())
+    }
+}
