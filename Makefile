@@ -48,6 +48,9 @@ fmus: system-deps
 	  --start 0 --stop 10 --step 0.001 $(SEED_COMPONENTS) wind=$(FMU_DIR)/Wind.fmu \
 	  sensors=$(FMU_DIR)/Sensors.fmu ekf=$(FMU_DIR)/Ekf.fmu \
 	  --feed wind=plant --feed sensors=plant --feed controller=ekf $(AERO) --set wind.w20=1
+	target/release/quadfmu-package ssp $(FMU_DIR)/FormationWorld.ssp --name FormationWorld \
+	  --start 0 --stop 10 --step 0.001 --vehicles 9 --spacing 3 $(SEED_COMPONENTS) \
+	  world=$(FMU_DIR)/World.fmu --shared world --set world.world_file=course.toml
 
 # The command line, target/release/quadfmu. Built after the FMUs and the page, which it
 # embeds (the bundled seed scenario, the stock Quadrotor for import, the viewer).

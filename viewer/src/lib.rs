@@ -2,7 +2,8 @@
 //! a replay of a results CSV, or a live stream of frames, on 127.0.0.1.
 //!
 //! `GET /api/info` (mode, source, the vehicle's look), `GET /api/replay` (the run's
-//! columns as JSON), `GET /api/live` (server-sent events, one frame each),
+//! columns as JSON), `GET /api/scene` (the vehicles of a system of several, the World's
+//! obstacles and collisions), `GET /api/live` (server-sent events, one frame each),
 //! `GET /api/stats` (live counters), `GET /meshes/<file>` (CAD meshes), and the page.
 
 mod frames;
@@ -93,17 +94,39 @@ pub fn look_from_fmu(fmu: &Path) -> Result<Look> {
 
 /// What the server shows.
 pub enum Content {
-    Replay { source: String, json: String },
-    Live { source: String, hub: Arc<Hub> },
+    /// `json`: the columns; `scene`: the vehicles and the World (obstacles, collisions).
+    Replay {
+        source: String,
+        json: String,
+        scene: String,
+    },
+    Live {
+        source: String,
+        hub: Arc<Hub>,
+    },
 }
 
 impl Content {
-    /// A results CSV to replay (thinned to what the page plays smoothly).
+    /// A results CSV to replay (thinned to what the page plays smoothly), with the World
+    /// `quadfmu run` wrote beside it (`NAME.world.json`), if there is one.
     pub fn replay(csv: &Path) -> Result<Content> {
-        let json = frames::columns_json(&replay::load(csv)?);
+        let sidecar = csv.with_extension("world.json");
+        let world: Option<serde_json::Value> = match std::fs::read_to_string(&sidecar) {
+            Ok(text) => Some(
+                serde_json::from_str(&text).map_err(|e| anyhow!("{}: {e}", sidecar.display()))?,
+            ),
+            Err(_) => None,
+        };
+        let slots: Vec<(usize, String)> = world
+            .as_ref()
+            .and_then(|w| serde_json::from_value(w["scene"]["vehicles"].clone()).ok())
+            .unwrap_or_default();
+        let r = replay::load_all(csv, &slots)?;
+        let scene = json!({"vehicles": r.vehicles, "world": world});
         Ok(Content::Replay {
             source: csv.display().to_string(),
-            json,
+            json: frames::columns_json(&r.columns),
+            scene: scene.to_string(),
         })
     }
 }
@@ -281,6 +304,15 @@ fn handle(
         ("/api/replay", Content::Replay { json, .. }) => {
             respond(request, 200, "application/json", json.clone().into_bytes())
         }
+        ("/api/scene", Content::Replay { scene, .. }) => {
+            respond(request, 200, "application/json", scene.clone().into_bytes())
+        }
+        ("/api/scene", Content::Live { .. }) => respond(
+            request,
+            200,
+            "application/json",
+            br#"{"vehicles": [], "world": null}"#.to_vec(),
+        ),
         ("/api/live", Content::Live { hub, .. }) => {
             let (history, updates) = hub.subscribe();
             stream_events(request, history, updates)
@@ -375,6 +407,7 @@ mod tests {
         let content = Content::Replay {
             source: "r.csv".into(),
             json: "{}".into(),
+            scene: r#"{"vehicles": []}"#.into(),
         };
         let server = Server::start(&options, content, Look::default()).unwrap();
         let get = |path: &str| -> (u16, String) {

@@ -6,6 +6,12 @@ use anyhow::{Result, anyhow};
 
 /// The most rows sent to the page: enough for 60 fps replay of a 10-minute run.
 pub const MAX_ROWS: usize = 50_000;
+/// The most values sent (rows × columns): systems of many vehicles are thinned further.
+pub const MAX_VALUES: usize = 1_200_000;
+
+/// A vehicle's columns, sent as `v<i>.<name>` for the i-th vehicle (0-based).
+const VEHICLE: [&str; 6] = REQUIRED;
+const VEHICLE_REFERENCE: [&str; 3] = ["x_ref", "y_ref", "z_ref"];
 
 const REQUIRED: [&str; 6] = ["x", "y", "z", "phi", "theta", "psi"];
 const OPTIONAL: [(&str, &str); 8] = [
@@ -68,9 +74,112 @@ fn estimate(header: &[&str], pose: &[Option<usize>]) -> Option<Vec<usize>> {
     })
 }
 
+/// The vehicles of a system of several: every instance with a whole pose and rotor
+/// speeds, in the order of the columns; none when there is only one.
+fn vehicles(header: &[&str]) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for h in header {
+        let Some((instance, "x")) = h.rsplit_once('.') else {
+            continue;
+        };
+        let has = |n: &str| header.contains(&format!("{instance}.{n}").as_str());
+        if REQUIRED.iter().all(|n| has(n)) && has("omega[1]") && !out.iter().any(|o| o == instance)
+        {
+            out.push(instance.to_string());
+        }
+    }
+    if out.len() < 2 { Vec::new() } else { out }
+}
+
+/// The number after the last `_` of an instance name (`plant_3`: 3).
+fn number(instance: &str) -> Option<&str> {
+    instance
+        .rsplit_once('_')
+        .map(|(_, k)| k)
+        .filter(|k| !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()))
+}
+
+/// A replay: the columns the page plays, and the vehicles among them (`v<i>.*`).
+pub struct Replay {
+    pub columns: Vec<(String, Vec<f64>)>,
+    pub vehicles: Vec<String>,
+}
+
+/// Reads `path` as [`load`] does, with every vehicle of a system of several as `v<i>.x`,
+/// … (pose; the reference of the trajectory with its number; its World collision flag and
+/// clearance: the slot `slots` gives it, else its number).
+pub fn load_all(path: &Path, slots: &[(usize, String)]) -> Result<Replay> {
+    let (header, rows) = read(path)?;
+    let header: Vec<&str> = header.iter().map(String::as_str).collect();
+    let mut wanted = wanted(path, &header)?;
+    let vehicles = vehicles(&header);
+    let exact = |name: String| header.iter().position(|h| *h == name);
+    let ending = |name: String| {
+        let suffix = format!(".{name}");
+        header.iter().position(|h| h.ends_with(&suffix))
+    };
+    if let Some(first) = vehicles.first() {
+        // The pose shown in detail is the first vehicle's.
+        for (n, c) in wanted.iter_mut() {
+            if let Some(col) = VEHICLE
+                .contains(&n.as_str())
+                .then(|| exact(format!("{first}.{n}")))
+                .flatten()
+            {
+                *c = col;
+            }
+        }
+    }
+    for (i, v) in vehicles.iter().enumerate() {
+        for n in VEHICLE {
+            wanted.push((format!("v{i}.{n}"), exact(format!("{v}.{n}")).unwrap_or(0)));
+        }
+        let k = number(v);
+        if let Some(k) = k {
+            let reference: Option<Vec<usize>> = VEHICLE_REFERENCE
+                .iter()
+                .map(|n| {
+                    header.iter().position(|h| {
+                        h.rsplit_once('.')
+                            .is_some_and(|(i, m)| m == *n && number(i) == Some(k))
+                    })
+                })
+                .collect();
+            if let Some(cols) = reference {
+                wanted.extend(
+                    VEHICLE_REFERENCE
+                        .iter()
+                        .zip(cols)
+                        .map(|(n, c)| (format!("v{i}.{n}"), c)),
+                );
+            }
+        }
+        let slot = slots
+            .iter()
+            .find(|(_, name)| name == v)
+            .map(|(s, _)| s.to_string())
+            .or(k.map(str::to_string));
+        if let Some(slot) = slot {
+            for n in ["collision", "clearance"] {
+                if let Some(c) = ending(format!("{n}_{slot}")) {
+                    wanted.push((format!("v{i}.{n}"), c));
+                }
+            }
+        }
+    }
+    let max_rows = (MAX_VALUES / wanted.len().max(1)).clamp(1000, MAX_ROWS);
+    let columns = take(path, &header, &rows, &wanted, max_rows)?;
+    Ok(Replay { columns, vehicles })
+}
+
 /// Reads `path`: `time`, the pose (required), rotor speeds and reference (when present),
 /// thinned evenly to at most MAX_ROWS rows (first and last kept).
 pub fn load(path: &Path) -> Result<Vec<(String, Vec<f64>)>> {
+    Ok(load_all(path, &[])?.columns)
+}
+
+/// The header and the data rows of a CSV results file.
+fn read(path: &Path) -> Result<(Vec<String>, Vec<String>)> {
     if matches!(
         path.extension().and_then(|e| e.to_str()),
         Some("parquet" | "pq")
@@ -82,12 +191,22 @@ pub fn load(path: &Path) -> Result<Vec<(String, Vec<f64>)>> {
     }
     let text = std::fs::read_to_string(path).map_err(|e| anyhow!("{}: {e}", path.display()))?;
     let mut lines = text.lines();
-    let header: Vec<&str> = lines
+    let header: Vec<String> = lines
         .next()
         .unwrap_or("")
         .split(',')
-        .map(|h| h.trim().trim_matches('"'))
+        .map(|h| h.trim().trim_matches('"').to_string())
         .collect();
+    let rows = lines
+        .filter(|l| !l.trim().is_empty())
+        .map(str::to_string)
+        .collect();
+    Ok((header, rows))
+}
+
+/// The columns the page plays: (name sent, column in the file).
+fn wanted(path: &Path, header: &[&str]) -> Result<Vec<(String, usize)>> {
+    let header = header.to_vec();
     let time = find(&header, "time");
     let required: Vec<Option<usize>> = REQUIRED.iter().map(|n| find(&header, n)).collect();
     let missing: Vec<&str> = std::iter::once(("time", time))
@@ -126,9 +245,19 @@ pub fn load(path: &Path) -> Result<Vec<(String, Vec<f64>)>> {
     if let Some(columns) = wind {
         wanted.extend(WIND.iter().zip(columns).map(|(n, c)| (n.to_string(), c)));
     }
+    Ok(wanted)
+}
 
-    let rows: Vec<&str> = lines.filter(|l| !l.trim().is_empty()).collect();
-    let stride = rows.len().div_ceil(MAX_ROWS).max(1);
+/// The `wanted` columns of `rows`, thinned evenly to at most `max_rows` (first and last
+/// kept).
+fn take(
+    path: &Path,
+    header: &[&str],
+    rows: &[String],
+    wanted: &[(String, usize)],
+    max_rows: usize,
+) -> Result<Vec<(String, Vec<f64>)>> {
+    let stride = rows.len().div_ceil(max_rows).max(1);
     let mut columns: Vec<(String, Vec<f64>)> = wanted
         .iter()
         .map(|(n, _)| (n.clone(), Vec::new()))
@@ -210,6 +339,43 @@ mod tests {
                 .iter()
                 .any(|(k, _)| k.starts_with("est_") || k.starts_with("wind"))
         );
+    }
+
+    /// Each vehicle of a formation as `v<i>.*`, with its own reference and its World slot.
+    #[test]
+    fn a_formation_sends_every_vehicle() {
+        let mut header = vec!["time".to_string()];
+        let mut row = vec!["0".to_string()];
+        for k in 1..=3 {
+            header.extend(["x_ref", "y_ref", "z_ref"].map(|n| format!("trajectory_{k}.{n}")));
+            row.extend(["10", "20", "30"].map(|v| format!("{v}{k}")));
+            for n in ["x", "y", "z", "phi", "theta", "psi", "omega[1]"] {
+                header.push(format!("plant_{k}.{n}"));
+                row.push(format!("{k}"));
+            }
+            header.extend([
+                format!("world.collision_{k}"),
+                format!("world.clearance_{k}"),
+            ]);
+            row.extend([format!("{}", (k == 2) as i32), format!("0.{k}")]);
+        }
+        let f = write(&format!("{}\n{}\n", header.join(","), row.join(",")));
+        let r = load_all(f.path(), &[]).unwrap();
+        let get = |n: &str| r.columns.iter().find(|(k, _)| k == n).map(|(_, v)| v[0]);
+        assert_eq!(r.vehicles, ["plant_1", "plant_2", "plant_3"]);
+        assert_eq!(get("v2.x"), Some(3.0));
+        assert_eq!(get("v1.x_ref"), Some(102.0));
+        assert_eq!(get("v1.collision"), Some(1.0));
+        assert_eq!(get("v2.clearance"), Some(0.3));
+        // The detailed pose is the first vehicle's.
+        assert_eq!(get("x"), Some(1.0));
+        // The World's own mapping wins over the numbers.
+        let r = load_all(f.path(), &[(3, "plant_1".into())]).unwrap();
+        let get = |n: &str| r.columns.iter().find(|(k, _)| k == n).map(|(_, v)| v[0]);
+        assert_eq!(get("v0.clearance"), Some(0.3));
+        // One vehicle: no v-columns.
+        let f = write("time,x,y,z,phi,theta,psi,omega[1]\n0,0,0,0,0,0,0,1\n");
+        assert!(load_all(f.path(), &[]).unwrap().vehicles.is_empty());
     }
 
     #[test]

@@ -1,6 +1,8 @@
 // Time series the viewer plays: from `/api/replay` (a results CSV, decoded by the server)
 // or accumulated from the live stream.
 
+import type { Track } from "./world";
+
 export interface Frame {
   time: number;
   position: [number, number, number];
@@ -95,6 +97,26 @@ export class Series {
     }
     if (this.wind) frame.wind = this.wind.map(lerp) as Frame["wind"];
     return frame;
+  }
+
+  /** The vehicles of a system of several (`v<i>.*` columns), named as `names`. */
+  static tracks(c: Record<string, number[]>, names: string[]): Track[] {
+    return names
+      .map((name, i) => {
+        const col = (n: string) => c[`v${i}.${n}`];
+        return {
+          name,
+          x: col("x"),
+          y: col("y"),
+          z: col("z"),
+          phi: col("phi"),
+          theta: col("theta"),
+          psi: col("psi"),
+          collision: col("collision") ?? null,
+          clearance: col("clearance") ?? null,
+        };
+      })
+      .filter((t) => t.x && t.y && t.z && t.phi && t.theta && t.psi);
   }
 
   static fromColumns(c: Record<string, number[]>): Series {

@@ -1,11 +1,14 @@
 // The viewer app: replay of a results CSV or a live stream, played in the 3D scene and
 // the plots. `window.quadfmu` is a small page API for scripts and tests:
 //   state() → {time, position, attitude, omega, estimate, wind, mode, ready}
-//   seek(t), play(), pause(), setSpeed(f), fps(), frames(), hubs(), plotPoints()
+//   seek(t), play(), pause(), setSpeed(f), fps(), frames(), hubs(), plotPoints(),
+//   vehicles() → [{name, colour, position, attitude, collision, clearance, trail}],
+//   obstacles() → [{name, position}], collisions() → [{vehicle, with, start, visible, position}]
 
 import { type Frame, Series } from "./data";
 import { Plots } from "./plots";
 import { type CameraMode, DroneScene } from "./scene";
+import { Fleet, type WorldFile } from "./world";
 
 interface Info {
   mode: "replay" | "live";
@@ -33,6 +36,8 @@ class Viewer {
   private lastPlot = 0;
   private lastHud = 0;
   private current: Frame | null = null;
+  /** Every vehicle of a system of several, and the World's obstacles and collisions. */
+  private fleet: Fleet | null = null;
   /** A recording of the replay in progress, and the videos made so far. */
   private recorder: MediaRecorder | null = null;
   private videos: { size: number; type: string; name: string }[] = [];
@@ -53,6 +58,18 @@ class Viewer {
     this.updatePath();
     this.plots.setData(series);
     this.scene.setTrail(this.points(series.length));
+  }
+
+  /** The other vehicles of a system of several and its World (replay). */
+  setFleet(fleet: Fleet): void {
+    this.fleet = fleet;
+    this.scene.scene.add(fleet.group);
+    document.body.classList.add("has-fleet");
+    document.body.classList.toggle("has-world", !!fleet.world);
+    // Frame the whole formation: the farthest vehicle from the origin, and some room.
+    let extent = 3;
+    for (const t of fleet.tracks) for (let i = 0; i < t.x.length; i += 50) extent = Math.max(extent, Math.hypot(t.x[i], t.y[i]) + 2);
+    this.scene.showFleet(extent);
   }
 
   /** The reference path, when the data has one. */
@@ -118,6 +135,12 @@ class Viewer {
     if (s.length) {
       this.current = s.frameAt(this.time);
       this.scene.update(this.current, dt);
+      if (this.fleet) {
+        const i = s.indexAt(this.time);
+        const j = Math.min(i + 1, s.length - 1);
+        const span = s.time[j] - s.time[i];
+        this.fleet.update(i, span > 0 ? Math.min(Math.max((this.time - s.time[i]) / span, 0), 1) : 0, this.time);
+      }
       this.updateTrail(now);
       this.plots.setCursor(this.time);
       // Live plots take new data at ~4 Hz.
@@ -170,6 +193,20 @@ class Viewer {
       text += `wind      x ${m(f.wind[0])}  y ${m(f.wind[1])}  z ${m(f.wind[2])} m/s |w| ${Math.hypot(...f.wind).toFixed(2)} m/s (blue arrow)\n`;
     }
     text += `rotors    ${f.omega.map((w) => w.toFixed(0).padStart(5)).join(" ")} rad/s`;
+    if (this.fleet) {
+      const states = this.fleet.states(this.series.indexAt(this.time));
+      const hits = states.filter((v) => v.collision).map((v) => v.name);
+      const begun = this.fleet.markers.filter((m) => m.mesh.visible).map((m) => m.collision);
+      text += `\nvehicles  ${states.length} (detailed: ${states[0]?.name ?? "-"})`;
+      if (this.fleet.world) {
+        const minimum = Math.min(...states.map((v) => v.clearance ?? Infinity));
+        text += `   closest clearance ${Number.isFinite(minimum) ? minimum.toFixed(2) : "-"} m`;
+        text += `\ncollisions ${begun.length} of ${this.fleet.world.collisions.length} so far`;
+        if (hits.length) text += `   now: ${hits.join(", ")}`;
+        const last = begun[begun.length - 1];
+        if (last) text += `\n  last: ${last.vehicle} with ${last.with} at ${last.start.toFixed(3)} s (red sphere)`;
+      }
+    }
     $("hud").textContent = text;
     $("status").textContent = `${this.fps().toFixed(0)} fps`;
   }
@@ -286,6 +323,17 @@ class Viewer {
         const g = this.scene.ghost;
         return { visible: g.visible, position: [g.position.x, g.position.y, g.position.z] };
       },
+      vehicles: () => (this.fleet ? this.fleet.states(this.series.indexAt(this.time)) : []),
+      obstacles: () =>
+        (this.fleet?.obstacles ?? []).map((o) => ({ name: o.name, position: [o.position.x, o.position.y, o.position.z] })),
+      collisions: () =>
+        (this.fleet?.markers ?? []).map((m) => ({
+          vehicle: m.collision.vehicle,
+          with: m.collision.with,
+          start: m.collision.start,
+          visible: m.mesh.visible,
+          position: [m.mesh.position.x, m.mesh.position.y, m.mesh.position.z],
+        })),
       windArrow: () => {
         const a = this.scene.windArrow;
         return { visible: a.visible, length: this.scene.windLength };
@@ -308,7 +356,11 @@ async function start(): Promise<void> {
   (window as unknown as { quadfmu: unknown }).quadfmu = viewer.api();
   if (info.mode === "replay") {
     const columns = (await (await fetch("api/replay")).json()) as Record<string, number[]>;
-    viewer.setSeries(Series.fromColumns(columns));
+    const scene = (await (await fetch("api/scene")).json()) as { vehicles: string[]; world: WorldFile | null };
+    const series = Series.fromColumns(columns);
+    const tracks = Series.tracks(columns, scene.vehicles ?? []);
+    if (tracks.length > 1 || scene.world) viewer.setFleet(new Fleet(info.l, tracks, scene.world, series.time));
+    viewer.setSeries(series);
     viewer.play();
   } else {
     const events = new EventSource("api/live");

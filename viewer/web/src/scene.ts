@@ -241,12 +241,28 @@ export class DroneScene {
     return this.trailCount;
   }
 
+  /** Hides the detailed drone's own trail (a fleet draws every vehicle's) and moves the
+   * orbit camera back to take in `extent` metres around the origin. */
+  showFleet(extent: number): void {
+    this.trail.visible = false;
+    this.orbitHome = [1.1 * extent, -1.1 * extent, 0.8 * extent];
+    this.fleetExtent = extent;
+    this.setCameraMode(this.mode);
+  }
+
+  /** Set for a fleet: the top view takes in all of it, not one vehicle. */
+  private fleetExtent = 0;
+  private orbitHome: [number, number, number] = [3.5, -3.5, 2.5];
+
   setCameraMode(mode: CameraMode): void {
     this.mode = mode;
-    if (mode === "top") {
+    if (mode === "top" && this.fleetExtent) {
+      this.controls.target.set(0, 0, 0);
+      this.camera.position.set(0, -0.001, 2.4 * this.fleetExtent);
+    } else if (mode === "top") {
       this.camera.position.set(this.drone.position.x, this.drone.position.y - 0.001, this.drone.position.z + 6);
     } else if (mode === "orbit") {
-      this.camera.position.set(3.5, -3.5, 2.5);
+      this.camera.position.set(...this.orbitHome);
       this.controls.target.set(0, 0, 0.8);
     }
   }
@@ -290,7 +306,7 @@ export class DroneScene {
       const offset = new THREE.Vector3(-2.2, -2.2, 1.4);
       this.camera.position.copy(this.drone.position).add(offset);
       this.controls.target.copy(this.drone.position);
-    } else if (this.mode === "top") {
+    } else if (this.mode === "top" && !this.fleetExtent) {
       this.controls.target.copy(this.drone.position);
       this.camera.position.set(x, y - 0.001, z + 6);
     }

@@ -172,6 +172,100 @@ describe("replay of a flight on the estimate, in wind", () => {
   });
 });
 
+/** Only the columns `names` of a (large) results CSV. */
+function readColumns(file, names) {
+  const [header, ...rows] = readFileSync(file, "utf8").trim().split("\n");
+  const all = header.split(",");
+  const at = names.map((n) => all.indexOf(n));
+  at.forEach((i, k) => assert.ok(i >= 0, `${names[k]} in ${file}`));
+  const columns = Object.fromEntries(names.map((n) => [n, []]));
+  for (const row of rows) {
+    const f = row.split(",");
+    at.forEach((i, k) => columns[names[k]].push(Number(f[i])));
+  }
+  return columns;
+}
+
+describe("replay of a formation of nine among obstacles", () => {
+  let browser, server, csv, world, page, errors;
+  const names = Array.from({ length: 9 }, (_, k) => `plant_${k + 1}`);
+
+  before(async () => {
+    const file = path.join(work, "formation.csv");
+    const printed = execFileSync(QUADFMU, ["run", path.join(ROOT, "target/fmu/FormationWorld.ssp"), "--quiet", "--out", file], { cwd: ROOT }).toString();
+    assert.match(printed, /world: 2 collision\(s\)/);
+    world = JSON.parse(readFileSync(path.join(work, "formation.world.json"), "utf8"));
+    csv = readColumns(file, ["time", ...names.flatMap((n) => ["x", "y", "z"].map((a) => `${n}.${a}`)), "world.collision_9", "world.clearance_9"]);
+    server = await start(["view", file, "--port", "0"], /quadfmu viewer: (http:\/\/\S+)/);
+    browser = await launch();
+    ({ page, errors } = await openViewer(browser, server.url));
+    await page.evaluate(() => window.quadfmu.pause());
+  });
+
+  after(async () => {
+    await browser?.close();
+    await stop(server?.child);
+  });
+
+  it("draws every vehicle in its own colour with its own trail, where the results put it", async () => {
+    for (const t of [1.5, 6.5]) {
+      const k = Math.round(t * 1000);
+      await page.evaluate((t) => window.quadfmu.seek(t), t);
+      await framesDrawn(page);
+      const vehicles = await page.evaluate(() => window.quadfmu.vehicles());
+      assert.deepEqual(vehicles.map((v) => v.name), names);
+      assert.equal(new Set(vehicles.map((v) => v.colour)).size, 9, "nine colours");
+      for (const v of vehicles) {
+        ["x", "y", "z"].forEach((a, i) => assert.ok(Math.abs(v.position[i] - csv[`${v.name}.${a}`][k]) < 1e-9, `${v.name}.${a} at ${t}`));
+        assert.ok(v.trail > 1, `${v.name} has a trail`);
+      }
+    }
+    const legend = await page.evaluate(() => document.getElementById("legend").innerText);
+    assert.match(legend, /a colour and a trail per vehicle/);
+    assert.match(legend, /obstacle/);
+    assert.match(legend, /collision/);
+  });
+
+  it("draws the obstacles, marks each collision where it began and lights the vehicle in it", async () => {
+    const obstacles = await page.evaluate(() => window.quadfmu.obstacles());
+    assert.deepEqual(obstacles.map((o) => o.name), world.scene.obstacles.map((o) => o.name));
+    const crate = obstacles.find((o) => o.name === "crate");
+    assert.deepEqual(crate.position, [2, -3, 0.5]);
+    const first = world.collisions[0];
+    assert.equal(first.vehicle, "plant_9");
+    assert.equal(first.with, 'obstacle "crate"');
+    // Before it: no marker, no collision.
+    await page.evaluate((t) => window.quadfmu.seek(t), first.start - 0.5);
+    await framesDrawn(page);
+    let marks = await page.evaluate(() => window.quadfmu.collisions());
+    assert.equal(marks.length, 2);
+    assert.ok(marks.every((m) => !m.visible));
+    assert.equal((await page.evaluate(() => window.quadfmu.vehicles()))[8].collision, false);
+    // During it: the marker where vehicle 9 was when it began, the vehicle lit, the HUD says so.
+    const t = (first.start + first.end) / 2;
+    await page.evaluate((t) => window.quadfmu.seek(t), t);
+    await framesDrawn(page);
+    marks = await page.evaluate(() => window.quadfmu.collisions());
+    assert.ok(marks[0].visible && !marks[1].visible);
+    const k0 = Math.round(first.start * 1000);
+    ["x", "y", "z"].forEach((a, i) => assert.ok(Math.abs(marks[0].position[i] - csv[`plant_9.${a}`][k0]) < 1e-9));
+    const v9 = (await page.evaluate(() => window.quadfmu.vehicles()))[8];
+    const k = Math.round(t * 1000);
+    assert.equal(csv["world.collision_9"][k], 1);
+    assert.ok(v9.collision && Math.abs(v9.clearance - csv["world.clearance_9"][k]) < 1e-9 && v9.clearance < 0);
+    const hud = await page.evaluate(() => document.getElementById("hud").textContent);
+    assert.match(hud, /vehicles  9/);
+    assert.match(hud, /collisions 1 of 2 so far   now: plant_9/);
+    assert.match(hud, /last: plant_9 with obstacle "crate" at 2\.460 s/);
+    assert.deepEqual(errors, []);
+    await page.screenshot({ path: path.join(RESULTS, "viewer_formation.png") });
+    await page.click('#camera-modes button[data-camera="top"]');
+    await framesDrawn(page);
+    await page.screenshot({ path: path.join(RESULTS, "viewer_formation_top.png") });
+    await page.click('#camera-modes button[data-camera="orbit"]');
+  });
+});
+
 describe("what a user of Gazebo or the PyBullet GUI expects", () => {
   let browser, server, csv, page, errors;
 
