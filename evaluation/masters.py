@@ -215,12 +215,33 @@ def fmpy_ssp(ssp, start_values=None, stop=10.0, step=1e-3):
     parameters = ParameterSet(name="start_values")
     for key, value in {**stated_values(ssp), **(start_values or {})}.items():
         parameters.parameters.append(Parameter(name=key, value=value))
+    _strings_in_fmpy_ssp()
     r = simulate_ssp(ssp, stop_time=stop, step_size=step, parameter_set=parameters)
     run = {name: np.asarray(r[name], dtype=float) for name in r.dtype.names}
     # fmpy labels each row with the time at the start of the step, but the values are
     # those read after it: shift the labels to the time the values belong to.
     run["time"] = run["time"] + step
     return with_roles(run)
+
+
+def _strings_in_fmpy_ssp():
+    """fmpy.ssp (0.3) sets Real, Integer and Boolean parameters only, and raises on a
+    String one (a World's world_file): teach its `set_value` fmi2SetString, nothing else."""
+    from fmpy.ssp import simulation
+
+    if getattr(simulation.set_value, "takes_strings", False):
+        return
+    original = simulation.set_value
+
+    def set_value(component, name, value):
+        variable = component.variables[name]
+        if variable.type == "String":
+            component.fmu.setString([variable.valueReference], [str(value)])
+        else:
+            original(component, name, value)
+
+    set_value.takes_strings = True
+    simulation.set_value = set_value
 
 
 def stated_values(ssp):

@@ -20,6 +20,8 @@ use fmu::{Logger, Model, api};
 /// nudged (so that integrators and states are not at their start).
 pub struct Sample {
     pub values: Vec<(&'static str, f64)>,
+    /// String parameters (a World's description).
+    pub texts: Vec<(&'static str, &'static str)>,
     pub start: f64,
     pub steps: usize,
     pub step: f64,
@@ -29,10 +31,16 @@ impl Sample {
     pub fn new(values: &[(&'static str, f64)]) -> Self {
         Sample {
             values: values.to_vec(),
+            texts: Vec::new(),
             start: 0.0,
             steps: 0,
             step: 1e-3,
         }
+    }
+
+    pub fn text(mut self, name: &'static str, value: &'static str) -> Self {
+        self.texts.push((name, value));
+        self
     }
 
     pub fn at(mut self, start: f64) -> Self {
@@ -112,6 +120,12 @@ fn configured<M: Model>(variables: &[Variable<M>], sample: &Sample) -> M {
             .unwrap_or_else(|| panic!("sample sets {name}, which is not a variable"));
         set(&mut m, v, *x);
     }
+    for (name, text) in &sample.texts {
+        match variables.iter().find(|v| v.name == *name).map(|v| &v.kind) {
+            Some(Kind::String { field }) => *(field.access)(&mut m) = text.to_string(),
+            _ => panic!("sample sets {name}, which is not a String variable"),
+        }
+    }
     m.validate().expect("the sample's values are valid");
     m
 }
@@ -129,6 +143,17 @@ fn moved(before: &[f64], after: &[f64]) -> Vec<bool> {
 /// initialization: inputs, as an output), and every input an output declares must move
 /// it at some sample. Panics with the first disagreement.
 pub fn check_dependencies<M: Model>(samples: &[Sample]) {
+    dependencies::<M>(samples, true)
+}
+
+/// The sound half of [`check_dependencies`]: every output that moves when a known is
+/// nudged declares it; a declared dependency no nudge shows is allowed (outputs that change
+/// at thresholds — a collision flag, which obstacle is nearest — rarely move for a nudge).
+pub fn check_declared_dependencies<M: Model>(samples: &[Sample]) {
+    dependencies::<M>(samples, false)
+}
+
+fn dependencies<M: Model>(samples: &[Sample], exact: bool) {
     let variables = M::variables();
     let deps = Dependencies::of(&variables).expect("consistent dependencies");
     let out: Vec<usize> = deps.outputs.iter().map(|(i, _)| *i).collect();
@@ -207,7 +232,7 @@ pub fn check_dependencies<M: Model>(samples: &[Sample]) {
             }
         }
     }
-    for (o, (_, inputs)) in deps.outputs.iter().enumerate() {
+    for (o, (_, inputs)) in deps.outputs.iter().enumerate().filter(|_| exact) {
         for &k in inputs {
             assert!(
                 seen.contains(&(o, k)),
@@ -338,6 +363,13 @@ pub fn check_against_the_model<M: Model>(
     for (n, x) in &sample.values {
         let i = index(n);
         status(n, set_api(i as u32, &variables[i], *x));
+    }
+    for (n, text) in &sample.texts {
+        let (vr, text) = (index(n) as u32, CString::new(*text).unwrap());
+        // SAFETY: `c` is a live instance; one value reference and one string.
+        status(n, unsafe {
+            api::set_string::<M>(c, &vr, 1, &text.as_ptr())
+        });
     }
     // SAFETY: `c` is a live instance.
     status("exit", unsafe { api::exit_initialization_mode::<M>(c) });

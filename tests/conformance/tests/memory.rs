@@ -82,6 +82,10 @@ fn a_live_instance_holds_at_most_4_kib() {
         assert!(bytes <= 4096, "{name}: {bytes} bytes per live instance");
     }
     // In the same test: the allocation counter is global, tests run in parallel.
+    // The World holds 32 vehicle slots (position and six outputs each).
+    let bytes = live_bytes::<world::World>();
+    println!("World: {bytes} bytes per live instance (32 slots)");
+    assert!(bytes <= 8 * 1024, "World: {bytes} bytes per live instance");
     // The Mpc also keeps its QP's data and two warm starts (N = 20: 60 variables, 100
     // constraints); OSQP's own workspace is allocated by its C code and not counted here.
     let bytes = live_bytes::<mpc::Mpc>();

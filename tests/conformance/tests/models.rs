@@ -1,7 +1,9 @@
 //! Every quadfmu model against their own variable tables: exact dependencies, and
 //! outputs through the C API equal to the model's after every call.
 
-use conformance::{Sample, check_against_the_model, check_dependencies};
+use conformance::{
+    Sample, check_against_the_model, check_declared_dependencies, check_dependencies,
+};
 
 use cascaded_pid::CascadedPid;
 use plant::Quadrotor;
@@ -399,5 +401,81 @@ fn ekf_outputs_through_the_c_api_are_the_models() {
     ];
     for sample in ekf_samples() {
         check_against_the_model::<ekf::Ekf>(&sample, &ranges, 300);
+    }
+}
+
+// --- World ---------------------------------------------------------------------------------
+
+const COURSE: &str = r#"{"obstacle": [
+    {"shape": "cylinder", "center": [1.5, 1.5], "radius": 0.15, "top": 3},
+    {"shape": "box", "center": [2, -3, 0.5], "size": [0.5, 0.5, 1], "yaw": 45},
+    {"shape": "sphere", "center": [0, 0, 2.6], "radius": 0.5}]}"#;
+
+/// Three vehicles among a pole, a crate and a balloon, one near each; and the same without
+/// obstacles.
+fn world_samples() -> Vec<Sample> {
+    let places = [
+        ("vehicles", 3.0),
+        ("x_1", 1.2),
+        ("y_1", 1.4),
+        ("z_1", 1.0),
+        ("x_2", 2.3),
+        ("y_2", -2.8),
+        ("z_2", 0.9),
+        ("x_3", 0.2),
+        ("y_3", -0.1),
+        ("z_3", 1.8),
+    ];
+    vec![
+        Sample::new(&places).text("world", COURSE).after(3, 1e-3),
+        Sample::new(&places).after(2, 1e-3),
+    ]
+}
+
+/// All 32 slots in use, spread on a spiral within range of a balloon, two of them close
+/// beside it: each one's clearances move with its own position and its neighbour's.
+fn crowded_world_samples() -> Vec<Sample> {
+    const NAMES: [[&str; 3]; 32] = {
+        macro_rules! slots {
+            ($($k:literal)*) => { [$([concat!("x_", $k), concat!("y_", $k), concat!("z_", $k)]),*] };
+        }
+        slots!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32)
+    };
+    (0..16)
+        .map(|pair| {
+            let mut values = vec![("vehicles", 32.0)];
+            for (k, names) in NAMES.iter().enumerate() {
+                let (a, r) = (k as f64 * 0.7, 4.0 + 1.5 * k as f64);
+                let mut p = [r * a.cos(), r * a.sin(), 1.0 + 0.05 * k as f64];
+                if k / 2 == pair {
+                    p = [0.6 + 0.35 * (k % 2) as f64, 0.4, 2.2 + 0.1 * (k % 2) as f64];
+                }
+                values.extend(names.iter().copied().zip(p));
+            }
+            Sample::new(&values)
+                .text(
+                    "world",
+                    r#"{"obstacle": [{"shape": "sphere", "center": [0, 0, 2.6], "radius": 0.5}]}"#,
+                )
+                .after(1, 1e-3)
+        })
+        .collect()
+}
+
+/// Every output that moves with an input declares it. Not the exact check: the collision
+/// flags and the nearest-obstacle and -vehicle numbers change at thresholds that nudges
+/// rarely cross, and a clearance moves with only the nearest other vehicle at a time.
+#[test]
+fn world_declares_every_dependency_it_has() {
+    let mut samples = world_samples();
+    samples.extend(crowded_world_samples());
+    check_declared_dependencies::<world::World>(&samples);
+}
+
+#[test]
+fn world_outputs_through_the_c_api_are_the_models() {
+    for sample in world_samples() {
+        let ranges = [("x_1", 0.5, 2.5), ("y_2", -3.5, -2.0), ("z_3", 0.5, 3.0)];
+        check_against_the_model::<world::World>(&sample, &ranges, 300);
     }
 }
