@@ -90,10 +90,14 @@ demo: fmus master viewer venv
 	@echo "The same scenario with aerodynamics and wind, and flown on the Ekf's estimate: python -m evaluation.world"
 	$(PY) -m evaluation.world $(FMU_DIR)
 	@echo
+	@echo "Nine vehicles among obstacles, with a World that reports collisions: target/release/quadfmu run $(FMU_DIR)/FormationWorld.ssp"
+	target/release/quadfmu run $(FMU_DIR)/FormationWorld.ssp --output-interval 0.01 --quiet
+	@echo
 	@echo "Six controllers, four trajectories, three plant conditions: target/release/quadfmu compare"
 	target/release/quadfmu compare --quiet
 	@echo
 	@echo "Watch it fly: target/release/quadfmu view results/CircleTracking.csv  (then open the URL it prints)"
+	@echo "           or: target/release/quadfmu view results/FormationWorld.csv"
 
 hover-drop: fmus venv
 	$(PY) examples/hover_and_drop.py $(FMU_DIR)/Quadrotor.fmu

@@ -105,7 +105,9 @@ pub struct Replay {
     pub vehicles: Vec<String>,
 }
 
-/// Reads `path` as [`load`] does, with every vehicle of a system of several as `v<i>.x`,
+/// Reads `path`: `time`, the pose (required), rotor speeds and reference (when present),
+/// the estimate and the wind (when there are), thinned evenly (first and last row kept) to
+/// at most MAX_ROWS rows and MAX_VALUES values; and every vehicle of a system of several as `v<i>.x`,
 /// … (pose; the reference of the trajectory with its number; its World collision flag and
 /// clearance: the slot `slots` gives it, else its number).
 pub fn load_all(path: &Path, slots: &[(usize, String)]) -> Result<Replay> {
@@ -170,12 +172,6 @@ pub fn load_all(path: &Path, slots: &[(usize, String)]) -> Result<Replay> {
     let max_rows = (MAX_VALUES / wanted.len().max(1)).clamp(1000, MAX_ROWS);
     let columns = take(path, &header, &rows, &wanted, max_rows)?;
     Ok(Replay { columns, vehicles })
-}
-
-/// Reads `path`: `time`, the pose (required), rotor speeds and reference (when present),
-/// thinned evenly to at most MAX_ROWS rows (first and last kept).
-pub fn load(path: &Path) -> Result<Vec<(String, Vec<f64>)>> {
-    Ok(load_all(path, &[])?.columns)
 }
 
 /// The header and the data rows of a CSV results file.
@@ -291,6 +287,10 @@ fn take(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn load(path: &Path) -> Result<Vec<(String, Vec<f64>)>> {
+        Ok(load_all(path, &[])?.columns)
+    }
 
     fn write(text: &str) -> tempfile::NamedTempFile {
         let f = tempfile::NamedTempFile::new().unwrap();
