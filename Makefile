@@ -19,7 +19,7 @@ AERO := --set plant.rotor_drag=3e-4 --set plant.rotor_drag_axial=5.9e-4 \
   --set plant.drag_x=0.009 --set plant.drag_y=0.009 --set plant.drag_z=0.018
 SEED_COMPONENTS := trajectory=$(FMU_DIR)/Trajectory.fmu controller=$(FMU_DIR)/CascadedPid.fmu plant=$(FMU_DIR)/Quadrotor.fmu
 
-.PHONY: all demo test fmus master viewer viewer-test browser-deps docs check-docs bench lint rust-test python-test system-deps venv clean hover-drop
+.PHONY: all demo test fmus master viewer viewer-test browser-deps windows-deps docs check-docs bench lint rust-test python-test system-deps venv clean hover-drop
 
 all: fmus master viewer
 
@@ -40,7 +40,9 @@ $(VENV)/.installed: tests/requirements.txt | system-deps
 fmus: system-deps
 	$(CARGO) build --release -p packaging
 	$(CARGO) build --profile dist $(FMU_CRATES)
-	target/release/quadfmu-package fmu $(MODEL_LIBS) --out $(FMU_DIR) --resources Trajectory=trajectory/resources --resources World=environment/world/resources
+	windows=$$(CARGO=$(CARGO) tools/windows.sh $(FMU_CRATES)) && \
+	  target/release/quadfmu-package fmu $(MODEL_LIBS) --out $(FMU_DIR) $$windows \
+	  --resources Trajectory=trajectory/resources --resources World=environment/world/resources
 	target/release/quadfmu-package ssp $(SSP) --name CircleTracking --start 0 --stop 10 --step 0.001 $(SEED_COMPONENTS)
 	target/release/quadfmu-package ssp $(FMU_DIR)/CircleTrackingWind.ssp --name CircleTrackingWind \
 	  --start 0 --stop 10 --step 0.001 $(SEED_COMPONENTS) wind=$(FMU_DIR)/Wind.fmu --feed wind=plant $(AERO) --set wind.w20=15.4
@@ -109,7 +111,11 @@ lint: system-deps
 rust-test: system-deps
 	$(CARGO) test --release --workspace
 
-python-test: fmus master venv
+# wine, for the test that runs the FMUs' Windows DLLs (optional: skipped without it).
+windows-deps:
+	@tools/system-deps.sh --windows
+
+python-test: fmus master venv windows-deps
 	$(PY) -m pytest -q tests
 
 test: lint rust-test check-docs python-test viewer-test

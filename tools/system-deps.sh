@@ -1,21 +1,26 @@
 #!/usr/bin/env bash
 # The Debian packages the build and tests need, installed through apt when missing.
 #
-#   tools/system-deps.sh [--check] [--browser]
+#   tools/system-deps.sh [--check] [--browser] [--windows]
 #
 # --check only prints what is missing (one package per line) and exits 1 if anything is.
 # --browser adds Debian's chromium (the viewer's browser tests; never a downloaded one).
+# --windows adds wine (the test that runs the FMUs' Windows DLLs).
+# mingw-w64 (the FMUs' Windows DLLs) and wine are optional: where apt cannot install them,
+# one line says so and the Linux build goes on without them.
 # $QUADFMU_SYSROOT (default /) is where libraries are looked for: tests point it at a
 # fake tree.
 set -euo pipefail
 
 check=false
 browser=false
+windows=false
 for arg in "$@"; do
   case "$arg" in
     --check) check=true ;;
     --browser) browser=true ;;
-    *) echo "usage: tools/system-deps.sh [--check] [--browser]" >&2; exit 2 ;;
+    --windows) windows=true ;;
+    *) echo "usage: tools/system-deps.sh [--check] [--browser] [--windows]" >&2; exit 2 ;;
   esac
 done
 root="${QUADFMU_SYSROOT:-}"
@@ -52,7 +57,26 @@ command -v unshare >/dev/null || missing+=(util-linux)
 command -v ip >/dev/null || missing+=(iproute2)
 if $browser && ! command -v chromium >/dev/null; then missing+=(chromium); fi
 
+optional=()
+command -v x86_64-w64-mingw32-gcc >/dev/null || optional+=(gcc-mingw-w64-x86-64)
+command -v x86_64-w64-mingw32-g++ >/dev/null || optional+=(g++-mingw-w64-x86-64)
+if $windows && [ ! -x "$root"/usr/lib/wine/wine64 ] && ! command -v wine64 >/dev/null; then optional+=(wine64); fi
+
+# The optional ones, after the rest: a failure says so in one line and is not fatal.
+install_optional() {
+  [ ${#optional[@]} -eq 0 ] || $check && return 0
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    echo "installing (optional): ${optional[*]}"
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${optional[@]}" >/dev/null 2>&1 ||
+      echo "quadfmu: could not install ${optional[*]}: the FMUs are built without Windows DLLs, or their test is skipped" >&2
+  else
+    echo "quadfmu: ${optional[*]} not installed (not root): no Windows DLLs, or their test is skipped" >&2
+  fi
+  return 0
+}
+
 if [ ${#missing[@]} -eq 0 ]; then
+  install_optional
   exit 0
 fi
 if $check; then
@@ -63,6 +87,7 @@ if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
   echo "installing: ${missing[*]}"
   apt-get update -qq
   DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}" >/dev/null
+  install_optional
 else
   echo "error: please install the Debian packages: ${missing[*]}" >&2
   exit 1

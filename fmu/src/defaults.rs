@@ -75,8 +75,13 @@ pub fn apply<M: Model>(text: &str) -> Result<M, String> {
 }
 
 /// The directory an `fmuResourceLocation` URI names (`file:///dir`, `file:/dir`), with
-/// percent-escapes decoded; `None` if it is not a `file:` URI.
+/// percent-escapes decoded; `None` if it is not a `file:` URI. On Windows a drive letter
+/// follows the slash (`file:///C:/dir`, RFC 8089): the path is `C:/dir`.
 pub fn resource_dir(uri: &str) -> Option<PathBuf> {
+    path_of_file_uri(uri, cfg!(windows)).map(PathBuf::from)
+}
+
+fn path_of_file_uri(uri: &str, windows: bool) -> Option<String> {
     let rest = uri
         .strip_prefix("file://")
         .or_else(|| uri.strip_prefix("file:"))?;
@@ -98,7 +103,13 @@ pub fn resource_dir(uri: &str) -> Option<PathBuf> {
         out.push(bytes[i]);
         i += 1;
     }
-    Some(PathBuf::from(String::from_utf8(out).ok()?))
+    let path = String::from_utf8(out).ok()?;
+    let drive = path.as_bytes().get(1).is_some_and(u8::is_ascii_alphabetic)
+        && path.as_bytes().get(2) == Some(&b':');
+    Some(match (windows && drive, path.strip_prefix('/')) {
+        (true, Some(rest)) => rest.to_string(),
+        _ => path,
+    })
 }
 
 #[cfg(test)]
@@ -117,5 +128,14 @@ mod tests {
             Some(PathBuf::from("/tmp/x"))
         );
         assert_eq!(resource_dir("http://x/y"), None);
+        // A Windows master's URI: the drive letter after the slash.
+        assert_eq!(
+            path_of_file_uri("file:///C:/Users/me/fmu/resources", true).as_deref(),
+            Some("C:/Users/me/fmu/resources")
+        );
+        assert_eq!(
+            path_of_file_uri("file:///C:/x", false).as_deref(),
+            Some("/C:/x")
+        );
     }
 }

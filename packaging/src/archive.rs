@@ -1,4 +1,5 @@
-//! The FMU archive layout: modelDescription.xml, binaries/linux64/<id>.so, resources/.
+//! The FMU archive layout: modelDescription.xml, binaries/linux64/<id>.so (and
+//! binaries/win64/<id>.dll when cross-built), resources/.
 
 use std::io::Write;
 use std::path::Path;
@@ -9,6 +10,14 @@ use zip::{CompressionMethod, ZipWriter};
 /// The FMI platform folder of the machine building the archive.
 pub const PLATFORM: &str = "linux64";
 
+/// A model's binary for one FMI platform: its folder, the library's file extension, its
+/// bytes.
+pub struct Binary<'a> {
+    pub platform: &'a str,
+    pub extension: &'a str,
+    pub bytes: &'a [u8],
+}
+
 /// Writes the archive next to `path` and renames it into place, so a failure never
 /// leaves a partial FMU behind.
 /// `resources` are (file name, contents) pairs placed under resources/.
@@ -16,11 +25,11 @@ pub fn write_fmu(
     path: &Path,
     xml: &str,
     identifier: &str,
-    binary: &[u8],
+    binaries: &[Binary],
     resources: &[(String, Vec<u8>)],
 ) -> Result<(), String> {
     let partial = path.with_extension("fmu.partial");
-    let result = write_entries(&partial, xml, identifier, binary, resources)
+    let result = write_entries(&partial, xml, identifier, binaries, resources)
         .and_then(|()| std::fs::rename(&partial, path).map_err(|e| e.to_string()));
     if result.is_err() {
         let _ = std::fs::remove_file(&partial);
@@ -32,7 +41,7 @@ fn write_entries(
     path: &Path,
     xml: &str,
     identifier: &str,
-    binary: &[u8],
+    binaries: &[Binary],
     resources: &[(String, Vec<u8>)],
 ) -> Result<(), String> {
     let file = std::fs::File::create(path).map_err(|e| e.to_string())?;
@@ -44,16 +53,21 @@ fn write_entries(
     zip.start_file("modelDescription.xml", options)
         .map_err(zerr)?;
     zip.write_all(xml.as_bytes()).map_err(io)?;
-    zip.add_directory(format!("binaries/{PLATFORM}/"), options)
-        .map_err(zerr)?;
-    // The library is stored, not deflated: every master unpacks it on every run, and
+    // The libraries are stored, not deflated: every master unpacks them on every run, and
     // inflating a megabyte cost more than the rest of loading.
     let executable = SimpleFileOptions::default()
         .compression_method(CompressionMethod::Stored)
         .unix_permissions(0o755);
-    zip.start_file(format!("binaries/{PLATFORM}/{identifier}.so"), executable)
+    for b in binaries {
+        zip.add_directory(format!("binaries/{}/", b.platform), options)
+            .map_err(zerr)?;
+        zip.start_file(
+            format!("binaries/{}/{identifier}.{}", b.platform, b.extension),
+            executable,
+        )
         .map_err(zerr)?;
-    zip.write_all(binary).map_err(io)?;
+        zip.write_all(b.bytes).map_err(io)?;
+    }
     zip.add_directory("resources/", options).map_err(zerr)?;
     for (name, contents) in resources {
         zip.start_file(format!("resources/{name}"), options)

@@ -5,9 +5,10 @@
 //! archive always describes exactly the binary it carries.
 //!
 //! ```text
-//! quadfmu-package fmu  LIBRARY... [--out DIR] [--resources ID=DIR]...
+//! quadfmu-package fmu  LIBRARY... [--out DIR] [--resources ID=DIR]... [--windows DIR]
 //!                                               # DIR/<modelIdentifier>.fmu (default target/fmu),
-//!                                               # the files of DIR in the resources/ of model ID
+//!                                               # the files of DIR in the resources/ of model ID,
+//!                                               # and binaries/win64/ from the DLLs in --windows DIR
 //! quadfmu-package docs LIBRARY... [--out DIR]   # DIR/<modelName>.md (default docs/variables)
 //! quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H] [--feed SINK=SOURCE] [--set INSTANCE.NAME=VALUE] [--vehicles N [--spacing D] [--shared NAME]]
 //! ```
@@ -33,7 +34,7 @@ fn main() -> ExitCode {
 }
 
 fn run(args: Vec<String>) -> Result<(), String> {
-    let usage = "usage: quadfmu-package fmu|docs LIBRARY... [--out DIR] [--resources ID=DIR]\n       \
+    let usage = "usage: quadfmu-package fmu|docs LIBRARY... [--out DIR] [--resources ID=DIR] [--windows DIR]\n       \
                  quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H] [--feed SINK=SOURCE] [--set INSTANCE.NAME=VALUE] [--vehicles N [--spacing D] [--shared NAME]]";
     let (command, rest) = args.split_first().ok_or(usage)?;
     if command == "ssp" {
@@ -42,10 +43,13 @@ fn run(args: Vec<String>) -> Result<(), String> {
     let mut libraries = Vec::new();
     let mut out = None;
     let mut resources: Vec<(String, PathBuf)> = Vec::new();
+    let mut windows = None;
     let mut it = rest.iter();
     while let Some(arg) = it.next() {
         if arg == "--out" {
             out = Some(PathBuf::from(it.next().ok_or("--out needs a directory")?));
+        } else if arg == "--windows" {
+            windows = Some(PathBuf::from(it.next().ok_or("--windows needs a directory")?));
         } else if arg == "--resources" {
             let given = it.next().ok_or("--resources needs ID=DIR")?;
             let (id, dir) = given.split_once('=').ok_or(format!(
@@ -64,7 +68,7 @@ fn run(args: Vec<String>) -> Result<(), String> {
             let out = out.unwrap_or_else(|| PathBuf::from("target/fmu"));
             let mut used = vec![false; resources.len()];
             for lib in &libraries {
-                let path = package(lib, &out, &resources, &mut used)?;
+                let path = package(lib, &out, &resources, &mut used, windows.as_deref())?;
                 println!("{}", path.display());
             }
             match resources.iter().zip(&used).find(|(_, used)| !**used) {
@@ -91,12 +95,15 @@ fn run(args: Vec<String>) -> Result<(), String> {
 }
 
 /// Writes `<out>/<modelIdentifier>.fmu` for the model in `library`, with the files of the
-/// `resources` folders given for its identifier (marked in `used`).
+/// `resources` folders given for its identifier (marked in `used`), and the same model's
+/// Windows DLL from `windows` (`libNAME.so` → `NAME.dll`, cross-built from the same
+/// source: the modelDescription is the Linux library's).
 fn package(
     library: &Path,
     out: &Path,
     resources: &[(String, PathBuf)],
     used: &mut [bool],
+    windows: Option<&Path>,
 ) -> Result<PathBuf, String> {
     let model = ModelLibrary::open(library)?;
     let xml = model.model_description()?;
@@ -125,8 +132,28 @@ fn package(
             files.push((name, contents));
         }
     }
+    let mut binaries = vec![archive::Binary {
+        platform: archive::PLATFORM,
+        extension: "so",
+        bytes: &binary,
+    }];
+    let dll = match windows {
+        Some(dir) => {
+            let stem = library.file_stem().unwrap_or_default().to_string_lossy();
+            let dll = dir.join(format!("{}.dll", stem.trim_start_matches("lib")));
+            Some(std::fs::read(&dll).map_err(|e| format!("{}: {e}", dll.display()))?)
+        }
+        None => None,
+    };
+    if let Some(bytes) = &dll {
+        binaries.push(archive::Binary {
+            platform: "win64",
+            extension: "dll",
+            bytes,
+        });
+    }
     let path = out.join(format!("{identifier}.fmu"));
-    archive::write_fmu(&path, &xml, &identifier, &binary, &files)?;
+    archive::write_fmu(&path, &xml, &identifier, &binaries, &files)?;
     Ok(path)
 }
 
