@@ -367,6 +367,11 @@ def structure(f):
     return deps("Outputs"), deps("InitialUnknowns")
 
 
+def structure_names(f):
+    root = ET.fromstring(zipfile.ZipFile(f.path).read("modelDescription.xml"))
+    return [v.get("name") for v in root.find("ModelVariables")]
+
+
 def test_every_unknown_declares_its_dependencies(fmus):
     for f in fmus.values():
         outs, initial = structure(f)
@@ -375,7 +380,11 @@ def test_every_unknown_declares_its_dependencies(fmus):
     assert outs["u4"] == {"psi_ref", "psi", "r"}
     assert outs["omega_cmd[1]"] == {v.name for v in inputs(fmus["CascadedPid"])}
     outs, initial = structure(fmus["Quadrotor"])
-    # Only the acceleration feels an input at once: the wind, through the drag.
+    # Only the acceleration feels an input at once: the wind, through the drag. (Each
+    # output also lists the 17 Model Exchange states: a superset, set aside here.)
+    states = {n for n in structure_names(fmus["Quadrotor"]) if n.startswith(("body.", "rotor."))}
+    assert len(states) == 17
+    outs = {o: d - states for o, d in outs.items() if o not in states and not o.startswith("der(")}
     feel_wind = {"ax", "ay", "az", "specific_force_x", "specific_force_y", "specific_force_z"}
     assert all(d == set() for o, d in outs.items() if o not in feel_wind)
     assert all(outs[o] == {"wind_x", "wind_y", "wind_z"} for o in feel_wind)

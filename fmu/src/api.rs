@@ -22,15 +22,19 @@ use crate::snapshot::Snapshot;
 use crate::sys::*;
 use crate::table::Table;
 
+pub use crate::exchange::*;
+
 const INSTANTIATED: u8 = State::Instantiated as u8;
 const INITIALIZATION: u8 = State::InitializationMode as u8;
 const STEP_COMPLETE: u8 = State::StepComplete as u8;
 const TERMINATED: u8 = State::Terminated as u8;
 const ERROR: u8 = State::Error as u8;
 /// Where the getters (and directional derivatives) may be called.
-const READABLE: u8 = INITIALIZATION | STEP_COMPLETE | TERMINATED | ERROR;
+pub(crate) const EVENT: u8 = State::EventMode as u8;
+pub(crate) const CONTINUOUS: u8 = State::ContinuousTimeMode as u8;
+const READABLE: u8 = INITIALIZATION | STEP_COMPLETE | TERMINATED | ERROR | EVENT | CONTINUOUS;
 /// Where the setters may be called (each variable narrows it further).
-const WRITABLE: u8 = INSTANTIATED | INITIALIZATION | STEP_COMPLETE;
+const WRITABLE: u8 = INSTANTIATED | INITIALIZATION | STEP_COMPLETE | EVENT | CONTINUOUS;
 /// Where the status queries may be called.
 const STATUS: u8 = STEP_COMPLETE | TERMINATED;
 
@@ -42,7 +46,7 @@ pub(crate) enum Failure {
     Discard(String),
 }
 
-type Outcome = Result<(), Failure>;
+pub(crate) type Outcome = Result<(), Failure>;
 
 impl From<String> for Failure {
     fn from(s: String) -> Self {
@@ -61,13 +65,13 @@ impl From<&str> for Failure {
 /// # Safety
 /// `c` is NULL or a component this library returned from fmi2Instantiate for `M` and
 /// that has not been freed (the master's obligation under FMI 2.0).
-unsafe fn instance<'a, M: Model>(c: fmi2Component) -> Option<&'a mut Instance<M>> {
+pub(crate) unsafe fn instance<'a, M: Model>(c: fmi2Component) -> Option<&'a mut Instance<M>> {
     // SAFETY: as the function's contract says.
     unsafe { c.cast::<Instance<M>>().as_mut() }
 }
 
 /// Runs `body` on `inst`, turning failures and panics into a status and a logged message.
-fn run<M: Model>(
+pub(crate) fn run<M: Model>(
     inst: &mut Instance<M>,
     function: &str,
     body: impl FnOnce(&mut Instance<M>) -> Outcome,
@@ -113,7 +117,7 @@ macro_rules! instance_or_error {
 ///
 /// # Safety
 /// `p` points to `n` readable values of `T` when `n > 0` (FMI 2.0 calling convention).
-unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], String> {
+pub(crate) unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], String> {
     if n == 0 {
         Ok(&[])
     } else if p.is_null() {
@@ -128,7 +132,11 @@ unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], Str
 ///
 /// # Safety
 /// `p` points to `n` writable values of `T` when `n > 0`.
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T], String> {
+pub(crate) unsafe fn slice_mut<'a, T>(
+    p: *mut T,
+    n: usize,
+    what: &str,
+) -> Result<&'a mut [T], String> {
     if n == 0 {
         Ok(&mut [])
     } else if p.is_null() {
@@ -307,10 +315,16 @@ pub unsafe fn instantiate<M: Model>(
         if name.is_empty() {
             return Err("instanceName is empty; FMI 2.0 requires a name for the instance".into());
         }
-        if kind != fmi2Type_fmi2CoSimulation {
+        let exchange = kind == fmi2Type_fmi2ModelExchange;
+        if exchange && M::INFO.model_exchange.is_none() {
             return Err(format!(
                 "{} is a Co-Simulation FMU; it cannot be instantiated for Model Exchange",
                 M::INFO.model_identifier
+            ));
+        }
+        if !exchange && kind != fmi2Type_fmi2CoSimulation {
+            return Err(format!(
+                "fmuType {kind} is neither fmi2ModelExchange (0) nor fmi2CoSimulation (1)"
             ));
         }
         let given = guid?;
@@ -341,7 +355,9 @@ pub unsafe fn instantiate<M: Model>(
                  the modelDescription.xml does not belong to this binary"
             ));
         }
-        Ok(Instance::new(table, Logger::silent(), expected, defaults))
+        let mut instance = Instance::new(table, Logger::silent(), expected, defaults);
+        instance.exchange = exchange;
+        Ok(instance)
     });
     match made {
         Ok(Ok(mut instance)) => {
@@ -429,9 +445,14 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status
             .initialize(inst.start_time, &inst.logger)
             .map_err(|e| e.0)?;
         inst.model.calculate_outputs().map_err(|e| e.0)?;
-        inst.outputs_stale = false;
+        inst.outputs_stale = !inst.exchange;
         inst.time = inst.start_time;
-        inst.state = State::StepComplete;
+        // Model Exchange goes on in Event Mode (FMI 2.0 §3.2.3), Co-Simulation steps.
+        inst.state = if inst.exchange {
+            State::EventMode
+        } else {
+            State::StepComplete
+        };
         inst.logger.event("fmi2ExitInitializationMode: initialized");
         Ok(())
     })
@@ -440,7 +461,7 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status
 pub unsafe fn terminate<M: Model>(c: fmi2Component) -> fmi2Status {
     let inst = instance_or_error!(M, c);
     run(inst, "fmi2Terminate", |inst| {
-        inst.require("fmi2Terminate", STEP_COMPLETE)?;
+        inst.require("fmi2Terminate", STEP_COMPLETE | EVENT | CONTINUOUS)?;
         inst.state = State::Terminated;
         inst.logger.event("fmi2Terminate");
         Ok(())

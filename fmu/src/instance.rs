@@ -12,7 +12,8 @@ use crate::snapshot::Snapshot;
 use crate::table::{Slot, Table};
 use crate::{Logger, Model};
 
-/// The FMI 2.0 Co-Simulation states an instance can be in, as bits of a set.
+/// The FMI 2.0 states an instance can be in (Co-Simulation's, and Model Exchange's event
+/// and continuous-time modes), as bits of a set.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[repr(u8)]
 pub enum State {
@@ -22,15 +23,21 @@ pub enum State {
     Terminated = 8,
     /// A call returned fmi2Error: only getters, FMU state, reset and free remain.
     Error = 16,
+    /// Model Exchange: discrete changes (after initialization, at events).
+    EventMode = 32,
+    /// Model Exchange: the master's solver integrates the continuous states.
+    ContinuousTimeMode = 64,
 }
 
-pub const ALL_STATES: u8 = 31;
-const STATES: [State; 5] = [
+pub const ALL_STATES: u8 = 127;
+const STATES: [State; 7] = [
     State::Instantiated,
     State::InitializationMode,
     State::StepComplete,
     State::Terminated,
     State::Error,
+    State::EventMode,
+    State::ContinuousTimeMode,
 ];
 
 impl State {
@@ -41,6 +48,8 @@ impl State {
             State::StepComplete => "StepComplete (initialized)",
             State::Terminated => "Terminated",
             State::Error => "Error",
+            State::EventMode => "EventMode",
+            State::ContinuousTimeMode => "ContinuousTimeMode",
         }
     }
 }
@@ -63,6 +72,8 @@ pub struct Instance<M: Model> {
     /// The FMU states this instance handed out and has not freed yet (their addresses):
     /// only these are accepted back, and whatever is left is freed with the instance.
     pub fmu_states: HashSet<usize>,
+    /// Instantiated for Model Exchange (else Co-Simulation).
+    pub exchange: bool,
 }
 
 impl<M: Model> Drop for Instance<M> {
@@ -107,6 +118,7 @@ impl<M: Model> Instance<M> {
             outputs_stale: true,
             string_buffer: Vec::new(),
             fmu_states: HashSet::new(),
+            exchange: false,
         }
     }
 
@@ -156,10 +168,15 @@ impl<M: Model> Instance<M> {
                     .map_err(|e| e.0)?;
                 self.model.calculate_outputs().map_err(|e| e.0)?
             }
-            State::StepComplete | State::Terminated => {
-                self.model.calculate_outputs().map_err(|e| e.0)?
-            }
+            State::StepComplete
+            | State::Terminated
+            | State::EventMode
+            | State::ContinuousTimeMode => self.model.calculate_outputs().map_err(|e| e.0)?,
             _ => return Ok(()),
+        }
+        // Model Exchange: the derivatives are read like outputs.
+        if self.exchange {
+            self.model.derivatives().map_err(|e| e.0)?;
         }
         self.outputs_stale = false;
         Ok(())
@@ -175,6 +192,16 @@ impl<M: Model> Instance<M> {
             self.outputs_stale = true;
         }
         Ok(())
+    }
+
+    /// The value of table variable `i`, a Real (a continuous state or a derivative).
+    pub fn real_at(&mut self, i: usize) -> f64 {
+        *self.real_field(i as u32)
+    }
+
+    /// Writes table variable `i`, a Real.
+    pub fn set_real_at(&mut self, i: usize, x: f64) {
+        *self.real_field(i as u32) = x;
     }
 
     fn real_field(&mut self, vr: u32) -> &mut f64 {

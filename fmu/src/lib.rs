@@ -10,6 +10,7 @@
 
 pub mod api;
 pub mod defaults;
+mod exchange;
 mod instance;
 mod logger;
 pub mod panic;
@@ -92,6 +93,38 @@ pub trait Model: Clone + Serialize + DeserializeOwned + Send + 'static {
     /// Computes every output from the current states, inputs and parameters. Must not
     /// change the states: calling it twice gives the same outputs.
     fn calculate_outputs(&mut self) -> Result<(), ModelError>;
+
+    // --- Model Exchange (a model whose INFO has `model_exchange`) -----------------------
+    // Its table declares the continuous states (`Variable::state`) and their derivatives
+    // (`Variable::derivative`); the layer reads and writes those fields for the
+    // fmi2Get/SetContinuousStates and fmi2GetDerivatives calls.
+
+    /// The master wrote the continuous states (or restored them): bring anything kept
+    /// beside them up to date.
+    fn states_set(&mut self) {}
+
+    /// Computes the derivatives at the current time, states and inputs.
+    fn derivatives(&mut self) -> Result<(), ModelError> {
+        Ok(())
+    }
+
+    /// The event indicators (`numberOfEventIndicators` of them) at the current time,
+    /// states and inputs: an event is where one changes sign.
+    fn event_indicators(&mut self, _z: &mut [f64]) -> Result<(), ModelError> {
+        Ok(())
+    }
+
+    /// Event Mode at `time`: the model acts on its events (state resets, mode changes).
+    /// Returns whether the continuous states changed.
+    fn update_discrete_states(&mut self, _time: f64, _log: &Logger) -> Result<bool, ModelError> {
+        Ok(false)
+    }
+
+    /// The master's solver completed a step at the current time and states.
+    fn completed_integrator_step(&mut self) {}
+
+    /// The time the master integrates at (Model Exchange).
+    fn set_time(&mut self, _time: f64) {}
 }
 
 /// The modelDescription.xml of model `M`.
@@ -193,6 +226,16 @@ macro_rules! export_fmu {
             fmi2GetDirectionalDerivative: fmi2GetDirectionalDerivativeTYPE = get_directional_derivative(c: $crate::sys::fmi2Component, unknowns: *const $crate::sys::fmi2ValueReference, n_unknowns: usize, knowns: *const $crate::sys::fmi2ValueReference, n_knowns: usize, dv_known: *const $crate::sys::fmi2Real, dv_unknown: *mut $crate::sys::fmi2Real) -> $crate::sys::fmi2Status;
             fmi2SetRealInputDerivatives: fmi2SetRealInputDerivativesTYPE = set_real_input_derivatives(c: $crate::sys::fmi2Component, vr: *const $crate::sys::fmi2ValueReference, n: usize, order: *const $crate::sys::fmi2Integer, values: *const $crate::sys::fmi2Real) -> $crate::sys::fmi2Status;
             fmi2GetRealOutputDerivatives: fmi2GetRealOutputDerivativesTYPE = get_real_output_derivatives(c: $crate::sys::fmi2Component, vr: *const $crate::sys::fmi2ValueReference, n: usize, order: *const $crate::sys::fmi2Integer, values: *mut $crate::sys::fmi2Real) -> $crate::sys::fmi2Status;
+            fmi2EnterEventMode: fmi2EnterEventModeTYPE = enter_event_mode(c: $crate::sys::fmi2Component) -> $crate::sys::fmi2Status;
+            fmi2NewDiscreteStates: fmi2NewDiscreteStatesTYPE = new_discrete_states(c: $crate::sys::fmi2Component, info: *mut $crate::sys::fmi2EventInfo) -> $crate::sys::fmi2Status;
+            fmi2EnterContinuousTimeMode: fmi2EnterContinuousTimeModeTYPE = enter_continuous_time_mode(c: $crate::sys::fmi2Component) -> $crate::sys::fmi2Status;
+            fmi2CompletedIntegratorStep: fmi2CompletedIntegratorStepTYPE = completed_integrator_step(c: $crate::sys::fmi2Component, no_set_prior: $crate::sys::fmi2Boolean, enter_event_mode: *mut $crate::sys::fmi2Boolean, terminate_simulation: *mut $crate::sys::fmi2Boolean) -> $crate::sys::fmi2Status;
+            fmi2SetTime: fmi2SetTimeTYPE = set_time(c: $crate::sys::fmi2Component, time: $crate::sys::fmi2Real) -> $crate::sys::fmi2Status;
+            fmi2SetContinuousStates: fmi2SetContinuousStatesTYPE = set_continuous_states(c: $crate::sys::fmi2Component, x: *const $crate::sys::fmi2Real, nx: usize) -> $crate::sys::fmi2Status;
+            fmi2GetContinuousStates: fmi2GetContinuousStatesTYPE = get_continuous_states(c: $crate::sys::fmi2Component, x: *mut $crate::sys::fmi2Real, nx: usize) -> $crate::sys::fmi2Status;
+            fmi2GetDerivatives: fmi2GetDerivativesTYPE = get_derivatives(c: $crate::sys::fmi2Component, dx: *mut $crate::sys::fmi2Real, nx: usize) -> $crate::sys::fmi2Status;
+            fmi2GetEventIndicators: fmi2GetEventIndicatorsTYPE = get_event_indicators(c: $crate::sys::fmi2Component, z: *mut $crate::sys::fmi2Real, ni: usize) -> $crate::sys::fmi2Status;
+            fmi2GetNominalsOfContinuousStates: fmi2GetNominalsOfContinuousStatesTYPE = get_nominals_of_continuous_states(c: $crate::sys::fmi2Component, x: *mut $crate::sys::fmi2Real, nx: usize) -> $crate::sys::fmi2Status;
             fmi2DoStep: fmi2DoStepTYPE = do_step(c: $crate::sys::fmi2Component, time: $crate::sys::fmi2Real, step: $crate::sys::fmi2Real, no_set_prior: $crate::sys::fmi2Boolean) -> $crate::sys::fmi2Status;
             fmi2CancelStep: fmi2CancelStepTYPE = cancel_step(c: $crate::sys::fmi2Component) -> $crate::sys::fmi2Status;
             fmi2GetStatus: fmi2GetStatusTYPE = get_status(c: $crate::sys::fmi2Component, kind: $crate::sys::fmi2StatusKind, value: *mut $crate::sys::fmi2Status) -> $crate::sys::fmi2Status;

@@ -32,6 +32,10 @@ pub(crate) struct Table<M> {
     pub slots: Vec<Slot>,
     /// Identifies the serialized layout of the model's data (see `snapshot`).
     pub layout: String,
+    /// Model Exchange: the continuous states in the order of the state vector (that of
+    /// their derivatives in the table, as `<Derivatives>` lists them), and the derivatives.
+    pub states: Vec<usize>,
+    pub derivatives: Vec<usize>,
     /// The GUID of the built-in start values, made on first use.
     default_guid: OnceLock<Result<String, String>>,
 }
@@ -50,8 +54,16 @@ fn place<M, T>(field: Field<M, T>, a: &mut M, b: &mut M) -> Option<usize> {
     (x == y).then_some(x)
 }
 
-const INPUT_STATES: u8 =
-    State::Instantiated as u8 | State::InitializationMode as u8 | State::StepComplete as u8;
+const INPUT_STATES: u8 = State::Instantiated as u8
+    | State::InitializationMode as u8
+    | State::StepComplete as u8
+    | State::EventMode as u8
+    | State::ContinuousTimeMode as u8;
+// Model Exchange: tunable parameters change at events only.
+const TUNABLE_STATES: u8 = State::Instantiated as u8
+    | State::InitializationMode as u8
+    | State::StepComplete as u8
+    | State::EventMode as u8;
 const BEFORE_INIT_END: u8 = State::Instantiated as u8 | State::InitializationMode as u8;
 
 impl<M: Model> Table<M> {
@@ -72,7 +84,7 @@ impl<M: Model> Table<M> {
             };
             let settable = match (v.causality, v.variability) {
                 (Causality::Input, _) => INPUT_STATES,
-                (Causality::Parameter, Variability::Tunable) => INPUT_STATES,
+                (Causality::Parameter, Variability::Tunable) => TUNABLE_STATES,
                 (Causality::Parameter, _) => BEFORE_INIT_END,
                 _ => 0,
             };
@@ -91,9 +103,22 @@ impl<M: Model> Table<M> {
                 enumeration,
             });
         }
+        let mut states = Vec::new();
+        let mut derivatives = Vec::new();
+        for (i, v) in variables.iter().enumerate() {
+            if let model_description::Role::Derivative(of) = v.role {
+                let s = variables.iter().position(|s| s.name == of).ok_or_else(|| {
+                    format!("{} is the derivative of {of}, not a variable", v.name)
+                })?;
+                states.push(s);
+                derivatives.push(i);
+            }
+        }
         Ok(Table {
             variables,
             slots,
+            states,
+            derivatives,
             layout: crate::snapshot::layout_of(&a)?,
             default_guid: OnceLock::new(),
         })

@@ -15,8 +15,8 @@ pub mod xml;
 
 pub use units::Unit;
 pub use variable::{
-    Causality, Check, Dependencies, EnumItem, Enumeration, Field, Kind, ScalarType, Variability,
-    Variable,
+    Causality, Check, Dependencies, EnumItem, Enumeration, Field, Kind, Role, ScalarType,
+    Variability, Variable,
 };
 
 /// What a model says about itself beyond its variables.
@@ -27,6 +27,15 @@ pub struct ModelInfo {
     pub model_identifier: &'static str,
     pub description: &'static str,
     pub default_experiment: DefaultExperiment,
+    /// Also a Model Exchange model (its continuous states and their derivatives in the
+    /// variable table): the modelDescription then has a `<ModelExchange>` element too.
+    pub model_exchange: Option<ModelExchange>,
+}
+
+#[derive(Debug, Clone, Copy)]
+pub struct ModelExchange {
+    /// How many event indicators the model has (`numberOfEventIndicators`).
+    pub event_indicators: usize,
 }
 
 #[derive(Debug, Clone, Copy)]

@@ -208,6 +208,18 @@ pub struct Variable<M> {
     /// Outputs: the further knowns (parameters) it depends on in Initialization Mode,
     /// beyond `depends_on` (FMI 2.0 `<InitialUnknowns>` dependencies).
     pub initially_depends_on: &'static [&'static str],
+    /// A continuous state or a state derivative (Model Exchange), or neither.
+    pub role: Role,
+}
+
+/// What a local Real is to Model Exchange.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    Plain,
+    /// A continuous state: the layer reads and writes it for `fmi2Get/SetContinuousStates`.
+    State,
+    /// The derivative of the state named here.
+    Derivative(&'static str),
 }
 
 impl<M> Variable<M> {
@@ -226,7 +238,48 @@ impl<M> Variable<M> {
             kind,
             depends_on: &[],
             initially_depends_on: &[],
+            role: Role::Plain,
         }
+    }
+
+    /// A continuous state (Model Exchange), computed at initialization from the
+    /// parameters.
+    pub fn state(
+        name: impl Into<String>,
+        unit: Unit,
+        description: &'static str,
+        field: Field<M, f64>,
+    ) -> Self {
+        let kind = Self::real(Some(unit), Check::Finite, field);
+        let mut v = Self::new(
+            name,
+            Causality::Local,
+            Variability::Continuous,
+            description,
+            kind,
+        );
+        v.role = Role::State;
+        v
+    }
+
+    /// The time derivative of the state `of` (Model Exchange).
+    pub fn derivative(
+        name: impl Into<String>,
+        unit: Unit,
+        of: &'static str,
+        description: &'static str,
+        field: Field<M, f64>,
+    ) -> Self {
+        let kind = Self::real(Some(unit), Check::Finite, field);
+        let mut v = Self::new(
+            name,
+            Causality::Local,
+            Variability::Continuous,
+            description,
+            kind,
+        );
+        v.role = Role::Derivative(of);
+        v
     }
 
     fn fixed_parameter(name: impl Into<String>, description: &'static str, kind: Kind<M>) -> Self {

@@ -1,11 +1,12 @@
-//! `modelDescription.xml` for FMI 2.0 Co-Simulation, generated from the variable table.
+//! `modelDescription.xml` for FMI 2.0 Co-Simulation (and Model Exchange, for a model that
+//! declares continuous states), generated from the variable table.
 
 use std::fmt::Write as _;
 
 use sha2::{Digest, Sha256};
 
 use crate::units::DisplayUnit;
-use crate::variable::{Dependencies, Kind, Variable, format_real};
+use crate::variable::{Dependencies, Kind, Role, Variable, format_real};
 use crate::{GENERATION_TOOL, LOG_CATEGORIES, ModelInfo, Unit};
 
 const GUID_PLACEHOLDER: &str = "@GUID@";
@@ -68,6 +69,7 @@ fn render<M>(
     defaults: &mut M,
 ) -> Result<String, String> {
     let dependencies = Dependencies::of(variables)?;
+    let states = states_of(variables, info)?;
     let mut x = String::new();
     let e = escape;
     x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
@@ -75,11 +77,22 @@ fn render<M>(
         x,
         "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"{}\" guid=\"{GUID_PLACEHOLDER}\" \
          description=\"{}\" generationTool=\"{}\" variableNamingConvention=\"structured\" \
-         numberOfEventIndicators=\"0\">",
+         numberOfEventIndicators=\"{}\">",
         e(info.model_name),
         e(info.description),
-        e(GENERATION_TOOL)
+        e(GENERATION_TOOL),
+        info.model_exchange.map_or(0, |m| m.event_indicators)
     );
+    if info.model_exchange.is_some() {
+        let _ = writeln!(
+            x,
+            "  <ModelExchange modelIdentifier=\"{}\" needsExecutionTool=\"false\" \
+             completedIntegratorStepNotNeeded=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" \
+             canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" \
+             canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"false\"/>",
+            e(info.model_identifier)
+        );
+    }
     let _ = writeln!(
         x,
         "  <CoSimulation modelIdentifier=\"{}\" needsExecutionTool=\"false\" \
@@ -115,11 +128,25 @@ fn render<M>(
 
     x.push_str("  <ModelVariables>\n");
     for (i, v) in variables.iter().enumerate() {
-        write_variable(&mut x, i, v, defaults);
+        let of = states
+            .derivatives
+            .iter()
+            .find(|(d, _)| *d == i)
+            .map(|(_, s)| *s);
+        write_variable(&mut x, i, v, defaults, of);
     }
     x.push_str("  </ModelVariables>\n");
 
-    write_model_structure(&mut x, &dependencies);
+    let of = |c: &[crate::Causality]| -> Vec<usize> {
+        (0..variables.len())
+            .filter(|&i| c.contains(&variables[i].causality))
+            .collect()
+    };
+    let knowns = Knowns {
+        inputs: of(&[crate::Causality::Input]),
+        all: of(&[crate::Causality::Input, crate::Causality::Parameter]),
+    };
+    write_model_structure(&mut x, &dependencies, &states, &knowns);
     x.push_str("</fmiModelDescription>\n");
     Ok(x)
 }
@@ -222,7 +249,58 @@ fn write_type_definitions<M>(x: &mut String, variables: &[Variable<M>]) {
     }
 }
 
-fn write_variable<M>(x: &mut String, index: usize, v: &Variable<M>, defaults: &mut M) {
+/// The continuous states and their derivatives (positions in the table).
+struct States {
+    states: Vec<usize>,
+    /// (derivative, its state).
+    derivatives: Vec<(usize, usize)>,
+}
+
+/// Checks that a Model Exchange model declares each state's derivative once, and that
+/// only such a model declares states.
+fn states_of<M>(variables: &[Variable<M>], info: &ModelInfo) -> Result<States, String> {
+    let states: Vec<usize> = (0..variables.len())
+        .filter(|&i| variables[i].role == Role::State)
+        .collect();
+    let mut derivatives = Vec::new();
+    for (i, v) in variables.iter().enumerate() {
+        if let Role::Derivative(of) = v.role {
+            let s = states
+                .iter()
+                .copied()
+                .find(|&s| variables[s].name == of)
+                .ok_or_else(|| {
+                    format!("{} is the derivative of {of}, which is not a state", v.name)
+                })?;
+            if derivatives.iter().any(|&(_, t)| t == s) {
+                return Err(format!("{of} has two derivatives"));
+            }
+            derivatives.push((i, s));
+        }
+    }
+    if derivatives.len() != states.len() {
+        return Err(format!(
+            "{} states but {} derivatives: every state needs one",
+            states.len(),
+            derivatives.len()
+        ));
+    }
+    if info.model_exchange.is_none() && !states.is_empty() {
+        return Err("the table declares states, but the model is not Model Exchange".into());
+    }
+    Ok(States {
+        states,
+        derivatives,
+    })
+}
+
+fn write_variable<M>(
+    x: &mut String,
+    index: usize,
+    v: &Variable<M>,
+    defaults: &mut M,
+    derivative_of: Option<usize>,
+) {
     let _ = write!(
         x,
         "    <!-- index {} -->\n    <ScalarVariable name=\"{}\" valueReference=\"{index}\" \
@@ -257,6 +335,9 @@ fn write_variable<M>(x: &mut String, index: usize, v: &Variable<M>, defaults: &m
                 let _ = write!(x, " displayUnit=\"{}\"", escape(d));
             }
             write_bounds(x, check.bounds());
+            if let Some(s) = derivative_of {
+                let _ = write!(x, " derivative=\"{}\"", s + 1);
+            }
             let _ = writeln!(x, "{start}/>");
         }
         Kind::Integer { check, .. } => {
@@ -302,29 +383,73 @@ fn unknown_list(x: &mut String, section: &str, list: &[(usize, Vec<usize>)]) {
     }
     let _ = writeln!(x, "    <{section}>");
     for (i, deps) in list {
-        let indices: Vec<String> = deps.iter().map(|d| (d + 1).to_string()).collect();
-        let _ = write!(
-            x,
-            "      <Unknown index=\"{}\" dependencies=\"{}\"",
-            i + 1,
-            indices.join(" ")
-        );
-        if !deps.is_empty() {
-            let kinds = vec!["dependent"; deps.len()].join(" ");
-            let _ = write!(x, " dependenciesKind=\"{kinds}\"");
-        }
-        x.push_str("/>\n");
+        unknown(x, *i, deps);
     }
     let _ = writeln!(x, "    </{section}>");
 }
 
+fn unknown(x: &mut String, i: usize, deps: &[usize]) {
+    let indices: Vec<String> = deps.iter().map(|d| (d + 1).to_string()).collect();
+    let _ = write!(
+        x,
+        "      <Unknown index=\"{}\" dependencies=\"{}\"",
+        i + 1,
+        indices.join(" ")
+    );
+    if !deps.is_empty() {
+        let kinds = vec!["dependent"; deps.len()].join(" ");
+        let _ = write!(x, " dependenciesKind=\"{kinds}\"");
+    }
+    x.push_str("/>\n");
+}
+
+/// The inputs, and the inputs and parameters, of a table.
+struct Knowns {
+    inputs: Vec<usize>,
+    all: Vec<usize>,
+}
+
 /// Outputs with the inputs they depend on directly; the initial unknowns (the same
 /// outputs) with every known they depend on in Initialization Mode. Both exact, from the
-/// table, with 1-based indices.
-fn write_model_structure(x: &mut String, deps: &Dependencies) {
+/// table, with 1-based indices. A Model Exchange model's outputs also depend on the
+/// continuous states — all of them listed, a superset: the table does not say which — its
+/// derivatives on every state and input, and its states and derivatives are initial
+/// unknowns that depend on every input and parameter (also supersets).
+fn write_model_structure(x: &mut String, deps: &Dependencies, states: &States, knowns: &Knowns) {
     x.push_str("  <ModelStructure>\n");
-    unknown_list(x, "Outputs", &deps.outputs);
-    unknown_list(x, "InitialUnknowns", &deps.initial);
+    let outputs: Vec<(usize, Vec<usize>)> = deps
+        .outputs
+        .iter()
+        .map(|(o, inputs)| {
+            let mut d: Vec<usize> = inputs.iter().chain(&states.states).copied().collect();
+            d.sort_unstable();
+            (*o, d)
+        })
+        .collect();
+    unknown_list(x, "Outputs", &outputs);
+    if !states.derivatives.is_empty() {
+        x.push_str("    <Derivatives>\n");
+        let mut derivatives: Vec<usize> = states.derivatives.iter().map(|(d, _)| *d).collect();
+        derivatives.sort_unstable();
+        let mut on: Vec<usize> = states.states.iter().chain(&knowns.inputs).copied().collect();
+        on.sort_unstable();
+        for d in derivatives {
+            unknown(x, d, &on);
+        }
+        x.push_str("    </Derivatives>\n");
+    }
+    // Initial unknowns in index order.
+    let mut initial: Vec<(usize, &Vec<usize>)> = deps.initial.iter().map(|(i, d)| (*i, d)).collect();
+    initial.extend(states.states.iter().map(|&s| (s, &knowns.all)));
+    initial.extend(states.derivatives.iter().map(|&(d, _)| (d, &knowns.all)));
+    initial.sort_by_key(|(i, _)| *i);
+    if !initial.is_empty() {
+        x.push_str("    <InitialUnknowns>\n");
+        for (i, d) in initial {
+            unknown(x, i, d);
+        }
+        x.push_str("    </InitialUnknowns>\n");
+    }
     x.push_str("  </ModelStructure>\n");
 }
 
@@ -344,6 +469,7 @@ mod tests {
     }
 
     const INFO: ModelInfo = ModelInfo {
+        model_exchange: None,
         model_name: "Toy",
         model_identifier: "Toy",
         description: "a <toy> & \"test\"",

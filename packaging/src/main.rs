@@ -49,7 +49,9 @@ fn run(args: Vec<String>) -> Result<(), String> {
         if arg == "--out" {
             out = Some(PathBuf::from(it.next().ok_or("--out needs a directory")?));
         } else if arg == "--windows" {
-            windows = Some(PathBuf::from(it.next().ok_or("--windows needs a directory")?));
+            windows = Some(PathBuf::from(
+                it.next().ok_or("--windows needs a directory")?,
+            ));
         } else if arg == "--resources" {
             let given = it.next().ok_or("--resources needs ID=DIR")?;
             let (id, dir) = given.split_once('=').ok_or(format!(

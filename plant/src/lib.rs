@@ -8,6 +8,7 @@
 
 pub mod aero;
 pub mod dynamics;
+pub mod exchange;
 pub mod motors;
 mod variables;
 
@@ -17,7 +18,7 @@ use serde::{Deserialize, Serialize};
 use aero::{Aero, Air};
 use airframe::{Airframe, ContinuousYaw, canonical_euler, euler_zyx};
 use dynamics::{RigidState, RotorLoad, SeedState, rk4};
-use fmu::model_description::{DefaultExperiment, ModelInfo};
+use fmu::model_description::{DefaultExperiment, ModelExchange, ModelInfo};
 use fmu::{Logger, Model, ModelError};
 use motors::MotorResponse;
 use telemetry::{Frame, Pacer, Telemetry};
@@ -146,6 +147,8 @@ pub struct Quadrotor {
     /// The ZYX Euler angles of the current attitude (computed once per solver step).
     angles: [f64; 3],
     inertia_inverse: Matrix3<f64>,
+    /// Model Exchange: the state vector, its derivative, the ground contact.
+    pub me: exchange::Continuous,
     /// Live telemetry and wall-clock pacing: not part of the FMU state.
     #[serde(skip)]
     telemetry: Option<Telemetry>,
@@ -391,6 +394,9 @@ fn state_slice(body: &Body) -> &[f64] {
 
 impl Model for Quadrotor {
     const INFO: ModelInfo = ModelInfo {
+        model_exchange: Some(ModelExchange {
+            event_indicators: exchange::EVENT_INDICATORS,
+        }),
         model_name: "Quadrotor",
         model_identifier: "Quadrotor",
         description: "Quadrotor drone plant after the seed paper (Table 1): rotor-speed inputs, \
@@ -417,6 +423,7 @@ impl Model for Quadrotor {
             yaw: ContinuousYaw::new(0.0),
             angles: [0.0; 3],
             inertia_inverse: Matrix3::identity(),
+            me: exchange::Continuous::default(),
             telemetry: None,
             pacer: Pacer::new(),
         };
@@ -445,6 +452,7 @@ impl Model for Quadrotor {
             ));
         }
         self.start()?;
+        self.export_states();
         self.telemetry = None;
         self.pacer = Pacer::new();
         // Wall-clock pacing counts from the end of initialization.
@@ -479,5 +487,26 @@ impl Model for Quadrotor {
     fn calculate_outputs(&mut self) -> Result<(), ModelError> {
         self.update_outputs();
         Ok(())
+    }
+
+    fn states_set(&mut self) {
+        self.import_states();
+    }
+
+    fn derivatives(&mut self) -> Result<(), ModelError> {
+        Ok(self.exchange_derivatives()?)
+    }
+
+    fn event_indicators(&mut self, z: &mut [f64]) -> Result<(), ModelError> {
+        self.exchange_event_indicators(z);
+        Ok(())
+    }
+
+    fn update_discrete_states(&mut self, _time: f64, _log: &Logger) -> Result<bool, ModelError> {
+        Ok(self.exchange_events())
+    }
+
+    fn completed_integrator_step(&mut self) {
+        self.exchange_step_done();
     }
 }

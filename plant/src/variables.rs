@@ -32,6 +32,15 @@ const HALF_PI: f64 = std::f64::consts::FRAC_PI_2;
 /// and specific force depend directly on an input, the wind (the rotor speeds follow a
 /// command only over a step); in
 /// Initialization Mode each output depends on the parameters of its initial state.
+/// Each state, then its derivative; states first so derivatives follow in state order.
+macro_rules! states {
+    ($($k:literal)*) => {{
+        let rows: Vec<[V; 2]> = vec![$(state::<$k>()),*];
+        let (states, derivatives): (Vec<V>, Vec<V>) = rows.into_iter().map(|[s, d]| (s, d)).unzip();
+        states.into_iter().chain(derivatives)
+    }};
+}
+
 #[rustfmt::skip]
 pub fn table() -> Vec<V> {
     use Check::*;
@@ -46,7 +55,7 @@ pub fn table() -> Vec<V> {
     ];
     // With aerodynamics on, the acceleration feels the wind at once: the only feed-through.
     const WIND: &[&str] = &["wind_x", "wind_y", "wind_z"];
-    vec![
+    let mut table = vec![
         // Inputs
         V::input("omega_cmd[1]", ROTOR_SPEED, "Commanded speed of rotor 1 (CCW, at (-l, -l))", field!(omega_cmd[0])),
         V::input("omega_cmd[2]", ROTOR_SPEED, "Commanded speed of rotor 2 (CCW, at (+l, +l))", field!(omega_cmd[1])),
@@ -126,5 +135,36 @@ pub fn table() -> Vec<V> {
         V::input("wind_x", METER_PER_SECOND, "Wind velocity x at the vehicle, inertial frame (the Wind FMU's output); the aerodynamic terms act on the air-relative velocity", field!(wind[0])),
         V::input("wind_y", METER_PER_SECOND, "Wind velocity y at the vehicle, inertial frame", field!(wind[1])),
         V::input("wind_z", METER_PER_SECOND, "Wind velocity z at the vehicle, inertial frame (up)", field!(wind[2])),
+    ];
+    // Model Exchange's states and derivatives, appended: the value references above stay.
+    table.extend(states!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16));
+    table
+}
+
+/// State `K` of the Model Exchange state vector and its derivative (field accessors must
+/// be plain functions, hence the const).
+fn state<const K: usize>() -> [V; 2] {
+    use crate::exchange::{DERIVATIVE_NAMES, STATE_DESCRIPTIONS, STATE_NAMES};
+    let (unit, rate) = match K {
+        0..=2 => (METER, METER_PER_SECOND),
+        3..=5 => (METER_PER_SECOND, METER_PER_SECOND2),
+        6..=9 => (ONE, PER_SECOND),
+        10..=12 => (RADIAN_PER_SECOND, RADIAN_PER_SECOND2),
+        _ => (ROTOR_SPEED, RADIAN_PER_SECOND2),
+    };
+    [
+        V::state(
+            STATE_NAMES[K],
+            unit,
+            STATE_DESCRIPTIONS[K],
+            fmu::model_description::Field::new(|m: &mut Quadrotor| &mut m.me.x[K]),
+        ),
+        V::derivative(
+            DERIVATIVE_NAMES[K],
+            rate,
+            STATE_NAMES[K],
+            "Model Exchange: the time derivative of the state of that name",
+            fmu::model_description::Field::new(|m: &mut Quadrotor| &mut m.me.dx[K]),
+        ),
     ]
 }

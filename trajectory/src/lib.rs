@@ -262,6 +262,7 @@ impl Trajectory {
 
 impl Model for Trajectory {
     const INFO: ModelInfo = ModelInfo {
+        model_exchange: None,
         model_name: "Trajectory",
         model_identifier: "Trajectory",
         description: "Reference trajectory for the quadrotor: hover, step, circle (default: the seed's \

@@ -104,6 +104,7 @@ impl Backstepping {
 
 impl Model for Backstepping {
     const INFO: ModelInfo = ModelInfo {
+        model_exchange: None,
         model_name: "Backstepping",
         model_identifier: "Backstepping",
         description: "Integral backstepping on the full nonlinear quadrotor model (Bouabdallah \

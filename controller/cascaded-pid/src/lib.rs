@@ -155,6 +155,7 @@ impl CascadedPid {
 
 impl Model for CascadedPid {
     const INFO: ModelInfo = ModelInfo {
+        model_exchange: None,
         model_name: "CascadedPid",
         model_identifier: "CascadedPid",
         description: "The seed paper's nested PID quadrotor controller (Table 2 gains): \

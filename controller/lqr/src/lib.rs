@@ -164,6 +164,7 @@ impl Lqr {
 
 impl Model for Lqr {
     const INFO: ModelInfo = ModelInfo {
+        model_exchange: None,
         model_name: "Lqr",
         model_identifier: "Lqr",
         description: "Infinite-horizon LQR about hover with integral action on position; gains \

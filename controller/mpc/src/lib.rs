@@ -234,6 +234,7 @@ impl Mpc {
 
 impl Model for Mpc {
     const INFO: ModelInfo = ModelInfo {
+        model_exchange: None,
         model_name: "Mpc",
         model_identifier: "Mpc",
         description: "Linear MPC on the hover model with thrust and tilt constraints (OSQP, \

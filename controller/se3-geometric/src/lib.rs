@@ -134,6 +134,7 @@ impl Se3Geometric {
 
 impl Model for Se3Geometric {
     const INFO: ModelInfo = ModelInfo {
+        model_exchange: None,
         model_name: "Se3Geometric",
         model_identifier: "Se3Geometric",
         description: "Geometric tracking control on SE(3) (Lee, Leok & McClamroch 2010) with \

@@ -87,6 +87,7 @@ impl SlidingMode {
 
 impl Model for SlidingMode {
     const INFO: ModelInfo = ModelInfo {
+        model_exchange: None,
         model_name: "SlidingMode",
         model_identifier: "SlidingMode",
         description: "Sliding-mode control with a boundary layer per axis (position and \

@@ -407,6 +407,7 @@ impl Ekf {
 
 impl Model for Ekf {
     const INFO: ModelInfo = ModelInfo {
+        model_exchange: None,
         model_name: "Ekf",
         model_identifier: "Ekf",
         description: "Error-state Kalman filter (position, velocity, attitude, accelerometer \

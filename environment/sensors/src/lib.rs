@@ -307,6 +307,7 @@ impl Sensors {
 
 impl Model for Sensors {
     const INFO: ModelInfo = ModelInfo {
+        model_exchange: None,
         model_name: "Sensors",
         model_identifier: "Sensors",
         description: "IMU (noise density, bias random walk, turn-on bias, scale, saturation, \

@@ -83,6 +83,7 @@ impl Wind {
 
 impl Model for Wind {
     const INFO: ModelInfo = ModelInfo {
+        model_exchange: None,
         model_name: "Wind",
         model_identifier: "Wind",
         description: "Wind at the vehicle: constant mean, Dryden turbulence (MIL-F-8785C / \

@@ -135,6 +135,7 @@ impl World {
 
 impl Model for World {
     const INFO: ModelInfo = ModelInfo {
+        model_exchange: None,
         model_name: "World",
         model_identifier: "World",
         description: "Obstacles (boxes, cylinders, spheres from a TOML or JSON description) and \

@@ -1,0 +1,206 @@
+//! The Quadrotor as Model Exchange: the master's solver integrates the rigid-body
+//! equations of [`dynamics::rigid_body`] and the motors' first-order lag.
+//!
+//! State vector (17): position, velocity (inertial), the attitude quaternion (w, x, y, z,
+//! body to inertial, integrated as it is: q̇ = ½·q ⊗ (0, Ω)), body rates, rotor speeds.
+//! The rotor speeds are states, so Model Exchange needs `motor_time_constant > 0`: without
+//! a lag they would follow the command at once, an input-to-output feed-through the
+//! modelDescription (one ModelStructure for both interfaces) does not declare.
+//! `dynamics = seed` (Euler-angle states) is Co-Simulation only.
+//!
+//! Events: the ground (`ground_contact`): a body that reaches z = 0 going down stops there
+//! (inelastic, no sliding: the Co-Simulation contact) and rests until the rotors lift it
+//! (its upward acceleration turns positive); and each command crossing 0 or `omega_max`,
+//! where the rotor-speed clamp has a kink the solver should not step over.
+
+use serde::{Deserialize, Serialize};
+
+use crate::dynamics::{self, RigidState, RotorLoad};
+use crate::motors::MotorResponse;
+use crate::{Body, Dynamics, Quadrotor};
+use airframe::ContinuousYaw;
+
+pub const STATES: usize = 17;
+/// The ground, then the lower and upper clamp of each rotor command.
+pub const EVENT_INDICATORS: usize = 9;
+
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct Continuous {
+    pub x: [f64; STATES],
+    pub dx: [f64; STATES],
+    /// On the ground, pressed down: position and velocity held.
+    pub resting: bool,
+    /// The yaw output's turns as of the last completed integrator step or event.
+    pub yaw: Option<ContinuousYaw>,
+}
+
+impl Quadrotor {
+    /// The body and the rotor speeds into the state vector (after initialization, events).
+    pub(crate) fn export_states(&mut self) {
+        if let Body::Rigid(x) = &self.body {
+            self.me.x[..13].copy_from_slice(x.as_slice());
+        }
+        self.me.x[13..].copy_from_slice(&self.omega);
+        let p = &self.params;
+        self.me.resting = p.ground_contact && self.me.x[2] <= 0.0 && self.me.x[5] <= 0.0;
+        self.me.yaw = Some(self.yaw);
+    }
+
+    /// The state vector the master set into the body, rotor speeds, angles and yaw.
+    pub(crate) fn import_states(&mut self) {
+        self.body = Body::Rigid(RigidState::from_column_slice(&self.me.x[..13]));
+        self.omega.copy_from_slice(&self.me.x[13..]);
+        self.angles = self.euler();
+        let [_, theta, psi] = self.angles;
+        self.yaw = self.me.yaw.unwrap_or(self.yaw);
+        self.yaw.update(psi, theta);
+    }
+
+    fn exchange_ready(&self) -> Result<(), String> {
+        if self.params.dynamics() == Dynamics::Seed {
+            return Err(
+                "dynamics = seed integrates Euler angles and is Co-Simulation only; \
+                        Model Exchange integrates the rigid body (dynamics = rigid_body)"
+                    .into(),
+            );
+        }
+        if self.params.motor_time_constant <= 0.0 {
+            return Err(
+                "Model Exchange needs motor_time_constant > 0: the rotor speeds are \
+                        states; ideal motors would pass the command straight to the outputs"
+                    .into(),
+            );
+        }
+        Ok(())
+    }
+
+    /// The derivatives of the 17 states at the current states and inputs.
+    pub(crate) fn exchange_derivatives(&mut self) -> Result<(), String> {
+        self.exchange_ready()?;
+        let p = &self.params;
+        let x = RigidState::from_column_slice(&self.me.x[..13]);
+        let omega: [f64; 4] = self.me.x[13..].try_into().expect("four rotors");
+        let motors = MotorResponse::new(omega, self.omega_cmd, p.omega_max, p.motor_time_constant);
+        let (_, omega_dot) = motors.at(0.0);
+        let load = RotorLoad {
+            air: self.air(),
+            ..RotorLoad::new(&p.frame, p.rotor_inertia, omega, omega_dot)
+        };
+        let dx = dynamics::rigid_body(&p.frame, &p.inertia(), &self.inertia_inverse, &x, &load);
+        self.me.dx[..13].copy_from_slice(dx.as_slice());
+        if self.me.resting {
+            self.me.dx[..6].fill(0.0);
+        }
+        self.me.dx[13..].copy_from_slice(&omega_dot);
+        Ok(())
+    }
+
+    /// The upward acceleration the body would have off the ground.
+    fn lift(&self) -> f64 {
+        let p = &self.params;
+        let x = RigidState::from_column_slice(&self.me.x[..13]);
+        let omega: [f64; 4] = self.me.x[13..].try_into().expect("four rotors");
+        let load = RotorLoad {
+            air: self.air(),
+            ..RotorLoad::new(&p.frame, p.rotor_inertia, omega, [0.0; 4])
+        };
+        dynamics::rigid_body_acceleration(&p.frame, &x, &load).z
+    }
+
+    pub(crate) fn exchange_event_indicators(&mut self, z: &mut [f64]) {
+        let p = &self.params;
+        z[0] = match (p.ground_contact, self.me.resting) {
+            (false, _) => 1.0,
+            (true, false) => self.me.x[2],
+            (true, true) => self.lift(),
+        };
+        for i in 0..4 {
+            z[1 + 2 * i] = self.omega_cmd[i];
+            z[2 + 2 * i] = p.omega_max - self.omega_cmd[i];
+        }
+    }
+
+    /// Touchdown: z, the velocity and the sideways motion stop; lift-off: flying again.
+    pub(crate) fn exchange_events(&mut self) -> bool {
+        if !self.params.ground_contact {
+            return false;
+        }
+        let x = &mut self.me.x;
+        if !self.me.resting && x[2] <= 0.0 && x[5] <= 0.0 {
+            x[2] = 0.0;
+            x[3..6].fill(0.0);
+            self.me.resting = true;
+            self.import_states();
+            return true;
+        }
+        if self.me.resting && self.lift() > 0.0 {
+            self.me.resting = false;
+        }
+        false
+    }
+
+    pub(crate) fn exchange_step_done(&mut self) {
+        self.me.yaw = Some(self.yaw);
+    }
+}
+
+/// The state rows of the variable table, in state-vector order.
+pub const STATE_NAMES: [&str; STATES] = [
+    "body.x",
+    "body.y",
+    "body.z",
+    "body.vx",
+    "body.vy",
+    "body.vz",
+    "body.q_w",
+    "body.q_x",
+    "body.q_y",
+    "body.q_z",
+    "body.p",
+    "body.q",
+    "body.r",
+    "rotor.omega[1]",
+    "rotor.omega[2]",
+    "rotor.omega[3]",
+    "rotor.omega[4]",
+];
+
+pub const STATE_DESCRIPTIONS: [&str; STATES] = [
+    "Model Exchange state: position x of the centre of mass, inertial",
+    "Model Exchange state: position y of the centre of mass, inertial",
+    "Model Exchange state: altitude z of the centre of mass (up)",
+    "Model Exchange state: velocity x, inertial",
+    "Model Exchange state: velocity y, inertial",
+    "Model Exchange state: velocity z, inertial",
+    "Model Exchange state: attitude quaternion w (body to inertial), as integrated",
+    "Model Exchange state: attitude quaternion x",
+    "Model Exchange state: attitude quaternion y",
+    "Model Exchange state: attitude quaternion z",
+    "Model Exchange state: body rate p (about x_b)",
+    "Model Exchange state: body rate q (about y_b)",
+    "Model Exchange state: body rate r (about z_b)",
+    "Model Exchange state: speed of rotor 1 (first-order lag behind its command)",
+    "Model Exchange state: speed of rotor 2",
+    "Model Exchange state: speed of rotor 3",
+    "Model Exchange state: speed of rotor 4",
+];
+
+pub const DERIVATIVE_NAMES: [&str; STATES] = [
+    "der(body.x)",
+    "der(body.y)",
+    "der(body.z)",
+    "der(body.vx)",
+    "der(body.vy)",
+    "der(body.vz)",
+    "der(body.q_w)",
+    "der(body.q_x)",
+    "der(body.q_y)",
+    "der(body.q_z)",
+    "der(body.p)",
+    "der(body.q)",
+    "der(body.r)",
+    "der(rotor.omega[1])",
+    "der(rotor.omega[2])",
+    "der(rotor.omega[3])",
+    "der(rotor.omega[4])",
+];

@@ -1,0 +1,121 @@
+"""Quadrotor.fmu as FMI 2.0 Model Exchange, one archive with Co-Simulation: fmpy's own
+solver (CVode) integrates its 17 states. The hover is exact; a drop follows z0 − g·t²/2
+and stops on the ground at the touchdown event; a manoeuvre and a lift-off agree with the
+Co-Simulation FMU (RK4 at 1 ms); saturation clamps; what Model Exchange cannot do is
+refused with a message."""
+
+import pathlib
+import subprocess
+import zipfile
+
+import numpy as np
+import pytest
+from fmpy import read_model_description, simulate_fmu
+from fmpy.validation import validate_fmu
+
+from conftest import packaged
+
+G = 9.81
+HOVER = (1.2 * G / (4 * 1.5e-5)) ** 0.5
+LAG = {"motor_time_constant": 0.02}
+POSE = ["x", "y", "z", "phi", "theta", "psi", "vx", "vy", "vz"]
+
+
+def on_grid(r, grid):
+    """The rows of `r` at the times of `grid` (fmpy adds a row at each event: the last)."""
+    i = np.searchsorted(r["time"], grid["time"], side="right") - 1
+    assert np.all(np.abs(r["time"][i] - grid["time"]) < 1e-9)
+    return r[i]
+
+
+def me(start, stop, **kw):
+    return simulate_fmu(str(packaged("Quadrotor")), fmi_type="ModelExchange", stop_time=stop,
+                        start_values={**LAG, **start}, output_interval=0.01, relative_tolerance=1e-10, **kw)
+
+
+def cs(start, stop, output):
+    return simulate_fmu(str(packaged("Quadrotor")), fmi_type="CoSimulation", stop_time=stop,
+                        start_values={**LAG, **start}, output_interval=0.01, step_size=1e-3, output=output)
+
+
+def test_one_archive_is_both_and_validates(tmp_path):
+    import fmpy
+
+    fmu = packaged("Quadrotor")
+    assert validate_fmu(str(fmu)) == []
+    md = read_model_description(str(fmu))
+    assert md.modelExchange is not None and md.coSimulation is not None
+    assert md.numberOfEventIndicators == 9 and len(md.derivatives) == 17
+    states = [d.variable.derivative.name for d in md.derivatives]
+    assert states[:3] == ["body.x", "body.y", "body.z"] and states[-1] == "rotor.omega[4]"
+    xsd = pathlib.Path(fmpy.__file__).parent / "schema" / "fmi2" / "fmi2ModelDescription.xsd"
+    xml = tmp_path / "md.xml"
+    xml.write_bytes(zipfile.ZipFile(fmu).read("modelDescription.xml"))
+    done = subprocess.run(["xmllint", "--noout", "--schema", str(xsd), str(xml)], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    # The inputs keep their value references: the Model Exchange rows come after them all.
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    assert vr["omega_cmd[1]"] == 0 and vr["wind_z"] < vr["body.x"]
+
+
+def test_the_hover_is_exact():
+    speeds = {f"omega_cmd[{i}]": HOVER for i in range(1, 5)}
+    r = me({"z0": 1.0, **speeds}, 5.0, output=POSE)
+    assert np.all(r["z"] == 1.0) and np.all(r["x"] == 0.0) and np.all(r["y"] == 0.0)
+    assert np.all(r["phi"] == 0.0) and np.all(r["vz"] == 0.0)
+
+
+def test_a_drop_is_free_fall_then_rests_on_the_ground():
+    r = me({"z0": 10.0}, 2.0, output=["z", "vz", "az"])
+    t, z = r["time"], r["z"]
+    touchdown = np.sqrt(2 * 10.0 / G)
+    flying = t < touchdown - 1e-3
+    assert np.max(np.abs(z[flying] - (10.0 - G * t[flying] ** 2 / 2))) < 1e-6
+    after = t > touchdown + 1e-3
+    assert np.all(z[after] == 0.0) and np.all(r["vz"][after] == 0.0) and np.all(r["az"][after] == 0.0)
+
+
+def test_a_manoeuvre_agrees_with_co_simulation():
+    # More thrust on the counter-clockwise pair: a climb and a yaw spin-up; a tilt from
+    # rotors 2 and 4 over 1 and 3.
+    # (Gentle: it stays off the ground, where the Co-Simulation contact acts at step ends.)
+    start = {"z0": 1.0, "omega_cmd[1]": 1.002 * HOVER, "omega_cmd[2]": 1.004 * HOVER,
+             "omega_cmd[3]": 0.999 * HOVER, "omega_cmd[4]": 1.0 * HOVER}
+    b = cs(start, 2.0, POSE)
+    a = on_grid(me(start, 2.0, output=POSE), b)
+    for k in POSE:
+        scale = max(1.0, np.max(np.abs(b[k])))
+        assert np.max(np.abs(a[k] - b[k])) < 1e-6 * scale, (k, np.max(np.abs(a[k] - b[k])))
+    assert abs(b["psi"][-1]) > 0.05 and abs(b["theta"][-1]) > 0.01 and b["z"].min() > 0.5  # it moved
+
+
+def test_it_lifts_off_the_ground_when_the_rotors_can():
+    start = {f"omega_cmd[{i}]": 1.05 * HOVER for i in range(1, 5)}
+    b = cs(start, 1.5, ["z", "vz"])
+    a = on_grid(me(start, 1.5, output=["z", "vz"]), b)
+    assert a["z"][0] == 0.0 and a["z"][-1] > 0.1
+    assert np.max(np.abs(a["z"] - b["z"])) < 1e-6
+
+
+def test_commands_beyond_omega_max_are_clamped():
+    start = {"z0": 50.0, "omega_max": 500.0, **{f"omega_cmd[{i}]": 900.0 for i in range(1, 5)}}
+    r = me(start, 1.0, output=["omega[1]", "omega[4]"])
+    assert abs(r["omega[1]"][-1] - 500.0) < 1e-6 and np.all(r["omega[4]"] <= 500.0 + 1e-9)
+
+
+@pytest.mark.parametrize("start, why", [
+    ({"motor_time_constant": 0.0}, "Model Exchange needs motor_time_constant > 0"),
+    ({"dynamics": 1}, "dynamics = seed integrates Euler angles and is Co-Simulation only"),
+])
+def test_what_model_exchange_cannot_do_is_refused_with_a_reason(start, why):
+    messages = []
+    with pytest.raises(Exception):
+        simulate_fmu(str(packaged("Quadrotor")), fmi_type="ModelExchange", stop_time=0.1,
+                     start_values={**LAG, **start}, debug_logging=True,
+                     logger=lambda *args: messages.append(args[-1].decode() if isinstance(args[-1], bytes) else str(args[-1])))
+    assert any(why in m for m in messages), messages
+
+
+def test_co_simulation_only_fmus_refuse_model_exchange():
+    with pytest.raises(Exception, match="ModelExchange|Model Exchange"):
+        simulate_fmu(str(packaged("CascadedPid")), fmi_type="ModelExchange", stop_time=0.1)
