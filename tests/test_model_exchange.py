@@ -119,3 +119,91 @@ def test_what_model_exchange_cannot_do_is_refused_with_a_reason(start, why):
 def test_co_simulation_only_fmus_refuse_model_exchange():
     with pytest.raises(Exception, match="ModelExchange|Model Exchange"):
         simulate_fmu(str(packaged("CascadedPid")), fmi_type="ModelExchange", stop_time=0.1)
+
+
+def model(tmp_path):
+    """A Model Exchange instance of the Quadrotor through fmpy's low-level API, its log
+    collected."""
+    from fmpy import extract
+    from fmpy.fmi2 import FMU2Model
+
+    from fmi_helpers import LogCapture
+
+    fmu = packaged("Quadrotor")
+    md = read_model_description(str(fmu))
+    m = FMU2Model(guid=md.guid, unzipDirectory=extract(str(fmu), str(tmp_path)),
+                  modelIdentifier=md.modelExchange.modelIdentifier, instanceName="me")
+    log = LogCapture()
+    m.instantiate(callbacks=log.callbacks)
+    m.log = log
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    return m, vr
+
+
+def test_the_call_sequence_of_model_exchange(tmp_path):
+    """By hand, as FMI 2.0 §3.2.3 orders it: states, derivatives and event indicators in
+    their modes; an explicit Euler step of the master's own; wrong modes and sizes refused."""
+    from ctypes import c_double
+
+    from fmpy.fmi1 import FMICallException
+
+    m, vr = model(tmp_path)
+    array = lambda n: (c_double * n)()
+    m.setupExperiment(startTime=0.0)
+    m.enterInitializationMode()
+    m.setReal([vr["z0"], vr["motor_time_constant"]], [2.0, 0.02])
+    m.exitInitializationMode()
+    m.newDiscreteStates()
+    m.enterContinuousTimeMode()
+    x, dx, z = array(17), array(17), array(9)
+    m.getContinuousStates(x, 17)
+    assert x[2] == 2.0 and x[6] == 1.0  # z, quaternion w
+    m.getDerivatives(dx, 17)
+    assert dx[5] == pytest.approx(-G) and dx[2] == 0.0  # falling from rest
+    # A master's explicit Euler step of 10 ms.
+    m.setTime(0.01)
+    stepped = array(17)
+    for k in range(17):
+        stepped[k] = x[k] + 0.01 * dx[k]
+    m.setContinuousStates(stepped, 17)
+    assert m.getReal([vr["vz"]])[0] == pytest.approx(-G * 0.01)
+    m.getEventIndicators(z, 9)
+    assert z[0] == pytest.approx(2.0)  # height above the ground
+    enter, terminate = m.completedIntegratorStep()
+    assert not enter and not terminate
+    with pytest.raises(FMICallException):
+        m.getDerivatives(dx, 16)  # the wrong number of states
+    assert "16 derivatives announced; Quadrotor has 17" in m.log.text()
+    m.freeInstance()
+    m, vr = model(tmp_path / "again")
+    m.setupExperiment(startTime=0.0)
+    m.enterInitializationMode()
+    m.setReal([vr["motor_time_constant"]], [0.02])
+    m.exitInitializationMode()
+    with pytest.raises(FMICallException):
+        m.setContinuousStates(x, 17)  # Event Mode: only in Continuous-Time Mode
+    assert "not allowed in state EventMode; allowed in: ContinuousTimeMode" in m.log.text()
+    m.freeInstance()
+
+
+def test_a_co_simulation_instance_has_no_model_exchange_functions(tmp_path):
+    from ctypes import c_double, c_size_t, c_void_p
+
+    from fmpy import extract
+    from fmpy.fmi2 import FMU2Slave
+
+    fmu = packaged("Quadrotor")
+    md = read_model_description(str(fmu))
+    from fmi_helpers import LogCapture
+
+    s = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(fmu), str(tmp_path)),
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName="cs")
+    log = LogCapture()
+    s.instantiate(callbacks=log.callbacks)
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.exitInitializationMode()
+    status = s.dll.fmi2GetDerivatives(c_void_p(s.component), (c_double * 17)(), c_size_t(17))
+    assert status == 3  # fmi2Error
+    assert "is a Model Exchange function; this instance was made for Co-Simulation" in log.text()
+    s.freeInstance()

@@ -431,7 +431,12 @@ fn write_model_structure(x: &mut String, deps: &Dependencies, states: &States, k
         x.push_str("    <Derivatives>\n");
         let mut derivatives: Vec<usize> = states.derivatives.iter().map(|(d, _)| *d).collect();
         derivatives.sort_unstable();
-        let mut on: Vec<usize> = states.states.iter().chain(&knowns.inputs).copied().collect();
+        let mut on: Vec<usize> = states
+            .states
+            .iter()
+            .chain(&knowns.inputs)
+            .copied()
+            .collect();
         on.sort_unstable();
         for d in derivatives {
             unknown(x, d, &on);
@@ -439,7 +444,8 @@ fn write_model_structure(x: &mut String, deps: &Dependencies, states: &States, k
         x.push_str("    </Derivatives>\n");
     }
     // Initial unknowns in index order.
-    let mut initial: Vec<(usize, &Vec<usize>)> = deps.initial.iter().map(|(i, d)| (*i, d)).collect();
+    let mut initial: Vec<(usize, &Vec<usize>)> =
+        deps.initial.iter().map(|(i, d)| (*i, d)).collect();
     initial.extend(states.states.iter().map(|&s| (s, &knowns.all)));
     initial.extend(states.derivatives.iter().map(|&(d, _)| (d, &knowns.all)));
     initial.sort_by_key(|(i, _)| *i);
