@@ -42,6 +42,8 @@ pub struct ScalarVariable {
     pub unit: Option<String>,
     /// Enumeration items (name, value) of its declared type.
     pub items: Vec<(String, i32)>,
+    /// A state derivative: the position (0-based) of the state it is the derivative of.
+    pub derivative: Option<usize>,
 }
 
 /// A unit of `<UnitDefinitions>`: SI base-unit exponents, and `factor`, `offset` such that
@@ -109,6 +111,8 @@ pub struct ModelDescription {
     pub model_name: String,
     pub guid: String,
     pub co_simulation: Option<CoSimulation>,
+    /// The `<ModelExchange>` element's modelIdentifier, when the FMU is Model Exchange too.
+    pub model_exchange: Option<String>,
     pub variables: Vec<ScalarVariable>,
     pub units: Vec<UnitDefinition>,
     pub outputs: Vec<Unknown>,
@@ -156,6 +160,7 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
             can_get_and_set_fmu_state: boolean(cs.attribute("canGetAndSetFMUstate")),
         });
     }
+    md.model_exchange = child(root, "ModelExchange").map(|me| attr(me, "modelIdentifier"));
     if let Some(units) = child(root, "UnitDefinitions") {
         for u in units.children().filter(|c| c.has_tag_name("Unit")) {
             let def = UnitDefinition::from_node(u);
@@ -237,6 +242,10 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
             start: element
                 .and_then(|e| e.attribute("start"))
                 .map(str::to_string),
+            derivative: element
+                .and_then(|e| e.attribute("derivative"))
+                .and_then(|d| d.parse::<usize>().ok())
+                .and_then(|d| d.checked_sub(1)),
             unit,
             items,
         });

@@ -6,6 +6,7 @@
 mod bench;
 mod compare;
 mod files;
+mod linearize;
 mod live;
 mod run;
 mod sweep;
@@ -62,6 +63,9 @@ enum Command {
     View(ViewArgs),
     /// A Quadrotor FMU of a CAD vehicle (Simscape Multibody XML or URDF).
     Import(ImportArgs),
+    /// A, B, C, D of a Model Exchange FMU at an operating point, its eigenvalues and
+    /// controllability (results/linearize_<FMU>.json).
+    Linearize(LinearizeArgs),
     /// Print a shell completion script (e.g. `quadfmu completions bash > ~/.local/share/bash-completion/completions/quadfmu`).
     Completions {
         #[arg(value_enum)]
@@ -305,6 +309,22 @@ pub struct SweepArgs {
 }
 
 #[derive(Args)]
+pub struct LinearizeArgs {
+    /// A Model Exchange FMU (e.g. target/fmu/Quadrotor.fmu).
+    fmu: PathBuf,
+    /// An operating point: `hover` (the Quadrotor at z0 = 1 m, each rotor at sqrt(m g / 4 kb),
+    /// a 20 ms motor lag unless --set gives one).
+    #[arg(long)]
+    at: Option<String>,
+    /// A start value NAME=VALUE before initialization (repeatable; after --at's).
+    #[arg(long, value_name = "NAME=VALUE")]
+    set: Vec<String>,
+    /// Where A, B, C, D go (JSON) [default: results/linearize_<FMU>.json].
+    #[arg(long, short)]
+    out: Option<PathBuf>,
+}
+
+#[derive(Args)]
 pub struct ViewArgs {
     /// A results CSV to replay (from quadfmu run, fmpy, or any tool).
     results: Option<PathBuf>,
@@ -368,6 +388,7 @@ fn main() -> ExitCode {
         Some(Command::Sweep(args)) => sweep::command(args),
         Some(Command::View(args)) => view(args),
         Some(Command::Import(args)) => import(args),
+        Some(Command::Linearize(args)) => linearize::command(args),
         Some(Command::Completions { shell }) => {
             clap_complete::generate(
                 shell,

@@ -1,0 +1,67 @@
+"""`quadfmu linearize` on the Quadrotor (Model Exchange) at hover: the translational and
+attitude modes are chains of integrators, the motor lags sit at −1/τ, and the entries of
+A and B are the hover's own (2·g for a tilt, 2·kb·ω/m for a rotor, 1/τ for a command)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from conftest import packaged
+from master_helpers import run
+
+M, G, KB, L, JY = 1.2, 9.81, 1.5e-5, 0.25, None
+W = (M * G / (4 * KB)) ** 0.5
+
+
+@pytest.fixture(scope="module")
+def hover(quadfmu_bin, tmp_path_factory):
+    out = tmp_path_factory.mktemp("lin") / "lin.json"
+    done = run(quadfmu_bin, "linearize", packaged("Quadrotor"), "--at", "hover", "--set", "motor_time_constant=0.05",
+               "--out", out)
+    assert done.returncode == 0, done.stderr
+    return json.loads(out.read_text()), done.stdout
+
+
+def test_motor_lags_at_minus_one_over_tau_and_integrators_elsewhere(hover):
+    lin, printed = hover
+    eig = np.array(lin["eigenvalues"])
+    assert np.sum(np.all(np.abs(eig - [-20.0, 0.0]) < 1e-6, axis=1)) == 4  # tau = 0.05 s
+    assert np.sum(np.all(np.abs(eig) < 1e-9, axis=1)) == 13
+    assert "eigenvalues of A: -20.000000 (x4), 0.000000 (x13)" in printed
+    assert max(abs(v) for v in lin["dx0"]) == 0.0  # an equilibrium
+    # Every direction but the quaternion's norm is reachable from the commands.
+    assert lin["controllable_rank"] == 16
+
+
+def entry(lin, matrix, row, column):
+    rows = lin["outputs"] if matrix in ("c", "d") else lin["states"]
+    columns = lin["inputs"] if matrix in ("b", "d") else lin["states"]
+    return lin[matrix][rows.index(row)][columns.index(column)]
+
+
+def test_the_chains_are_the_hover_s(hover):
+    lin, _ = hover
+    a = lambda r, c: entry(lin, "a", r, c)
+    close = lambda x, y: abs(x - y) <= 1e-6 * max(1.0, abs(y))
+    # Position ← velocity ← tilt (quaternion vector part) ← body rate ← rotor speed ← command.
+    for p, v in (("body.x", "body.vx"), ("body.y", "body.vy"), ("body.z", "body.vz")):
+        assert close(a(p, v), 1.0)
+    assert close(a("body.vx", "body.q_y"), 2 * G) and close(a("body.vy", "body.q_x"), -2 * G)
+    for q, rate in (("body.q_x", "body.p"), ("body.q_y", "body.q"), ("body.q_z", "body.r")):
+        assert close(a(q, rate), 0.5)
+    for i in range(1, 5):
+        assert close(a("body.vz", f"rotor.omega[{i}]"), 2 * KB * W / M)
+        assert close(entry(lin, "b", f"rotor.omega[{i}]", f"omega_cmd[{i}]"), 1 / 0.05)
+        assert close(a(f"rotor.omega[{i}]", f"rotor.omega[{i}]"), -1 / 0.05)
+    # The pitch rate feels rotors 1 and 3 against 2 and 4 (hubs at -x against +x).
+    dq = [a("body.q", f"rotor.omega[{i}]") for i in range(1, 5)]
+    assert dq[0] == pytest.approx(dq[2]) and dq[1] == pytest.approx(dq[3]) and dq[0] == pytest.approx(-dq[1])
+    # C: the position outputs are the position states.
+    assert close(entry(lin, "c", "z", "body.z"), 1.0) and close(entry(lin, "c", "x", "body.z"), 0.0)
+
+
+def test_a_co_simulation_only_fmu_is_refused(quadfmu_bin, tmp_path):
+    done = run(quadfmu_bin, "linearize", packaged("CascadedPid"), "--out", tmp_path / "x.json")
+    assert done.returncode == 1
+    assert "not a Model Exchange FMU" in done.stderr
