@@ -207,3 +207,75 @@ def test_a_co_simulation_instance_has_no_model_exchange_functions(tmp_path):
     assert status == 3  # fmi2Error
     assert "is a Model Exchange function; this instance was made for Co-Simulation" in log.text()
     s.freeInstance()
+
+
+def test_the_trajectory_is_model_exchange_too():
+    fmu = str(packaged("Trajectory"))
+    assert validate_fmu(fmu) == []
+    a = simulate_fmu(fmu, fmi_type="ModelExchange", stop_time=10, output_interval=0.01)
+    b = simulate_fmu(fmu, fmi_type="CoSimulation", stop_time=10, output_interval=0.01)
+    for k in ("x_ref", "y_ref", "z_ref", "vx_ref", "ax_ref"):
+        assert np.array_equal(a[k], b[k]), k
+
+
+def seed_system(tmp_path, name, *extra):
+    from master_helpers import PACKAGE
+
+    fmus = packaged("Quadrotor").parent
+    out = tmp_path / f"{name}.ssp"
+    done = subprocess.run([str(PACKAGE), "ssp", str(out), "--name", name, f"trajectory={fmus / 'Trajectory.fmu'}",
+                           f"controller={fmus / 'CascadedPid.fmu'}", f"plant={fmus / 'Quadrotor.fmu'}",
+                           "--set", "plant.motor_time_constant=0.02", *extra], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    return out
+
+
+def test_the_native_master_integrates_a_model_exchange_plant(quadfmu_bin, tmp_path):
+    """The seed scenario with the plant as Model Exchange (implementation="ModelExchange",
+    the master's RK4 at 1 ms) flies as the Co-Simulation plant does, to 1e-8 m."""
+    from master_helpers import read_csv, run
+
+    me_ssp = seed_system(tmp_path, "SeedME", "--exchange", "plant")
+    assert 'implementation="ModelExchange"' in zipfile.ZipFile(me_ssp).read("SystemStructure.ssd").decode()
+    cs_ssp = seed_system(tmp_path, "SeedCS")
+    runs = {}
+    for label, ssp in (("me", me_ssp), ("cs", cs_ssp)):
+        done = run(quadfmu_bin, "run", ssp, "--strict", "--out", tmp_path / f"{label}.csv")
+        assert done.returncode == 0, done.stderr
+        runs[label] = (read_csv(tmp_path / f"{label}.csv"), done.stdout)
+    (a, printed), (b, _) = runs["me"], runs["cs"]
+    for k in ("plant.x", "plant.y", "plant.z", "plant.phi", "plant.theta", "plant.psi"):
+        assert np.max(np.abs(a[k] - b[k])) < 1e-8, k
+    t = a["time"]
+    w = (t >= 3.0 - 1e-9) & (t <= 10.0 + 1e-9)
+    for axis, bound in (("x", 0.04), ("y", 0.04), ("z", 0.03)):
+        e = a[f"plant.{axis}"][w] - a[f"trajectory.{axis}_ref"][w]
+        assert np.sqrt(np.mean(e ** 2)) < bound, axis
+    assert "RMS x error" in printed
+
+
+def test_model_exchange_for_a_co_simulation_fmu_is_refused(tmp_path):
+    from master_helpers import PACKAGE
+
+    fmus = packaged("Quadrotor").parent
+    done = subprocess.run([str(PACKAGE), "ssp", str(tmp_path / "x.ssp"), f"controller={fmus / 'CascadedPid.fmu'}",
+                           "--exchange", "controller"], capture_output=True, text=True)
+    assert done.returncode != 0 and "is not a Model Exchange FMU" in done.stderr
+
+
+def test_the_master_refuses_model_exchange_of_a_co_simulation_only_fmu(quadfmu_bin, tmp_path):
+    from master_helpers import run
+
+    good = seed_system(tmp_path, "Seed")
+    bad = tmp_path / "Bad.ssp"
+    with zipfile.ZipFile(good) as src, zipfile.ZipFile(bad, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item.filename)
+            if item.filename == "SystemStructure.ssd":
+                data = data.replace(b'<ssd:Component name="controller" type="application/x-fmu-sharedlibrary"',
+                                    b'<ssd:Component name="controller" type="application/x-fmu-sharedlibrary" '
+                                    b'implementation="ModelExchange"')
+            dst.writestr(item, data)
+    done = run(quadfmu_bin, "run", bad, "--quiet")
+    assert done.returncode == 1
+    assert "asks for Model Exchange" in done.stderr and "no <ModelExchange>" in done.stderr, done.stderr

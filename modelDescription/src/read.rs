@@ -113,6 +113,7 @@ pub struct ModelDescription {
     pub co_simulation: Option<CoSimulation>,
     /// The `<ModelExchange>` element's modelIdentifier, when the FMU is Model Exchange too.
     pub model_exchange: Option<String>,
+    pub event_indicators: usize,
     pub variables: Vec<ScalarVariable>,
     pub units: Vec<UnitDefinition>,
     pub outputs: Vec<Unknown>,
@@ -161,6 +162,10 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
         });
     }
     md.model_exchange = child(root, "ModelExchange").map(|me| attr(me, "modelIdentifier"));
+    md.event_indicators = root
+        .attribute("numberOfEventIndicators")
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(0);
     if let Some(units) = child(root, "UnitDefinitions") {
         for u in units.children().filter(|c| c.has_tag_name("Unit")) {
             let def = UnitDefinition::from_node(u);

@@ -21,6 +21,8 @@ pub struct Port {
 #[derive(Debug, Clone)]
 pub struct FmuInfo {
     pub ports: Vec<Port>,
+    /// The FMU is Model Exchange too.
+    pub model_exchange: bool,
 }
 
 pub fn read(path: &Path) -> Result<FmuInfo, String> {
@@ -37,5 +39,8 @@ pub fn read(path: &Path) -> Result<FmuInfo, String> {
             unit: v.unit.as_deref().and_then(|u| md.unit(u)).cloned(),
         })
         .collect();
-    Ok(FmuInfo { ports })
+    Ok(FmuInfo {
+        ports,
+        model_exchange: md.model_exchange.is_some(),
+    })
 }

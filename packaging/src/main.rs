@@ -10,7 +10,7 @@
 //!                                               # the files of DIR in the resources/ of model ID,
 //!                                               # and binaries/win64/ from the DLLs in --windows DIR
 //! quadfmu-package docs LIBRARY... [--out DIR]   # DIR/<modelName>.md (default docs/variables)
-//! quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H] [--feed SINK=SOURCE] [--set INSTANCE.NAME=VALUE] [--vehicles N [--spacing D] [--shared NAME]]
+//! quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H] [--feed SINK=SOURCE] [--set INSTANCE.NAME=VALUE] [--vehicles N [--spacing D] [--shared NAME]] [--exchange NAME]
 //! ```
 //!
 //! `ssp` wires the FMUs by equal names: every input is connected to the output of the
@@ -35,7 +35,7 @@ fn main() -> ExitCode {
 
 fn run(args: Vec<String>) -> Result<(), String> {
     let usage = "usage: quadfmu-package fmu|docs LIBRARY... [--out DIR] [--resources ID=DIR] [--windows DIR]\n       \
-                 quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H] [--feed SINK=SOURCE] [--set INSTANCE.NAME=VALUE] [--vehicles N [--spacing D] [--shared NAME]]";
+                 quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H] [--feed SINK=SOURCE] [--set INSTANCE.NAME=VALUE] [--vehicles N [--spacing D] [--shared NAME]] [--exchange NAME]";
     let (command, rest) = args.split_first().ok_or(usage)?;
     if command == "ssp" {
         return make_ssp(rest).map_err(|e| format!("{e}\n{usage}"));
@@ -159,7 +159,7 @@ fn package(
     Ok(path)
 }
 
-/// `quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H] [--feed SINK=SOURCE] [--set INSTANCE.NAME=VALUE] [--vehicles N [--spacing D] [--shared NAME]]`
+/// `quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H] [--feed SINK=SOURCE] [--set INSTANCE.NAME=VALUE] [--vehicles N [--spacing D] [--shared NAME]] [--exchange NAME]`
 fn make_ssp(args: &[String]) -> Result<(), String> {
     let (out, rest) = args.split_first().ok_or("ssp needs an output path")?;
     let out = PathBuf::from(out);
@@ -171,6 +171,7 @@ fn make_ssp(args: &[String]) -> Result<(), String> {
     let mut components = Vec::new();
     let (mut feeds, mut values) = (Vec::new(), Vec::new());
     let (mut vehicles, mut spacing, mut shared) = (None::<usize>, 3.0, Vec::new());
+    let mut exchange = Vec::new();
     let mut it = rest.iter();
     while let Some(arg) = it.next() {
         let mut number = |flag: &str| -> Result<f64, String> {
@@ -192,6 +193,11 @@ fn make_ssp(args: &[String]) -> Result<(), String> {
             }
             "--spacing" => spacing = number("--spacing")?,
             "--shared" => shared.push(it.next().ok_or("--shared needs a component name")?.clone()),
+            "--exchange" => exchange.push(
+                it.next()
+                    .ok_or("--exchange needs a component name")?
+                    .clone(),
+            ),
             "--feed" => {
                 let text = it.next().ok_or("--feed needs SINK=SOURCE")?;
                 let (sink, source) = text
@@ -226,6 +232,9 @@ fn make_ssp(args: &[String]) -> Result<(), String> {
     }
     for (instance, variable, value) in &values {
         system.set(instance, variable, value)?;
+    }
+    for name in &exchange {
+        system.model_exchange(name)?;
     }
     if let Some(n) = vehicles {
         system.formation(n, spacing, &shared)?;

@@ -22,6 +22,8 @@ pub struct Component {
     /// `plant`); `None`: a component of the whole system.
     pub vehicle: Option<usize>,
     pub base: String,
+    /// Run as Model Exchange (`implementation="ModelExchange"`): the master integrates it.
+    pub model_exchange: bool,
 }
 
 pub struct System {
@@ -64,6 +66,7 @@ impl System {
                 info: fmu_info::read(path)?,
                 vehicle: None,
                 base: instance.clone(),
+                model_exchange: false,
             });
         }
         if !(step > 0.0 && stop > start) {
@@ -147,6 +150,7 @@ impl System {
                     info: c.info.clone(),
                     vehicle: Some(k),
                     base: c.name.clone(),
+                    model_exchange: c.model_exchange,
                 });
             }
         }
@@ -165,6 +169,23 @@ impl System {
                 self.set(&i, &name, &value)?;
             }
         }
+        Ok(())
+    }
+
+    /// Component `name` runs as Model Exchange: its FMU must have `<ModelExchange>`.
+    pub fn model_exchange(&mut self, name: &str) -> Result<(), String> {
+        let c = self
+            .components
+            .iter_mut()
+            .find(|c| c.name == name)
+            .ok_or_else(|| format!("--exchange {name}: there is no component \"{name}\""))?;
+        if !c.info.model_exchange {
+            return Err(format!(
+                "--exchange {name}: {} is not a Model Exchange FMU",
+                c.fmu.display()
+            ));
+        }
+        c.model_exchange = true;
         Ok(())
     }
 
@@ -331,9 +352,14 @@ impl System {
         for c in &self.components {
             let _ = writeln!(
                 x,
-                "      <ssd:Component name=\"{}\" type=\"application/x-fmu-sharedlibrary\" source=\"resources/{}\">",
+                "      <ssd:Component name=\"{}\" type=\"application/x-fmu-sharedlibrary\" source=\"resources/{}\"{}>",
                 e(&c.name),
-                e(&file_name(&c.fmu))
+                e(&file_name(&c.fmu)),
+                if c.model_exchange {
+                    " implementation=\"ModelExchange\""
+                } else {
+                    ""
+                }
             );
             x.push_str("        <ssd:Connectors>\n");
             // Inputs first, then outputs, as the SSD schema's examples order them.
@@ -548,9 +574,11 @@ mod tests {
                         unit: None,
                     })
                     .collect(),
+                model_exchange: false,
             },
             vehicle: None,
             base: name.into(),
+            model_exchange: false,
         }
     }
 

@@ -262,7 +262,10 @@ impl Trajectory {
 
 impl Model for Trajectory {
     const INFO: ModelInfo = ModelInfo {
-        model_exchange: None,
+        // Model Exchange too: no states, no events; the outputs follow the time.
+        model_exchange: Some(fmu::model_description::ModelExchange {
+            event_indicators: 0,
+        }),
         model_name: "Trajectory",
         model_identifier: "Trajectory",
         description: "Reference trajectory for the quadrotor: hover, step, circle (default: the seed's \
@@ -318,6 +321,11 @@ impl Model for Trajectory {
         let spline = self.spline.as_ref().map(|(_, s)| s);
         self.out = self.params.at(self.time, spline);
         Ok(())
+    }
+
+    // Model Exchange: no states; the reference is a function of the time the master sets.
+    fn set_time(&mut self, time: f64) {
+        self.time = time;
     }
 }
 

@@ -11,6 +11,7 @@
 //! - [`collisions`]: collision reports from the system's World FMUs.
 
 pub mod collisions;
+mod exchange;
 pub mod fmu_log;
 pub mod python_host;
 pub mod results;

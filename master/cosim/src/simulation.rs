@@ -203,7 +203,7 @@ impl Library {
                 .iter()
                 .map(|c| {
                     let label = system.component_label(c);
-                    scope.spawn(move || Slave::unpack(&c.name, &c.fmu, &label))
+                    scope.spawn(move || Slave::unpack(&c.name, &c.fmu, &label, c.model_exchange))
                 })
                 .collect();
             jobs.into_iter()

@@ -6,9 +6,11 @@ use std::path::Path;
 use std::sync::Arc;
 
 use anyhow::{Result, anyhow};
-use fmi::CS;
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, Instance};
+use fmi::{CS, ME};
+
+use crate::exchange::Integrated;
 use fmi::traits::FmiImport;
 use model_description::read::{ModelDescription, ScalarVariable, VarType};
 
@@ -20,7 +22,7 @@ pub struct Slave {
     pub label: String,
     pub description: ModelDescription,
     by_name: HashMap<String, usize>,
-    instance: Instance<CS>,
+    instance: Kind,
     /// The unpacked FMU; must outlive the instance.
     _import: Arc<Fmi2Import>,
 }
@@ -30,11 +32,32 @@ pub struct Slave {
 ///
 /// Instances made from one `Unpacked` share its folder, so the operating system loads
 /// the FMU's library once however many instances (on however many threads) there are.
+/// The instance: Co-Simulation (it steps itself) or Model Exchange (integrated here).
+enum Kind {
+    Cs(Instance<CS>),
+    Me(Integrated),
+}
+
+/// `f(instance)` on whichever instance a slave holds (the calls both interfaces share).
+macro_rules! both {
+    ($kind:expr, $i:ident => $call:expr) => {
+        match $kind {
+            Kind::Cs($i) => $call,
+            Kind::Me(m) => {
+                let $i = &mut m.instance;
+                $call
+            }
+        }
+    };
+}
+
 pub struct Unpacked {
     name: String,
     label: String,
     description: ModelDescription,
     import: Arc<Fmi2Import>,
+    /// Instantiate for Model Exchange (the SSD's `implementation="ModelExchange"`).
+    exchange: bool,
 }
 
 impl Unpacked {
@@ -45,14 +68,26 @@ impl Unpacked {
             label,
             description,
             import,
+            exchange,
         } = self;
         let (name, label, description) = (name.clone(), label.clone(), description.clone());
-        let instance = import.instantiate_cs(&name, false, true).map_err(|e| {
+        let failed = |e: fmi::Error| {
             anyhow!(
                 "{label}: fmi2Instantiate failed: {e}{}",
                 fmu_log::last_error(&name)
             )
-        })?;
+        };
+        let instance = if *exchange {
+            let states = description
+                .variables
+                .iter()
+                .filter(|v| v.derivative.is_some())
+                .count();
+            let me: Instance<ME> = import.instantiate_me(&name, false, true).map_err(failed)?;
+            Kind::Me(Integrated::new(me, states, description.event_indicators))
+        } else {
+            Kind::Cs(import.instantiate_cs(&name, false, true).map_err(failed)?)
+        };
         let by_name = description
             .variables
             .iter()
@@ -71,8 +106,9 @@ impl Unpacked {
 }
 
 impl Slave {
-    /// Unpacks the FMU at `fmu` for instance `name` and reads its modelDescription.
-    pub fn unpack(name: &str, fmu: &Path, label: &str) -> Result<Unpacked> {
+    /// Unpacks the FMU at `fmu` for instance `name` and reads its modelDescription; with
+    /// `exchange`, for Model Exchange (the master integrates it).
+    pub fn unpack(name: &str, fmu: &Path, label: &str, exchange: bool) -> Result<Unpacked> {
         if !fmu.exists() {
             return Err(anyhow!("{label}: the FMU file is missing"));
         }
@@ -80,10 +116,21 @@ impl Slave {
             .map_err(|e| anyhow!("{label}: {}", strip_path(&e, fmu)))?;
         let description =
             model_description::read::parse(&xml).map_err(|e| anyhow!("{label}: {e}"))?;
-        let cs = description
-            .co_simulation
-            .as_ref()
-            .ok_or_else(|| anyhow!("{label}: not an FMI 2.0 Co-Simulation FMU"))?;
+        let identifier = if exchange {
+            description.model_exchange.clone().ok_or_else(|| {
+                anyhow!(
+                    "{label}: the system asks for Model Exchange (implementation=\"ModelExchange\"), \
+                     but the FMU has no <ModelExchange>"
+                )
+            })?
+        } else {
+            description
+                .co_simulation
+                .as_ref()
+                .ok_or_else(|| anyhow!("{label}: not an FMI 2.0 Co-Simulation FMU"))?
+                .model_identifier
+                .clone()
+        };
         if description.fmi_version != "2.0" {
             return Err(anyhow!(
                 "{label}: FMI {} is not supported (FMI 2.0 only)",
@@ -94,7 +141,7 @@ impl Slave {
             .map_err(|e| anyhow!("{label}: cannot import the FMU: {e}"))?;
         let library = import.archive_path().join(
             import
-                .shared_lib_path(&cs.model_identifier)
+                .shared_lib_path(&identifier)
                 .map_err(|e| anyhow!("{label}: {e}"))?,
         );
         crate::python_host::prepare(&library).map_err(|e| anyhow!("{label}: {e}"))?;
@@ -103,6 +150,7 @@ impl Slave {
             label: label.to_string(),
             description,
             import: Arc::new(import),
+            exchange,
         })
     }
 
@@ -116,10 +164,17 @@ impl Slave {
     }
 
     pub fn can_vary_step(&self) -> bool {
-        self.description
-            .co_simulation
-            .as_ref()
-            .is_some_and(|cs| cs.can_handle_variable_communication_step_size)
+        matches!(self.instance, Kind::Me(_))
+            || self
+                .description
+                .co_simulation
+                .as_ref()
+                .is_some_and(|cs| cs.can_handle_variable_communication_step_size)
+    }
+
+    /// Integrated here (Model Exchange), not stepping itself.
+    pub fn is_model_exchange(&self) -> bool {
+        matches!(self.instance, Kind::Me(_))
     }
 
     /// The label is built only on failure: this runs on every call in the step loop.
@@ -141,72 +196,88 @@ impl Slave {
     }
 
     pub fn setup(&mut self, start: f64, stop: Option<f64>) -> Result<()> {
-        let r = self.instance.setup_experiment(None, start, stop);
+        let r = both!(&mut self.instance, i => i.setup_experiment(None, start, stop));
         self.check(|| "fmi2SetupExperiment".into(), r)
     }
 
     pub fn enter_initialization(&mut self) -> Result<()> {
-        let r = self.instance.enter_initialization_mode();
+        let r = both!(&mut self.instance, i => i.enter_initialization_mode());
         self.check(|| "fmi2EnterInitializationMode".into(), r)
     }
 
     pub fn exit_initialization(&mut self) -> Result<()> {
-        let r = self.instance.exit_initialization_mode();
-        self.check(|| "fmi2ExitInitializationMode".into(), r)
+        let r = both!(&mut self.instance, i => i.exit_initialization_mode());
+        self.check(|| "fmi2ExitInitializationMode".into(), r)?;
+        if let Kind::Me(m) = &mut self.instance {
+            m.start()
+                .map_err(|e| anyhow!("{}: {e}{}", self.name, fmu_log::last_error(&self.name)))?;
+        }
+        Ok(())
     }
 
     #[inline]
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<()> {
-        let r = self.instance.do_step(t, h, true);
-        self.check(|| format!("fmi2DoStep at t = {t} s"), r)
+        match &mut self.instance {
+            Kind::Cs(i) => {
+                let r = i.do_step(t, h, true);
+                self.check(|| format!("fmi2DoStep at t = {t} s"), r)
+            }
+            Kind::Me(m) => m.step(t, h).map_err(|e| {
+                anyhow!(
+                    "{}: integrating from t = {t} s: {e}{}",
+                    self.name,
+                    fmu_log::last_error(&self.name)
+                )
+            }),
+        }
     }
 
     pub fn terminate(&mut self) -> Result<()> {
-        let r = self.instance.terminate();
+        let r = both!(&mut self.instance, i => i.terminate());
         self.check(|| "fmi2Terminate".into(), r)
     }
 
     /// fmi2Reset: back to the state after instantiation, every variable at its start.
     pub fn reset(&mut self) -> Result<()> {
-        let r = self.instance.reset();
+        let r = both!(&mut self.instance, i => i.reset());
         self.check(|| "fmi2Reset".into(), r)
     }
 
     #[inline]
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<()> {
-        let r = self.instance.get_real(vrs, out);
+        let r = both!(&mut self.instance, i => i.get_real(vrs, out));
         self.check(|| "fmi2GetReal".into(), r)
     }
 
     #[inline]
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<()> {
-        let r = self.instance.set_real(vrs, values);
+        let r = both!(&mut self.instance, i => i.set_real(vrs, values));
         self.check(|| "fmi2SetReal".into(), r)
     }
 
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<()> {
-        let r = self.instance.get_integer(vrs, out);
+        let r = both!(&mut self.instance, i => i.get_integer(vrs, out));
         self.check(|| "fmi2GetInteger".into(), r)
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<()> {
-        let r = self.instance.set_integer(vrs, values);
+        let r = both!(&mut self.instance, i => i.set_integer(vrs, values));
         self.check(|| "fmi2SetInteger".into(), r)
     }
 
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<()> {
-        let r = self.instance.get_boolean(vrs, out);
+        let r = both!(&mut self.instance, i => i.get_boolean(vrs, out));
         self.check(|| "fmi2GetBoolean".into(), r)
     }
 
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Result<()> {
-        let r = self.instance.set_boolean(vrs, values);
+        let r = both!(&mut self.instance, i => i.set_boolean(vrs, values));
         self.check(|| "fmi2SetBoolean".into(), r)
     }
 
     pub fn get_string(&mut self, vrs: &[u32]) -> Result<Vec<String>> {
         let mut out = vec![std::ffi::CString::default(); vrs.len()];
-        let r = self.instance.get_string(vrs, &mut out);
+        let r = both!(&mut self.instance, i => i.get_string(vrs, &mut out));
         self.check(
             || "fmi2GetString".into(),
             r.map(|()| fmi::fmi2::Fmi2Res::OK),
@@ -227,9 +298,7 @@ impl Slave {
             .iter()
             .map(|v| std::ffi::CString::new(*v).unwrap_or_default())
             .collect();
-        let r = self
-            .instance
-            .set_string(vrs, &owned)
+        let r = both!(&mut self.instance, i => i.set_string(vrs, &owned))
             .map(|()| fmi::fmi2::Fmi2Res::OK);
         self.check(|| "fmi2SetString".into(), r)
     }

@@ -77,6 +77,9 @@ pub struct Component {
     /// The FMU unpacked from the archive.
     pub fmu: PathBuf,
     pub connectors: Vec<Connector>,
+    /// `implementation="ModelExchange"`: the master integrates the FMU (SSP 1.0; "any"
+    /// and "CoSimulation" run it as Co-Simulation).
+    pub model_exchange: bool,
 }
 
 /// One end of a connection or the target of a parameter: a connector of an element, or
@@ -351,6 +354,19 @@ pub fn parse(text: &str, archive: &Path, root_dir: &Path) -> Result<System> {
                     format_args!("SSD: component {cname}: type {ty} is not an FMU"),
                 ));
             }
+            let model_exchange = match c.attribute("implementation") {
+                None | Some("any") | Some("CoSimulation") => false,
+                Some("ModelExchange") => true,
+                Some(other) => {
+                    return Err(d.invalid(
+                        c,
+                        format_args!(
+                            "SSD: component {cname}: implementation=\"{other}\" is none of \
+                             any, CoSimulation, ModelExchange"
+                        ),
+                    ));
+                }
+            };
             let member = source.trim_start_matches("./").to_string();
             let fmu = root_dir.join(&member);
             let component_dir = fmu.clone();
@@ -368,6 +384,7 @@ pub fn parse(text: &str, archive: &Path, root_dir: &Path) -> Result<System> {
                 source: member,
                 fmu,
                 connectors: read_connectors(&d, c)?,
+                model_exchange,
             });
         }
     }
