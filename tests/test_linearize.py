@@ -61,7 +61,7 @@ def test_the_chains_are_the_hover_s(hover):
     assert close(entry(lin, "c", "z", "body.z"), 1.0) and close(entry(lin, "c", "x", "body.z"), 0.0)
 
 
-def test_a_co_simulation_only_fmu_is_refused(quadfmu_bin, tmp_path):
+def test_a_model_without_continuous_states_is_refused(quadfmu_bin, tmp_path):
     done = run(quadfmu_bin, "linearize", packaged("CascadedPid"), "--out", tmp_path / "x.json")
     assert done.returncode == 1
-    assert "not a Model Exchange FMU" in done.stderr
+    assert "no continuous states to linearize" in done.stderr

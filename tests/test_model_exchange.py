@@ -5,6 +5,7 @@ Co-Simulation FMU (RK4 at 1 ms); saturation clamps; what Model Exchange cannot d
 refused with a message."""
 
 import pathlib
+import re
 import subprocess
 import zipfile
 
@@ -14,6 +15,7 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
 from conftest import packaged
+from master_helpers import PACKAGE as PACKAGE_BIN
 
 G = 9.81
 HOVER = (1.2 * G / (4 * 1.5e-5)) ** 0.5
@@ -114,11 +116,6 @@ def test_what_model_exchange_cannot_do_is_refused_with_a_reason(start, why):
                      start_values={**LAG, **start}, debug_logging=True,
                      logger=lambda *args: messages.append(args[-1].decode() if isinstance(args[-1], bytes) else str(args[-1])))
     assert any(why in m for m in messages), messages
-
-
-def test_co_simulation_only_fmus_refuse_model_exchange():
-    with pytest.raises(Exception, match="ModelExchange|Model Exchange"):
-        simulate_fmu(str(packaged("CascadedPid")), fmi_type="ModelExchange", stop_time=0.1)
 
 
 def model(tmp_path):
@@ -254,19 +251,63 @@ def test_the_native_master_integrates_a_model_exchange_plant(quadfmu_bin, tmp_pa
     assert "RMS x error" in printed
 
 
-def test_model_exchange_for_a_co_simulation_fmu_is_refused(tmp_path):
-    from master_helpers import PACKAGE
+ALL = sorted(packaged("Quadrotor").parent.glob("*.fmu"))
+STARTS = {
+    "Quadrotor": {**LAG, "z0": 1.0, "omega_cmd[1]": 1.01 * HOVER, "omega_cmd[2]": HOVER,
+                  "omega_cmd[3]": HOVER, "omega_cmd[4]": HOVER},
+    "Wind": {"w20": 15.4, "z": 10.0},  # Dryden turbulence: random numbers drawn per step
+    "CascadedPid": {"x_ref": 0.3, "z_ref": 1.0},  # an error to integrate
+}
 
-    fmus = packaged("Quadrotor").parent
-    done = subprocess.run([str(PACKAGE), "ssp", str(tmp_path / "x.ssp"), f"controller={fmus / 'CascadedPid.fmu'}",
+
+@pytest.mark.parametrize("fmu", ALL, ids=[f.stem for f in ALL])
+def test_every_fmu_is_model_exchange_and_gives_its_co_simulation_values(fmu):
+    """Every FMU validates as Model Exchange too and, simulated so by fmpy, gives at each
+    sample the values of its Co-Simulation at 1 ms: the sampled-data models (controllers,
+    wind, sensors, estimator, world) step once per time event, the Quadrotor and the
+    Trajectory are integrated and evaluated."""
+    assert validate_fmu(str(fmu)) == []
+    assert read_model_description(str(fmu)).modelExchange is not None
+    start = STARTS.get(fmu.stem, {})
+    a = simulate_fmu(str(fmu), fmi_type="ModelExchange", stop_time=0.2, output_interval=1e-3,
+                     start_values=start, relative_tolerance=1e-10)
+    b = simulate_fmu(str(fmu), fmi_type="CoSimulation", stop_time=0.2, output_interval=1e-3,
+                     start_values=start, step_size=1e-3)
+    a = on_grid(a, b)
+    scale = 1e-6 if fmu.stem == "Quadrotor" else 1e-12  # CVode against RK4; else the same steps
+    for name in b.dtype.names:
+        if name in ("time", "solve_time"):
+            continue
+        x, y = a[name].astype(float), b[name].astype(float)
+        assert np.max(np.abs(x - y)) <= scale * max(1.0, np.max(np.abs(y))), (fmu.stem, name)
+
+
+def co_simulation_only(tmp_path):
+    """CascadedPid.fmu without its <ModelExchange> element: a Co-Simulation-only FMU."""
+    from master_helpers import rewrite_member
+
+    return rewrite_member(packaged("CascadedPid"), tmp_path / "CascadedPid.fmu", "modelDescription.xml",
+                          lambda text: re.sub(r"\s*<ModelExchange [^>]*/>", "", text))
+
+
+def test_co_simulation_only_fmus_refuse_model_exchange(tmp_path):
+    fmu = co_simulation_only(tmp_path)
+    assert read_model_description(str(fmu)).modelExchange is None
+    done = subprocess.run([str(PACKAGE_BIN), "ssp", str(tmp_path / "x.ssp"), f"controller={fmu}",
                            "--exchange", "controller"], capture_output=True, text=True)
     assert done.returncode != 0 and "is not a Model Exchange FMU" in done.stderr
 
 
 def test_the_master_refuses_model_exchange_of_a_co_simulation_only_fmu(quadfmu_bin, tmp_path):
+    """A hand-written SSD asking for Model Exchange of an FMU without it."""
     from master_helpers import run
 
-    good = seed_system(tmp_path, "Seed")
+    fmu = co_simulation_only(tmp_path)
+    fmus = packaged("Quadrotor").parent
+    good = tmp_path / "Seed.ssp"
+    done = subprocess.run([str(PACKAGE_BIN), "ssp", str(good), f"trajectory={fmus / 'Trajectory.fmu'}",
+                           f"controller={fmu}", f"plant={fmus / 'Quadrotor.fmu'}"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
     bad = tmp_path / "Bad.ssp"
     with zipfile.ZipFile(good) as src, zipfile.ZipFile(bad, "w") as dst:
         for item in src.infolist():

@@ -446,6 +446,7 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status
             .map_err(|e| e.0)?;
         inst.model.calculate_outputs().map_err(|e| e.0)?;
         inst.outputs_stale = !inst.exchange;
+        inst.samples = 0;
         inst.time = inst.start_time;
         // Model Exchange goes on in Event Mode (FMI 2.0 §3.2.3), Co-Simulation steps.
         inst.state = if inst.exchange {

@@ -69,19 +69,44 @@ pub unsafe fn new_discrete_states<M: Model>(
             .model
             .update_discrete_states(inst.time, &inst.logger)
             .map_err(|e| format!("at t = {}: {e}", inst.time))?;
+        let next = sample(inst)?;
         inst.outputs_stale = true;
         let out = fmi2EventInfo {
             newDiscreteStatesNeeded: 0,
             terminateSimulation: 0,
             nominalsOfContinuousStatesChanged: 0,
             valuesOfContinuousStatesChanged: i32::from(changed),
-            nextEventTimeDefined: 0,
-            nextEventTime: 0.0,
+            nextEventTimeDefined: i32::from(next.is_some()),
+            nextEventTime: next.unwrap_or(0.0),
         };
         // SAFETY: checked non-NULL; the master provides the struct (FMI 2.0).
         unsafe { info.write(out) };
         Ok(())
     })
+}
+
+/// A sampled-data model at a time event: the Co-Simulation step from the last sample to
+/// this one, with the inputs as they are now (what a Co-Simulation master would have set
+/// before the step). Returns the next sample time.
+fn sample<M: Model>(inst: &mut Instance<M>) -> Result<Option<f64>, String> {
+    if !M::INFO.model_exchange.is_some_and(|m| m.sampled) {
+        return Ok(None);
+    }
+    let period = M::INFO.default_experiment.step_size;
+    let start = inst.start_time;
+    let at = move |k: u64| start + k as f64 * period;
+    let due = at(inst.samples + 1);
+    if inst.time >= due - 1e-9 * due.abs().max(1.0) {
+        let from = at(inst.samples);
+        if M::STEPS_FROM_OUTPUTS {
+            inst.refresh_outputs()?;
+        }
+        inst.model
+            .do_step(from, period, &inst.logger)
+            .map_err(|e| format!("the sample at t = {due}: {e}"))?;
+        inst.samples += 1;
+    }
+    Ok(Some(at(inst.samples + 1)))
 }
 
 pub unsafe fn enter_continuous_time_mode<M: Model>(c: fmi2Component) -> fmi2Status {

@@ -74,6 +74,9 @@ pub struct Instance<M: Model> {
     pub fmu_states: HashSet<usize>,
     /// Instantiated for Model Exchange (else Co-Simulation).
     pub exchange: bool,
+    /// Model Exchange of a sampled-data model: the samples taken so far (the next time
+    /// event is at start + (samples + 1)·period).
+    pub samples: u64,
 }
 
 impl<M: Model> Drop for Instance<M> {
@@ -119,6 +122,7 @@ impl<M: Model> Instance<M> {
             string_buffer: Vec::new(),
             fmu_states: HashSet::new(),
             exchange: false,
+            samples: 0,
         }
     }
 
@@ -466,6 +470,7 @@ impl<M: Model> Instance<M> {
         self.start_time = 0.0;
         self.stop_time = None;
         self.outputs_stale = true;
+        self.samples = 0;
     }
 }
 

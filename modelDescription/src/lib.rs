@@ -36,6 +36,17 @@ pub struct ModelInfo {
 pub struct ModelExchange {
     /// How many event indicators the model has (`numberOfEventIndicators`).
     pub event_indicators: usize,
+    /// A sampled-data model (a controller, a sensor, a filter): in Model Exchange it takes
+    /// one Co-Simulation step at each time event, every `default_experiment.step_size`.
+    pub sampled: bool,
+}
+
+impl ModelExchange {
+    /// A sampled-data model with no continuous states and no state events.
+    pub const SAMPLED: ModelExchange = ModelExchange {
+        event_indicators: 0,
+        sampled: true,
+    };
 }
 
 #[derive(Debug, Clone, Copy)]

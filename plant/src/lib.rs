@@ -396,6 +396,7 @@ impl Model for Quadrotor {
     const INFO: ModelInfo = ModelInfo {
         model_exchange: Some(ModelExchange {
             event_indicators: exchange::EVENT_INDICATORS,
+            sampled: false,
         }),
         model_name: "Quadrotor",
         model_identifier: "Quadrotor",

@@ -265,6 +265,7 @@ impl Model for Trajectory {
         // Model Exchange too: no states, no events; the outputs follow the time.
         model_exchange: Some(fmu::model_description::ModelExchange {
             event_indicators: 0,
+            sampled: false,
         }),
         model_name: "Trajectory",
         model_identifier: "Trajectory",

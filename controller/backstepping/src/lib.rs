@@ -104,7 +104,8 @@ impl Backstepping {
 
 impl Model for Backstepping {
     const INFO: ModelInfo = ModelInfo {
-        model_exchange: None,
+        // Model Exchange too: a sampled-data model, one step per time event.
+        model_exchange: Some(fmu::model_description::ModelExchange::SAMPLED),
         model_name: "Backstepping",
         model_identifier: "Backstepping",
         description: "Integral backstepping on the full nonlinear quadrotor model (Bouabdallah \

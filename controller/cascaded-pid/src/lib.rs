@@ -155,7 +155,8 @@ impl CascadedPid {
 
 impl Model for CascadedPid {
     const INFO: ModelInfo = ModelInfo {
-        model_exchange: None,
+        // Model Exchange too: a sampled-data model, one step per time event.
+        model_exchange: Some(fmu::model_description::ModelExchange::SAMPLED),
         model_name: "CascadedPid",
         model_identifier: "CascadedPid",
         description: "The seed paper's nested PID quadrotor controller (Table 2 gains): \

@@ -164,7 +164,8 @@ impl Lqr {
 
 impl Model for Lqr {
     const INFO: ModelInfo = ModelInfo {
-        model_exchange: None,
+        // Model Exchange too: a sampled-data model, one step per time event.
+        model_exchange: Some(fmu::model_description::ModelExchange::SAMPLED),
         model_name: "Lqr",
         model_identifier: "Lqr",
         description: "Infinite-horizon LQR about hover with integral action on position; gains \

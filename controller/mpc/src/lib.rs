@@ -234,7 +234,8 @@ impl Mpc {
 
 impl Model for Mpc {
     const INFO: ModelInfo = ModelInfo {
-        model_exchange: None,
+        // Model Exchange too: a sampled-data model, one step per time event.
+        model_exchange: Some(fmu::model_description::ModelExchange::SAMPLED),
         model_name: "Mpc",
         model_identifier: "Mpc",
         description: "Linear MPC on the hover model with thrust and tilt constraints (OSQP, \

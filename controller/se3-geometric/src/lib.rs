@@ -134,7 +134,8 @@ impl Se3Geometric {
 
 impl Model for Se3Geometric {
     const INFO: ModelInfo = ModelInfo {
-        model_exchange: None,
+        // Model Exchange too: a sampled-data model, one step per time event.
+        model_exchange: Some(fmu::model_description::ModelExchange::SAMPLED),
         model_name: "Se3Geometric",
         model_identifier: "Se3Geometric",
         description: "Geometric tracking control on SE(3) (Lee, Leok & McClamroch 2010) with \

@@ -87,7 +87,8 @@ impl SlidingMode {
 
 impl Model for SlidingMode {
     const INFO: ModelInfo = ModelInfo {
-        model_exchange: None,
+        // Model Exchange too: a sampled-data model, one step per time event.
+        model_exchange: Some(fmu::model_description::ModelExchange::SAMPLED),
         model_name: "SlidingMode",
         model_identifier: "SlidingMode",
         description: "Sliding-mode control with a boundary layer per axis (position and \

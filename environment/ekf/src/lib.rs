@@ -407,7 +407,8 @@ impl Ekf {
 
 impl Model for Ekf {
     const INFO: ModelInfo = ModelInfo {
-        model_exchange: None,
+        // Model Exchange too: a sampled-data model, one step per time event.
+        model_exchange: Some(fmu::model_description::ModelExchange::SAMPLED),
         model_name: "Ekf",
         model_identifier: "Ekf",
         description: "Error-state Kalman filter (position, velocity, attitude, accelerometer \

@@ -307,7 +307,8 @@ impl Sensors {
 
 impl Model for Sensors {
     const INFO: ModelInfo = ModelInfo {
-        model_exchange: None,
+        // Model Exchange too: a sampled-data model, one step per time event.
+        model_exchange: Some(fmu::model_description::ModelExchange::SAMPLED),
         model_name: "Sensors",
         model_identifier: "Sensors",
         description: "IMU (noise density, bias random walk, turn-on bias, scale, saturation, \

@@ -83,7 +83,8 @@ impl Wind {
 
 impl Model for Wind {
     const INFO: ModelInfo = ModelInfo {
-        model_exchange: None,
+        // Model Exchange too: a sampled-data model, one step per time event.
+        model_exchange: Some(fmu::model_description::ModelExchange::SAMPLED),
         model_name: "Wind",
         model_identifier: "Wind",
         description: "Wind at the vehicle: constant mean, Dryden turbulence (MIL-F-8785C / \
@@ -150,7 +151,9 @@ impl Model for Wind {
     fn do_step(&mut self, time: f64, step: f64, _log: &Logger) -> Result<(), ModelError> {
         if self.params.w20 != 0.0 {
             let (_, length) = dryden::intensities(self.position[2], self.params.w20);
-            let n = (step / 1e-3).ceil().max(1.0) as usize;
+            // Sub-steps of at most 1 ms; a step a rounding error longer than a whole number
+            // of them (a master's t1 − t0) takes no extra one.
+            let n = (step / 1e-3 * (1.0 - 1e-9)).ceil().max(1.0) as usize;
             let h = step / n as f64;
             let rng = &mut self.rng;
             let mut noise = || StandardNormal.sample(rng);
@@ -225,6 +228,26 @@ mod tests {
             dryden::intensities(0.5, 15.4),
             dryden::intensities(10.0 * dryden::FT, 15.4)
         );
+    }
+
+    /// A master that steps by differences of times (0.009000000000000001 − 0.008) gets the
+    /// same wind as one stepping by 1 ms: no extra random draw for the rounding.
+    #[test]
+    fn a_step_a_rounding_error_long_is_one_sub_step() {
+        let go = |steps: &[(f64, f64)]| {
+            let mut w = Wind::new();
+            w.params.w20 = 15.4;
+            w.position[2] = 10.0;
+            w.initialize(0.0, &Logger::silent()).unwrap();
+            for &(t, h) in steps {
+                w.do_step(t, h, &Logger::silent()).unwrap();
+            }
+            w.calculate_outputs().unwrap();
+            w.out
+        };
+        let t8 = 0.008;
+        let t9 = 0.009000000000000001;
+        assert_eq!(go(&[(t8, 1e-3)]), go(&[(t8, t9 - t8)]));
     }
 
     #[test]

@@ -135,7 +135,8 @@ impl World {
 
 impl Model for World {
     const INFO: ModelInfo = ModelInfo {
-        model_exchange: None,
+        // Model Exchange too: a sampled-data model, one step per time event.
+        model_exchange: Some(fmu::model_description::ModelExchange::SAMPLED),
         model_name: "World",
         model_identifier: "World",
         description: "Obstacles (boxes, cylinders, spheres from a TOML or JSON description) and \

@@ -88,6 +88,12 @@ pub fn linearize(fmu: &Path, at: &Point) -> Result<Linearization> {
         .iter()
         .filter_map(|v| v.derivative.map(|s| md.variables[s].name.clone()))
         .collect();
+    if order.is_empty() {
+        bail!(
+            "{}: no continuous states to linearize (a sampled-data model steps at time events)",
+            fmu.display()
+        );
+    }
     let real = |causality: &str| -> Vec<(u32, String)> {
         md.variables
             .iter()
