@@ -21,7 +21,8 @@ skip() {
 [ "${QUADFMU_WINDOWS:-1}" = 0 ] && skip "QUADFMU_WINDOWS=0"
 if ! rustup target list --installed 2>/dev/null | grep -qx "$target"; then
   command -v rustup >/dev/null || skip "rustup is not here to add the $target target"
-  rustup target add "$target" >/dev/null 2>&1 || skip "rustup could not add the $target target"
+  # (A download: bounded, so a closed network costs minutes, not the whole build.)
+  timeout 600 rustup target add "$target" >/dev/null 2>&1 || skip "rustup could not add the $target target"
 fi
 if ! command -v x86_64-w64-mingw32-gcc >/dev/null || ! command -v x86_64-w64-mingw32-g++ >/dev/null; then
   skip "mingw-w64 (gcc-mingw-w64-x86-64, g++-mingw-w64-x86-64) is not installed"
