@@ -74,9 +74,9 @@ impl Quadrotor {
         Ok(())
     }
 
-    /// The derivatives of the 17 states at the current states and inputs.
-    pub(crate) fn exchange_derivatives(&mut self) -> Result<(), String> {
-        self.exchange_ready()?;
+    /// The body's state, the rotor speeds' rates and the load on the body, as the state
+    /// vector and the inputs give them.
+    fn exchange_load(&self) -> (RigidState, [f64; 4], RotorLoad) {
         let p = &self.params;
         let x = RigidState::from_column_slice(&self.me.x[..13]);
         let omega: [f64; 4] = self.me.x[13..].try_into().expect("four rotors");
@@ -86,6 +86,14 @@ impl Quadrotor {
             air: self.air(),
             ..RotorLoad::new(&p.frame, p.rotor_inertia, omega, omega_dot)
         };
+        (x, omega_dot, load)
+    }
+
+    /// The derivatives of the 17 states at the current states and inputs.
+    pub(crate) fn exchange_derivatives(&mut self) -> Result<(), String> {
+        self.exchange_ready()?;
+        let p = &self.params;
+        let (x, omega_dot, load) = self.exchange_load();
         let dx = dynamics::rigid_body(&p.frame, &p.inertia(), &self.inertia_inverse, &x, &load);
         self.me.dx[..13].copy_from_slice(dx.as_slice());
         if self.me.resting {
@@ -95,16 +103,11 @@ impl Quadrotor {
         Ok(())
     }
 
-    /// The upward acceleration the body would have off the ground.
+    /// The upward acceleration the body would have off the ground (the translation does
+    /// not depend on the rotors' acceleration).
     fn lift(&self) -> f64 {
-        let p = &self.params;
-        let x = RigidState::from_column_slice(&self.me.x[..13]);
-        let omega: [f64; 4] = self.me.x[13..].try_into().expect("four rotors");
-        let load = RotorLoad {
-            air: self.air(),
-            ..RotorLoad::new(&p.frame, p.rotor_inertia, omega, [0.0; 4])
-        };
-        dynamics::rigid_body_acceleration(&p.frame, &x, &load).z
+        let (x, _, load) = self.exchange_load();
+        dynamics::rigid_body_acceleration(&self.params.frame, &x, &load).z
     }
 
     pub(crate) fn exchange_event_indicators(&mut self, z: &mut [f64]) {

@@ -24,7 +24,7 @@ pub struct Slave {
     by_name: HashMap<String, usize>,
     instance: Kind,
     /// The unpacked FMU; must outlive the instance.
-    _import: Arc<Fmi2Import>,
+    import: Arc<Fmi2Import>,
 }
 
 /// An FMU unpacked, its modelDescription read and its library checked: the slow part of
@@ -100,7 +100,7 @@ impl Unpacked {
             description,
             by_name,
             instance,
-            _import: Arc::clone(import),
+            import: Arc::clone(import),
         })
     }
 }
@@ -290,7 +290,7 @@ impl Slave {
 
     /// The FMU's unpacked resources folder.
     pub fn resources(&self) -> std::path::PathBuf {
-        self._import.resource_path()
+        self.import.resource_path()
     }
 
     pub fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Result<()> {

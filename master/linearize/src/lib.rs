@@ -68,8 +68,20 @@ impl Fmu {
     }
 }
 
-fn step(v: f64) -> f64 {
-    1e-6 * v.abs().max(1.0)
+/// ∂(ẋ, y)/∂v_j by central differences, v_j moved by ±1e-6·max(1, |v_j|).
+fn central(
+    v: &[f64],
+    j: usize,
+    mut at: impl FnMut(&[f64]) -> Result<(Vec<f64>, Vec<f64>)>,
+) -> Result<(DVector<f64>, DVector<f64>)> {
+    let h = 1e-6 * v[j].abs().max(1.0);
+    let (mut up, mut down) = (v.to_vec(), v.to_vec());
+    up[j] += h;
+    down[j] -= h;
+    let ((xu, yu), (xd, yd)) = (at(&up)?, at(&down)?);
+    let slope =
+        |u: Vec<f64>, d: Vec<f64>| (DVector::from_vec(u) - DVector::from_vec(d)) / (2.0 * h);
+    Ok((slope(xu, xd), slope(yu, yd)))
 }
 
 /// Linearizes the Model Exchange FMU at `fmu` at the point `at`.
@@ -176,35 +188,17 @@ pub fn linearize(fmu: &Path, at: &Point) -> Result<Linearization> {
     };
     let (dx0, _) = f.derivatives(&x0, &u0)?;
     let (p, m) = (outputs.len(), inputs.len());
-    let (mut a, mut b) = (DMatrix::zeros(n, n), DMatrix::zeros(n, m));
-    let (mut c, mut d) = (DMatrix::zeros(p, n), DMatrix::zeros(p, m));
+    let (mut a, mut c) = (DMatrix::zeros(n, n), DMatrix::zeros(p, n));
+    let (mut b, mut d) = (DMatrix::zeros(n, m), DMatrix::zeros(p, m));
     for j in 0..n {
-        let h = step(x0[j]);
-        let (mut up, mut down) = (x0.clone(), x0.clone());
-        up[j] += h;
-        down[j] -= h;
-        let (fu, yu) = f.derivatives(&up, &u0)?;
-        let (fd, yd) = f.derivatives(&down, &u0)?;
-        for i in 0..n {
-            a[(i, j)] = (fu[i] - fd[i]) / (2.0 * h);
-        }
-        for i in 0..p {
-            c[(i, j)] = (yu[i] - yd[i]) / (2.0 * h);
-        }
+        let (fx, fy) = central(&x0, j, |x| f.derivatives(x, &u0))?;
+        a.set_column(j, &fx);
+        c.set_column(j, &fy);
     }
     for j in 0..m {
-        let h = step(u0[j]);
-        let (mut up, mut down) = (u0.clone(), u0.clone());
-        up[j] += h;
-        down[j] -= h;
-        let (fu, yu) = f.derivatives(&x0, &up)?;
-        let (fd, yd) = f.derivatives(&x0, &down)?;
-        for i in 0..n {
-            b[(i, j)] = (fu[i] - fd[i]) / (2.0 * h);
-        }
-        for i in 0..p {
-            d[(i, j)] = (yu[i] - yd[i]) / (2.0 * h);
-        }
+        let (fx, fy) = central(&u0, j, |u| f.derivatives(&x0, u))?;
+        b.set_column(j, &fx);
+        d.set_column(j, &fy);
     }
     let mut eigenvalues: Vec<(f64, f64)> = a
         .clone()
@@ -253,30 +247,4 @@ pub fn controllable_rank(a: &DMatrix<f64>, b: &DMatrix<f64>) -> usize {
     let sv: DVector<f64> = k.svd(false, false).singular_values;
     let largest = sv.max();
     sv.iter().filter(|&&s| s > 1e-9 * largest).count()
-}
-
-impl Linearization {
-    /// The eigenvalues within `tol` of `value` (real, with no imaginary part).
-    pub fn count_at(&self, value: f64, tol: f64) -> usize {
-        self.eigenvalues
-            .iter()
-            .filter(|(re, im)| (re - value).abs() <= tol && im.abs() <= tol)
-            .count()
-    }
-
-    pub fn entry(&self, matrix: &[Vec<f64>], row: &str, column: &str) -> Option<f64> {
-        let rows = if std::ptr::eq(matrix, &self.c[..]) || std::ptr::eq(matrix, &self.d[..]) {
-            &self.outputs
-        } else {
-            &self.states
-        };
-        let columns = if std::ptr::eq(matrix, &self.b[..]) || std::ptr::eq(matrix, &self.d[..]) {
-            &self.inputs
-        } else {
-            &self.states
-        };
-        let i = rows.iter().position(|r| r == row)?;
-        let j = columns.iter().position(|c| c == column)?;
-        Some(matrix[i][j])
-    }
 }

@@ -77,12 +77,19 @@ export class Series {
     return lo;
   }
 
-  /** The frame at time t, linearly interpolated between samples. */
-  frameAt(t: number): Frame {
+  /** The sample at or before t and how far t is towards the next one (0 … 1). */
+  between(t: number): [number, number] {
     const i = this.indexAt(t);
     const j = Math.min(i + 1, this.length - 1);
     const span = this.time[j] - this.time[i];
-    const a = span > 0 ? Math.min(Math.max((t - this.time[i]) / span, 0), 1) : 0;
+    return [i, span > 0 ? Math.min(Math.max((t - this.time[i]) / span, 0), 1) : 0];
+  }
+
+  /** The frame at time t, linearly interpolated between samples. */
+  frameAt(t: number): Frame {
+    const [i, a] = this.between(t);
+    const j = Math.min(i + 1, this.length - 1);
+    const span = this.time[j] - this.time[i];
     const lerp = (v: number[]) => v[i] + (v[j] - v[i]) * a;
     const frame: Frame = {
       time: this.length ? this.time[i] + span * a : 0,

@@ -135,12 +135,7 @@ class Viewer {
     if (s.length) {
       this.current = s.frameAt(this.time);
       this.scene.update(this.current, dt);
-      if (this.fleet) {
-        const i = s.indexAt(this.time);
-        const j = Math.min(i + 1, s.length - 1);
-        const span = s.time[j] - s.time[i];
-        this.fleet.update(i, span > 0 ? Math.min(Math.max((this.time - s.time[i]) / span, 0), 1) : 0, this.time);
-      }
+      if (this.fleet) this.fleet.update(...s.between(this.time), this.time);
       this.updateTrail(now);
       this.plots.setCursor(this.time);
       // Live plots take new data at ~4 Hz.
@@ -359,7 +354,7 @@ async function start(): Promise<void> {
     const scene = (await (await fetch("api/scene")).json()) as { vehicles: string[]; world: WorldFile | null };
     const series = Series.fromColumns(columns);
     const tracks = Series.tracks(columns, scene.vehicles ?? []);
-    if (tracks.length > 1 || scene.world) viewer.setFleet(new Fleet(info.l, tracks, scene.world, series.time));
+    if (tracks.length > 1 || scene.world) viewer.setFleet(new Fleet(info.l, tracks, scene.world, (t) => series.indexAt(t)));
     viewer.setSeries(series);
     viewer.play();
   } else {

@@ -62,7 +62,7 @@ export class Fleet {
     private l: number,
     readonly tracks: Track[],
     readonly world: WorldFile | null,
-    time: number[],
+    indexAt: (t: number) => number,
   ) {
     const n = tracks.length;
     tracks.forEach((t, i) => {
@@ -79,7 +79,7 @@ export class Fleet {
     for (const c of world?.collisions ?? []) {
       const k = tracks.findIndex((t) => t.name === c.vehicle);
       if (k < 0) continue;
-      const i = indexAt(time, c.start);
+      const i = indexAt(c.start);
       const mesh = new THREE.Mesh(
         new THREE.SphereGeometry(Math.max(radius, 0.1), 20, 14),
         new THREE.MeshBasicMaterial({ color: HIT_COLOUR, wireframe: true, transparent: true, opacity: 0.8 }),
@@ -179,10 +179,4 @@ export class Fleet {
       trail: (this.trails[k].geometry.drawRange.count as number) ?? 0,
     }));
   }
-}
-
-function indexAt(ts: number[], t: number): number {
-  let k = 0;
-  while (k + 1 < ts.length && ts[k + 1] <= t) k++;
-  return k;
 }
