@@ -5,6 +5,8 @@ VENV := .venv
 PY := $(VENV)/bin/python
 CARGO ?= cargo
 FMU_DIR := target/fmu
+# The same models as FMI 3.0 FMUs (the same binaries, an FMI 3.0 modelDescription).
+FMU3_DIR := target/fmu3
 # Model libraries (crate output name) packaged into FMUs.
 CONTROLLERS := cascaded_pid se3_geometric lqr sliding_mode backstepping mpc
 ENVIRONMENT := wind sensors ekf world
@@ -41,7 +43,7 @@ fmus: system-deps
 	$(CARGO) build --release -p packaging
 	$(CARGO) build --profile dist $(FMU_CRATES)
 	windows=$$(CARGO=$(CARGO) tools/windows.sh $(FMU_CRATES)) && \
-	  target/release/quadfmu-package fmu $(MODEL_LIBS) --out $(FMU_DIR) $$windows \
+	  target/release/quadfmu-package fmu $(MODEL_LIBS) --out $(FMU_DIR) --fmi3 $(FMU3_DIR) $$windows \
 	  --resources Trajectory=trajectory/resources --resources World=environment/world/resources
 	target/release/quadfmu-package ssp $(SSP) --name CircleTracking --start 0 --stop 10 --step 0.001 $(SEED_COMPONENTS)
 	target/release/quadfmu-package ssp $(FMU_DIR)/CircleTrackingWind.ssp --name CircleTrackingWind \

@@ -32,9 +32,10 @@ const ERROR: u8 = State::Error as u8;
 /// Where the getters (and directional derivatives) may be called.
 pub(crate) const EVENT: u8 = State::EventMode as u8;
 pub(crate) const CONTINUOUS: u8 = State::ContinuousTimeMode as u8;
-const READABLE: u8 = INITIALIZATION | STEP_COMPLETE | TERMINATED | ERROR | EVENT | CONTINUOUS;
+pub(crate) const READABLE: u8 =
+    INITIALIZATION | STEP_COMPLETE | TERMINATED | ERROR | EVENT | CONTINUOUS;
 /// Where the setters may be called (each variable narrows it further).
-const WRITABLE: u8 = INSTANTIATED | INITIALIZATION | STEP_COMPLETE | EVENT | CONTINUOUS;
+pub(crate) const WRITABLE: u8 = INSTANTIATED | INITIALIZATION | STEP_COMPLETE | EVENT | CONTINUOUS;
 /// Where the status queries may be called.
 const STATUS: u8 = STEP_COMPLETE | TERMINATED;
 
@@ -151,7 +152,7 @@ pub(crate) unsafe fn slice_mut<'a, T>(
 ///
 /// # Safety
 /// `p` is NULL or a NUL-terminated string.
-unsafe fn text<'a>(p: fmi2String, what: &str) -> Result<&'a str, String> {
+pub(crate) unsafe fn text<'a>(p: fmi2String, what: &str) -> Result<&'a str, String> {
     if p.is_null() {
         return Err(format!("{what} is NULL"));
     }
@@ -165,7 +166,7 @@ unsafe fn text<'a>(p: fmi2String, what: &str) -> Result<&'a str, String> {
 ///
 /// # Safety
 /// `p` is NULL or points to a writable `T`.
-unsafe fn put<T>(p: *mut T, value: T, what: &str) -> Result<(), String> {
+pub(crate) unsafe fn put<T>(p: *mut T, value: T, what: &str) -> Result<(), String> {
     if p.is_null() {
         return Err(format!("{what} is NULL"));
     }
@@ -193,6 +194,8 @@ unsafe fn copy_text(text: &str, buffer: *mut c_char, capacity: usize) -> usize {
 /// Which text of the model `describe` gives.
 pub enum Text {
     ModelDescription,
+    /// The FMI 3.0 one.
+    ModelDescription3,
     VariableDocs,
 }
 
@@ -215,6 +218,11 @@ pub unsafe fn describe<M: Model>(
         (Text::ModelDescription, Some(p)) => {
             let mut defaults = crate::defaults::apply::<M>(p?)?;
             crate::model_description_with(&mut defaults)
+        }
+        (Text::ModelDescription3, None) => crate::model_description3_with(&mut M::new()),
+        (Text::ModelDescription3, Some(p)) => {
+            let mut defaults = crate::defaults::apply::<M>(p?)?;
+            crate::model_description3_with(&mut defaults)
         }
         (Text::VariableDocs, _) => crate::variable_docs::<M>(),
     });
@@ -266,9 +274,18 @@ fn resource_parameters(
              from the local file system"
         )
     })?;
+    resources_in(dir, &format!("fmuResourceLocation {uri}"), log)
+}
+
+/// The resources folder `dir` if it is one, and the text of its parameters.txt, if any.
+pub(crate) fn resources_in(
+    dir: PathBuf,
+    given: &str,
+    log: &Logger,
+) -> Result<(Option<PathBuf>, Option<String>), String> {
     if !dir.is_dir() {
         log.warning(&format!(
-            "fmuResourceLocation {uri}: {} is not a directory; the built-in start values are used",
+            "{given}: {} is not a directory; the built-in start values are used",
             dir.display()
         ));
         return Ok((None, None));
@@ -310,28 +327,55 @@ pub unsafe fn instantiate<M: Model>(
         CString::new(name.as_deref().unwrap_or("?")).unwrap_or_default(),
         logging_on != 0,
     );
+    let exchange = kind == fmi2Type_fmi2ModelExchange;
+    let kind_ok = if !exchange && kind != fmi2Type_fmi2CoSimulation {
+        Err(format!(
+            "fmuType {kind} is neither fmi2ModelExchange (0) nor fmi2CoSimulation (1)"
+        ))
+    } else {
+        Ok(())
+    };
+    let place = |log: &Logger| match resources {
+        Some(uri) => resource_parameters(uri?, log),
+        None => Ok((None, None)),
+    };
+    let made = new_instance::<M>(
+        name,
+        guid,
+        exchange,
+        kind_ok,
+        place,
+        logger,
+        "fmi2Instantiate",
+    );
+    made.cast()
+}
+
+/// The instance both versions' instantiate functions make, or NULL with the reason
+/// logged: `place` gives the resources folder and its parameters.txt.
+pub(crate) fn new_instance<M: Model>(
+    name: Result<&str, String>,
+    guid: Result<&str, String>,
+    exchange: bool,
+    kind_ok: Result<(), String>,
+    place: impl FnOnce(&Logger) -> Result<(Option<PathBuf>, Option<String>), String>,
+    logger: Logger,
+    function: &str,
+) -> *mut std::ffi::c_void {
     let made = crate::panic::catch(|| -> Result<Instance<M>, String> {
         let name = name?;
         if name.is_empty() {
-            return Err("instanceName is empty; FMI 2.0 requires a name for the instance".into());
+            return Err("instanceName is empty; FMI requires a name for the instance".into());
         }
-        let exchange = kind == fmi2Type_fmi2ModelExchange;
+        kind_ok?;
         if exchange && M::INFO.model_exchange.is_none() {
             return Err(format!(
                 "{} is a Co-Simulation FMU; it cannot be instantiated for Model Exchange",
                 M::INFO.model_identifier
             ));
         }
-        if !exchange && kind != fmi2Type_fmi2CoSimulation {
-            return Err(format!(
-                "fmuType {kind} is neither fmi2ModelExchange (0) nor fmi2CoSimulation (1)"
-            ));
-        }
         let given = guid?;
-        let (dir, parameters) = match resources {
-            Some(uri) => resource_parameters(uri?, &logger)?,
-            None => (None, None),
-        };
+        let (dir, parameters) = place(&logger)?;
         let table = Table::<M>::get()?;
         let (mut defaults, expected) = match &parameters {
             Some(text) => {
@@ -363,18 +407,18 @@ pub unsafe fn instantiate<M: Model>(
         Ok(Ok(mut instance)) => {
             instance.logger = logger;
             instance.logger.event(&format!(
-                "fmi2Instantiate: {} instance created (GUID {})",
+                "{function}: {} instance created (GUID {})",
                 M::INFO.model_identifier,
                 instance.guid
             ));
             Box::into_raw(Box::new(instance)).cast()
         }
         Ok(Err(message)) => {
-            logger.error(&format!("fmi2Instantiate: {message}"));
+            logger.error(&format!("{function}: {message}"));
             std::ptr::null_mut()
         }
         Err(panic) => {
-            logger.error(&format!("fmi2Instantiate: internal error: {panic}"));
+            logger.error(&format!("{function}: internal error: {panic}"));
             std::ptr::null_mut()
         }
     }

@@ -11,6 +11,7 @@
 pub mod api;
 pub mod defaults;
 mod exchange;
+pub mod fmi3;
 mod instance;
 mod logger;
 pub mod panic;
@@ -18,6 +19,7 @@ mod snapshot;
 mod table;
 
 pub use fmi_sys::fmi2 as sys;
+pub use fmi_sys::fmi3 as sys3;
 pub use logger::Logger;
 pub use model_description;
 pub use model_description::field;
@@ -137,6 +139,11 @@ pub fn model_description_with<M: Model>(defaults: &mut M) -> Result<String, Stri
     model_description::xml::model_description(&M::INFO, &M::variables(), defaults)
 }
 
+/// The FMI 3.0 modelDescription.xml of model `M` with the start values of `defaults`.
+pub fn model_description3_with<M: Model>(defaults: &mut M) -> Result<String, String> {
+    model_description::xml3::model_description(&M::INFO, &M::variables(), defaults)
+}
+
 /// The GUID of model `M`, as its modelDescription.xml states it.
 pub fn guid<M: Model>() -> Result<String, String> {
     guid_with(&mut M::new())
@@ -152,8 +159,8 @@ pub fn variable_docs<M: Model>() -> Result<String, String> {
     model_description::docs::variable_table(&M::INFO, &M::variables(), &mut M::new())
 }
 
-/// Defines every FMI 2.0 common and Co-Simulation function for a [`Model`], in the crate
-/// that builds the model's shared library. Each definition is checked against the
+/// Defines every FMI 2.0 function (common, Co-Simulation, Model Exchange) and every FMI
+/// 3.0 function for a [`Model`], in the crate that builds the model's shared library. Each definition is checked against the
 /// standard's function typedef, so a wrong signature does not compile.
 #[macro_export]
 macro_rules! export_fmu {
@@ -185,6 +192,22 @@ macro_rules! export_fmu {
             $crate::panic::quiet();
             // SAFETY: the caller provides the string and the buffer as documented above.
             unsafe { $crate::api::describe::<$model>($crate::api::Text::ModelDescription, parameters, buffer, capacity) }
+        }
+
+        /// The FMI 3.0 modelDescription.xml (`with` start values from `parameters`, or
+        /// NULL for the built-in ones); copied as above.
+        ///
+        /// # Safety
+        /// As for `quadfmu_model_description_with`.
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn quadfmu_model_description3(
+            parameters: *const ::std::ffi::c_char,
+            buffer: *mut ::std::ffi::c_char,
+            capacity: usize,
+        ) -> usize {
+            $crate::panic::quiet();
+            // SAFETY: the caller provides the string (or NULL) and the buffer as documented above.
+            unsafe { $crate::api::describe::<$model>($crate::api::Text::ModelDescription3, parameters, buffer, capacity) }
         }
 
         /// The Markdown variable reference of this library's model; as above.
@@ -243,6 +266,84 @@ macro_rules! export_fmu {
             fmi2GetIntegerStatus: fmi2GetIntegerStatusTYPE = get_integer_status(c: $crate::sys::fmi2Component, kind: $crate::sys::fmi2StatusKind, value: *mut $crate::sys::fmi2Integer) -> $crate::sys::fmi2Status;
             fmi2GetBooleanStatus: fmi2GetBooleanStatusTYPE = get_boolean_status(c: $crate::sys::fmi2Component, kind: $crate::sys::fmi2StatusKind, value: *mut $crate::sys::fmi2Boolean) -> $crate::sys::fmi2Status;
             fmi2GetStringStatus: fmi2GetStringStatusTYPE = get_string_status(c: $crate::sys::fmi2Component, kind: $crate::sys::fmi2StatusKind, value: *mut $crate::sys::fmi2String) -> $crate::sys::fmi2Status;
+        }
+
+        $crate::__export_fmi3! { $model;
+            fmi3GetVersion: fmi3GetVersionTYPE = get_version() -> *const ::std::ffi::c_char;
+            fmi3SetDebugLogging: fmi3SetDebugLoggingTYPE = set_debug_logging(instance: $crate::sys3::fmi3Instance, logging_on: $crate::sys3::fmi3Boolean, n_categories: usize, categories: *const $crate::sys3::fmi3String) -> $crate::sys3::fmi3Status;
+            fmi3InstantiateModelExchange: fmi3InstantiateModelExchangeTYPE = instantiate_model_exchange(instance_name: $crate::sys3::fmi3String, instantiation_token: $crate::sys3::fmi3String, resource_path: $crate::sys3::fmi3String, visible: $crate::sys3::fmi3Boolean, logging_on: $crate::sys3::fmi3Boolean, instance_environment: $crate::sys3::fmi3InstanceEnvironment, log_message: $crate::sys3::fmi3LogMessageCallback) -> $crate::sys3::fmi3Instance;
+            fmi3InstantiateCoSimulation: fmi3InstantiateCoSimulationTYPE = instantiate_co_simulation(instance_name: $crate::sys3::fmi3String, instantiation_token: $crate::sys3::fmi3String, resource_path: $crate::sys3::fmi3String, visible: $crate::sys3::fmi3Boolean, logging_on: $crate::sys3::fmi3Boolean, event_mode_used: $crate::sys3::fmi3Boolean, early_return_allowed: $crate::sys3::fmi3Boolean, required_intermediate_variables: *const $crate::sys3::fmi3ValueReference, n_required_intermediate_variables: usize, instance_environment: $crate::sys3::fmi3InstanceEnvironment, log_message: $crate::sys3::fmi3LogMessageCallback, intermediate_update: $crate::sys3::fmi3IntermediateUpdateCallback) -> $crate::sys3::fmi3Instance;
+            fmi3InstantiateScheduledExecution: fmi3InstantiateScheduledExecutionTYPE = instantiate_scheduled_execution(instance_name: $crate::sys3::fmi3String, instantiation_token: $crate::sys3::fmi3String, resource_path: $crate::sys3::fmi3String, visible: $crate::sys3::fmi3Boolean, logging_on: $crate::sys3::fmi3Boolean, instance_environment: $crate::sys3::fmi3InstanceEnvironment, log_message: $crate::sys3::fmi3LogMessageCallback, clock_update: $crate::sys3::fmi3ClockUpdateCallback, lock_preemption: $crate::sys3::fmi3LockPreemptionCallback, unlock_preemption: $crate::sys3::fmi3UnlockPreemptionCallback) -> $crate::sys3::fmi3Instance;
+            fmi3FreeInstance: fmi3FreeInstanceTYPE = free_instance(instance: $crate::sys3::fmi3Instance) -> ();
+            fmi3EnterInitializationMode: fmi3EnterInitializationModeTYPE = enter_initialization_mode(instance: $crate::sys3::fmi3Instance, tolerance_defined: $crate::sys3::fmi3Boolean, tolerance: $crate::sys3::fmi3Float64, start_time: $crate::sys3::fmi3Float64, stop_time_defined: $crate::sys3::fmi3Boolean, stop_time: $crate::sys3::fmi3Float64) -> $crate::sys3::fmi3Status;
+            fmi3GetFloat32: fmi3GetFloat32TYPE = get_float32(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, values: *mut $crate::sys3::fmi3Float32, n_values: usize) -> $crate::sys3::fmi3Status;
+            fmi3GetFloat64: fmi3GetFloat64TYPE = get_float64(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, values: *mut $crate::sys3::fmi3Float64, n_values: usize) -> $crate::sys3::fmi3Status;
+            fmi3GetInt8: fmi3GetInt8TYPE = get_int8(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, values: *mut $crate::sys3::fmi3Int8, n_values: usize) -> $crate::sys3::fmi3Status;
+            fmi3GetUInt8: fmi3GetUInt8TYPE = get_uint8(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, values: *mut $crate::sys3::fmi3UInt8, n_values: usize) -> $crate::sys3::fmi3Status;
+            fmi3GetInt16: fmi3GetInt16TYPE = get_int16(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, values: *mut $crate::sys3::fmi3Int16, n_values: usize) -> $crate::sys3::fmi3Status;
+            fmi3GetUInt16: fmi3GetUInt16TYPE = get_uint16(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, values: *mut $crate::sys3::fmi3UInt16, n_values: usize) -> $crate::sys3::fmi3Status;
+            fmi3GetInt32: fmi3GetInt32TYPE = get_int32(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, values: *mut $crate::sys3::fmi3Int32, n_values: usize) -> $crate::sys3::fmi3Status;
+            fmi3GetUInt32: fmi3GetUInt32TYPE = get_uint32(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, values: *mut $crate::sys3::fmi3UInt32, n_values: usize) -> $crate::sys3::fmi3Status;
+            fmi3GetInt64: fmi3GetInt64TYPE = get_int64(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, values: *mut $crate::sys3::fmi3Int64, n_values: usize) -> $crate::sys3::fmi3Status;
+            fmi3GetUInt64: fmi3GetUInt64TYPE = get_uint64(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, values: *mut $crate::sys3::fmi3UInt64, n_values: usize) -> $crate::sys3::fmi3Status;
+            fmi3GetBoolean: fmi3GetBooleanTYPE = get_boolean(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, values: *mut $crate::sys3::fmi3Boolean, n_values: usize) -> $crate::sys3::fmi3Status;
+            fmi3GetString: fmi3GetStringTYPE = get_string(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, values: *mut $crate::sys3::fmi3String, n_values: usize) -> $crate::sys3::fmi3Status;
+            fmi3GetBinary: fmi3GetBinaryTYPE = get_binary(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, value_sizes: *mut usize, values: *mut $crate::sys3::fmi3Binary, n_values: usize) -> $crate::sys3::fmi3Status;
+            fmi3GetClock: fmi3GetClockTYPE = get_clock(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, values: *mut $crate::sys3::fmi3Clock) -> $crate::sys3::fmi3Status;
+            fmi3SetFloat32: fmi3SetFloat32TYPE = set_float32(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, values: *const $crate::sys3::fmi3Float32, n_values: usize) -> $crate::sys3::fmi3Status;
+            fmi3SetFloat64: fmi3SetFloat64TYPE = set_float64(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, values: *const $crate::sys3::fmi3Float64, n_values: usize) -> $crate::sys3::fmi3Status;
+            fmi3SetInt8: fmi3SetInt8TYPE = set_int8(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, values: *const $crate::sys3::fmi3Int8, n_values: usize) -> $crate::sys3::fmi3Status;
+            fmi3SetUInt8: fmi3SetUInt8TYPE = set_uint8(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, values: *const $crate::sys3::fmi3UInt8, n_values: usize) -> $crate::sys3::fmi3Status;
+            fmi3SetInt16: fmi3SetInt16TYPE = set_int16(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, values: *const $crate::sys3::fmi3Int16, n_values: usize) -> $crate::sys3::fmi3Status;
+            fmi3SetUInt16: fmi3SetUInt16TYPE = set_uint16(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, values: *const $crate::sys3::fmi3UInt16, n_values: usize) -> $crate::sys3::fmi3Status;
+            fmi3SetInt32: fmi3SetInt32TYPE = set_int32(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, values: *const $crate::sys3::fmi3Int32, n_values: usize) -> $crate::sys3::fmi3Status;
+            fmi3SetUInt32: fmi3SetUInt32TYPE = set_uint32(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, values: *const $crate::sys3::fmi3UInt32, n_values: usize) -> $crate::sys3::fmi3Status;
+            fmi3SetInt64: fmi3SetInt64TYPE = set_int64(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, values: *const $crate::sys3::fmi3Int64, n_values: usize) -> $crate::sys3::fmi3Status;
+            fmi3SetUInt64: fmi3SetUInt64TYPE = set_uint64(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, values: *const $crate::sys3::fmi3UInt64, n_values: usize) -> $crate::sys3::fmi3Status;
+            fmi3SetBoolean: fmi3SetBooleanTYPE = set_boolean(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, values: *const $crate::sys3::fmi3Boolean, n_values: usize) -> $crate::sys3::fmi3Status;
+            fmi3SetString: fmi3SetStringTYPE = set_string(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, values: *const $crate::sys3::fmi3String, n_values: usize) -> $crate::sys3::fmi3Status;
+            fmi3SetBinary: fmi3SetBinaryTYPE = set_binary(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, value_sizes: *const usize, values: *const $crate::sys3::fmi3Binary, n_values: usize) -> $crate::sys3::fmi3Status;
+            fmi3SetClock: fmi3SetClockTYPE = set_clock(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, values: *const $crate::sys3::fmi3Clock) -> $crate::sys3::fmi3Status;
+            fmi3GetNumberOfVariableDependencies: fmi3GetNumberOfVariableDependenciesTYPE = get_number_of_variable_dependencies(instance: $crate::sys3::fmi3Instance, value_reference: $crate::sys3::fmi3ValueReference, n_dependencies: *mut usize) -> $crate::sys3::fmi3Status;
+            fmi3GetVariableDependencies: fmi3GetVariableDependenciesTYPE = get_variable_dependencies(instance: $crate::sys3::fmi3Instance, dependent: $crate::sys3::fmi3ValueReference, element_indices_of_dependent: *mut usize, independents: *mut $crate::sys3::fmi3ValueReference, element_indices_of_independents: *mut usize, dependency_kinds: *mut $crate::sys3::fmi3DependencyKind, n_dependencies: usize) -> $crate::sys3::fmi3Status;
+            fmi3GetFMUState: fmi3GetFMUStateTYPE = get_fmu_state(instance: $crate::sys3::fmi3Instance, fmu_state: *mut $crate::sys3::fmi3FMUState) -> $crate::sys3::fmi3Status;
+            fmi3SetFMUState: fmi3SetFMUStateTYPE = set_fmu_state(instance: $crate::sys3::fmi3Instance, fmu_state: $crate::sys3::fmi3FMUState) -> $crate::sys3::fmi3Status;
+            fmi3FreeFMUState: fmi3FreeFMUStateTYPE = free_fmu_state(instance: $crate::sys3::fmi3Instance, fmu_state: *mut $crate::sys3::fmi3FMUState) -> $crate::sys3::fmi3Status;
+            fmi3SerializedFMUStateSize: fmi3SerializedFMUStateSizeTYPE = serialized_fmu_state_size(instance: $crate::sys3::fmi3Instance, fmu_state: $crate::sys3::fmi3FMUState, size: *mut usize) -> $crate::sys3::fmi3Status;
+            fmi3SerializeFMUState: fmi3SerializeFMUStateTYPE = serialize_fmu_state(instance: $crate::sys3::fmi3Instance, fmu_state: $crate::sys3::fmi3FMUState, serialized_state: *mut $crate::sys3::fmi3Byte, size: usize) -> $crate::sys3::fmi3Status;
+            fmi3DeserializeFMUState: fmi3DeserializeFMUStateTYPE = deserialize_fmu_state(instance: $crate::sys3::fmi3Instance, serialized_state: *const $crate::sys3::fmi3Byte, size: usize, fmu_state: *mut $crate::sys3::fmi3FMUState) -> $crate::sys3::fmi3Status;
+            fmi3GetDirectionalDerivative: fmi3GetDirectionalDerivativeTYPE = get_directional_derivative(instance: $crate::sys3::fmi3Instance, unknowns: *const $crate::sys3::fmi3ValueReference, n_unknowns: usize, knowns: *const $crate::sys3::fmi3ValueReference, n_knowns: usize, seed: *const $crate::sys3::fmi3Float64, n_seed: usize, sensitivity: *mut $crate::sys3::fmi3Float64, n_sensitivity: usize) -> $crate::sys3::fmi3Status;
+            fmi3GetAdjointDerivative: fmi3GetAdjointDerivativeTYPE = get_adjoint_derivative(instance: $crate::sys3::fmi3Instance, unknowns: *const $crate::sys3::fmi3ValueReference, n_unknowns: usize, knowns: *const $crate::sys3::fmi3ValueReference, n_knowns: usize, seed: *const $crate::sys3::fmi3Float64, n_seed: usize, sensitivity: *mut $crate::sys3::fmi3Float64, n_sensitivity: usize) -> $crate::sys3::fmi3Status;
+            fmi3GetIntervalDecimal: fmi3GetIntervalDecimalTYPE = get_interval_decimal(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, intervals: *mut $crate::sys3::fmi3Float64, qualifiers: *mut $crate::sys3::fmi3IntervalQualifier) -> $crate::sys3::fmi3Status;
+            fmi3GetIntervalFraction: fmi3GetIntervalFractionTYPE = get_interval_fraction(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, counters: *mut $crate::sys3::fmi3UInt64, resolutions: *mut $crate::sys3::fmi3UInt64, qualifiers: *mut $crate::sys3::fmi3IntervalQualifier) -> $crate::sys3::fmi3Status;
+            fmi3GetShiftDecimal: fmi3GetShiftDecimalTYPE = get_shift_decimal(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, shifts: *mut $crate::sys3::fmi3Float64) -> $crate::sys3::fmi3Status;
+            fmi3GetShiftFraction: fmi3GetShiftFractionTYPE = get_shift_fraction(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, counters: *mut $crate::sys3::fmi3UInt64, resolutions: *mut $crate::sys3::fmi3UInt64) -> $crate::sys3::fmi3Status;
+            fmi3SetIntervalDecimal: fmi3SetIntervalDecimalTYPE = set_interval_decimal(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, intervals: *const $crate::sys3::fmi3Float64) -> $crate::sys3::fmi3Status;
+            fmi3SetIntervalFraction: fmi3SetIntervalFractionTYPE = set_interval_fraction(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, counters: *const $crate::sys3::fmi3UInt64, resolutions: *const $crate::sys3::fmi3UInt64) -> $crate::sys3::fmi3Status;
+            fmi3SetShiftDecimal: fmi3SetShiftDecimalTYPE = set_shift_decimal(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, shifts: *const $crate::sys3::fmi3Float64) -> $crate::sys3::fmi3Status;
+            fmi3SetShiftFraction: fmi3SetShiftFractionTYPE = set_shift_fraction(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, counters: *const $crate::sys3::fmi3UInt64, resolutions: *const $crate::sys3::fmi3UInt64) -> $crate::sys3::fmi3Status;
+            fmi3UpdateDiscreteStates: fmi3UpdateDiscreteStatesTYPE = update_discrete_states(instance: $crate::sys3::fmi3Instance, discrete_states_need_update: *mut $crate::sys3::fmi3Boolean, terminate_simulation: *mut $crate::sys3::fmi3Boolean, nominals_of_continuous_states_changed: *mut $crate::sys3::fmi3Boolean, values_of_continuous_states_changed: *mut $crate::sys3::fmi3Boolean, next_event_time_defined: *mut $crate::sys3::fmi3Boolean, next_event_time: *mut $crate::sys3::fmi3Float64) -> $crate::sys3::fmi3Status;
+            fmi3CompletedIntegratorStep: fmi3CompletedIntegratorStepTYPE = completed_integrator_step(instance: $crate::sys3::fmi3Instance, no_set_fmu_state_prior_to_current_point: $crate::sys3::fmi3Boolean, enter_event_mode: *mut $crate::sys3::fmi3Boolean, terminate_simulation: *mut $crate::sys3::fmi3Boolean) -> $crate::sys3::fmi3Status;
+            fmi3SetTime: fmi3SetTimeTYPE = set_time(instance: $crate::sys3::fmi3Instance, time: $crate::sys3::fmi3Float64) -> $crate::sys3::fmi3Status;
+            fmi3SetContinuousStates: fmi3SetContinuousStatesTYPE = set_continuous_states(instance: $crate::sys3::fmi3Instance, continuous_states: *const $crate::sys3::fmi3Float64, n_continuous_states: usize) -> $crate::sys3::fmi3Status;
+            fmi3GetContinuousStateDerivatives: fmi3GetContinuousStateDerivativesTYPE = get_continuous_state_derivatives(instance: $crate::sys3::fmi3Instance, derivatives: *mut $crate::sys3::fmi3Float64, n_continuous_states: usize) -> $crate::sys3::fmi3Status;
+            fmi3GetEventIndicators: fmi3GetEventIndicatorsTYPE = get_event_indicators(instance: $crate::sys3::fmi3Instance, event_indicators: *mut $crate::sys3::fmi3Float64, n_event_indicators: usize) -> $crate::sys3::fmi3Status;
+            fmi3GetContinuousStates: fmi3GetContinuousStatesTYPE = get_continuous_states(instance: $crate::sys3::fmi3Instance, continuous_states: *mut $crate::sys3::fmi3Float64, n_continuous_states: usize) -> $crate::sys3::fmi3Status;
+            fmi3GetNominalsOfContinuousStates: fmi3GetNominalsOfContinuousStatesTYPE = get_nominals_of_continuous_states(instance: $crate::sys3::fmi3Instance, nominals: *mut $crate::sys3::fmi3Float64, n_continuous_states: usize) -> $crate::sys3::fmi3Status;
+            fmi3GetNumberOfEventIndicators: fmi3GetNumberOfEventIndicatorsTYPE = get_number_of_event_indicators(instance: $crate::sys3::fmi3Instance, n_event_indicators: *mut usize) -> $crate::sys3::fmi3Status;
+            fmi3GetNumberOfContinuousStates: fmi3GetNumberOfContinuousStatesTYPE = get_number_of_continuous_states(instance: $crate::sys3::fmi3Instance, n_continuous_states: *mut usize) -> $crate::sys3::fmi3Status;
+            fmi3GetOutputDerivatives: fmi3GetOutputDerivativesTYPE = get_output_derivatives(instance: $crate::sys3::fmi3Instance, value_references: *const $crate::sys3::fmi3ValueReference, n_value_references: usize, orders: *const $crate::sys3::fmi3Int32, values: *mut $crate::sys3::fmi3Float64, n_values: usize) -> $crate::sys3::fmi3Status;
+            fmi3DoStep: fmi3DoStepTYPE = do_step(instance: $crate::sys3::fmi3Instance, current_communication_point: $crate::sys3::fmi3Float64, communication_step_size: $crate::sys3::fmi3Float64, no_set_fmu_state_prior_to_current_point: $crate::sys3::fmi3Boolean, event_handling_needed: *mut $crate::sys3::fmi3Boolean, terminate_simulation: *mut $crate::sys3::fmi3Boolean, early_return: *mut $crate::sys3::fmi3Boolean, last_successful_time: *mut $crate::sys3::fmi3Float64) -> $crate::sys3::fmi3Status;
+            fmi3ActivateModelPartition: fmi3ActivateModelPartitionTYPE = activate_model_partition(instance: $crate::sys3::fmi3Instance, clock_reference: $crate::sys3::fmi3ValueReference, activation_time: $crate::sys3::fmi3Float64) -> $crate::sys3::fmi3Status;
+            fmi3ExitInitializationMode: fmi3ExitInitializationModeTYPE = exit_initialization_mode(instance: $crate::sys3::fmi3Instance) -> $crate::sys3::fmi3Status;
+            fmi3EnterEventMode: fmi3EnterEventModeTYPE = enter_event_mode(instance: $crate::sys3::fmi3Instance) -> $crate::sys3::fmi3Status;
+            fmi3Terminate: fmi3TerminateTYPE = terminate(instance: $crate::sys3::fmi3Instance) -> $crate::sys3::fmi3Status;
+            fmi3Reset: fmi3ResetTYPE = reset(instance: $crate::sys3::fmi3Instance) -> $crate::sys3::fmi3Status;
+            fmi3EnterConfigurationMode: fmi3EnterConfigurationModeTYPE = enter_configuration_mode(instance: $crate::sys3::fmi3Instance) -> $crate::sys3::fmi3Status;
+            fmi3ExitConfigurationMode: fmi3ExitConfigurationModeTYPE = exit_configuration_mode(instance: $crate::sys3::fmi3Instance) -> $crate::sys3::fmi3Status;
+            fmi3EvaluateDiscreteStates: fmi3EvaluateDiscreteStatesTYPE = evaluate_discrete_states(instance: $crate::sys3::fmi3Instance) -> $crate::sys3::fmi3Status;
+            fmi3EnterContinuousTimeMode: fmi3EnterContinuousTimeModeTYPE = enter_continuous_time_mode(instance: $crate::sys3::fmi3Instance) -> $crate::sys3::fmi3Status;
+            fmi3EnterStepMode: fmi3EnterStepModeTYPE = enter_step_mode(instance: $crate::sys3::fmi3Instance) -> $crate::sys3::fmi3Status;
         }
     };
 }

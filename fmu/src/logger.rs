@@ -28,10 +28,21 @@ enum Category {
 /// `logAll`: the last declared category, an alias for all the others.
 const LOG_ALL: usize = LOG_CATEGORIES.len() - 1;
 
+/// Where messages go: the FMI 2.0 logger (a printf-style callback with the instance
+/// name) or the FMI 3.0 one (plain text; the instance environment identifies the
+/// instance).
+#[derive(Clone, Copy)]
+enum Sink {
+    Fmi2(fmi2CallbackLogger, fmi2ComponentEnvironment),
+    Fmi3(
+        crate::sys3::fmi3LogMessageCallback,
+        crate::sys3::fmi3InstanceEnvironment,
+    ),
+}
+
 /// The master's logger plus which categories are switched on.
 pub struct Logger {
-    callback: fmi2CallbackLogger,
-    environment: fmi2ComponentEnvironment,
+    sink: Sink,
     instance_name: CString,
     enabled: [bool; LOG_ALL],
 }
@@ -40,8 +51,7 @@ impl Logger {
     /// A logger that drops every message (for using a model outside an FMI master).
     pub fn silent() -> Self {
         Logger {
-            callback: None,
-            environment: std::ptr::null_mut(),
+            sink: Sink::Fmi2(None, std::ptr::null_mut()),
             instance_name: CString::default(),
             enabled: [false; LOG_ALL],
         }
@@ -56,11 +66,22 @@ impl Logger {
         let mut enabled = [true; LOG_ALL];
         enabled[Category::Events as usize] = logging_on;
         Logger {
-            callback,
-            environment,
+            sink: Sink::Fmi2(callback, environment),
             instance_name,
             enabled,
         }
+    }
+
+    /// A logger for an FMI 3.0 instance: its messages name the FMI 3.0 functions.
+    pub(crate) fn new3(
+        callback: crate::sys3::fmi3LogMessageCallback,
+        environment: crate::sys3::fmi3InstanceEnvironment,
+        instance_name: CString,
+        logging_on: bool,
+    ) -> Self {
+        let mut logger = Logger::new(None, std::ptr::null_mut(), instance_name, logging_on);
+        logger.sink = Sink::Fmi3(callback, environment);
+        logger
     }
 
     pub fn instance_name(&self) -> &str {
@@ -113,29 +134,65 @@ impl Logger {
     }
 
     fn send(&self, status: fmi2Status, category: Category, message: &str) {
-        let Some(callback) = self.callback else {
-            return;
-        };
         if !self.enabled[category as usize] {
             return;
         }
-        let category = CString::new(LOG_CATEGORIES[category as usize].0).unwrap_or_default();
-        // The message is a printf format string for the master: '%' is doubled so that
-        // masters that format it and masters that print it as-is both show the text.
-        let message =
-            CString::new(message.replace('\0', " ").replace('%', "%%")).unwrap_or_default();
-        // SAFETY: the callback and environment are the master's, given at instantiation;
-        // every string passed is NUL-terminated and outlives the call.
-        unsafe {
-            callback(
-                self.environment,
-                self.instance_name.as_ptr(),
-                status,
-                category.as_ptr(),
-                message.as_ptr(),
-            );
+        let name = CString::new(LOG_CATEGORIES[category as usize].0).unwrap_or_default();
+        match self.sink {
+            Sink::Fmi2(None, _) | Sink::Fmi3(None, _) => {}
+            Sink::Fmi2(Some(callback), environment) => {
+                // The message is a printf format string for the master: '%' is doubled so
+                // that masters that format it and masters that print it as-is both show
+                // the text.
+                let message =
+                    CString::new(message.replace('\0', " ").replace('%', "%%")).unwrap_or_default();
+                // SAFETY: the callback and environment are the master's, given at
+                // instantiation; every string passed is NUL-terminated and outlives the call.
+                unsafe {
+                    callback(
+                        environment,
+                        self.instance_name.as_ptr(),
+                        status,
+                        name.as_ptr(),
+                        message.as_ptr(),
+                    );
+                }
+            }
+            Sink::Fmi3(Some(callback), environment) => {
+                let text = format!("{}: {}", self.instance_name(), fmi3_words(message));
+                let message = CString::new(text.replace('\0', " ")).unwrap_or_default();
+                // SAFETY: as above; fmi3Status has the values of fmi2Status for OK to Error.
+                unsafe { callback(environment, status, name.as_ptr(), message.as_ptr()) };
+            }
         }
     }
+}
+
+/// The layer's messages name FMI 2.0 functions and states; an FMI 3.0 instance runs the
+/// same code, so its messages are reworded with the FMI 3.0 names.
+pub(crate) fn fmi3_words(message: &str) -> String {
+    const RENAMED: &[(&str, &str)] = &[
+        ("fmi2GetReal", "fmi3GetFloat64"),
+        ("fmi2SetReal", "fmi3SetFloat64"),
+        ("fmi2GetInteger", "fmi3GetInt32"),
+        ("fmi2SetInteger", "fmi3SetInt32"),
+        ("fmi2DeSerializeFMUstate", "fmi3DeserializeFMUState"),
+        ("FMUstate", "FMUState"),
+        ("fmi2NewDiscreteStates", "fmi3UpdateDiscreteStates"),
+        ("fmi2GetDerivatives", "fmi3GetContinuousStateDerivatives"),
+        ("fmi2SetupExperiment", "fmi3EnterInitializationMode"),
+        ("fmi2Error", "fmi3Error"),
+        ("fmi2", "fmi3"),
+        ("StepComplete (initialized)", "StepMode"),
+        ("FMI 2.0", "FMI 3.0"),
+    ];
+    let mut text = message.to_string();
+    for (from, to) in RENAMED {
+        if text.contains(from) {
+            text = text.replace(from, to);
+        }
+    }
+    text
 }
 
 #[cfg(test)]

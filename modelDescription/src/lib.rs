@@ -12,6 +12,7 @@ pub mod read;
 pub mod units;
 mod variable;
 pub mod xml;
+pub mod xml3;
 
 pub use units::Unit;
 pub use variable::{

@@ -153,7 +153,7 @@ fn render<M>(
 
 /// Each unit once, with the display units of every variant of it the table uses (e.g.
 /// rad/s shown as deg/s for rates and as rpm for rotor speeds).
-fn used_units<M>(variables: &[Variable<M>]) -> Vec<(Unit, Vec<DisplayUnit>)> {
+pub(crate) fn used_units<M>(variables: &[Variable<M>]) -> Vec<(Unit, Vec<DisplayUnit>)> {
     let mut units: Vec<(Unit, Vec<DisplayUnit>)> = Vec::new();
     for v in variables {
         let Kind::Real { unit: Some(u), .. } = v.kind else {
@@ -176,7 +176,11 @@ fn used_units<M>(variables: &[Variable<M>]) -> Vec<(Unit, Vec<DisplayUnit>)> {
 }
 
 fn write_units<M>(x: &mut String, variables: &[Variable<M>]) {
-    let units = used_units(variables);
+    write_unit_list(x, used_units(variables));
+}
+
+/// `<UnitDefinitions>` of `units` (the same element in FMI 2.0 and 3.0).
+pub(crate) fn write_unit_list(x: &mut String, units: Vec<(Unit, Vec<DisplayUnit>)>) {
     if units.is_empty() {
         return;
     }
@@ -250,15 +254,15 @@ fn write_type_definitions<M>(x: &mut String, variables: &[Variable<M>]) {
 }
 
 /// The continuous states and their derivatives (positions in the table).
-struct States {
-    states: Vec<usize>,
+pub(crate) struct States {
+    pub states: Vec<usize>,
     /// (derivative, its state).
-    derivatives: Vec<(usize, usize)>,
+    pub derivatives: Vec<(usize, usize)>,
 }
 
 /// Checks that a Model Exchange model declares each state's derivative once, and that
 /// only such a model declares states.
-fn states_of<M>(variables: &[Variable<M>], info: &ModelInfo) -> Result<States, String> {
+pub(crate) fn states_of<M>(variables: &[Variable<M>], info: &ModelInfo) -> Result<States, String> {
     let states: Vec<usize> = (0..variables.len())
         .filter(|&i| variables[i].role == Role::State)
         .collect();
@@ -368,7 +372,7 @@ fn write_variable<M>(
     x.push_str("    </ScalarVariable>\n");
 }
 
-fn write_bounds(x: &mut String, (min, max): (Option<f64>, Option<f64>)) {
+pub(crate) fn write_bounds(x: &mut String, (min, max): (Option<f64>, Option<f64>)) {
     if let Some(min) = min {
         let _ = write!(x, " min=\"{}\"", format_real(min));
     }

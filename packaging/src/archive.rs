@@ -7,8 +7,11 @@ use std::path::Path;
 use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, ZipWriter};
 
-/// The FMI platform folder of the machine building the archive.
+/// The FMI 2.0 platform folder of the machine building the archive.
 pub const PLATFORM: &str = "linux64";
+/// The FMI 3.0 platform tuples of the Linux and the Windows binaries.
+pub const PLATFORM3: &str = "x86_64-linux";
+pub const PLATFORM3_WINDOWS: &str = "x86_64-windows";
 
 /// A model's binary for one FMI platform: its folder, the library's file extension, its
 /// bytes.

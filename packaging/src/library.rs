@@ -45,6 +45,33 @@ impl ModelLibrary {
         self.text(b"quadfmu_model_description")
     }
 
+    /// The FMI 3.0 modelDescription.xml of the same binary.
+    pub fn model_description3(&self) -> Result<String, String> {
+        type Describe3 = unsafe extern "C" fn(*const c_char, *mut c_char, usize) -> usize;
+        // SAFETY: the symbol is defined by fmu::export_fmu! with exactly this signature.
+        let f: Symbol<Describe3> = unsafe { self.library.get(b"quadfmu_model_description3") }
+            .map_err(|e| format!("{} has no FMI 3.0 description: {e}", self.name))?;
+        // SAFETY: NULL parameters ask for the built-in start values; a NULL buffer of
+        // capacity 0 only asks for the length.
+        let len = unsafe { f(std::ptr::null(), std::ptr::null_mut(), 0) };
+        let mut buffer = vec![0u8; len + 1];
+        // SAFETY: the buffer holds `buffer.len()` writable bytes.
+        unsafe {
+            f(
+                std::ptr::null(),
+                buffer.as_mut_ptr() as *mut c_char,
+                buffer.len(),
+            )
+        };
+        buffer.truncate(len);
+        let text = String::from_utf8(buffer)
+            .map_err(|_| format!("{}: description is not UTF-8", self.name))?;
+        match text.strip_prefix("error: ") {
+            Some(e) => Err(format!("{}: {e}", self.name)),
+            None => Ok(text),
+        }
+    }
+
     pub fn variable_docs(&self) -> Result<String, String> {
         self.text(b"quadfmu_variable_docs")
     }

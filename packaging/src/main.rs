@@ -5,10 +5,11 @@
 //! archive always describes exactly the binary it carries.
 //!
 //! ```text
-//! quadfmu-package fmu  LIBRARY... [--out DIR] [--resources ID=DIR]... [--windows DIR]
+//! quadfmu-package fmu  LIBRARY... [--out DIR] [--resources ID=DIR]... [--windows DIR] [--fmi3 DIR3]
 //!                                               # DIR/<modelIdentifier>.fmu (default target/fmu),
 //!                                               # the files of DIR in the resources/ of model ID,
-//!                                               # and binaries/win64/ from the DLLs in --windows DIR
+//!                                               # and binaries/win64/ from the DLLs in --windows DIR;
+//!                                               # the FMI 3.0 FMU of the same binaries in DIR3
 //! quadfmu-package docs LIBRARY... [--out DIR]   # DIR/<modelName>.md (default docs/variables)
 //! quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H] [--feed SINK=SOURCE] [--set INSTANCE.NAME=VALUE] [--vehicles N [--spacing D] [--shared NAME]] [--exchange NAME]
 //! ```
@@ -34,7 +35,7 @@ fn main() -> ExitCode {
 }
 
 fn run(args: Vec<String>) -> Result<(), String> {
-    let usage = "usage: quadfmu-package fmu|docs LIBRARY... [--out DIR] [--resources ID=DIR] [--windows DIR]\n       \
+    let usage = "usage: quadfmu-package fmu|docs LIBRARY... [--out DIR] [--resources ID=DIR] [--windows DIR] [--fmi3 DIR]\n       \
                  quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H] [--feed SINK=SOURCE] [--set INSTANCE.NAME=VALUE] [--vehicles N [--spacing D] [--shared NAME]] [--exchange NAME]";
     let (command, rest) = args.split_first().ok_or(usage)?;
     if command == "ssp" {
@@ -44,6 +45,7 @@ fn run(args: Vec<String>) -> Result<(), String> {
     let mut out = None;
     let mut resources: Vec<(String, PathBuf)> = Vec::new();
     let mut windows = None;
+    let mut fmi3 = None;
     let mut it = rest.iter();
     while let Some(arg) = it.next() {
         if arg == "--out" {
@@ -52,6 +54,8 @@ fn run(args: Vec<String>) -> Result<(), String> {
             windows = Some(PathBuf::from(
                 it.next().ok_or("--windows needs a directory")?,
             ));
+        } else if arg == "--fmi3" {
+            fmi3 = Some(PathBuf::from(it.next().ok_or("--fmi3 needs a directory")?));
         } else if arg == "--resources" {
             let given = it.next().ok_or("--resources needs ID=DIR")?;
             let (id, dir) = given.split_once('=').ok_or(format!(
@@ -70,8 +74,15 @@ fn run(args: Vec<String>) -> Result<(), String> {
             let out = out.unwrap_or_else(|| PathBuf::from("target/fmu"));
             let mut used = vec![false; resources.len()];
             for lib in &libraries {
-                let path = package(lib, &out, &resources, &mut used, windows.as_deref())?;
-                println!("{}", path.display());
+                let versions = [
+                    Some((Version::Fmi2, &out)),
+                    fmi3.as_ref().map(|d| (Version::Fmi3, d)),
+                ];
+                for (version, dir) in versions.into_iter().flatten() {
+                    let path =
+                        package(lib, dir, &resources, &mut used, windows.as_deref(), version)?;
+                    println!("{}", path.display());
+                }
             }
             match resources.iter().zip(&used).find(|(_, used)| !**used) {
                 Some(((id, _), _)) => Err(format!(
@@ -100,15 +111,29 @@ fn run(args: Vec<String>) -> Result<(), String> {
 /// `resources` folders given for its identifier (marked in `used`), and the same model's
 /// Windows DLL from `windows` (`libNAME.so` → `NAME.dll`, cross-built from the same
 /// source: the modelDescription is the Linux library's).
+#[derive(Clone, Copy, PartialEq)]
+enum Version {
+    Fmi2,
+    Fmi3,
+}
+
 fn package(
     library: &Path,
     out: &Path,
     resources: &[(String, PathBuf)],
     used: &mut [bool],
     windows: Option<&Path>,
+    version: Version,
 ) -> Result<PathBuf, String> {
     let model = ModelLibrary::open(library)?;
-    let xml = model.model_description()?;
+    let (xml, linux, win) = match version {
+        Version::Fmi2 => (model.model_description()?, archive::PLATFORM, "win64"),
+        Version::Fmi3 => (
+            model.model_description3()?,
+            archive::PLATFORM3,
+            archive::PLATFORM3_WINDOWS,
+        ),
+    };
     let identifier = model.model_identifier()?;
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let binary = std::fs::read(library).map_err(|e| format!("{}: {e}", library.display()))?;
@@ -135,7 +160,7 @@ fn package(
         }
     }
     let mut binaries = vec![archive::Binary {
-        platform: archive::PLATFORM,
+        platform: linux,
         extension: "so",
         bytes: &binary,
     }];
@@ -149,7 +174,7 @@ fn package(
     };
     if let Some(bytes) = &dll {
         binaries.push(archive::Binary {
-            platform: "win64",
+            platform: win,
             extension: "dll",
             bytes,
         });

@@ -1,0 +1,297 @@
+//! `modelDescription.xml` for FMI 3.0 Co-Simulation and Model Exchange, from the same
+//! variable table as the FMI 2.0 one ([`crate::xml`]).
+//!
+//! Readings of FMI 3.0 made here:
+//! - Every variable keeps its FMI 2.0 value reference and name: arrays stay scalars
+//!   (`omega_cmd[1]` … `omega_cmd[4]`, legal structured names in FMI 3.0), so a connection,
+//!   a parameter file or a script works with either version.
+//! - FMI 3.0 asks for one independent variable and a variable behind each event
+//!   indicator: `time` and `event_indicator[k]` are appended after the table
+//!   ([`time_reference`], [`indicator_reference`]).
+//! - The `instantiationToken` is the FMI 2.0 GUID of the same binary and start values.
+//! - Real → `Float64`, Integer → `Int32`, Enumeration → `Enumeration` (Int64 get/set).
+
+use std::fmt::Write as _;
+
+use crate::units::SECOND;
+use crate::variable::{Dependencies, Kind, Variable, format_real};
+use crate::xml::{States, escape, states_of, used_units, write_bounds, write_unit_list};
+use crate::{Causality, GENERATION_TOOL, LOG_CATEGORIES, ModelInfo};
+
+/// The value reference of the independent variable `time` in FMI 3.0.
+pub fn time_reference<M>(variables: &[Variable<M>]) -> u32 {
+    variables.len() as u32
+}
+
+/// The value reference of event indicator `k` (0-based) in FMI 3.0.
+pub fn indicator_reference<M>(variables: &[Variable<M>], k: usize) -> u32 {
+    (variables.len() + 1 + k) as u32
+}
+
+/// The complete FMI 3.0 modelDescription.xml; `defaults` as for the FMI 2.0 one.
+pub fn model_description<M>(
+    info: &ModelInfo,
+    variables: &[Variable<M>],
+    defaults: &mut M,
+) -> Result<String, String> {
+    let token = crate::xml::guid(info, variables, defaults)?;
+    let dependencies = Dependencies::of(variables)?;
+    let states = states_of(variables, info)?;
+    let e = escape;
+    let mut x = String::new();
+    x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    let _ = writeln!(
+        x,
+        "<fmiModelDescription fmiVersion=\"3.0\" modelName=\"{}\" instantiationToken=\"{token}\" \
+         description=\"{}\" generationTool=\"{}\" variableNamingConvention=\"structured\">",
+        e(info.model_name),
+        e(info.description),
+        e(GENERATION_TOOL),
+    );
+    let common = "needsExecutionTool=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" \
+                  canGetAndSetFMUState=\"true\" canSerializeFMUState=\"true\" \
+                  providesDirectionalDerivatives=\"false\" providesAdjointDerivatives=\"false\"";
+    if info.model_exchange.is_some() {
+        let _ = writeln!(
+            x,
+            "  <ModelExchange modelIdentifier=\"{}\" {common} needsCompletedIntegratorStep=\"true\" \
+             providesEvaluateDiscreteStates=\"false\"/>",
+            e(info.model_identifier)
+        );
+    }
+    let _ = writeln!(
+        x,
+        "  <CoSimulation modelIdentifier=\"{}\" {common} \
+         canHandleVariableCommunicationStepSize=\"true\" maxOutputDerivativeOrder=\"0\" \
+         providesIntermediateUpdate=\"false\" mightReturnEarlyFromDoStep=\"false\" \
+         canReturnEarlyAfterIntermediateUpdate=\"false\" hasEventMode=\"false\"/>",
+        e(info.model_identifier)
+    );
+
+    let mut units = used_units(variables);
+    if !units.iter().any(|(u, _)| u.name == SECOND.name) {
+        units.push((SECOND, Vec::new()));
+    }
+    write_unit_list(&mut x, units);
+    write_type_definitions(&mut x, variables);
+
+    x.push_str("  <LogCategories>\n");
+    for (name, description) in LOG_CATEGORIES {
+        let description = description.replace("fmi2", "fmi3");
+        let _ = writeln!(
+            x,
+            "    <Category name=\"{name}\" description=\"{}\"/>",
+            e(&description)
+        );
+    }
+    x.push_str("  </LogCategories>\n");
+    let d = info.default_experiment;
+    let _ = writeln!(
+        x,
+        "  <DefaultExperiment startTime=\"{}\" stopTime=\"{}\" stepSize=\"{}\"/>",
+        format_real(d.start_time),
+        format_real(d.stop_time),
+        format_real(d.step_size)
+    );
+
+    x.push_str("  <ModelVariables>\n");
+    for (i, v) in variables.iter().enumerate() {
+        let of = states
+            .derivatives
+            .iter()
+            .find(|(d, _)| *d == i)
+            .map(|(_, s)| *s);
+        write_variable(&mut x, i, v, defaults, of);
+    }
+    let _ = writeln!(
+        x,
+        "    <Float64 name=\"time\" valueReference=\"{}\" causality=\"independent\" \
+         variability=\"continuous\" unit=\"s\" description=\"Simulation time\"/>",
+        time_reference(variables)
+    );
+    let indicators = info.model_exchange.map_or(0, |m| m.event_indicators);
+    for k in 0..indicators {
+        let _ = writeln!(
+            x,
+            "    <Float64 name=\"event_indicator[{}]\" valueReference=\"{}\" causality=\"local\" \
+             variability=\"continuous\" initial=\"calculated\" description=\"Model Exchange: \
+             event indicator {} (an event where it changes sign)\"/>",
+            k + 1,
+            indicator_reference(variables, k),
+            k + 1
+        );
+    }
+    x.push_str("  </ModelVariables>\n");
+    write_model_structure(&mut x, variables, &dependencies, &states, indicators);
+    x.push_str("</fmiModelDescription>\n");
+    Ok(x)
+}
+
+fn write_type_definitions<M>(x: &mut String, variables: &[Variable<M>]) {
+    let mut seen: Vec<&str> = Vec::new();
+    for v in variables {
+        let Kind::Enumeration { ty, .. } = v.kind else {
+            continue;
+        };
+        if seen.contains(&ty.name) {
+            continue;
+        }
+        if seen.is_empty() {
+            x.push_str("  <TypeDefinitions>\n");
+        }
+        seen.push(ty.name);
+        let _ = writeln!(x, "    <EnumerationType name=\"{}\">", escape(ty.name));
+        for item in ty.items {
+            let _ = writeln!(
+                x,
+                "      <Item name=\"{}\" value=\"{}\" description=\"{}\"/>",
+                escape(item.name),
+                item.value,
+                escape(item.description)
+            );
+        }
+        x.push_str("    </EnumerationType>\n");
+    }
+    if !seen.is_empty() {
+        x.push_str("  </TypeDefinitions>\n");
+    }
+}
+
+fn write_variable<M>(
+    x: &mut String,
+    vr: usize,
+    v: &Variable<M>,
+    defaults: &mut M,
+    derivative_of: Option<usize>,
+) {
+    let element = match v.kind {
+        Kind::Real { .. } => "Float64",
+        Kind::Integer { .. } => "Int32",
+        Kind::Boolean { .. } => "Boolean",
+        Kind::String { .. } => "String",
+        Kind::Enumeration { .. } => "Enumeration",
+    };
+    let _ = write!(
+        x,
+        "    <{element} name=\"{}\" valueReference=\"{vr}\" description=\"{}\" causality=\"{}\" \
+         variability=\"{}\"",
+        escape(&v.name),
+        escape(v.description),
+        v.causality.as_str(),
+        v.variability.as_str()
+    );
+    if let Some(initial) = v.initial() {
+        let _ = write!(x, " initial=\"{initial}\"");
+    }
+    let start = v.has_start().then(|| v.value_text(defaults));
+    match &v.kind {
+        Kind::Real {
+            unit,
+            display_unit,
+            check,
+            ..
+        } => {
+            if let Some(u) = unit {
+                let _ = write!(x, " unit=\"{}\"", escape(u.name));
+            }
+            if let Some(d) = display_unit {
+                let _ = write!(x, " displayUnit=\"{}\"", escape(d));
+            }
+            write_bounds(x, check.bounds());
+            if let Some(s) = derivative_of {
+                let _ = write!(x, " derivative=\"{s}\"");
+            }
+        }
+        Kind::Integer { check, .. } => {
+            let (min, max) = check.bounds();
+            if let Some(min) = min {
+                let _ = write!(x, " min=\"{}\"", min as i64);
+            }
+            if let Some(max) = max {
+                let _ = write!(x, " max=\"{}\"", max as i64);
+            }
+        }
+        Kind::Enumeration { ty, .. } => {
+            let _ = write!(x, " declaredType=\"{}\"", escape(ty.name));
+        }
+        Kind::Boolean { .. } | Kind::String { .. } => {}
+    }
+    match (&v.kind, start) {
+        (Kind::String { .. }, Some(s)) => {
+            let _ = writeln!(
+                x,
+                ">\n      <Start value=\"{}\"/>\n    </String>",
+                escape(&s)
+            );
+        }
+        (_, Some(s)) => {
+            let _ = writeln!(x, " start=\"{}\"/>", escape(&s));
+        }
+        (_, None) => x.push_str("/>\n"),
+    }
+}
+
+fn unknown(x: &mut String, element: &str, vr: usize, deps: Option<&[usize]>) {
+    let _ = write!(x, "    <{element} valueReference=\"{vr}\"");
+    if let Some(deps) = deps {
+        let list: Vec<String> = deps.iter().map(|d| d.to_string()).collect();
+        let _ = write!(x, " dependencies=\"{}\"", list.join(" "));
+        if !deps.is_empty() {
+            let kinds = vec!["dependent"; deps.len()].join(" ");
+            let _ = write!(x, " dependenciesKind=\"{kinds}\"");
+        }
+    }
+    x.push_str("/>\n");
+}
+
+/// As in FMI 2.0 (see `xml::write_model_structure`), with value references for indices;
+/// the event indicators depend on every state and input (a superset).
+fn write_model_structure<M>(
+    x: &mut String,
+    variables: &[Variable<M>],
+    deps: &Dependencies,
+    states: &States,
+    indicators: usize,
+) {
+    let of = |c: &[Causality]| -> Vec<usize> {
+        (0..variables.len())
+            .filter(|&i| c.contains(&variables[i].causality))
+            .collect()
+    };
+    let inputs = of(&[Causality::Input]);
+    let knowns = of(&[Causality::Input, Causality::Parameter]);
+    let mut continuous: Vec<usize> = states.states.iter().chain(&inputs).copied().collect();
+    continuous.sort_unstable();
+    x.push_str("  <ModelStructure>\n");
+    for (o, on) in &deps.outputs {
+        let mut d: Vec<usize> = on.iter().chain(&states.states).copied().collect();
+        d.sort_unstable();
+        unknown(x, "Output", *o, Some(&d));
+    }
+    let mut derivatives: Vec<usize> = states.derivatives.iter().map(|(d, _)| *d).collect();
+    derivatives.sort_unstable();
+    for d in derivatives {
+        unknown(x, "ContinuousStateDerivative", d, Some(&continuous));
+    }
+    let mut initial: Vec<(usize, &[usize])> = deps
+        .initial
+        .iter()
+        .map(|(i, d)| (*i, d.as_slice()))
+        .collect();
+    initial.extend(states.states.iter().map(|&s| (s, knowns.as_slice())));
+    initial.extend(
+        states
+            .derivatives
+            .iter()
+            .map(|&(d, _)| (d, knowns.as_slice())),
+    );
+    initial.sort_by_key(|(i, _)| *i);
+    for (i, d) in initial {
+        unknown(x, "InitialUnknown", i, Some(d));
+    }
+    for k in 0..indicators {
+        let vr = indicator_reference(variables, k) as usize;
+        unknown(x, "EventIndicator", vr, Some(&continuous));
+    }
+    x.push_str("  </ModelStructure>\n");
+}
