@@ -28,6 +28,7 @@ import time
 import numpy as np
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi3 import FMU3Slave
 from fmpy.ssp.ssd import read_ssd
 
 # Short names for the metrics: which component's variable plays which role.
@@ -48,16 +49,76 @@ def with_roles(run):
     return run
 
 
+class _Fmi3Slave:
+    """An fmpy FMU3Slave behind the FMU2Slave calls the loop makes: Float64 for Real,
+    Int32 for Integer, Int64 for Enumeration; initialization takes the start time."""
+
+    def __init__(self, md, **kw):
+        self.slave = FMU3Slave(**kw)
+        self.enums = {v.valueReference for v in md.modelVariables if v.type == "Enumeration"}
+        self.start = 0.0
+
+    def instantiate(self):
+        self.slave.instantiate()
+
+    def setupExperiment(self, startTime=0.0):
+        self.start = startTime
+
+    def enterInitializationMode(self):
+        self.slave.enterInitializationMode(startTime=self.start)
+
+    def exitInitializationMode(self):
+        self.slave.exitInitializationMode()
+
+    def setReal(self, vrs, values):
+        self.slave.setFloat64(vrs, values)
+
+    def getReal(self, vrs):
+        return self.slave.getFloat64(vrs)
+
+    def setInteger(self, vrs, values):
+        for vr, x in zip(vrs, values):
+            (self.slave.setInt64 if vr in self.enums else self.slave.setInt32)([vr], [x])
+
+    def getInteger(self, vrs):
+        return [(self.slave.getInt64 if vr in self.enums else self.slave.getInt32)([vr])[0] for vr in vrs]
+
+    def setBoolean(self, vrs, values):
+        self.slave.setBoolean(vrs, values)
+
+    def getBoolean(self, vrs):
+        return self.slave.getBoolean(vrs)
+
+    def setString(self, vrs, values):
+        self.slave.setString(vrs, values)
+
+    def doStep(self, currentCommunicationPoint, communicationStepSize):
+        self.slave.doStep(currentCommunicationPoint, communicationStepSize)
+
+    def terminate(self):
+        self.slave.terminate()
+
+    def freeInstance(self):
+        self.slave.freeInstance()
+
+
 class _Component:
-    """One FMU of the system, instantiated with fmpy."""
+    """One FMU of the system, instantiated with fmpy (FMI 2.0 or 3.0 Co-Simulation)."""
 
     def __init__(self, name, fmu_path):
         self.name = name
         self.md = read_model_description(fmu_path)
         self.dir = extract(fmu_path)
+        kw = dict(guid=self.md.guid, unzipDirectory=self.dir,
+                  modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+        if self.md.fmiVersion.startswith("3."):
+            self.slave = _Fmi3Slave(self.md, **kw)
+            # The loop speaks FMI 2.0 type names; value references are unchanged.
+            for v in self.md.modelVariables:
+                v.type = {"Float64": "Real", "Int32": "Integer"}.get(v.type, v.type)
+        else:
+            self.slave = FMU2Slave(**kw)
         self.vars = {v.name: v for v in self.md.modelVariables}
-        self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
-                               modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
         self.inputs = [v for v in self.md.modelVariables if v.causality == "input"]
         self.outputs = [v for v in self.md.modelVariables if v.causality == "output"]
         # Direct feed-through: an output declares a dependency on an input.
