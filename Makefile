@@ -46,6 +46,8 @@ fmus: system-deps
 	  target/release/quadfmu-package fmu $(MODEL_LIBS) --out $(FMU_DIR) --fmi3 $(FMU3_DIR) $$windows \
 	  --resources Trajectory=trajectory/resources --resources World=environment/world/resources
 	target/release/quadfmu-package ssp $(SSP) --name CircleTracking --start 0 --stop 10 --step 0.001 $(SEED_COMPONENTS)
+	target/release/quadfmu-package ssp $(FMU3_DIR)/CircleTracking.ssp --name CircleTracking --start 0 --stop 10 --step 0.001 \
+	  trajectory=$(FMU3_DIR)/Trajectory.fmu controller=$(FMU3_DIR)/CascadedPid.fmu plant=$(FMU3_DIR)/Quadrotor.fmu
 	target/release/quadfmu-package ssp $(FMU_DIR)/CircleTrackingWind.ssp --name CircleTrackingWind \
 	  --start 0 --stop 10 --step 0.001 $(SEED_COMPONENTS) wind=$(FMU_DIR)/Wind.fmu --feed wind=plant $(AERO) --set wind.w20=15.4
 	target/release/quadfmu-package ssp $(FMU_DIR)/CircleTrackingSensors.ssp --name CircleTrackingSensors \

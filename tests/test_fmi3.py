@@ -328,3 +328,54 @@ def test_unsupported_calls_are_refused_with_a_reason(unpacked):
         assert "hasEventMode" in log.text()
     finally:
         s.freeInstance()
+
+
+def test_the_native_master_flies_fmi3_co_simulation_as_fmi2(quadfmu_bin, tmp_path):
+    """target/fmu3/CircleTracking.ssp (the three FMI 3.0 FMUs) in `quadfmu run`: the
+    FMI 2.0 system's results, value for value."""
+    from master_helpers import read_csv, run
+
+    runs = {}
+    for label, ssp in (("3", FMU3_DIR / "CircleTracking.ssp"), ("2", packaged("CircleTracking", ".ssp"))):
+        done = run(quadfmu_bin, "run", ssp, "--strict", "--out", tmp_path / f"{label}.csv")
+        assert done.returncode == 0, done.stderr
+        runs[label] = (read_csv(tmp_path / f"{label}.csv"), done.stdout)
+    (a, printed), (b, _) = runs["3"], runs["2"]
+    assert set(a) == set(b)
+    for k in b:
+        assert np.array_equal(a[k], b[k]), k
+    assert "RMS x error" in printed
+
+
+def test_the_native_master_mixes_fmi3_co_simulation_and_fmi2_model_exchange(quadfmu_bin, tmp_path):
+    """Trajectory and controller as FMI 3.0 Co-Simulation, the plant as FMI 2.0 Model
+    Exchange integrated by the master: the all-FMI 2.0 system with the ME plant."""
+    from master_helpers import PACKAGE, read_csv, run
+
+    fmu2 = packaged("Quadrotor").parent
+    systems = {}
+    for label, (traj, ctrl) in {"mixed": (FMU3_DIR, FMU3_DIR), "fmi2": (fmu2, fmu2)}.items():
+        ssp = tmp_path / f"{label}.ssp"
+        done = subprocess.run([str(PACKAGE), "ssp", str(ssp), f"trajectory={traj / 'Trajectory.fmu'}",
+                               f"controller={ctrl / 'CascadedPid.fmu'}", f"plant={fmu2 / 'Quadrotor.fmu'}",
+                               "--exchange", "plant", "--set", "plant.motor_time_constant=0.02"],
+                              capture_output=True, text=True)
+        assert done.returncode == 0, done.stderr
+        done = run(quadfmu_bin, "run", ssp, "--strict", "--out", tmp_path / f"{label}.csv")
+        assert done.returncode == 0, done.stderr
+        systems[label] = read_csv(tmp_path / f"{label}.csv")
+    for k in ("plant.x", "plant.y", "plant.z", "plant.phi", "plant.theta", "plant.psi"):
+        assert np.array_equal(systems["mixed"][k], systems["fmi2"][k]), k
+
+
+def test_the_native_master_says_it_does_not_integrate_fmi3_model_exchange(quadfmu_bin, tmp_path):
+    from master_helpers import PACKAGE, run
+
+    ssp = tmp_path / "me3.ssp"
+    done = subprocess.run([str(PACKAGE), "ssp", str(ssp), f"trajectory={fmu3('Trajectory')}",
+                           f"controller={fmu3('CascadedPid')}", f"plant={fmu3('Quadrotor')}",
+                           "--exchange", "plant"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    done = run(quadfmu_bin, "run", ssp, "--quiet")
+    assert done.returncode == 1
+    assert "Model Exchange of an FMI 3.0 FMU" in done.stderr, done.stderr

@@ -1,5 +1,8 @@
-//! Reading any FMI 2.0 modelDescription.xml: the one reader the master, the packaging
-//! tool, the viewer and CAD import share (feature `read`).
+//! Reading any FMI 2.0 or FMI 3.0 modelDescription.xml: the one reader the master, the
+//! packaging tool, the viewer and CAD import share (feature `read`). An FMI 3.0
+//! description is read into the same shape: Float32/Float64 as Real, the integer types
+//! as Integer, positions and dependencies resolved from value references, the
+//! instantiationToken as the GUID.
 //!
 //! It keeps what tools act on: the Co-Simulation capabilities, the variables with their
 //! types, start values, units and enumeration items, the unit definitions, and the
@@ -135,6 +138,167 @@ fn indices(text: Option<&str>, what: &str, count: usize) -> Result<Option<Vec<us
         .map(Some)
 }
 
+fn child<'a, 'i>(n: roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxmltree::Node<'a, 'i>> {
+    n.children().find(|c| c.has_tag_name(tag))
+}
+
+/// An FMI 3.0 description (its root element) into `md`.
+fn parse3(root: roxmltree::Node, mut md: ModelDescription) -> Result<ModelDescription, String> {
+    let attr = |n: roxmltree::Node, a: &str| n.attribute(a).unwrap_or_default().to_string();
+    md.guid = attr(root, "instantiationToken");
+    if let Some(cs) = child(root, "CoSimulation") {
+        md.co_simulation = Some(CoSimulation {
+            model_identifier: attr(cs, "modelIdentifier"),
+            can_handle_variable_communication_step_size: boolean(
+                cs.attribute("canHandleVariableCommunicationStepSize"),
+            ),
+            can_get_and_set_fmu_state: boolean(cs.attribute("canGetAndSetFMUState")),
+        });
+    }
+    md.model_exchange = child(root, "ModelExchange").map(|me| attr(me, "modelIdentifier"));
+    if let Some(units) = child(root, "UnitDefinitions") {
+        md.units = units
+            .children()
+            .filter(|c| c.has_tag_name("Unit"))
+            .map(UnitDefinition::from_node)
+            .collect();
+    }
+    let mut enums: Vec<(&str, Vec<(String, i32)>)> = Vec::new();
+    let mut declared_units: Vec<(&str, &str)> = Vec::new();
+    if let Some(types) = child(root, "TypeDefinitions") {
+        for t in types.children().filter(|c| c.is_element()) {
+            let name = t.attribute("name").unwrap_or_default();
+            if t.has_tag_name("EnumerationType") {
+                let items = t
+                    .children()
+                    .filter(|i| i.has_tag_name("Item"))
+                    .filter_map(|i| {
+                        Some((
+                            i.attribute("name")?.to_string(),
+                            i.attribute("value")?.parse().ok()?,
+                        ))
+                    })
+                    .collect();
+                enums.push((name, items));
+            } else if let Some(unit) = t.attribute("unit") {
+                declared_units.push((name, unit));
+            }
+        }
+    }
+    let list = child(root, "ModelVariables").ok_or("modelDescription.xml: no ModelVariables")?;
+    let mut derivative_vrs = Vec::new();
+    for v in list.children().filter(|n| n.is_element()) {
+        let name = attr(v, "name");
+        let ty = match v.tag_name().name() {
+            "Float64" | "Float32" => VarType::Real,
+            "Int8" | "UInt8" | "Int16" | "UInt16" | "Int32" | "UInt32" | "Int64" | "UInt64" => {
+                VarType::Integer
+            }
+            "Boolean" => VarType::Boolean,
+            "String" => VarType::String,
+            "Enumeration" => VarType::Enumeration,
+            other => {
+                return Err(format!(
+                    "modelDescription.xml: variable {name} is of type {other}, which this \
+                     reader does not handle"
+                ));
+            }
+        };
+        let value_reference = v
+            .attribute("valueReference")
+            .and_then(|r| r.parse().ok())
+            .ok_or_else(|| {
+                format!("modelDescription.xml: variable {name} has no valueReference")
+            })?;
+        let declared = v.attribute("declaredType");
+        let items = match (ty, declared) {
+            (VarType::Enumeration, Some(d)) => enums
+                .iter()
+                .find(|(n, _)| *n == d)
+                .map(|(_, i)| i.clone())
+                .unwrap_or_default(),
+            _ => Vec::new(),
+        };
+        let unit = v
+            .attribute("unit")
+            .or_else(|| {
+                declared
+                    .and_then(|d| declared_units.iter().find(|(n, _)| *n == d))
+                    .map(|(_, u)| *u)
+            })
+            .map(str::to_string);
+        let start = match ty {
+            VarType::String => child(v, "Start").and_then(|s| s.attribute("value")),
+            _ => v.attribute("start"),
+        };
+        let default_variability = if ty == VarType::Real {
+            "continuous"
+        } else {
+            "discrete"
+        };
+        derivative_vrs.push(
+            v.attribute("derivative")
+                .and_then(|d| d.parse::<u32>().ok()),
+        );
+        md.variables.push(ScalarVariable {
+            name,
+            value_reference,
+            ty,
+            causality: v.attribute("causality").unwrap_or("local").to_string(),
+            variability: v
+                .attribute("variability")
+                .unwrap_or(default_variability)
+                .to_string(),
+            start: start.map(str::to_string),
+            unit,
+            items,
+            derivative: None,
+        });
+    }
+    let position: std::collections::HashMap<u32, usize> = md
+        .variables
+        .iter()
+        .enumerate()
+        .map(|(i, v)| (v.value_reference, i))
+        .collect();
+    let at = |vr: &str, what: &str| -> Result<usize, String> {
+        vr.parse::<u32>()
+            .ok()
+            .and_then(|r| position.get(&r).copied())
+            .ok_or_else(|| format!("{what}: \"{vr}\" is not the value reference of a variable"))
+    };
+    for (i, d) in derivative_vrs.into_iter().enumerate() {
+        if let Some(vr) = d {
+            md.variables[i].derivative = Some(at(&vr.to_string(), "derivative")?);
+        }
+    }
+    if let Some(ms) = child(root, "ModelStructure") {
+        for u in ms.children().filter(|c| c.is_element()) {
+            let section = u.tag_name().name();
+            let index = at(u.attribute("valueReference").unwrap_or_default(), section)?;
+            let dependencies = match u.attribute("dependencies") {
+                None => None,
+                Some(text) => Some(
+                    text.split_whitespace()
+                        .map(|d| at(d, section))
+                        .collect::<Result<Vec<_>, _>>()?,
+                ),
+            };
+            let unknown = Unknown {
+                index,
+                dependencies,
+            };
+            match section {
+                "Output" => md.outputs.push(unknown),
+                "InitialUnknown" => md.initial_unknowns.push(unknown),
+                "EventIndicator" => md.event_indicators += 1,
+                _ => {}
+            }
+        }
+    }
+    Ok(md)
+}
+
 /// Parses the text of a modelDescription.xml.
 pub fn parse(xml: &str) -> Result<ModelDescription, String> {
     let doc = roxmltree::Document::parse(xml).map_err(|e| format!("modelDescription.xml: {e}"))?;
@@ -149,8 +313,8 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
         guid: attr(root, "guid"),
         ..Default::default()
     };
-    fn child<'a, 'i>(n: roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxmltree::Node<'a, 'i>> {
-        n.children().find(|c| c.has_tag_name(tag))
+    if md.fmi_version.starts_with("3.") {
+        return parse3(root, md);
     }
     if let Some(cs) = child(root, "CoSimulation") {
         md.co_simulation = Some(CoSimulation {

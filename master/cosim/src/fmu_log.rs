@@ -41,16 +41,24 @@ impl log::Log for FmuLogger {
         if !self.enabled(record.metadata()) {
             return;
         }
-        let message = record.args().to_string();
+        let mut message = record.args().to_string();
+        // FMI 2.0 messages come with the instance as target; FMI 3.0 ones with the log
+        // category, and quadfmu FMUs begin them with "instance: ".
+        let mut instance = record.target().to_string();
+        if instance.starts_with("log")
+            && let Some((name, rest)) = message.split_once(": ")
+        {
+            instance = name.to_string();
+            message = rest.to_string();
+        }
         if record.level() == log::Level::Error
             && let Ok(mut last) = self.last_errors.lock()
         {
-            last.insert(record.target().to_string(), message.clone());
+            last.insert(instance.clone(), message.clone());
         }
         if !self.quiet {
             eprintln!(
-                "[{}] {}: {message}",
-                record.target(),
+                "[{instance}] {}: {message}",
                 record.level().as_str().to_lowercase()
             );
         }
