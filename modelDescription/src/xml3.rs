@@ -295,3 +295,122 @@ fn write_model_structure<M>(
     }
     x.push_str("  </ModelStructure>\n");
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::units::{METER, SECOND};
+    use crate::{Check, DefaultExperiment, ModelExchange, field};
+
+    #[derive(Default)]
+    struct Toy {
+        u: f64,
+        y: f64,
+        x: f64,
+        dx: f64,
+        gain: f64,
+        label: String,
+    }
+
+    const INFO: ModelInfo = ModelInfo {
+        model_exchange: Some(ModelExchange {
+            event_indicators: 2,
+            sampled: false,
+        }),
+        model_name: "Toy",
+        model_identifier: "Toy",
+        description: "toy",
+        default_experiment: DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 1.0,
+            step_size: 0.1,
+        },
+    };
+
+    fn table() -> Vec<Variable<Toy>> {
+        type V = Variable<Toy>;
+        vec![
+            V::parameter("gain", None, Check::Positive, "gain", field!(gain)),
+            V::input("u", METER, "input", field!(u)),
+            V::output("y", METER, "fed through", field!(y)).depends_on(&["u"]),
+            V::state("x", METER, "a state", field!(x)),
+            V::derivative("der(x)", SECOND, "x", "its rate", field!(dx)),
+            V::string_parameter("label", "a text", field!(label)),
+        ]
+    }
+
+    fn toy() -> Toy {
+        Toy {
+            gain: 2.5,
+            label: "a & b".into(),
+            ..Toy::default()
+        }
+    }
+
+    #[test]
+    fn fmi3_description_keeps_value_references_and_adds_time_and_indicators() {
+        let xml = model_description(&INFO, &table(), &mut toy()).unwrap();
+        let guid = crate::xml::guid(&INFO, &table(), &mut toy()).unwrap();
+        assert!(
+            xml.contains(&format!("instantiationToken=\"{guid}\"")),
+            "{xml}"
+        );
+        assert!(
+            xml.contains("<Float64 name=\"u\" valueReference=\"1\""),
+            "{xml}"
+        );
+        assert!(xml.contains("derivative=\"3\""), "{xml}");
+        assert!(xml.contains("<Start value=\"a &amp; b\"/>"), "{xml}");
+        assert!(
+            xml.contains("<Float64 name=\"time\" valueReference=\"6\" causality=\"independent\"")
+        );
+        assert!(xml.contains("<Float64 name=\"event_indicator[2]\" valueReference=\"8\""));
+        // Dependencies by value reference: y on u and the state x.
+        assert!(
+            xml.contains("<Output valueReference=\"2\" dependencies=\"1 3\" dependenciesKind=\"dependent dependent\"/>"),
+            "{xml}"
+        );
+        assert!(
+            xml.contains("<ContinuousStateDerivative valueReference=\"4\" dependencies=\"1 3\"")
+        );
+        assert!(xml.contains("<EventIndicator valueReference=\"7\""));
+    }
+
+    #[cfg(feature = "read")]
+    #[test]
+    fn the_reader_reads_both_versions_alike() {
+        let two = crate::read::parse(
+            &crate::xml::model_description(&INFO, &table(), &mut toy()).unwrap(),
+        )
+        .unwrap();
+        let three =
+            crate::read::parse(&model_description(&INFO, &table(), &mut toy()).unwrap()).unwrap();
+        assert_eq!(two.guid, three.guid);
+        assert_eq!(three.event_indicators, 2);
+        for (a, b) in two.variables.iter().zip(&three.variables) {
+            assert_eq!(
+                (
+                    &a.name,
+                    a.value_reference,
+                    a.ty,
+                    &a.causality,
+                    &a.start,
+                    &a.unit,
+                    a.derivative
+                ),
+                (
+                    &b.name,
+                    b.value_reference,
+                    b.ty,
+                    &b.causality,
+                    &b.start,
+                    &b.unit,
+                    b.derivative
+                )
+            );
+        }
+        assert_eq!(three.variables.last().unwrap().name, "event_indicator[2]");
+        assert_eq!(two.outputs, three.outputs);
+        assert_eq!(two.initial_unknowns, three.initial_unknowns);
+    }
+}
