@@ -173,7 +173,9 @@ def test_controller_declares_its_feedthrough(controller):
     yaw moment on three (test_fmi_conformance perturbs each input to check them all)."""
     md = controller.md
     inputs = {v.name for v in md.modelVariables if v.causality == "input"}
-    deps = {u.variable.name: {d.name for d in u.dependencies} for u in md.outputs}
+    # Less the six error integrals every output also lists (its Model Exchange states).
+    deps = {u.variable.name: {d.name for d in u.dependencies if not d.name.startswith("integral_")}
+            for u in md.outputs}
     assert all(deps[f"omega_cmd[{i}]"] == inputs for i in range(1, 5))
     assert deps["u4"] == {"psi_ref", "psi", "r"}
     assert deps["u1"] == {"z_ref", "vz_ref", "az_ref", "z", "vz", "phi", "theta"}

@@ -235,7 +235,16 @@ def test_directional_derivatives_and_serialization_check_the_state(fmus):
         s.fmi2GetDirectionalDerivative(s.component, vr, 1, known, 1, dv, out)
     assert "fmi2GetDirectionalDerivative is not allowed in state Instantiated" in log.text()
     s.freeInstance()
+    # The Quadrotor provides them (tests/test_directional_derivatives.py): in Co-Simulation
+    # a command moves no output at once.
     s, log = initialized(f)
+    s.fmi2GetDirectionalDerivative(s.component, vr, 1, known, 1, dv, out)
+    assert out[0] == 0.0
+    s.freeInstance()
+    # The others provide none.
+    c = fmus["CascadedPid"]
+    s, log = initialized(c)
+    vr[0], known[0] = c.vr["omega_cmd[1]"], c.vr["x_ref"]
     with pytest.raises(FMICallException):
         s.fmi2GetDirectionalDerivative(s.component, vr, 1, known, 1, dv, out)
     assert "does not provide directional derivatives" in log.text()
@@ -377,8 +386,10 @@ def test_every_unknown_declares_its_dependencies(fmus):
         outs, initial = structure(f)
         assert set(outs) <= set(initial)
     outs, initial = structure(fmus["CascadedPid"])
-    assert outs["u4"] == {"psi_ref", "psi", "r"}
-    assert outs["omega_cmd[1]"] == {v.name for v in inputs(fmus["CascadedPid"])}
+    # Each output also lists the six Model Exchange states (the error integrals).
+    integrals = {f"integral_{c}" for c in ("x", "y", "z", "phi", "theta", "psi")}
+    assert outs["u4"] == {"psi_ref", "psi", "r"} | integrals
+    assert outs["omega_cmd[1]"] == {v.name for v in inputs(fmus["CascadedPid"])} | integrals
     outs, initial = structure(fmus["Quadrotor"])
     # Only the acceleration feels an input at once: the wind, through the drag. (Each
     # output also lists the 17 Model Exchange states: a superset, set aside here.)

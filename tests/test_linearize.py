@@ -61,7 +61,31 @@ def test_the_chains_are_the_hover_s(hover):
     assert close(entry(lin, "c", "z", "body.z"), 1.0) and close(entry(lin, "c", "x", "body.z"), 0.0)
 
 
+def test_the_jacobians_are_the_fmu_s_exact_derivatives(hover, quadfmu_bin, tmp_path):
+    """The Quadrotor provides directional derivatives: linearize takes them (the hover's
+    entries to the last bit), and the same FMU with the attribute off goes by central
+    differences, which agree to 1e-6."""
+    import re
+
+    from master_helpers import rewrite_member
+
+    lin, printed = hover
+    assert lin["method"] == "directional derivatives" and "Jacobians by directional derivatives" in printed
+    assert entry(lin, "a", "body.vx", "body.q_y") == 2 * G and entry(lin, "a", "body.q_x", "body.p") == 0.5
+    plain = rewrite_member(packaged("Quadrotor"), tmp_path / "Quadrotor.fmu", "modelDescription.xml",
+                           lambda text: re.sub(r'providesDirectionalDerivative="true"',
+                                               'providesDirectionalDerivative="false"', text))
+    out = tmp_path / "fd.json"
+    done = run(quadfmu_bin, "linearize", plain, "--at", "hover", "--set", "motor_time_constant=0.05", "--out", out)
+    assert done.returncode == 0, done.stderr
+    fd = json.loads(out.read_text())
+    assert fd["method"] == "central differences"
+    for k in "abcd":
+        x, y = np.array(lin[k]), np.array(fd[k])
+        assert np.all(np.abs(x - y) <= 1e-6 * np.maximum(1.0, np.abs(x))), k
+
+
 def test_a_model_without_continuous_states_is_refused(quadfmu_bin, tmp_path):
-    done = run(quadfmu_bin, "linearize", packaged("CascadedPid"), "--out", tmp_path / "x.json")
+    done = run(quadfmu_bin, "linearize", packaged("Lqr"), "--out", tmp_path / "x.json")
     assert done.returncode == 1
     assert "no continuous states to linearize" in done.stderr

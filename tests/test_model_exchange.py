@@ -263,9 +263,9 @@ STARTS = {
 @pytest.mark.parametrize("fmu", ALL, ids=[f.stem for f in ALL])
 def test_every_fmu_is_model_exchange_and_gives_its_co_simulation_values(fmu):
     """Every FMU validates as Model Exchange too and, simulated so by fmpy, gives at each
-    sample the values of its Co-Simulation at 1 ms: the sampled-data models (controllers,
-    wind, sensors, estimator, world) step once per time event, the Quadrotor and the
-    Trajectory are integrated and evaluated."""
+    sample the values of its Co-Simulation at 1 ms: the sampled-data models (the other
+    controllers, wind, sensors, estimator, world) step once per time event; the Quadrotor,
+    CascadedPid's integrals and the Trajectory are integrated and evaluated."""
     assert validate_fmu(str(fmu)) == []
     assert read_model_description(str(fmu)).modelExchange is not None
     start = STARTS.get(fmu.stem, {})
@@ -274,7 +274,10 @@ def test_every_fmu_is_model_exchange_and_gives_its_co_simulation_values(fmu):
     b = simulate_fmu(str(fmu), fmi_type="CoSimulation", stop_time=0.2, output_interval=1e-3,
                      start_values=start, step_size=1e-3)
     a = on_grid(a, b)
-    scale = 1e-6 if fmu.stem == "Quadrotor" else 1e-12  # CVode against RK4; else the same steps
+    # The Quadrotor: CVode against RK4. CascadedPid: its integrals are continuous states in
+    # ME, Euler sums of held errors in CS (the pitch integral grows quadratically here: 2e-7).
+    # The others step the same way in both.
+    scale = 1e-6 if fmu.stem in ("Quadrotor", "CascadedPid") else 1e-12
     for name in b.dtype.names:
         if name in ("time", "solve_time"):
             continue
@@ -320,3 +323,50 @@ def test_the_master_refuses_model_exchange_of_a_co_simulation_only_fmu(quadfmu_b
     done = run(quadfmu_bin, "run", bad, "--quiet")
     assert done.returncode == 1
     assert "asks for Model Exchange" in done.stderr and "no <ModelExchange>" in done.stderr, done.stderr
+
+
+def test_the_pid_integrals_are_continuous_states():
+    """CascadedPid as Model Exchange: six error integrals as states (d/dt ∫e = e), the
+    anti-windup bound an event. With a held 0.3 m x error and a 1 m z error, ∫e_x = 0.3·t
+    and ∫e_z = t until it meets integral_limit_z = 0.5 at t = 0.5 s, where it stays."""
+    fmu = packaged("CascadedPid")
+    md = read_model_description(str(fmu))
+    states = [d.variable.derivative.name for d in md.derivatives]
+    assert states == [f"integral_{c}" for c in ("x", "y", "z", "phi", "theta", "psi")]
+    assert md.numberOfEventIndicators == 12
+    r = simulate_fmu(str(fmu), fmi_type="ModelExchange", stop_time=1.0, output_interval=0.01,
+                     start_values={"x_ref": 0.3, "z_ref": 1.0}, relative_tolerance=1e-10,
+                     output=["integral_x", "integral_z", "integral_y", "omega_cmd[1]"])
+    t = r["time"]
+    assert np.allclose(r["integral_x"], 0.3 * t, rtol=1e-9, atol=1e-12)
+    assert np.allclose(r["integral_z"], np.minimum(t, 0.5), rtol=1e-9, atol=1e-9)
+    assert np.all(r["integral_z"][t > 0.5 + 1e-9] == 0.5) and np.all(r["integral_y"] == 0.0)
+
+
+def test_the_native_master_integrates_the_controller_as_model_exchange(quadfmu_bin, tmp_path):
+    """The seed scenario with the controller's integrals integrated by the master (RK4 in
+    1 ms sub-steps, inputs held) flies as the Co-Simulation controller does (its Euler
+    integrals), and with the plant as Model Exchange too."""
+    from master_helpers import read_csv, run
+
+    runs = {}
+    for label, extra in (("cs", ()), ("me", ("--exchange", "controller")),
+                         ("both", ("--exchange", "controller", "--exchange", "plant"))):
+        ssp = seed_system(tmp_path, f"Seed_{label}", *extra)
+        done = run(quadfmu_bin, "run", ssp, "--strict", "--out", tmp_path / f"{label}.csv")
+        assert done.returncode == 0, done.stderr
+        runs[label] = read_csv(tmp_path / f"{label}.csv")
+    for label in ("me", "both"):
+        for k in ("plant.x", "plant.y", "plant.z"):
+            assert np.max(np.abs(runs[label][k] - runs["cs"][k])) < 1e-5, (label, k)  # 1.2e-6 m
+        t = runs[label]["time"]
+        w = (t >= 3.0 - 1e-9) & (t <= 10.0 + 1e-9)
+        for axis, bound in (("x", 0.04), ("y", 0.04), ("z", 0.03)):
+            e = runs[label][f"plant.{axis}"][w] - runs[label][f"trajectory.{axis}_ref"][w]
+            assert np.sqrt(np.mean(e ** 2)) < bound, (label, axis)
+
+
+def test_a_sampled_error_derivative_is_refused_in_model_exchange():
+    with pytest.raises(Exception):
+        simulate_fmu(str(packaged("CascadedPid")), fmi_type="ModelExchange", stop_time=0.01,
+                     start_values={"derivative_on_measurement": False})

@@ -40,6 +40,8 @@ def hosts(tmp_path_factory):
     source = HOST / "fmi2host.c"
     subprocess.run(["gcc", "-O2", "-o", where / "fmi2host", source, "-ldl"], check=True)
     subprocess.run(["x86_64-w64-mingw32-gcc", "-O2", "-o", where / "fmi2host.exe", source], check=True)
+    subprocess.run(["gcc", "-O2", "-o", where / "fmi3host", HOST / "fmi3host.c", "-ldl"], check=True)
+    subprocess.run(["x86_64-w64-mingw32-gcc", "-O2", "-o", where / "fmi3host.exe", HOST / "fmi3host.c"], check=True)
     subprocess.run(["x86_64-w64-mingw32-gcc", "-O2", "-shared", "-o", where / "bcryptprimitives.dll",
                     HOST / "bcryptprimitives.c", "-ladvapi32"], check=True)
     env = {**os.environ, "WINEPREFIX": str(where / "prefix"), "WINEDEBUG": "-all", "WINEDLLOVERRIDES": "mscoree,mshtml="}
@@ -112,3 +114,34 @@ def test_the_windows_dll_gives_the_linux_values(hosts, fmu, tmp_path):
     off = {k: (linux[k], win[k]) for k in linux
            if k != "solve_time" and abs(linux[k] - win[k]) > 1e-12 * max(1.0, abs(linux[k]))}
     assert not off, off
+
+
+FMU3 = ROOT / "target" / "fmu3" / "Quadrotor.fmu"
+
+
+def test_the_fmi3_quadrotor_hovers_exactly_on_windows(hosts, tmp_path):
+    """The FMI 3.0 archive's binaries/x86_64-windows DLL through the FMI 3.0 functions
+    (tests/host/fmi3host.c under wine): the hover exact, every output the Linux one's."""
+    from fmpy import read_model_description
+
+    where, wine, env = hosts
+    md = read_model_description(str(FMU3))
+    zipfile.ZipFile(FMU3).extractall(tmp_path)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    outputs = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Float64"]
+    args = [str(STEPS), str(STEP), "set", f"{vr['z0']}=1.0"]
+    for i in range(1, 5):
+        args += ["set", f"{vr[f'omega_cmd[{i}]']}={HOVER!r}"]
+    for o in outputs:
+        args += ["get", str(o)]
+    linux = subprocess.run([where / "fmi3host", tmp_path / "binaries" / "x86_64-linux" / "Quadrotor.so", md.guid,
+                            str(tmp_path / "resources") + "/", *args], capture_output=True, text=True)
+    assert linux.returncode == 0, linux.stderr
+    win = subprocess.run([wine, where / "fmi3host.exe",
+                          windows_path(tmp_path / "binaries" / "x86_64-windows" / "Quadrotor.dll"), md.guid,
+                          windows_path(tmp_path / "resources") + "\\", *args], capture_output=True, text=True, env=env)
+    assert win.returncode == 0, win.stderr
+    parse = lambda out: {int(k): float(v) for k, v in (line.split("=") for line in out.split())}
+    a, b = parse(linux.stdout), parse(win.stdout)
+    assert a == b and len(a) == len(outputs)
+    assert (b[vr["x"]], b[vr["y"]], b[vr["z"]]) == (0.0, 0.0, 1.0)

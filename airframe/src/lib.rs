@@ -2,7 +2,7 @@
 //! the rotor force map `u = f(omega²)` and its exact inverse (docs/conventions.md), and the ZYX
 //! Euler-angle rotation. Shared by the plant and the controller so both use one map.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, RealField, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// Vehicle constants (SI units).
@@ -60,9 +60,11 @@ impl Airframe {
 
     /// The virtual inputs `[u1, u2, u3, u4]` (total thrust; roll, pitch, yaw moments)
     /// produced by squared rotor speeds `w2`.
-    pub fn forward_map(&self, w2: [f64; 4]) -> [f64; 4] {
+    /// Generic over the scalar so that dual numbers can run it (exact derivatives); with
+    /// `f64` it is the same arithmetic.
+    pub fn forward_map<T: RealField + Copy>(&self, w2: [T; 4]) -> [T; 4] {
         let [a, b, c, d] = w2;
-        let (kb, kd, l) = (self.kb, self.kd, self.l);
+        let (kb, kd, l): (T, T, T) = (real(self.kb), real(self.kd), real(self.l));
         [
             kb * (a + b + c + d),
             l * kb * (b + c - a - d),
@@ -89,7 +91,7 @@ impl Airframe {
 }
 
 /// Body-to-inertial rotation `R = Rz(psi)·Ry(theta)·Rx(phi)`, written as the seed prints it.
-pub fn rotation_zyx(phi: f64, theta: f64, psi: f64) -> Matrix3<f64> {
+pub fn rotation_zyx<T: RealField + Copy>(phi: T, theta: T, psi: T) -> Matrix3<T> {
     let (sf, cf) = phi.sin_cos();
     let (st, ct) = theta.sin_cos();
     let (sp, cp) = psi.sin_cos();
@@ -108,33 +110,42 @@ pub fn rotation_zyx(phi: f64, theta: f64, psi: f64) -> Matrix3<f64> {
 
 /// ZYX Euler angles `(phi, theta, psi)` of a rotation matrix, phi and psi in (−π, π],
 /// theta in [−π/2, π/2].
-pub fn euler_zyx(r: &Matrix3<f64>) -> (f64, f64, f64) {
+pub fn euler_zyx<T: RealField + Copy>(r: &Matrix3<T>) -> (T, T, T) {
     let phi = wrap_angle(r[(2, 1)].atan2(r[(2, 2)]));
-    let theta = (-r[(2, 0)]).clamp(-1.0, 1.0).asin();
+    let theta = (-r[(2, 0)]).clamp(-T::one(), T::one()).asin();
     let psi = wrap_angle(r[(1, 0)].atan2(r[(0, 0)]));
     (phi, theta, psi)
 }
 
 /// `a` wrapped into (−π, π]; values already inside are returned unchanged (bit for bit).
-pub fn wrap_angle(a: f64) -> f64 {
-    use std::f64::consts::{PI, TAU};
-    if a > -PI && a <= PI {
+pub fn wrap_angle<T: RealField + Copy>(a: T) -> T {
+    let (pi, tau): (T, T) = (real(std::f64::consts::PI), real(std::f64::consts::TAU));
+    if a > -pi && a <= pi {
         return a;
     }
-    let w = a - TAU * ((a + PI) / TAU).floor();
-    if w <= -PI { w + TAU } else { w }
+    let w = a - tau * ((a + pi) / tau).floor();
+    if w <= -pi { w + tau } else { w }
+}
+
+/// `x` as the scalar `T` (exact for `f64`).
+#[inline]
+pub fn real<T: RealField + Copy>(x: f64) -> T {
+    nalgebra::convert(x)
 }
 
 /// The ZYX angles of the same attitude as `(phi, theta, psi)`, with phi and psi in
 /// (−π, π] and theta in [−π/2, π/2]: past ±90° of pitch, `(φ + π, π − θ, ψ + π)`
 /// describes the same rotation.
-pub fn canonical_euler(phi: f64, theta: f64, psi: f64) -> (f64, f64, f64) {
-    use std::f64::consts::{FRAC_PI_2, PI};
+pub fn canonical_euler<T: RealField + Copy>(phi: T, theta: T, psi: T) -> (T, T, T) {
+    let (pi, half_pi): (T, T) = (
+        real(std::f64::consts::PI),
+        real(std::f64::consts::FRAC_PI_2),
+    );
     let t = wrap_angle(theta);
-    let (phi, theta, psi) = if t > FRAC_PI_2 {
-        (phi + PI, PI - t, psi + PI)
-    } else if t < -FRAC_PI_2 {
-        (phi + PI, -PI - t, psi + PI)
+    let (phi, theta, psi) = if t > half_pi {
+        (phi + pi, pi - t, psi + pi)
+    } else if t < -half_pi {
+        (phi + pi, -pi - t, psi + pi)
     } else {
         (phi, t, psi)
     };
@@ -252,7 +263,7 @@ mod tests {
 
     #[test]
     fn seed_rotation_matrix_is_zyx_composition() {
-        let (phi, theta, psi) = (0.3, -0.7, 2.5);
+        let (phi, theta, psi): (f64, f64, f64) = (0.3, -0.7, 2.5);
         let q = UnitQuaternion::from_euler_angles(phi, theta, psi);
         let diff = (rotation_zyx(phi, theta, psi) - q.to_rotation_matrix().into_inner()).norm();
         assert!(diff < 1e-14, "{diff}");

@@ -811,21 +811,37 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
 
 pub unsafe fn get_directional_derivative<M: Model>(
     c: fmi2Component,
-    _unknowns: *const u32,
-    _n_unknowns: usize,
-    _knowns: *const u32,
-    _n_knowns: usize,
-    _dv_known: *const f64,
-    _dv_unknown: *mut f64,
+    unknowns: *const u32,
+    n_unknowns: usize,
+    knowns: *const u32,
+    n_knowns: usize,
+    dv_known: *const f64,
+    dv_unknown: *mut f64,
 ) -> fmi2Status {
     let inst = instance_or_error!(M, c);
     run(inst, "fmi2GetDirectionalDerivative", |inst| {
-        inst.require("fmi2GetDirectionalDerivative", READABLE)?;
-        Err(
-            "not supported: this FMU does not provide directional derivatives \
-             (providesDirectionalDerivative=false)"
-                .into(),
-        )
+        inst.require(
+            "fmi2GetDirectionalDerivative",
+            STEP_COMPLETE | EVENT | CONTINUOUS | TERMINATED | ERROR,
+        )?;
+        if !M::INFO.directional_derivatives {
+            return Err(
+                "not supported: this FMU does not provide directional derivatives \
+                 (providesDirectionalDerivative=false)"
+                    .into(),
+            );
+        }
+        // SAFETY: arrays of the announced lengths (FMI 2.0).
+        let (unknowns, knowns, seed, out) = unsafe {
+            (
+                slice(unknowns, n_unknowns, "vUnknown_ref")?,
+                slice(knowns, n_knowns, "vKnown_ref")?,
+                slice(dv_known, n_knowns, "dvKnown")?,
+                slice_mut(dv_unknown, n_unknowns, "dvUnknown")?,
+            )
+        };
+        inst.refresh_outputs()?;
+        Ok(inst.directional_derivative(unknowns, knowns, seed, out)?)
     })
 }
 

@@ -5,7 +5,7 @@ use std::collections::HashSet;
 use std::ffi::CString;
 use std::mem::MaybeUninit;
 
-use model_description::{Kind, ScalarType};
+use model_description::{Kind, ScalarType, Variable};
 use serde::{Deserialize, Serialize};
 
 use crate::snapshot::Snapshot;
@@ -194,6 +194,93 @@ impl<M: Model> Instance<M> {
         }
         if moves_outputs || self.state != State::StepComplete {
             self.outputs_stale = true;
+        }
+        Ok(())
+    }
+
+    /// `fmi2GetDirectionalDerivative`: the derivatives of the `unknowns` (outputs, and in
+    /// Model Exchange state derivatives) along `seed` on the `knowns` (inputs, and in Model
+    /// Exchange continuous states), from the model's exact derivatives.
+    pub fn directional_derivative(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), String> {
+        use model_description::{Causality, Role};
+        let table = self.table;
+        let real = |vr: u32, what: &str| -> Result<&Variable<M>, String> {
+            match table.variables.get(vr as usize) {
+                Some(v) if matches!(v.kind, Kind::Real { .. }) => Ok(v),
+                Some(v) => Err(format!("{what} {} is not a Real variable", v.name)),
+                None => Err(format!(
+                    "{what}: there is no variable with value reference {vr}"
+                )),
+            }
+        };
+        let exchange = self.exchange;
+        for &vr in knowns {
+            let v = real(vr, "known")?;
+            let ok = v.causality == Causality::Input || (exchange && v.role == Role::State);
+            if !ok {
+                let may = if exchange {
+                    "inputs and continuous states"
+                } else {
+                    "inputs"
+                };
+                return Err(format!(
+                    "known {} is a {}; the knowns of a directional derivative are {may}",
+                    v.name,
+                    v.causality.as_str()
+                ));
+            }
+        }
+        for &vr in unknowns {
+            let v = real(vr, "unknown")?;
+            let ok = v.causality == Causality::Output
+                || (exchange && matches!(v.role, Role::Derivative(_)));
+            if !ok {
+                let may = if exchange {
+                    "outputs and state derivatives"
+                } else {
+                    "outputs"
+                };
+                return Err(format!(
+                    "unknown {} is a {}; the unknowns of a directional derivative are {may}",
+                    v.name,
+                    v.causality.as_str()
+                ));
+            }
+        }
+        // The direction: every input and state at 0, then the seed on the knowns.
+        let mut direction = self.model.clone();
+        for v in &table.variables {
+            if (v.causality == Causality::Input || v.role == Role::State)
+                && let Kind::Real { field, .. } = &v.kind
+            {
+                *(field.access)(&mut direction) = 0.0;
+            }
+        }
+        for (&vr, &s) in knowns.iter().zip(seed) {
+            if !s.is_finite() {
+                return Err(format!(
+                    "the seed of {} is {s}, not a finite number",
+                    table.name(vr)
+                ));
+            }
+            if let Kind::Real { field, .. } = &table.variables[vr as usize].kind {
+                *(field.access)(&mut direction) += s;
+            }
+        }
+        let mut d = self
+            .model
+            .directional_derivative(&direction, exchange)
+            .map_err(|e| e.0)?;
+        for (slot, &vr) in out.iter_mut().zip(unknowns) {
+            if let Kind::Real { field, .. } = &table.variables[vr as usize].kind {
+                *slot = *(field.access)(&mut d);
+            }
         }
         Ok(())
     }

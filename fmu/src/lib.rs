@@ -127,6 +127,22 @@ pub trait Model: Clone + Serialize + DeserializeOwned + Send + 'static {
 
     /// The time the master integrates at (Model Exchange).
     fn set_time(&mut self, _time: f64) {}
+
+    // --- Directional derivatives (a model whose INFO has `directional_derivatives`) ----
+
+    /// Exact partial derivatives along a direction, for `fmi2GetDirectionalDerivative`:
+    /// `direction` is a copy of the model whose continuous states (Model Exchange) and
+    /// inputs hold the seed, everything else as in `self`. Returns a copy whose state
+    /// derivatives (Model Exchange) and outputs hold their derivatives along it, at the
+    /// current time, states and inputs. `exchange`: the instance is Model Exchange (else
+    /// Co-Simulation: the seed is on inputs only, the step's states are fixed).
+    fn directional_derivative(
+        &self,
+        _direction: &Self,
+        _exchange: bool,
+    ) -> Result<Self, ModelError> {
+        Err("this model provides no directional derivatives".into())
+    }
 }
 
 /// The modelDescription.xml of model `M`.

@@ -31,6 +31,9 @@ pub struct ModelInfo {
     /// Also a Model Exchange model (its continuous states and their derivatives in the
     /// variable table): the modelDescription then has a `<ModelExchange>` element too.
     pub model_exchange: Option<ModelExchange>,
+    /// The model computes exact directional derivatives (`providesDirectionalDerivative`):
+    /// its `Model::directional_derivative` is implemented.
+    pub directional_derivatives: bool,
 }
 
 #[derive(Debug, Clone, Copy)]

@@ -116,6 +116,8 @@ pub struct ModelDescription {
     pub co_simulation: Option<CoSimulation>,
     /// The `<ModelExchange>` element's modelIdentifier, when the FMU is Model Exchange too.
     pub model_exchange: Option<String>,
+    /// Its `providesDirectionalDerivative` (FMI 3.0: `providesDirectionalDerivatives`).
+    pub model_exchange_directional_derivatives: bool,
     pub event_indicators: usize,
     pub variables: Vec<ScalarVariable>,
     pub units: Vec<UnitDefinition>,
@@ -156,6 +158,8 @@ fn parse3(root: roxmltree::Node, mut md: ModelDescription) -> Result<ModelDescri
         });
     }
     md.model_exchange = child(root, "ModelExchange").map(|me| attr(me, "modelIdentifier"));
+    md.model_exchange_directional_derivatives = child(root, "ModelExchange")
+        .is_some_and(|me| boolean(me.attribute("providesDirectionalDerivatives")));
     if let Some(units) = child(root, "UnitDefinitions") {
         md.units = units
             .children()
@@ -326,6 +330,8 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
         });
     }
     md.model_exchange = child(root, "ModelExchange").map(|me| attr(me, "modelIdentifier"));
+    md.model_exchange_directional_derivatives = child(root, "ModelExchange")
+        .is_some_and(|me| boolean(me.attribute("providesDirectionalDerivative")));
     md.event_indicators = root
         .attribute("numberOfEventIndicators")
         .and_then(|n| n.parse().ok())

@@ -89,8 +89,9 @@ fn render<M>(
             "  <ModelExchange modelIdentifier=\"{}\" needsExecutionTool=\"false\" \
              completedIntegratorStepNotNeeded=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" \
              canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" \
-             canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"false\"/>",
-            e(info.model_identifier)
+             canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"{}\"/>",
+            e(info.model_identifier),
+            info.directional_derivatives
         );
     }
     let _ = writeln!(
@@ -100,8 +101,9 @@ fn render<M>(
          maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\" \
          canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\" \
          canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" \
-         providesDirectionalDerivative=\"false\"/>",
-        e(info.model_identifier)
+         providesDirectionalDerivative=\"{}\"/>",
+        e(info.model_identifier),
+        info.directional_derivatives
     );
 
     write_units(&mut x, variables);
@@ -479,6 +481,7 @@ mod tests {
     }
 
     const INFO: ModelInfo = ModelInfo {
+        directional_derivatives: false,
         model_exchange: None,
         model_name: "Toy",
         model_identifier: "Toy",

@@ -48,9 +48,12 @@ pub fn model_description<M>(
         e(info.description),
         e(GENERATION_TOOL),
     );
-    let common = "needsExecutionTool=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" \
-                  canGetAndSetFMUState=\"true\" canSerializeFMUState=\"true\" \
-                  providesDirectionalDerivatives=\"false\" providesAdjointDerivatives=\"false\"";
+    let common = format!(
+        "needsExecutionTool=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" \
+         canGetAndSetFMUState=\"true\" canSerializeFMUState=\"true\" \
+         providesDirectionalDerivatives=\"{}\" providesAdjointDerivatives=\"false\"",
+        info.directional_derivatives
+    );
     if info.model_exchange.is_some() {
         let _ = writeln!(
             x,
@@ -313,6 +316,7 @@ mod tests {
     }
 
     const INFO: ModelInfo = ModelInfo {
+        directional_derivatives: false,
         model_exchange: Some(ModelExchange {
             event_indicators: 2,
             sampled: false,

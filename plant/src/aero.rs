@@ -17,10 +17,10 @@
 //! at z_i = ρ/4. Everything is returned as one body-frame force and moment added to the
 //! ideal rotor map's.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, RealField, Vector3};
 use serde::{Deserialize, Serialize};
 
-use airframe::{Airframe, hub_positions};
+use airframe::{Airframe, hub_positions, real};
 
 /// The aerodynamic coefficients (all 0: the ideal, seed model).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
@@ -37,23 +37,25 @@ pub struct Aero {
     pub rotor_radius: f64,
 }
 
-/// The air around the vehicle: the wind (inertial, m/s) and the coefficients.
+/// The air around the vehicle: the wind (inertial, m/s) and the coefficients. The wind
+/// is an input, so it has the scalar type of the equations (dual numbers for exact
+/// derivatives); the coefficients are parameters.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Air {
+pub struct Air<T: RealField + Copy = f64> {
     pub aero: Aero,
-    pub wind: Vector3<f64>,
+    pub wind: Vector3<T>,
 }
 
 /// Thrust in ground effect over thrust out of it at hub height `height` (m) for rotor
 /// radius `radius`: `1/(1 − (ρ/4z)²)`, held at its value for z = ρ/2 below that; 1 without
 /// a radius or above the ground by more than the formula's reach.
-pub fn ground_effect_ratio(radius: f64, height: f64) -> f64 {
+pub fn ground_effect_ratio<T: RealField + Copy>(radius: f64, height: T) -> T {
     if radius <= 0.0 {
-        return 1.0;
+        return T::one();
     }
-    let z = height.max(radius / 2.0);
-    let k = radius / (4.0 * z);
-    1.0 / (1.0 - k * k)
+    let z = height.max(real(radius / 2.0));
+    let k = real::<T>(radius) / (real::<T>(4.0) * z);
+    T::one() / (T::one() - k * k)
 }
 
 impl Aero {
@@ -62,39 +64,42 @@ impl Aero {
     }
 }
 
-impl Air {
+impl<T: RealField + Copy> Air<T> {
     /// The aerodynamic force and moment (body frame) at attitude `r`, inertial velocity
     /// `v`, body rates `w`, CoM height `z`, rotor speeds `omega`.
     pub fn wrench(
         &self,
         frame: &Airframe,
-        r: &Matrix3<f64>,
-        v: &Vector3<f64>,
-        w: &Vector3<f64>,
-        z: f64,
-        omega: &[f64; 4],
-    ) -> (Vector3<f64>, Vector3<f64>) {
+        r: &Matrix3<T>,
+        v: &Vector3<T>,
+        w: &Vector3<T>,
+        z: T,
+        omega: &[T; 4],
+    ) -> (Vector3<T>, Vector3<T>) {
         let a = &self.aero;
         let e3 = Vector3::z();
         let v_a = r.transpose() * (v - self.wind);
-        let [cx, cy, cz] = a.body_drag;
-        let mut force = -v_a.norm() * Vector3::new(cx * v_a.x, cy * v_a.y, cz * v_a.z);
+        let [cx, cy, cz] = a.body_drag.map(real::<T>);
+        let mut force = Vector3::new(cx * v_a.x, cy * v_a.y, cz * v_a.z) * -v_a.norm();
         let mut moment = Vector3::zeros();
         let drag = Matrix3::from_diagonal(&Vector3::new(
             a.rotor_drag,
             a.rotor_drag,
             a.rotor_drag_axial,
-        ));
+        ))
+        .map(real::<T>);
+        let (kb, flapping): (T, T) = (real(frame.kb), real(a.flapping));
         for (hub, &w_i) in hub_positions(frame.l).iter().zip(omega) {
-            let v_i = v_a + w.cross(hub);
-            let mut f_i = -w_i * (drag * v_i);
+            let hub = hub.map(real::<T>);
+            let v_i = v_a + w.cross(&hub);
+            let mut f_i = (drag * v_i) * -w_i;
             if a.rotor_radius > 0.0 {
                 let height = z + (r * hub).z;
                 let ratio = ground_effect_ratio(a.rotor_radius, height);
-                f_i += e3 * ((ratio - 1.0) * frame.kb * w_i * w_i);
+                f_i += e3 * ((ratio - T::one()) * kb * w_i * w_i);
             }
             force += f_i;
-            moment += hub.cross(&f_i) - a.flapping * w_i * v_i.cross(&e3);
+            moment += hub.cross(&f_i) - v_i.cross(&e3) * (flapping * w_i);
         }
         (force, moment)
     }
@@ -208,8 +213,8 @@ mod tests {
             let expected = 1.0 / (1.0 - (r / (4.0 * z)).powi(2));
             assert!((ground_effect_ratio(r, z) - expected).abs() < 1e-15);
         }
-        assert!((ground_effect_ratio(r, 0.0) - 4.0 / 3.0).abs() < 1e-15);
-        assert!((ground_effect_ratio(r, 0.01) - 4.0 / 3.0).abs() < 1e-15);
+        assert!((ground_effect_ratio(r, 0.0f64) - 4.0 / 3.0).abs() < 1e-15);
+        assert!((ground_effect_ratio(r, 0.01f64) - 4.0 / 3.0).abs() < 1e-15);
         // Level at height z: the extra thrust of the four rotors, no moment.
         let aero = Aero {
             rotor_radius: r,

@@ -4,44 +4,51 @@
 //! `u2, u3, u4`. Spinning rotors (inertia `Jr`) add their gyroscopic torque `−Ω × h_r`
 //! and the reaction to their acceleration `−ḣ_r`, with `h_r = Jr·Σ s_i·ω_i·z_b`.
 
-use nalgebra::{Matrix3, Quaternion, SVector, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Quaternion, RealField, SVector, UnitQuaternion, Vector3};
 
-use airframe::{Airframe, SPIN, rotation_zyx};
+use airframe::{Airframe, SPIN, real, rotation_zyx};
 
 use crate::aero::Air;
 
 /// Seed state: position, velocity, Euler angles `η = (φ, θ, ψ)`, their rates `η̇`.
-pub type SeedState = SVector<f64, 12>;
+pub type SeedState<T = f64> = SVector<T, 12>;
 /// Rigid-body state: position, velocity, attitude quaternion (w, x, y, z), body rates.
-pub type RigidState = SVector<f64, 13>;
+/// The equations below are generic over the scalar `T` so that dual numbers can run them
+/// (exact directional derivatives); with `f64` they are the same arithmetic.
+pub type RigidState<T = f64> = SVector<T, 13>;
 
 /// What the rotors do to the body at one instant.
 #[derive(Debug, Clone, Copy)]
-pub struct RotorLoad {
+pub struct RotorLoad<T: RealField + Copy = f64> {
     /// Virtual inputs `[u1, u2, u3, u4]` from the rotor map.
-    pub u: [f64; 4],
+    pub u: [T; 4],
     /// Rotor angular momentum along z_b, `h_r`, and its rate `ḣ_r`.
-    pub h: f64,
-    pub h_dot: f64,
+    pub h: T,
+    pub h_dot: T,
     /// The rotor speeds, and the air (wind, aerodynamic coefficients) when any
     /// aerodynamic effect is on.
-    pub omega: [f64; 4],
-    pub air: Option<Air>,
+    pub omega: [T; 4],
+    pub air: Option<Air<T>>,
 }
 
-impl RotorLoad {
-    pub fn new(frame: &Airframe, rotor_inertia: f64, omega: [f64; 4], omega_dot: [f64; 4]) -> Self {
+impl<T: RealField + Copy> RotorLoad<T> {
+    pub fn new(frame: &Airframe, rotor_inertia: f64, omega: [T; 4], omega_dot: [T; 4]) -> Self {
         let u = frame.forward_map(omega.map(|w| w * w));
-        let signed = |v: [f64; 4]| (0..4).map(|i| SPIN[i] * v[i]).sum::<f64>();
+        // The sum in index order from zero, as `Iterator::sum` of f64 does.
+        let signed =
+            |v: [T; 4]| (0..4).fold(real::<T>(-0.0), |acc, i| acc + real::<T>(SPIN[i]) * v[i]);
+        let jr: T = real(rotor_inertia);
         RotorLoad {
             u,
-            h: rotor_inertia * signed(omega),
-            h_dot: rotor_inertia * signed(omega_dot),
+            h: jr * signed(omega),
+            h_dot: jr * signed(omega_dot),
             omega,
             air: None,
         }
     }
+}
 
+impl RotorLoad {
     /// Only the virtual inputs `u` (no rotor inertia, no air): for linearisations.
     pub fn ideal(u: [f64; 4]) -> Self {
         RotorLoad {
@@ -52,16 +59,18 @@ impl RotorLoad {
             air: None,
         }
     }
+}
 
+impl<T: RealField + Copy> RotorLoad<T> {
     /// The aerodynamic force and moment (body frame) in this state; zero without air.
     fn aero(
         &self,
         frame: &Airframe,
-        r: &Matrix3<f64>,
-        v: &Vector3<f64>,
-        w: &Vector3<f64>,
-        z: f64,
-    ) -> (Vector3<f64>, Vector3<f64>) {
+        r: &Matrix3<T>,
+        v: &Vector3<T>,
+        w: &Vector3<T>,
+        z: T,
+    ) -> (Vector3<T>, Vector3<T>) {
         match &self.air {
             Some(air) => air.wrench(frame, r, v, w, z, &self.omega),
             None => (Vector3::zeros(), Vector3::zeros()),
@@ -69,17 +78,25 @@ impl RotorLoad {
     }
 
     /// Body moments: rotor map plus gyroscopic and reaction torques at body rate `w`.
-    fn moments(&self, w: &Vector3<f64>) -> Vector3<f64> {
-        let h = Vector3::new(0.0, 0.0, self.h);
+    fn moments(&self, w: &Vector3<T>) -> Vector3<T> {
+        let zero = T::zero();
+        let h = Vector3::new(zero, zero, self.h);
         Vector3::new(self.u[1], self.u[2], self.u[3])
             - w.cross(&h)
-            - Vector3::new(0.0, 0.0, self.h_dot)
+            - Vector3::new(zero, zero, self.h_dot)
     }
 }
 
 /// `r̈ = R·([0, 0, u1] + F_aero)/m − g·e_z`.
-fn translation(frame: &Airframe, r: &Matrix3<f64>, u1: f64, aero: &Vector3<f64>) -> Vector3<f64> {
-    r * ((Vector3::new(0.0, 0.0, u1) + aero) / frame.m) - Vector3::new(0.0, 0.0, frame.g)
+fn translation<T: RealField + Copy>(
+    frame: &Airframe,
+    r: &Matrix3<T>,
+    u1: T,
+    aero: &Vector3<T>,
+) -> Vector3<T> {
+    let zero = T::zero();
+    r * ((Vector3::new(zero, zero, u1) + aero) / real::<T>(frame.m))
+        - Vector3::new(zero, zero, real::<T>(frame.g))
 }
 
 /// The seed's boxed equations, with `η̇ ≈ Ω` (so `p, q, r` are the Euler rates):
@@ -106,13 +123,13 @@ pub fn seed(frame: &Airframe, x: &SeedState, load: &RotorLoad) -> SeedState {
 
 /// Full Newton–Euler: `q̇ = ½·q ⊗ (0, Ω)`, `J·Ω̇ = M − Ω × (J·Ω)`, with the full
 /// inertia tensor `j` and its inverse `j_inv`.
-pub fn rigid_body(
+pub fn rigid_body<T: RealField + Copy>(
     frame: &Airframe,
     j: &Matrix3<f64>,
     j_inv: &Matrix3<f64>,
-    x: &RigidState,
-    load: &RotorLoad,
-) -> RigidState {
+    x: &RigidState<T>,
+    load: &RotorLoad<T>,
+) -> RigidState<T> {
     let q = Quaternion::new(x[6], x[7], x[8], x[9]);
     let w = Vector3::new(x[10], x[11], x[12]);
     let r = UnitQuaternion::new_normalize(q)
@@ -121,7 +138,8 @@ pub fn rigid_body(
     let v = Vector3::new(x[3], x[4], x[5]);
     let (f_aero, m_aero) = load.aero(frame, &r, &v, &w, x[2]);
     let acc = translation(frame, &r, load.u[0], &f_aero);
-    let q_dot = q * Quaternion::from_imag(w) * 0.5;
+    let q_dot = q * Quaternion::from_imag(w) * real::<T>(0.5);
+    let (j, j_inv) = (j.map(real::<T>), j_inv.map(real::<T>));
     let w_dot = j_inv * (load.moments(&w) + m_aero - w.cross(&(j * w)));
     let mut dx = RigidState::zeros();
     dx.fixed_rows_mut::<3>(0).copy_from(&x.fixed_rows::<3>(3));
@@ -136,7 +154,11 @@ pub fn rigid_body(
 
 /// The translational acceleration alone, `dx[3..6]` of [`seed`] (the same operations,
 /// so the same bits), without the angular dynamics: for the acceleration outputs.
-pub fn seed_acceleration(frame: &Airframe, x: &SeedState, load: &RotorLoad) -> Vector3<f64> {
+pub fn seed_acceleration<T: RealField + Copy>(
+    frame: &Airframe,
+    x: &SeedState<T>,
+    load: &RotorLoad<T>,
+) -> Vector3<T> {
     let r = rotation_zyx(x[6], x[7], x[8]);
     let rates = Vector3::new(x[9], x[10], x[11]);
     let v = Vector3::new(x[3], x[4], x[5]);
@@ -145,7 +167,11 @@ pub fn seed_acceleration(frame: &Airframe, x: &SeedState, load: &RotorLoad) -> V
 }
 
 /// The translational acceleration alone, `dx[3..6]` of [`rigid_body`].
-pub fn rigid_body_acceleration(frame: &Airframe, x: &RigidState, load: &RotorLoad) -> Vector3<f64> {
+pub fn rigid_body_acceleration<T: RealField + Copy>(
+    frame: &Airframe,
+    x: &RigidState<T>,
+    load: &RotorLoad<T>,
+) -> Vector3<T> {
     let q = Quaternion::new(x[6], x[7], x[8], x[9]);
     let w = Vector3::new(x[10], x[11], x[12]);
     let r = UnitQuaternion::new_normalize(q)

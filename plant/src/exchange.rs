@@ -15,10 +15,12 @@
 
 use serde::{Deserialize, Serialize};
 
+use nalgebra::{RealField, SVector};
+
 use crate::dynamics::{self, RigidState, RotorLoad};
-use crate::motors::MotorResponse;
 use crate::{Body, Dynamics, Quadrotor};
 use airframe::ContinuousYaw;
+use airframe::real;
 
 pub const STATES: usize = 17;
 /// The ground, then the lower and upper clamp of each rotor command.
@@ -56,7 +58,7 @@ impl Quadrotor {
         self.yaw.update(psi, theta);
     }
 
-    fn exchange_ready(&self) -> Result<(), String> {
+    pub(crate) fn exchange_ready(&self) -> Result<(), String> {
         if self.params.dynamics() == Dynamics::Seed {
             return Err(
                 "dynamics = seed integrates Euler angles and is Co-Simulation only; \
@@ -74,40 +76,71 @@ impl Quadrotor {
         Ok(())
     }
 
-    /// The body's state, the rotor speeds' rates and the load on the body, as the state
-    /// vector and the inputs give them.
-    fn exchange_load(&self) -> (RigidState, [f64; 4], RotorLoad) {
+    /// The body's state, the rotor speeds' rates and the load on the body at state vector
+    /// `x`, commands `cmd` and wind `wind`, in any scalar (`f64`, or dual numbers for the
+    /// exact derivatives): the motors' lag `ω̇ = (clamp(ω_cmd) − ω)/τ`.
+    pub(crate) fn load_at<T: RealField + Copy>(
+        &self,
+        x: &SVector<T, STATES>,
+        cmd: [T; 4],
+        wind: [T; 3],
+    ) -> (RigidState<T>, [T; 4], RotorLoad<T>) {
         let p = &self.params;
-        let x = RigidState::from_column_slice(&self.me.x[..13]);
-        let omega: [f64; 4] = self.me.x[13..].try_into().expect("four rotors");
-        let motors = MotorResponse::new(omega, self.omega_cmd, p.omega_max, p.motor_time_constant);
-        let (_, omega_dot) = motors.at(0.0);
+        let body = RigidState::from_iterator(x.iter().take(13).copied());
+        let omega: [T; 4] = std::array::from_fn(|i| x[13 + i]);
+        let (max, tau): (T, T) = (real(p.omega_max), real(p.motor_time_constant));
+        // As MotorResponse::at(0): −gap·e⁰/τ.
+        let omega_dot: [T; 4] = std::array::from_fn(|i| {
+            let gap = omega[i] - cmd[i].clamp(T::zero(), max);
+            -gap * T::one() / tau
+        });
         let load = RotorLoad {
-            air: self.air(),
+            air: self.air_at(wind),
             ..RotorLoad::new(&p.frame, p.rotor_inertia, omega, omega_dot)
         };
-        (x, omega_dot, load)
+        (body, omega_dot, load)
+    }
+
+    /// The derivatives of the 17 states at `x` and the inputs, in any scalar.
+    pub(crate) fn derivatives_at<T: RealField + Copy>(
+        &self,
+        x: &SVector<T, STATES>,
+        cmd: [T; 4],
+        wind: [T; 3],
+    ) -> SVector<T, STATES> {
+        let p = &self.params;
+        let (body, omega_dot, load) = self.load_at(x, cmd, wind);
+        let d = dynamics::rigid_body(&p.frame, &p.inertia(), &self.inertia_inverse, &body, &load);
+        let mut dx = SVector::<T, STATES>::zeros();
+        for i in 0..13 {
+            dx[i] = d[i];
+        }
+        if self.me.resting {
+            for v in dx.iter_mut().take(6) {
+                *v = T::zero();
+            }
+        }
+        for i in 0..4 {
+            dx[13 + i] = omega_dot[i];
+        }
+        dx
     }
 
     /// The derivatives of the 17 states at the current states and inputs.
     pub(crate) fn exchange_derivatives(&mut self) -> Result<(), String> {
         self.exchange_ready()?;
-        let p = &self.params;
-        let (x, omega_dot, load) = self.exchange_load();
-        let dx = dynamics::rigid_body(&p.frame, &p.inertia(), &self.inertia_inverse, &x, &load);
-        self.me.dx[..13].copy_from_slice(dx.as_slice());
-        if self.me.resting {
-            self.me.dx[..6].fill(0.0);
-        }
-        self.me.dx[13..].copy_from_slice(&omega_dot);
+        let x = SVector::<f64, STATES>::from(self.me.x);
+        let dx = self.derivatives_at(&x, self.omega_cmd, self.wind);
+        self.me.dx.copy_from_slice(dx.as_slice());
         Ok(())
     }
 
     /// The upward acceleration the body would have off the ground (the translation does
     /// not depend on the rotors' acceleration).
     fn lift(&self) -> f64 {
-        let (x, _, load) = self.exchange_load();
-        dynamics::rigid_body_acceleration(&self.params.frame, &x, &load).z
+        let x = SVector::<f64, STATES>::from(self.me.x);
+        let (body, _, load) = self.load_at(&x, self.omega_cmd, self.wind);
+        dynamics::rigid_body_acceleration(&self.params.frame, &body, &load).z
     }
 
     pub(crate) fn exchange_event_indicators(&mut self, z: &mut [f64]) {

@@ -7,6 +7,7 @@
 //! with steps no longer than `max_solver_step`.
 
 pub mod aero;
+mod derivatives;
 pub mod dynamics;
 pub mod exchange;
 pub mod motors;
@@ -289,9 +290,14 @@ impl Quadrotor {
 
     /// The air the vehicle flies in, when any aerodynamic effect is on.
     fn air(&self) -> Option<Air> {
+        self.air_at(self.wind)
+    }
+
+    /// The air with wind `wind` in any scalar; `None` while every aerodynamic effect is off.
+    pub(crate) fn air_at<T: nalgebra::RealField + Copy>(&self, wind: [T; 3]) -> Option<Air<T>> {
         (!self.params.aero.is_off()).then(|| Air {
             aero: self.params.aero,
-            wind: Vector3::from(self.wind),
+            wind: Vector3::from(wind),
         })
     }
 
@@ -394,6 +400,7 @@ fn state_slice(body: &Body) -> &[f64] {
 
 impl Model for Quadrotor {
     const INFO: ModelInfo = ModelInfo {
+        directional_derivatives: true,
         model_exchange: Some(ModelExchange {
             event_indicators: exchange::EVENT_INDICATORS,
             sampled: false,
@@ -509,5 +516,9 @@ impl Model for Quadrotor {
 
     fn completed_integrator_step(&mut self) {
         self.exchange_step_done();
+    }
+
+    fn directional_derivative(&self, direction: &Self, exchange: bool) -> Result<Self, ModelError> {
+        Ok(self.exact_directional(direction, exchange)?)
     }
 }

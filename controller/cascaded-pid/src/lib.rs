@@ -5,6 +5,14 @@
 //! mixer turns `u` into rotor speeds. The controller samples its inputs at each
 //! communication point: its outputs follow the inputs directly (feed-through), and its
 //! integrators advance over each step with that sample's errors held.
+//!
+//! As Model Exchange the six error integrals are continuous states (`integral_x` …
+//! `integral_psi`, `d/dt ∫e = e`), integrated by the master's solver with the outputs
+//! following the inputs at every instant: the continuous-time PID the seed's Simulink
+//! model is. The anti-windup clamp becomes a bound on each state: its derivative is 0
+//! while it is at a bound and the error pushes outward, and two event indicators per
+//! integral (`∫e + limit`, `limit − ∫e`) put a state back on its bound where the solver
+//! stepped past it.
 
 mod pid;
 mod variables;
@@ -70,6 +78,8 @@ pub struct CascadedPid {
     /// finite-difference attitude derivative).
     errors: [f64; 6],
     previous_errors: Option<([f64; 6], f64)>,
+    /// Model Exchange: the derivatives of the six integrals.
+    integral_rates: [f64; 6],
 }
 
 impl DropIn for CascadedPid {
@@ -133,15 +143,7 @@ impl CascadedPid {
 
     /// Advances the integrators over a step with the current sample's errors held.
     fn integrate(&mut self, h: f64) {
-        let p = &self.params;
-        let limits = [
-            p.integral_limit_xy,
-            p.integral_limit_xy,
-            p.integral_limit_z,
-            p.integral_limit_attitude,
-            p.integral_limit_attitude,
-            p.integral_limit_attitude,
-        ];
+        let limits = self.limits();
         for ((pid, e), limit) in self.pids.iter_mut().zip(self.errors).zip(limits) {
             pid.integrate(e, h, limit);
         }
@@ -151,12 +153,29 @@ impl CascadedPid {
     pub fn integrals(&self) -> [f64; 6] {
         self.pids.each_ref().map(|p| p.integral)
     }
+
+    /// The anti-windup bound of each integral.
+    fn limits(&self) -> [f64; 6] {
+        let p = &self.params;
+        [
+            p.integral_limit_xy,
+            p.integral_limit_xy,
+            p.integral_limit_z,
+            p.integral_limit_attitude,
+            p.integral_limit_attitude,
+            p.integral_limit_attitude,
+        ]
+    }
 }
 
 impl Model for CascadedPid {
     const INFO: ModelInfo = ModelInfo {
-        // Model Exchange too: a sampled-data model, one step per time event.
-        model_exchange: Some(fmu::model_description::ModelExchange::SAMPLED),
+        // Model Exchange too: the six integrals as continuous states, two bounds each.
+        directional_derivatives: false,
+        model_exchange: Some(fmu::model_description::ModelExchange {
+            event_indicators: 12,
+            sampled: false,
+        }),
         model_name: "CascadedPid",
         model_identifier: "CascadedPid",
         description: "The seed paper's nested PID quadrotor controller (Table 2 gains): \
@@ -182,6 +201,7 @@ impl Model for CascadedPid {
             pids: Default::default(),
             errors: [0.0; 6],
             previous_errors: None,
+            integral_rates: [0.0; 6],
         };
         c.compute();
         c
@@ -211,5 +231,45 @@ impl Model for CascadedPid {
     fn calculate_outputs(&mut self) -> Result<(), ModelError> {
         self.compute();
         Ok(())
+    }
+
+    fn derivatives(&mut self) -> Result<(), ModelError> {
+        if !self.params.derivative_on_measurement {
+            return Err(
+                "derivative_on_measurement = false differentiates the sampled \
+                        errors, which has no continuous-time meaning: Model Exchange needs \
+                        the attitude D terms on the measured rates (true, the default)"
+                    .into(),
+            );
+        }
+        self.compute();
+        let limits = self.limits();
+        let channels = self.pids.iter().zip(self.errors).zip(limits);
+        for (rate, ((pid, e), limit)) in self.integral_rates.iter_mut().zip(channels) {
+            let integral = pid.integral;
+            let outward = (integral >= limit && e > 0.0) || (integral <= -limit && e < 0.0);
+            *rate = if outward { 0.0 } else { e };
+        }
+        Ok(())
+    }
+
+    fn event_indicators(&mut self, z: &mut [f64]) -> Result<(), ModelError> {
+        for (i, (pid, limit)) in self.pids.iter().zip(self.limits()).enumerate() {
+            z[2 * i] = pid.integral + limit;
+            z[2 * i + 1] = limit - pid.integral;
+        }
+        Ok(())
+    }
+
+    /// A bound crossed: the integral goes back onto it.
+    fn update_discrete_states(&mut self, _time: f64, _log: &Logger) -> Result<bool, ModelError> {
+        let limits = self.limits();
+        let mut changed = false;
+        for (pid, limit) in self.pids.iter_mut().zip(limits) {
+            let bounded = pid.integral.clamp(-limit, limit);
+            changed |= bounded != pid.integral;
+            pid.integral = bounded;
+        }
+        Ok(changed)
     }
 }

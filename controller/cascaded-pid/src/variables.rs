@@ -140,5 +140,20 @@ pub fn table() -> Vec<V> {
     ]);
     // Vehicle (seed Table 1), for the thrust law and the mixer
     rows.extend(vehicle_variables(OPTIONS));
+    // Model Exchange: the error integrals as continuous states, then their derivatives.
+    rows.extend([
+        V::state("integral_x", METER_SECOND, "Model Exchange state: integral of the x error", field!(pids[0].integral)),
+        V::state("integral_y", METER_SECOND, "Model Exchange state: integral of the y error", field!(pids[1].integral)),
+        V::state("integral_z", METER_SECOND, "Model Exchange state: integral of the z error", field!(pids[2].integral)),
+        V::state("integral_phi", RADIAN_SECOND, "Model Exchange state: integral of the roll error", field!(pids[3].integral)),
+        V::state("integral_theta", RADIAN_SECOND, "Model Exchange state: integral of the pitch error", field!(pids[4].integral)),
+        V::state("integral_psi", RADIAN_SECOND, "Model Exchange state: integral of the yaw error", field!(pids[5].integral)),
+        V::derivative("der(integral_x)", METER, "integral_x", "Model Exchange: the x error (0 at the anti-windup bound, pushing outward)", field!(integral_rates[0])),
+        V::derivative("der(integral_y)", METER, "integral_y", "Model Exchange: the y error (0 at the bound, pushing outward)", field!(integral_rates[1])),
+        V::derivative("der(integral_z)", METER, "integral_z", "Model Exchange: the z error (0 at the bound, pushing outward)", field!(integral_rates[2])),
+        V::derivative("der(integral_phi)", RADIAN, "integral_phi", "Model Exchange: the roll error (0 at the bound, pushing outward)", field!(integral_rates[3])),
+        V::derivative("der(integral_theta)", RADIAN, "integral_theta", "Model Exchange: the pitch error (0 at the bound, pushing outward)", field!(integral_rates[4])),
+        V::derivative("der(integral_psi)", RADIAN, "integral_psi", "Model Exchange: the yaw error (0 at the bound, pushing outward)", field!(integral_rates[5])),
+    ]);
     rows
 }

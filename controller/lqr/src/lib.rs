@@ -165,6 +165,7 @@ impl Lqr {
 impl Model for Lqr {
     const INFO: ModelInfo = ModelInfo {
         // Model Exchange too: a sampled-data model, one step per time event.
+        directional_derivatives: false,
         model_exchange: Some(fmu::model_description::ModelExchange::SAMPLED),
         model_name: "Lqr",
         model_identifier: "Lqr",

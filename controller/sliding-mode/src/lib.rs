@@ -88,6 +88,7 @@ impl SlidingMode {
 impl Model for SlidingMode {
     const INFO: ModelInfo = ModelInfo {
         // Model Exchange too: a sampled-data model, one step per time event.
+        directional_derivatives: false,
         model_exchange: Some(fmu::model_description::ModelExchange::SAMPLED),
         model_name: "SlidingMode",
         model_identifier: "SlidingMode",

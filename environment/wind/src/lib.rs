@@ -84,6 +84,7 @@ impl Wind {
 impl Model for Wind {
     const INFO: ModelInfo = ModelInfo {
         // Model Exchange too: a sampled-data model, one step per time event.
+        directional_derivatives: false,
         model_exchange: Some(fmu::model_description::ModelExchange::SAMPLED),
         model_name: "Wind",
         model_identifier: "Wind",

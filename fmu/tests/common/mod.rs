@@ -54,6 +54,7 @@ pub struct Integrator {
 
 impl Model for Integrator {
     const INFO: ModelInfo = ModelInfo {
+        directional_derivatives: false,
         model_exchange: None,
         model_name: "Integrator",
         model_identifier: "Integrator",

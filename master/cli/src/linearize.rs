@@ -92,7 +92,7 @@ pub fn command(args: LinearizeArgs) -> Outcome {
     )?;
     let shown: Vec<String> = values.iter().map(|(n, v)| format!("{n} = {v}")).collect();
     say!(
-        "{}: linearized at {} ({} states, {} inputs, {} outputs)",
+        "{}: linearized at {} ({} states, {} inputs, {} outputs; Jacobians by {})",
         args.fmu.display(),
         if shown.is_empty() {
             "its start values".to_string()
@@ -101,7 +101,8 @@ pub fn command(args: LinearizeArgs) -> Outcome {
         },
         lin.states.len(),
         lin.inputs.len(),
-        lin.outputs.len()
+        lin.outputs.len(),
+        lin.method
     );
     let moving = lin.dx0.iter().map(|v| v.abs()).fold(0.0, f64::max);
     say!("largest derivative at the point: {moving:.3e} (an equilibrium has 0)");

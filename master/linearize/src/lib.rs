@@ -1,9 +1,11 @@
 //! `quadfmu linearize`: the linear model ẋ = A·δx + B·δu, δy = C·δx + D·δu of a Model
 //! Exchange FMU at an operating point, its eigenvalues and its controllability.
 //!
-//! The Jacobians are central differences of the FMU's own `fmi2GetDerivatives` and
-//! outputs (what a tool does when an FMU provides no directional derivatives), with steps
-//! of 1e-6·max(1, |value|) — errors of order 1e-10 relative for these smooth equations.
+//! The Jacobians are the FMU's own exact directional derivatives
+//! (`fmi2GetDirectionalDerivative`, one seed per state and input) when its
+//! `<ModelExchange>` provides them, else central differences of its
+//! `fmi2GetDerivatives` and outputs with steps of 1e-6·max(1, |value|) — errors of order
+//! 1e-10 relative for smooth equations.
 //! The FMU is instantiated for Model Exchange with the `fmi` crate, initialized with the
 //! values given, and left in Continuous-Time Mode at the start time.
 
@@ -36,6 +38,8 @@ pub struct Linearization {
     pub eigenvalues: Vec<(f64, f64)>,
     /// Rank of [B, AB, …, Aⁿ⁻¹B] (singular values above 1e-9 of the largest).
     pub controllable_rank: usize,
+    /// How the Jacobians were had: "directional derivatives" or "central differences".
+    pub method: String,
 }
 
 /// What to linearize at: start values (`name`, value as text) set before initialization.
@@ -48,9 +52,40 @@ struct Fmu {
     states: usize,
     inputs: Vec<u32>,
     outputs: Vec<u32>,
+    /// Value references of the states and of their derivatives, in state order.
+    state_vrs: Vec<u32>,
+    derivative_vrs: Vec<u32>,
 }
 
 impl Fmu {
+    /// ∂(ẋ, y)/∂known by the FMU's exact directional derivative along that known. One
+    /// unknown per call: rust-fmi 0.8 asserts that there are as many knowns as unknowns
+    /// (it compares the knowns with the result's length where the seed's is meant).
+    fn exact(&self, known: u32) -> Result<(DVector<f64>, DVector<f64>)> {
+        let unknowns: Vec<u32> = self
+            .derivative_vrs
+            .iter()
+            .chain(&self.outputs)
+            .copied()
+            .collect();
+        let mut out = vec![0.0; unknowns.len()];
+        for (slot, unknown) in out.iter_mut().zip(&unknowns) {
+            self.instance
+                .get_directional_derivative(
+                    &[*unknown],
+                    &[known],
+                    &[1.0],
+                    std::slice::from_mut(slot),
+                )
+                .map_err(|e| anyhow!("fmi2GetDirectionalDerivative failed: {e}"))?;
+        }
+        let (dx, y) = out.split_at(self.states);
+        Ok((
+            DVector::from_column_slice(dx),
+            DVector::from_column_slice(y),
+        ))
+    }
+
     fn derivatives(&mut self, x: &[f64], u: &[f64]) -> Result<(Vec<f64>, Vec<f64>)> {
         let ok = |r: std::result::Result<fmi::fmi2::Fmi2Res, fmi::fmi2::Fmi2Error>, what: &str| {
             r.map(|_| ()).map_err(|e| anyhow!("{what} failed: {e}"))
@@ -180,23 +215,42 @@ pub fn linearize(fmu: &Path, at: &Point) -> Result<Linearization> {
         instance.get_real(&input_vrs, &mut u0),
         "fmi2GetReal (inputs)",
     )?;
+    let derivatives: Vec<&read::ScalarVariable> = md
+        .variables
+        .iter()
+        .filter(|v| v.derivative.is_some())
+        .collect();
     let mut f = Fmu {
         instance,
         states: n,
         inputs: input_vrs,
         outputs: outputs.iter().map(|(vr, _)| *vr).collect(),
+        state_vrs: derivatives
+            .iter()
+            .filter_map(|v| v.derivative.map(|s| md.variables[s].value_reference))
+            .collect(),
+        derivative_vrs: derivatives.iter().map(|v| v.value_reference).collect(),
     };
+    let exact = md.model_exchange_directional_derivatives;
     let (dx0, _) = f.derivatives(&x0, &u0)?;
     let (p, m) = (outputs.len(), inputs.len());
     let (mut a, mut c) = (DMatrix::zeros(n, n), DMatrix::zeros(p, n));
     let (mut b, mut d) = (DMatrix::zeros(n, m), DMatrix::zeros(p, m));
     for j in 0..n {
-        let (fx, fy) = central(&x0, j, |x| f.derivatives(x, &u0))?;
+        let (fx, fy) = if exact {
+            f.exact(f.state_vrs[j])?
+        } else {
+            central(&x0, j, |x| f.derivatives(x, &u0))?
+        };
         a.set_column(j, &fx);
         c.set_column(j, &fy);
     }
     for j in 0..m {
-        let (fx, fy) = central(&u0, j, |u| f.derivatives(&x0, u))?;
+        let (fx, fy) = if exact {
+            f.exact(f.inputs[j])?
+        } else {
+            central(&u0, j, |u| f.derivatives(&x0, u))?
+        };
         b.set_column(j, &fx);
         d.set_column(j, &fy);
     }
@@ -217,6 +271,12 @@ pub fn linearize(fmu: &Path, at: &Point) -> Result<Linearization> {
         inputs: inputs.into_iter().map(|(_, n)| n).collect(),
         outputs: outputs.into_iter().map(|(_, n)| n).collect(),
         controllable_rank: controllable_rank(&a, &b),
+        method: if exact {
+            "directional derivatives"
+        } else {
+            "central differences"
+        }
+        .into(),
         a: rows(&a),
         b: rows(&b),
         c: rows(&c),
