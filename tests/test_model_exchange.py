@@ -370,3 +370,41 @@ def test_a_sampled_error_derivative_is_refused_in_model_exchange():
     with pytest.raises(Exception):
         simulate_fmu(str(packaged("CascadedPid")), fmi_type="ModelExchange", stop_time=0.01,
                      start_values={"derivative_on_measurement": False})
+
+
+def test_dopri5_locates_the_touchdown_event(quadfmu_bin, tmp_path):
+    """A drop from 10 m at 2 m/s sideways: the touchdown stops the body where it lands,
+    x = 2·√(2·10/g). `--solver dopri5` locates the event to 1e-10 s (x to 1e-9 m); rk4
+    takes it at the end of its 1 ms sub-step (x 0.3 mm long)."""
+    from master_helpers import PACKAGE, read_csv, run
+
+    ssp = tmp_path / "drop.ssp"
+    done = subprocess.run([str(PACKAGE), "ssp", str(ssp), f"plant={packaged('Quadrotor')}", "--exchange", "plant",
+                           "--set", "plant.z0=10", "--set", "plant.vx0=2", "--set", "plant.motor_time_constant=0.02"],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    landed = 2.0 * np.sqrt(2 * 10.0 / G)
+    error = {}
+    for solver in ("rk4", "dopri5"):
+        out = tmp_path / f"{solver}.csv"
+        done = run(quadfmu_bin, "run", ssp, "--solver", solver, "--stop", "2", "--out", out, "--quiet")
+        assert done.returncode == 0, done.stderr
+        r = read_csv(out)
+        assert r["plant.z"][-1] == 0.0 and r["plant.vx"][-1] == 0.0
+        error[solver] = r["plant.x"][-1] - landed
+    assert abs(error["dopri5"]) < 1e-9, error
+    assert 1e-4 < error["rk4"] < 2e-3 * 2.0, error
+
+
+def test_dopri5_flies_the_seed_scenario_as_rk4(quadfmu_bin, tmp_path):
+    from master_helpers import read_csv, run
+
+    ssp = seed_system(tmp_path, "SeedME", "--exchange", "plant", "--exchange", "controller")
+    runs = {}
+    for solver in ("rk4", "dopri5"):
+        out = tmp_path / f"{solver}.csv"
+        done = run(quadfmu_bin, "run", ssp, "--solver", solver, "--tolerance", "1e-9", "--out", out, "--quiet")
+        assert done.returncode == 0, done.stderr
+        runs[solver] = read_csv(out)
+    for k in ("plant.x", "plant.y", "plant.z", "plant.psi"):
+        assert np.max(np.abs(runs["dopri5"][k] - runs["rk4"][k])) < 1e-6, k

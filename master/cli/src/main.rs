@@ -95,6 +95,14 @@ impl From<AlgorithmArg> for cosim::Algorithm {
     }
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum SolverArg {
+    /// Classical RK4 in sub-steps of at most 1 ms; events at the end of their sub-step.
+    Rk4,
+    /// Dormand–Prince 5(4), adaptive to --tolerance; events located by bisection.
+    Dopri5,
+}
+
 #[derive(Args)]
 pub struct ViewServerArgs {
     /// The viewer's HTTP port (0: any free port).
@@ -178,6 +186,14 @@ pub struct RunArgs {
     /// Relative tolerance of the fixed-point iteration of algebraic loops.
     #[arg(long, default_value_t = 1e-10, value_parser = positive, allow_hyphen_values = true)]
     loop_tolerance: f64,
+    /// How Model Exchange components (implementation="ModelExchange") are integrated: rk4
+    /// (fixed 1 ms sub-steps, the Co-Simulation plant's integrator) or dopri5 (adaptive
+    /// Dormand–Prince 5(4), events located to 1e-10 s).
+    #[arg(long, value_enum, default_value = "rk4")]
+    solver: SolverArg,
+    /// Relative tolerance of the dopri5 solver (absolute: a hundredth of it).
+    #[arg(long, default_value_t = 1e-8, value_parser = positive, allow_hyphen_values = true)]
+    tolerance: f64,
     /// The most fixed-point iterations per communication point.
     #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u32).range(1..))]
     loop_iterations: u32,
@@ -216,6 +232,8 @@ impl RunArgs {
             algorithm: AlgorithmArg::JacobiFeedthrough,
             plant: None,
             loop_tolerance: 1e-10,
+            solver: SolverArg::Rk4,
+            tolerance: 1e-8,
             loop_iterations: 100,
             strict: false,
             quiet: true,

@@ -123,6 +123,12 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
         loop_tolerance: args.loop_tolerance,
         loop_iterations: args.loop_iterations as usize,
         outputs: None,
+        solver: match args.solver {
+            crate::SolverArg::Rk4 => cosim::Solver::Rk4,
+            crate::SolverArg::Dopri5 => cosim::Solver::Dopri5 {
+                tolerance: args.tolerance,
+            },
+        },
     };
     let mut sim = Simulation::new(&system, options)?;
     let loaded = Instant::now();

@@ -1,5 +1,6 @@
-//! `cosim`: a co-simulation master for FMI 2.0 Co-Simulation FMUs wired by SSP 1.0
-//! systems. The `quadfmu` command line is a thin layer over it.
+//! `cosim`: a co-simulation master for FMI 2.0 and FMI 3.0 Co-Simulation FMUs and FMI 2.0
+//! Model Exchange FMUs (integrated here: [`Solver`]) wired by SSP 1.0 systems. The
+//! `quadfmu` command line is a thin layer over it.
 //!
 //! - [`ssp`]: reading a system (components, connectors, connections with transformations,
 //!   units, parameter sets and mappings, the default experiment);
@@ -11,7 +12,7 @@
 //! - [`collisions`]: collision reports from the system's World FMUs.
 
 pub mod collisions;
-mod exchange;
+pub mod exchange;
 pub mod fmu_log;
 pub mod python_host;
 pub mod results;
@@ -21,6 +22,7 @@ pub mod simulation;
 pub mod slave;
 pub mod ssp;
 
+pub use exchange::Solver;
 pub use model_description::read::VarType;
 pub use run::{Observer, Outcome, Plan};
 pub use simulation::{Algorithm, Library, Options, Simulation};

@@ -62,6 +62,8 @@ pub struct Options {
     /// file wants), or only these `instance.variable` recorded, read with those the
     /// exchange needs (a campaign that looks at a few metrics reads and copies less).
     pub outputs: Option<Vec<String>>,
+    /// How Model Exchange FMUs are integrated.
+    pub solver: crate::exchange::Solver,
 }
 
 impl Default for Options {
@@ -71,6 +73,7 @@ impl Default for Options {
             loop_tolerance: 1e-10,
             loop_iterations: 100,
             outputs: None,
+            solver: crate::exchange::Solver::default(),
         }
     }
 }
@@ -257,7 +260,7 @@ impl Simulation {
     pub fn from_library(system: &System, library: &Library, options: Options) -> Result<Self> {
         let mut slaves = Vec::new();
         for u in &library.fmus {
-            slaves.push(u.instantiate()?);
+            slaves.push(u.instantiate(options.solver)?);
         }
         let index: HashMap<&str, usize> = slaves
             .iter()

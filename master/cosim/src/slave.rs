@@ -81,8 +81,9 @@ pub struct Unpacked {
 }
 
 impl Unpacked {
-    /// Instantiates the FMU (on the thread that will drive it).
-    pub fn instantiate(&self) -> Result<Slave> {
+    /// Instantiates the FMU (on the thread that will drive it); a Model Exchange FMU is
+    /// integrated with `solver`.
+    pub fn instantiate(&self, solver: crate::exchange::Solver) -> Result<Slave> {
         let Unpacked {
             name,
             label,
@@ -109,7 +110,12 @@ impl Unpacked {
                     .filter(|v| v.derivative.is_some())
                     .count();
                 let me: Instance<ME> = import.instantiate_me(&name, false, true).map_err(failed)?;
-                Kind::Me(Integrated::new(me, states, description.event_indicators))
+                Kind::Me(Integrated::new(
+                    me,
+                    states,
+                    description.event_indicators,
+                    solver,
+                ))
             }
             (Import::V2(import), false) => {
                 Kind::Cs(import.instantiate_cs(&name, false, true).map_err(failed)?)
