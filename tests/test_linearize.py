@@ -89,3 +89,11 @@ def test_a_model_without_continuous_states_is_refused(quadfmu_bin, tmp_path):
     done = run(quadfmu_bin, "linearize", packaged("Lqr"), "--out", tmp_path / "x.json")
     assert done.returncode == 1
     assert "no continuous states to linearize" in done.stderr
+
+
+def test_an_fmi3_fmu_is_refused_with_the_way_out(quadfmu_bin, tmp_path):
+    from conftest import ROOT
+
+    done = run(quadfmu_bin, "linearize", ROOT / "target" / "fmu3" / "Quadrotor.fmu", "--out", tmp_path / "x.json")
+    assert done.returncode == 1
+    assert "linearize takes FMI 2.0 Model Exchange FMUs" in done.stderr, done.stderr

@@ -123,6 +123,14 @@ fn central(
 pub fn linearize(fmu: &Path, at: &Point) -> Result<Linearization> {
     let xml = read::text_of_fmu(fmu).map_err(|e| anyhow!(e))?;
     let md = read::parse(&xml).map_err(|e| anyhow!("{}: {e}", fmu.display()))?;
+    if md.fmi_version != "2.0" {
+        bail!(
+            "{}: an FMI {} FMU; linearize takes FMI 2.0 Model Exchange FMUs (quadfmu's \
+             target/fmu/ holds the FMI 2.0 twin of each target/fmu3/ FMU)",
+            fmu.display(),
+            md.fmi_version
+        );
+    }
     if md.model_exchange.is_none() {
         bail!(
             "{}: not a Model Exchange FMU (its modelDescription has no <ModelExchange>)",
