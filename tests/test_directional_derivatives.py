@@ -1,4 +1,5 @@
-"""The Quadrotor's exact directional derivatives (dual numbers through its equations), as
+"""The exact directional derivatives of the Quadrotor and CascadedPid (dual numbers
+through their equations). The Quadrotor's, as
 fmpy calls them: fmi2GetDirectionalDerivative in Model Exchange (∂ẋ/∂x, ∂ẋ/∂u, ∂y/∂x,
 ∂y/∂u) and in Co-Simulation (∂y/∂u), and fmi3GetDirectionalDerivative in both, against
 central differences of the FMU's own derivatives and outputs to 1e-6 relative, in a
@@ -42,7 +43,7 @@ class Fmu:
         self.derivatives = [self.vr[d.variable.name] for d in self.md.derivatives]
         self.outputs = [self.vr[u.variable.name] for u in self.md.outputs
                         if u.variable.type in ("Real", "Float64")]
-        self.inputs = [self.vr[n] for n in INPUTS]
+        self.inputs = [self.vr[n] for n in INPUTS if n in self.vr]
 
     def close(self):
         shutil.rmtree(self.dir, ignore_errors=True)
@@ -227,6 +228,53 @@ def test_wrong_knowns_and_unknowns_are_refused():
 def test_the_other_fmus_say_they_provide_none():
     for path in sorted(packaged("Quadrotor").parent.glob("*.fmu")):
         md = read_model_description(str(path))
-        expected = path.stem == "Quadrotor"
+        expected = path.stem in ("Quadrotor", "CascadedPid")
         assert md.coSimulation.providesDirectionalDerivative == expected, path.stem
         assert md.modelExchange.providesDirectionalDerivative == expected, path.stem
+
+
+CONTROL = {
+    "x_ref": 0.4, "y_ref": -0.3, "z_ref": 1.2, "vx_ref": 0.2, "vy_ref": 0.1, "vz_ref": -0.1,
+    "ax_ref": 0.3, "ay_ref": -0.2, "az_ref": 0.1, "psi_ref": 0.3,
+    "x": 0.1, "y": 0.05, "z": 0.9, "phi": 0.05, "theta": -0.04, "psi": 0.2,
+    "vx": 0.1, "vy": -0.05, "vz": 0.02, "p": 0.1, "q": -0.2, "r": 0.05,
+}
+
+
+def test_the_controller_s_derivatives_match_central_differences():
+    """CascadedPid's law on dual numbers: in Model Exchange ∂(∫e)˙/∂(u, ∫e) and ∂y/∂(u, ∫e),
+    in Co-Simulation its feed-through ∂y/∂u — what a master solving an algebraic loop by
+    Newton's method wants — each against central differences to 1e-6."""
+    fmu = Fmu(packaged("CascadedPid"))
+    fmu.inputs = [fmu.vr[n] for n in CONTROL]
+    try:
+        for exchange in (True, False):
+            kw = dict(guid=fmu.md.guid, unzipDirectory=fmu.dir, instanceName="pid")
+            if exchange:
+                m = FMU2Model(modelIdentifier=fmu.md.modelExchange.modelIdentifier, **kw)
+            else:
+                m = FMU2Slave(modelIdentifier=fmu.md.coSimulation.modelIdentifier, **kw)
+            m.instantiate()
+            m.setupExperiment(startTime=0.0)
+            m.enterInitializationMode()
+            m.setReal([fmu.vr[k] for k in CONTROL], list(CONTROL.values()))
+            m.exitInitializationMode()
+            if exchange:
+                m.newDiscreteStates()
+                m.enterContinuousTimeMode()
+                x = (ctypes.c_double * 6)(0.02, -0.01, 0.3, 0.01, -0.02, 0.005)
+                m.setContinuousStates(x, 6)
+            else:
+                for k in range(100):
+                    m.doStep(k * 1e-3, 1e-3)
+            try:
+                exact = exact_jacobian(fmu, m, exchange)
+                fd = jacobian_by_differences(fmu, m, exchange)
+                ok = agree(exact, fd)
+                bad = [(i, j, exact[i, j], fd[i, j]) for i, j in zip(*np.nonzero(~ok))]
+                assert not bad, (exchange, bad[:10])
+                assert np.count_nonzero(exact) > 40
+            finally:
+                m.freeInstance()
+    finally:
+        fmu.close()

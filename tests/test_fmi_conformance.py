@@ -241,10 +241,10 @@ def test_directional_derivatives_and_serialization_check_the_state(fmus):
     s.fmi2GetDirectionalDerivative(s.component, vr, 1, known, 1, dv, out)
     assert out[0] == 0.0
     s.freeInstance()
-    # The others provide none.
-    c = fmus["CascadedPid"]
+    # The others but CascadedPid provide none.
+    c = fmus["Trajectory"]
     s, log = initialized(c)
-    vr[0], known[0] = c.vr["omega_cmd[1]"], c.vr["x_ref"]
+    vr[0], known[0] = c.vr["x_ref"], c.vr["z_ref"]
     with pytest.raises(FMICallException):
         s.fmi2GetDirectionalDerivative(s.component, vr, 1, known, 1, dv, out)
     assert "does not provide directional derivatives" in log.text()

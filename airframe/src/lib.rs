@@ -76,16 +76,18 @@ impl Airframe {
     /// Squared rotor speeds that produce `[u1, u2, u3, u4]`: the exact inverse of
     /// [`Airframe::forward_map`] (the seed's printed matrix is not: erratum 2 in docs/conventions.md).
     /// The result may be negative where the request is infeasible; the caller clamps.
-    pub fn inverse_map(&self, u: [f64; 4]) -> [f64; 4] {
-        let t = u[0] / self.kb;
-        let roll = u[1] / (self.l * self.kb);
-        let pitch = u[2] / (self.l * self.kb);
-        let yaw = u[3] / self.kd;
+    pub fn inverse_map<T: RealField + Copy>(&self, u: [T; 4]) -> [T; 4] {
+        let (kb, kd, l): (T, T, T) = (real(self.kb), real(self.kd), real(self.l));
+        let four: T = real(4.0);
+        let t = u[0] / kb;
+        let roll = u[1] / (l * kb);
+        let pitch = u[2] / (l * kb);
+        let yaw = u[3] / kd;
         [
-            (t - roll + pitch - yaw) / 4.0,
-            (t + roll - pitch - yaw) / 4.0,
-            (t + roll + pitch + yaw) / 4.0,
-            (t - roll - pitch + yaw) / 4.0,
+            (t - roll + pitch - yaw) / four,
+            (t + roll - pitch - yaw) / four,
+            (t + roll + pitch + yaw) / four,
+            (t - roll - pitch + yaw) / four,
         ]
     }
 }
@@ -242,7 +244,7 @@ mod tests {
     fn inverse_map_is_exact_inverse() {
         let a = TABLE1;
         for w2 in [
-            [1.0e5, 2.0e5, 3.5e5, 0.7e5],
+            [1.0e5f64, 2.0e5, 3.5e5, 0.7e5],
             [196200.0; 4],
             [0.0, 1.0, 2.0, 3.0],
         ] {
@@ -254,7 +256,7 @@ mod tests {
                 );
             }
         }
-        let u = [14.0, 0.3, -0.2, 0.01];
+        let u = [14.0f64, 0.3, -0.2, 0.01];
         let again = a.forward_map(a.inverse_map(u));
         for i in 0..4 {
             assert!((again[i] - u[i]).abs() < 1e-12, "{again:?} vs {u:?}");

@@ -17,6 +17,9 @@
 mod pid;
 mod variables;
 
+use airframe::real;
+use nalgebra::RealField;
+use num_dual::Dual64;
 use serde::{Deserialize, Serialize};
 
 use fmu::model_description::{DefaultExperiment, ModelInfo};
@@ -82,6 +85,66 @@ pub struct CascadedPid {
     integral_rates: [f64; 6],
 }
 
+/// What the law reads: the reference, the measurement and the integrals.
+struct Sample<T> {
+    r_pos: [T; 3],
+    r_vel: [T; 3],
+    r_acc: [T; 3],
+    r_psi: T,
+    m_pos: [T; 3],
+    m_att: [T; 3],
+    m_vel: [T; 3],
+    m_rates: [T; 3],
+    integrals: [T; 6],
+}
+
+impl Sample<f64> {
+    fn of(c: &CascadedPid) -> Self {
+        let (r, m) = (&c.ports.reference, &c.ports.measured);
+        Sample {
+            r_pos: r.position,
+            r_vel: r.velocity,
+            r_acc: r.acceleration,
+            r_psi: r.psi,
+            m_pos: m.position,
+            m_att: m.attitude,
+            m_vel: m.velocity,
+            m_rates: m.rates,
+            integrals: c.integrals(),
+        }
+    }
+}
+
+impl Sample<Dual64> {
+    /// `at` with the seed of `along` (its inputs; its integrals too when `states`).
+    fn along(at: &CascadedPid, along: &CascadedPid, states: bool) -> Self {
+        let (a, b) = (Sample::of(at), Sample::of(along));
+        let d3 = |x: [f64; 3], dx: [f64; 3]| std::array::from_fn(|i| Dual64::new(x[i], dx[i]));
+        Sample {
+            r_pos: d3(a.r_pos, b.r_pos),
+            r_vel: d3(a.r_vel, b.r_vel),
+            r_acc: d3(a.r_acc, b.r_acc),
+            r_psi: Dual64::new(a.r_psi, b.r_psi),
+            m_pos: d3(a.m_pos, b.m_pos),
+            m_att: d3(a.m_att, b.m_att),
+            m_vel: d3(a.m_vel, b.m_vel),
+            m_rates: d3(a.m_rates, b.m_rates),
+            integrals: std::array::from_fn(|i| {
+                Dual64::new(a.integrals[i], if states { b.integrals[i] } else { 0.0 })
+            }),
+        }
+    }
+}
+
+/// What the law gives.
+struct Law<T> {
+    omega_cmd: [T; 4],
+    u: [T; 4],
+    phi_des: T,
+    theta_des: T,
+    errors: [T; 6],
+}
+
 impl DropIn for CascadedPid {
     fn ports(&mut self) -> &mut Ports {
         &mut self.ports
@@ -91,54 +154,76 @@ impl DropIn for CascadedPid {
 impl CascadedPid {
     /// The control law at the current sample: sets the errors and all outputs.
     pub fn compute(&mut self) {
+        let law = self.law(&Sample::of(self));
+        self.ports.out = shared::Outputs {
+            omega_cmd: law.omega_cmd,
+            u: law.u,
+            phi_des: law.phi_des,
+            theta_des: law.theta_des,
+        };
+        self.errors = law.errors;
+    }
+
+    /// The control law at `s`, in any scalar (`f64`, or dual numbers for the exact
+    /// directional derivatives): errors, then the position, altitude and attitude loops
+    /// and the mixer.
+    fn law<T: RealField + Copy>(&self, s: &Sample<T>) -> Law<T> {
         let p = &self.params;
-        let (r, m) = (&self.ports.reference, &self.ports.measured);
         let frame = &self.ports.vehicle.frame;
-        let g = frame.g;
+        let g: T = real(frame.g);
         let k = &p.gains;
-        let mut e = [0.0; 6];
-        for (e, (want, have)) in e.iter_mut().zip(r.position.iter().zip(&m.position)) {
-            *e = want - have;
+        let zero = T::zero();
+        let mut e = [zero; 6];
+        for (e, (want, have)) in e.iter_mut().zip(s.r_pos.iter().zip(&s.m_pos)) {
+            *e = *want - *have;
         }
         // Position loop: ė = v_ref − v (no numerical differentiation).
-        let e_dot = |i: usize| r.velocity[i] - m.velocity[i];
+        let e_dot = |i: usize| s.r_vel[i] - s.m_vel[i];
         let feedforward = |i: usize| {
             if p.accel_feedforward {
-                r.acceleration[i]
+                s.r_acc[i]
             } else {
-                0.0
+                zero
             }
         };
-        let ax = feedforward(X) + self.pids[X].output(&k[X], e[X], e_dot(X));
-        let ay = feedforward(Y) + self.pids[Y].output(&k[Y], e[Y], e_dot(Y));
-        let (phi_des, theta_des) = tilt_for(ax, ay, r.psi, g);
-        let (phi_des, theta_des) = (
-            phi_des.clamp(-p.max_tilt, p.max_tilt),
-            theta_des.clamp(-p.max_tilt, p.max_tilt),
-        );
+        let ax = feedforward(X) + pid::output(&k[X], s.integrals[X], e[X], e_dot(X));
+        let ay = feedforward(Y) + pid::output(&k[Y], s.integrals[Y], e[Y], e_dot(Y));
+        let (phi_des, theta_des) = tilt_for(ax, ay, s.r_psi, g);
+        let tilt: T = real(p.max_tilt);
+        let (phi_des, theta_des) = (phi_des.clamp(-tilt, tilt), theta_des.clamp(-tilt, tilt));
 
         // Altitude: the seed's law with z̈_ref and the tilt compensation 1/(cos φ·cos θ),
         // bounded so a steep measured attitude cannot demand unbounded thrust.
-        let [phi, theta, psi] = m.attitude;
-        let az = r.acceleration[Z] + self.pids[Z].output(&k[Z], e[Z], e_dot(Z));
-        let u1 = thrust_for(frame.m, g, az, phi, theta);
+        let [phi, theta, psi] = s.m_att;
+        let az = s.r_acc[Z] + pid::output(&k[Z], s.integrals[Z], e[Z], e_dot(Z));
+        let u1 = thrust_for(real(frame.m), g, az, phi, theta);
 
         // Attitude loop.
         e[PHI] = phi_des - phi;
         e[THETA] = theta_des - theta;
-        e[PSI] = r.psi - psi;
+        e[PSI] = s.r_psi - psi;
         let attitude_rate = |i: usize| match (p.derivative_on_measurement, &self.previous_errors) {
-            (true, _) => -m.rates[i - PHI],
-            (false, Some((previous, h))) => (e[i] - previous[i]) / h,
-            (false, None) => 0.0,
+            (true, _) => -s.m_rates[i - PHI],
+            (false, Some((previous, h))) => (e[i] - real(previous[i])) / real(*h),
+            (false, None) => zero,
         };
-        let u2 = self.pids[PHI].output(&k[PHI], e[PHI], attitude_rate(PHI));
-        let u3 = self.pids[THETA].output(&k[THETA], e[THETA], attitude_rate(THETA));
-        let u4 = self.pids[PSI].output(&k[PSI], e[PSI], attitude_rate(PSI));
+        let u2 = pid::output(&k[PHI], s.integrals[PHI], e[PHI], attitude_rate(PHI));
+        let u3 = pid::output(
+            &k[THETA],
+            s.integrals[THETA],
+            e[THETA],
+            attitude_rate(THETA),
+        );
+        let u4 = pid::output(&k[PSI], s.integrals[PSI], e[PSI], attitude_rate(PSI));
 
         let u = [u1, u2, u3, u4];
-        self.ports.out = mixer::mix(&self.ports.vehicle, u, phi_des, theta_des);
-        self.errors = e;
+        Law {
+            omega_cmd: mixer::rotor_speeds(&self.ports.vehicle, u),
+            u,
+            phi_des,
+            theta_des,
+            errors: e,
+        }
     }
 
     /// Advances the integrators over a step with the current sample's errors held.
@@ -152,6 +237,22 @@ impl CascadedPid {
 
     pub fn integrals(&self) -> [f64; 6] {
         self.pids.each_ref().map(|p| p.integral)
+    }
+
+    /// The integrals' rates for errors `e`: each error, or 0 while its integral sits on a
+    /// bound and the error pushes outward.
+    fn rates_of(&self, e: [f64; 6]) -> [f64; 6] {
+        let held = self.held(e);
+        std::array::from_fn(|i| if held[i] { 0.0 } else { e[i] })
+    }
+
+    /// Which integrals sit on a bound with their error pushing outward.
+    fn held(&self, e: [f64; 6]) -> [bool; 6] {
+        let limits = self.limits();
+        std::array::from_fn(|i| {
+            let (integral, limit) = (self.pids[i].integral, limits[i]);
+            (integral >= limit && e[i] > 0.0) || (integral <= -limit && e[i] < 0.0)
+        })
     }
 
     /// The anti-windup bound of each integral.
@@ -171,7 +272,7 @@ impl CascadedPid {
 impl Model for CascadedPid {
     const INFO: ModelInfo = ModelInfo {
         // Model Exchange too: the six integrals as continuous states, two bounds each.
-        directional_derivatives: false,
+        directional_derivatives: true,
         model_exchange: Some(fmu::model_description::ModelExchange {
             event_indicators: 12,
             sampled: false,
@@ -243,14 +344,27 @@ impl Model for CascadedPid {
             );
         }
         self.compute();
-        let limits = self.limits();
-        let channels = self.pids.iter().zip(self.errors).zip(limits);
-        for (rate, ((pid, e), limit)) in self.integral_rates.iter_mut().zip(channels) {
-            let integral = pid.integral;
-            let outward = (integral >= limit && e > 0.0) || (integral <= -limit && e < 0.0);
-            *rate = if outward { 0.0 } else { e };
-        }
+        self.integral_rates = self.rates_of(self.errors);
         Ok(())
+    }
+
+    fn directional_derivative(&self, direction: &Self, exchange: bool) -> Result<Self, ModelError> {
+        let law = self.law(&Sample::along(self, direction, exchange));
+        let eps = |v: &[Dual64]| -> Vec<f64> { v.iter().map(|d| d.eps).collect() };
+        let mut d = self.clone();
+        d.ports.out = shared::Outputs {
+            omega_cmd: eps(&law.omega_cmd).try_into().expect("4"),
+            u: eps(&law.u).try_into().expect("4"),
+            phi_des: law.phi_des.eps,
+            theta_des: law.theta_des.eps,
+        };
+        if exchange {
+            let e: [f64; 6] = eps(&law.errors).try_into().expect("6");
+            let held = self.held(law.errors.map(|d| d.re));
+            // A rate held at 0 on its bound has no derivative; the others are the error's.
+            d.integral_rates = std::array::from_fn(|i| if held[i] { 0.0 } else { e[i] });
+        }
+        Ok(d)
     }
 
     fn event_indicators(&mut self, z: &mut [f64]) -> Result<(), ModelError> {

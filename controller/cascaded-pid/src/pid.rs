@@ -1,5 +1,7 @@
 //! One PID channel with a clamped integrator (anti-windup).
 
+use airframe::real;
+use nalgebra::RealField;
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -23,13 +25,19 @@ pub struct Pid {
 
 impl Pid {
     pub fn output(&self, g: &Gains, error: f64, error_rate: f64) -> f64 {
-        g.kp * error + g.ki * self.integral + g.kd * error_rate
+        output(g, self.integral, error, error_rate)
     }
 
     /// Integrates `error` held over `h`, keeping `|∫e| <= limit`.
     pub fn integrate(&mut self, error: f64, h: f64, limit: f64) {
         self.integral = (self.integral + error * h).clamp(-limit, limit);
     }
+}
+
+/// `Kp·e + Ki·∫e + Kd·ė` in any scalar (dual numbers for exact derivatives).
+pub fn output<T: RealField + Copy>(g: &Gains, integral: T, error: T, error_rate: T) -> T {
+    let (kp, ki, kd): (T, T, T) = (real(g.kp), real(g.ki), real(g.kd));
+    kp * error + ki * integral + kd * error_rate
 }
 
 #[cfg(test)]

@@ -1,6 +1,6 @@
 //! Rotations as the controllers need them (ZYX Euler angles as in docs/conventions.md).
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, RealField, Vector3};
 
 /// The body-to-inertial rotation of the measured Euler angles.
 pub fn rotation(attitude: [f64; 3]) -> Matrix3<f64> {
@@ -53,7 +53,7 @@ pub fn roll_pitch(r: &Matrix3<f64>) -> (f64, f64) {
 /// heading `psi`, linearised about hover (the seed's position-loop map):
 /// `φ = (a_x sψ − a_y cψ)/g`, `θ = (a_x cψ + a_y sψ)/g`. Applied to the jerk it gives
 /// their rates.
-pub fn tilt_for(ax: f64, ay: f64, psi: f64, g: f64) -> (f64, f64) {
+pub fn tilt_for<T: RealField + Copy>(ax: T, ay: T, psi: T, g: T) -> (T, T) {
     let (s, c) = psi.sin_cos();
     ((ax * s - ay * c) / g, (ax * c + ay * s) / g)
 }
@@ -93,8 +93,8 @@ pub fn euler_moments(f: &airframe::Airframe, accel: [f64; 3], rates: [f64; 3]) -
 /// The thrust that gives vertical acceleration `az` at roll `phi` and pitch `theta`:
 /// `m·(g + a_z)/(cos φ cos θ)`, the tilt factor bounded so a steep attitude cannot ask
 /// for unbounded thrust.
-pub fn thrust_for(m: f64, g: f64, az: f64, phi: f64, theta: f64) -> f64 {
-    m * (g + az) / (phi.cos() * theta.cos()).max(0.1)
+pub fn thrust_for<T: RealField + Copy>(m: T, g: T, az: T, phi: T, theta: T) -> T {
+    m * (g + az) / (phi.cos() * theta.cos()).max(airframe::real(0.1))
 }
 
 #[cfg(test)]

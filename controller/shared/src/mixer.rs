@@ -1,19 +1,31 @@
 //! The mixer every controller ends with: the exact inverse of the rotor map, with the
 //! squared speeds clamped to what the motors can do.
 
+use nalgebra::RealField;
+
 use crate::ports::{Outputs, Vehicle};
 
 /// Rotor speed commands for the virtual inputs `u = [u1, u2, u3, u4]`: `ω² = M⁻¹·u`
 /// clamped to `[0, ω_max²]`, `ω = √ω²`. The outputs keep the requested `u`.
 pub fn mix(vehicle: &Vehicle, u: [f64; 4], phi_des: f64, theta_des: f64) -> Outputs {
-    let w_max2 = vehicle.omega_max * vehicle.omega_max;
-    let w2 = vehicle.frame.inverse_map(u).map(|w2| w2.clamp(0.0, w_max2));
     Outputs {
-        omega_cmd: w2.map(f64::sqrt),
+        omega_cmd: rotor_speeds(vehicle, u),
         u,
         phi_des,
         theta_des,
     }
+}
+
+/// The rotor speed commands of [`mix`], in any scalar (dual numbers for exact
+/// derivatives; a clamped rotor's speed is a constant there, 0 or `ω_max`).
+pub fn rotor_speeds<T: RealField + Copy>(vehicle: &Vehicle, u: [T; 4]) -> [T; 4] {
+    let w_max2: T = airframe::real(vehicle.omega_max * vehicle.omega_max);
+    let w2 = vehicle
+        .frame
+        .inverse_map(u)
+        .map(|w2| w2.clamp(T::zero(), w_max2));
+    // √0 has no derivative: a rotor stopped by the clamp stays a constant 0.
+    w2.map(|w2| if w2 > T::zero() { w2.sqrt() } else { T::zero() })
 }
 
 /// Whether any rotor command of `out` is at a limit (0 or `ω_max`).
