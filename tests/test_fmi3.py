@@ -6,6 +6,7 @@ slaves, is the FMI 2.0 run; and the FMI 3.0 calls the layer adds behave as the s
 says (nValues, Int64 enumerations, time, event indicators, dependencies, FMU state,
 refusals)."""
 
+import contextlib
 import ctypes
 import pathlib
 import shutil
@@ -167,6 +168,17 @@ def slave(md, d, log, **kw):
     return s
 
 
+@contextlib.contextmanager
+def probe(md, d):
+    """A fresh FMI 3.0 Co-Simulation instance and its log, freed however the block ends."""
+    log = Messages()
+    s = slave(md, d, log)
+    try:
+        yield s, log
+    finally:
+        s.freeInstance()
+
+
 def vr_of(md, name):
     return next(v.valueReference for v in md.modelVariables if v.name == name)
 
@@ -175,9 +187,7 @@ def test_the_layer_checks_what_fmi3_adds(unpacked):
     from fmpy.fmi3 import fmi3Float64, fmi3ValueReference
 
     md, d = unpacked("Quadrotor")
-    log = Messages()
-    s = slave(md, d, log)
-    try:
+    with probe(md, d) as (s, log):
         s.enterInitializationMode(startTime=0.5)
         s.exitInitializationMode()
         # time: the independent variable, readable, not settable.
@@ -185,12 +195,8 @@ def test_the_layer_checks_what_fmi3_adds(unpacked):
         with pytest.raises(Exception):
             s.setFloat64([vr_of(md, "time")], [1.0])
         assert "time is the independent variable" in log.text()
-    finally:
-        s.freeInstance()
 
-    log = Messages()
-    s = slave(md, d, log)
-    try:
+    with probe(md, d) as (s, log):
         # nValues must equal nValueReferences: every variable is a scalar.
         s.enterInitializationMode()
         vrs = (fmi3ValueReference * 1)(vr_of(md, "z0"))
@@ -198,12 +204,8 @@ def test_the_layer_checks_what_fmi3_adds(unpacked):
         with pytest.raises(Exception):
             s.fmi3GetFloat64(s.component, vrs, 1, values, 2)
         assert "nValues = 2 but nValueReferences = 1" in log.text()
-    finally:
-        s.freeInstance()
 
-    log = Messages()
-    s = slave(md, d, log)
-    try:
+    with probe(md, d) as (s, log):
         # Enumerations are Int64 in FMI 3.0; Int32 names them.
         s.enterInitializationMode()
         dyn = vr_of(md, "dynamics")
@@ -213,17 +215,11 @@ def test_the_layer_checks_what_fmi3_adds(unpacked):
         with pytest.raises(Exception):
             s.getInt32([dyn])
         assert "is an Enumeration" in log.text()
-    finally:
-        s.freeInstance()
 
-    log = Messages()
-    s = slave(md, d, log)
-    try:
+    with probe(md, d) as (s, log):
         with pytest.raises(Exception):
             s.getFloat32([vr_of(md, "z0")])
         assert "this FMU has no Float32 variables" in log.text()
-    finally:
-        s.freeInstance()
 
     log = Messages()
     with pytest.raises(Exception):
@@ -247,8 +243,7 @@ def dependencies(s, vr):
 
 def test_variable_dependencies_are_the_model_structures(unpacked):
     md, d = unpacked("CascadedPid")
-    s = slave(md, d, Messages())
-    try:
+    with probe(md, d) as (s, log):
         by_vr = {v.valueReference: v for v in md.modelVariables}
         for u in md.outputs:
             declared = sorted(v.valueReference for v in u.dependencies)
@@ -256,14 +251,11 @@ def test_variable_dependencies_are_the_model_structures(unpacked):
             assert sorted(independents) == declared, u.variable.name
             assert all(k == 5 for k in kinds)  # fmi3Dependent
         assert by_vr
-    finally:
-        s.freeInstance()
 
 
 def test_fmu_state_serializes_and_restores(unpacked):
     md, d = unpacked("Quadrotor")
-    s = slave(md, d, Messages())
-    try:
+    with probe(md, d) as (s, log):
         s.enterInitializationMode()
         s.setFloat64([vr_of(md, f"omega_cmd[{i}]") for i in range(1, 5)], [1.02 * HOVER] * 4)
         s.exitInitializationMode()
@@ -282,8 +274,6 @@ def test_fmu_state_serializes_and_restores(unpacked):
             s.doStep(k * 1e-3, 1e-3)
         assert s.getFloat64([z]) == after and after[0] > 0.0
         s.freeFMUState(restored)
-    finally:
-        s.freeInstance()
 
 
 def test_model_exchange_event_indicators_are_variables(unpacked):
@@ -310,24 +300,16 @@ def test_model_exchange_event_indicators_are_variables(unpacked):
 
 def test_unsupported_calls_are_refused_with_a_reason(unpacked):
     md, d = unpacked("Trajectory")
-    log = Messages()
-    s = slave(md, d, log)
-    try:
+    with probe(md, d) as (s, log):
         with pytest.raises(Exception):
             s.fmi3EnterConfigurationMode(s.component)
         assert "no structural parameters" in log.text()
-    finally:
-        s.freeInstance()
-    log = Messages()
-    s = slave(md, d, log)
-    try:
+    with probe(md, d) as (s, log):
         s.enterInitializationMode()
         s.exitInitializationMode()
         with pytest.raises(Exception):
             s.fmi3EnterStepMode(s.component)
         assert "hasEventMode" in log.text()
-    finally:
-        s.freeInstance()
 
 
 def test_the_native_master_flies_fmi3_co_simulation_as_fmi2(quadfmu_bin, tmp_path):

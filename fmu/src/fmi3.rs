@@ -332,6 +332,54 @@ fn float64<M: Model>(inst: &mut Instance<M>, vr: u32, z: &mut Vec<f64>) -> Resul
     }
 }
 
+/// A get call: its state and `nValues` checked, its arrays taken, then `body`.
+///
+/// # Safety
+/// `vr` and `values` are arrays of `n` elements (FMI 3.0).
+unsafe fn getter<M: Model, T>(
+    c: fmi3Instance,
+    function: &str,
+    (vr, n, values, n_values): (*const fmi3ValueReference, usize, *mut T, usize),
+    body: impl FnOnce(&mut Instance<M>, &[u32], &mut [T]) -> Outcome,
+) -> fmi3Status {
+    with::<M>(c, function, |inst| {
+        inst.require(function, READABLE)?;
+        counts(n, n_values)?;
+        // SAFETY: as the function's contract says.
+        let (vrs, out) = unsafe {
+            (
+                slice(vr, n, "valueReferences")?,
+                slice_mut(values, n, "values")?,
+            )
+        };
+        body(inst, vrs, out)
+    })
+}
+
+/// A set call, as [`getter`].
+///
+/// # Safety
+/// `vr` and `values` are arrays of `n` elements (FMI 3.0).
+unsafe fn setter<M: Model, T>(
+    c: fmi3Instance,
+    function: &str,
+    (vr, n, values, n_values): (*const fmi3ValueReference, usize, *const T, usize),
+    body: impl FnOnce(&mut Instance<M>, &[u32], &[T]) -> Outcome,
+) -> fmi3Status {
+    with::<M>(c, function, |inst| {
+        inst.require(function, WRITABLE)?;
+        counts(n, n_values)?;
+        // SAFETY: as the function's contract says.
+        let (vrs, vals) = unsafe {
+            (
+                slice(vr, n, "valueReferences")?,
+                slice(values, n, "values")?,
+            )
+        };
+        body(inst, vrs, vals)
+    })
+}
+
 pub unsafe fn get_float64<M: Model>(
     c: fmi3Instance,
     vr: *const fmi3ValueReference,
@@ -339,27 +387,26 @@ pub unsafe fn get_float64<M: Model>(
     values: *mut fmi3Float64,
     n_values: usize,
 ) -> fmi3Status {
-    with::<M>(c, "fmi3GetFloat64", |inst| {
-        inst.require("fmi3GetFloat64", READABLE)?;
-        counts(n, n_values)?;
-        // SAFETY: arrays of n values (FMI 3.0).
-        let (vrs, out) = unsafe {
-            (
-                slice(vr, n, "valueReferences")?,
-                slice_mut(values, n, "values")?,
-            )
-        };
-        inst.refresh_outputs()?;
-        let table_len = inst.table.variables.len() as u32;
-        if vrs.iter().all(|&r| r < table_len) {
-            return Ok(inst.get_reals(vrs, out)?);
-        }
-        let mut z = Vec::new();
-        for (slot, &r) in out.iter_mut().zip(vrs) {
-            *slot = float64(inst, r, &mut z)?;
-        }
-        Ok(())
-    })
+    // SAFETY: the arrays the master passes (FMI 3.0).
+    unsafe {
+        getter::<M, _>(
+            c,
+            "fmi3GetFloat64",
+            (vr, n, values, n_values),
+            |inst, vrs, out| {
+                inst.refresh_outputs()?;
+                let table_len = inst.table.variables.len() as u32;
+                if vrs.iter().all(|&r| r < table_len) {
+                    return Ok(inst.get_reals(vrs, out)?);
+                }
+                let mut z = Vec::new();
+                for (slot, &r) in out.iter_mut().zip(vrs) {
+                    *slot = float64(inst, r, &mut z)?;
+                }
+                Ok(())
+            },
+        )
+    }
 }
 
 pub unsafe fn set_float64<M: Model>(
@@ -369,25 +416,24 @@ pub unsafe fn set_float64<M: Model>(
     values: *const fmi3Float64,
     n_values: usize,
 ) -> fmi3Status {
-    with::<M>(c, "fmi3SetFloat64", |inst| {
-        inst.require("fmi3SetFloat64", WRITABLE)?;
-        counts(n, n_values)?;
-        // SAFETY: arrays of n values (FMI 3.0).
-        let (vrs, vals) = unsafe {
-            (
-                slice(vr, n, "valueReferences")?,
-                slice(values, n, "values")?,
-            )
-        };
-        if let Some(&r) = vrs.iter().find(|&&r| extra(inst, r).is_some()) {
-            let what = match extra(inst, r) {
-                Some(Extra::Time) => "time is the independent variable (set it with fmi3SetTime)",
-                _ => "an event indicator is computed by the model",
-            };
-            return Err(format!("value reference {r}: {what}; it cannot be set").into());
-        }
-        Ok(inst.set_reals(vrs, vals)?)
-    })
+    // SAFETY: the arrays the master passes (FMI 3.0).
+    unsafe {
+        setter::<M, _>(
+            c,
+            "fmi3SetFloat64",
+            (vr, n, values, n_values),
+            |inst, vrs, vals| {
+                if let Some((r, e)) = vrs.iter().find_map(|&r| extra(inst, r).map(|e| (r, e))) {
+                    let what = match e {
+                        Extra::Time => "time is the independent variable (set it with fmi3SetTime)",
+                        Extra::Indicator(_) => "an event indicator is computed by the model",
+                    };
+                    return Err(format!("value reference {r}: {what}; it cannot be set").into());
+                }
+                Ok(inst.set_reals(vrs, vals)?)
+            },
+        )
+    }
 }
 
 /// Refuses value references of Integer variables where an Enumeration is expected, and
@@ -425,20 +471,19 @@ pub unsafe fn get_int32<M: Model>(
     values: *mut fmi3Int32,
     n_values: usize,
 ) -> fmi3Status {
-    with::<M>(c, "fmi3GetInt32", |inst| {
-        inst.require("fmi3GetInt32", READABLE)?;
-        counts(n, n_values)?;
-        // SAFETY: arrays of n values (FMI 3.0).
-        let (vrs, out) = unsafe {
-            (
-                slice(vr, n, "valueReferences")?,
-                slice_mut(values, n, "values")?,
-            )
-        };
-        integer_kind(inst, vrs, false)?;
-        inst.refresh_outputs()?;
-        Ok(inst.get_integers(vrs, out)?)
-    })
+    // SAFETY: the arrays the master passes (FMI 3.0).
+    unsafe {
+        getter::<M, _>(
+            c,
+            "fmi3GetInt32",
+            (vr, n, values, n_values),
+            |inst, vrs, out| {
+                integer_kind(inst, vrs, false)?;
+                inst.refresh_outputs()?;
+                Ok(inst.get_integers(vrs, out)?)
+            },
+        )
+    }
 }
 
 pub unsafe fn set_int32<M: Model>(
@@ -448,19 +493,18 @@ pub unsafe fn set_int32<M: Model>(
     values: *const fmi3Int32,
     n_values: usize,
 ) -> fmi3Status {
-    with::<M>(c, "fmi3SetInt32", |inst| {
-        inst.require("fmi3SetInt32", WRITABLE)?;
-        counts(n, n_values)?;
-        // SAFETY: arrays of n values (FMI 3.0).
-        let (vrs, vals) = unsafe {
-            (
-                slice(vr, n, "valueReferences")?,
-                slice(values, n, "values")?,
-            )
-        };
-        integer_kind(inst, vrs, false)?;
-        Ok(inst.set_integers(vrs, vals)?)
-    })
+    // SAFETY: the arrays the master passes (FMI 3.0).
+    unsafe {
+        setter::<M, _>(
+            c,
+            "fmi3SetInt32",
+            (vr, n, values, n_values),
+            |inst, vrs, vals| {
+                integer_kind(inst, vrs, false)?;
+                Ok(inst.set_integers(vrs, vals)?)
+            },
+        )
+    }
 }
 
 pub unsafe fn get_int64<M: Model>(
@@ -470,25 +514,24 @@ pub unsafe fn get_int64<M: Model>(
     values: *mut fmi3Int64,
     n_values: usize,
 ) -> fmi3Status {
-    with::<M>(c, "fmi3GetInt64", |inst| {
-        inst.require("fmi3GetInt64", READABLE)?;
-        counts(n, n_values)?;
-        // SAFETY: arrays of n values (FMI 3.0).
-        let (vrs, out) = unsafe {
-            (
-                slice(vr, n, "valueReferences")?,
-                slice_mut(values, n, "values")?,
-            )
-        };
-        integer_kind(inst, vrs, true)?;
-        inst.refresh_outputs()?;
-        let mut v = vec![0; n];
-        inst.get_integers(vrs, &mut v)?;
-        for (o, x) in out.iter_mut().zip(v) {
-            *o = i64::from(x);
-        }
-        Ok(())
-    })
+    // SAFETY: the arrays the master passes (FMI 3.0).
+    unsafe {
+        getter::<M, _>(
+            c,
+            "fmi3GetInt64",
+            (vr, n, values, n_values),
+            |inst, vrs, out| {
+                integer_kind(inst, vrs, true)?;
+                inst.refresh_outputs()?;
+                let mut v = vec![0; n];
+                inst.get_integers(vrs, &mut v)?;
+                for (o, x) in out.iter_mut().zip(v) {
+                    *o = i64::from(x);
+                }
+                Ok(())
+            },
+        )
+    }
 }
 
 pub unsafe fn set_int64<M: Model>(
@@ -498,28 +541,27 @@ pub unsafe fn set_int64<M: Model>(
     values: *const fmi3Int64,
     n_values: usize,
 ) -> fmi3Status {
-    with::<M>(c, "fmi3SetInt64", |inst| {
-        inst.require("fmi3SetInt64", WRITABLE)?;
-        counts(n, n_values)?;
-        // SAFETY: arrays of n values (FMI 3.0).
-        let (vrs, vals) = unsafe {
-            (
-                slice(vr, n, "valueReferences")?,
-                slice(values, n, "values")?,
-            )
-        };
-        integer_kind(inst, vrs, true)?;
-        let mut v = Vec::with_capacity(n);
-        for (&r, &x) in vrs.iter().zip(vals) {
-            v.push(i32::try_from(x).map_err(|_| {
-                format!(
-                    "{} = {x}: no item of the enumeration has this value",
-                    inst.table.name(r)
-                )
-            })?);
-        }
-        Ok(inst.set_integers(vrs, &v)?)
-    })
+    // SAFETY: the arrays the master passes (FMI 3.0).
+    unsafe {
+        setter::<M, _>(
+            c,
+            "fmi3SetInt64",
+            (vr, n, values, n_values),
+            |inst, vrs, vals| {
+                integer_kind(inst, vrs, true)?;
+                let mut v = Vec::with_capacity(n);
+                for (&r, &x) in vrs.iter().zip(vals) {
+                    v.push(i32::try_from(x).map_err(|_| {
+                        format!(
+                            "{} = {x}: no item of the enumeration has this value",
+                            inst.table.name(r)
+                        )
+                    })?);
+                }
+                Ok(inst.set_integers(vrs, &v)?)
+            },
+        )
+    }
 }
 
 pub unsafe fn get_boolean<M: Model>(
@@ -529,22 +571,21 @@ pub unsafe fn get_boolean<M: Model>(
     values: *mut fmi3Boolean,
     n_values: usize,
 ) -> fmi3Status {
-    with::<M>(c, "fmi3GetBoolean", |inst| {
-        inst.require("fmi3GetBoolean", READABLE)?;
-        counts(n, n_values)?;
-        // SAFETY: arrays of n values (FMI 3.0).
-        let (vrs, out) = unsafe {
-            (
-                slice(vr, n, "valueReferences")?,
-                slice_mut(values, n, "values")?,
-            )
-        };
-        inst.refresh_outputs()?;
-        for (slot, &r) in out.iter_mut().zip(vrs) {
-            *slot = inst.get_boolean(r)?;
-        }
-        Ok(())
-    })
+    // SAFETY: the arrays the master passes (FMI 3.0).
+    unsafe {
+        getter::<M, _>(
+            c,
+            "fmi3GetBoolean",
+            (vr, n, values, n_values),
+            |inst, vrs, out| {
+                inst.refresh_outputs()?;
+                for (slot, &r) in out.iter_mut().zip(vrs) {
+                    *slot = inst.get_boolean(r)?;
+                }
+                Ok(())
+            },
+        )
+    }
 }
 
 pub unsafe fn set_boolean<M: Model>(
@@ -554,18 +595,15 @@ pub unsafe fn set_boolean<M: Model>(
     values: *const fmi3Boolean,
     n_values: usize,
 ) -> fmi3Status {
-    with::<M>(c, "fmi3SetBoolean", |inst| {
-        inst.require("fmi3SetBoolean", WRITABLE)?;
-        counts(n, n_values)?;
-        // SAFETY: arrays of n values (FMI 3.0).
-        let (vrs, vals) = unsafe {
-            (
-                slice(vr, n, "valueReferences")?,
-                slice(values, n, "values")?,
-            )
-        };
-        Ok(inst.set_booleans(vrs, vals)?)
-    })
+    // SAFETY: the arrays the master passes (FMI 3.0).
+    unsafe {
+        setter::<M, _>(
+            c,
+            "fmi3SetBoolean",
+            (vr, n, values, n_values),
+            |inst, vrs, vals| Ok(inst.set_booleans(vrs, vals)?),
+        )
+    }
 }
 
 pub unsafe fn get_string<M: Model>(

@@ -105,7 +105,8 @@ pub trait Model: Clone + Serialize + DeserializeOwned + Send + 'static {
     /// beside them up to date.
     fn states_set(&mut self) {}
 
-    /// Computes the derivatives at the current time, states and inputs.
+    /// Computes the derivatives at the current time, states and inputs. The layer calls it
+    /// right after [`Model::calculate_outputs`], so it may use what that computed.
     fn derivatives(&mut self) -> Result<(), ModelError> {
         Ok(())
     }

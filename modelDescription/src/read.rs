@@ -144,22 +144,31 @@ fn child<'a, 'i>(n: roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxmltree::Nod
     n.children().find(|c| c.has_tag_name(tag))
 }
 
-/// An FMI 3.0 description (its root element) into `md`.
-fn parse3(root: roxmltree::Node, mut md: ModelDescription) -> Result<ModelDescription, String> {
-    let attr = |n: roxmltree::Node, a: &str| n.attribute(a).unwrap_or_default().to_string();
-    md.guid = attr(root, "instantiationToken");
+fn attr(n: roxmltree::Node, a: &str) -> String {
+    n.attribute(a).unwrap_or_default().to_string()
+}
+
+/// The `<CoSimulation>` and `<ModelExchange>` elements into `md`; the versions spell two
+/// attributes differently (`fmu_state`, `directional`).
+fn interfaces(
+    root: roxmltree::Node,
+    md: &mut ModelDescription,
+    fmu_state: &str,
+    directional: &str,
+) {
     if let Some(cs) = child(root, "CoSimulation") {
         md.co_simulation = Some(CoSimulation {
             model_identifier: attr(cs, "modelIdentifier"),
             can_handle_variable_communication_step_size: boolean(
                 cs.attribute("canHandleVariableCommunicationStepSize"),
             ),
-            can_get_and_set_fmu_state: boolean(cs.attribute("canGetAndSetFMUState")),
+            can_get_and_set_fmu_state: boolean(cs.attribute(fmu_state)),
         });
     }
-    md.model_exchange = child(root, "ModelExchange").map(|me| attr(me, "modelIdentifier"));
-    md.model_exchange_directional_derivatives = child(root, "ModelExchange")
-        .is_some_and(|me| boolean(me.attribute("providesDirectionalDerivatives")));
+    let me = child(root, "ModelExchange");
+    md.model_exchange = me.map(|me| attr(me, "modelIdentifier"));
+    md.model_exchange_directional_derivatives =
+        me.is_some_and(|me| boolean(me.attribute(directional)));
     if let Some(units) = child(root, "UnitDefinitions") {
         md.units = units
             .children()
@@ -167,25 +176,88 @@ fn parse3(root: roxmltree::Node, mut md: ModelDescription) -> Result<ModelDescri
             .map(UnitDefinition::from_node)
             .collect();
     }
-    let mut enums: Vec<(&str, Vec<(String, i32)>)> = Vec::new();
-    let mut declared_units: Vec<(&str, &str)> = Vec::new();
-    if let Some(types) = child(root, "TypeDefinitions") {
-        for t in types.children().filter(|c| c.is_element()) {
+}
+
+/// The (name, value) items of an enumeration type.
+fn items(e: roxmltree::Node) -> Vec<(String, i32)> {
+    e.children()
+        .filter(|i| i.has_tag_name("Item"))
+        .filter_map(|i| {
+            Some((
+                i.attribute("name")?.to_string(),
+                i.attribute("value")?.parse().ok()?,
+            ))
+        })
+        .collect()
+}
+
+/// The declared types a variable may name: enumerations' items and Reals' units.
+#[derive(Default)]
+struct Types<'a> {
+    enums: Vec<(&'a str, Vec<(String, i32)>)>,
+    units: Vec<(&'a str, &'a str)>,
+}
+
+impl Types<'_> {
+    /// A variable's enumeration items and unit, its own or its declared type's.
+    fn resolve(
+        &self,
+        ty: VarType,
+        declared: Option<&str>,
+        unit: Option<&str>,
+    ) -> (Vec<(String, i32)>, Option<String>) {
+        let items = match (ty, declared) {
+            (VarType::Enumeration, Some(d)) => self
+                .enums
+                .iter()
+                .find(|(n, _)| *n == d)
+                .map(|(_, i)| i.clone())
+                .unwrap_or_default(),
+            _ => Vec::new(),
+        };
+        let unit = unit
+            .or_else(|| {
+                declared
+                    .and_then(|d| self.units.iter().find(|(n, _)| *n == d))
+                    .map(|(_, u)| *u)
+            })
+            .map(str::to_string);
+        (items, unit)
+    }
+}
+
+fn value_reference(v: roxmltree::Node, name: &str) -> Result<u32, String> {
+    v.attribute("valueReference")
+        .and_then(|r| r.parse().ok())
+        .ok_or_else(|| format!("modelDescription.xml: variable {name} has no valueReference"))
+}
+
+/// FMI's default variability: continuous for reals, discrete for the rest.
+fn default_variability(ty: VarType) -> &'static str {
+    if ty == VarType::Real {
+        "continuous"
+    } else {
+        "discrete"
+    }
+}
+
+/// An FMI 3.0 description (its root element) into `md`.
+fn parse3(root: roxmltree::Node, mut md: ModelDescription) -> Result<ModelDescription, String> {
+    md.guid = attr(root, "instantiationToken");
+    interfaces(
+        root,
+        &mut md,
+        "canGetAndSetFMUState",
+        "providesDirectionalDerivatives",
+    );
+    let mut types = Types::default();
+    if let Some(defs) = child(root, "TypeDefinitions") {
+        for t in defs.children().filter(|c| c.is_element()) {
             let name = t.attribute("name").unwrap_or_default();
             if t.has_tag_name("EnumerationType") {
-                let items = t
-                    .children()
-                    .filter(|i| i.has_tag_name("Item"))
-                    .filter_map(|i| {
-                        Some((
-                            i.attribute("name")?.to_string(),
-                            i.attribute("value")?.parse().ok()?,
-                        ))
-                    })
-                    .collect();
-                enums.push((name, items));
+                types.enums.push((name, items(t)));
             } else if let Some(unit) = t.attribute("unit") {
-                declared_units.push((name, unit));
+                types.units.push((name, unit));
             }
         }
     }
@@ -208,37 +280,11 @@ fn parse3(root: roxmltree::Node, mut md: ModelDescription) -> Result<ModelDescri
                 ));
             }
         };
-        let value_reference = v
-            .attribute("valueReference")
-            .and_then(|r| r.parse().ok())
-            .ok_or_else(|| {
-                format!("modelDescription.xml: variable {name} has no valueReference")
-            })?;
-        let declared = v.attribute("declaredType");
-        let items = match (ty, declared) {
-            (VarType::Enumeration, Some(d)) => enums
-                .iter()
-                .find(|(n, _)| *n == d)
-                .map(|(_, i)| i.clone())
-                .unwrap_or_default(),
-            _ => Vec::new(),
-        };
-        let unit = v
-            .attribute("unit")
-            .or_else(|| {
-                declared
-                    .and_then(|d| declared_units.iter().find(|(n, _)| *n == d))
-                    .map(|(_, u)| *u)
-            })
-            .map(str::to_string);
+        let value_reference = value_reference(v, &name)?;
+        let (items, unit) = types.resolve(ty, v.attribute("declaredType"), v.attribute("unit"));
         let start = match ty {
             VarType::String => child(v, "Start").and_then(|s| s.attribute("value")),
             _ => v.attribute("start"),
-        };
-        let default_variability = if ty == VarType::Real {
-            "continuous"
-        } else {
-            "discrete"
         };
         derivative_vrs.push(
             v.attribute("derivative")
@@ -251,7 +297,7 @@ fn parse3(root: roxmltree::Node, mut md: ModelDescription) -> Result<ModelDescri
             causality: v.attribute("causality").unwrap_or("local").to_string(),
             variability: v
                 .attribute("variability")
-                .unwrap_or(default_variability)
+                .unwrap_or(default_variability(ty))
                 .to_string(),
             start: start.map(str::to_string),
             unit,
@@ -310,7 +356,6 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
     if root.tag_name().name() != "fmiModelDescription" {
         return Err("modelDescription.xml: the root element is not fmiModelDescription".into());
     }
-    let attr = |n: roxmltree::Node, a: &str| n.attribute(a).unwrap_or_default().to_string();
     let mut md = ModelDescription {
         fmi_version: attr(root, "fmiVersion"),
         model_name: attr(root, "modelName"),
@@ -320,48 +365,25 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
     if md.fmi_version.starts_with("3.") {
         return parse3(root, md);
     }
-    if let Some(cs) = child(root, "CoSimulation") {
-        md.co_simulation = Some(CoSimulation {
-            model_identifier: attr(cs, "modelIdentifier"),
-            can_handle_variable_communication_step_size: boolean(
-                cs.attribute("canHandleVariableCommunicationStepSize"),
-            ),
-            can_get_and_set_fmu_state: boolean(cs.attribute("canGetAndSetFMUstate")),
-        });
-    }
-    md.model_exchange = child(root, "ModelExchange").map(|me| attr(me, "modelIdentifier"));
-    md.model_exchange_directional_derivatives = child(root, "ModelExchange")
-        .is_some_and(|me| boolean(me.attribute("providesDirectionalDerivative")));
+    interfaces(
+        root,
+        &mut md,
+        "canGetAndSetFMUstate",
+        "providesDirectionalDerivative",
+    );
     md.event_indicators = root
         .attribute("numberOfEventIndicators")
         .and_then(|n| n.parse().ok())
         .unwrap_or(0);
-    if let Some(units) = child(root, "UnitDefinitions") {
-        for u in units.children().filter(|c| c.has_tag_name("Unit")) {
-            let def = UnitDefinition::from_node(u);
-            md.units.push(def);
-        }
-    }
-    let mut enums: Vec<(&str, Vec<(String, i32)>)> = Vec::new();
-    let mut declared_units: Vec<(&str, &str)> = Vec::new();
-    if let Some(types) = child(root, "TypeDefinitions") {
-        for t in types.children().filter(|c| c.has_tag_name("SimpleType")) {
+    let mut types = Types::default();
+    if let Some(defs) = child(root, "TypeDefinitions") {
+        for t in defs.children().filter(|c| c.has_tag_name("SimpleType")) {
             let name = t.attribute("name").unwrap_or_default();
             if let Some(e) = child(t, "Enumeration") {
-                let items = e
-                    .children()
-                    .filter(|i| i.has_tag_name("Item"))
-                    .filter_map(|i| {
-                        Some((
-                            i.attribute("name")?.to_string(),
-                            i.attribute("value")?.parse().ok()?,
-                        ))
-                    })
-                    .collect();
-                enums.push((name, items));
+                types.enums.push((name, items(e)));
             }
             if let Some(unit) = child(t, "Real").and_then(|r| r.attribute("unit")) {
-                declared_units.push((name, unit));
+                types.units.push((name, unit));
             }
         }
     }
@@ -377,34 +399,12 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
             Some("Enumeration") => VarType::Enumeration,
             _ => return Err(format!("modelDescription.xml: variable {name} has no type")),
         };
-        let value_reference = v
-            .attribute("valueReference")
-            .and_then(|r| r.parse().ok())
-            .ok_or_else(|| {
-                format!("modelDescription.xml: variable {name} has no valueReference")
-            })?;
-        let declared = element.and_then(|e| e.attribute("declaredType"));
-        let items = match (ty, declared) {
-            (VarType::Enumeration, Some(d)) => enums
-                .iter()
-                .find(|(n, _)| *n == d)
-                .map(|(_, i)| i.clone())
-                .unwrap_or_default(),
-            _ => Vec::new(),
-        };
-        let unit = element
-            .and_then(|e| e.attribute("unit"))
-            .or_else(|| {
-                declared
-                    .and_then(|d| declared_units.iter().find(|(n, _)| *n == d))
-                    .map(|(_, u)| *u)
-            })
-            .map(str::to_string);
-        let default_variability = if ty == VarType::Real {
-            "continuous"
-        } else {
-            "discrete"
-        };
+        let value_reference = value_reference(v, &name)?;
+        let (items, unit) = types.resolve(
+            ty,
+            element.and_then(|e| e.attribute("declaredType")),
+            element.and_then(|e| e.attribute("unit")),
+        );
         md.variables.push(ScalarVariable {
             name,
             value_reference,
@@ -412,7 +412,7 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
             causality: v.attribute("causality").unwrap_or("local").to_string(),
             variability: v
                 .attribute("variability")
-                .unwrap_or(default_variability)
+                .unwrap_or(default_variability(ty))
                 .to_string(),
             start: element
                 .and_then(|e| e.attribute("start"))

@@ -250,16 +250,7 @@ impl<M> Variable<M> {
         description: &'static str,
         field: Field<M, f64>,
     ) -> Self {
-        let kind = Self::real(Some(unit), Check::Finite, field);
-        let mut v = Self::new(
-            name,
-            Causality::Local,
-            Variability::Continuous,
-            description,
-            kind,
-        );
-        v.role = Role::State;
-        v
+        Self::continuous_local(name, unit, description, field, Role::State)
     }
 
     /// The time derivative of the state `of` (Model Exchange).
@@ -270,6 +261,17 @@ impl<M> Variable<M> {
         description: &'static str,
         field: Field<M, f64>,
     ) -> Self {
+        Self::continuous_local(name, unit, description, field, Role::Derivative(of))
+    }
+
+    /// A continuous local Real with a Model Exchange role.
+    fn continuous_local(
+        name: impl Into<String>,
+        unit: Unit,
+        description: &'static str,
+        field: Field<M, f64>,
+        role: Role,
+    ) -> Self {
         let kind = Self::real(Some(unit), Check::Finite, field);
         let mut v = Self::new(
             name,
@@ -278,7 +280,7 @@ impl<M> Variable<M> {
             description,
             kind,
         );
-        v.role = Role::Derivative(of);
+        v.role = role;
         v
     }
 

@@ -109,16 +109,31 @@ fn render<M>(
     write_units(&mut x, variables);
     write_type_definitions(&mut x, variables);
 
+    write_log_categories_and_experiment(&mut x, info, "fmi2");
+
+    x.push_str("  <ModelVariables>\n");
+    for (i, v) in variables.iter().enumerate() {
+        write_variable(&mut x, i, v, defaults, states.state_of(i));
+    }
+    x.push_str("  </ModelVariables>\n");
+
+    write_model_structure(&mut x, &Structure::of(variables, &dependencies, &states));
+    x.push_str("</fmiModelDescription>\n");
+    Ok(x)
+}
+
+/// `<LogCategories>` (the status names as the FMI version `prefix` spells them: fmi2, fmi3)
+/// and `<DefaultExperiment>`, alike in FMI 2.0 and 3.0.
+pub(crate) fn write_log_categories_and_experiment(x: &mut String, info: &ModelInfo, prefix: &str) {
     x.push_str("  <LogCategories>\n");
     for (name, description) in LOG_CATEGORIES {
         let _ = writeln!(
             x,
             "    <Category name=\"{name}\" description=\"{}\"/>",
-            e(description)
+            escape(&description.replace("fmi2", prefix))
         );
     }
     x.push_str("  </LogCategories>\n");
-
     let d = info.default_experiment;
     let _ = writeln!(
         x,
@@ -127,30 +142,6 @@ fn render<M>(
         format_real(d.stop_time),
         format_real(d.step_size)
     );
-
-    x.push_str("  <ModelVariables>\n");
-    for (i, v) in variables.iter().enumerate() {
-        let of = states
-            .derivatives
-            .iter()
-            .find(|(d, _)| *d == i)
-            .map(|(_, s)| *s);
-        write_variable(&mut x, i, v, defaults, of);
-    }
-    x.push_str("  </ModelVariables>\n");
-
-    let of = |c: &[crate::Causality]| -> Vec<usize> {
-        (0..variables.len())
-            .filter(|&i| c.contains(&variables[i].causality))
-            .collect()
-    };
-    let knowns = Knowns {
-        inputs: of(&[crate::Causality::Input]),
-        all: of(&[crate::Causality::Input, crate::Causality::Parameter]),
-    };
-    write_model_structure(&mut x, &dependencies, &states, &knowns);
-    x.push_str("</fmiModelDescription>\n");
-    Ok(x)
 }
 
 /// Each unit once, with the display units of every variant of it the table uses (e.g.
@@ -260,6 +251,16 @@ pub(crate) struct States {
     pub states: Vec<usize>,
     /// (derivative, its state).
     pub derivatives: Vec<(usize, usize)>,
+}
+
+impl States {
+    /// The state that table entry `i` is the derivative of, if it is one.
+    pub(crate) fn state_of(&self, i: usize) -> Option<usize> {
+        self.derivatives
+            .iter()
+            .find(|(d, _)| *d == i)
+            .map(|(_, s)| *s)
+    }
 }
 
 /// Checks that a Model Exchange model declares each state's derivative once, and that
@@ -409,59 +410,70 @@ fn unknown(x: &mut String, i: usize, deps: &[usize]) {
     x.push_str("/>\n");
 }
 
-/// The inputs, and the inputs and parameters, of a table.
-struct Knowns {
-    inputs: Vec<usize>,
-    all: Vec<usize>,
-}
-
-/// Outputs with the inputs they depend on directly; the initial unknowns (the same
-/// outputs) with every known they depend on in Initialization Mode. Both exact, from the
-/// table, with 1-based indices. A Model Exchange model's outputs also depend on the
+/// The unknowns of `<ModelStructure>` with what each depends on (0-based table positions),
+/// the same in FMI 2.0 and 3.0: outputs with the inputs they depend on directly; the
+/// initial unknowns (the same outputs) with every known they depend on in Initialization
+/// Mode — both exact, from the table. A Model Exchange model's outputs also depend on the
 /// continuous states — all of them listed, a superset: the table does not say which — its
 /// derivatives on every state and input, and its states and derivatives are initial
 /// unknowns that depend on every input and parameter (also supersets).
-fn write_model_structure(x: &mut String, deps: &Dependencies, states: &States, knowns: &Knowns) {
-    x.push_str("  <ModelStructure>\n");
-    let outputs: Vec<(usize, Vec<usize>)> = deps
-        .outputs
-        .iter()
-        .map(|(o, inputs)| {
-            let mut d: Vec<usize> = inputs.iter().chain(&states.states).copied().collect();
-            d.sort_unstable();
-            (*o, d)
-        })
-        .collect();
-    unknown_list(x, "Outputs", &outputs);
-    if !states.derivatives.is_empty() {
-        x.push_str("    <Derivatives>\n");
+pub(crate) struct Structure {
+    pub outputs: Vec<(usize, Vec<usize>)>,
+    /// In table order, each on `continuous`.
+    pub derivatives: Vec<usize>,
+    /// The states and the inputs, sorted.
+    pub continuous: Vec<usize>,
+    /// In table order.
+    pub initial: Vec<(usize, Vec<usize>)>,
+}
+
+impl Structure {
+    pub(crate) fn of<M>(variables: &[Variable<M>], deps: &Dependencies, states: &States) -> Self {
+        let of = |c: &[crate::Causality]| -> Vec<usize> {
+            (0..variables.len())
+                .filter(|&i| c.contains(&variables[i].causality))
+                .collect()
+        };
+        let inputs = of(&[crate::Causality::Input]);
+        let knowns = of(&[crate::Causality::Input, crate::Causality::Parameter]);
+        let outputs = deps
+            .outputs
+            .iter()
+            .map(|(o, on)| {
+                let mut d: Vec<usize> = on.iter().chain(&states.states).copied().collect();
+                d.sort_unstable();
+                (*o, d)
+            })
+            .collect();
         let mut derivatives: Vec<usize> = states.derivatives.iter().map(|(d, _)| *d).collect();
         derivatives.sort_unstable();
-        let mut on: Vec<usize> = states
-            .states
-            .iter()
-            .chain(&knowns.inputs)
-            .copied()
-            .collect();
-        on.sort_unstable();
-        for d in derivatives {
-            unknown(x, d, &on);
+        let mut continuous: Vec<usize> = states.states.iter().chain(&inputs).copied().collect();
+        continuous.sort_unstable();
+        let mut initial: Vec<(usize, Vec<usize>)> = deps.initial.clone();
+        initial.extend(states.states.iter().map(|&s| (s, knowns.clone())));
+        initial.extend(states.derivatives.iter().map(|&(d, _)| (d, knowns.clone())));
+        initial.sort_by_key(|(i, _)| *i);
+        Structure {
+            outputs,
+            derivatives,
+            continuous,
+            initial,
+        }
+    }
+}
+
+/// `<ModelStructure>` with FMI 2.0's 1-based indices.
+fn write_model_structure(x: &mut String, structure: &Structure) {
+    x.push_str("  <ModelStructure>\n");
+    unknown_list(x, "Outputs", &structure.outputs);
+    if !structure.derivatives.is_empty() {
+        x.push_str("    <Derivatives>\n");
+        for &d in &structure.derivatives {
+            unknown(x, d, &structure.continuous);
         }
         x.push_str("    </Derivatives>\n");
     }
-    // Initial unknowns in index order.
-    let mut initial: Vec<(usize, &Vec<usize>)> =
-        deps.initial.iter().map(|(i, d)| (*i, d)).collect();
-    initial.extend(states.states.iter().map(|&s| (s, &knowns.all)));
-    initial.extend(states.derivatives.iter().map(|&(d, _)| (d, &knowns.all)));
-    initial.sort_by_key(|(i, _)| *i);
-    if !initial.is_empty() {
-        x.push_str("    <InitialUnknowns>\n");
-        for (i, d) in initial {
-            unknown(x, i, d);
-        }
-        x.push_str("    </InitialUnknowns>\n");
-    }
+    unknown_list(x, "InitialUnknowns", &structure.initial);
     x.push_str("  </ModelStructure>\n");
 }
 

@@ -14,9 +14,12 @@
 use std::fmt::Write as _;
 
 use crate::units::SECOND;
-use crate::variable::{Dependencies, Kind, Variable, format_real};
-use crate::xml::{States, escape, states_of, used_units, write_bounds, write_unit_list};
-use crate::{Causality, GENERATION_TOOL, LOG_CATEGORIES, ModelInfo};
+use crate::variable::{Dependencies, Kind, Variable};
+use crate::xml::{
+    Structure, escape, states_of, used_units, write_bounds, write_log_categories_and_experiment,
+    write_unit_list,
+};
+use crate::{GENERATION_TOOL, ModelInfo};
 
 /// The value reference of the independent variable `time` in FMI 3.0.
 pub fn time_reference<M>(variables: &[Variable<M>]) -> u32 {
@@ -78,33 +81,11 @@ pub fn model_description<M>(
     write_unit_list(&mut x, units);
     write_type_definitions(&mut x, variables);
 
-    x.push_str("  <LogCategories>\n");
-    for (name, description) in LOG_CATEGORIES {
-        let description = description.replace("fmi2", "fmi3");
-        let _ = writeln!(
-            x,
-            "    <Category name=\"{name}\" description=\"{}\"/>",
-            e(&description)
-        );
-    }
-    x.push_str("  </LogCategories>\n");
-    let d = info.default_experiment;
-    let _ = writeln!(
-        x,
-        "  <DefaultExperiment startTime=\"{}\" stopTime=\"{}\" stepSize=\"{}\"/>",
-        format_real(d.start_time),
-        format_real(d.stop_time),
-        format_real(d.step_size)
-    );
+    write_log_categories_and_experiment(&mut x, info, "fmi3");
 
     x.push_str("  <ModelVariables>\n");
     for (i, v) in variables.iter().enumerate() {
-        let of = states
-            .derivatives
-            .iter()
-            .find(|(d, _)| *d == i)
-            .map(|(_, s)| *s);
-        write_variable(&mut x, i, v, defaults, of);
+        write_variable(&mut x, i, v, defaults, states.state_of(i));
     }
     let _ = writeln!(
         x,
@@ -125,7 +106,8 @@ pub fn model_description<M>(
         );
     }
     x.push_str("  </ModelVariables>\n");
-    write_model_structure(&mut x, variables, &dependencies, &states, indicators);
+    let structure = Structure::of(variables, &dependencies, &states);
+    write_model_structure(&mut x, variables, &structure, indicators);
     x.push_str("</fmiModelDescription>\n");
     Ok(x)
 }
@@ -247,54 +229,32 @@ fn unknown(x: &mut String, element: &str, vr: usize, deps: Option<&[usize]>) {
     x.push_str("/>\n");
 }
 
-/// As in FMI 2.0 (see `xml::write_model_structure`), with value references for indices;
-/// the event indicators depend on every state and input (a superset).
+/// As in FMI 2.0 ([`Structure`]), with value references for indices; the event indicators
+/// depend on every state and input (a superset).
 fn write_model_structure<M>(
     x: &mut String,
     variables: &[Variable<M>],
-    deps: &Dependencies,
-    states: &States,
+    structure: &Structure,
     indicators: usize,
 ) {
-    let of = |c: &[Causality]| -> Vec<usize> {
-        (0..variables.len())
-            .filter(|&i| c.contains(&variables[i].causality))
-            .collect()
-    };
-    let inputs = of(&[Causality::Input]);
-    let knowns = of(&[Causality::Input, Causality::Parameter]);
-    let mut continuous: Vec<usize> = states.states.iter().chain(&inputs).copied().collect();
-    continuous.sort_unstable();
     x.push_str("  <ModelStructure>\n");
-    for (o, on) in &deps.outputs {
-        let mut d: Vec<usize> = on.iter().chain(&states.states).copied().collect();
-        d.sort_unstable();
-        unknown(x, "Output", *o, Some(&d));
+    for (o, d) in &structure.outputs {
+        unknown(x, "Output", *o, Some(d));
     }
-    let mut derivatives: Vec<usize> = states.derivatives.iter().map(|(d, _)| *d).collect();
-    derivatives.sort_unstable();
-    for d in derivatives {
-        unknown(x, "ContinuousStateDerivative", d, Some(&continuous));
+    for &d in &structure.derivatives {
+        unknown(
+            x,
+            "ContinuousStateDerivative",
+            d,
+            Some(&structure.continuous),
+        );
     }
-    let mut initial: Vec<(usize, &[usize])> = deps
-        .initial
-        .iter()
-        .map(|(i, d)| (*i, d.as_slice()))
-        .collect();
-    initial.extend(states.states.iter().map(|&s| (s, knowns.as_slice())));
-    initial.extend(
-        states
-            .derivatives
-            .iter()
-            .map(|&(d, _)| (d, knowns.as_slice())),
-    );
-    initial.sort_by_key(|(i, _)| *i);
-    for (i, d) in initial {
-        unknown(x, "InitialUnknown", i, Some(d));
+    for (i, d) in &structure.initial {
+        unknown(x, "InitialUnknown", *i, Some(d));
     }
     for k in 0..indicators {
         let vr = indicator_reference(variables, k) as usize;
-        unknown(x, "EventIndicator", vr, Some(&continuous));
+        unknown(x, "EventIndicator", vr, Some(&structure.continuous));
     }
     x.push_str("  </ModelStructure>\n");
 }

@@ -343,7 +343,7 @@ impl Model for CascadedPid {
                     .into(),
             );
         }
-        self.compute();
+        // `calculate_outputs` has just run the law: the errors are the current ones.
         self.integral_rates = self.rates_of(self.errors);
         Ok(())
     }

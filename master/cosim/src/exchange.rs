@@ -259,6 +259,19 @@ impl Integrated {
         Ok(())
     }
 
+    /// One Dormand–Prince step of the FMU's equations from `(t, x)` over `h`.
+    fn dopri_trial(
+        &mut self,
+        t: f64,
+        x: &[f64],
+        k1: &[f64],
+        h: f64,
+        tolerance: f64,
+    ) -> Result<(Vec<f64>, f64)> {
+        let mut f = |t: f64, x: &[f64], dx: &mut [f64]| self.derivatives(t, x, dx);
+        dopri_step(&mut f, t, x, k1, h, tolerance)
+    }
+
     fn step_dopri(&mut self, t: f64, h: f64, tolerance: f64) -> Result<()> {
         let n = self.x.len();
         let end = t + h;
@@ -272,10 +285,7 @@ impl Integrated {
             if let Some(te) = self.next_event.filter(|te| *te > now) {
                 dt = dt.min(te - now);
             }
-            let (y, err) = {
-                let mut f = |t: f64, x: &[f64], dx: &mut [f64]| self.derivatives(t, x, dx);
-                dopri_step(&mut f, now, &x0, &k1, dt, tolerance)?
-            };
+            let (y, err) = self.dopri_trial(now, &x0, &k1, dt, tolerance)?;
             let factor = if err == 0.0 {
                 5.0
             } else {
@@ -303,10 +313,7 @@ impl Integrated {
                 let (mut lo, mut hi) = (0.0, dt);
                 while hi - lo > EVENT_RESOLUTION {
                     let mid = 0.5 * (lo + hi);
-                    let (ym, _) = {
-                        let mut f = |t: f64, x: &[f64], dx: &mut [f64]| self.derivatives(t, x, dx);
-                        dopri_step(&mut f, now, &x0, &k1, mid, tolerance)?
-                    };
+                    let (ym, _) = self.dopri_trial(now, &x0, &k1, mid, tolerance)?;
                     if self.crossed_at(now + mid, &ym, &before)? {
                         (hi, x1) = (mid, ym);
                     } else {
@@ -352,30 +359,9 @@ impl Integrated {
                 return Err(anyhow!("state {bad} became non-finite at t = {}", t0 + s));
             }
             let t1 = if i + 1 == subs { t + h } else { t0 + s };
-            ok(self.instance.set_time(t1), "fmi2SetTime")?;
-            ok(
-                self.instance.set_continuous_states(&self.x),
-                "fmi2SetContinuousStates",
-            )?;
-            let before = self.z.clone();
-            self.indicators()?;
-            let crossed = before
-                .iter()
-                .zip(&self.z)
-                .any(|(a, b)| (*a > 0.0) != (*b > 0.0));
-            let (mut enter, mut terminate) = (false, false);
-            ok(
-                self.instance
-                    .completed_integrator_step(true, &mut enter, &mut terminate),
-                "fmi2CompletedIntegratorStep",
-            )?;
-            if terminate {
-                return Err(anyhow!("the FMU asked to terminate the simulation"));
-            }
-            let timed = self.next_event.is_some_and(|te| te <= t1 + 1e-12);
-            if crossed || enter || timed {
-                self.event()?;
-            }
+            let (before, x1) = (self.z.clone(), self.x.clone());
+            let crossed = self.crossed_at(t1, &x1, &before)?;
+            self.accepted(t1, crossed)?;
         }
         Ok(())
     }
