@@ -6,3 +6,4 @@ pub mod archive;
 pub mod fmu_info;
 pub mod library;
 pub mod ssp;
+pub mod variant;

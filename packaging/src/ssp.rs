@@ -4,6 +4,12 @@
 //! The default experiment carries the annotations that let OMSimulator
 //! (`org.openmodelica`, FixedStepMaster) and libcosim (`com.opensimulationplatform`,
 //! FixedStepAlgorithm) run the system with the intended step.
+//!
+//! Values stated for parameters go in each component's inline parameter binding, except
+//! String and Enumeration values of a quadfmu FMU: those become the start values of a copy
+//! of the FMU stored for that component ([`crate::variant`]), because OMSimulator 3.0
+//! imports only `ssv:Real`, `ssv:Integer` and `ssv:Boolean` (it drops the others with an
+//! error) and libcosim ignores Enumeration variables — a start value every master reads.
 
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -235,6 +241,12 @@ impl System {
                 port.ty
             ));
         }
+        if port.ty == "Enumeration" && !crate::variant::is_quadfmu(&c.fmu) {
+            return Err(format!(
+                "{instance}.{name} is an Enumeration of a FMU not made by quadfmu: its value \
+                 can only go into a quadfmu FMU's own start values; set it in the FMU"
+            ));
+        }
         self.values
             .retain(|(i, n, _)| !(i == instance && n == name));
         self.values
@@ -354,7 +366,7 @@ impl System {
                 x,
                 "      <ssd:Component name=\"{}\" type=\"application/x-fmu-sharedlibrary\" source=\"resources/{}\"{}>",
                 e(&c.name),
-                e(&file_name(&c.fmu)),
+                e(&self.stored_name(c)),
                 if c.model_exchange {
                     " implementation=\"ModelExchange\""
                 } else {
@@ -374,7 +386,13 @@ impl System {
                 }
             }
             x.push_str("        </ssd:Connectors>\n");
-            stated_values(&mut x, c, &unconnected, &self.values);
+            let bound: Vec<(String, String, String)> = self
+                .values
+                .iter()
+                .filter(|(i, n, _)| !(*i == c.name && self.baked(c).iter().any(|(b, _)| b == n)))
+                .cloned()
+                .collect();
+            stated_values(&mut x, c, &unconnected, &bound);
             x.push_str("      </ssd:Component>\n");
         }
         x.push_str("    </ssd:Elements>\n    <ssd:Connections>\n");
@@ -414,6 +432,52 @@ impl System {
         Ok(x)
     }
 
+    /// The String and Enumeration values stated for quadfmu FMU `c`: its own start values
+    /// in the archive (name, value).
+    fn baked(&self, c: &Component) -> Vec<(String, String)> {
+        let typed = |name: &str| {
+            c.info
+                .ports
+                .iter()
+                .any(|p| p.name == name && matches!(p.ty.as_str(), "String" | "Enumeration"))
+        };
+        if !self.values.iter().any(|(i, n, _)| *i == c.name && typed(n))
+            || !crate::variant::is_quadfmu(&c.fmu)
+        {
+            return Vec::new();
+        }
+        self.values
+            .iter()
+            .filter(|(i, n, _)| *i == c.name && typed(n))
+            .map(|(_, n, v)| (n.clone(), v.clone()))
+            .collect()
+    }
+
+    /// The file under resources/ that holds component `c`'s FMU: the FMU's own, or the
+    /// copy with its baked start values (`Stem_component.fmu`).
+    fn stored_name(&self, c: &Component) -> String {
+        let name = file_name(&c.fmu);
+        if self.baked(c).is_empty() {
+            return name;
+        }
+        let stem = name.strip_suffix(".fmu").unwrap_or(&name);
+        format!("{stem}_{}.fmu", c.name)
+    }
+
+    /// The bytes stored for component `c`.
+    fn stored_bytes(&self, c: &Component) -> Result<Vec<u8>, String> {
+        let baked = self.baked(c);
+        if baked.is_empty() {
+            return std::fs::read(&c.fmu).map_err(|e| format!("{}: {e}", c.fmu.display()));
+        }
+        let text: String = baked.iter().map(|(n, v)| format!("{n} = {v}\n")).collect();
+        let dir = tempfile::tempdir().map_err(|e| format!("temporary directory: {e}"))?;
+        let out = dir.path().join(self.stored_name(c));
+        crate::variant::derive(&c.fmu, &text, &[], &out)
+            .map_err(|e| format!("{}'s start values: {e}", c.name))?;
+        std::fs::read(&out).map_err(|e| format!("{}: {e}", out.display()))
+    }
+
     /// Writes the .ssp archive (atomically: no partial archive is left on failure).
     pub fn write(&self, path: &Path) -> Result<(), String> {
         let ssd = self.ssd()?;
@@ -440,13 +504,14 @@ impl System {
         let stored = SimpleFileOptions::default().compression_method(CompressionMethod::Stored);
         let mut written: Vec<String> = Vec::new();
         for c in &self.components {
-            if written.contains(&file_name(&c.fmu)) {
+            let name = self.stored_name(c);
+            if written.contains(&name) {
                 continue;
             }
-            written.push(file_name(&c.fmu));
-            let bytes = std::fs::read(&c.fmu).map_err(|e| format!("{}: {e}", c.fmu.display()))?;
-            zip.start_file(format!("resources/{}", file_name(&c.fmu)), stored)
+            let bytes = self.stored_bytes(c)?;
+            zip.start_file(format!("resources/{name}"), stored)
                 .map_err(zerr)?;
+            written.push(name);
             zip.write_all(&bytes).map_err(|e| e.to_string())?;
         }
         zip.finish().map_err(zerr)?;
