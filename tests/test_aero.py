@@ -1,10 +1,12 @@
 """The Quadrotor's aerodynamics against RotorPy's multirotor model, its formulas written
 out here in numpy after RotorPy (S. Folk et al. 2023, rotorpy/vehicles/multirotor.py,
 `compute_body_wrench`: parasitic drag D = -|v_a| diag(c_D) v_a, rotor drag
-H_i = -omega_i diag(k_d, k_d, k_z) v_i, flapping M_i = -k_flap omega_i (v_i x e3) at the
-hub airspeeds v_i = v_a + Omega x r_i), plus the Cheeseman-Bennett ground effect, on random
-states: the FMU's acceleration outputs, and its angular acceleration over a short step.
-Everything is off by default: the seed figures do not move."""
+H_i = -omega_i diag(k_d, k_d, k_z) v_i, flapping M_i = -k_flap omega_i (v_i x e3),
+translational lift T_i += k_h (v_i,x^2 + v_i,y^2) at the hub airspeeds
+v_i = v_a + Omega x r_i), plus the Cheeseman-Bennett ground effect, on random states: the
+FMU's acceleration outputs, and its angular acceleration over a short step. The
+transcription itself is checked against RotorPy's own code (the `rotorpy` package) on the
+same states. Everything is off by default: the seed figures do not move."""
 
 import numpy as np
 import pytest
@@ -34,6 +36,7 @@ def rotorpy_wrench(R, v, wind, w, z, omega, c):
         height = z + (HUBS @ R.T)[:, 2]
         k = c["rotor_radius"] / (4 * np.maximum(height, c["rotor_radius"] / 2))
         thrust[:, 2] /= 1 - k**2
+    thrust[:, 2] += c["translational_lift"] * (local[:, 0] ** 2 + local[:, 1] ** 2)
     drag = np.diag([c["rotor_drag"], c["rotor_drag"], c["rotor_drag_axial"]])
     H = -omega[:, None] * (local @ drag.T)
     D = -np.linalg.norm(v_a) * np.array([c["drag_x"], c["drag_y"], c["drag_z"]]) * v_a
@@ -62,7 +65,8 @@ def test_acceleration_and_angular_acceleration_match_rotorpy(plant, seed):
     omega = rng.uniform(350, 520, 4)
     c = {"drag_x": rng.uniform(0, 0.2), "drag_y": rng.uniform(0, 0.2), "drag_z": rng.uniform(0, 0.3),
          "rotor_drag": rng.uniform(0, 2e-3), "rotor_drag_axial": rng.uniform(0, 1e-3),
-         "flapping": rng.uniform(0, 3e-4), "rotor_radius": 0.12 if seed % 2 else 0.0}
+         "flapping": rng.uniform(0, 3e-4), "rotor_radius": 0.12 if seed % 2 else 0.0,
+         "translational_lift": rng.uniform(0, 1e-2)}
     start = {"dynamics": 2, "ground_contact": False, "x0": 0.0, "y0": 0.0, "z0": z,
              "phi0": phi, "theta0": theta, "psi0": psi, "vx0": v[0], "vy0": v[1], "vz0": v[2],
              "p0": w[0], "q0": w[1], "r0": w[2],
@@ -86,6 +90,35 @@ def test_acceleration_and_angular_acceleration_match_rotorpy(plant, seed):
     assert np.allclose((w1 - w) / h, w_dot, rtol=1e-4, atol=1e-3), ((w1 - w) / h, w_dot)
     s.terminate()
     s.freeInstance()
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_transcription_is_rotorpys_own_body_wrench(seed):
+    """RotorPy's Multirotor.compute_body_wrench with this vehicle's geometry and random
+    coefficients, airspeeds, rates and rotor speeds gives the force and moment written out
+    above (RotorPy has no ground effect: compared out of it)."""
+    from rotorpy.vehicles.hummingbird_params import quad_params
+    from rotorpy.vehicles.multirotor import Multirotor
+
+    rng = np.random.default_rng(100 + seed)
+    c = {"drag_x": rng.uniform(0, 0.2), "drag_y": rng.uniform(0, 0.2), "drag_z": rng.uniform(0, 0.3),
+         "rotor_drag": rng.uniform(0, 2e-3), "rotor_drag_axial": rng.uniform(0, 1e-3),
+         "flapping": rng.uniform(0, 3e-4), "rotor_radius": 0.0, "translational_lift": rng.uniform(0, 1e-2)}
+    params = {**quad_params, "mass": M, "Ixx": JX, "Iyy": JY, "Izz": JZ, "k_eta": KB, "k_m": KD,
+              "rotor_pos": {f"r{i + 1}": HUBS[i] for i in range(4)},
+              # RotorPy's moment about z is k_m·Σ dir_i·ω_i²; the seed's u4 has rotors 3, 4 +.
+              "rotor_directions": -SPIN,
+              "c_Dx": c["drag_x"], "c_Dy": c["drag_y"], "c_Dz": c["drag_z"],
+              "k_d": c["rotor_drag"], "k_z": c["rotor_drag_axial"], "k_h": c["translational_lift"],
+              "k_flap": c["flapping"]}
+    vehicle = Multirotor(params, aero=True)
+    R = rotation(*rng.uniform(-0.4, 0.4, 3))
+    v, wind, w = rng.uniform(-5, 5, 3), rng.uniform(-6, 6, 3), rng.uniform(-1, 1, 3)
+    omega = rng.uniform(350, 520, 4)
+    force, moment = vehicle.compute_body_wrench(w, omega, R.T @ (v - wind))
+    ours = rotorpy_wrench(R, v, wind, w, 20.0, omega, c)
+    assert np.allclose(force, ours[0], rtol=1e-12, atol=1e-12), (force, ours[0])
+    assert np.allclose(moment, ours[1], rtol=1e-12, atol=1e-12), (moment, ours[1])
 
 
 def test_the_wind_input_acts_at_once_and_a_vehicle_moving_with_it_feels_none(plant):

@@ -46,7 +46,7 @@ def test_every_model_has_an_fmi3_twin():
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_validates_and_keeps_names_and_value_references(name, tmp_path):
+def test_validates_and_keeps_names_with_positions_for_value_references(name, tmp_path):
     import fmpy
 
     path = fmu3(name)
@@ -59,7 +59,10 @@ def test_validates_and_keeps_names_and_value_references(name, tmp_path):
     md3, md2 = read_model_description(str(path)), read_model_description(str(packaged(name)))
     assert md3.fmiVersion == "3.0" and md3.guid == md2.guid  # instantiationToken = FMI 2.0 GUID
     assert md3.coSimulation and md3.modelExchange
-    assert {v.name: v.valueReference for v in md2.modelVariables}.items() <= {
+    # Value references are 1-based positions (what tools that read FMI 3.0 dependencies
+    # as FMI 2.0's positions, OMSimulator 3.0 among them, need): the FMI 2.0 ones + 1.
+    assert [v.valueReference for v in md3.modelVariables] == list(range(1, len(md3.modelVariables) + 1))
+    assert {v.name: v.valueReference + 1 for v in md2.modelVariables}.items() <= {
         v.name: v.valueReference for v in md3.modelVariables}.items()
     extra = [v.name for v in md3.modelVariables if v.name not in {w.name for w in md2.modelVariables}]
     assert extra == ["time"] + [f"event_indicator[{k + 1}]" for k in range(md2.numberOfEventIndicators)]
@@ -361,3 +364,51 @@ def test_the_native_master_says_it_does_not_integrate_fmi3_model_exchange(quadfm
     done = run(quadfmu_bin, "run", ssp, "--quiet")
     assert done.returncode == 1
     assert "Model Exchange of an FMI 3.0 FMU" in done.stderr, done.stderr
+
+
+GETTERS = {"Float64": "getFloat64", "Int32": "getInt32", "Enumeration": "getInt64",
+           "Boolean": "getBoolean", "String": "getString"}
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_a_co_simulation_instance_answers_a_get_of_every_variable(name, unpacked):
+    """fmusim and OMSimulator read every variable a modelDescription declares, the event
+    indicators too, from a Co-Simulation instance: each gets an answer (its value at the
+    state the instance is in) in Initialization Mode and after steps, and the instance
+    stays usable."""
+    md, d = unpacked(name)
+    with probe(md, d) as (s, log):
+        s.enterInitializationMode()
+        by_type = {}
+        for v in md.modelVariables:
+            by_type.setdefault(v.type, []).append(v.valueReference)
+        for ty, vrs in by_type.items():
+            getattr(s, GETTERS[ty])(vrs)
+        s.exitInitializationMode()
+        for k in range(3):
+            s.doStep(k * 1e-3, 1e-3)
+        values = {ty: getattr(s, GETTERS[ty])(vrs) for ty, vrs in by_type.items()}
+        assert all(np.isfinite(values["Float64"])), name
+        s.doStep(3e-3, 1e-3)
+        assert not [m for status, m in log.lines if status >= 3], log.text()
+    if md.numberOfEventIndicators:
+        # The ground's indicator of a Quadrotor at rest on it: the upward acceleration it
+        # would have (-g with the rotors off), as in Model Exchange.
+        with probe(md, d) as (s, log):
+            s.enterInitializationMode()
+            s.exitInitializationMode()
+            first = s.getFloat64([vr_of(md, "event_indicator[1]")])[0]
+            if name == "Quadrotor":
+                assert first == -G
+
+
+def test_value_references_outside_the_model_are_refused_by_number(unpacked):
+    md, d = unpacked("Trajectory")
+    last = max(v.valueReference for v in md.modelVariables)
+    for bad in (0, last + 1):
+        with probe(md, d) as (s, log):
+            s.enterInitializationMode()
+            with pytest.raises(Exception):
+                s.getFloat64([bad])
+            assert f"value reference {bad} is no variable of this FMU; its value references are 1 to {last}" \
+                in log.text(), log.text()

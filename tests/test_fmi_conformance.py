@@ -391,14 +391,18 @@ def test_every_unknown_declares_its_dependencies(fmus):
     assert outs["u4"] == {"psi_ref", "psi", "r"} | integrals
     assert outs["omega_cmd[1]"] == {v.name for v in inputs(fmus["CascadedPid"])} | integrals
     outs, initial = structure(fmus["Quadrotor"])
-    # Only the acceleration feels an input at once: the wind, through the drag. (Each
-    # output also lists the 17 Model Exchange states: a superset, set aside here.)
+    # The acceleration feels the wind at once (through the drag) and, as Model Exchange
+    # with ideal motors, the commands, as do the rotor speeds; nothing else feels an input.
+    # (Each output also lists the 17 Model Exchange states: a superset, set aside here.)
     states = {n for n in structure_names(fmus["Quadrotor"]) if n.startswith(("body.", "rotor."))}
     assert len(states) == 17
     outs = {o: d - states for o, d in outs.items() if o not in states and not o.startswith("der(")}
-    feel_wind = {"ax", "ay", "az", "specific_force_x", "specific_force_y", "specific_force_z"}
-    assert all(d == set() for o, d in outs.items() if o not in feel_wind)
-    assert all(outs[o] == {"wind_x", "wind_y", "wind_z"} for o in feel_wind)
+    commands = {f"omega_cmd[{i}]" for i in range(1, 5)}
+    feel_load = {"ax", "ay", "az", "specific_force_x", "specific_force_y", "specific_force_z"}
+    rotors = {f"omega[{i}]" for i in range(1, 5)}
+    assert all(d == set() for o, d in outs.items() if o not in feel_load | rotors)
+    assert all(outs[o] == {"wind_x", "wind_y", "wind_z"} | commands for o in feel_load)
+    assert all(outs[f"omega[{i}]"] == {f"omega_cmd[{i}]"} for i in range(1, 5))
     assert initial["z"] == {"z0"} and initial["omega[2]"] == {"omega_cmd[2]", "omega_max"}
 
 

@@ -36,8 +36,17 @@ def imported(request, quadfmu_bin, tmp_path_factory):
 def test_the_generator_reproduces_the_committed_assemblies(tmp_path):
     subprocess.run([sys.executable, str(CAD / "make_assemblies.py"), str(tmp_path)], check=True)
     for path in tmp_path.rglob("*"):
-        if path.is_file():
-            committed = CAD / path.relative_to(tmp_path)
+        if not path.is_file():
+            continue
+        committed = CAD / path.relative_to(tmp_path)
+        if path.suffix == ".json":
+            # The analytic values, to rounding: numpy's 3x3 products may differ in the last
+            # bit between its releases and the machine's vector units.
+            a, b = json.loads(committed.read_text()), json.loads(path.read_text())
+            assert a.keys() == b.keys(), f"{committed} is stale: rerun make_assemblies.py"
+            for k in a:
+                assert np.allclose(a[k], b[k], rtol=1e-14, atol=1e-18), (k, a[k], b[k])
+        else:
             assert committed.read_bytes() == path.read_bytes(), f"{committed} is stale: rerun make_assemblies.py"
 
 

@@ -1,8 +1,9 @@
 """Quadrotor.fmu as FMI 2.0 Model Exchange, one archive with Co-Simulation: fmpy's own
 solver (CVode) integrates its 17 states. The hover is exact; a drop follows z0 − g·t²/2
 and stops on the ground at the touchdown event; a manoeuvre and a lift-off agree with the
-Co-Simulation FMU (RK4 at 1 ms); saturation clamps; what Model Exchange cannot do is
-refused with a message."""
+Co-Simulation FMU (RK4 at 1 ms), with a motor lag and with ideal motors (the default);
+saturation clamps; what Model Exchange cannot do is refused with a message naming the
+value that works."""
 
 import pathlib
 import re
@@ -105,9 +106,35 @@ def test_commands_beyond_omega_max_are_clamped():
     assert abs(r["omega[1]"][-1] - 500.0) < 1e-6 and np.all(r["omega[4]"] <= 500.0 + 1e-9)
 
 
+def test_the_default_parameters_run_as_model_exchange():
+    """Every ME importer starts here: the FMU with its own start values (ideal motors, on
+    the ground, rotors off) simulates, and rests where it stands."""
+    r = simulate_fmu(str(packaged("Quadrotor")), fmi_type="ModelExchange", stop_time=1.0)
+    assert np.all(r["z"] == 0.0) and np.all(r["x"] == 0.0) and np.all(r["vz"] == 0.0)
+
+
+def test_ideal_motors_follow_the_command_at_once_and_agree_with_co_simulation():
+    """motor_time_constant = 0 (the default) as Model Exchange: the rotor speeds are the
+    clamped commands at every instant (a feed-through the ModelStructure declares), and a
+    manoeuvre is the Co-Simulation one."""
+    ideal = {"motor_time_constant": 0.0}
+    start = {**ideal, "z0": 1.0, "omega_cmd[1]": 1.002 * HOVER, "omega_cmd[2]": 1.004 * HOVER,
+             "omega_cmd[3]": 0.999 * HOVER, "omega_cmd[4]": 1.0 * HOVER}
+    b = cs(start, 2.0, POSE + ["omega[1]"])
+    a = on_grid(me(start, 2.0, output=POSE + ["omega[1]"]), b)
+    for k in POSE:
+        scale = max(1.0, np.max(np.abs(b[k])))
+        assert np.max(np.abs(a[k] - b[k])) < 1e-6 * scale, (k, np.max(np.abs(a[k] - b[k])))
+    assert np.all(a["omega[1]"] == 1.002 * HOVER)
+    md = read_model_description(str(packaged("Quadrotor")))
+    deps = {u.variable.name: sorted(d.name for d in u.dependencies) for u in md.outputs}
+    assert "omega_cmd[1]" in deps["omega[1]"] and "omega_cmd[2]" not in deps["omega[1]"]
+    assert {f"omega_cmd[{i}]" for i in range(1, 5)} <= set(deps["az"])
+
+
 @pytest.mark.parametrize("start, why", [
-    ({"motor_time_constant": 0.0}, "Model Exchange needs motor_time_constant > 0"),
-    ({"dynamics": 1}, "dynamics = seed integrates Euler angles and is Co-Simulation only"),
+    ({"dynamics": 1}, "dynamics = seed integrates Euler angles and is Co-Simulation only; "
+                      "Model Exchange integrates the rigid body (dynamics = rigid_body)"),
 ])
 def test_what_model_exchange_cannot_do_is_refused_with_a_reason(start, why):
     messages = []

@@ -388,6 +388,7 @@ pub(crate) fn new_instance<M: Model>(
         if let Some(dir) = &dir {
             defaults.set_resources(dir);
         }
+        defaults.set_exchange(exchange);
         if given != expected {
             let read = if parameters.is_some() {
                 "with the start values of its resources/parameters.txt"

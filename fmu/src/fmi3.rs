@@ -6,8 +6,10 @@
 //! experiment's times), so each function here checks what FMI 3.0 adds — `nValues`,
 //! the `fmi3Boolean` type, the FMI 3.0 outputs of a step or an event — and runs the
 //! FMI 2.0 function's body; the logger words its messages with the FMI 3.0 names.
-//! Value references are the FMI 2.0 ones; `time` and the event indicators follow the
-//! table (`model_description::xml3`). What the FMUs do not offer (clocks, Scheduled
+//! Value references are 1-based positions in `<ModelVariables>` (the FMI 2.0 reference
+//! plus one, then `time` and the event indicators: `model_description::xml3`). Each call's
+//! references are turned into the table's at the boundary ([`table_refs`]); inside,
+//! `time` and the indicators follow the table ([`extra`]). What the FMUs do not offer (clocks, Scheduled
 //! Execution, configuration mode, event mode in Co-Simulation, adjoint derivatives,
 //! intermediate update, types other than Float64, Int32, Enumeration (Int64), Boolean
 //! and String) is refused with fmi3Error and a message saying so.
@@ -20,7 +22,9 @@
 use std::ffi::{CString, c_char};
 use std::path::PathBuf;
 
+use model_description::xml3::reference;
 use model_description::{Causality, Dependencies, Kind, Role, ScalarType};
+use smallvec::SmallVec;
 
 use crate::Model;
 use crate::api::{self, Failure, Outcome, READABLE, WRITABLE, instance, put, run, slice};
@@ -287,6 +291,63 @@ pub unsafe fn reset<M: Model>(c: fmi3Instance) -> fmi3Status {
     status(unsafe { api::reset::<M>(c) })
 }
 
+/// Table references: an FMI 3.0 call's value references, each checked and turned into
+/// the FMI 2.0 one (its 0-based position; `time` and the indicators after the table).
+type Refs = SmallVec<[u32; 32]>;
+
+fn table_refs<M: Model>(inst: &Instance<M>, vrs: &[u32]) -> Result<Refs, String> {
+    let indicators = M::INFO.model_exchange.map_or(0, |m| m.event_indicators);
+    let last = reference(inst.table.variables.len() + indicators);
+    vrs.iter()
+        .map(|&r| match r.checked_sub(1) {
+            Some(i) if r <= last => Ok(i),
+            _ => Err(format!(
+                "value reference {r} is no variable of this FMU; its value references are \
+                 1 to {last} (1-based positions in ModelVariables)"
+            )),
+        })
+        .collect()
+}
+
+/// The FMI 3.0 value reference of table reference `i`, for messages.
+fn fmi3_ref(i: u32) -> u32 {
+    reference(i as usize)
+}
+
+/// Runs `body` with the table references of the arrays `arrays` (pointer, length, name)
+/// that an FMI 2.0 body takes, which knows the table's variables only (not `time` or the
+/// event indicators); a reference it cannot take is refused under `function`.
+///
+/// # Safety
+/// Each pointer is an array of its length (FMI 3.0).
+unsafe fn with_refs<M: Model, const N: usize>(
+    c: fmi3Instance,
+    function: &str,
+    arrays: [(*const u32, usize, &str); N],
+    body: impl FnOnce([Refs; N]) -> fmi2Status,
+) -> fmi3Status {
+    let mut refs: [Refs; N] = std::array::from_fn(|_| Refs::new());
+    let checked = with::<M>(c, function, |inst| {
+        for (slot, (p, n, what)) in refs.iter_mut().zip(arrays) {
+            // SAFETY: as the function's contract says.
+            *slot = table_refs(inst, unsafe { slice(p, n, what)? })?;
+            if let Some(&r) = slot.iter().find(|&&r| extra(inst, r).is_some()) {
+                return Err(format!(
+                    "{what}: value reference {} is time or an event indicator, which {function} \
+                     does not take",
+                    fmi3_ref(r)
+                )
+                .into());
+            }
+        }
+        Ok(())
+    });
+    if checked != fmi3Status_fmi3OK {
+        return checked;
+    }
+    status(body(refs))
+}
+
 /// What a value reference beyond the table is in FMI 3.0.
 enum Extra {
     Time,
@@ -312,14 +373,9 @@ fn float64<M: Model>(inst: &mut Instance<M>, vr: u32, z: &mut Vec<f64>) -> Resul
             Ok(v[0])
         }
         Some(Extra::Time) => Ok(inst.time),
+        // Readable in Co-Simulation too (a get of any declared variable is allowed there):
+        // the indicators of the state the last step reached.
         Some(Extra::Indicator(k)) => {
-            if !inst.exchange {
-                return Err(format!(
-                    "event_indicator[{}] is a Model Exchange variable; this instance was \
-                     made for Co-Simulation",
-                    k + 1
-                ));
-            }
             if z.is_empty() {
                 z.resize(
                     M::INFO.model_exchange.map_or(0, |m| m.event_indicators),
@@ -352,7 +408,8 @@ unsafe fn getter<M: Model, T>(
                 slice_mut(values, n, "values")?,
             )
         };
-        body(inst, vrs, out)
+        let refs = table_refs(inst, vrs)?;
+        body(inst, &refs, out)
     })
 }
 
@@ -376,7 +433,8 @@ unsafe fn setter<M: Model, T>(
                 slice(values, n, "values")?,
             )
         };
-        body(inst, vrs, vals)
+        let refs = table_refs(inst, vrs)?;
+        body(inst, &refs, vals)
     })
 }
 
@@ -428,7 +486,11 @@ pub unsafe fn set_float64<M: Model>(
                         Extra::Time => "time is the independent variable (set it with fmi3SetTime)",
                         Extra::Indicator(_) => "an event indicator is computed by the model",
                     };
-                    return Err(format!("value reference {r}: {what}; it cannot be set").into());
+                    return Err(format!(
+                        "value reference {}: {what}; it cannot be set",
+                        fmi3_ref(r)
+                    )
+                    .into());
                 }
                 Ok(inst.set_reals(vrs, vals)?)
             },
@@ -446,7 +508,8 @@ fn integer_kind<M: Model>(
     for &r in vrs {
         let Some(v) = inst.table.variables.get(r as usize) else {
             return Err(format!(
-                "there is no Int32 or Enumeration variable with value reference {r}"
+                "there is no Int32 or Enumeration variable with value reference {}",
+                fmi3_ref(r)
             ));
         };
         let is_enum = matches!(v.kind, Kind::Enumeration { .. });
@@ -617,7 +680,11 @@ pub unsafe fn get_string<M: Model>(
         return refused;
     }
     // SAFETY: the same arguments as fmi2GetString (FMI 3.0).
-    status(unsafe { api::get_string::<M>(c, vr, n, values) })
+    unsafe {
+        with_refs::<M, 1>(c, "fmi3GetString", [(vr, n, "valueReferences")], |[r]| {
+            api::get_string::<M>(c, r.as_ptr(), n, values)
+        })
+    }
 }
 
 pub unsafe fn set_string<M: Model>(
@@ -631,7 +698,11 @@ pub unsafe fn set_string<M: Model>(
         return refused;
     }
     // SAFETY: the same arguments as fmi2SetString (FMI 3.0).
-    status(unsafe { api::set_string::<M>(c, vr, n, values) })
+    unsafe {
+        with_refs::<M, 1>(c, "fmi3SetString", [(vr, n, "valueReferences")], |[r]| {
+            api::set_string::<M>(c, r.as_ptr(), n, values)
+        })
+    }
 }
 
 /// A get or set of a type no variable of this FMU has: fine for no value references,
@@ -650,10 +721,14 @@ fn none_of_type<M: Model>(
         match vrs.first() {
             None => Ok(()),
             Some(&r) => {
-                let what = match inst.table.variables.get(r as usize) {
-                    Some(v) => format!("{} is of type {}", v.name, v.scalar_type().as_str()),
-                    None if extra(inst, r).is_some() => "a Float64 variable".to_string(),
-                    None => "no variable".to_string(),
+                let what = match table_refs(inst, &[r]).map(|i| i[0]) {
+                    Ok(i) => match inst.table.variables.get(i as usize) {
+                        Some(v) => {
+                            format!("{} is of type {}", v.name, v.scalar_type().as_str())
+                        }
+                        None => "a Float64 variable".to_string(),
+                    },
+                    Err(_) => "no variable".to_string(),
                 };
                 Err(format!("value reference {r} is {what}; this FMU has no {ty} variables").into())
             }
@@ -727,7 +802,8 @@ pub unsafe fn set_clock<M: Model>(
 /// The variables `vr` depends on, as `<ModelStructure>` declares them: an output on its
 /// inputs (and, in Model Exchange, the states), a derivative or an event indicator on
 /// the states and inputs.
-fn dependencies_of<M: Model>(inst: &Instance<M>, vr: u32) -> Result<Vec<u32>, String> {
+fn dependencies_of<M: Model>(inst: &Instance<M>, given: u32) -> Result<Vec<u32>, String> {
+    let vr = table_refs(inst, &[given])?[0];
     let variables = &inst.table.variables;
     let states: Vec<usize> = inst.table.states.clone();
     let inputs: Vec<usize> = (0..variables.len())
@@ -756,13 +832,14 @@ fn dependencies_of<M: Model>(inst: &Instance<M>, vr: u32) -> Result<Vec<u32>, St
         }
         (None, _) => {
             return Err(format!(
-                "value reference {vr} is not an output, a state derivative or an event indicator"
+                "value reference {given} is not an output, a state derivative or an event \
+                 indicator"
             ));
         }
     };
     on.sort_unstable();
     on.dedup();
-    Ok(on.into_iter().map(|i| i as u32).collect())
+    Ok(on.into_iter().map(reference).collect())
 }
 
 pub unsafe fn get_number_of_variable_dependencies<M: Model>(
@@ -877,18 +954,24 @@ pub unsafe fn get_directional_derivative<M: Model>(
             .into())
         });
     }
+    let arrays = [
+        (unknowns, n_unknowns, "unknowns"),
+        (knowns, n_knowns, "knowns"),
+    ];
     // SAFETY: the same arrays as fmi2GetDirectionalDerivative (FMI 3.0).
-    status(unsafe {
-        api::get_directional_derivative::<M>(
-            c,
-            unknowns,
-            n_unknowns,
-            knowns,
-            n_knowns,
-            seed,
-            sensitivity,
-        )
-    })
+    unsafe {
+        with_refs::<M, 2>(c, "fmi3GetDirectionalDerivative", arrays, |[u, k]| {
+            api::get_directional_derivative::<M>(
+                c,
+                u.as_ptr(),
+                n_unknowns,
+                k.as_ptr(),
+                n_knowns,
+                seed,
+                sensitivity,
+            )
+        })
+    }
 }
 
 #[allow(clippy::too_many_arguments)]

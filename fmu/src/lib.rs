@@ -1,11 +1,12 @@
-//! The FMI 2.0 Co-Simulation export layer, written once for every quadfmu model.
+//! The FMI export layer, written once for every quadfmu model: FMI 2.0 and FMI 3.0,
+//! Co-Simulation and Model Exchange, from one shared library.
 //!
 //! A model implements [`Model`]: its variable table, its defaults, how it initializes,
-//! how it advances one communication step and how it computes its outputs. [`export_fmu!`]
-//! then defines every FMI 2.0 common and Co-Simulation function for it, each checked at
-//! compile time against the standard's `fmi2...TYPE` typedef. The layer owns the C
-//! boundary: the instance state machine, value-reference dispatch, logging, FMU state and
-//! panic containment.
+//! how it advances one communication step and how it computes its outputs (and, for Model
+//! Exchange, its derivatives and events). [`export_fmu!`] then defines every FMI 2.0 and
+//! FMI 3.0 function for it, each checked at compile time against the standard's
+//! `fmi2…TYPE` / `fmi3…TYPE` typedef. The layer owns the C boundary: the instance state
+//! machines, value-reference dispatch, logging, FMU state and panic containment.
 #![deny(unsafe_op_in_unsafe_fn)]
 
 pub mod api;
@@ -76,6 +77,11 @@ pub trait Model: Clone + Serialize + DeserializeOwned + Send + 'static {
     /// Tells the model where the FMU's resources folder is (from `fmuResourceLocation`),
     /// once, before any value is set; models that read files from it keep the path.
     fn set_resources(&mut self, _dir: &std::path::Path) {}
+
+    /// Tells the model which interface its instance was made for — Model Exchange (the
+    /// master integrates) or Co-Simulation — once, at instantiation, before any value is
+    /// set. Models whose equations read alike in both need not care.
+    fn set_exchange(&mut self, _exchange: bool) {}
 
     /// Checks the parameters together (what a single variable's range cannot say). Runs
     /// after every change of a parameter, in every state, and at the end of

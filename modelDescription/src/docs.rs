@@ -17,7 +17,7 @@ pub fn variable_table<M>(
     let _ = writeln!(s, "{}\n", info.description);
     s.push_str(
         "Generated from the model's variable table by `make docs`; do not edit by hand. \
-         `vr` is the value reference; values are in SI units (`unit`), tools show them in \
+         `vr` is the FMI 2.0 value reference (FMI 3.0: vr + 1); values are in SI units (`unit`), tools show them in \
          `display` by default.\n\n",
     );
     s.push_str(

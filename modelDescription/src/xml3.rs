@@ -2,12 +2,16 @@
 //! variable table as the FMI 2.0 one ([`crate::xml`]).
 //!
 //! Readings of FMI 3.0 made here:
-//! - Every variable keeps its FMI 2.0 value reference and name: arrays stay scalars
-//!   (`omega_cmd[1]` … `omega_cmd[4]`, legal structured names in FMI 3.0), so a connection,
-//!   a parameter file or a script works with either version.
+//! - Every variable keeps its FMI 2.0 name: arrays stay scalars (`omega_cmd[1]` …
+//!   `omega_cmd[4]`, legal structured names in FMI 3.0), so a connection, a parameter file
+//!   or a script works with either version.
 //! - FMI 3.0 asks for one independent variable and a variable behind each event
 //!   indicator: `time` and `event_indicator[k]` are appended after the table
 //!   ([`time_reference`], [`indicator_reference`]).
+//! - Each value reference is the variable's 1-based position in `<ModelVariables>` (the
+//!   FMI 2.0 reference + 1, [`reference`]). Any numbering is legal; this one lets tools that
+//!   read FMI 3.0 `dependencies` as FMI 2.0's 1-based positions (OMSimulator 3.0 does)
+//!   read them right, and no variable has reference 0.
 //! - The `instantiationToken` is the FMI 2.0 GUID of the same binary and start values.
 //! - Real → `Float64`, Integer → `Int32`, Enumeration → `Enumeration` (Int64 get/set).
 
@@ -21,14 +25,20 @@ use crate::xml::{
 };
 use crate::{GENERATION_TOOL, ModelInfo};
 
+/// The FMI 3.0 value reference of the variable at 0-based position `i` of
+/// `<ModelVariables>` (table row `i`, then `time`, then the event indicators).
+pub const fn reference(i: usize) -> u32 {
+    i as u32 + 1
+}
+
 /// The value reference of the independent variable `time` in FMI 3.0.
 pub fn time_reference<M>(variables: &[Variable<M>]) -> u32 {
-    variables.len() as u32
+    reference(variables.len())
 }
 
 /// The value reference of event indicator `k` (0-based) in FMI 3.0.
 pub fn indicator_reference<M>(variables: &[Variable<M>], k: usize) -> u32 {
-    (variables.len() + 1 + k) as u32
+    reference(variables.len() + 1 + k)
 }
 
 /// The complete FMI 3.0 modelDescription.xml; `defaults` as for the FMI 2.0 one.
@@ -144,7 +154,7 @@ fn write_type_definitions<M>(x: &mut String, variables: &[Variable<M>]) {
 
 fn write_variable<M>(
     x: &mut String,
-    vr: usize,
+    i: usize,
     v: &Variable<M>,
     defaults: &mut M,
     derivative_of: Option<usize>,
@@ -158,9 +168,10 @@ fn write_variable<M>(
     };
     let _ = write!(
         x,
-        "    <{element} name=\"{}\" valueReference=\"{vr}\" description=\"{}\" causality=\"{}\" \
+        "    <{element} name=\"{}\" valueReference=\"{}\" description=\"{}\" causality=\"{}\" \
          variability=\"{}\"",
         escape(&v.name),
+        reference(i),
         escape(v.description),
         v.causality.as_str(),
         v.variability.as_str()
@@ -184,7 +195,7 @@ fn write_variable<M>(
             }
             write_bounds(x, check.bounds());
             if let Some(s) = derivative_of {
-                let _ = write!(x, " derivative=\"{s}\"");
+                let _ = write!(x, " derivative=\"{}\"", reference(s));
             }
         }
         Kind::Integer { check, .. } => {
@@ -216,10 +227,11 @@ fn write_variable<M>(
     }
 }
 
-fn unknown(x: &mut String, element: &str, vr: usize, deps: Option<&[usize]>) {
-    let _ = write!(x, "    <{element} valueReference=\"{vr}\"");
+/// An unknown at 0-based position `i` on the variables at positions `deps`.
+fn unknown(x: &mut String, element: &str, i: usize, deps: Option<&[usize]>) {
+    let _ = write!(x, "    <{element} valueReference=\"{}\"", reference(i));
     if let Some(deps) = deps {
-        let list: Vec<String> = deps.iter().map(|d| d.to_string()).collect();
+        let list: Vec<String> = deps.iter().map(|&d| reference(d).to_string()).collect();
         let _ = write!(x, " dependencies=\"{}\"", list.join(" "));
         if !deps.is_empty() {
             let kinds = vec!["dependent"; deps.len()].join(" ");
@@ -229,8 +241,8 @@ fn unknown(x: &mut String, element: &str, vr: usize, deps: Option<&[usize]>) {
     x.push_str("/>\n");
 }
 
-/// As in FMI 2.0 ([`Structure`]), with value references for indices; the event indicators
-/// depend on every state and input (a superset).
+/// As in FMI 2.0 ([`Structure`]), by value reference; the event indicators depend on
+/// every state and input (a superset).
 fn write_model_structure<M>(
     x: &mut String,
     variables: &[Variable<M>],
@@ -253,8 +265,8 @@ fn write_model_structure<M>(
         unknown(x, "InitialUnknown", *i, Some(d));
     }
     for k in 0..indicators {
-        let vr = indicator_reference(variables, k) as usize;
-        unknown(x, "EventIndicator", vr, Some(&structure.continuous));
+        let i = variables.len() + 1 + k;
+        unknown(x, "EventIndicator", i, Some(&structure.continuous));
     }
     x.push_str("  </ModelStructure>\n");
 }
@@ -319,25 +331,26 @@ mod tests {
             xml.contains(&format!("instantiationToken=\"{guid}\"")),
             "{xml}"
         );
+        // Value references are 1-based positions.
         assert!(
-            xml.contains("<Float64 name=\"u\" valueReference=\"1\""),
+            xml.contains("<Float64 name=\"u\" valueReference=\"2\""),
             "{xml}"
         );
-        assert!(xml.contains("derivative=\"3\""), "{xml}");
+        assert!(xml.contains("derivative=\"4\""), "{xml}");
         assert!(xml.contains("<Start value=\"a &amp; b\"/>"), "{xml}");
         assert!(
-            xml.contains("<Float64 name=\"time\" valueReference=\"6\" causality=\"independent\"")
+            xml.contains("<Float64 name=\"time\" valueReference=\"7\" causality=\"independent\"")
         );
-        assert!(xml.contains("<Float64 name=\"event_indicator[2]\" valueReference=\"8\""));
+        assert!(xml.contains("<Float64 name=\"event_indicator[2]\" valueReference=\"9\""));
         // Dependencies by value reference: y on u and the state x.
         assert!(
-            xml.contains("<Output valueReference=\"2\" dependencies=\"1 3\" dependenciesKind=\"dependent dependent\"/>"),
+            xml.contains("<Output valueReference=\"3\" dependencies=\"2 4\" dependenciesKind=\"dependent dependent\"/>"),
             "{xml}"
         );
         assert!(
-            xml.contains("<ContinuousStateDerivative valueReference=\"4\" dependencies=\"1 3\"")
+            xml.contains("<ContinuousStateDerivative valueReference=\"5\" dependencies=\"2 4\"")
         );
-        assert!(xml.contains("<EventIndicator valueReference=\"7\""));
+        assert!(xml.contains("<EventIndicator valueReference=\"8\""));
     }
 
     #[cfg(feature = "read")]
@@ -355,7 +368,7 @@ mod tests {
             assert_eq!(
                 (
                     &a.name,
-                    a.value_reference,
+                    a.value_reference + 1,
                     a.ty,
                     &a.causality,
                     &a.start,

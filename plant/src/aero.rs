@@ -7,10 +7,15 @@
 //! v_a   = Rᵀ(v − wind)                           air-relative velocity, body frame
 //! v_i   = v_a + Ω × r_i                          at rotor hub i
 //! D     = −|v_a| · diag(c_Dx, c_Dy, c_Dz) · v_a   parasitic drag of the body, at the CoM
-//! H_i   = −ω_i · diag(k_h, k_h, k_z) · v_i        rotor (induced) drag and inflow, at hub i
+//! H_i   = −ω_i · diag(k_d, k_d, k_z) · v_i        rotor (induced) drag and inflow, at hub i
 //! M_i   = −k_flap · ω_i · (v_i × e3)              blade flapping moment
+//! T_i  += k_h · (v_i,x² + v_i,y²)                 translational lift, along the rotor axis
 //! T_i  ·= 1/(1 − (ρ/(4 z_i))²)                    ground effect, rotor radius ρ, hub height z_i
 //! ```
+//!
+//! The names are RotorPy's: its `k_d` is the rotor drag here (`rotor_drag`; not the seed's
+//! `kd`, the rotor torque coefficient) and its `k_h` the translational lift
+//! (`translational_lift`). Ground effect scales the `kb·ω²` thrust only.
 //!
 //! The ground-effect ratio is bounded near the ground by its value at z_i = ρ/2 (4/3):
 //! the formula is fitted for heights above about half a radius and grows without bound
@@ -27,7 +32,7 @@ use airframe::{Airframe, hub_positions, real};
 pub struct Aero {
     /// Parasitic drag coefficients of the body along its axes, `c_D` (N/(m/s)² = kg/m).
     pub body_drag: [f64; 3],
-    /// Rotor drag in the rotor plane, `k_h` (N per rad/s per m/s).
+    /// Rotor drag in the rotor plane, RotorPy's `k_d` (N per rad/s per m/s).
     pub rotor_drag: f64,
     /// Rotor drag along the rotor axis (the inflow term), `k_z` (N per rad/s per m/s).
     pub rotor_drag_axial: f64,
@@ -35,6 +40,10 @@ pub struct Aero {
     pub flapping: f64,
     /// Rotor radius for ground effect (m); 0 = no ground effect.
     pub rotor_radius: f64,
+    /// Translational lift, RotorPy's `k_h` (N/(m/s)² = kg/m): extra thrust of each rotor
+    /// with the square of its edgewise airspeed.
+    #[serde(default)]
+    pub translational_lift: f64,
 }
 
 /// The air around the vehicle: the wind (inertial, m/s) and the coefficients. The wind
@@ -88,11 +97,15 @@ impl<T: RealField + Copy> Air<T> {
             a.rotor_drag_axial,
         ))
         .map(real::<T>);
-        let (kb, flapping): (T, T) = (real(frame.kb), real(a.flapping));
+        let (kb, flapping, lift): (T, T, T) =
+            (real(frame.kb), real(a.flapping), real(a.translational_lift));
         for (hub, &w_i) in hub_positions(frame.l).iter().zip(omega) {
             let hub = hub.map(real::<T>);
             let v_i = v_a + w.cross(&hub);
             let mut f_i = (drag * v_i) * -w_i;
+            if a.translational_lift != 0.0 {
+                f_i += e3 * (lift * (v_i.x * v_i.x + v_i.y * v_i.y));
+            }
             if a.rotor_radius > 0.0 {
                 let height = z + (r * hub).z;
                 let ratio = ground_effect_ratio(a.rotor_radius, height);
@@ -139,6 +152,7 @@ mod tests {
             rotor_drag_axial: 5e-4,
             flapping: 1e-4,
             rotor_radius: 0.0,
+            translational_lift: 3e-3,
         };
         let r = airframe::rotation_zyx(0.1, -0.2, 0.3);
         let v = Vector3::new(2.0, -1.0, 0.5);
@@ -173,7 +187,7 @@ mod tests {
     }
 
     /// Level flight along body x at speed V with equal rotor speeds ω: rotor drag is
-    /// −4ωk_h·V along x, parasitic drag −c_Dx·V², and the flapping moments add to
+    /// −4ωk_d·V along x, parasitic drag −c_Dx·V², and the flapping moments add to
     /// −4·k_flap·ω·(V e1 × e3) = +4 k_flap ω V e2 (pitch up).
     #[test]
     fn level_flight_has_the_closed_form_drag_and_flapping() {
@@ -183,6 +197,7 @@ mod tests {
             rotor_drag_axial: 0.0,
             flapping: 2e-4,
             rotor_radius: 0.0,
+            translational_lift: 0.0,
         };
         let (speed, w) = (3.0, 440.0);
         let (f, m) = air(aero).wrench(
@@ -203,6 +218,34 @@ mod tests {
             (m - Vector3::new(0.0, 4.0 * 2e-4 * w * speed, 0.0)).norm() < 1e-12,
             "{m}"
         );
+    }
+
+    /// Edgewise flight at V: each rotor gains k_h·V² of thrust, the four together 4·k_h·V²
+    /// along the body z axis and no moment; an axial airspeed gives none.
+    #[test]
+    fn translational_lift_grows_with_the_square_of_edgewise_airspeed() {
+        let aero = Aero {
+            translational_lift: 3.39e-3,
+            ..Default::default()
+        };
+        let wrench = |v: Vector3<f64>| {
+            air(aero).wrench(
+                &airframe::TABLE1,
+                &Matrix3::identity(),
+                &v,
+                &Vector3::zeros(),
+                5.0,
+                &[440.0; 4],
+            )
+        };
+        let (f, m) = wrench(Vector3::new(3.0, 4.0, 0.0));
+        assert!(
+            (f - Vector3::new(0.0, 0.0, 4.0 * 3.39e-3 * 25.0)).norm() < 1e-12,
+            "{f}"
+        );
+        assert!(m.norm() < 1e-12, "{m}");
+        let (f, _) = wrench(Vector3::new(0.0, 0.0, -3.0));
+        assert_eq!(f, Vector3::zeros());
     }
 
     #[test]

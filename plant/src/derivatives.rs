@@ -133,7 +133,7 @@ impl Quadrotor {
                 *slot = v.eps;
             }
             let body = BodyAt::Rigid(SVector::<Dual64, 13>::from_fn(|i, _| x[i]));
-            let omega = std::array::from_fn(|i| x[13 + i]);
+            let omega = self.rotor_speeds_at(&x, cmd);
             d.out = Outputs::from_flat(self.outputs_at(&body, omega, wind).map(|v| v.eps));
         } else {
             // Co-Simulation: the outputs against the inputs at the step's states.

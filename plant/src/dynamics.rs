@@ -227,6 +227,7 @@ mod tests {
                     rotor_drag_axial: 6e-4,
                     flapping: 1e-4,
                     rotor_radius: 0.12,
+                    translational_lift: 3.39e-3,
                 },
                 wind: Vector3::new(2.0, -1.0, 0.3),
             }),

@@ -3,9 +3,11 @@
 //!
 //! State vector (17): position, velocity (inertial), the attitude quaternion (w, x, y, z,
 //! body to inertial, integrated as it is: q̇ = ½·q ⊗ (0, Ω)), body rates, rotor speeds.
-//! The rotor speeds are states, so Model Exchange needs `motor_time_constant > 0`: without
-//! a lag they would follow the command at once, an input-to-output feed-through the
-//! modelDescription (one ModelStructure for both interfaces) does not declare.
+//! With a motor lag (`motor_time_constant > 0`) the rotor speeds are states behind their
+//! commands. With ideal motors (τ = 0, the default) the rotor speeds are the clamped
+//! commands at every instant — a feed-through from `omega_cmd` to `omega`, the
+//! acceleration and the specific force that the shared ModelStructure declares — and the
+//! four rotor-speed states keep their initial values (derivative 0), unused.
 //! `dynamics = seed` (Euler-angle states) is Co-Simulation only.
 //!
 //! Events: the ground (`ground_contact`): a body that reaches z = 0 going down stops there
@@ -34,6 +36,8 @@ pub struct Continuous {
     pub resting: bool,
     /// The yaw output's turns as of the last completed integrator step or event.
     pub yaw: Option<ContinuousYaw>,
+    /// The instance was made for Model Exchange (the layer says so at instantiation).
+    pub active: bool,
 }
 
 impl Quadrotor {
@@ -51,7 +55,8 @@ impl Quadrotor {
     /// The state vector the master set into the body, rotor speeds, angles and yaw.
     pub(crate) fn import_states(&mut self) {
         self.body = Body::Rigid(RigidState::from_column_slice(&self.me.x[..13]));
-        self.omega.copy_from_slice(&self.me.x[13..]);
+        let x = SVector::<f64, STATES>::from(self.me.x);
+        self.omega = self.rotor_speeds_at(&x, self.omega_cmd);
         self.angles = self.euler();
         let [_, theta, psi] = self.angles;
         self.yaw = self.me.yaw.unwrap_or(self.yaw);
@@ -66,19 +71,44 @@ impl Quadrotor {
                     .into(),
             );
         }
-        if self.params.motor_time_constant <= 0.0 {
-            return Err(
-                "Model Exchange needs motor_time_constant > 0: the rotor speeds are \
-                        states; ideal motors would pass the command straight to the outputs"
-                    .into(),
-            );
-        }
         Ok(())
+    }
+
+    /// Whether the rotors follow their commands at once (ideal motors, τ = 0).
+    fn ideal_motors(&self) -> bool {
+        self.params.motor_time_constant <= 0.0
+    }
+
+    /// The rotor speeds at state vector `x` and commands `cmd`, in any scalar: the states
+    /// behind a motor lag, or the clamped commands of ideal motors.
+    pub(crate) fn rotor_speeds_at<T: RealField + Copy>(
+        &self,
+        x: &SVector<T, STATES>,
+        cmd: [T; 4],
+    ) -> [T; 4] {
+        let max: T = real(self.params.omega_max);
+        std::array::from_fn(|i| {
+            if self.ideal_motors() {
+                cmd[i].clamp(T::zero(), max)
+            } else {
+                x[13 + i]
+            }
+        })
+    }
+
+    /// Model Exchange with ideal motors: the rotor speeds follow the current commands
+    /// (Co-Simulation holds them over a step instead).
+    pub(crate) fn follow_commands(&mut self) {
+        if self.me.active && self.ideal_motors() {
+            let x = SVector::<f64, STATES>::from(self.me.x);
+            self.omega = self.rotor_speeds_at(&x, self.omega_cmd);
+        }
     }
 
     /// The body's state, the rotor speeds' rates and the load on the body at state vector
     /// `x`, commands `cmd` and wind `wind`, in any scalar (`f64`, or dual numbers for the
-    /// exact derivatives): the motors' lag `ω̇ = (clamp(ω_cmd) − ω)/τ`.
+    /// exact derivatives): the motors' lag `ω̇ = (clamp(ω_cmd) − ω)/τ`, or ideal motors
+    /// (`ω = clamp(ω_cmd)`, the states' rates 0).
     pub(crate) fn load_at<T: RealField + Copy>(
         &self,
         x: &SVector<T, STATES>,
@@ -87,10 +117,13 @@ impl Quadrotor {
     ) -> (RigidState<T>, [T; 4], RotorLoad<T>) {
         let p = &self.params;
         let body = RigidState::from_iterator(x.iter().take(13).copied());
-        let omega: [T; 4] = std::array::from_fn(|i| x[13 + i]);
+        let omega = self.rotor_speeds_at(x, cmd);
         let (max, tau): (T, T) = (real(p.omega_max), real(p.motor_time_constant));
-        // As MotorResponse::at(0): −gap·e⁰/τ.
+        // As MotorResponse::at(0): −gap·e⁰/τ; ideal motors hold their speeds (CS alike).
         let omega_dot: [T; 4] = std::array::from_fn(|i| {
+            if self.ideal_motors() {
+                return T::zero();
+            }
             let gap = omega[i] - cmd[i].clamp(T::zero(), max);
             -gap * T::one() / tau
         });
@@ -146,6 +179,7 @@ impl Quadrotor {
     pub(crate) fn exchange_event_indicators(&mut self, z: &mut [f64]) {
         let p = &self.params;
         z[0] = match (p.ground_contact, self.me.resting) {
+            _ if !self.me.active => self.ground_indicator(),
             (false, _) => 1.0,
             (true, false) => self.me.x[2],
             (true, true) => self.lift(),

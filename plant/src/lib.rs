@@ -305,19 +305,40 @@ impl Quadrotor {
     /// wind; a body resting on the ground (contact on, pressed down) does not accelerate.
     fn acceleration(&self) -> Vector3<f64> {
         let p = &self.params;
-        let load = RotorLoad {
-            air: self.air(),
-            ..RotorLoad::new(&p.frame, p.rotor_inertia, self.omega, [0.0; 4])
-        };
-        let a = match &self.body {
-            Body::Seed(x) => dynamics::seed_acceleration(&p.frame, x, &load),
-            Body::Rigid(x) => dynamics::rigid_body_acceleration(&p.frame, x, &load),
-        };
+        let a = self.free_acceleration();
         let x = state_slice(&self.body);
         if p.ground_contact && x[2] <= 0.0 && x[5] <= 0.0 && a.z <= 0.0 {
             Vector3::zeros()
         } else {
             a
+        }
+    }
+
+    /// The inertial acceleration the current state, rotor speeds and wind give, as if
+    /// nothing held the body.
+    fn free_acceleration(&self) -> Vector3<f64> {
+        let p = &self.params;
+        let load = RotorLoad {
+            air: self.air(),
+            ..RotorLoad::new(&p.frame, p.rotor_inertia, self.omega, [0.0; 4])
+        };
+        match &self.body {
+            Body::Seed(x) => dynamics::seed_acceleration(&p.frame, x, &load),
+            Body::Rigid(x) => dynamics::rigid_body_acceleration(&p.frame, x, &load),
+        }
+    }
+
+    /// The ground's event indicator of a Co-Simulation instance (FMI 3.0 lets a master
+    /// read every variable, `event_indicator[k]` too): the height while flying, the
+    /// upward acceleration while resting, as Model Exchange has it.
+    pub(crate) fn ground_indicator(&self) -> f64 {
+        let x = state_slice(&self.body);
+        if !self.params.ground_contact {
+            1.0
+        } else if x[2] <= 0.0 && x[5] <= 0.0 {
+            self.free_acceleration().z
+        } else {
+            x[2]
         }
     }
 
@@ -492,7 +513,12 @@ impl Model for Quadrotor {
         Ok(())
     }
 
+    fn set_exchange(&mut self, exchange: bool) {
+        self.me.active = exchange;
+    }
+
     fn calculate_outputs(&mut self) -> Result<(), ModelError> {
+        self.follow_commands();
         self.update_outputs();
         Ok(())
     }

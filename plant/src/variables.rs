@@ -28,9 +28,12 @@ type V = Variable<Quadrotor>;
 const PI: f64 = std::f64::consts::PI;
 const HALF_PI: f64 = std::f64::consts::FRAC_PI_2;
 
-/// One row per variable, one line each, so the table reads as a table. Only the acceleration
-/// and specific force depend directly on an input, the wind (the rotor speeds follow a
-/// command only over a step); in
+/// One row per variable, one line each, so the table reads as a table. The acceleration
+/// and specific force depend directly on the wind (with aerodynamics on); in Model
+/// Exchange with ideal motors the rotor speeds are the commands at every instant, so they,
+/// the acceleration and the specific force depend directly on `omega_cmd` too (in
+/// Co-Simulation the rotors follow a command only over a step: one ModelStructure serves
+/// both interfaces, so it declares the union). In
 /// Initialization Mode each output depends on the parameters of its initial state.
 /// Each state, then its derivative; states first so derivatives follow in state order.
 macro_rules! states {
@@ -46,15 +49,18 @@ pub fn table() -> Vec<V> {
     use Check::*;
     let unit = Some;
     const ATTITUDE0: &[&str] = &["phi0", "theta0", "psi0", "dynamics", "dynamics_override"];
-    // The acceleration is the equations of motion at the current state and rotor speeds.
+    // The acceleration is the equations of motion at the current state and rotor speeds
+    // (beyond the commands and the wind, its direct dependencies).
     const ACCELERATION0: &[&str] = &[
-        "omega_cmd[1]", "omega_cmd[2]", "omega_cmd[3]", "omega_cmd[4]", "omega_max", "m", "kb", "l", "g",
+        "omega_max", "m", "kb", "l", "g",
         "Jx", "Jy", "Jz", "Jxy", "Jxz", "Jyz", "dynamics", "dynamics_override", "ground_contact",
         "x0", "y0", "z0", "phi0", "theta0", "psi0", "vx0", "vy0", "vz0", "p0", "q0", "r0",
         "drag_x", "drag_y", "drag_z", "rotor_drag", "rotor_drag_axial", "flapping", "rotor_radius",
+        "translational_lift",
     ];
-    // With aerodynamics on, the acceleration feels the wind at once: the only feed-through.
-    const WIND: &[&str] = &["wind_x", "wind_y", "wind_z"];
+    // With aerodynamics on, the acceleration feels the wind at once; as Model Exchange with
+    // ideal motors, the commands too.
+    const LOAD: &[&str] = &["omega_cmd[1]", "omega_cmd[2]", "omega_cmd[3]", "omega_cmd[4]", "wind_x", "wind_y", "wind_z"];
     let mut table = vec![
         // Inputs
         V::input("omega_cmd[1]", ROTOR_SPEED, "Commanded speed of rotor 1 (CCW, at (-l, -l))", field!(omega_cmd[0])),
@@ -74,10 +80,10 @@ pub fn table() -> Vec<V> {
         V::output("p", RADIAN_PER_SECOND, "Body roll rate (seed dynamics: d(phi)/dt)", field!(out.rates[0])).initially_depends_on(&["p0"]),
         V::output("q", RADIAN_PER_SECOND, "Body pitch rate (seed dynamics: d(theta)/dt)", field!(out.rates[1])).initially_depends_on(&["q0"]),
         V::output("r", RADIAN_PER_SECOND, "Body yaw rate (seed dynamics: d(psi)/dt)", field!(out.rates[2])).initially_depends_on(&["r0"]),
-        V::output("omega[1]", ROTOR_SPEED, "Actual speed of rotor 1", field!(out.omega[0])).within(NonNegative).initially_depends_on(&["omega_cmd[1]", "omega_max"]),
-        V::output("omega[2]", ROTOR_SPEED, "Actual speed of rotor 2", field!(out.omega[1])).within(NonNegative).initially_depends_on(&["omega_cmd[2]", "omega_max"]),
-        V::output("omega[3]", ROTOR_SPEED, "Actual speed of rotor 3", field!(out.omega[2])).within(NonNegative).initially_depends_on(&["omega_cmd[3]", "omega_max"]),
-        V::output("omega[4]", ROTOR_SPEED, "Actual speed of rotor 4", field!(out.omega[3])).within(NonNegative).initially_depends_on(&["omega_cmd[4]", "omega_max"]),
+        V::output("omega[1]", ROTOR_SPEED, "Actual speed of rotor 1", field!(out.omega[0])).within(NonNegative).depends_on(&["omega_cmd[1]"]).initially_depends_on(&["omega_max"]),
+        V::output("omega[2]", ROTOR_SPEED, "Actual speed of rotor 2", field!(out.omega[1])).within(NonNegative).depends_on(&["omega_cmd[2]"]).initially_depends_on(&["omega_max"]),
+        V::output("omega[3]", ROTOR_SPEED, "Actual speed of rotor 3", field!(out.omega[2])).within(NonNegative).depends_on(&["omega_cmd[3]"]).initially_depends_on(&["omega_max"]),
+        V::output("omega[4]", ROTOR_SPEED, "Actual speed of rotor 4", field!(out.omega[3])).within(NonNegative).depends_on(&["omega_cmd[4]"]).initially_depends_on(&["omega_max"]),
         // Vehicle (seed Table 1)
         V::parameter("m", unit(KILOGRAM), Positive, "Mass", field!(params.frame.m)),
         V::parameter("Jx", unit(KILOGRAM_METER2), Positive, "Moment of inertia about x_b", field!(params.frame.jx)),
@@ -93,7 +99,7 @@ pub fn table() -> Vec<V> {
         // Model options
         V::enumeration_parameter("dynamics", &DYNAMICS, "Equations of motion: seed or rigid_body", field!(params.dynamics)),
         V::integer_parameter("dynamics_override", Range(0.0, 2.0), "Integer twin of dynamics for masters without Enumeration support (libcosim): 0 = use dynamics, 1 = seed, 2 = rigid_body", field!(params.dynamics_override)),
-        V::parameter("motor_time_constant", unit(SECOND), NonNegative, "First-order motor lag; 0 = ideal motors (omega = omega_cmd)", field!(params.motor_time_constant)),
+        V::parameter("motor_time_constant", unit(SECOND), NonNegative, "First-order motor lag; 0 = ideal motors (omega = omega_cmd, clamped)", field!(params.motor_time_constant)),
         V::parameter("rotor_inertia", unit(ROTOR_INERTIA), NonNegative, "Inertia of each rotor about its spin axis; > 0 adds gyroscopic and reaction torques", field!(params.rotor_inertia)),
         V::parameter("omega_max", unit(ROTOR_SPEED), Positive, "Maximum rotor speed; speeds are clamped to [0, omega_max]", field!(params.omega_max)),
         V::boolean_parameter("ground_contact", "Ground plane at z = 0 that the body cannot sink below", field!(params.ground_contact)),
@@ -115,12 +121,12 @@ pub fn table() -> Vec<V> {
         V::parameter("q0", unit(RADIAN_PER_SECOND), Finite, "Initial body pitch rate", field!(params.rates0[1])),
         V::parameter("r0", unit(RADIAN_PER_SECOND), Finite, "Initial body yaw rate", field!(params.rates0[2])),
         // Sensor outputs and aerodynamics (appended, so the value references above stay)
-        V::output("ax", METER_PER_SECOND2, "Inertial acceleration x of the centre of mass (0 while resting on the ground)", field!(out.acceleration[0])).depends_on(WIND).initially_depends_on(ACCELERATION0),
-        V::output("ay", METER_PER_SECOND2, "Inertial acceleration y of the centre of mass", field!(out.acceleration[1])).depends_on(WIND).initially_depends_on(ACCELERATION0),
-        V::output("az", METER_PER_SECOND2, "Inertial acceleration z of the centre of mass", field!(out.acceleration[2])).depends_on(WIND).initially_depends_on(ACCELERATION0),
-        V::output("specific_force_x", METER_PER_SECOND2, "Specific force (what an accelerometer at the CoM reads) along x_b: R^T (a + g e_z)", field!(out.specific_force[0])).depends_on(WIND).initially_depends_on(ACCELERATION0),
-        V::output("specific_force_y", METER_PER_SECOND2, "Specific force along y_b", field!(out.specific_force[1])).depends_on(WIND).initially_depends_on(ACCELERATION0),
-        V::output("specific_force_z", METER_PER_SECOND2, "Specific force along z_b (+g at rest)", field!(out.specific_force[2])).depends_on(WIND).initially_depends_on(ACCELERATION0),
+        V::output("ax", METER_PER_SECOND2, "Inertial acceleration x of the centre of mass (0 while resting on the ground)", field!(out.acceleration[0])).depends_on(LOAD).initially_depends_on(ACCELERATION0),
+        V::output("ay", METER_PER_SECOND2, "Inertial acceleration y of the centre of mass", field!(out.acceleration[1])).depends_on(LOAD).initially_depends_on(ACCELERATION0),
+        V::output("az", METER_PER_SECOND2, "Inertial acceleration z of the centre of mass", field!(out.acceleration[2])).depends_on(LOAD).initially_depends_on(ACCELERATION0),
+        V::output("specific_force_x", METER_PER_SECOND2, "Specific force (what an accelerometer at the CoM reads) along x_b: R^T (a + g e_z)", field!(out.specific_force[0])).depends_on(LOAD).initially_depends_on(ACCELERATION0),
+        V::output("specific_force_y", METER_PER_SECOND2, "Specific force along y_b", field!(out.specific_force[1])).depends_on(LOAD).initially_depends_on(ACCELERATION0),
+        V::output("specific_force_z", METER_PER_SECOND2, "Specific force along z_b (+g at rest)", field!(out.specific_force[2])).depends_on(LOAD).initially_depends_on(ACCELERATION0),
         V::output("q_w", ONE, "Attitude quaternion, scalar part (body to inertial)", field!(out.quaternion[0])).initially_depends_on(ATTITUDE0),
         V::output("q_x", ONE, "Attitude quaternion, x part", field!(out.quaternion[1])).initially_depends_on(ATTITUDE0),
         V::output("q_y", ONE, "Attitude quaternion, y part", field!(out.quaternion[2])).initially_depends_on(ATTITUDE0),
@@ -128,7 +134,7 @@ pub fn table() -> Vec<V> {
         V::parameter("drag_x", unit(KILOGRAM_PER_METER), NonNegative, "Parasitic drag coefficient of the body along x_b: D = -|v_a| c_D v_a (air-relative velocity v_a); 0 = off", field!(params.aero.body_drag[0])),
         V::parameter("drag_y", unit(KILOGRAM_PER_METER), NonNegative, "Parasitic drag coefficient along y_b", field!(params.aero.body_drag[1])),
         V::parameter("drag_z", unit(KILOGRAM_PER_METER), NonNegative, "Parasitic drag coefficient along z_b", field!(params.aero.body_drag[2])),
-        V::parameter("rotor_drag", unit(KILOGRAM_PER_RADIAN), NonNegative, "Rotor (induced) drag in the rotor plane: H_i = -omega_i k_h v_i, per rotor at its hub; 0 = off", field!(params.aero.rotor_drag)),
+        V::parameter("rotor_drag", unit(KILOGRAM_PER_RADIAN), NonNegative, "Rotor (induced) drag in the rotor plane: H_i = -omega_i k_d v_i, per rotor at its hub (RotorPy's k_d, not kd); 0 = off", field!(params.aero.rotor_drag)),
         V::parameter("rotor_drag_axial", unit(KILOGRAM_PER_RADIAN), NonNegative, "Rotor drag along the rotor axis (inflow term), k_z", field!(params.aero.rotor_drag_axial)),
         V::parameter("flapping", unit(KILOGRAM_METER_PER_RADIAN), NonNegative, "Blade flapping moment: M_i = -k_flap omega_i (v_i x e3), per rotor; 0 = off", field!(params.aero.flapping)),
         V::parameter("rotor_radius", unit(METER), NonNegative, "Rotor radius for ground effect (Cheeseman-Bennett, bounded below half a radius); 0 = off", field!(params.aero.rotor_radius)),
@@ -138,6 +144,8 @@ pub fn table() -> Vec<V> {
     ];
     // Model Exchange's states and derivatives, appended: the value references above stay.
     table.extend(states!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16));
+    // Appended after the states: every value reference above stays.
+    table.push(V::parameter("translational_lift", unit(KILOGRAM_PER_METER), NonNegative, "Translational lift: T_i += k_h (v_i,x^2 + v_i,y^2), each rotor's edgewise airspeed at its hub (RotorPy's k_h; its Hummingbird has 3.39e-3); 0 = off", field!(params.aero.translational_lift)));
     table
 }
 

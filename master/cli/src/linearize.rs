@@ -9,8 +9,8 @@ use model_description::read;
 use crate::{LinearizeArgs, Outcome, say};
 
 /// The hover of `--at hover`: airborne at z0 = 1 m, each rotor at √(m·g / (4·kb)) with the
-/// FMU's own (or the given) m, g and kb, and a motor lag of 20 ms unless one is given
-/// (Model Exchange needs one).
+/// FMU's own (or the given) m, g and kb; every other value the FMU's own (ideal motors
+/// unless `--set motor_time_constant=…`).
 fn hover(
     fmu: &std::path::Path,
     given: &[(String, String)],
@@ -37,9 +37,6 @@ fn hover(
     };
     let w = (value("m")? * value("g")? / (4.0 * value("kb")?)).sqrt();
     let mut out: Vec<(String, String)> = vec![("z0".into(), "1".into())];
-    if !given.iter().any(|(n, _)| n == "motor_time_constant") {
-        out.push(("motor_time_constant".into(), "0.02".into()));
-    }
     out.extend((1..=4).map(|i| (format!("omega_cmd[{i}]"), format!("{w:?}"))));
     Ok(out)
 }
@@ -84,12 +81,15 @@ pub fn command(args: LinearizeArgs) -> Outcome {
     } else if let Some(other) = &args.at {
         return Err(anyhow!("--at {other}: the operating points are: hover").into());
     }
+    // The FMU's own words on a refusal (the library's instance is named "linearize").
+    cosim::fmu_log::install(true);
     let lin = linearize::linearize(
         &args.fmu,
         &linearize::Point {
             values: values.clone(),
         },
-    )?;
+    )
+    .map_err(|e| anyhow!("{e:#}{}", cosim::fmu_log::last_error("linearize")))?;
     let shown: Vec<String> = values.iter().map(|(n, v)| format!("{n} = {v}")).collect();
     say!(
         "{}: linearized at {} ({} states, {} inputs, {} outputs; Jacobians by {})",

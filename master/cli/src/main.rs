@@ -331,7 +331,7 @@ pub struct LinearizeArgs {
     /// A Model Exchange FMU (e.g. target/fmu/Quadrotor.fmu).
     fmu: PathBuf,
     /// An operating point: `hover` (the Quadrotor at z0 = 1 m, each rotor at sqrt(m g / 4 kb),
-    /// a 20 ms motor lag unless --set gives one).
+    /// everything else the FMU's own start values).
     #[arg(long)]
     at: Option<String>,
     /// A start value NAME=VALUE before initialization (repeatable; after --at's).

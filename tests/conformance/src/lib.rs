@@ -232,6 +232,9 @@ fn dependencies<M: Model>(samples: &[Sample], exact: bool) {
             }
         }
     }
+    for (n, sample) in samples.iter().enumerate() {
+        exchange_dependencies::<M>(&variables, sample, &deps, &out, &knowns, &mut seen, n);
+    }
     for (o, (_, inputs)) in deps.outputs.iter().enumerate().filter(|_| exact) {
         for &k in inputs {
             assert!(
@@ -240,6 +243,56 @@ fn dependencies<M: Model>(samples: &[Sample], exact: bool) {
                 variables[out[o]].name,
                 variables[k].name
             );
+        }
+    }
+}
+
+/// A model with continuous states as Model Exchange computes its outputs from the states
+/// and the inputs of the instant (a sampled model's outputs are its Co-Simulation ones):
+/// the outputs that move when an input is nudged at the initialized states must declare
+/// it, and count as seen for exactness — one ModelStructure serves both interfaces, so it
+/// declares the union of theirs.
+fn exchange_dependencies<M: Model>(
+    variables: &[Variable<M>],
+    sample: &Sample,
+    deps: &Dependencies,
+    out: &[usize],
+    knowns: &[usize],
+    seen: &mut BTreeSet<(usize, usize)>,
+    n: usize,
+) {
+    if M::INFO.model_exchange.is_none_or(|m| m.sampled) {
+        return;
+    }
+    let log = Logger::silent();
+    let mut base = configured::<M>(variables, sample);
+    base.set_exchange(true);
+    // A sample Model Exchange refuses (its derivatives say why) has nothing to check.
+    if base.initialize(sample.start, &log).is_err() || base.derivatives().is_err() {
+        return;
+    }
+    let reference = outputs(&mut base, variables, out);
+    for &k in knowns
+        .iter()
+        .filter(|&&k| variables[k].causality == Causality::Input)
+    {
+        let x = get(&mut base, &variables[k]);
+        for y in nudges(&variables[k], x) {
+            let mut m = base.clone();
+            set(&mut m, &variables[k], y);
+            let now = outputs(&mut m, variables, out);
+            for (o, hit) in moved(&reference, &now).into_iter().enumerate() {
+                if hit {
+                    assert!(
+                        deps.outputs[o].1.contains(&k),
+                        "sample {n}: as Model Exchange {} moves when the input {} goes {x} -> \
+                         {y}, but does not declare it",
+                        variables[out[o]].name,
+                        variables[k].name
+                    );
+                    seen.insert((o, k));
+                }
+            }
         }
     }
 }
