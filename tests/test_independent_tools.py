@@ -1,0 +1,169 @@
+"""The packaged FMUs and SSPs in the tools users run them in, with their default values:
+the FMI project's reference importer fmusim (FMI 2.0 and 3.0, Co-Simulation and Model
+Exchange), FMUComplianceChecker (FMI 2.0, both interfaces) and OpenModelica's OMSimulator
+(every SSP), each against the same FMU or system in `quadfmu run`.
+
+Each tool is taken from PATH (CI puts the folder of tools built from their sources there);
+a test whose tool is missing skips and names it."""
+
+import pathlib
+import re
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from conftest import FMU_DIR, ROOT
+from master_helpers import read_csv, run
+
+FMU3_DIR = ROOT / "target" / "fmu3"
+QUADFMU = ROOT / "target" / "release" / "quadfmu"
+NAMES = sorted(p.stem for p in FMU_DIR.glob("*.fmu"))
+SSPS = sorted(FMU_DIR.glob("*.ssp")) + sorted(FMU3_DIR.glob("*.ssp"))
+
+
+def tool(name):
+    path = shutil.which(name)
+    if path is None:
+        pytest.skip(f"{name} is not on PATH: this test runs the FMUs in {name} where it is installed")
+    return path
+
+
+def packaged(directory, name):
+    path = directory / f"{name}.fmu"
+    if not path.exists():
+        pytest.fail(f"{path} is missing: run `make fmus` (or `make test`) first")
+    return path
+
+
+def close(a, b, rel=1e-9):
+    """Equal to the precision a CSV of 12 significant digits keeps."""
+    return np.abs(a - b) <= rel * np.maximum(1.0, np.abs(b))
+
+
+# --- fmusim ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("interface", ["cs", "me"])
+@pytest.mark.parametrize("version", ["2.0", "3.0"])
+@pytest.mark.parametrize("name", NAMES)
+def test_fmusim_runs_every_fmu_with_its_defaults(name, version, interface, tmp_path):
+    """fmusim with nothing but the interface type: the DefaultExperiment, every start
+    value the FMU's own; no error, no warning, and every output it records is finite."""
+    fmusim = tool("fmusim")
+    fmu = packaged(FMU_DIR if version == "2.0" else FMU3_DIR, name)
+    out = tmp_path / "fmusim.csv"
+    done = subprocess.run([fmusim, "--interface-type", interface, "--output-file", out, fmu],
+                          capture_output=True, text=True)
+    log = done.stdout + done.stderr
+    assert done.returncode == 0, log
+    assert not re.search(r"\[(Error|Warning|Fatal)\]", log), log
+    r = read_csv(out)
+    assert r["time"][-1] == pytest.approx(10.0) and len(r["time"]) > 1000
+    for k, v in r.items():
+        assert np.all(np.isfinite(v)), k
+
+
+# --- FMUComplianceChecker -------------------------------------------------------------
+
+
+def summary(log):
+    """The counts of FMUComplianceChecker's closing summary."""
+    m = re.search(r"FMU reported:\s+(\d+) warning\(s\) and error\(s\)\s+Checker reported:\s+"
+                  r"(\d+) Warning\(s\)\s+(\d+) Error\(s\)", log)
+    assert m, log
+    return tuple(int(g) for g in m.groups())
+
+
+@pytest.mark.parametrize("interface", ["cs", "me"])
+@pytest.mark.parametrize("name", NAMES)
+def test_the_compliance_checker_finds_nothing(name, interface, tmp_path):
+    check = tool("fmuCheck.linux64")
+    fmu = packaged(FMU_DIR, name)
+    done = subprocess.run([check, "-k", interface, "-o", tmp_path / "out.csv", fmu],
+                          capture_output=True, text=True, cwd=tmp_path)
+    log = done.stdout + done.stderr
+    assert summary(log) == (0, 0, 0), log
+    assert "[FATAL]" not in log and "Simulation finished successfully" in log, log
+
+
+# --- OMSimulator ----------------------------------------------------------------------
+
+
+def oms_run(ssp, where, stop):
+    """OMSimulator on `ssp` in a folder of its own (its temporary folders are named by a
+    seed it repeats), one row per time (`--emitEvents=false`), its CSV as columns named
+    `component.variable` as quadfmu run names them."""
+    oms = tool("OMSimulator")
+    where.mkdir()
+    done = subprocess.run([oms, f"--stopTime={stop}", "--emitEvents=false", "--resultFile=oms.csv",
+                           f"--tempDir={where / 'temp'}", ssp], capture_output=True, text=True, cwd=where)
+    log = done.stdout + done.stderr
+    assert done.returncode == 0, log
+    assert not re.search(r"^error:|info:\s+[1-9]\d* errors", log, re.M), log
+    # Clean: the only warnings are the ones the FMUs raise about the flight (a World's
+    # collisions), which quadfmu run reports too.
+    warnings = [line for line in log.splitlines() if line.startswith("warning:")]
+    assert all("collides with obstacle" in w for w in warnings), log
+    r = read_csv(where / "oms.csv")
+    # It writes the stop time twice (the last step, then termination): one row per time.
+    _, first = np.unique(r["time"], return_index=True)
+    system = next(iter(k for k in r if k != "time")).split(".")[0]
+    prefix = f"{system}.{system}."
+    return {k.removeprefix(prefix): v[first] for k, v in r.items()}, log
+
+
+def without_feed_through(ssp, tmp_path):
+    """`component.output` of every output that depends on no input of its FMU (fmpy reads
+    each component's ModelStructure): what OMSimulator records is then the value after the
+    step, as quadfmu run's; an output fed through from inputs is recorded by OMSimulator
+    before that instant's inputs are set, by quadfmu run after."""
+    import zipfile
+
+    from fmpy import read_model_description
+
+    ssd = zipfile.ZipFile(ssp).read("SystemStructure.ssd").decode()
+    unpacked = tmp_path / "components"
+    zipfile.ZipFile(ssp).extractall(unpacked)
+    names = []
+    for component, source in re.findall(r'<ssd:Component name="([^"]+)"[^>]*source="([^"]+)"', ssd):
+        md = read_model_description(str(unpacked / source))
+        names += [f"{component}.{u.variable.name}" for u in md.outputs
+                  if not any(d.causality == "input" for d in u.dependencies)]
+    return names
+
+
+@pytest.mark.parametrize("ssp", SSPS, ids=lambda p: f"{p.parent.name}/{p.stem}")
+def test_omsimulator_flies_every_system_as_quadfmu_run_does(ssp, tmp_path):
+    """Every system in OMSimulator (its FixedStepMaster, as the SSD's annotation asks) over
+    the SSD's whole experiment: every output not fed through equal, row for row, to the
+    same system in `quadfmu run` (jacobi-feedthrough, which OMSimulator's master is)."""
+    stop = float(re.search(r'stopTime="([^"]+)"',
+                           __import__("zipfile").ZipFile(ssp).read("SystemStructure.ssd").decode()).group(1))
+    oms, log = oms_run(ssp, tmp_path / "oms", stop)
+    done = run(QUADFMU, "run", ssp, "--quiet", "--out", tmp_path / "quadfmu.csv")
+    assert done.returncode == 0, done.stderr
+    ours = read_csv(tmp_path / "quadfmu.csv")
+    assert len(oms["time"]) == len(ours["time"]) and np.all(close(oms["time"], ours["time"]))
+    compared = [k for k in without_feed_through(ssp, tmp_path) if k in ours]
+    assert len(compared) >= 20, compared
+    assert all(k in oms for k in compared), [k for k in compared if k not in oms]
+    # OMSimulator counts time as t += h, quadfmu run as t0 + k·h: the two differ in the
+    # last bit now and then, which a smooth system does not feel (the Trajectory's cos t
+    # moves by ~1e-16). The Sensors FMU stamps its samples with that time, and the EKF's
+    # delayed-horizon fusion can then take a measurement one step apart: from the first
+    # stamp that differs, the two agree to 1e-5 instead.
+    rows = len(ours["time"])
+    stamps = [k for k in compared if k.startswith("sensors") and k.endswith("_time")]
+    apart = [np.argmax(oms[k] != ours[k]) for k in stamps if np.any(oms[k] != ours[k])]
+    split = min(apart, default=rows)
+    for k in compared:
+        bad = ~np.concatenate([close(oms[k][:split], ours[k][:split]),
+                               close(oms[k][split:], ours[k][split:], rel=1e-5)])
+        assert not bad.any(), (k, ours["time"][bad][:3], oms[k][bad][:3], ours[k][bad][:3])
+    if "Sensors" in ssp.stem:
+        assert abs(max(abs(oms[k][split] - ours[k][split]) for k in stamps)) < 1e-15
+    # The World's course reached OMSimulator: it flags the crash quadfmu run reports.
+    if "World" in ssp.stem:
+        assert 'vehicle 9 collides with obstacle "crate"' in log, log
