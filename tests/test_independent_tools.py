@@ -167,3 +167,21 @@ def test_omsimulator_flies_every_system_as_quadfmu_run_does(ssp, tmp_path):
     # The World's course reached OMSimulator: it flags the crash quadfmu run reports.
     if "World" in ssp.stem:
         assert 'vehicle 9 collides with obstacle "crate"' in log, log
+
+
+# OMSimulator 3.0 imports no FMI 3.0 Model Exchange.
+@pytest.mark.parametrize("version, mode", [("2.0", "me"), ("2.0", "cs"), ("3.0", "cs")])
+@pytest.mark.parametrize("name", NAMES)
+def test_omsimulator_runs_every_fmu_alone(name, version, mode, tmp_path):
+    """An FMU given to OMSimulator alone, with its defaults: Model Exchange (its default,
+    with CVODE) or Co-Simulation."""
+    oms = tool("OMSimulator")
+    fmu = packaged(FMU_DIR if version == "2.0" else FMU3_DIR, name)
+    done = subprocess.run([oms, f"--mode={mode}", "--stopTime=1", "--resultFile=oms.csv",
+                           f"--tempDir={tmp_path / 'temp'}", fmu], capture_output=True, text=True, cwd=tmp_path)
+    log = done.stdout + done.stderr
+    assert done.returncode == 0, log
+    assert not re.search(r"^(error|warning):", log, re.M), log
+    r = read_csv(tmp_path / "oms.csv")
+    assert r["time"][-1] == pytest.approx(1.0)
+    assert all(np.all(np.isfinite(v)) for v in r.values())
