@@ -97,3 +97,27 @@ def test_an_fmi3_fmu_is_refused_with_the_way_out(quadfmu_bin, tmp_path):
     done = run(quadfmu_bin, "linearize", ROOT / "target" / "fmu3" / "Quadrotor.fmu", "--out", tmp_path / "x.json")
     assert done.returncode == 1
     assert "linearize takes FMI 2.0 Model Exchange FMUs" in done.stderr, done.stderr
+
+
+def test_the_fmus_own_start_values_and_an_ideal_motor_hover(quadfmu_bin, tmp_path):
+    """With its defaults (ideal motors: the rotor speeds are the commands) the Quadrotor
+    linearizes at once; at hover every mode is an integrator, and the commands reach
+    twelve directions: the body's, less the quaternion's norm (the four rotor-speed states
+    are not used)."""
+    done = run(quadfmu_bin, "linearize", packaged("Quadrotor"), "--out", tmp_path / "own.json")
+    assert done.returncode == 0, done.stderr
+    out = tmp_path / "hover.json"
+    done = run(quadfmu_bin, "linearize", packaged("Quadrotor"), "--at", "hover", "--out", out)
+    assert done.returncode == 0, done.stderr
+    assert "eigenvalues of A: 0.000000 (x17)" in done.stdout
+    assert "controllability: rank 12 of 17" in done.stdout
+    lin = json.loads(out.read_text())
+    # A rotor's command moves the climb at once: 2·kb·ω/m.
+    assert entry(lin, "b", "body.vz", "omega_cmd[1]") == pytest.approx(2 * KB * W / M, rel=1e-12)
+
+
+def test_a_refusal_quotes_the_fmu(quadfmu_bin, tmp_path):
+    done = run(quadfmu_bin, "linearize", packaged("Quadrotor"), "--set", "dynamics=1", "--out", tmp_path / "x.json")
+    assert done.returncode == 1
+    assert "dynamics = seed integrates Euler angles and is Co-Simulation only; Model Exchange " \
+           "integrates the rigid body (dynamics = rigid_body)" in done.stderr, done.stderr
