@@ -1,13 +1,21 @@
 //! Reading any FMI 2.0 or FMI 3.0 modelDescription.xml: the one reader the master, the
 //! packaging tool, the viewer and CAD import share (feature `read`). An FMI 3.0
 //! description is read into the same shape: Float32/Float64 as Real, the integer types
-//! as Integer, positions and dependencies resolved from value references, the
-//! instantiationToken as the GUID.
+//! as Integer (each variable keeps its exact type as its [`Primitive`]), positions and
+//! dependencies resolved from value references, the instantiationToken as the GUID.
+//!
+//! FMI 3.0 arrays are read as their elements: a variable with `<Dimension>`s becomes one
+//! [`ScalarVariable`] per element, named `name[i]` or `name[i,j]` (1-based, row-major:
+//! the order the standard serializes an array in), each with the array's value
+//! reference, its place in the array ([`Element`]) and its own start value. A dimension
+//! is its `start` or the start of the structural parameter its `valueReference` names.
+//! The ModelStructure, derivatives and event indicators follow the elements.
 //!
 //! It keeps what tools act on: the Co-Simulation capabilities, the variables with their
-//! types, start values, units and enumeration items, the unit definitions, and the
-//! ModelStructure, where an absent `dependencies` attribute ("depends on all knowns") is
-//! told apart from an empty one ("depends on none").
+//! types, start values, units and enumeration items, the unit definitions, the default
+//! experiment, and the ModelStructure, where an absent `dependencies` attribute ("depends
+//! on all knowns") is told apart from an empty one ("depends on none"). FMI 1.0 is
+//! refused with the reason (its description differs in kind, not in detail).
 
 use std::io::Read;
 use std::path::Path;
@@ -19,6 +27,10 @@ pub enum VarType {
     Boolean,
     String,
     Enumeration,
+    /// FMI 3.0 `Binary`: bytes.
+    Binary,
+    /// FMI 3.0 `Clock`.
+    Clock,
 }
 
 impl VarType {
@@ -29,8 +41,99 @@ impl VarType {
             VarType::Boolean => "Boolean",
             VarType::String => "String",
             VarType::Enumeration => "Enumeration",
+            VarType::Binary => "Binary",
+            VarType::Clock => "Clock",
         }
     }
+}
+
+/// The type a variable's getter and setter take: FMI 3.0's own; an FMI 2.0 Real is
+/// `Float64`, its Integer and Enumeration `Int32` (FMI 3.0 enumerations are `Int64`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Primitive {
+    Float32,
+    Float64,
+    Int8,
+    UInt8,
+    Int16,
+    UInt16,
+    Int32,
+    UInt32,
+    Int64,
+    UInt64,
+    Boolean,
+    String,
+    Binary,
+    Clock,
+}
+
+impl Primitive {
+    /// The FMI 3.0 element name (`fmi3Get<name>`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Primitive::Float32 => "Float32",
+            Primitive::Float64 => "Float64",
+            Primitive::Int8 => "Int8",
+            Primitive::UInt8 => "UInt8",
+            Primitive::Int16 => "Int16",
+            Primitive::UInt16 => "UInt16",
+            Primitive::Int32 => "Int32",
+            Primitive::UInt32 => "UInt32",
+            Primitive::Int64 => "Int64",
+            Primitive::UInt64 => "UInt64",
+            Primitive::Boolean => "Boolean",
+            Primitive::String => "String",
+            Primitive::Binary => "Binary",
+            Primitive::Clock => "Clock",
+        }
+    }
+
+    /// The values an integer type holds, `None` for the others.
+    pub fn integer_range(self) -> Option<(i128, i128)> {
+        Some(match self {
+            Primitive::Int8 => (i8::MIN.into(), i8::MAX.into()),
+            Primitive::UInt8 => (0, u8::MAX.into()),
+            Primitive::Int16 => (i16::MIN.into(), i16::MAX.into()),
+            Primitive::UInt16 => (0, u16::MAX.into()),
+            Primitive::Int32 => (i32::MIN.into(), i32::MAX.into()),
+            Primitive::UInt32 => (0, u32::MAX.into()),
+            Primitive::Int64 => (i64::MIN.into(), i64::MAX.into()),
+            Primitive::UInt64 => (0, u64::MAX.into()),
+            _ => return None,
+        })
+    }
+
+    fn of_fmi3(tag: &str) -> Option<(Primitive, VarType)> {
+        Some(match tag {
+            "Float32" => (Primitive::Float32, VarType::Real),
+            "Float64" => (Primitive::Float64, VarType::Real),
+            "Int8" => (Primitive::Int8, VarType::Integer),
+            "UInt8" => (Primitive::UInt8, VarType::Integer),
+            "Int16" => (Primitive::Int16, VarType::Integer),
+            "UInt16" => (Primitive::UInt16, VarType::Integer),
+            "Int32" => (Primitive::Int32, VarType::Integer),
+            "UInt32" => (Primitive::UInt32, VarType::Integer),
+            "Int64" => (Primitive::Int64, VarType::Integer),
+            "UInt64" => (Primitive::UInt64, VarType::Integer),
+            "Boolean" => (Primitive::Boolean, VarType::Boolean),
+            "String" => (Primitive::String, VarType::String),
+            "Binary" => (Primitive::Binary, VarType::Binary),
+            "Enumeration" => (Primitive::Int64, VarType::Enumeration),
+            "Clock" => (Primitive::Clock, VarType::Clock),
+            _ => return None,
+        })
+    }
+}
+
+/// An element of an FMI 3.0 array variable: its 0-based row-major position among the
+/// array's `count` elements, and the array's shape.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Element {
+    pub index: usize,
+    pub count: usize,
+    pub shape: Vec<usize>,
+    /// The array's own name (without the index).
+    pub array: String,
 }
 
 #[derive(Debug, Clone)]
@@ -38,15 +141,23 @@ pub struct ScalarVariable {
     pub name: String,
     pub value_reference: u32,
     pub ty: VarType,
-    /// "parameter", "calculatedParameter", "input", "output", "local", "independent".
+    /// The exact type its getter and setter take.
+    pub primitive: Primitive,
+    /// "parameter", "calculatedParameter", "input", "output", "local", "independent",
+    /// "structuralParameter" (FMI 3.0).
     pub causality: String,
     pub variability: String,
     pub start: Option<String>,
     pub unit: Option<String>,
     /// Enumeration items (name, value) of its declared type.
-    pub items: Vec<(String, i32)>,
+    pub items: Vec<(String, i64)>,
     /// A state derivative: the position (0-based) of the state it is the derivative of.
     pub derivative: Option<usize>,
+    /// An element of an array variable (FMI 3.0): where in the array.
+    pub element: Option<Element>,
+    /// The value references of the clocks it belongs to (FMI 3.0 `clocks`): a clocked
+    /// variable.
+    pub clocks: Vec<u32>,
 }
 
 /// A unit of `<UnitDefinitions>`: SI base-unit exponents, and `factor`, `offset` such that
@@ -108,6 +219,15 @@ pub struct CoSimulation {
     pub can_get_and_set_fmu_state: bool,
 }
 
+/// The `<DefaultExperiment>`: each attribute when given.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Experiment {
+    pub start: Option<f64>,
+    pub stop: Option<f64>,
+    pub tolerance: Option<f64>,
+    pub step: Option<f64>,
+}
+
 #[derive(Debug, Clone, Default)]
 pub struct ModelDescription {
     pub fmi_version: String,
@@ -118,11 +238,15 @@ pub struct ModelDescription {
     pub model_exchange: Option<String>,
     /// Its `providesDirectionalDerivative` (FMI 3.0: `providesDirectionalDerivatives`).
     pub model_exchange_directional_derivatives: bool,
+    /// The `<ScheduledExecution>` element's modelIdentifier (FMI 3.0).
+    pub scheduled_execution: Option<String>,
     pub event_indicators: usize,
+    /// Every variable; an FMI 3.0 array as its elements.
     pub variables: Vec<ScalarVariable>,
     pub units: Vec<UnitDefinition>,
     pub outputs: Vec<Unknown>,
     pub initial_unknowns: Vec<Unknown>,
+    pub default_experiment: Option<Experiment>,
 }
 
 fn boolean(v: Option<&str>) -> bool {
@@ -148,14 +272,15 @@ fn attr(n: roxmltree::Node, a: &str) -> String {
     n.attribute(a).unwrap_or_default().to_string()
 }
 
-/// The `<CoSimulation>` and `<ModelExchange>` elements into `md`; the versions spell two
-/// attributes differently (`fmu_state`, `directional`).
+/// The `<CoSimulation>`, `<ModelExchange>`, `<UnitDefinitions>` and `<DefaultExperiment>`
+/// elements into `md`; the versions spell two attributes differently (`fmu_state`,
+/// `directional`).
 fn interfaces(
     root: roxmltree::Node,
     md: &mut ModelDescription,
     fmu_state: &str,
     directional: &str,
-) {
+) -> Result<(), String> {
     if let Some(cs) = child(root, "CoSimulation") {
         md.co_simulation = Some(CoSimulation {
             model_identifier: attr(cs, "modelIdentifier"),
@@ -169,6 +294,7 @@ fn interfaces(
     md.model_exchange = me.map(|me| attr(me, "modelIdentifier"));
     md.model_exchange_directional_derivatives =
         me.is_some_and(|me| boolean(me.attribute(directional)));
+    md.scheduled_execution = child(root, "ScheduledExecution").map(|s| attr(s, "modelIdentifier"));
     if let Some(units) = child(root, "UnitDefinitions") {
         md.units = units
             .children()
@@ -176,10 +302,30 @@ fn interfaces(
             .map(UnitDefinition::from_node)
             .collect();
     }
+    if let Some(e) = child(root, "DefaultExperiment") {
+        let number = |a: &str| -> Result<Option<f64>, String> {
+            e.attribute(a)
+                .map(|v| {
+                    v.trim().parse().map_err(|_| {
+                        format!(
+                            "modelDescription.xml: DefaultExperiment {a}=\"{v}\" is not a number"
+                        )
+                    })
+                })
+                .transpose()
+        };
+        md.default_experiment = Some(Experiment {
+            start: number("startTime")?,
+            stop: number("stopTime")?,
+            tolerance: number("tolerance")?,
+            step: number("stepSize")?,
+        });
+    }
+    Ok(())
 }
 
 /// The (name, value) items of an enumeration type.
-fn items(e: roxmltree::Node) -> Vec<(String, i32)> {
+fn items(e: roxmltree::Node) -> Vec<(String, i64)> {
     e.children()
         .filter(|i| i.has_tag_name("Item"))
         .filter_map(|i| {
@@ -194,7 +340,7 @@ fn items(e: roxmltree::Node) -> Vec<(String, i32)> {
 /// The declared types a variable may name: enumerations' items and Reals' units.
 #[derive(Default)]
 struct Types<'a> {
-    enums: Vec<(&'a str, Vec<(String, i32)>)>,
+    enums: Vec<(&'a str, Vec<(String, i64)>)>,
     units: Vec<(&'a str, &'a str)>,
 }
 
@@ -205,7 +351,7 @@ impl Types<'_> {
         ty: VarType,
         declared: Option<&str>,
         unit: Option<&str>,
-    ) -> (Vec<(String, i32)>, Option<String>) {
+    ) -> (Vec<(String, i64)>, Option<String>) {
         let items = match (ty, declared) {
             (VarType::Enumeration, Some(d)) => self
                 .enums
@@ -241,6 +387,146 @@ fn default_variability(ty: VarType) -> &'static str {
     }
 }
 
+/// An FMI 3.0 variable as written, before its array (if it is one) is split.
+struct Declared {
+    var: ScalarVariable,
+    /// Its `<Dimension>`s: a fixed size or a structural parameter's value reference.
+    dimensions: Vec<Result<u64, u32>>,
+    /// The start values as written: the `start` attribute's items, or one per `<Start>`.
+    starts: Vec<String>,
+    derivative_vr: Option<u32>,
+}
+
+/// Reads one FMI 3.0 variable element.
+fn declared3(v: roxmltree::Node, types: &Types) -> Result<Declared, String> {
+    let name = attr(v, "name");
+    let tag = v.tag_name().name();
+    let (primitive, ty) = Primitive::of_fmi3(tag).ok_or_else(|| {
+        format!(
+            "modelDescription.xml: variable {name} is of type {tag}, which FMI 3.0 does not define"
+        )
+    })?;
+    let value_reference = value_reference(v, &name)?;
+    let (items, unit) = types.resolve(ty, v.attribute("declaredType"), v.attribute("unit"));
+    // Strings and binaries give their start values as <Start value="…"/> children, one
+    // per element; the other types in one `start` attribute, whitespace separated.
+    let starts: Vec<String> = match ty {
+        VarType::String | VarType::Binary => v
+            .children()
+            .filter(|c| c.has_tag_name("Start"))
+            .map(|s| attr(s, "value"))
+            .collect(),
+        _ => v
+            .attribute("start")
+            .map(|s| s.split_whitespace().map(str::to_string).collect())
+            .unwrap_or_default(),
+    };
+    let mut dimensions = Vec::new();
+    for d in v.children().filter(|c| c.has_tag_name("Dimension")) {
+        let fixed = d.attribute("start").map(|s| s.trim().parse::<u64>());
+        let reference = d
+            .attribute("valueReference")
+            .map(|s| s.trim().parse::<u32>());
+        dimensions.push(match (fixed, reference) {
+            (Some(Ok(n)), None) => Ok(n),
+            (None, Some(Ok(vr))) => Err(vr),
+            _ => {
+                return Err(format!(
+                    "modelDescription.xml: variable {name}: a <Dimension> needs either a start \
+                     (a whole number) or the valueReference of a structural parameter"
+                ));
+            }
+        });
+    }
+    let clocks = match v.attribute("clocks") {
+        None => Vec::new(),
+        Some(text) => text
+            .split_whitespace()
+            .map(|c| {
+                c.parse().map_err(|_| {
+                    format!("modelDescription.xml: variable {name}: clocks=\"{text}\"")
+                })
+            })
+            .collect::<Result<_, _>>()?,
+    };
+    let derivative_vr = v
+        .attribute("derivative")
+        .and_then(|d| d.parse::<u32>().ok());
+    let start = match (ty, dimensions.is_empty()) {
+        (VarType::String | VarType::Binary, true) => starts.first().cloned(),
+        _ => v.attribute("start").map(str::to_string),
+    };
+    Ok(Declared {
+        var: ScalarVariable {
+            name,
+            value_reference,
+            ty,
+            primitive,
+            causality: v.attribute("causality").unwrap_or("local").to_string(),
+            variability: v
+                .attribute("variability")
+                .unwrap_or(default_variability(ty))
+                .to_string(),
+            start,
+            unit,
+            items,
+            derivative: None,
+            element: None,
+            clocks,
+        },
+        dimensions,
+        starts,
+        derivative_vr,
+    })
+}
+
+/// `name[i,j]` for the 0-based row-major `index` into `shape` (1-based indices).
+pub fn element_name(name: &str, shape: &[usize], index: usize) -> String {
+    let mut rest = index;
+    let mut at = vec![0; shape.len()];
+    for (k, n) in shape.iter().enumerate().rev() {
+        at[k] = rest % n + 1;
+        rest /= n;
+    }
+    let at: Vec<String> = at.iter().map(usize::to_string).collect();
+    format!("{name}[{}]", at.join(","))
+}
+
+/// The shape of a declared array: each dimension its size, a structural parameter's
+/// start value where it names one.
+fn shape(d: &Declared, all: &[Declared]) -> Result<Vec<usize>, String> {
+    let name = &d.var.name;
+    d.dimensions
+        .iter()
+        .map(|dim| match dim {
+            Ok(n) => usize::try_from(*n).map_err(|_| format!("{name}: dimension {n} is too large")),
+            Err(vr) => {
+                let p = all
+                    .iter()
+                    .find(|p| p.var.value_reference == *vr && p.dimensions.is_empty())
+                    .ok_or_else(|| {
+                        format!(
+                            "modelDescription.xml: variable {name}: its <Dimension> names value \
+                             reference {vr}, which is no scalar variable"
+                        )
+                    })?;
+                let size = (p.var.primitive == Primitive::UInt64
+                    && (p.var.causality == "structuralParameter"
+                        || p.var.variability == "constant"))
+                    .then(|| p.var.start.as_deref()?.trim().parse::<usize>().ok())
+                    .flatten();
+                size.ok_or_else(|| {
+                    format!(
+                        "modelDescription.xml: variable {name}: its <Dimension> names {}, which is \
+                         not a UInt64 structural parameter (or constant) with a start value",
+                        p.var.name
+                    )
+                })
+            }
+        })
+        .collect()
+}
+
 /// An FMI 3.0 description (its root element) into `md`.
 fn parse3(root: roxmltree::Node, mut md: ModelDescription) -> Result<ModelDescription, String> {
     md.guid = attr(root, "instantiationToken");
@@ -249,7 +535,7 @@ fn parse3(root: roxmltree::Node, mut md: ModelDescription) -> Result<ModelDescri
         &mut md,
         "canGetAndSetFMUState",
         "providesDirectionalDerivatives",
-    );
+    )?;
     let mut types = Types::default();
     if let Some(defs) = child(root, "TypeDefinitions") {
         for t in defs.children().filter(|c| c.is_element()) {
@@ -262,86 +548,97 @@ fn parse3(root: roxmltree::Node, mut md: ModelDescription) -> Result<ModelDescri
         }
     }
     let list = child(root, "ModelVariables").ok_or("modelDescription.xml: no ModelVariables")?;
-    let mut derivative_vrs = Vec::new();
-    for v in list.children().filter(|n| n.is_element()) {
-        let name = attr(v, "name");
-        let ty = match v.tag_name().name() {
-            "Float64" | "Float32" => VarType::Real,
-            "Int8" | "UInt8" | "Int16" | "UInt16" | "Int32" | "UInt32" | "Int64" | "UInt64" => {
-                VarType::Integer
-            }
-            "Boolean" => VarType::Boolean,
-            "String" => VarType::String,
-            "Enumeration" => VarType::Enumeration,
-            other => {
+    let declared = list
+        .children()
+        .filter(|n| n.is_element())
+        .map(|v| declared3(v, &types))
+        .collect::<Result<Vec<_>, _>>()?;
+    // Each declared variable's positions among the elements.
+    let mut positions: std::collections::HashMap<u32, std::ops::Range<usize>> =
+        std::collections::HashMap::new();
+    for d in &declared {
+        let at = md.variables.len();
+        if d.dimensions.is_empty() {
+            md.variables.push(d.var.clone());
+        } else {
+            let shape = shape(d, &declared)?;
+            let count: usize = shape.iter().product();
+            let name = &d.var.name;
+            if !d.starts.is_empty() && d.starts.len() != count {
                 return Err(format!(
-                    "modelDescription.xml: variable {name} is of type {other}, which this \
-                     reader does not handle"
+                    "modelDescription.xml: variable {name} has {count} elements but {} start values",
+                    d.starts.len()
                 ));
             }
-        };
-        let value_reference = value_reference(v, &name)?;
-        let (items, unit) = types.resolve(ty, v.attribute("declaredType"), v.attribute("unit"));
-        let start = match ty {
-            VarType::String => child(v, "Start").and_then(|s| s.attribute("value")),
-            _ => v.attribute("start"),
-        };
-        derivative_vrs.push(
-            v.attribute("derivative")
-                .and_then(|d| d.parse::<u32>().ok()),
-        );
-        md.variables.push(ScalarVariable {
-            name,
-            value_reference,
-            ty,
-            causality: v.attribute("causality").unwrap_or("local").to_string(),
-            variability: v
-                .attribute("variability")
-                .unwrap_or(default_variability(ty))
-                .to_string(),
-            start: start.map(str::to_string),
-            unit,
-            items,
-            derivative: None,
-        });
+            for index in 0..count {
+                let mut e = d.var.clone();
+                e.name = element_name(name, &shape, index);
+                e.start = d.starts.get(index).cloned();
+                e.element = Some(Element {
+                    index,
+                    count,
+                    shape: shape.clone(),
+                    array: name.clone(),
+                });
+                md.variables.push(e);
+            }
+        }
+        if positions
+            .insert(d.var.value_reference, at..md.variables.len())
+            .is_some()
+        {
+            return Err(format!(
+                "modelDescription.xml: value reference {} names two variables",
+                d.var.value_reference
+            ));
+        }
     }
-    let position: std::collections::HashMap<u32, usize> = md
-        .variables
-        .iter()
-        .enumerate()
-        .map(|(i, v)| (v.value_reference, i))
-        .collect();
-    let at = |vr: &str, what: &str| -> Result<usize, String> {
+    let at = |vr: &str, what: &str| -> Result<std::ops::Range<usize>, String> {
         vr.parse::<u32>()
             .ok()
-            .and_then(|r| position.get(&r).copied())
+            .and_then(|r| positions.get(&r).cloned())
             .ok_or_else(|| format!("{what}: \"{vr}\" is not the value reference of a variable"))
     };
-    for (i, d) in derivative_vrs.into_iter().enumerate() {
-        if let Some(vr) = d {
-            md.variables[i].derivative = Some(at(&vr.to_string(), "derivative")?);
+    for d in &declared {
+        let Some(state) = d.derivative_vr else {
+            continue;
+        };
+        let states = at(&state.to_string(), "derivative")?;
+        let derivatives = at(&d.var.value_reference.to_string(), "derivative")?;
+        if states.len() != derivatives.len() {
+            return Err(format!(
+                "modelDescription.xml: {} has {} elements, the state it is the derivative of {}",
+                d.var.name,
+                derivatives.len(),
+                states.len()
+            ));
+        }
+        for (k, i) in derivatives.enumerate() {
+            md.variables[i].derivative = Some(states.start + k);
         }
     }
     if let Some(ms) = child(root, "ModelStructure") {
         for u in ms.children().filter(|c| c.is_element()) {
             let section = u.tag_name().name();
-            let index = at(u.attribute("valueReference").unwrap_or_default(), section)?;
+            let elements = at(u.attribute("valueReference").unwrap_or_default(), section)?;
             let dependencies = match u.attribute("dependencies") {
                 None => None,
-                Some(text) => Some(
-                    text.split_whitespace()
-                        .map(|d| at(d, section))
-                        .collect::<Result<Vec<_>, _>>()?,
-                ),
+                Some(text) => {
+                    let mut all = Vec::new();
+                    for d in text.split_whitespace() {
+                        all.extend(at(d, section)?);
+                    }
+                    Some(all)
+                }
             };
-            let unknown = Unknown {
+            let unknowns = elements.clone().map(|index| Unknown {
                 index,
-                dependencies,
-            };
+                dependencies: dependencies.clone(),
+            });
             match section {
-                "Output" => md.outputs.push(unknown),
-                "InitialUnknown" => md.initial_unknowns.push(unknown),
-                "EventIndicator" => md.event_indicators += 1,
+                "Output" => md.outputs.extend(unknowns),
+                "InitialUnknown" => md.initial_unknowns.extend(unknowns),
+                "EventIndicator" => md.event_indicators += elements.len(),
                 _ => {}
             }
         }
@@ -365,12 +662,18 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
     if md.fmi_version.starts_with("3.") {
         return parse3(root, md);
     }
+    if md.fmi_version != "2.0" {
+        return Err(format!(
+            "modelDescription.xml: fmiVersion=\"{}\": FMI {} is not supported (FMI 2.0 and 3.0 are)",
+            md.fmi_version, md.fmi_version
+        ));
+    }
     interfaces(
         root,
         &mut md,
         "canGetAndSetFMUstate",
         "providesDirectionalDerivative",
-    );
+    )?;
     md.event_indicators = root
         .attribute("numberOfEventIndicators")
         .and_then(|n| n.parse().ok())
@@ -391,12 +694,12 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
     for v in list.children().filter(|n| n.has_tag_name("ScalarVariable")) {
         let name = attr(v, "name");
         let element = v.children().find(|c| c.is_element());
-        let ty = match element.map(|e| e.tag_name().name()) {
-            Some("Real") => VarType::Real,
-            Some("Integer") => VarType::Integer,
-            Some("Boolean") => VarType::Boolean,
-            Some("String") => VarType::String,
-            Some("Enumeration") => VarType::Enumeration,
+        let (ty, primitive) = match element.map(|e| e.tag_name().name()) {
+            Some("Real") => (VarType::Real, Primitive::Float64),
+            Some("Integer") => (VarType::Integer, Primitive::Int32),
+            Some("Boolean") => (VarType::Boolean, Primitive::Boolean),
+            Some("String") => (VarType::String, Primitive::String),
+            Some("Enumeration") => (VarType::Enumeration, Primitive::Int32),
             _ => return Err(format!("modelDescription.xml: variable {name} has no type")),
         };
         let value_reference = value_reference(v, &name)?;
@@ -409,6 +712,7 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
             name,
             value_reference,
             ty,
+            primitive,
             causality: v.attribute("causality").unwrap_or("local").to_string(),
             variability: v
                 .attribute("variability")
@@ -423,6 +727,8 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
                 .and_then(|d| d.checked_sub(1)),
             unit,
             items,
+            element: None,
+            clocks: Vec::new(),
         });
     }
     let count = md.variables.len();
@@ -475,6 +781,27 @@ impl ModelDescription {
 
     pub fn unit(&self, name: &str) -> Option<&UnitDefinition> {
         self.units.iter().find(|u| u.name == name)
+    }
+
+    /// The positions of the elements of the array variable `name` (row-major), or of the
+    /// scalar variable `name` alone.
+    pub fn elements_of(&self, name: &str) -> Vec<usize> {
+        self.variables
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| match &v.element {
+                Some(e) => e.array == name,
+                None => v.name == name,
+            })
+            .map(|(i, _)| i)
+            .collect()
+    }
+
+    /// The first Clock or clocked variable (FMI 3.0), if there is one.
+    pub fn clocked(&self) -> Option<&ScalarVariable> {
+        self.variables
+            .iter()
+            .find(|v| v.ty == VarType::Clock || !v.clocks.is_empty())
     }
 
     /// The start value of the Real variable `name`, if it has one.
@@ -545,5 +872,129 @@ mod tests {
                 .unwrap_err()
                 .contains("\"9\" is not the index of a variable")
         );
+    }
+
+    const XML3: &str = r#"<?xml version="1.0"?>
+<fmiModelDescription fmiVersion="3.0" modelName="S" instantiationToken="{t}">
+  <ModelExchange modelIdentifier="S"/>
+  <CoSimulation modelIdentifier="S" canHandleVariableCommunicationStepSize="true"/>
+  <TypeDefinitions>
+    <EnumerationType name="Option"><Item name="one" value="1"/><Item name="big" value="5000000000"/></EnumerationType>
+  </TypeDefinitions>
+  <DefaultExperiment startTime="0" stopTime="2" stepSize="0.1"/>
+  <ModelVariables>
+    <Float64 name="time" valueReference="0" causality="independent" variability="continuous"/>
+    <UInt64 name="n" valueReference="1" causality="structuralParameter" variability="fixed" start="2"/>
+    <Float32 name="A" valueReference="2" causality="parameter" variability="fixed" start="1 2 3 4 5 6">
+      <Dimension valueReference="1"/><Dimension start="3"/>
+    </Float32>
+    <Float64 name="x" valueReference="3" causality="output" start="0 0"><Dimension valueReference="1"/></Float64>
+    <Float64 name="der(x)" valueReference="4" causality="local" derivative="3"><Dimension valueReference="1"/></Float64>
+    <UInt64 name="u" valueReference="5" causality="input" start="18446744073709551615"/>
+    <String name="s" valueReference="6" causality="input"><Dimension start="2"/><Start value="a b"/><Start value="c"/></String>
+    <Binary name="b" valueReference="7" causality="output"><Start value="666f6f"/></Binary>
+    <Enumeration name="e" valueReference="8" declaredType="Option" causality="input" start="1"/>
+    <Int8 name="k" valueReference="9" causality="output" clocks="10"/>
+    <Clock name="c" valueReference="10" causality="input" intervalVariability="triggered"/>
+  </ModelVariables>
+  <ModelStructure>
+    <Output valueReference="3"/>
+    <Output valueReference="7" dependencies="6"/>
+    <Output valueReference="9" dependencies="10"/>
+    <ContinuousStateDerivative valueReference="4"/>
+    <InitialUnknown valueReference="3" dependencies="2"/>
+    <EventIndicator valueReference="3"/>
+  </ModelStructure>
+</fmiModelDescription>"#;
+
+    /// Every FMI 3.0 type keeps its own getter's type; arrays are their elements, sized by
+    /// a structural parameter's start, named row-major, each with its start value; the
+    /// structure, derivatives and event indicators follow the elements.
+    #[test]
+    fn reads_fmi3_types_and_arrays_as_elements() {
+        let md = parse(XML3).unwrap();
+        let names: Vec<&str> = md.variables.iter().map(|v| v.name.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "time",
+                "n",
+                "A[1,1]",
+                "A[1,2]",
+                "A[1,3]",
+                "A[2,1]",
+                "A[2,2]",
+                "A[2,3]",
+                "x[1]",
+                "x[2]",
+                "der(x)[1]",
+                "der(x)[2]",
+                "u",
+                "s[1]",
+                "s[2]",
+                "b",
+                "e",
+                "k",
+                "c"
+            ]
+        );
+        let a = md.variable("A[2,1]").unwrap();
+        assert_eq!(
+            (a.primitive, a.ty, a.start.as_deref(), a.value_reference),
+            (Primitive::Float32, VarType::Real, Some("4"), 2)
+        );
+        let e = a.element.as_ref().unwrap();
+        assert_eq!((e.index, e.count, e.shape.as_slice()), (3, 6, &[2, 3][..]));
+        assert_eq!(md.elements_of("x"), vec![8, 9]);
+        assert_eq!(md.variable("der(x)[2]").unwrap().derivative, Some(9));
+        assert_eq!(md.variable("u").unwrap().primitive, Primitive::UInt64);
+        assert_eq!(md.variable("s[1]").unwrap().start.as_deref(), Some("a b"));
+        assert_eq!(md.variable("b").unwrap().ty, VarType::Binary);
+        let en = md.variable("e").unwrap();
+        assert_eq!(
+            (en.primitive, en.items[1].1),
+            (Primitive::Int64, 5_000_000_000)
+        );
+        assert_eq!(md.event_indicators, 2);
+        let outputs: Vec<usize> = md.outputs.iter().map(|u| u.index).collect();
+        assert_eq!(outputs, [8, 9, 15, 17]);
+        assert_eq!(md.outputs[2].dependencies, Some(vec![13, 14]));
+        assert_eq!(md.initial_unknowns[0].dependencies, Some((2..8).collect()));
+        assert_eq!(md.clocked().unwrap().name, "k");
+        assert_eq!(
+            md.default_experiment,
+            Some(Experiment {
+                start: Some(0.0),
+                stop: Some(2.0),
+                tolerance: None,
+                step: Some(0.1)
+            })
+        );
+    }
+
+    #[test]
+    fn array_sizes_and_versions_are_checked() {
+        let bad = XML3.replace(r#"start="1 2 3 4 5 6""#, r#"start="1 2""#);
+        let err = parse(&bad).unwrap_err();
+        assert!(err.contains("A has 6 elements but 2 start values"), "{err}");
+        let bad = XML3.replace(
+            r#"<Dimension valueReference="1"/><Dimension start="3"/>"#,
+            r#"<Dimension valueReference="5"/>"#,
+        );
+        let err = parse(&bad).unwrap_err();
+        assert!(err.contains("not a UInt64 structural parameter"), "{err}");
+        let one = r#"<fmiModelDescription fmiVersion="1.0" modelName="M" guid="{g}"/>"#;
+        let err = parse(one).unwrap_err();
+        assert!(
+            err.contains("FMI 1.0 is not supported (FMI 2.0 and 3.0 are)"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn element_names_are_row_major_and_one_based() {
+        assert_eq!(element_name("y", &[3], 0), "y[1]");
+        assert_eq!(element_name("A", &[2, 3], 5), "A[2,3]");
+        assert_eq!(element_name("T", &[2, 2, 2], 6), "T[2,2,1]");
     }
 }

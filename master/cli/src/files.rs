@@ -10,6 +10,19 @@ mod embedded {
     include!(concat!(env!("OUT_DIR"), "/embedded.rs"));
 }
 
+/// Whether `path` is an FMU archive (a modelDescription.xml at its root) rather than an
+/// SSP (a SystemStructure.ssd).
+pub fn is_fmu(path: &Path) -> bool {
+    let Ok(file) = std::fs::File::open(path) else {
+        return false;
+    };
+    let Ok(zip) = zip::ZipArchive::new(file) else {
+        return false;
+    };
+    let names: Vec<&str> = zip.file_names().collect();
+    names.contains(&"modelDescription.xml") && !names.contains(&"SystemStructure.ssd")
+}
+
 /// The working directory, then the binary's: where a checkout's files are looked for.
 pub fn search_starts() -> Vec<PathBuf> {
     std::env::current_dir()

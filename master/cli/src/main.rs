@@ -103,6 +103,15 @@ enum SolverArg {
     Dopri5,
 }
 
+/// Which interface of an FMU run alone is instantiated.
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+enum InterfaceArg {
+    /// Co-Simulation: the FMU steps itself.
+    Cs,
+    /// Model Exchange: the master integrates it (--solver).
+    Me,
+}
+
 #[derive(Args)]
 pub struct ViewServerArgs {
     /// The viewer's HTTP port (0: any free port).
@@ -135,10 +144,15 @@ fn non_negative(text: &str) -> Result<f64, String> {
     }
 }
 
-/// `INSTANCE.VARIABLE=VALUE`, checked for its shape.
+/// `INSTANCE.VARIABLE=VALUE` (for a single FMU `VARIABLE=VALUE`), checked for its `=`;
+/// the instance is checked when the system is known.
 fn assignment(text: &str) -> Result<String, String> {
-    run::parse_set(text).map_err(|e| e.to_string())?;
-    Ok(text.to_string())
+    match text.split_once('=') {
+        Some((name, _)) if !name.is_empty() => Ok(text.to_string()),
+        _ => Err(format!(
+            "--set {text}: expected INSTANCE.VARIABLE=VALUE (VARIABLE=VALUE for a single FMU)"
+        )),
+    }
 }
 
 /// A finite number above zero (a step, an interval, a factor, a tolerance).
@@ -153,7 +167,8 @@ fn positive(text: &str) -> Result<f64, String> {
 
 #[derive(Args)]
 pub struct RunArgs {
-    /// The system (.ssp); without it, the bundled seed scenario.
+    /// The system (.ssp), or one FMU (.fmu) run alone with its own default experiment;
+    /// without it, the bundled seed scenario.
     system: Option<PathBuf>,
     /// Results file: .csv, or .parquet [default: results/<system>.csv]
     #[arg(long, short)]
@@ -173,9 +188,17 @@ pub struct RunArgs {
     /// Record only the outputs matching a wildcard (`plant.*`, `*.omega[?]`); repeatable.
     #[arg(long, value_name = "PATTERN")]
     record: Vec<String>,
-    /// A start value: INSTANCE.VARIABLE=VALUE (`*.VARIABLE` for every FMU that has it).
+    /// A start value: INSTANCE.VARIABLE=VALUE (`*.VARIABLE` for every FMU that has it;
+    /// VARIABLE=VALUE for a single FMU; an array's elements space-separated).
     #[arg(long, value_name = "INSTANCE.VARIABLE=VALUE", value_parser = assignment)]
     set: Vec<String>,
+    /// A single FMU: the interface to run [default: Co-Simulation where the FMU has it,
+    /// else Model Exchange]. In a system, implementation="ModelExchange" chooses.
+    #[arg(long, value_enum)]
+    interface: Option<InterfaceArg>,
+    /// Record every variable (parameters, locals, inputs), not only the outputs.
+    #[arg(long)]
+    all_variables: bool,
     /// How the FMUs are stepped and their values exchanged.
     #[arg(long, value_enum, default_value = "jacobi-feedthrough")]
     algorithm: AlgorithmArg,
@@ -229,6 +252,8 @@ impl RunArgs {
             output_interval: None,
             record: Vec::new(),
             set: Vec::new(),
+            interface: None,
+            all_variables: false,
             algorithm: AlgorithmArg::JacobiFeedthrough,
             plant: None,
             loop_tolerance: 1e-10,

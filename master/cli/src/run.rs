@@ -38,6 +38,14 @@ pub fn wait_for_interrupt() {
     }
 }
 
+/// A start value for an FMU run alone: `variable=value` (the instance left empty).
+fn parse_single_set(text: &str) -> Result<(String, String, String)> {
+    let (variable, value) = text
+        .split_once('=')
+        .ok_or_else(|| anyhow!("--set {text}: expected VARIABLE=VALUE"))?;
+    Ok((String::new(), variable.to_string(), value.to_string()))
+}
+
 /// A start value from the command line: `instance.variable=value`.
 pub fn parse_set(text: &str) -> Result<(String, String, String)> {
     let (target, value) = text
@@ -109,14 +117,23 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
         (None, Some(_)) => "CircleTracking.ssp (the seed scenario built into quadfmu)".to_string(),
         (None, None) => format!("{} (the bundled seed scenario)", path.display()),
     };
-    let mut system = ssp::load(&path, &shown)?;
+    let single = files::is_fmu(&path);
+    let mut system = if single {
+        single_fmu(&path, args.interface)?
+    } else {
+        ssp::load(&path, &shown)?
+    };
     let mut notes = Vec::new();
     let mut values: Vec<(String, String, String)> = Vec::new();
     if let Some(plant) = &args.plant {
         values.extend(use_plant(&mut system, plant, &args.set, &mut notes)?);
     }
     for text in &args.set {
-        values.push(parse_set(text)?);
+        values.push(if single {
+            parse_single_set(text)?
+        } else {
+            parse_set(text)?
+        });
     }
     let options = cosim::Options {
         algorithm: args.algorithm.into(),
@@ -129,12 +146,16 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
                 tolerance: args.tolerance,
             },
         },
+        all_variables: args.all_variables,
+        bare_columns: single,
     };
     let mut sim = Simulation::new(&system, options)?;
     let loaded = Instant::now();
     let start = args.start.or(system.experiment.start).unwrap_or(0.0);
     let stop = args.stop.or(system.experiment.stop).unwrap_or(10.0);
-    let step = args.step.or(system.experiment.step).unwrap_or(1e-3);
+    // An FMU alone without a stepSize: 500 steps, as fmusim takes.
+    let default_step = if single { (stop - start) / 500.0 } else { 1e-3 };
+    let step = args.step.or(system.experiment.step).unwrap_or(default_step);
     let fixed = sim
         .slaves
         .iter()
@@ -170,6 +191,31 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
         loaded,
         _bundled: bundled,
     })
+}
+
+/// The FMU at `path` as a system of its own: instance named after the model, Co-Simulation
+/// where it has it (else, or with `--interface me`, Model Exchange), its default
+/// experiment.
+fn single_fmu(path: &Path, interface: Option<crate::InterfaceArg>) -> Result<ssp::System> {
+    let md = model_description::read::from_fmu(path).map_err(|e| anyhow!(e))?;
+    let exchange = match interface {
+        Some(crate::InterfaceArg::Me) => true,
+        Some(crate::InterfaceArg::Cs) => false,
+        None => md.co_simulation.is_none() && md.model_exchange.is_some(),
+    };
+    let name = if md.model_name.is_empty() {
+        path.file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "fmu".into())
+    } else {
+        md.model_name.clone()
+    };
+    Ok(ssp::System::of_fmu(
+        path,
+        &name,
+        exchange,
+        md.default_experiment,
+    ))
 }
 
 /// `--plant FMU`: the FMU replaces component `plant`; every parameter another component
@@ -222,6 +268,23 @@ fn use_plant(
 pub fn command(args: RunArgs) -> Outcome {
     cosim::fmu_log::install(args.quiet);
     catch_interrupts();
+    let single = args.system.as_deref().is_some_and(files::is_fmu);
+    if single && args.plant.is_some() {
+        return Err(Failure::usage(anyhow!(
+            "--plant replaces a component of a system; an FMU run alone has none to replace"
+        )));
+    }
+    if !single && args.interface.is_some() {
+        return Err(Failure::usage(anyhow!(
+            "--interface chooses how an FMU run alone is instantiated; in a system, each \
+             component's implementation=\"ModelExchange\" (quadfmu-package ssp --exchange) does"
+        )));
+    }
+    if !single {
+        for text in &args.set {
+            parse_set(text).map_err(Failure::usage)?;
+        }
+    }
     let mut p = prepare(&args)?;
     for n in &p.notes {
         if !args.quiet {
@@ -375,6 +438,14 @@ pub fn command(args: RunArgs) -> Outcome {
             cosim::run::seconds(outcome.end),
             outcome.steps,
             p.plan.count()
+        )
+    } else if let Some((fmu, at)) = &outcome.ended {
+        format!(
+            "ended at t = {} s after {} of {} steps: {fmu} asked to end the simulation at t = {} s",
+            cosim::run::seconds(outcome.end),
+            outcome.steps,
+            p.plan.count(),
+            cosim::run::seconds(*at)
         )
     } else {
         p.plan.describe()

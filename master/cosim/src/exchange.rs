@@ -18,11 +18,14 @@
 //! At an event (a sign change, `fmi2CompletedIntegratorStep` asking, or a time event
 //! reached — steps end on `nextEventTime`): Event Mode, `fmi2NewDiscreteStates` until the
 //! FMU needs no more, the states read back if they changed, Continuous-Time Mode again.
+//!
+//! FMI 2.0 and FMI 3.0 Model Exchange FMUs are integrated alike (rust-fmi's
+//! `FmiModelExchange` covers both); only the functions' names in messages differ
+//! (`fmi3UpdateDiscreteStates`, `fmi3GetContinuousStateDerivatives`, …).
 
 use anyhow::{Result, anyhow};
 use fmi::EventFlags;
-use fmi::ME;
-use fmi::fmi2::instance::{Instance, ModelExchange};
+use fmi::traits::{FmiInstance, FmiModelExchange, FmiStatus};
 
 pub const MAX_STEP: f64 = 1e-3;
 
@@ -39,11 +42,51 @@ pub enum Solver {
 /// How closely the Dormand–Prince solver locates an event in time (s).
 const EVENT_RESOLUTION: f64 = 1e-10;
 
-pub struct Integrated {
-    pub instance: Instance<ME>,
+/// The names of the Model Exchange functions in one FMI version, for messages.
+pub struct Names {
+    set_time: &'static str,
+    set_states: &'static str,
+    get_states: &'static str,
+    derivatives: &'static str,
+    indicators: &'static str,
+    update: &'static str,
+    event_mode: &'static str,
+    continuous_mode: &'static str,
+    completed: &'static str,
+}
+
+pub const FMI2: Names = Names {
+    set_time: "fmi2SetTime",
+    set_states: "fmi2SetContinuousStates",
+    get_states: "fmi2GetContinuousStates",
+    derivatives: "fmi2GetDerivatives",
+    indicators: "fmi2GetEventIndicators",
+    update: "fmi2NewDiscreteStates",
+    event_mode: "fmi2EnterEventMode",
+    continuous_mode: "fmi2EnterContinuousTimeMode",
+    completed: "fmi2CompletedIntegratorStep",
+};
+
+pub const FMI3: Names = Names {
+    set_time: "fmi3SetTime",
+    set_states: "fmi3SetContinuousStates",
+    get_states: "fmi3GetContinuousStates",
+    derivatives: "fmi3GetContinuousStateDerivatives",
+    indicators: "fmi3GetEventIndicators",
+    update: "fmi3UpdateDiscreteStates",
+    event_mode: "fmi3EnterEventMode",
+    continuous_mode: "fmi3EnterContinuousTimeMode",
+    completed: "fmi3CompletedIntegratorStep",
+};
+
+pub struct Integrated<I> {
+    pub instance: I,
+    names: &'static Names,
     x: Vec<f64>,
     z: Vec<f64>,
     next_event: Option<f64>,
+    /// The time at which the FMU asked to end the simulation (terminateSimulation).
+    pub ended: Option<f64>,
     solver: Solver,
     /// Dormand–Prince: the step size the last step proposed.
     proposed: f64,
@@ -126,19 +169,29 @@ pub fn dopri_step(
     Ok((y, err))
 }
 
-type Status = std::result::Result<fmi::fmi2::Fmi2Res, fmi::fmi2::Fmi2Error>;
-
-fn ok(r: Status, what: &str) -> Result<()> {
-    r.map(|_| ()).map_err(|e| anyhow!("{what} failed ({e})"))
+fn ok<R, E: std::fmt::Display>(r: std::result::Result<R, E>, what: &str) -> Result<R> {
+    r.map_err(|e| anyhow!("{what} failed ({e})"))
 }
 
-impl Integrated {
-    pub fn new(instance: Instance<ME>, states: usize, indicators: usize, solver: Solver) -> Self {
+impl<I> Integrated<I>
+where
+    I: FmiModelExchange,
+    <<I as FmiInstance>::Status as FmiStatus>::Err: std::fmt::Display,
+{
+    pub fn new(
+        instance: I,
+        names: &'static Names,
+        states: usize,
+        indicators: usize,
+        solver: Solver,
+    ) -> Self {
         Integrated {
             instance,
+            names,
             x: vec![0.0; states],
             z: vec![0.0; indicators],
             next_event: None,
+            ended: None,
             solver,
             proposed: MAX_STEP,
         }
@@ -146,80 +199,121 @@ impl Integrated {
 
     /// After fmi2ExitInitializationMode (the FMU is in Event Mode): the event iteration,
     /// then Continuous-Time Mode with the states and indicators read.
-    pub fn start(&mut self) -> Result<()> {
-        self.settle()?;
+    pub fn start(&mut self, t: f64) -> Result<()> {
+        self.settle(t)?;
+        if self.ended.is_some() {
+            return Ok(());
+        }
         ok(
             self.instance.enter_continuous_time_mode(),
-            "fmi2EnterContinuousTimeMode",
+            self.names.continuous_mode,
         )?;
-        ok(
-            self.instance.get_continuous_states(&mut self.x),
-            "fmi2GetContinuousStates",
-        )?;
+        self.read_states()?;
         self.indicators()?;
         Ok(())
     }
 
-    /// fmi2NewDiscreteStates until no new discrete states are needed.
-    fn settle(&mut self) -> Result<bool> {
+    /// The states from the FMU. Not called without states: an FMU may refuse the call
+    /// then (the FMI 3.0 Reference FMUs do).
+    fn read_states(&mut self) -> Result<()> {
+        if !self.x.is_empty() {
+            ok(
+                self.instance.get_continuous_states(&mut self.x),
+                self.names.get_states,
+            )?;
+        }
+        Ok(())
+    }
+
+    /// The time and states `x` to the FMU (no states: the time alone).
+    fn at(&mut self, t: f64, x: &[f64]) -> Result<()> {
+        ok(self.instance.set_time(t), self.names.set_time)?;
+        if !x.is_empty() {
+            ok(
+                self.instance.set_continuous_states(x),
+                self.names.set_states,
+            )?;
+        }
+        Ok(())
+    }
+
+    /// fmi2NewDiscreteStates (fmi3UpdateDiscreteStates) until no new discrete states are
+    /// needed, at `t`; a request to end the simulation ends it there.
+    fn settle(&mut self, t: f64) -> Result<bool> {
         let mut changed = false;
         for _ in 0..100 {
             let mut flags = EventFlags::default();
             ok(
-                self.instance.new_discrete_states(&mut flags),
-                "fmi2NewDiscreteStates",
+                self.instance.update_discrete_states(&mut flags),
+                self.names.update,
             )?;
             changed |= flags.values_of_continuous_states_changed;
             self.next_event = flags.next_event_time;
             if flags.terminate_simulation {
-                return Err(anyhow!("the FMU asked to terminate the simulation"));
+                self.ended = Some(t);
+                return Ok(changed);
             }
             if !flags.discrete_states_need_update {
                 return Ok(changed);
             }
         }
         Err(anyhow!(
-            "the event iteration did not settle in 100 fmi2NewDiscreteStates"
+            "the event iteration did not settle in 100 {}",
+            self.names.update
         ))
     }
 
     fn indicators(&mut self) -> Result<()> {
         if !self.z.is_empty() {
-            self.instance
-                .get_event_indicators(&mut self.z)
-                .map(|_| ())
-                .map_err(|e| anyhow!("fmi2GetEventIndicators failed ({e})"))?;
+            let computed = ok(
+                self.instance.get_event_indicators(&mut self.z),
+                self.names.indicators,
+            )?;
+            if !computed {
+                return Err(anyhow!(
+                    "{} failed (Discard: the FMU could not compute them)",
+                    self.names.indicators
+                ));
+            }
         }
         Ok(())
     }
 
     fn derivatives(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<()> {
-        ok(self.instance.set_time(t), "fmi2SetTime")?;
+        self.at(t, x)?;
+        if dx.is_empty() {
+            return Ok(());
+        }
         ok(
-            self.instance.set_continuous_states(x),
-            "fmi2SetContinuousStates",
-        )?;
-        ok(self.instance.get_derivatives(dx), "fmi2GetDerivatives")
+            self.instance.get_continuous_state_derivatives(dx),
+            self.names.derivatives,
+        )
+        .map(|_| ())
     }
 
     /// An event at the current time: Event Mode and back.
-    fn event(&mut self) -> Result<()> {
-        ok(self.instance.enter_event_mode(), "fmi2EnterEventMode")?;
-        if self.settle()? {
-            ok(
-                self.instance.get_continuous_states(&mut self.x),
-                "fmi2GetContinuousStates",
-            )?;
+    fn event(&mut self, t: f64) -> Result<()> {
+        ok(self.instance.enter_event_mode(), self.names.event_mode)?;
+        let changed = self.settle(t)?;
+        if self.ended.is_some() {
+            // It stays in Event Mode, from which it is terminated.
+            return Ok(());
+        }
+        if changed {
+            self.read_states()?;
         }
         ok(
             self.instance.enter_continuous_time_mode(),
-            "fmi2EnterContinuousTimeMode",
+            self.names.continuous_mode,
         )?;
         self.indicators()
     }
 
     /// Integrates from `t` over `h` with the inputs as set.
     pub fn step(&mut self, t: f64, h: f64) -> Result<()> {
+        if self.ended.is_some() {
+            return Ok(());
+        }
         match self.solver {
             Solver::Rk4 => self.step_rk4(t, h),
             Solver::Dopri5 { tolerance } => self.step_dopri(t, h, tolerance),
@@ -229,11 +323,7 @@ impl Integrated {
     /// The states `x` at `t` given to the FMU, its indicators read; whether one changed sign
     /// from `before`.
     fn crossed_at(&mut self, t: f64, x: &[f64], before: &[f64]) -> Result<bool> {
-        ok(self.instance.set_time(t), "fmi2SetTime")?;
-        ok(
-            self.instance.set_continuous_states(x),
-            "fmi2SetContinuousStates",
-        )?;
+        self.at(t, x)?;
         self.indicators()?;
         Ok(before
             .iter()
@@ -247,14 +337,15 @@ impl Integrated {
         ok(
             self.instance
                 .completed_integrator_step(true, &mut enter, &mut terminate),
-            "fmi2CompletedIntegratorStep",
+            self.names.completed,
         )?;
         if terminate {
-            return Err(anyhow!("the FMU asked to terminate the simulation"));
+            self.ended = Some(t1);
+            return Ok(());
         }
         let timed = self.next_event.is_some_and(|te| te <= t1 + 1e-12);
         if crossed || enter || timed {
-            self.event()?;
+            self.event(t1)?;
         }
         Ok(())
     }
@@ -325,6 +416,9 @@ impl Integrated {
             }
             self.x = x1;
             self.accepted(stop, crossed)?;
+            if self.ended.is_some() {
+                return Ok(());
+            }
             now = stop;
             self.proposed = if stop < t1 {
                 self.proposed
@@ -362,6 +456,9 @@ impl Integrated {
             let (before, x1) = (self.z.clone(), self.x.clone());
             let crossed = self.crossed_at(t1, &x1, &before)?;
             self.accepted(t1, crossed)?;
+            if self.ended.is_some() {
+                return Ok(());
+            }
         }
         Ok(())
     }

@@ -11,9 +11,12 @@
 //! - [`results`]: CSV and Parquet result files;
 //! - [`collisions`]: collision reports from the system's World FMUs.
 
+pub mod access;
 pub mod collisions;
+pub mod conversion;
 pub mod exchange;
 pub mod fmu_log;
+pub mod ports;
 pub mod python_host;
 pub mod results;
 pub mod run;

@@ -1,6 +1,10 @@
 //! Result files: `time` and one `instance.variable` column per recorded output, as CSV or
 //! Parquet, every communication point or every n-th.
 //!
+//! Columns of FMI 3.0's 64-bit integers (and UInt32) are written exactly as integers;
+//! strings (quoted, as fmusim writes them) and binaries (hexadecimal) from a table of
+//! texts the simulation numbers as they change (see [`Texts`]).
+//!
 //! Formatting and compressing cost about as much as the simulation itself, so they run
 //! on a second thread: the step loop hands over blocks of rows and goes on. Rows are
 //! written as they come, so a failed or interrupted run keeps everything up to its end.
@@ -32,12 +36,50 @@ impl Format {
     }
 }
 
-/// What a column holds, for typed formats (Parquet).
+/// What a column holds. Real, Integer (32-bit types and FMI 2.0's) and Boolean columns
+/// carry their value in the row; Int64 and UInt64 carry its bits; String and Binary the
+/// number of their text in [`Texts`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ColumnType {
     Real,
     Integer,
     Boolean,
+    Int64,
+    UInt64,
+    String,
+    Binary,
+}
+
+impl ColumnType {
+    /// Its values are the numbers in the row (the fast CSV path).
+    fn numeric(self) -> bool {
+        matches!(
+            self,
+            ColumnType::Real | ColumnType::Integer | ColumnType::Boolean
+        )
+    }
+}
+
+/// The recorded strings and binaries, numbered: a row holds a text's number; a new text
+/// is added when a column's value changes (not on every row), so the table grows with
+/// the changes, not with the run.
+#[derive(Debug, Clone, Default)]
+pub struct Texts(Arc<std::sync::Mutex<Vec<Arc<[u8]>>>>);
+
+impl Texts {
+    /// Adds `bytes`; its number.
+    pub fn add(&self, bytes: &[u8]) -> u64 {
+        let mut t = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        t.push(Arc::from(bytes));
+        (t.len() - 1) as u64
+    }
+
+    fn get(&self, id: u64) -> Arc<[u8]> {
+        let t = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        t.get(id as usize)
+            .cloned()
+            .unwrap_or_else(|| Arc::from(&b""[..]))
+    }
 }
 
 /// A result file as an observer of a run: the selected columns of a simulation's rows,
@@ -60,7 +102,7 @@ impl Recorder {
         let names: Vec<String> = columns.iter().map(|&i| sim.columns[i].clone()).collect();
         let types: Vec<ColumnType> = columns.iter().map(|&i| sim.column_type(i)).collect();
         Ok(Recorder {
-            writer: Writer::create(out, &names, &types)?,
+            writer: Writer::with_texts(out, &names, &types, sim.texts.clone())?,
             columns,
             every,
             seen: 0,
@@ -140,8 +182,19 @@ pub struct Writer {
 }
 
 impl Writer {
-    /// A writer of `path` with these column names and types (time comes first, added).
+    /// A writer of `path` with these column names and numeric types (time comes first,
+    /// added).
     pub fn create(path: &Path, names: &[String], types: &[ColumnType]) -> Result<Self> {
+        Self::with_texts(path, names, types, Texts::default())
+    }
+
+    /// A writer whose String and Binary columns hold numbers of `texts`.
+    pub fn with_texts(
+        path: &Path,
+        names: &[String],
+        types: &[ColumnType],
+        texts: Texts,
+    ) -> Result<Self> {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
         }
@@ -158,8 +211,13 @@ impl Writer {
                     .collect::<Vec<_>>()
                     .join(",");
                 writeln!(out, "{header}").with_context(|| label.clone())?;
+                let typed = (!types.iter().all(|t| t.numeric())).then(|| {
+                    std::iter::once(ColumnType::Real)
+                        .chain(types.iter().copied())
+                        .collect::<Vec<_>>()
+                });
                 std::thread::spawn(move || {
-                    write_csv(out, width, blocks, give_back).with_context(|| label)
+                    write_csv(out, width, typed, texts, blocks, give_back).with_context(|| label)
                 })
             }
             Format::Parquet => {
@@ -170,7 +228,8 @@ impl Writer {
                     .chain(types.iter().copied())
                     .collect();
                 std::thread::spawn(move || {
-                    write_parquet(file, &names, &types, blocks, give_back).with_context(|| label)
+                    write_parquet(file, &names, &types, &texts, blocks, give_back)
+                        .with_context(|| label)
                 })
             }
         };
@@ -245,12 +304,27 @@ impl Drop for Writer {
 fn write_csv(
     mut out: BufWriter<File>,
     width: usize,
+    typed: Option<Vec<ColumnType>>,
+    texts: Texts,
     blocks: Receiver<Vec<f64>>,
     give_back: SyncSender<Vec<f64>>,
 ) -> Result<()> {
     // The header is in `out`'s buffer; it goes first, then each block's text in one write.
     out.flush()?;
     let mut out = out.into_inner().map_err(|e| e.into_error())?;
+    if let Some(types) = typed {
+        let mut text = String::new();
+        for mut block in blocks {
+            text.clear();
+            for row in block.chunks(width) {
+                csv_typed_row(row, &types, &texts, &mut text);
+            }
+            block.clear();
+            let _ = give_back.try_send(block);
+            out.write_all(text.as_bytes())?;
+        }
+        return Ok(());
+    }
     // One thread formats and writes: on two cores the simulation has the other one.
     let mut text = Vec::new();
     // Empty: the first value of each column is formatted.
@@ -319,6 +393,41 @@ fn csv_text(block: &[f64], width: usize, last: &mut [Last], text: &mut Vec<u8>) 
     end
 }
 
+/// One CSV line of a row with integer and text columns; numbers as the fast path writes
+/// them, 64-bit integers exactly, strings quoted (`"` doubled), binaries in hexadecimal.
+fn csv_typed_row(row: &[f64], types: &[ColumnType], texts: &Texts, text: &mut String) {
+    use std::fmt::Write as _;
+    let mut floats = zmij::Buffer::new();
+    for (i, (&v, ty)) in row.iter().zip(types).enumerate() {
+        if i > 0 {
+            text.push(',');
+        }
+        match ty {
+            ColumnType::Int64 => {
+                let _ = write!(text, "{}", v.to_bits() as i64);
+            }
+            ColumnType::UInt64 => {
+                let _ = write!(text, "{}", v.to_bits());
+            }
+            ColumnType::String => {
+                let bytes = texts.get(v.to_bits());
+                text.push('"');
+                text.push_str(&String::from_utf8_lossy(&bytes).replace('"', "\"\""));
+                text.push('"');
+            }
+            ColumnType::Binary => {
+                for b in texts.get(v.to_bits()).iter() {
+                    let _ = write!(text, "{b:02x}");
+                }
+            }
+            _ if v == 0.0 => text.push_str(if v.is_sign_negative() { "-0.0" } else { "0.0" }),
+            _ if v.is_finite() => text.push_str(floats.format_finite(v)),
+            _ => text.push_str(floats.format(v)),
+        }
+    }
+    text.push('\n');
+}
+
 /// Copies `src` (1 to 24 bytes) to the start of `dst` with fixed-size, overlapping moves.
 #[inline(always)]
 fn copy_short(dst: &mut [u8; 24], src: &[u8]) {
@@ -347,11 +456,14 @@ fn write_parquet(
     file: File,
     names: &[String],
     types: &[ColumnType],
+    texts: &Texts,
     blocks: Receiver<Vec<f64>>,
     give_back: SyncSender<Vec<f64>>,
 ) -> Result<()> {
-    use parquet::basic::{Repetition, Type as Physical};
-    use parquet::data_type::{BoolType, DoubleType, Int32Type};
+    use parquet::basic::{LogicalType, Repetition, Type as Physical};
+    use parquet::data_type::{
+        BoolType, ByteArray, ByteArrayType, DoubleType, Int32Type, Int64Type,
+    };
     use parquet::file::properties::WriterProperties;
     use parquet::file::writer::SerializedFileWriter;
     use parquet::schema::types::Type;
@@ -360,12 +472,23 @@ fn write_parquet(
         .iter()
         .zip(types)
         .map(|(name, ty)| {
-            let physical = match ty {
-                ColumnType::Real => Physical::DOUBLE,
-                ColumnType::Integer => Physical::INT32,
-                ColumnType::Boolean => Physical::BOOLEAN,
+            let (physical, logical) = match ty {
+                ColumnType::Real => (Physical::DOUBLE, None),
+                ColumnType::Integer => (Physical::INT32, None),
+                ColumnType::Boolean => (Physical::BOOLEAN, None),
+                ColumnType::Int64 => (Physical::INT64, None),
+                ColumnType::UInt64 => (
+                    Physical::INT64,
+                    Some(LogicalType::Integer(parquet::basic::IntType {
+                        bit_width: 64,
+                        is_signed: false,
+                    })),
+                ),
+                ColumnType::String => (Physical::BYTE_ARRAY, Some(LogicalType::String)),
+                ColumnType::Binary => (Physical::BYTE_ARRAY, None),
             };
             Type::primitive_type_builder(name, physical)
+                .with_logical_type(logical)
                 .with_repetition(Repetition::REQUIRED)
                 .build()
                 .map(Arc::new)
@@ -408,6 +531,20 @@ fn write_parquet(
                     ColumnType::Boolean => {
                         let bools: Vec<bool> = values.iter().map(|&v| v != 0.0).collect();
                         column.typed::<BoolType>().write_batch(&bools, None, None)?;
+                    }
+                    ColumnType::Int64 | ColumnType::UInt64 => {
+                        // The slot's bits: an i64, or a u64 stored as its two's complement.
+                        let ints: Vec<i64> = values.iter().map(|v| v.to_bits() as i64).collect();
+                        column.typed::<Int64Type>().write_batch(&ints, None, None)?;
+                    }
+                    ColumnType::String | ColumnType::Binary => {
+                        let bytes: Vec<ByteArray> = values
+                            .iter()
+                            .map(|v| ByteArray::from(texts.get(v.to_bits()).to_vec()))
+                            .collect();
+                        column
+                            .typed::<ByteArrayType>()
+                            .write_batch(&bytes, None, None)?;
                     }
                 }
                 column.close()?;
@@ -538,6 +675,42 @@ mod tests {
             count += 1;
         }
         assert_eq!(count, rows);
+    }
+
+    /// 64-bit integers are written exactly, strings quoted with their quotes doubled (as
+    /// fmusim writes them), binaries in hexadecimal; Parquet keeps the types.
+    #[test]
+    fn integer_and_text_columns_are_written_exactly() {
+        let dir = tempfile::tempdir().unwrap();
+        let names: Vec<String> = ["i", "u", "s", "b", "x"].map(String::from).into();
+        let types = [
+            ColumnType::Int64,
+            ColumnType::UInt64,
+            ColumnType::String,
+            ColumnType::Binary,
+            ColumnType::Real,
+        ];
+        let texts = Texts::default();
+        let (s, b) = (texts.add(b"say \"hi\", twice"), texts.add(b"foo"));
+        for file in ["r.csv", "r.parquet"] {
+            let path = dir.path().join(file);
+            let mut w = Writer::with_texts(&path, &names, &types, texts.clone()).unwrap();
+            let row = [
+                f64::from_bits(i64::MIN as u64),
+                f64::from_bits(u64::MAX),
+                f64::from_bits(s),
+                f64::from_bits(b),
+                0.5,
+            ];
+            w.row(0.0, row.into_iter()).unwrap();
+            w.finish().unwrap();
+        }
+        let text = std::fs::read_to_string(dir.path().join("r.csv")).unwrap();
+        assert_eq!(
+            text,
+            "time,i,u,s,b,x\n0.0,-9223372036854775808,18446744073709551615,\"say \"\"hi\"\", twice\",666f6f,0.5\n"
+        );
+        assert!(std::fs::metadata(dir.path().join("r.parquet")).unwrap().len() > 100);
     }
 
     #[test]

@@ -131,7 +131,7 @@ pub trait Observer {
 }
 
 /// How a run ended.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {
     /// Communication steps completed.
     pub steps: u64,
@@ -139,6 +139,8 @@ pub struct Outcome {
     pub end: f64,
     /// Stopped early by `stop` (Ctrl-C).
     pub interrupted: bool,
+    /// Ended early because an FMU asked to end the simulation: which, and when.
+    pub ended: Option<(String, f64)>,
 }
 
 /// Runs `sim` (initialized) over `plan`, handing each point to the observers; checks
@@ -175,6 +177,7 @@ pub fn run(
                 steps: k,
                 end: plan.time(k),
                 interrupted: true,
+                ended: None,
             });
         }
         let t = plan.time(k);
@@ -182,12 +185,22 @@ pub fn run(
         let next = plan.time(k + 1);
         observe(sim, observers, next)?;
         progress(k + 1, next);
+        if sim.ended.is_some() {
+            finish(sim, observers, next)?;
+            return Ok(Outcome {
+                steps: k + 1,
+                end: next,
+                interrupted: false,
+                ended: sim.ended.clone(),
+            });
+        }
     }
     finish(sim, observers, plan.stop)?;
     Ok(Outcome {
         steps: n,
         end: plan.stop,
         interrupted: false,
+        ended: None,
     })
 }
 

@@ -10,11 +10,16 @@
 use std::collections::HashMap;
 
 use anyhow::{Result, anyhow, bail};
-use model_description::read::{ScalarVariable, VarType};
+use model_description::read::{Primitive, ScalarVariable, VarType};
 
+use crate::access::{Ty, ty_of};
+use crate::conversion::{
+    connector_unit, conversion, show, start_value, system_connector_unit, unit_conversion, unit_of,
+};
+use crate::ports::{Batch, Conversion, Key, Ports, Source};
 use crate::schedule::{Graph, Node, Step};
 use crate::slave::{Scalar, Slave, Unpacked};
-use crate::ssp::{self, ConnectorType, End, ParameterValue, System, Transformation, Unit, Value};
+use crate::ssp::{Connection, End, ParameterValue, System, Transformation};
 
 /// How the FMUs are stepped and their values exchanged.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -64,6 +69,11 @@ pub struct Options {
     pub outputs: Option<Vec<String>>,
     /// How Model Exchange FMUs are integrated.
     pub solver: crate::exchange::Solver,
+    /// Record every variable (parameters, locals, inputs too), not only the outputs.
+    pub all_variables: bool,
+    /// Name columns by variable alone, not `instance.variable` (a single FMU's run, as
+    /// fmusim names them).
+    pub bare_columns: bool,
 }
 
 impl Default for Options {
@@ -74,100 +84,10 @@ impl Default for Options {
             loop_iterations: 100,
             outputs: None,
             solver: crate::exchange::Solver::default(),
+            all_variables: false,
+            bare_columns: false,
         }
     }
-}
-
-/// Value types as the exchange moves them (Enumerations travel as Integers).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Ty {
-    Real = 0,
-    Integer = 1,
-    Boolean = 2,
-}
-
-fn ty_of(v: &ScalarVariable) -> Option<Ty> {
-    match v.ty {
-        VarType::Real => Some(Ty::Real),
-        VarType::Integer | VarType::Enumeration => Some(Ty::Integer),
-        VarType::Boolean => Some(Ty::Boolean),
-        VarType::String => None,
-    }
-}
-
-/// What happens to a value on a connection.
-#[derive(Debug, Clone, PartialEq)]
-enum Conversion {
-    Identity,
-    /// `factor·x + offset` (unit conversion and linear transformation together).
-    Linear(f64, f64),
-    /// A table of integer (or enumeration, or boolean as 0/1) values.
-    Table(Vec<(i32, i32)>),
-}
-
-impl Conversion {
-    #[inline]
-    fn real(&self, x: f64) -> f64 {
-        match self {
-            Conversion::Linear(f, o) => f * x + o,
-            _ => x,
-        }
-    }
-
-    #[inline]
-    fn integer(&self, x: i32) -> i32 {
-        match self {
-            Conversion::Table(t) => t
-                .iter()
-                .find(|(a, _)| *a == x)
-                .map(|(_, b)| *b)
-                .unwrap_or(x),
-            _ => x,
-        }
-    }
-}
-
-/// Where an input's value comes from: output `pos` of `slave` (of the input's type),
-/// converted.
-#[derive(Debug, Clone)]
-struct Source {
-    slave: usize,
-    pos: usize,
-    conversion: Conversion,
-}
-
-/// One FMU's variables in the exchange, per type: outputs (with their cache) and the
-/// connected inputs.
-#[derive(Default)]
-struct Ports {
-    out_vrs: [Vec<u32>; 3],
-    out_names: [Vec<String>; 3],
-    real_out: Vec<f64>,
-    int_out: [Vec<i32>; 2],
-    in_vrs: [Vec<u32>; 3],
-    in_names: [Vec<String>; 3],
-    in_sources: [Vec<Source>; 3],
-}
-
-impl Ports {
-    /// The exchanged values as a fresh simulation has them.
-    fn forget(&mut self) {
-        self.real_out.iter_mut().for_each(|v| *v = 0.0);
-        self.int_out.iter_mut().flatten().for_each(|v| *v = 0);
-    }
-}
-
-/// A batch of the schedule, ready to run: value references and the positions they fill.
-struct Batch {
-    slave: usize,
-    input: bool,
-    ty: Ty,
-    vrs: Vec<u32>,
-    positions: Vec<usize>,
-    /// `positions` is start..start+len: read straight into the cache.
-    contiguous: Option<usize>,
-    reals: Vec<f64>,
-    ints: Vec<i32>,
 }
 
 enum Op {
@@ -176,7 +96,7 @@ enum Op {
         body: Vec<Op>,
         /// The loop's outputs: (slave, type, cache position), and their last values.
         watch: Vec<(usize, Ty, usize)>,
-        previous: Vec<f64>,
+        previous: Vec<Key>,
         label: String,
     },
     Step(usize),
@@ -189,6 +109,24 @@ struct Column {
     ty: Ty,
     pos: usize,
     conversion: Conversion,
+    kind: crate::results::ColumnType,
+    /// Text columns: the value last recorded, and its number in the text table.
+    last: Option<(Vec<u8>, u64)>,
+}
+
+/// How a variable is written in a result file.
+fn column_type(v: &ScalarVariable) -> crate::results::ColumnType {
+    use crate::results::ColumnType;
+    match (v.ty, v.primitive) {
+        (VarType::Real, _) => ColumnType::Real,
+        (VarType::Boolean, _) => ColumnType::Boolean,
+        (VarType::String, _) => ColumnType::String,
+        (VarType::Binary, _) => ColumnType::Binary,
+        // Wider than 32 bits (or unsigned 32): written exactly, as 64-bit integers.
+        (_, Primitive::Int64 | Primitive::UInt32) => ColumnType::Int64,
+        (_, Primitive::UInt64) => ColumnType::UInt64,
+        _ => ColumnType::Integer,
+    }
 }
 
 /// The FMUs of a system, unpacked once (in parallel): simulations made from it share
@@ -239,14 +177,67 @@ pub struct Simulation {
     row: Vec<f64>,
     /// Start values from the system (parameter bindings, system parameters and inputs).
     start_values: Vec<(usize, usize, Scalar, String)>,
+    /// The text of the recorded String and Binary values, numbered as the rows hold
+    /// them (shared with the result writer).
+    pub texts: crate::results::Texts,
     /// What the user should hear about the system (unconnected inputs, loops, …).
     pub warnings: Vec<String>,
     /// Algebraic loops found, described.
     pub loops: Vec<String>,
+    /// The FMU that asked to end the simulation, and when (the run ends after that step).
+    pub ended: Option<(String, f64)>,
 }
 
 fn ty_index(ty: Ty) -> usize {
     ty as usize
+}
+
+/// `system`'s connections with each end that names a whole array (FMI 3.0) replaced by
+/// its elements, pairwise: `y → u` of two 3-element arrays is `y[1] → u[1]`, … .
+fn element_connections(system: &System, slaves: &[Slave]) -> Result<Vec<Connection>> {
+    let elements = |e: &End| -> Vec<String> {
+        let Some(slave) = e
+            .element
+            .as_deref()
+            .and_then(|n| slaves.iter().find(|s| s.name == n))
+        else {
+            return vec![e.connector.clone()];
+        };
+        if slave.index(&e.connector).is_some() {
+            return vec![e.connector.clone()];
+        }
+        let positions = slave.description.elements_of(&e.connector);
+        if positions.is_empty() {
+            return vec![e.connector.clone()];
+        }
+        positions
+            .iter()
+            .map(|&p| slave.description.variables[p].name.clone())
+            .collect()
+    };
+    let mut out = Vec::new();
+    for c in &system.connections {
+        let (from, to) = (elements(&c.from), elements(&c.to));
+        if from.len() != to.len() {
+            bail!(
+                "{}: connection {} -> {}: {} has {} elements, {} has {}",
+                c.at,
+                show(&c.from),
+                show(&c.to),
+                show(&c.from),
+                from.len(),
+                show(&c.to),
+                to.len()
+            );
+        }
+        for (a, b) in from.into_iter().zip(to) {
+            let mut e = c.clone();
+            e.from.connector = a;
+            e.to.connector = b;
+            out.push(e);
+        }
+    }
+    Ok(out)
 }
 
 impl Simulation {
@@ -268,6 +259,7 @@ impl Simulation {
             .map(|(i, s)| (s.name.as_str(), i))
             .collect();
         let mut warnings = Vec::new();
+        let connections = element_connections(system, &slaves)?;
 
         // Every output of every FMU is of interest (recorded), unless the options name the
         // few wanted; inputs as connected.
@@ -275,7 +267,7 @@ impl Simulation {
             None => true,
             Some(list) => {
                 list.iter().any(|o| *o == format!("{}.{name}", slave.name))
-                    || system.connections.iter().any(|c| {
+                    || connections.iter().any(|c| {
                         c.from.element.as_deref() == Some(slave.name.as_str())
                             && c.from.connector == name
                     })
@@ -285,19 +277,22 @@ impl Simulation {
         let mut out_pos: HashMap<(usize, usize), (Ty, usize)> = HashMap::new();
         for (s, slave) in slaves.iter().enumerate() {
             for (vi, v) in slave.description.variables.iter().enumerate() {
-                if v.causality != "output" || !wanted(slave, &v.name) {
+                let read = if options.all_variables {
+                    v.causality != "independent"
+                } else {
+                    v.causality == "output"
+                };
+                if !read || !wanted(slave, &v.name) {
                     continue;
                 }
                 let Some(ty) = ty_of(v) else { continue };
                 let p = &mut ports[s];
                 let t = ty_index(ty);
-                out_pos.insert((s, vi), (ty, p.out_vrs[t].len()));
-                p.out_vrs[t].push(v.value_reference);
+                out_pos.insert((s, vi), (ty, p.out_vars[t].len()));
+                p.out_vars[t].push(vi);
                 p.out_names[t].push(v.name.clone());
             }
-            let p = &mut ports[s];
-            p.real_out = vec![0.0; p.out_vrs[0].len()];
-            p.int_out = [vec![0; p.out_vrs[1].len()], vec![0; p.out_vrs[2].len()]];
+            ports[s].allocate();
         }
 
         // System connectors: where their values come from, and where they go.
@@ -313,8 +308,9 @@ impl Simulation {
         let mut column_sources = Vec::new();
         let mut columns = Vec::new();
         for (s, slave) in slaves.iter().enumerate() {
-            for t in [Ty::Real, Ty::Integer, Ty::Boolean] {
-                for (pos, name) in ports[s].out_names[ty_index(t)].iter().enumerate() {
+            for t in Ty::ALL {
+                let p = &ports[s];
+                for (pos, name) in p.out_names[ty_index(t)].iter().enumerate() {
                     let column = format!("{}.{name}", slave.name);
                     // Read for the exchange, but not asked for: not recorded.
                     if options
@@ -324,18 +320,25 @@ impl Simulation {
                     {
                         continue;
                     }
-                    columns.push(column);
+                    let v = &slave.description.variables[p.out_vars[ty_index(t)][pos]];
+                    columns.push(if options.bare_columns {
+                        name.clone()
+                    } else {
+                        column
+                    });
                     column_sources.push(Column {
                         slave: s,
                         ty: t,
                         pos,
                         conversion: Conversion::Identity,
+                        kind: column_type(v),
+                        last: None,
                     });
                 }
             }
         }
 
-        for c in &system.connections {
+        for c in &connections {
             let label = format!("{}: connection {} -> {}", c.at, show(&c.from), show(&c.to));
             match (&c.from.element, &c.to.element) {
                 (Some(a), Some(b)) => {
@@ -472,6 +475,8 @@ impl Simulation {
                         } else {
                             Conversion::Linear(factor_offset.0, factor_offset.1)
                         },
+                        kind: column_type(&slaves[sa].description.variables[va]),
+                        last: None,
                     });
                 }
                 (None, None) => {
@@ -501,13 +506,26 @@ impl Simulation {
                 }
             };
             let vi = slaves[slave].index(name).ok_or_else(|| {
-                anyhow!(
-                    "{}: parameter {name}: {} has no variable of that name",
-                    p.at,
-                    slaves[slave].name
-                )
+                let elements = slaves[slave].description.elements_of(name).len();
+                let why = if elements > 0 {
+                    format!(
+                        "{}.{name} is an array of {elements} elements; a parameter set gives \
+                         each its own value ({name}[1], …)",
+                        slaves[slave].name
+                    )
+                } else {
+                    format!("{} has no variable of that name", slaves[slave].name)
+                };
+                anyhow!("{}: parameter {name}: {why}", p.at)
             })?;
             let v = slaves[slave].description.variables[vi].clone();
+            if v.causality == "structuralParameter" {
+                bail!(
+                    "{}: parameter {name}: {}",
+                    p.at,
+                    structural(&slaves[slave].name, &v)
+                );
+            }
             if !matches!(v.causality.as_str(), "parameter" | "input") {
                 bail!(
                     "{}: parameter {name}: {}.{name} is a{} {}, not a parameter or input",
@@ -521,8 +539,9 @@ impl Simulation {
             start_values.push((slave, vi, scalar, p.at.clone()));
         }
 
-        // Inputs nobody feeds keep their start values: say so.
-        for (s, slave) in slaves.iter().enumerate() {
+        // Inputs nobody feeds keep their start values: say so (an FMU run alone has no
+        // connections to forget).
+        for (s, slave) in slaves.iter().enumerate().filter(|_| !system.single) {
             for (vi, v) in slave.description.variables.iter().enumerate() {
                 if v.causality == "input"
                     && !in_pos.contains_key(&(s, vi))
@@ -540,6 +559,7 @@ impl Simulation {
 
         let width = columns.len();
         let mut sim = Simulation {
+            texts: crate::results::Texts::default(),
             slaves,
             ports,
             exchange: Vec::new(),
@@ -552,6 +572,7 @@ impl Simulation {
             start_values,
             warnings,
             loops: Vec::new(),
+            ended: None,
         };
         sim.plan()?;
         Ok(sim)
@@ -559,11 +580,7 @@ impl Simulation {
 
     /// What column `i` holds.
     pub fn column_type(&self, i: usize) -> crate::results::ColumnType {
-        match self.column_sources[i].ty {
-            Ty::Real => crate::results::ColumnType::Real,
-            Ty::Integer => crate::results::ColumnType::Integer,
-            Ty::Boolean => crate::results::ColumnType::Boolean,
-        }
+        self.column_sources[i].kind
     }
 
     /// The column `instance.variable`.
@@ -634,11 +651,11 @@ impl Simulation {
     fn all_batches(&self, input: bool) -> Vec<Step> {
         let mut steps = Vec::new();
         for (s, p) in self.ports.iter().enumerate() {
-            for t in [Ty::Real, Ty::Integer, Ty::Boolean] {
+            for t in Ty::ALL {
                 let n = if input {
-                    p.in_vrs[ty_index(t)].len()
+                    p.in_vars[ty_index(t)].len()
                 } else {
-                    p.out_vrs[ty_index(t)].len()
+                    p.out_vars[ty_index(t)].len()
                 };
                 if n > 0 {
                     steps.push(Step::Batch {
@@ -658,8 +675,8 @@ impl Simulation {
     fn graph(&self, initialization: bool) -> Graph {
         let mut nodes = Vec::new();
         for (s, p) in self.ports.iter().enumerate() {
-            for t in 0..3 {
-                for i in 0..p.out_vrs[t].len() {
+            for t in 0..Ty::ALL.len() {
+                for i in 0..p.out_vars[t].len() {
                     nodes.push(Node {
                         slave: s,
                         input: false,
@@ -667,7 +684,7 @@ impl Simulation {
                         index: i,
                     });
                 }
-                for i in 0..p.in_vrs[t].len() {
+                for i in 0..p.in_vars[t].len() {
                     nodes.push(Node {
                         slave: s,
                         input: true,
@@ -681,33 +698,30 @@ impl Simulation {
         let at: HashMap<Node, usize> = g.nodes.iter().enumerate().map(|(i, n)| (*n, i)).collect();
         for (s, p) in self.ports.iter().enumerate() {
             let md = &self.slaves[s].description;
-            let position = |name: &str| md.variables.iter().position(|v| v.name == name);
             // Which of this FMU's connected inputs each output depends on.
-            let input_nodes: Vec<(usize, Node)> = (0..3)
-                .flat_map(|t| (0..p.in_vrs[t].len()).map(move |i| (t, i)))
-                .filter_map(|(t, i)| {
-                    position(&p.in_names[t][i]).map(|vi| {
-                        (
-                            vi,
-                            Node {
-                                slave: s,
-                                input: true,
-                                ty: t as u8,
-                                index: i,
-                            },
-                        )
-                    })
+            let input_nodes: Vec<(usize, Node)> = (0..Ty::ALL.len())
+                .flat_map(|t| (0..p.in_vars[t].len()).map(move |i| (t, i)))
+                .map(|(t, i)| {
+                    (
+                        p.in_vars[t][i],
+                        Node {
+                            slave: s,
+                            input: true,
+                            ty: t as u8,
+                            index: i,
+                        },
+                    )
                 })
                 .collect();
-            for t in 0..3 {
-                for (i, name) in p.out_names[t].iter().enumerate() {
+            for t in 0..Ty::ALL.len() {
+                for i in 0..p.out_vars[t].len() {
                     let out = Node {
                         slave: s,
                         input: false,
                         ty: t as u8,
                         index: i,
                     };
-                    let Some(vi) = position(name) else { continue };
+                    let vi = p.out_vars[t][i];
                     let list = if initialization {
                         &md.initial_unknowns
                     } else {
@@ -767,7 +781,7 @@ impl Simulation {
                     None => true,
                     Some(d) => !d.is_empty(),
                 })
-                && self.ports[s].in_vrs.iter().any(|v| !v.is_empty())
+                && self.ports[s].in_vars.iter().any(|v| !v.is_empty())
         };
         let mut order = Vec::new();
         let mut pending: Vec<usize> = (0..n).collect();
@@ -835,46 +849,37 @@ impl Simulation {
                 } => {
                     let t = *ty as usize;
                     let p = &self.ports[*slave];
-                    let vrs: Vec<u32> = indices
+                    let vars: Vec<usize> = indices
                         .iter()
                         .map(|&i| {
                             if *input {
-                                p.in_vrs[t][i]
+                                p.in_vars[t][i]
                             } else {
-                                p.out_vrs[t][i]
+                                p.out_vars[t][i]
                             }
                         })
                         .collect();
-                    let contiguous = (!indices.is_empty()
-                        && indices.windows(2).all(|w| w[1] == w[0] + 1))
-                    .then(|| indices[0]);
-                    Op::Batch(Batch {
-                        slave: *slave,
-                        input: *input,
-                        ty: [Ty::Real, Ty::Integer, Ty::Boolean][t],
-                        vrs,
-                        positions: indices.clone(),
-                        contiguous,
-                        reals: vec![0.0; indices.len()],
-                        ints: vec![0; indices.len()],
-                    })
+                    Op::Batch(
+                        Batch::new(
+                            &self.slaves[*slave],
+                            *input,
+                            Ty::ALL[t],
+                            &vars,
+                            indices.clone(),
+                        )
+                        .of(*slave),
+                    )
                 }
                 Step::Loop { body, nodes } => {
                     let watch: Vec<(usize, Ty, usize)> = nodes
                         .iter()
                         .filter(|n| !n.input)
-                        .map(|n| {
-                            (
-                                n.slave,
-                                [Ty::Real, Ty::Integer, Ty::Boolean][n.ty as usize],
-                                n.index,
-                            )
-                        })
+                        .map(|n| (n.slave, Ty::ALL[n.ty as usize], n.index))
                         .collect();
                     let names: Vec<String> = nodes.iter().map(|n| self.node_name(n)).collect();
                     Op::Loop {
                         body: self.compile(body),
-                        previous: vec![0.0; watch.len()],
+                        previous: vec![Key::Real(0.0); watch.len()],
                         watch,
                         label: names.join(", "),
                     }
@@ -897,8 +902,9 @@ impl Simulation {
             s.enter_initialization()?;
         }
         for (slave, vi, value, at) in self.start_values.clone() {
-            let v = self.slaves[slave].description.variables[vi].clone();
-            set_scalar(&mut self.slaves[slave], &v, &value).map_err(|e| anyhow!("{at}: {e:#}"))?;
+            self.slaves[slave]
+                .set_value(vi, &value)
+                .map_err(|e| anyhow!("{at}: {e:#}"))?;
         }
         for (instance, variable, text) in values {
             self.set_start_value(instance, variable, text)?;
@@ -909,8 +915,8 @@ impl Simulation {
             &mut self.slaves,
             &mut self.ports,
             &self.options,
-            0.0,
-            0.0,
+            (0.0, 0.0),
+            &mut self.ended,
         );
         self.init_exchange = ops;
         run.map_err(|e| anyhow!("during initialization: {e:#}"))?;
@@ -920,17 +926,28 @@ impl Simulation {
         Ok(())
     }
 
-    /// `instance.variable = text` (instance `*`: every FMU that has the variable).
+    /// `instance.variable = text` (instance `*`: every FMU that has the variable). A whole
+    /// array (FMI 3.0) takes its elements' values in row-major order, separated by white
+    /// space (`--set 'm.u=1 2 3'`); an element is set by its own name (`m.u[2]=5`).
     pub fn set_start_value(&mut self, instance: &str, variable: &str, text: &str) -> Result<()> {
-        let label = format!("{instance}.{variable}");
+        let label = if instance.is_empty() {
+            variable.to_string()
+        } else {
+            format!("{instance}.{variable}")
+        };
+        let has = |s: &Slave| {
+            s.variable(variable).is_some() || !s.description.elements_of(variable).is_empty()
+        };
         let targets: Vec<usize> = if instance == "*" {
             let t: Vec<usize> = (0..self.slaves.len())
-                .filter(|&i| self.slaves[i].variable(variable).is_some())
+                .filter(|&i| has(&self.slaves[i]))
                 .collect();
             if t.is_empty() {
                 bail!("{label}: no component has a variable {variable}");
             }
             t
+        } else if instance.is_empty() && self.slaves.len() == 1 {
+            vec![0]
         } else {
             vec![
                 self.slave_index(instance)
@@ -939,23 +956,50 @@ impl Simulation {
         };
         for s in targets {
             let slave = &mut self.slaves[s];
-            let v = slave
-                .variable(variable)
-                .ok_or_else(|| anyhow!("{label}: {instance} has no variable {variable}"))?
-                .clone();
-            let settable = (v.causality == "parameter" && v.variability != "constant")
-                || v.causality == "input";
-            if !settable {
-                bail!(
-                    "{label}: cannot be set, it is a{} {} {} (only parameters and inputs can)",
-                    an(&v.variability),
-                    v.variability,
-                    v.causality
-                );
+            let (positions, texts): (Vec<usize>, Vec<&str>) = match slave.index(variable) {
+                Some(i) => (vec![i], vec![text]),
+                None => {
+                    let elements = slave.description.elements_of(variable);
+                    if elements.is_empty() {
+                        bail!("{label}: {} has no variable {variable}", slave.name);
+                    }
+                    let v = &slave.description.variables[elements[0]];
+                    if matches!(v.ty, VarType::String) {
+                        bail!(
+                            "{label}: an array of strings is set element by element ({variable}[1]=…)"
+                        );
+                    }
+                    let texts: Vec<&str> = text.split_whitespace().collect();
+                    if texts.len() != elements.len() {
+                        bail!(
+                            "{label}: the array has {} elements, the value gives {} (separate \
+                             them by spaces, in row-major order)",
+                            elements.len(),
+                            texts.len()
+                        );
+                    }
+                    (elements, texts)
+                }
+            };
+            for (i, t) in positions.into_iter().zip(texts) {
+                let v = slave.description.variables[i].clone();
+                if v.causality == "structuralParameter" {
+                    bail!("{label}: {}", structural(&slave.name, &v));
+                }
+                let settable = (v.causality == "parameter" && v.variability != "constant")
+                    || v.causality == "input";
+                if !settable {
+                    bail!(
+                        "{label}: cannot be set, it is a{} {} {} (only parameters and inputs can)",
+                        an(&v.variability),
+                        v.variability,
+                        v.causality
+                    );
+                }
+                slave
+                    .set_text(i, t)
+                    .map_err(|e| anyhow!("{label}: {e:#}"))?;
             }
-            slave
-                .set_text(&v, text)
-                .map_err(|e| anyhow!("{label}: {e:#}"))?;
         }
         Ok(())
     }
@@ -972,8 +1016,8 @@ impl Simulation {
             &mut self.slaves,
             &mut self.ports,
             &self.options,
-            0.0,
-            0.0,
+            (0.0, 0.0),
+            &mut self.ended,
         )
     }
 
@@ -982,7 +1026,9 @@ impl Simulation {
     pub fn advance(&mut self, t: f64, h: f64) -> Result<()> {
         if self.options.algorithm != Algorithm::GaussSeidel {
             for s in &mut self.slaves {
-                s.do_step(t, h)?;
+                if let Some(te) = s.do_step(t, h)? {
+                    self.ended.get_or_insert((s.name.clone(), te));
+                }
             }
         }
         run_ops(
@@ -990,19 +1036,38 @@ impl Simulation {
             &mut self.slaves,
             &mut self.ports,
             &self.options,
-            t,
-            h,
+            (t, h),
+            &mut self.ended,
         )
     }
 
     /// The recorded values at the current communication point (from the caches).
     pub fn row(&mut self) -> &[f64] {
-        for (slot, c) in self.row.iter_mut().zip(&self.column_sources) {
+        use crate::results::ColumnType;
+        for (slot, c) in self.row.iter_mut().zip(self.column_sources.iter_mut()) {
             let p = &self.ports[c.slave];
-            *slot = match c.ty {
-                Ty::Real => c.conversion.real(p.real_out[c.pos]),
-                Ty::Integer => f64::from(p.int_out[0][c.pos]),
-                Ty::Boolean => f64::from(p.int_out[1][c.pos]),
+            *slot = match (c.ty, c.kind) {
+                (Ty::Real, _) => c.conversion.real(p.real_out[c.pos]),
+                // Exact in the slot's bits; the writers read them back as integers.
+                (Ty::Integer, ColumnType::Int64) => f64::from_bits(p.int_out[c.pos] as i64 as u64),
+                (Ty::Integer, ColumnType::UInt64) => f64::from_bits(p.int_out[c.pos] as u64),
+                (Ty::Integer, _) => p.int_out[c.pos] as f64,
+                (Ty::Boolean, _) => f64::from(u8::from(p.bool_out[c.pos])),
+                (Ty::String | Ty::Binary, _) => {
+                    let bytes: &[u8] = match c.ty {
+                        Ty::String => p.str_out[c.pos].as_bytes(),
+                        _ => &p.bin_out[c.pos],
+                    };
+                    let id = match &c.last {
+                        Some((last, id)) if last == bytes => *id,
+                        _ => {
+                            let id = self.texts.add(bytes);
+                            c.last = Some((bytes.to_vec(), id));
+                            id
+                        }
+                    };
+                    f64::from_bits(id)
+                }
             };
         }
         &self.row
@@ -1025,6 +1090,10 @@ impl Simulation {
         for p in &mut self.ports {
             p.forget();
         }
+        for c in &mut self.column_sources {
+            c.last = None;
+        }
+        self.ended = None;
         self.row.iter_mut().for_each(|v| *v = 0.0);
         Ok(())
     }
@@ -1037,16 +1106,15 @@ impl Simulation {
         for name in names {
             let mut values = Vec::new();
             for s in &mut self.slaves {
-                let Some(v) = s
-                    .variable(name)
-                    .filter(|v| v.causality == "parameter" && v.ty == VarType::Real)
-                    .cloned()
-                else {
+                let Some(i) = s.index(name).filter(|&i| {
+                    let v = &s.description.variables[i];
+                    v.causality == "parameter" && v.ty == VarType::Real
+                }) else {
                     continue;
                 };
-                let mut x = [0.0];
-                s.get_real(&[v.value_reference], &mut x)?;
-                values.push((s.name.clone(), x[0]));
+                if let Scalar::Real(x) = s.value(i)? {
+                    values.push((s.name.clone(), x));
+                }
             }
             if values.len() > 1
                 && values
@@ -1062,13 +1130,6 @@ impl Simulation {
 
 /// A parameter name and the different values FMUs give it: (instance, value).
 pub type Disagreement = (String, Vec<(String, f64)>);
-
-fn show(e: &End) -> String {
-    match &e.element {
-        Some(a) => format!("{a}.{}", e.connector),
-        None => e.connector.clone(),
-    }
-}
 
 fn an(word: &str) -> &'static str {
     if word.starts_with(['a', 'e', 'i', 'o', 'u']) {
@@ -1093,8 +1154,8 @@ fn same_type(out: &ScalarVariable, inp: &ScalarVariable, label: &str) -> Result<
             out.ty.name(),
             inp.name,
             inp.ty.name(),
-            if out.ty == VarType::String {
-                " (String connections are not supported)"
+            if out.ty == VarType::Clock || inp.ty == VarType::Clock {
+                " (Clocks are not supported)"
             } else {
                 ""
             }
@@ -1121,270 +1182,57 @@ fn add_input(
     }
     let p = &mut ports[slave];
     let t = ty_index(ty);
-    in_pos.insert((slave, vi), (ty, p.in_vrs[t].len()));
-    p.in_vrs[t].push(v.value_reference);
+    in_pos.insert((slave, vi), (ty, p.in_vars[t].len()));
+    p.in_vars[t].push(vi);
     p.in_names[t].push(v.name.clone());
     p.in_sources[t].push(source);
     Ok(())
 }
 
-fn connector_unit(connectors: &[ssp::Connector], name: &str) -> Option<String> {
-    connectors
-        .iter()
-        .find(|k| k.name == name)
-        .and_then(|k| match &k.ty {
-            Some(ConnectorType::Real { unit }) => unit.clone(),
-            _ => None,
-        })
+/// Why a structural parameter cannot be set.
+fn structural(instance: &str, v: &ScalarVariable) -> String {
+    format!(
+        "{instance}.{} is a structural parameter: the master sizes the FMU's arrays from its \
+         start value and does not change it (no Configuration Mode)",
+        v.name
+    )
 }
 
-fn system_connector_unit(system: &System, name: &str) -> Option<String> {
-    connector_unit(&system.connectors, name)
-}
-
-/// A variable's unit: the SSD connector's if it gives one, else the FMU's.
-fn unit_of(v: &ScalarVariable, connector: Option<String>) -> Option<String> {
-    connector.or_else(|| v.unit.clone())
-}
-
-/// SI exponents, factor and offset of unit `name`, from the SSD's (and parameter sets')
-/// definitions, else from the FMUs'.
-fn unit_definition<'a>(system: &'a System, fmus: &[&'a Slave], name: &str) -> Option<&'a Unit> {
-    system
-        .units
-        .iter()
-        .find(|u| u.name == name)
-        .or_else(|| fmus.iter().find_map(|s| s.description.unit(name)))
-}
-
-/// `(factor, offset)` taking a value in unit `from` to unit `to`.
-fn unit_conversion(
-    system: &System,
-    fmus: &[&Slave],
-    from: Option<&str>,
-    to: Option<&str>,
-    label: &str,
-) -> Result<(f64, f64)> {
-    let (Some(from), Some(to)) = (from, to) else {
-        return Ok((1.0, 0.0));
-    };
-    if from == to {
-        return Ok((1.0, 0.0));
-    }
-    let defined = |u: &str| {
-        unit_definition(system, fmus, u).ok_or_else(|| anyhow!("{label}: the unit {u} has no definition (in the SSD, its parameter sets or the FMUs), so {from} cannot be converted to {to}"))
-    };
-    let (a, b) = (defined(from)?, defined(to)?);
-    if a.exponents != b.exponents {
-        bail!("{label}: {from} cannot be converted to {to}: they measure different quantities");
-    }
-    // SI = f_a·x + o_a = f_b·y + o_b  →  y = (f_a/f_b)·x + (o_a − o_b)/f_b
-    Ok((a.factor / b.factor, (a.offset - b.offset) / b.factor))
-}
-
-/// The conversion a connection applies: unit conversion (unless suppressed), then its
-/// transformation.
-fn conversion(
-    system: &System,
-    slaves: &[Slave],
-    (sa, out, from): (usize, &ScalarVariable, &End),
-    (sb, inp, to): (usize, &ScalarVariable, &End),
-    transformation: Option<&Transformation>,
-    suppress: bool,
-    label: &str,
-) -> Result<Conversion> {
-    let component_unit = |e: &End| {
-        e.element
-            .as_deref()
-            .and_then(|c| system.component(c))
-            .and_then(|c| connector_unit(&c.connectors, &e.connector))
-    };
-    match (out.ty, transformation) {
-        (VarType::Real, t) => {
-            let (mut f, mut o) = if suppress {
-                (1.0, 0.0)
-            } else {
-                unit_conversion(
-                    system,
-                    &[&slaves[sa], &slaves[sb]],
-                    unit_of(out, component_unit(from)).as_deref(),
-                    unit_of(inp, component_unit(to)).as_deref(),
-                    label,
-                )?
-            };
-            match t {
-                None => {}
-                Some(Transformation::Linear { factor, offset }) => {
-                    (f, o) = (factor * f, factor * o + offset);
-                }
-                Some(other) => bail!("{label}: {other:?} does not apply to Real values"),
-            }
-            Ok(if (f, o) == (1.0, 0.0) {
-                Conversion::Identity
-            } else {
-                Conversion::Linear(f, o)
-            })
-        }
-        (_, None) => Ok(Conversion::Identity),
-        (VarType::Integer | VarType::Enumeration, Some(Transformation::Integer(t))) => {
-            Ok(Conversion::Table(t.clone()))
-        }
-        (VarType::Enumeration, Some(Transformation::Enumeration(t))) => {
-            let value = |v: &ScalarVariable, name: &str| -> Result<i32> {
-                v.items
-                    .iter()
-                    .find(|(n, _)| n == name)
-                    .map(|(_, x)| *x)
-                    .ok_or_else(|| {
-                        anyhow!("{label}: {name} is not an item of {}'s enumeration", v.name)
-                    })
-            };
-            Ok(Conversion::Table(
-                t.iter()
-                    .map(|(a, b)| Ok((value(out, a)?, value(inp, b)?)))
-                    .collect::<Result<_>>()?,
-            ))
-        }
-        (VarType::Boolean, Some(Transformation::Boolean(t))) => Ok(Conversion::Table(
-            t.iter()
-                .map(|(a, b)| (i32::from(*a), i32::from(*b)))
-                .collect(),
-        )),
-        (ty, Some(other)) => bail!("{label}: {other:?} does not apply to {} values", ty.name()),
-    }
-}
-
-/// The value a parameter binding gives variable `v` of `slave`: converted from the set's
-/// unit to the variable's, then transformed.
-fn start_value(
-    system: &System,
-    slave: &Slave,
-    v: &ScalarVariable,
-    p: &ParameterValue,
-) -> Result<Scalar> {
-    let label = format!("{}: parameter {}", p.at, show(&p.target));
-    let map_int = |x: i32| match &p.transformation {
-        Some(Transformation::Integer(t)) => t
-            .iter()
-            .find(|(a, _)| *a == x)
-            .map(|(_, b)| *b)
-            .unwrap_or(x),
-        _ => x,
-    };
-    Ok(match (&p.value, v.ty) {
-        (Value::Real(x), VarType::Real) => {
-            let (mut f, mut o) = if p.suppress_unit_conversion {
-                (1.0, 0.0)
-            } else {
-                let connector = p
-                    .target
-                    .element
-                    .as_deref()
-                    .and_then(|c| system.component(c))
-                    .and_then(|c| connector_unit(&c.connectors, &p.target.connector));
-                unit_conversion(
-                    system,
-                    &[slave],
-                    p.unit.as_deref(),
-                    unit_of(v, connector).as_deref(),
-                    &label,
-                )?
-            };
-            if let Some(Transformation::Linear { factor, offset }) = &p.transformation {
-                (f, o) = (factor * f, factor * o + offset);
-            }
-            Scalar::Real(f * x + o)
-        }
-        (Value::Integer(x), VarType::Integer | VarType::Enumeration) => {
-            Scalar::Integer(map_int(*x))
-        }
-        (Value::Real(x), VarType::Integer) if x.fract() == 0.0 => {
-            Scalar::Integer(map_int(*x as i32))
-        }
-        (Value::Enumeration(name), VarType::Enumeration) => {
-            let name = match &p.transformation {
-                Some(Transformation::Enumeration(t)) => t
-                    .iter()
-                    .find(|(a, _)| a == name)
-                    .map(|(_, b)| b.clone())
-                    .unwrap_or(name.clone()),
-                _ => name.clone(),
-            };
-            let x = v
-                .items
-                .iter()
-                .find(|(n, _)| *n == name)
-                .map(|(_, x)| *x)
-                .ok_or_else(|| {
-                    anyhow!("{label}: {name} is not an item of {}'s enumeration", v.name)
-                })?;
-            Scalar::Integer(x)
-        }
-        (Value::Boolean(b), VarType::Boolean) => Scalar::Boolean(match &p.transformation {
-            Some(Transformation::Boolean(t)) => t
-                .iter()
-                .find(|(a, _)| a == b)
-                .map(|(_, c)| *c)
-                .unwrap_or(*b),
-            _ => *b,
-        }),
-        (Value::String(s), VarType::String) => Scalar::String(s.clone()),
-        (value, ty) => bail!(
-            "{label}: a {value:?} cannot be given to {}, a {} variable",
-            v.name,
-            ty.name()
-        ),
-    })
-}
-
-fn set_scalar(slave: &mut Slave, v: &ScalarVariable, value: &Scalar) -> Result<()> {
-    let vr = [v.value_reference];
-    match value {
-        Scalar::Real(x) => slave.set_real(&vr, &[*x]),
-        Scalar::Integer(x) => slave.set_integer(&vr, &[*x]),
-        Scalar::Boolean(x) => slave.set_boolean(&vr, &[i32::from(*x)]),
-        Scalar::String(x) => slave.set_string(&vr, &[x.as_str()]),
-    }
-}
-
-/// Runs the operations of an exchange. `t`, `h`: the step a Gauss-Seidel round takes.
+/// Runs the operations of an exchange. `(t, h)`: the step a Gauss-Seidel round takes;
+/// an FMU that asks to end the simulation is noted in `ended`.
 fn run_ops(
     ops: &mut [Op],
     slaves: &mut [Slave],
     ports: &mut [Ports],
     options: &Options,
-    t: f64,
-    h: f64,
+    (t, h): (f64, f64),
+    ended: &mut Option<(String, f64)>,
 ) -> Result<()> {
     for op in ops.iter_mut() {
         match op {
-            Op::Batch(b) => run_batch(b, slaves, ports)?,
-            Op::Step(s) => slaves[*s].do_step(t, h)?,
+            Op::Batch(b) => b.run(slaves, ports)?,
+            Op::Step(s) => {
+                if let Some(te) = slaves[*s].do_step(t, h)? {
+                    ended.get_or_insert((slaves[*s].name.clone(), te));
+                }
+            }
             Op::Loop {
                 body,
                 watch,
                 previous,
                 label,
             } => {
-                let value = |ports: &[Ports], (s, ty, pos): (usize, Ty, usize)| match ty {
-                    Ty::Real => ports[s].real_out[pos],
-                    Ty::Integer => f64::from(ports[s].int_out[0][pos]),
-                    Ty::Boolean => f64::from(ports[s].int_out[1][pos]),
-                };
+                let key = |ports: &[Ports], (s, ty, pos): (usize, Ty, usize)| ports[s].key(ty, pos);
                 for (p, w) in previous.iter_mut().zip(watch.iter()) {
-                    *p = value(ports, *w);
+                    *p = key(ports, *w);
                 }
                 let mut converged = false;
                 for _ in 0..options.loop_iterations {
-                    run_ops(body, slaves, ports, options, t, h)?;
+                    run_ops(body, slaves, ports, options, (t, h), ended)?;
                     let mut settled = true;
                     for (p, w) in previous.iter_mut().zip(watch.iter()) {
-                        let x = value(ports, *w);
-                        if (x - *p).abs() > options.loop_tolerance * (1.0 + x.abs())
-                            || !x.is_finite()
-                        {
-                            settled = false;
-                        }
+                        let x = key(ports, *w);
+                        settled &= x.settled(*p, options.loop_tolerance);
                         *p = x;
                     }
                     if settled {
@@ -1404,55 +1252,4 @@ fn run_ops(
         }
     }
     Ok(())
-}
-
-#[inline]
-fn run_batch(b: &mut Batch, slaves: &mut [Slave], ports: &mut [Ports]) -> Result<()> {
-    let slave = &mut slaves[b.slave];
-    if b.input {
-        let t = ty_index(b.ty);
-        // Gather from the caches through each connection's conversion.
-        for (k, &i) in b.positions.iter().enumerate() {
-            let Source {
-                slave,
-                pos,
-                conversion,
-            } = &ports[b.slave].in_sources[t][i];
-            match b.ty {
-                Ty::Real => b.reals[k] = conversion.real(ports[*slave].real_out[*pos]),
-                _ => b.ints[k] = conversion.integer(ports[*slave].int_out[t - 1][*pos]),
-            }
-        }
-        match b.ty {
-            Ty::Real => slave.set_real(&b.vrs, &b.reals),
-            Ty::Integer => slave.set_integer(&b.vrs, &b.ints),
-            Ty::Boolean => slave.set_boolean(&b.vrs, &b.ints),
-        }
-    } else {
-        let p = &mut ports[b.slave];
-        match (b.ty, b.contiguous) {
-            (Ty::Real, Some(start)) => {
-                slave.get_real(&b.vrs, &mut p.real_out[start..start + b.vrs.len()])
-            }
-            (Ty::Real, None) => {
-                slave.get_real(&b.vrs, &mut b.reals)?;
-                for (k, &i) in b.positions.iter().enumerate() {
-                    p.real_out[i] = b.reals[k];
-                }
-                Ok(())
-            }
-            (ty, _) => {
-                let t = ty_index(ty) - 1;
-                if ty == Ty::Integer {
-                    slave.get_integer(&b.vrs, &mut b.ints)?;
-                } else {
-                    slave.get_boolean(&b.vrs, &mut b.ints)?;
-                }
-                for (k, &i) in b.positions.iter().enumerate() {
-                    p.int_out[t][i] = b.ints[k];
-                }
-                Ok(())
-            }
-        }
-    }
 }

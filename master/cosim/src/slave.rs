@@ -1,7 +1,8 @@
 //! One FMU instance in the system, imported with the `fmi` crate (rust-fmi); its
-//! variables and ModelStructure as the shared modelDescription reader gives them.
-//! FMI 2.0 Co-Simulation and Model Exchange (integrated here) and FMI 3.0
-//! Co-Simulation.
+//! variables and ModelStructure as the shared modelDescription reader gives them (FMI
+//! 3.0 arrays as their elements). FMI 2.0 and FMI 3.0, Co-Simulation and Model Exchange
+//! (integrated here). Values are read and written in batches through [`Access`], each
+//! variable with its own type's function.
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -10,21 +11,19 @@ use std::sync::Arc;
 use anyhow::{Result, anyhow};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, Instance};
-use fmi::{CS, ME};
-
-use crate::exchange::Integrated;
 use fmi::fmi3::import::Fmi3Import;
-use fmi::fmi3::instance::InstanceCS as Instance3;
-use fmi::fmi3::{CoSimulation as _, Common as _, Fmi3Model as _, GetSet as _};
+use fmi::fmi3::instance::{InstanceCS as Instance3, InstanceME as Instance3Me};
+use fmi::fmi3::{CoSimulation as _, Common as _, Fmi3Model as _};
 use fmi::traits::FmiImport;
+use fmi::{CS, ME};
 use model_description::read::{ModelDescription, ScalarVariable, VarType};
 
+use crate::access::{Access, Failed, Handle, Ty, ty_of};
+use crate::exchange::Integrated;
 use crate::fmu_log;
 
 pub struct Slave {
     pub name: String,
-    /// Value references of Enumeration variables (FMI 3.0 gets and sets them as Int64).
-    enumeration: std::collections::HashSet<u32>,
     /// The start and stop time of fmi2SetupExperiment, for fmi3EnterInitializationMode.
     experiment: (f64, Option<f64>),
     /// How messages name it: `instance (archive.ssp:resources/X.fmu)`.
@@ -43,17 +42,13 @@ enum Import {
     V3(Arc<Fmi3Import>),
 }
 
-/// An FMU unpacked, its modelDescription read and its library checked: the slow part of
-/// loading, which may run on any thread (several FMUs unpack in parallel).
-///
-/// Instances made from one `Unpacked` share its folder, so the operating system loads
-/// the FMU's library once however many instances (on however many threads) there are.
-/// The instance: Co-Simulation (it steps itself) or Model Exchange (integrated here).
+/// The instance: Co-Simulation (it steps itself) or Model Exchange (integrated here), of
+/// either version (FMI 3.0 boxed: its function table is large).
 enum Kind {
     Cs(Instance<CS>),
-    Me(Integrated),
-    /// FMI 3.0 Co-Simulation (boxed: its function table is large).
+    Me(Integrated<Instance<ME>>),
     Cs3(Box<Instance3>),
+    Me3(Box<Integrated<Instance3Me>>),
 }
 
 /// `f(instance)` on whichever FMI 2.0 instance a slave holds (the calls both interfaces
@@ -66,11 +61,23 @@ macro_rules! both {
                 let $i = &mut m.instance;
                 $call.map(|_| ()).map_err(|e| e.to_string())
             }
-            Kind::Cs3($j) => $call3.map(|_| ()).map_err(|e| e.to_string()),
+            Kind::Cs3($j) => {
+                let $j = &mut **$j;
+                $call3.map(|_| ()).map_err(|e| e.to_string())
+            }
+            Kind::Me3(m) => {
+                let $j = &mut m.instance;
+                $call3.map(|_| ()).map_err(|e| e.to_string())
+            }
         }
     };
 }
 
+/// An FMU unpacked, its modelDescription read and its library checked: the slow part of
+/// loading, which may run on any thread (several FMUs unpack in parallel).
+///
+/// Instances made from one `Unpacked` share its folder, so the operating system loads
+/// the FMU's library once however many instances (on however many threads) there are.
 pub struct Unpacked {
     name: String,
     label: String,
@@ -93,34 +100,47 @@ impl Unpacked {
         } = self;
         let (name, label, description) = (name.clone(), label.clone(), description.clone());
         let failed = |e: fmi::Error| {
-            let function = match import {
-                Import::V2(_) => "fmi2Instantiate",
-                Import::V3(_) => "fmi3InstantiateCoSimulation",
+            let function = match (import, exchange) {
+                (Import::V2(_), _) => "fmi2Instantiate",
+                (Import::V3(_), false) => "fmi3InstantiateCoSimulation",
+                (Import::V3(_), true) => "fmi3InstantiateModelExchange",
             };
             anyhow!(
                 "{label}: {function} failed: {e}{}",
                 fmu_log::last_error(&name)
             )
         };
+        let states = description
+            .variables
+            .iter()
+            .filter(|v| v.derivative.is_some())
+            .count();
+        let indicators = description.event_indicators;
         let instance = match (import, *exchange) {
             (Import::V2(import), true) => {
-                let states = description
-                    .variables
-                    .iter()
-                    .filter(|v| v.derivative.is_some())
-                    .count();
                 let me: Instance<ME> = import.instantiate_me(&name, false, true).map_err(failed)?;
                 Kind::Me(Integrated::new(
                     me,
+                    &crate::exchange::FMI2,
                     states,
-                    description.event_indicators,
+                    indicators,
                     solver,
                 ))
             }
             (Import::V2(import), false) => {
                 Kind::Cs(import.instantiate_cs(&name, false, true).map_err(failed)?)
             }
-            (Import::V3(import), _) => Kind::Cs3(Box::new(
+            (Import::V3(import), true) => {
+                let me = import.instantiate_me(&name, false, true).map_err(failed)?;
+                Kind::Me3(Box::new(Integrated::new(
+                    me,
+                    &crate::exchange::FMI3,
+                    states,
+                    indicators,
+                    solver,
+                )))
+            }
+            (Import::V3(import), false) => Kind::Cs3(Box::new(
                 import
                     .instantiate_cs(&name, false, true, false, false, &[])
                     .map_err(failed)?,
@@ -132,22 +152,35 @@ impl Unpacked {
             .enumerate()
             .map(|(i, v)| (v.name.clone(), i))
             .collect();
-        let enumeration = description
-            .variables
-            .iter()
-            .filter(|v| v.ty == VarType::Enumeration)
-            .map(|v| v.value_reference)
-            .collect();
         Ok(Slave {
             name,
             label,
-            enumeration,
             experiment: (0.0, None),
             description,
             by_name,
             instance,
             import: import.clone(),
         })
+    }
+}
+
+/// The FMU's interface the master will instantiate, checked against what it has.
+fn identifier(md: &ModelDescription, exchange: bool, label: &str) -> Result<String> {
+    if exchange {
+        return md.model_exchange.clone().ok_or_else(|| {
+            anyhow!(
+                "{label}: the system asks for Model Exchange (implementation=\"ModelExchange\"), \
+                 but the FMU has no <ModelExchange>"
+            )
+        });
+    }
+    match (&md.co_simulation, &md.scheduled_execution) {
+        (Some(cs), _) => Ok(cs.model_identifier.clone()),
+        (None, Some(_)) => Err(anyhow!(
+            "{label}: the FMU is Scheduled Execution only, which this master does not run \
+             (it runs Co-Simulation and Model Exchange)"
+        )),
+        (None, None) => Err(anyhow!("{label}: not a Co-Simulation FMU")),
     }
 }
 
@@ -162,53 +195,36 @@ impl Slave {
             .map_err(|e| anyhow!("{label}: {}", strip_path(&e, fmu)))?;
         let description =
             model_description::read::parse(&xml).map_err(|e| anyhow!("{label}: {e}"))?;
-        let identifier = if exchange {
-            description.model_exchange.clone().ok_or_else(|| {
-                anyhow!(
-                    "{label}: the system asks for Model Exchange (implementation=\"ModelExchange\"), \
-                     but the FMU has no <ModelExchange>"
-                )
-            })?
-        } else {
-            description
-                .co_simulation
-                .as_ref()
-                .ok_or_else(|| anyhow!("{label}: not a Co-Simulation FMU"))?
-                .model_identifier
-                .clone()
-        };
+        if let Some(v) = description.clocked() {
+            let what = if v.ty == VarType::Clock {
+                format!("{} is a Clock", v.name)
+            } else {
+                format!("{} is clocked (clocks=\"…\")", v.name)
+            };
+            return Err(anyhow!(
+                "{label}: {what}; this master does not run FMI 3.0 Clocks or clocked \
+                 variables (their activations need Scheduled Execution or Co-Simulation's \
+                 Event Mode, which it does not drive)"
+            ));
+        }
+        let identifier = identifier(&description, exchange, label)?;
         let cannot = |e: fmi::Error| anyhow!("{label}: cannot import the FMU: {e}");
-        let (import, library) = match description.fmi_version.as_str() {
-            "2.0" => {
-                let import: Fmi2Import = fmi::import::from_path(fmu).map_err(cannot)?;
-                let lib = import.archive_path().join(
-                    import
-                        .shared_lib_path(&identifier)
-                        .map_err(|e| anyhow!("{label}: {e}"))?,
-                );
-                (Import::V2(Arc::new(import)), lib)
-            }
-            v if v.starts_with("3.") => {
-                if exchange {
-                    return Err(anyhow!(
-                        "{label}: the system asks for Model Exchange of an FMI 3.0 FMU; this \
-                         master integrates FMI 2.0 Model Exchange FMUs and steps FMI 3.0 \
-                         Co-Simulation ones"
-                    ));
-                }
-                let import = import3(fmu, &xml).map_err(cannot)?;
-                let lib = import.archive_path().join(
-                    import
-                        .shared_lib_path(&identifier)
-                        .map_err(|e| anyhow!("{label}: {e}"))?,
-                );
-                (Import::V3(Arc::new(import)), lib)
-            }
-            other => {
-                return Err(anyhow!(
-                    "{label}: FMI {other} is not supported (FMI 2.0 and 3.0 are)"
-                ));
-            }
+        let (import, library) = if description.fmi_version == "2.0" {
+            let import: Fmi2Import = fmi::import::from_path(fmu).map_err(cannot)?;
+            let lib = import.archive_path().join(
+                import
+                    .shared_lib_path(&identifier)
+                    .map_err(|e| anyhow!("{label}: {e}"))?,
+            );
+            (Import::V2(Arc::new(import)), lib)
+        } else {
+            let import = import3(fmu, &xml).map_err(cannot)?;
+            let lib = import.archive_path().join(
+                import
+                    .shared_lib_path(&identifier)
+                    .map_err(|e| anyhow!("{label}: {e}"))?,
+            );
+            (Import::V3(Arc::new(import)), lib)
         };
         crate::python_host::prepare(&library).map_err(|e| anyhow!("{label}: {e}"))?;
         Ok(Unpacked {
@@ -229,8 +245,12 @@ impl Slave {
         self.index(name).map(|i| &self.description.variables[i])
     }
 
+    pub fn is_fmi3(&self) -> bool {
+        matches!(self.import, Import::V3(_))
+    }
+
     pub fn can_vary_step(&self) -> bool {
-        matches!(self.instance, Kind::Me(_))
+        self.is_model_exchange()
             || self
                 .description
                 .co_simulation
@@ -240,7 +260,7 @@ impl Slave {
 
     /// Integrated here (Model Exchange), not stepping itself.
     pub fn is_model_exchange(&self) -> bool {
-        matches!(self.instance, Kind::Me(_))
+        matches!(self.instance, Kind::Me(_) | Kind::Me3(_))
     }
 
     /// The label is built only on failure: this runs on every call in the step loop.
@@ -263,9 +283,10 @@ impl Slave {
 
     /// The function's name in the FMU's FMI version.
     fn named(&self, fmi2: &str, fmi3: &str) -> String {
-        match self.instance {
-            Kind::Cs3(_) => fmi3.to_string(),
-            _ => fmi2.to_string(),
+        if self.is_fmi3() {
+            fmi3.to_string()
+        } else {
+            fmi2.to_string()
         }
     }
 
@@ -282,7 +303,7 @@ impl Slave {
                 .setup_experiment(None, start, stop)
                 .map(|_| ())
                 .map_err(|e| e.to_string()),
-            Kind::Cs3(_) => Ok(()),
+            Kind::Cs3(_) | Kind::Me3(_) => Ok(()),
         };
         self.check(|| "fmi2SetupExperiment".into(), r)
     }
@@ -299,19 +320,32 @@ impl Slave {
         let r = both!(&mut self.instance, i => i.exit_initialization_mode(), j => j.exit_initialization_mode());
         let what = self.named("fmi2ExitInitializationMode", "fmi3ExitInitializationMode");
         self.check(|| what, r)?;
-        if let Kind::Me(m) = &mut self.instance {
-            m.start()
-                .map_err(|e| anyhow!("{}: {e}{}", self.name, fmu_log::last_error(&self.name)))?;
-        }
-        Ok(())
+        let t0 = self.experiment.0;
+        let started = match &mut self.instance {
+            Kind::Me(m) => m.start(t0),
+            Kind::Me3(m) => m.start(t0),
+            _ => Ok(()),
+        };
+        started.map_err(|e| anyhow!("{}: {e}{}", self.name, fmu_log::last_error(&self.name)))
     }
 
+    /// One communication step from `t` over `h`; `Some(time)` when the FMU asked to end
+    /// the simulation (FMI 2.0: fmi2Discard with fmi2Terminated; FMI 3.0:
+    /// terminateSimulation), at that time.
     #[inline]
-    pub fn do_step(&mut self, t: f64, h: f64) -> Result<()> {
-        match &mut self.instance {
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<Option<f64>> {
+        let integrated = match &mut self.instance {
             Kind::Cs(i) => {
-                let r = i.do_step(t, h, true).map(|_| ()).map_err(|e| e.to_string());
-                self.check(|| format!("fmi2DoStep at t = {t} s"), r)
+                let r = match i.do_step(t, h, true) {
+                    Ok(_) => Ok(()),
+                    Err(fmi::fmi2::Fmi2Error::Discard) if i.terminated().unwrap_or(false) => {
+                        return Ok(Some(i.last_successful_time().unwrap_or(t + h)));
+                    }
+                    Err(e) => Err(e.to_string()),
+                };
+                return self
+                    .check(|| format!("fmi2DoStep at t = {t} s"), r)
+                    .map(|()| None);
             }
             Kind::Cs3(i) => {
                 let (mut event, mut stop, mut early, mut last) = (false, false, false, t);
@@ -320,23 +354,28 @@ impl Slave {
                     .map(|_| ())
                     .map_err(|e| e.to_string());
                 self.check(|| format!("fmi3DoStep at t = {t} s"), r)?;
-                if early || stop {
+                if stop {
+                    return Ok(Some(last));
+                }
+                if early {
                     return Err(anyhow!(
-                        "{}: fmi3DoStep at t = {t} s returned early at {last} s (or asked to \
-                         stop); this master does not handle early returns",
+                        "{}: fmi3DoStep at t = {t} s returned early at {last} s; this master \
+                         does not allow early returns (earlyReturnAllowed is false)",
                         self.name
                     ));
                 }
-                Ok(())
+                return Ok(None);
             }
-            Kind::Me(m) => m.step(t, h).map_err(|e| {
-                anyhow!(
-                    "{}: integrating from t = {t} s: {e}{}",
-                    self.name,
-                    fmu_log::last_error(&self.name)
-                )
-            }),
-        }
+            Kind::Me(m) => m.step(t, h).map(|()| m.ended),
+            Kind::Me3(m) => m.step(t, h).map(|()| m.ended),
+        };
+        integrated.map_err(|e| {
+            anyhow!(
+                "{}: integrating from t = {t} s: {e}{}",
+                self.name,
+                fmu_log::last_error(&self.name)
+            )
+        })
     }
 
     pub fn terminate(&mut self) -> Result<()> {
@@ -352,89 +391,165 @@ impl Slave {
         self.check(|| what, r)
     }
 
+    /// How the variables at `positions` (all of kind `ty`) are read and written.
+    pub fn access(&self, positions: &[usize], ty: Ty) -> Access {
+        Access::new(&self.description, positions, ty, self.is_fmi3())
+    }
+
+    fn handle(&mut self) -> Handle<'_> {
+        match &mut self.instance {
+            Kind::Cs(i) => Handle::V2(i),
+            Kind::Me(m) => Handle::V2(&mut m.instance),
+            Kind::Cs3(i) => Handle::V3(&mut **i),
+            Kind::Me3(m) => Handle::V3(&mut m.instance),
+        }
+    }
+
+    /// The result of a batch call, with the FMU's last logged error.
     #[inline]
+    fn called(&self, r: std::result::Result<(), Failed>) -> Result<()> {
+        r.map_err(|f| {
+            anyhow!(
+                "{}: {} failed ({}){}",
+                self.name,
+                f.function,
+                f.message,
+                fmu_log::last_error(&self.name)
+            )
+        })
+    }
+
+    #[inline]
+    pub fn get_reals(&mut self, a: &mut Access, out: &mut [f64]) -> Result<()> {
+        let r = a.get_reals(self.handle(), out);
+        self.called(r)
+    }
+
+    #[inline]
+    pub fn set_reals(&mut self, a: &mut Access, values: &[f64]) -> Result<()> {
+        let r = a.set_reals(self.handle(), values);
+        self.called(r)
+    }
+
+    pub fn get_integers(&mut self, a: &mut Access, out: &mut [i128]) -> Result<()> {
+        let r = a.get_integers(self.handle(), out);
+        self.called(r)
+    }
+
+    pub fn set_integers(&mut self, a: &mut Access, values: &[i128]) -> Result<()> {
+        let r = a.set_integers(self.handle(), values);
+        self.called(r)
+    }
+
+    pub fn get_booleans(&mut self, a: &mut Access, out: &mut [bool]) -> Result<()> {
+        let r = a.get_booleans(self.handle(), out);
+        self.called(r)
+    }
+
+    pub fn set_booleans(&mut self, a: &mut Access, values: &[bool]) -> Result<()> {
+        let r = a.set_booleans(self.handle(), values);
+        self.called(r)
+    }
+
+    pub fn get_strings(&mut self, a: &mut Access, out: &mut [String]) -> Result<()> {
+        let r = a.get_strings(self.handle(), out);
+        self.called(r)
+    }
+
+    pub fn set_strings(&mut self, a: &mut Access, values: &[String]) -> Result<()> {
+        let r = a.set_strings(self.handle(), values);
+        self.called(r)
+    }
+
+    pub fn get_binaries(&mut self, a: &mut Access, out: &mut [Vec<u8>]) -> Result<()> {
+        let r = a.get_binaries(self.handle(), out);
+        self.called(r)
+    }
+
+    pub fn set_binaries(&mut self, a: &mut Access, values: &[Vec<u8>]) -> Result<()> {
+        let r = a.set_binaries(self.handle(), values);
+        self.called(r)
+    }
+
+    /// The positions of the variables with value references `vrs` (scalars: the callers
+    /// read their own FMUs' variables by reference).
+    fn positions_of(&self, vrs: &[u32]) -> Result<Vec<usize>> {
+        vrs.iter()
+            .map(|&vr| {
+                self.description
+                    .variables
+                    .iter()
+                    .position(|v| v.value_reference == vr && v.element.is_none())
+                    .ok_or_else(|| {
+                        anyhow!(
+                            "{}: value reference {vr} names no scalar variable",
+                            self.name
+                        )
+                    })
+            })
+            .collect()
+    }
+
+    /// Reals by value reference (scalar variables).
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<()> {
-        let r = both!(&mut self.instance, i => i.get_real(vrs, out), j => j.get_float64(vrs, out));
-        self.check(|| "fmi2GetReal".into(), r)
+        let mut a = self.access(&self.positions_of(vrs)?, Ty::Real);
+        self.get_reals(&mut a, out)
     }
 
-    #[inline]
-    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<()> {
-        let r = both!(&mut self.instance, i => i.set_real(vrs, values), j => j.set_float64(vrs, values));
-        self.check(|| "fmi2SetReal".into(), r)
-    }
-
-    /// Integer and Enumeration values (FMI 3.0: Int32 and Int64).
-    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<()> {
-        if let Kind::Cs3(j) = &mut self.instance {
-            let enums: Vec<bool> = vrs.iter().map(|&r| self.enumeration.contains(&r)).collect();
-            let mut r = Ok(());
-            for ((&vr, o), &e) in vrs.iter().zip(out.iter_mut()).zip(&enums) {
-                r = if e {
-                    let mut v = [0i64];
-                    j.get_int64(&[vr], &mut v).map(|_| *o = v[0] as i32)
-                } else {
-                    j.get_int32(&[vr], std::slice::from_mut(o)).map(|_| ())
-                }
-                .map_err(|e| e.to_string());
-                if r.is_err() {
-                    break;
-                }
-            }
-            return self.check(|| "fmi3GetInt32/fmi3GetInt64".into(), r);
-        }
-        let r = both!(&mut self.instance, i => i.get_integer(vrs, out), j => j.get_int32(vrs, out));
-        self.check(|| "fmi2GetInteger".into(), r)
-    }
-
-    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<()> {
-        if let Kind::Cs3(j) = &mut self.instance {
-            let mut r = Ok(());
-            for (&vr, &x) in vrs.iter().zip(values) {
-                r = if self.enumeration.contains(&vr) {
-                    j.set_int64(&[vr], &[i64::from(x)])
-                } else {
-                    j.set_int32(&[vr], &[x])
-                }
-                .map(|_| ())
-                .map_err(|e| e.to_string());
-                if r.is_err() {
-                    break;
-                }
-            }
-            return self.check(|| "fmi3SetInt32/fmi3SetInt64".into(), r);
-        }
-        let r = both!(&mut self.instance, i => i.set_integer(vrs, values), j => j.set_int32(vrs, values));
-        self.check(|| "fmi2SetInteger".into(), r)
-    }
-
-    /// Booleans as FMI 2.0 integers (0 or 1) for either version.
-    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<()> {
-        let mut b = vec![false; out.len()];
-        let r = both!(&mut self.instance, i => i.get_boolean(vrs, out), j => j.get_boolean(vrs, &mut b));
-        if let Kind::Cs3(_) = self.instance {
-            for (o, x) in out.iter_mut().zip(b) {
-                *o = i32::from(x);
-            }
-        }
-        self.check(|| "fmi2GetBoolean".into(), r)
-    }
-
-    pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Result<()> {
-        let b: Vec<bool> = values.iter().map(|&v| v != 0).collect();
-        let r =
-            both!(&mut self.instance, i => i.set_boolean(vrs, values), j => j.set_boolean(vrs, &b));
-        self.check(|| "fmi2SetBoolean".into(), r)
-    }
-
+    /// Strings by value reference (scalar variables).
     pub fn get_string(&mut self, vrs: &[u32]) -> Result<Vec<String>> {
-        let mut out = vec![std::ffi::CString::default(); vrs.len()];
-        let r = both!(&mut self.instance, i => i.get_string(vrs, &mut out), j => j.get_string(vrs, &mut out));
-        self.check(|| "fmi2GetString".into(), r)?;
-        Ok(out
-            .into_iter()
-            .map(|s| s.to_string_lossy().into_owned())
-            .collect())
+        let mut a = self.access(&self.positions_of(vrs)?, Ty::String);
+        let mut out = vec![String::new(); vrs.len()];
+        self.get_strings(&mut a, &mut out)?;
+        Ok(out)
+    }
+
+    /// The current value of the variable at `position`.
+    pub fn value(&mut self, position: usize) -> Result<Scalar> {
+        let v = &self.description.variables[position];
+        let ty = ty_of(v).ok_or_else(|| anyhow!("{}: {} is a Clock", self.name, v.name))?;
+        let mut a = self.access(&[position], ty);
+        Ok(match ty {
+            Ty::Real => {
+                let mut x = [0.0];
+                self.get_reals(&mut a, &mut x)?;
+                Scalar::Real(x[0])
+            }
+            Ty::Integer => {
+                let mut x = [0];
+                self.get_integers(&mut a, &mut x)?;
+                Scalar::Integer(x[0])
+            }
+            Ty::Boolean => {
+                let mut x = [false];
+                self.get_booleans(&mut a, &mut x)?;
+                Scalar::Boolean(x[0])
+            }
+            Ty::String => {
+                let mut x = [String::new()];
+                self.get_strings(&mut a, &mut x)?;
+                Scalar::String(std::mem::take(&mut x[0]))
+            }
+            Ty::Binary => {
+                let mut x = [Vec::new()];
+                self.get_binaries(&mut a, &mut x)?;
+                Scalar::Binary(std::mem::take(&mut x[0]))
+            }
+        })
+    }
+
+    /// Sets the variable at `position` to `value` (of its kind).
+    pub fn set_value(&mut self, position: usize, value: &Scalar) -> Result<()> {
+        let v = &self.description.variables[position];
+        let ty = ty_of(v).ok_or_else(|| anyhow!("{}: {} is a Clock", self.name, v.name))?;
+        let mut a = self.access(&[position], ty);
+        match value {
+            Scalar::Real(x) => self.set_reals(&mut a, &[*x]),
+            Scalar::Integer(x) => self.set_integers(&mut a, &[*x]),
+            Scalar::Boolean(x) => self.set_booleans(&mut a, &[*x]),
+            Scalar::String(x) => self.set_strings(&mut a, std::slice::from_ref(x)),
+            Scalar::Binary(x) => self.set_binaries(&mut a, std::slice::from_ref(x)),
+        }
     }
 
     /// The FMU's unpacked resources folder.
@@ -445,24 +560,12 @@ impl Slave {
         }
     }
 
-    pub fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Result<()> {
-        let owned: Vec<std::ffi::CString> = values
-            .iter()
-            .map(|v| std::ffi::CString::new(*v).unwrap_or_default())
-            .collect();
-        let r = both!(&mut self.instance, i => i.set_string(vrs, &owned), j => j.set_string(vrs, &owned));
-        self.check(|| "fmi2SetString".into(), r)
-    }
-
     /// Sets one start value given as text, converted for the variable's type (numbers,
-    /// true/false, enumeration item names).
-    pub fn set_text(&mut self, v: &ScalarVariable, text: &str) -> Result<()> {
-        match parse_value(v, text).map_err(|why| anyhow!(why))? {
-            Scalar::Real(x) => self.set_real(&[v.value_reference], &[x]),
-            Scalar::Integer(x) => self.set_integer(&[v.value_reference], &[x]),
-            Scalar::Boolean(x) => self.set_boolean(&[v.value_reference], &[i32::from(x)]),
-            Scalar::String(x) => self.set_string(&[v.value_reference], &[x.as_str()]),
-        }
+    /// true/false, enumeration item names, hexadecimal bytes).
+    pub fn set_text(&mut self, position: usize, text: &str) -> Result<()> {
+        let value =
+            parse_value(&self.description.variables[position], text).map_err(|why| anyhow!(why))?;
+        self.set_value(position, &value)
     }
 }
 
@@ -476,6 +579,7 @@ fn import3(fmu: &Path, xml: &str) -> std::result::Result<Fmi3Import, fmi::Error>
     let mut archive = zip::ZipArchive::new(file)?;
     let dir = tempfile::Builder::new().prefix("fmi-rs").tempdir()?;
     archive.extract(&dir)?;
+    mirror_resources(dir.path())?;
     let mut plain = xml.to_string();
     for attribute in [" unit=\"", " displayUnit=\""] {
         while let Some(at) = plain.find(attribute) {
@@ -487,6 +591,33 @@ fn import3(fmu: &Path, xml: &str) -> std::result::Result<Fmi3Import, fmi::Error>
         }
     }
     Fmi3Import::new(dir, &plain)
+}
+
+/// FMI 3.0 gives an FMU its resources as a path "with a trailing file separator", but
+/// rust-fmi 0.8 passes `…/resources` without one, so an FMU that appends a file name to
+/// it (as the Reference FMUs do) opens `…/resourcesy.txt`. Each entry of `resources/`
+/// gets a sibling link of that concatenated name, so both readings of the path find it.
+fn mirror_resources(dir: &Path) -> std::io::Result<()> {
+    let resources = dir.join("resources");
+    let Ok(entries) = std::fs::read_dir(&resources) else {
+        return Ok(());
+    };
+    for entry in entries {
+        let entry = entry?;
+        let mut name = std::ffi::OsString::from("resources");
+        name.push(entry.file_name());
+        let link = dir.join(name);
+        if link.exists() {
+            continue;
+        }
+        #[cfg(unix)]
+        std::os::unix::fs::symlink(entry.path(), &link)?;
+        #[cfg(not(unix))]
+        if entry.file_type()?.is_file() {
+            std::fs::copy(entry.path(), &link)?;
+        }
+    }
+    Ok(())
 }
 
 /// A path in a message is the unpacked temporary file; the label already names it.
@@ -501,13 +632,45 @@ fn strip_path(message: &str, path: &Path) -> String {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Scalar {
     Real(f64),
-    Integer(i32),
+    /// Every FMI integer type (and enumerations) fits.
+    Integer(i128),
     Boolean(bool),
     String(String),
+    Binary(Vec<u8>),
 }
 
-/// `text` as a value of `v`: a number, an integer, true/false, an enumeration item (by
-/// name or number), or a string.
+/// `hex` (two hexadecimal digits per byte, as FMI 3.0 and SSP write binaries) as bytes.
+pub fn from_hex(hex: &str) -> std::result::Result<Vec<u8>, String> {
+    let digits = hex.trim();
+    if !digits.len().is_multiple_of(2) || !digits.bytes().all(|b| b.is_ascii_hexdigit()) {
+        return Err(format!(
+            "\"{digits}\" is not hexadecimal bytes (two digits 0-9, a-f per byte)"
+        ));
+    }
+    (0..digits.len())
+        .step_by(2)
+        .map(|i| u8::from_str_radix(&digits[i..i + 2], 16).map_err(|e| e.to_string()))
+        .collect()
+}
+
+/// Bytes as lowercase hexadecimal, two digits each.
+pub fn to_hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// `x` checked against the range of `v`'s integer type.
+pub fn integer_value(v: &ScalarVariable, x: i128) -> std::result::Result<Scalar, String> {
+    match v.primitive.integer_range() {
+        Some((lo, hi)) if x < lo || x > hi => Err(format!(
+            "{x} is outside the range of {} ({lo} to {hi})",
+            v.primitive.name()
+        )),
+        _ => Ok(Scalar::Integer(x)),
+    }
+}
+
+/// `text` as a value of `v`: a number, an integer (within its type's range),
+/// true/false, an enumeration item (by name or number), a string, or hexadecimal bytes.
 pub fn parse_value(v: &ScalarVariable, text: &str) -> std::result::Result<Scalar, String> {
     let text = text.trim();
     match v.ty {
@@ -516,17 +679,17 @@ pub fn parse_value(v: &ScalarVariable, text: &str) -> std::result::Result<Scalar
             .map(Scalar::Real)
             .map_err(|_| format!("\"{text}\" is not a number")),
         VarType::Integer => text
-            .parse()
-            .map(Scalar::Integer)
-            .map_err(|_| format!("\"{text}\" is not an integer")),
+            .parse::<i128>()
+            .map_err(|_| format!("\"{text}\" is not an integer"))
+            .and_then(|x| integer_value(v, x)),
         VarType::Enumeration => {
-            if let Ok(x) = text.parse() {
-                return Ok(Scalar::Integer(x));
+            if let Ok(x) = text.parse::<i128>() {
+                return integer_value(v, x);
             }
             v.items
                 .iter()
                 .find(|(n, _)| n == text)
-                .map(|(_, x)| Scalar::Integer(*x))
+                .map(|(_, x)| Scalar::Integer(i128::from(*x)))
                 .ok_or_else(|| {
                     let names: Vec<&str> = v.items.iter().map(|(n, _)| n.as_str()).collect();
                     format!("\"{text}\" is not one of {}", names.join(", "))
@@ -538,5 +701,57 @@ pub fn parse_value(v: &ScalarVariable, text: &str) -> std::result::Result<Scalar
             _ => Err(format!("\"{text}\" is not true or false")),
         },
         VarType::String => Ok(Scalar::String(text.to_string())),
+        VarType::Binary => from_hex(text).map(Scalar::Binary),
+        VarType::Clock => Err(format!("{} is a Clock, which takes no value", v.name)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use model_description::read::Primitive;
+
+    fn variable(ty: VarType, primitive: Primitive) -> ScalarVariable {
+        ScalarVariable {
+            name: "v".into(),
+            value_reference: 1,
+            ty,
+            primitive,
+            causality: "input".into(),
+            variability: "discrete".into(),
+            start: None,
+            unit: None,
+            items: vec![("big".into(), 5_000_000_000)],
+            derivative: None,
+            element: None,
+            clocks: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn values_are_checked_against_their_type() {
+        let int8 = variable(VarType::Integer, Primitive::Int8);
+        assert_eq!(parse_value(&int8, "-128"), Ok(Scalar::Integer(-128)));
+        let err = parse_value(&int8, "300").unwrap_err();
+        assert_eq!(err, "300 is outside the range of Int8 (-128 to 127)");
+        let u64 = variable(VarType::Integer, Primitive::UInt64);
+        assert_eq!(
+            parse_value(&u64, "18446744073709551615"),
+            Ok(Scalar::Integer(u64::MAX.into()))
+        );
+        assert!(parse_value(&u64, "-1").is_err());
+        let e = variable(VarType::Enumeration, Primitive::Int64);
+        assert_eq!(parse_value(&e, "big"), Ok(Scalar::Integer(5_000_000_000)));
+        let b = variable(VarType::Binary, Primitive::Binary);
+        assert_eq!(
+            parse_value(&b, "666f6F"),
+            Ok(Scalar::Binary(b"foo".to_vec()))
+        );
+        assert!(
+            parse_value(&b, "66f")
+                .unwrap_err()
+                .contains("not hexadecimal")
+        );
+        assert_eq!(to_hex(b"foo"), "666f6f");
     }
 }

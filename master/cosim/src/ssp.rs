@@ -132,6 +132,8 @@ pub enum Value {
     String(String),
     /// An enumeration item, by name.
     Enumeration(String),
+    /// `ssv:Binary`: bytes, written as hexadecimal.
+    Binary(Vec<u8>),
 }
 
 /// A value a parameter binding gives a connector (or variable).
@@ -170,14 +172,54 @@ pub struct System {
     /// Units defined in the SSD and in the parameter sets it binds.
     pub units: Vec<Unit>,
     pub experiment: Experiment,
+    /// One FMU run alone, not an SSP ([`System::of_fmu`]).
+    pub single: bool,
     /// The unpacked archive, kept as long as the system (when `load` unpacked it).
     _dir: Option<tempfile::TempDir>,
 }
 
 impl System {
-    /// `archive:member`, how messages name a file inside the archive.
+    /// `archive:member`, how messages name a file inside the archive (a single FMU: its
+    /// path).
     pub fn member(&self, member: &str) -> String {
+        if self.single {
+            return self.archive.display().to_string();
+        }
         format!("{}:{member}", self.archive.display())
+    }
+
+    /// The FMU at `fmu` alone, as instance `name` (Model Exchange with `exchange`), with
+    /// its DefaultExperiment as fmusim reads it: start 0 and stop 1 where it gives none;
+    /// the step is the experiment's `stepSize` where given.
+    pub fn of_fmu(
+        fmu: &Path,
+        name: &str,
+        exchange: bool,
+        experiment: Option<model_description::read::Experiment>,
+    ) -> System {
+        let e = experiment.unwrap_or_default();
+        System {
+            name: name.to_string(),
+            archive: fmu.to_path_buf(),
+            components: vec![Component {
+                name: name.to_string(),
+                source: fmu.display().to_string(),
+                fmu: fmu.to_path_buf(),
+                connectors: Vec::new(),
+                model_exchange: exchange,
+            }],
+            connectors: Vec::new(),
+            connections: Vec::new(),
+            parameters: Vec::new(),
+            units: Vec::new(),
+            experiment: Experiment {
+                start: Some(e.start.unwrap_or(0.0)),
+                stop: Some(e.stop.unwrap_or(1.0)),
+                step: e.step,
+            },
+            single: true,
+            _dir: None,
+        }
     }
 
     pub fn component(&self, name: &str) -> Option<&Component> {
@@ -467,6 +509,7 @@ pub fn parse(text: &str, archive: &Path, root_dir: &Path) -> Result<System> {
         parameters,
         units,
         experiment,
+        single: false,
         _dir: None,
     })
 }
@@ -723,6 +766,9 @@ fn read_bindings(
                 }),
                 "String" => Value::String(need()?.to_string()),
                 "Enumeration" => Value::Enumeration(need()?.to_string()),
+                "Binary" => Value::Binary(crate::slave::from_hex(need()?).map_err(|e| {
+                    set_doc.invalid(element, format_args!("parameter {pname}: {e}"))
+                })?),
                 other => {
                     return Err(set_doc.invalid(
                         element,

@@ -194,7 +194,11 @@ pub fn linearize(fmu: &Path, at: &Point) -> Result<Linearization> {
                 instance.set_boolean(&vr, &[i32::from(text == "true" || text == "1")]),
                 &format!("setting {name}"),
             )?,
-            VarType::String => bail!("--set {name}: String parameters are not supported here"),
+            // An FMI 2.0 FMU (the only version linearized) has neither Binary nor Clock.
+            VarType::String | VarType::Binary | VarType::Clock => bail!(
+                "--set {name}: {} parameters are not supported here",
+                v.ty.name()
+            ),
         }
     }
     check(
