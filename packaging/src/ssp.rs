@@ -225,8 +225,12 @@ impl System {
         }
         let ok = match port.ty.as_str() {
             "Real" => value.parse::<f64>().is_ok_and(f64::is_finite),
-            "Integer" | "Enumeration" => value.parse::<i32>().is_ok(),
+            "Integer" => value.parse::<i32>().is_ok(),
+            "Enumeration" => port.item(value).is_some(),
             "Boolean" => matches!(value, "true" | "false"),
+            "Binary" => {
+                value.len().is_multiple_of(2) && value.bytes().all(|b| b.is_ascii_hexdigit())
+            }
             _ => true,
         };
         if !ok {
@@ -365,11 +369,16 @@ impl System {
             // Inputs first, then outputs, as the SSD schema's examples order them.
             for kind in ["input", "output"] {
                 for p in c.info.ports.iter().filter(|p| p.causality == kind) {
+                    // An ssc:Enumeration must name an ssd:Enumerations entry; the connector
+                    // leaves its type to the FMU instead (SSP 1.0 makes the type optional).
+                    let ty = match p.ty.as_str() {
+                        "Enumeration" => String::new(),
+                        t => format!("<ssc:{t}/>"),
+                    };
                     let _ = writeln!(
                         x,
-                        "          <ssd:Connector name=\"{}\" kind=\"{kind}\"><ssc:{}/></ssd:Connector>",
+                        "          <ssd:Connector name=\"{}\" kind=\"{kind}\">{ty}</ssd:Connector>",
                         e(&p.name),
-                        p.ty
                     );
                 }
             }
@@ -377,7 +386,11 @@ impl System {
             stated_values(&mut x, c, &unconnected, &self.values);
             x.push_str("      </ssd:Component>\n");
         }
-        x.push_str("    </ssd:Elements>\n    <ssd:Connections>\n");
+        x.push_str("    </ssd:Elements>\n");
+        // The schema wants at least one ssd:Connection inside ssd:Connections.
+        if !connections.is_empty() {
+            x.push_str("    <ssd:Connections>\n");
+        }
         for c in &connections {
             let _ = writeln!(
                 x,
@@ -388,7 +401,9 @@ impl System {
                 e(&c.to.1)
             );
         }
-        x.push_str("    </ssd:Connections>\n");
+        if !connections.is_empty() {
+            x.push_str("    </ssd:Connections>\n");
+        }
         let step = self.step;
         let _ = writeln!(
             x,
@@ -475,7 +490,12 @@ fn stated_values(
         .info
         .ports
         .iter()
-        .filter(|p| matches!(p.ty.as_str(), "Real" | "Integer" | "Boolean" | "String"))
+        .filter(|p| {
+            matches!(
+                p.ty.as_str(),
+                "Real" | "Integer" | "Boolean" | "String" | "Binary" | "Enumeration"
+            )
+        })
         .filter_map(|p| {
             if let Some(v) = value_of(p) {
                 return Some((p, v));
@@ -483,6 +503,24 @@ fn stated_values(
             let open =
                 p.causality == "input" && unconnected.contains(&format!("{}.{}", c.name, p.name));
             open.then(|| p.start.clone()).flatten().map(|v| (p, v))
+        })
+        // ssv:Integer is 32-bit (xs:int): a wider start value stays the FMU's own; an
+        // ssv:Enumeration names its item.
+        .filter_map(|(p, v)| {
+            let stated = match p.ty.as_str() {
+                "Integer" => v.trim().parse::<i32>().is_ok().then_some(v),
+                "Enumeration" => p.item(&v).map(str::to_string),
+                _ => Some(v),
+            };
+            if stated.is_none() {
+                eprintln!(
+                    "quadfmu-package: note: {}.{}: its value cannot be written as an ssv:{} (SSP \
+                     1.0 takes 32-bit integers and enumeration item names); the system leaves it \
+                     to the FMU",
+                    c.name, p.name, p.ty
+                );
+            }
+            stated.map(|v| (p, v))
         })
         .collect();
     if open.is_empty() {
@@ -572,6 +610,7 @@ mod tests {
                         ty: "Real".into(),
                         start: Some("0.5".into()),
                         unit: None,
+                        items: Vec::new(),
                     })
                     .collect(),
                 model_exchange: false,
@@ -705,6 +744,7 @@ mod tests {
             ty: "Integer".into(),
             start: Some("1".into()),
             unit: None,
+            items: Vec::new(),
         });
         let mut s = system(vec![component("plant", &[("y", "output")]), world]);
         s.formation(2, 2.0, &["world".to_string()]).unwrap();
@@ -746,5 +786,40 @@ mod tests {
         assert!(
             ssd.contains("<ssv:Parameter name=\"k\"><ssv:Real value=\"2.5\"/></ssv:Parameter>")
         );
+    }
+
+    /// A component alone has no ssd:Connections (the schema wants one connection in it);
+    /// an enumeration connector leaves its type to the FMU; binaries, enumeration items
+    /// and array elements are stated one parameter each; a start value wider than
+    /// ssv:Integer's 32 bits is left to the FMU.
+    #[test]
+    fn stated_values_of_every_kind_and_no_empty_connections() {
+        let port = |name: &str, ty: &str, start: &str| Port {
+            name: name.into(),
+            causality: "input".into(),
+            ty: ty.into(),
+            start: Some(start.into()),
+            unit: None,
+            items: vec![("Option 1".into(), 1), ("Option 2".into(), 2)],
+        };
+        let mut c = component("m", &[]);
+        c.info.ports = vec![
+            port("e", "Enumeration", "2"),
+            port("b", "Binary", "666f6f"),
+            port("u[1]", "Real", "1"),
+            port("u[2]", "Real", "2"),
+            port("big", "Integer", "18446744073709551615"),
+        ];
+        let ssd = system(vec![c]).ssd().unwrap();
+        assert!(!ssd.contains("ssd:Connections"), "{ssd}");
+        assert!(ssd.contains(r#"<ssd:Connector name="e" kind="input"></ssd:Connector>"#));
+        for stated in [
+            r#"<ssv:Parameter name="e"><ssv:Enumeration value="Option 2"/></ssv:Parameter>"#,
+            r#"<ssv:Parameter name="b"><ssv:Binary value="666f6f"/></ssv:Parameter>"#,
+            r#"<ssv:Parameter name="u[2]"><ssv:Real value="2"/></ssv:Parameter>"#,
+        ] {
+            assert!(ssd.contains(stated), "{stated} in {ssd}");
+        }
+        assert!(!ssd.contains(r#"<ssv:Parameter name="big""#));
     }
 }

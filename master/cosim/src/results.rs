@@ -710,7 +710,12 @@ mod tests {
             text,
             "time,i,u,s,b,x\n0.0,-9223372036854775808,18446744073709551615,\"say \"\"hi\"\", twice\",666f6f,0.5\n"
         );
-        assert!(std::fs::metadata(dir.path().join("r.parquet")).unwrap().len() > 100);
+        assert!(
+            std::fs::metadata(dir.path().join("r.parquet"))
+                .unwrap()
+                .len()
+                > 100
+        );
     }
 
     #[test]
