@@ -350,14 +350,26 @@ def test_the_native_master_mixes_fmi3_co_simulation_and_fmi2_model_exchange(quad
         assert np.array_equal(systems["mixed"][k], systems["fmi2"][k]), k
 
 
-def test_the_native_master_says_it_does_not_integrate_fmi3_model_exchange(quadfmu_bin, tmp_path):
-    from master_helpers import PACKAGE, run
+def test_the_native_master_integrates_fmi3_model_exchange_as_fmi2(quadfmu_bin, tmp_path):
+    """The seed scenario with plant and controller as FMI 3.0 Model Exchange (a 20 ms
+    motor lag), integrated by the master with each solver: the FMI 2.0 Model Exchange run,
+    value for value (the same binaries through the other version's functions)."""
+    from master_helpers import PACKAGE, read_csv, run
 
-    ssp = tmp_path / "me3.ssp"
-    done = subprocess.run([str(PACKAGE), "ssp", str(ssp), f"trajectory={fmu3('Trajectory')}",
-                           f"controller={fmu3('CascadedPid')}", f"plant={fmu3('Quadrotor')}",
-                           "--exchange", "plant"], capture_output=True, text=True)
-    assert done.returncode == 0, done.stderr
-    done = run(quadfmu_bin, "run", ssp, "--quiet")
-    assert done.returncode == 1
-    assert "Model Exchange of an FMI 3.0 FMU" in done.stderr, done.stderr
+    fmu2 = packaged("Quadrotor").parent
+    for solver in ("rk4", "dopri5"):
+        runs = {}
+        for label, folder in (("fmi3", FMU3_DIR), ("fmi2", fmu2)):
+            ssp = tmp_path / f"{label}.ssp"
+            done = subprocess.run([str(PACKAGE), "ssp", str(ssp), "--stop", "2",
+                                   f"trajectory={folder / 'Trajectory.fmu'}",
+                                   f"controller={folder / 'CascadedPid.fmu'}", f"plant={folder / 'Quadrotor.fmu'}",
+                                   "--exchange", "plant", "--exchange", "controller",
+                                   "--set", "plant.motor_time_constant=0.02"], capture_output=True, text=True)
+            assert done.returncode == 0, done.stderr
+            out = tmp_path / f"{label}-{solver}.csv"
+            done = run(quadfmu_bin, "run", ssp, "--quiet", "--strict", "--solver", solver, "--out", out)
+            assert done.returncode == 0, done.stderr
+            runs[label] = read_csv(out)
+        for k in ("plant.x", "plant.y", "plant.z", "plant.phi", "plant.theta", "plant.psi", "controller.u1"):
+            assert np.array_equal(runs["fmi3"][k], runs["fmi2"][k]), (solver, k)

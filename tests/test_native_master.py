@@ -236,15 +236,31 @@ def test_an_fmu_with_optional_attributes_runs(quadfmu_bin, quadrotor_fmu, contro
 
 
 def test_an_fmu_error_mid_run_stops_with_results_kept(quadfmu_bin, quadrotor_fmu, python_fmu, tmp_path):
-    """The pythonfmu controller refuses to step past `fail_after`: quadfmu stops there,
-    names the FMU, and keeps the rows before the failure."""
+    """The pythonfmu controller commands NaN from `nan_after` on, which the plant refuses:
+    quadfmu stops there, names the FMU and the call, and keeps the rows before the
+    failure."""
     ssp = make_ssp(tmp_path / "Failing.ssp", plant=quadrotor_fmu, altitude=python_fmu)
     out = tmp_path / "failing.csv"
     env = dict(os.environ, PATH=f"{pathlib.Path(sys.executable).parent}:{os.environ['PATH']}")
-    done = run(quadfmu_bin, "run", ssp, "--out", out, "--stop", "4", "--quiet", "--set", "altitude.fail_after=2.5", env=env)
+    done = run(quadfmu_bin, "run", ssp, "--out", out, "--stop", "4", "--quiet", "--set", "altitude.nan_after=2.5", env=env)
     assert done.returncode != 0
     last = done.stderr.strip().splitlines()[-1]
-    assert "altitude: fmi2DoStep at t = 2.5" in last and "results up to the failure" in last, done.stderr
+    assert "plant: fmi2SetReal failed" in last and "is not a finite number" in last, done.stderr
+    assert "results up to the failure" in last, done.stderr
+    csv = read_csv(out)
+    assert csv["time"][-1] == pytest.approx(2.5) and len(csv["time"]) == 2501
+
+
+def test_an_fmu_that_asks_to_end_the_simulation_ends_the_run(quadfmu_bin, quadrotor_fmu, python_fmu, tmp_path):
+    """The pythonfmu controller refuses to step past `end_after`: fmi2Discard with
+    fmi2Terminated, its last successful time 2.5 s — by FMI 2.0 the slave asks to end
+    the simulation there. The run ends at 2.5 s (exit 0, the FMU named), its rows kept."""
+    ssp = make_ssp(tmp_path / "Ending.ssp", plant=quadrotor_fmu, altitude=python_fmu)
+    out = tmp_path / "ending.csv"
+    env = dict(os.environ, PATH=f"{pathlib.Path(sys.executable).parent}:{os.environ['PATH']}")
+    done = run(quadfmu_bin, "run", ssp, "--out", out, "--stop", "4", "--set", "altitude.end_after=2.5", env=env)
+    assert done.returncode == 0, done.stderr
+    assert "ended at t = 2.5 s after 2500 of 4000 steps: altitude asked to end the simulation at t = 2.5 s" in done.stdout
     csv = read_csv(out)
     assert csv["time"][-1] == pytest.approx(2.5) and len(csv["time"]) == 2501
 

@@ -206,8 +206,8 @@ impl Writer {
         let writer = match Format::of(path) {
             Format::Csv => {
                 let mut out = BufWriter::with_capacity(1 << 20, file);
-                let header = std::iter::once("time")
-                    .chain(names.iter().map(String::as_str))
+                let header = std::iter::once("time".to_string())
+                    .chain(names.iter().map(|n| csv_field(n)))
                     .collect::<Vec<_>>()
                     .join(",");
                 writeln!(out, "{header}").with_context(|| label.clone())?;
@@ -391,6 +391,16 @@ fn csv_text(block: &[f64], width: usize, last: &mut [Last], text: &mut Vec<u8>) 
         end += 1;
     }
     end
+}
+
+/// A column name as a CSV field: quoted (its quotes doubled) where it holds a comma or a
+/// quote, as an element of a 2-D array does (`A[1,2]`).
+fn csv_field(name: &str) -> String {
+    if name.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", name.replace('"', "\"\""))
+    } else {
+        name.to_string()
+    }
 }
 
 /// One CSV line of a row with integer and text columns; numbers as the fast path writes
@@ -716,6 +726,13 @@ mod tests {
                 .len()
                 > 100
         );
+    }
+
+    #[test]
+    fn names_with_commas_are_quoted_in_the_header() {
+        assert_eq!(csv_field("m.A[1,2]"), "\"m.A[1,2]\"");
+        assert_eq!(csv_field("plant.omega[1]"), "plant.omega[1]");
+        assert_eq!(csv_field("a\"b"), "\"a\"\"b\"");
     }
 
     #[test]

@@ -183,6 +183,17 @@ pub fn run(
         let t = plan.time(k);
         sim.advance(t, plan.length(k))?;
         let next = plan.time(k + 1);
+        // An FMU that asked to end the simulation inside this step did not reach `next`:
+        // the run ends at `t`, already observed.
+        if sim.ended_within(next) {
+            finish(sim, observers, t)?;
+            return Ok(Outcome {
+                steps: k,
+                end: t,
+                interrupted: false,
+                ended: sim.ended.clone(),
+            });
+        }
         observe(sim, observers, next)?;
         progress(k + 1, next);
         if sim.ended.is_some() {

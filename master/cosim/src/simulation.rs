@@ -1030,6 +1030,11 @@ impl Simulation {
                     self.ended.get_or_insert((s.name.clone(), te));
                 }
             }
+            // An FMU that ended inside the step did not reach t + h: the caches keep the
+            // values at t, the run's last point.
+            if self.ended_within(t + h) {
+                return Ok(());
+            }
         }
         run_ops(
             &mut self.exchange,
@@ -1039,6 +1044,13 @@ impl Simulation {
             (t, h),
             &mut self.ended,
         )
+    }
+
+    /// Whether an FMU asked to end the simulation before `t` (inside the step to it).
+    pub fn ended_within(&self, t: f64) -> bool {
+        self.ended
+            .as_ref()
+            .is_some_and(|(_, te)| *te < t - 1e-9 * t.abs().max(1.0))
     }
 
     /// The recorded values at the current communication point (from the caches).
