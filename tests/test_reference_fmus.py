@@ -457,3 +457,22 @@ def test_fmi1_fmus_are_refused_with_the_reason(quadfmu_bin, tmp_path, kind):
     done = run(quadfmu_bin, "run", swapped, "--out", tmp_path / "d.csv")
     assert done.returncode == 1
     assert "m (" in done.stderr and "resources/Dahlquist.fmu): modelDescription.xml: fmiVersion=\"1.0\"" in done.stderr
+
+
+def test_an_fmu_alone_is_named_after_its_model(quadfmu_bin, tmp_path):
+    """Alone, the results go to results/<model>.csv, the columns named by variable; the
+    options that belong to systems (--plant) or to an FMU alone (--interface) are usage
+    errors elsewhere (exit 2); an interface the FMU does not have is refused."""
+    path = fmu("3.0", "Dahlquist")
+    done = run(quadfmu_bin, "run", path, "--quiet", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "results" / "Dahlquist.csv").read_text().startswith("time,x\n")
+    done = run(quadfmu_bin, "run", path, "--plant", path, cwd=tmp_path)
+    assert done.returncode == 2 and "an FMU run alone has none to replace" in done.stderr
+    ssp = make_ssp(tmp_path / "d.ssp", m=path)
+    done = run(quadfmu_bin, "run", ssp, "--interface", "me", cwd=tmp_path)
+    assert done.returncode == 2 and "--interface chooses how an FMU run alone is instantiated" in done.stderr
+    done = run(quadfmu_bin, "run", ssp, "--set", "x=2", cwd=tmp_path)
+    assert done.returncode == 2 and "expected INSTANCE.VARIABLE=VALUE" in done.stderr
+    done = run(quadfmu_bin, "run", fmu("3.0", "Clocks"), "--interface", "me", cwd=tmp_path)
+    assert done.returncode == 1 and "--interface me: " in done.stderr and "has no <ModelExchange>" in done.stderr

@@ -203,6 +203,18 @@ fn single_fmu(path: &Path, interface: Option<crate::InterfaceArg>) -> Result<ssp
         Some(crate::InterfaceArg::Cs) => false,
         None => md.co_simulation.is_none() && md.model_exchange.is_some(),
     };
+    let (has, element) = if exchange {
+        (md.model_exchange.is_some(), "ModelExchange")
+    } else {
+        (md.co_simulation.is_some(), "CoSimulation")
+    };
+    if interface.is_some() && !has {
+        bail!(
+            "--interface {}: {} has no <{element}>",
+            if exchange { "me" } else { "cs" },
+            path.display()
+        );
+    }
     let name = if md.model_name.is_empty() {
         path.file_stem()
             .map(|s| s.to_string_lossy().into_owned())

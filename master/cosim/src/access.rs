@@ -212,14 +212,6 @@ impl Access {
         access
     }
 
-    pub fn len(&self) -> usize {
-        self.names.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.names.is_empty()
-    }
-
     /// The FMI function a kind's fast path calls.
     fn plain_function(&self, v3: bool, set: bool) -> String {
         let verb = if set { "Set" } else { "Get" };
