@@ -50,7 +50,10 @@ def close(a, b, rel=1e-9):
 @pytest.mark.parametrize("name", NAMES)
 def test_fmusim_runs_every_fmu_with_its_defaults(name, version, interface, tmp_path):
     """fmusim with nothing but the interface type: the DefaultExperiment, every start
-    value the FMU's own; no error, no warning, and every output it records is finite."""
+    value the FMU's own; no error, no warning, every output it records finite — and the
+    same FMU alone in `quadfmu run` (its solver rk4, fmusim's Euler: with the defaults
+    nothing moves that a solver could tell apart) gives fmusim's every column."""
+    from test_reference_fmus import assert_equal_columns, read
     fmusim = tool("fmusim")
     fmu = packaged(FMU_DIR if version == "2.0" else FMU3_DIR, name)
     out = tmp_path / "fmusim.csv"
@@ -63,6 +66,12 @@ def test_fmusim_runs_every_fmu_with_its_defaults(name, version, interface, tmp_p
     assert r["time"][-1] == pytest.approx(10.0) and len(r["time"]) > 1000
     for k, v in r.items():
         assert np.all(np.isfinite(v)), k
+    ours = tmp_path / "quadfmu.csv"
+    done = run(QUADFMU, "run", fmu, "--interface", interface, "--quiet", "--out", ours)
+    assert done.returncode == 0, done.stderr
+    # The MPC's solve_time is a wall-clock reading: no two runs agree on it.
+    theirs = {k: v for k, v in read(out).items() if k != "solve_time"}
+    assert_equal_columns(read(ours), theirs, 1e-12, f"{name} {version} {interface}")
 
 
 # --- FMUComplianceChecker -------------------------------------------------------------
