@@ -39,9 +39,11 @@ $(VENV)/.installed: tests/requirements.txt | system-deps
 	$(PY) -m pip install -q --disable-pip-version-check -r tests/requirements.txt
 	touch $@
 
+# The Linux libraries against glibc 2.17 (zig through cargo-zigbuild, pip-installed into
+# target/zigbuild; the native build where they cannot be had): tools/linux.sh.
 fmus: system-deps
 	$(CARGO) build --release -p packaging
-	$(CARGO) build --profile dist $(FMU_CRATES)
+	CARGO=$(CARGO) tools/linux.sh $(FMU_CRATES)
 	windows=$$(CARGO=$(CARGO) tools/windows.sh $(FMU_CRATES)) && \
 	  target/release/quadfmu-package fmu $(MODEL_LIBS) --out $(FMU_DIR) --fmi3 $(FMU3_DIR) $$windows \
 	  --resources Trajectory=trajectory/resources --resources World=environment/world/resources
