@@ -49,11 +49,14 @@ has_libclang || missing+=(libclang-dev)
 command -v xmllint >/dev/null || missing+=(libxml2-utils)
 # cmake builds the OSQP solver's C sources (the Mpc controller, crate osqp-sys).
 command -v cmake >/dev/null || missing+=(cmake)
+# readelf: tests/test_portability.py reads the FMU libraries' symbol versions with it.
+command -v readelf >/dev/null || missing+=(binutils)
 # The TrueType font `quadfmu compare` writes its plots' text with.
 [ -f "$root"/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf ] || missing+=(fonts-dejavu-core)
 python3 -c 'import venv, ensurepip' 2>/dev/null || missing+=(python3-venv)
-# The Ray test runs its head in a network namespace with only the loopback (unshare, ip).
-command -v unshare >/dev/null || missing+=(util-linux)
+# The Ray test runs its head in a network namespace with only the loopback (unshare, ip);
+# tools/linux.sh installs zig under a lock (flock).
+{ command -v unshare && command -v flock; } >/dev/null || missing+=(util-linux)
 command -v ip >/dev/null || missing+=(iproute2)
 if $browser && ! command -v chromium >/dev/null; then missing+=(chromium); fi
 
