@@ -133,7 +133,10 @@ def test_a_panic_is_caught_at_the_c_boundary_when_built_like_the_fmus():
     """The export layer's own tests (tests/state_machine.rs: a panic in the model becomes
     fmi2Error, Reset recovers; nothing reaches stderr), built by tools/linux.sh exactly as the
     FMU libraries are: the dist profile, zig's linker and libunwind, glibc 2.17."""
-    done = subprocess.run([ROOT / "tools" / "linux.sh", "test", "-p", "fmu", "--test", "state_machine"],
+    # With the FMU crates selected too, features unify as in `make fmus`, whose compiled
+    # dependencies are then reused: only the test itself is built.
+    crates = [arg for d in sorted((ROOT / "exports").glob("*-fmu")) for arg in ("-p", d.name)]
+    done = subprocess.run([ROOT / "tools" / "linux.sh", "test", "-p", "fmu", *crates, "--test", "state_machine"],
                           cwd=ROOT, capture_output=True, text=True, timeout=3600)
     if done.returncode == 77:
         pytest.skip(done.stderr.strip().splitlines()[-1])
@@ -148,3 +151,17 @@ def test_a_panic_is_caught_at_the_c_boundary_when_built_like_the_fmus():
     needs = version_needs(ROOT / binary[1])
     assert not [n for names in needs.values() for n in names if too_new(n)], needs
     assert "libgcc_s.so.1" not in needed(ROOT / binary[1])
+
+
+def test_without_zig_the_script_says_why_in_one_line():
+    done = subprocess.run([ROOT / "tools" / "linux.sh", "test", "-p", "fmu"], cwd=ROOT, capture_output=True,
+                          text=True, timeout=60, env={**os.environ, "QUADFMU_OLD_GLIBC": "0"})
+    assert done.returncode == 77, done.stderr
+    assert done.stderr.strip() == ("quadfmu: the Linux FMU libraries are not built against glibc 2.17: "
+                                   f"QUADFMU_OLD_GLIBC=0; they need this machine's {os.confstr('CS_GNU_LIBC_VERSION')}")
+
+
+@pytest.mark.parametrize("args", [[], ["quadrotor-fmu"], ["-p"], ["--release", "-p", "fmu"]])
+def test_the_script_refuses_what_it_does_not_know(args):
+    done = subprocess.run([ROOT / "tools" / "linux.sh", *args], cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2 and done.stderr.startswith("usage: tools/linux.sh"), done.stderr
