@@ -205,6 +205,24 @@ def test_a_pythonfmu_controller_flies_our_plant(quadfmu_bin, quadrotor_fmu, pyth
     assert abs(read_csv(out)["plant.z"][-1] - 2.0) < 0.05
 
 
+def test_a_pythonfmu_whose_import_fails_is_an_error_not_a_crash(quadfmu_bin, quadrotor_fmu, tmp_path):
+    """pythonfmu logs the ImportError during fmi2Instantiate with a NULL category: the
+    master's logger takes it (it used to dereference the NULL: SIGSEGV, no output) and
+    the error quotes the FMU's reason."""
+    where = tmp_path / "broken"
+    where.mkdir()
+    (where / "quadfmu_build_time_only.py").write_text("")
+    broken = build_pythonfmu("BrokenImport.py", where)
+    ssp = make_ssp(tmp_path / "Broken.ssp", plant=quadrotor_fmu, altitude=broken)
+    env = dict(os.environ, PATH=f"{pathlib.Path(sys.executable).parent}:{os.environ['PATH']}")
+    for quiet in ([], ["--quiet"]):
+        done = run(quadfmu_bin, "run", ssp, "--out", tmp_path / "b.csv", "--stop", "1", *quiet, env=env)
+        assert done.returncode == 1, (done.returncode, done.stderr)
+        last = done.stderr.strip().split("quadfmu: error: ")[-1]
+        assert last.startswith(f"altitude ({ssp}:resources/BrokenImport.fmu): fmi2Instantiate failed"), done.stderr
+        assert "No module named 'quadfmu_build_time_only'" in last, done.stderr
+
+
 OPTIONAL = {
     'generationTool="quadfmu': 'author="A. Tester" version="3.1" copyright="(c) nobody" license="MIT" '
                                'generationDateAndTime="2026-12-12T10:00:00Z" generationTool="quadfmu',
