@@ -49,7 +49,7 @@ def test_an_fmu_that_cannot_vary_its_step_refuses_a_shorter_last_step(quadfmu_bi
     assert 'canHandleVariableCommunicationStepSize="false"' in zipfile.ZipFile(fixed).read("modelDescription.xml").decode()
     ssp = make_ssp(tmp_path / "Fixed.ssp", trajectory=trajectory_fmu, controller=controller_fmu, plant=fixed)
     done = run(quadfmu_bin, "run", ssp, "--step", "0.0015", "--out", tmp_path / "r.csv")
-    assert done.returncode == 1
+    assert done.returncode == 2, done.stderr  # an option that does not fit the system
     assert "does not divide" in done.stderr and "cannot take a shorter last step" in done.stderr, done.stderr
     assert "plant" in done.stderr
     done = run(quadfmu_bin, "run", ssp, "--step", "0.002", "--stop", "1", "--out", tmp_path / "r.csv")
@@ -71,12 +71,52 @@ def test_an_fmu_that_cannot_vary_its_step_refuses_a_shorter_last_step(quadfmu_bi
     (["--wait"], "--view"),
     (["--algorithm", "magic"], "invalid value 'magic'"),
     (["--frobnicate"], "unexpected argument '--frobnicate'"),
+    # These exited 1.
+    (["--stop", "-1"], "the stop time must be after the start time (got start 0, stop -1)"),
+    (["--start", "20"], "the stop time must be after the start time"),
+    (["--step", "1e-13"], "that is too many to run"),
+    # A name nothing has: the names meant, or the components there are.
+    (["--set", "plant.mass=1.5"], "plant.mass: plant has no variable mass (did you mean `m` (Mass)?)"),
+    (["--set", "*.mass=1.5"], "*.mass: no component has a variable mass (did you mean `m`"),
+    (["--set", "plant.kbb=1"], "(did you mean `kb`"),
+    (["--set", "controler.kp_x=1"],
+     "there is no component named controler (did you mean `controller`?); the system's components are trajectory, controller, plant"),
+    (["--set", "plant.x=1"], "plant.x: cannot be set, it is a continuous output"),
+    (["--set", "plant.m=heavy"], 'plant.m: "heavy" is not a number (plant.m is a Real)'),
+    (["--set", "plant.dynamics=fast"], '"fast" is not one of seed, rigid_body'),
 ])
 def test_usage_errors_exit_2_with_a_message(quadfmu_bin, tmp_path, args, words):
     done = run(quadfmu_bin, "run", *args, "--out", tmp_path / "r.csv")
     assert done.returncode == 2, (done.returncode, done.stderr)
     assert words in done.stderr, done.stderr
     assert "panicked" not in done.stderr
+    assert not (tmp_path / "r.csv").exists()
+
+
+@pytest.mark.parametrize("name", ["r.txt", "r", "r.CSV.gz"])
+def test_a_results_file_of_unknown_kind_is_refused(quadfmu_bin, tmp_path, name):
+    """It used to be written as CSV whatever its name."""
+    done = run(quadfmu_bin, "run", "--out", tmp_path / name)
+    assert done.returncode == 2, done.stderr
+    assert "unknown kind of results file; give .csv, or .parquet (.pq) for Parquet" in done.stderr, done.stderr
+    assert not (tmp_path / name).exists()
+
+
+def test_a_result_beyond_10_gb_is_refused_unless_forced(quadfmu_bin, tmp_path):
+    """`--step 1e-9` only warned (about 10070 GB) and started writing, 7 GB in 20 s."""
+    out = tmp_path / "huge.csv"
+    done = run(quadfmu_bin, "run", "--step", "1e-9", "--out", out)
+    assert done.returncode == 2, done.stderr
+    assert ("this run's results (10000000001 rows of 53 columns in" in done.stderr
+            and "would be about 10070.0 GB, more than the 10 GB quadfmu writes without --force" in done.stderr), done.stderr
+    assert not out.exists()
+    # Parquet is estimated at half: 100,000 s of every output is about 50 GB.
+    done = run(quadfmu_bin, "run", "--stop", "100000", "--out", tmp_path / "huge.parquet")
+    assert done.returncode == 2 and "about 50.4 GB" in done.stderr, done.stderr
+    # Written less often it fits.
+    done = run(quadfmu_bin, "run", "--stop", "20000", "--output-interval", "1", "--record", "plant.z",
+               "--out", out, "--quiet")
+    assert done.returncode == 0, done.stderr
 
 
 def test_help_version_completions_and_a_bare_command(quadfmu_bin):
@@ -163,7 +203,7 @@ def test_fly_the_seed_scenario_around_an_imported_plant(quadfmu_bin, tmp_path):
 
 def test_a_huge_run_warns_and_ctrl_c_ends_it_cleanly(quadfmu_bin, tmp_path):
     out = tmp_path / "big.csv"
-    with started(quadfmu_bin, "run", "--stop", "100000", "--out", out) as process:
+    with started(quadfmu_bin, "run", "--stop", "100000", "--force", "--out", out) as process:
         warning = process.stderr.readline()
         # 52 outputs of the three FMUs and the time.
         assert "warning: this run writes 100000001 rows of 53 columns" in warning, warning

@@ -81,8 +81,15 @@ def test_a_failed_run_is_a_row_not_the_end(quadfmu_bin, tmp_path):
 @pytest.mark.parametrize("args, message", [
     (["--trajectories", "spiral"], "choose from"),
     (["--conditions", "wind"], "expected nominal"),
-    (["--controllers", "Nope"], "Nope.fmu is missing"),
+    (["--controllers", "Nope"], "Nope.fmu is not in the folder"),
+    # It said "is missing … run `make fmus`" with every FMU built (exit 1).
+    (["--controllers", "Lqrr"], "controller Lqrr (did you mean Lqr?)"),
+    (["--controllers", "Lqrr"], ": CascadedPid, Se3Geometric, Lqr, SlidingMode, Backstepping, Mpc"),
+    (["--controllers", "Trajectory"], "is not a drop-in controller"),
+    (["--stop", "-1"], "-1 must be above 0"),
+    (["--fmus", "/nonexistent"], "/nonexistent/Trajectory.fmu is missing"),
 ])
 def test_bad_arguments_are_refused_with_a_reason(quadfmu_bin, tmp_path, args, message):
-    done = run(quadfmu_bin, "compare", "--out", tmp_path, *args)
-    assert done.returncode != 0 and message in done.stderr, done.stderr
+    done = run(quadfmu_bin, "compare", "--out", tmp_path / "out", *args)
+    assert done.returncode == 2 and message in done.stderr, done.stderr
+    assert not (tmp_path / "out").exists()

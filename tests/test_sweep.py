@@ -130,6 +130,74 @@ def test_campaign_errors_are_usage_errors(quadfmu_bin, tmp_path):
     assert done.returncode == 2 and "INSTANCE.VARIABLE" in done.stderr
 
 
+WIND_SSP = ROOT / "target" / "fmu" / "CircleTrackingWind.ssp"
+
+
+@pytest.mark.parametrize("body, words", [
+    ('[random]\n"plant.m" = { uniform = [0, inf] }\n', "plant.m: uniform needs finite a < b (got 0.0, inf)"),
+    ('[random]\n"plant.mass" = { uniform = [1, 2] }\n', "plant.mass: plant has no variable mass (did you mean `m` (Mass)?)"),
+    ('[grid]\n"controler.kp_x" = [1, 2]\n', "the system's components are trajectory, controller, plant, wind"),
+    ('[random]\n"wind.seed" = { uniform = [0, 1000] }\n',
+     "wind.seed: its draws are Real numbers; draw whole numbers with { integers = [low, high] } (wind.seed is an Integer)"),
+    ('[set]\n"plant.drag_x" = "strong"\n', 'plant.drag_x: "strong" is not a number (plant.drag_x is a Real)'),
+    ('stop = -1.0\n', "the campaign's plan: the stop time must be after the start time"),
+    ('time_series = true\nstep = 1e-5\nstop = 100.0\n', "more than the 10 GB quadfmu writes without --force"),
+])
+def test_a_campaign_that_cannot_run_is_refused_before_anything_is_written(quadfmu_bin, tmp_path, body, words):
+    """Each used to run every run to failure and exit 0, or to panic (uniform on [0, inf],
+    exit 101), leaving progress files behind; now exit 2 and nothing written."""
+    path = tmp_path / "c.toml"
+    path.write_text(f'system = "{WIND_SSP}"\nsamples = 2\n' + body)
+    out = tmp_path / "out"
+    done = run(quadfmu_bin, "sweep", path, "--out", out)
+    assert done.returncode == 2, (done.returncode, done.stderr)
+    assert words in done.stderr, done.stderr
+    assert "panicked" not in done.stderr
+    assert not out.exists(), list(out.iterdir())
+    # Corrected, the campaign runs: nothing of the refused one is in its way.
+    path.write_text(f'system = "{WIND_SSP}"\nsamples = 2\nstop = 0.2\n[random]\n"wind.seed" = {{ integers = [0, 1000] }}\n')
+    done = run(quadfmu_bin, "sweep", path, "--out", out, "-q")
+    assert done.returncode == 0, done.stderr
+
+
+def test_integer_draws_seed_the_wind(quadfmu_bin, tmp_path):
+    c = tmp_path / "seeds.toml"
+    c.write_text(f'system = "{WIND_SSP}"\nsamples = 4\nstop = 4.0\nseed = 3\n'
+                 '[random]\n"wind.seed" = { integers = [1, 1000000] }\n')
+    done = run(quadfmu_bin, "sweep", c, "--out", tmp_path, "-q")
+    assert done.returncode == 0, done.stderr
+    t = table(tmp_path / "seeds.csv")
+    assert set(t["status"]) == {"ok"}
+    seeds = [int(s) for s in t["wind.seed"].astype(str)]
+    assert all(1 <= s < 1000000 for s in seeds) and len(set(seeds)) == 4, seeds
+    # Each run is `quadfmu run --set wind.seed=K`, and different seeds blow differently.
+    assert len(set(t["rms_x"])) == 4
+    md = (tmp_path / "seeds.md").read_text()
+    assert "whole numbers 1 ≤ k < 1000000, uniform" in md
+
+
+def test_a_campaign_whose_every_run_failed_exits_1(quadfmu_bin, tmp_path):
+    c = campaign(tmp_path, "doomed", '[grid]\n"plant.m" = [-1.0, -2.0]\n')
+    done = run(quadfmu_bin, "sweep", c, "--out", tmp_path, "-q")
+    assert done.returncode == 1, done.stderr
+    last = done.stderr.strip().splitlines()[-1]
+    assert last.startswith("quadfmu: error: every run of campaign doomed failed (2 of 2;"), last
+    assert "run 0: " in last and "plant.m" in last, last
+    assert list(table(tmp_path / "doomed.csv")["status"]) == ["failed", "failed"]
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--runs", "0..1", "--table", "shard.txt"], "--table shard.txt: unknown kind of results file"),
+    (["-j", "0"], "0 is not in 1.."),
+])
+def test_sweep_usage_errors_exit_2(quadfmu_bin, tmp_path, args, words):
+    c = campaign(tmp_path, "u", '[grid]\n"plant.m" = [1.2]\n')
+    done = run(quadfmu_bin, "sweep", c, "--out", tmp_path / "out", *args, cwd=tmp_path)
+    assert done.returncode == 2, (done.returncode, done.stderr)
+    assert words in done.stderr, done.stderr
+    assert not (tmp_path / "out").exists() and not (tmp_path / "shard.txt").exists()
+
+
 def test_ray_gives_the_local_table_on_200_runs(quadfmu_bin, tmp_path):
     body = 'samples = 100\n[grid]\n"plant.m" = [1.1, 1.3]\n[random]\n"plant.Jx" = { uniform = [0.02, 0.026] }\n"controller.kp_x" = { normal = [2.5, 0.2] }\n'
     c = campaign(tmp_path, "ray200", body)

@@ -47,6 +47,8 @@ pub struct ScalarVariable {
     pub items: Vec<(String, i32)>,
     /// A state derivative: the position (0-based) of the state it is the derivative of.
     pub derivative: Option<usize>,
+    /// Its `description` attribute (what a user searching for a name reads).
+    pub description: Option<String>,
 }
 
 /// A unit of `<UnitDefinitions>`: SI base-unit exponents, and `factor`, `offset` such that
@@ -303,6 +305,7 @@ fn parse3(root: roxmltree::Node, mut md: ModelDescription) -> Result<ModelDescri
             unit,
             items,
             derivative: None,
+            description: v.attribute("description").map(str::to_string),
         });
     }
     let position: std::collections::HashMap<u32, usize> = md
@@ -423,6 +426,7 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
                 .and_then(|d| d.checked_sub(1)),
             unit,
             items,
+            description: v.attribute("description").map(str::to_string),
         });
     }
     let count = md.variables.len();

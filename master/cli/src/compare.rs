@@ -38,6 +38,11 @@ pub fn command(args: CompareArgs) -> Outcome {
         fmu_dir(&args)?,
     )
     .map_err(Failure::usage)?;
+    study.check_fmus().map_err(Failure::usage)?;
+    // Where the report goes, before the runs: a folder that cannot be made ends nothing
+    // late.
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| Failure::usage(anyhow!("--out {}: {e}", args.out.display())))?;
     let runs = study.runs();
     eprintln!(
         "quadfmu compare: {} controllers x {} trajectories x {} conditions = {runs} runs, on {} threads",

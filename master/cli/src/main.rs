@@ -4,6 +4,7 @@
 //! Exit codes: 0 done, 1 a failed run (or command), 2 a usage error, 130 interrupted.
 
 mod bench;
+mod checks;
 mod compare;
 mod files;
 mod linearize;
@@ -200,6 +201,9 @@ pub struct RunArgs {
     /// Treat warnings (unconnected inputs, disagreeing parameters, …) as errors.
     #[arg(long)]
     strict: bool,
+    /// Write the results even when they would take more than 10 GB.
+    #[arg(long)]
+    force: bool,
     /// Print only errors and the results.
     #[arg(long, short)]
     quiet: bool,
@@ -236,6 +240,7 @@ impl RunArgs {
             tolerance: 1e-8,
             loop_iterations: 100,
             strict: false,
+            force: false,
             quiet: true,
             view: false,
             wait: false,
@@ -278,10 +283,10 @@ pub struct CompareArgs {
     #[arg(long, default_value = "nominal,mass+30%,motor-lag-40ms")]
     conditions: String,
     /// Length of each run.
-    #[arg(long, default_value_t = 10.0, value_parser = positive)]
+    #[arg(long, default_value_t = 10.0, value_parser = positive, allow_hyphen_values = true)]
     stop: f64,
     /// Communication step.
-    #[arg(long, default_value_t = 1e-3, value_parser = positive)]
+    #[arg(long, default_value_t = 1e-3, value_parser = positive, allow_hyphen_values = true)]
     step: f64,
     /// The folder with Quadrotor.fmu, Trajectory.fmu and the controllers' FMUs
     /// [default: target/fmu of the checkout]
@@ -303,8 +308,8 @@ pub struct SweepArgs {
     /// The campaign file (TOML; see docs/sweep.md).
     campaign: PathBuf,
     /// Parallel workers [default: one per core].
-    #[arg(long, short = 'j')]
-    workers: Option<usize>,
+    #[arg(long, short = 'j', value_parser = clap::value_parser!(u32).range(1..))]
+    workers: Option<u32>,
     /// Where CAMPAIGN.csv, .parquet, .md, the plots and the progress file go.
     #[arg(long, short, default_value = "results")]
     out: PathBuf,
@@ -318,9 +323,13 @@ pub struct SweepArgs {
     /// Print the number of runs and exit.
     #[arg(long)]
     count: bool,
-    /// Exit with status 1 when a run failed (its row says why either way).
+    /// Exit with status 1 when a run failed (its row says why either way; when every run
+    /// failed, the status is 1 without it).
     #[arg(long)]
     strict: bool,
+    /// Write time series even when they would take more than 10 GB.
+    #[arg(long)]
+    force: bool,
     /// No progress bar, no summary.
     #[arg(long, short)]
     quiet: bool,
@@ -378,8 +387,20 @@ pub struct Failure {
 }
 
 impl From<anyhow::Error> for Failure {
+    /// Exit 1, or 2 when the error is a refusal of what the user asked
+    /// ([`::sweep::Refused`]: names, values, a plan or a result the system cannot take).
     fn from(error: anyhow::Error) -> Self {
-        Failure { code: 1, error }
+        let refused = error.chain().any(|e| e.is::<::sweep::Refused>());
+        Failure {
+            code: if refused { 2 } else { 1 },
+            error,
+        }
+    }
+}
+
+impl From<::sweep::Refused> for Failure {
+    fn from(refused: ::sweep::Refused) -> Self {
+        Failure::usage(refused.into())
     }
 }
 

@@ -131,6 +131,7 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
         },
     };
     let mut sim = Simulation::new(&system, options)?;
+    crate::checks::start_values(&sim, &values)?;
     let loaded = Instant::now();
     let start = args.start.or(system.experiment.start).unwrap_or(0.0);
     let stop = args.stop.or(system.experiment.stop).unwrap_or(10.0);
@@ -140,7 +141,8 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
         .iter()
         .find(|s| !s.can_vary_step())
         .map(|s| s.label.clone());
-    let plan = Plan::new(start, stop, step, fixed.as_deref())?;
+    let plan = Plan::new(start, stop, step, fixed.as_deref())
+        .map_err(|e| sweep::Refused::from_error(&e))?;
     sim.initialize(start, Some(stop), &values)?;
     let mut warnings = sim.warnings.clone();
     notes.extend(sim.loops.iter().cloned());
@@ -222,6 +224,9 @@ fn use_plant(
 pub fn command(args: RunArgs) -> Outcome {
     cosim::fmu_log::install(args.quiet);
     catch_interrupts();
+    if let Some(out) = &args.out {
+        sweep::check::result_file(out, "--out")?;
+    }
     let mut p = prepare(&args)?;
     for n in &p.notes {
         if !args.quiet {
@@ -264,15 +269,8 @@ pub fn command(args: RunArgs) -> Outcome {
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("results/{}.csv", p.system.name)));
     let rows = points.div_ceil(every);
-    let bytes = results::csv_size(rows, selected.len());
-    if bytes > (1 << 30) {
-        eprintln!(
-            "quadfmu: warning: this run writes {rows} rows of {} columns to {}, about {:.1} GB as CSV; \
-             --output-interval or --record write less, a .parquet file takes about half",
-            selected.len() + 1,
-            out.display(),
-            bytes as f64 / 1e9
-        );
+    if let Some(w) = crate::checks::result_size(&out, rows, selected.len(), args.force)? {
+        eprintln!("quadfmu: warning: {w}");
     }
     let mut writer = Recorder::create(&p.sim, &out, selected, every)?;
     let mut vehicles = Tracking::each(&p.sim);

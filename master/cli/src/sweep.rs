@@ -21,6 +21,19 @@ fn parse_range(text: &str) -> Result<std::ops::Range<u64>, Failure> {
     }
 }
 
+/// "every run of campaign … failed …" when a whole campaign (not a shard: its runs may be
+/// the campaign's few failing ones) ran and none of its runs succeeded.
+fn all_failed(request: &sweep::Request, rows: &[sweep::table::Row]) -> Option<String> {
+    if request.shard.is_some() || rows.is_empty() || rows.iter().any(|r| r.ok()) {
+        return None;
+    }
+    let n = rows.len();
+    Some(format!(
+        "every run of campaign {} failed ({n} of {n}; their errors are in the table); run {}: {}",
+        request.campaign.name, rows[0].run, rows[0].error
+    ))
+}
+
 pub fn command(args: SweepArgs) -> Outcome {
     cosim::fmu_log::install(true);
     catch_interrupts();
@@ -44,7 +57,9 @@ pub fn command(args: SweepArgs) -> Outcome {
             )));
         }
     };
-    let workers = args.workers.unwrap_or_else(rayon::current_num_threads);
+    let workers = args
+        .workers
+        .map_or_else(rayon::current_num_threads, |w| w as usize);
     let total = match &shard {
         Some((r, _)) => r.end.saturating_sub(r.start),
         None => campaign.count(),
@@ -74,6 +89,7 @@ pub fn command(args: SweepArgs) -> Outcome {
         out: args.out.clone(),
         workers,
         shard,
+        force: args.force,
     };
     let started = Instant::now();
     let report = sweep::sweep(&request, &INTERRUPTED, &|done, _| {
@@ -125,6 +141,10 @@ pub fn command(args: SweepArgs) -> Outcome {
                 .join("\n")
                 .trim_end()
         );
+    }
+    if let Some(why) = all_failed(&request, &report.rows) {
+        eprintln!("quadfmu: error: {why}");
+        return Ok(ExitCode::FAILURE);
     }
     Ok(if failed > 0 && args.strict {
         ExitCode::FAILURE

@@ -2,7 +2,7 @@
 //! Trajectory FMU) and plant conditions (changes to the Quadrotor's parameters only, so
 //! the controllers keep their nominal constants and the table shows robustness).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Result, anyhow, bail};
 
@@ -80,6 +80,86 @@ impl Study {
     pub fn runs(&self) -> usize {
         self.controllers.len() * self.trajectories.len() * self.conditions.len()
     }
+
+    /// The FMUs the study flies are in its folder: Trajectory, Quadrotor and each
+    /// controller (one it lacks is named with the controllers it has).
+    pub fn check_fmus(&self) -> Result<()> {
+        for fmu in ["Trajectory", "Quadrotor"] {
+            let path = self.fmus.join(format!("{fmu}.fmu"));
+            if !path.is_file() {
+                bail!(
+                    "{} is missing: `quadfmu compare` flies the FMUs of {} (run `make fmus`, or give --fmus DIR)",
+                    path.display(),
+                    self.fmus.display()
+                );
+            }
+        }
+        let found = controllers_in(&self.fmus);
+        for name in &self.controllers {
+            if found.contains(name) {
+                continue;
+            }
+            let close: Vec<&String> = found
+                .iter()
+                .filter(|f| {
+                    strsim::damerau_levenshtein(&f.to_lowercase(), &name.to_lowercase()) <= 2
+                })
+                .collect();
+            let meant = match close.as_slice() {
+                [] => String::new(),
+                [one, ..] => format!(" (did you mean {one}?)"),
+            };
+            let file = self.fmus.join(format!("{name}.fmu"));
+            let why = if file.is_file() {
+                "is not a drop-in controller (it has no outputs omega_cmd[1] … omega_cmd[4])"
+            } else {
+                "is not in the folder"
+            };
+            bail!(
+                "controller {name}{meant}: {} {why}; the controllers in {}: {}",
+                file.display(),
+                self.fmus.display(),
+                if found.is_empty() {
+                    "none (run `make fmus`, or give --fmus DIR)".to_string()
+                } else {
+                    found.join(", ")
+                }
+            );
+        }
+        Ok(())
+    }
+}
+
+/// The drop-in controllers among the FMUs in `dir` (by file name, without `.fmu`): those
+/// that command the plant's four rotors. Shipped ones first, in the tables' order.
+pub fn controllers_in(dir: &Path) -> Vec<String> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut found: Vec<String> = entries
+        .filter_map(|e| {
+            let path = e.ok()?.path();
+            let stem = path.file_stem()?.to_str()?.to_string();
+            (path.extension()? == "fmu").then_some((stem, path))
+        })
+        .filter(|(_, path)| {
+            model_description::read::from_fmu(path).is_ok_and(|md| {
+                (1..=4).all(|i| {
+                    md.variable(&format!("omega_cmd[{i}]"))
+                        .is_some_and(|v| v.causality == "output")
+                })
+            })
+        })
+        .map(|(stem, _)| stem)
+        .collect();
+    let rank = |n: &String| {
+        CONTROLLERS
+            .iter()
+            .position(|c| c == n)
+            .unwrap_or(CONTROLLERS.len())
+    };
+    found.sort_by(|a, b| rank(a).cmp(&rank(b)).then(a.cmp(b)));
+    found
 }
 
 /// A reference preset: the Trajectory FMU's `shape` and the parameters it needs.

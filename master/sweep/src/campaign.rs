@@ -20,6 +20,7 @@
 //! "plant.Jx" = { uniform = [0.02, 0.026] }
 //! "plant.kb" = { normal = [1.5e-5, 1e-6] }
 //! "wind.w20" = { lognormal = [0.0, 0.5] }   # exp(N(μ, σ²))
+//! "wind.seed" = { integers = [0, 1000000] }  # a whole number, 0 ≤ k < 1000000
 //! ```
 //!
 //! Runs are numbered: grid points in order, each with `samples` draws. Run k's draws come
@@ -62,6 +63,74 @@ pub enum Axis {
     Uniform(f64, f64),
     Normal(f64, f64),
     LogNormal(f64, f64),
+    /// Whole numbers, each of low ≤ k < high equally likely (numpy's `integers`).
+    Integers(i64, i64),
+}
+
+/// A random axis ready to draw from.
+pub(crate) enum Sampler {
+    Uniform(Uniform<f64>),
+    Normal(Normal<f64>),
+    LogNormal(LogNormal<f64>),
+    Integers(Uniform<i64>),
+}
+
+impl Sampler {
+    /// The distribution of a random axis (`None` for grid values), or why it has none:
+    /// parameters that are not finite, or whose draws would not be.
+    pub(crate) fn of(axis: &Axis) -> Result<Option<Sampler>> {
+        let finite = |xs: [f64; 2]| xs.iter().all(|x| x.is_finite());
+        Ok(Some(match *axis {
+            Axis::Values(_) => return Ok(None),
+            Axis::Uniform(a, b) if finite([a, b]) && a < b => Sampler::Uniform(
+                Uniform::new(a, b).map_err(|e| anyhow!("uniform on [{a:?}, {b:?}]: {e}"))?,
+            ),
+            Axis::Uniform(a, b) => bail!("uniform needs finite a < b (got {a:?}, {b:?})"),
+            Axis::Normal(m, s) if finite([m, s]) && s >= 0.0 => {
+                Sampler::Normal(Normal::new(m, s).map_err(|e| anyhow!("normal: {e}"))?)
+            }
+            // The median exp(μ) must be a number: beyond about μ = 709 every draw is inf.
+            Axis::LogNormal(m, s) if finite([m, s]) && s >= 0.0 && m.exp().is_finite() => {
+                Sampler::LogNormal(LogNormal::new(m, s).map_err(|e| anyhow!("lognormal: {e}"))?)
+            }
+            Axis::Normal(m, s) | Axis::LogNormal(m, s) => {
+                let kind = if matches!(axis, Axis::Normal(..)) {
+                    "normal"
+                } else {
+                    "lognormal"
+                };
+                bail!(
+                    "{kind} needs a finite centre and a finite spread ≥ 0{} (got {m:?}, {s:?})",
+                    if kind == "lognormal" {
+                        ", exp(μ) a number"
+                    } else {
+                        ""
+                    }
+                )
+            }
+            Axis::Integers(low, high) if low < high => {
+                Sampler::Integers(Uniform::new(low, high).map_err(|e| anyhow!("integers: {e}"))?)
+            }
+            Axis::Integers(low, high) => {
+                bail!("integers needs low < high (high is excluded; got {low}, {high})")
+            }
+        }))
+    }
+
+    fn draw(&self, rng: &mut rand_pcg::Pcg64) -> Value {
+        match self {
+            Sampler::Uniform(d) => Value::real(d.sample(rng)),
+            Sampler::Normal(d) => Value::real(d.sample(rng)),
+            Sampler::LogNormal(d) => Value::real(d.sample(rng)),
+            Sampler::Integers(d) => {
+                let k = d.sample(rng);
+                Value {
+                    text: k.to_string(),
+                    number: Some(k as f64),
+                }
+            }
+        }
+    }
 }
 
 /// A start value as the command line gives it: the text `--set` would take, and its
@@ -197,11 +266,17 @@ fn grid_axis(key: &str, v: &toml::Value) -> Result<Axis> {
             a + (b - a) * k as f64 / (n - 1) as f64
         }
     };
+    if !(a.is_finite() && b.is_finite()) {
+        bail!("{key}: {kind} needs finite ends (got {a:?}, {b:?})");
+    }
     let values: Vec<f64> = match kind.as_str() {
         "linspace" => (0..n).map(at).collect(),
         "logspace" => (0..n).map(|k| 10f64.powf(at(k))).collect(),
         other => bail!("{key}: unknown grid \"{other}\" (linspace or logspace)"),
     };
+    if let Some(x) = values.iter().find(|x| !x.is_finite()) {
+        bail!("{key}: {kind} [{a}, {b}, {n}] reaches {x}, which is not a finite number");
+    }
     Ok(Axis::Values(values.into_iter().map(Value::real).collect()))
 }
 
@@ -209,17 +284,30 @@ fn random_axis(key: &str, v: &toml::Value) -> Result<Axis> {
     let table = v
         .as_table()
         .filter(|t| t.len() == 1)
-        .ok_or_else(|| anyhow!("{key}: a random parameter is {{ uniform = [a, b] }}, {{ normal = [mean, sd] }} or {{ lognormal = [mu, sigma] }}"))?;
+        .ok_or_else(|| anyhow!("{key}: a random parameter is {{ uniform = [a, b] }}, {{ normal = [mean, sd] }}, {{ lognormal = [mu, sigma] }} or {{ integers = [low, high] }}"))?;
     let (kind, spec) = table.iter().next().expect("one entry");
-    let (a, b) = pair(spec, key, kind)?;
-    let axis = match kind.as_str() {
-        "uniform" if a < b => Axis::Uniform(a, b),
-        "uniform" => bail!("{key}: uniform needs a < b (got {a}, {b})"),
-        "normal" if b >= 0.0 => Axis::Normal(a, b),
-        "lognormal" if b >= 0.0 => Axis::LogNormal(a, b),
-        "normal" | "lognormal" => bail!("{key}: {kind}'s spread must be ≥ 0 (got {b})"),
-        other => bail!("{key}: unknown distribution \"{other}\" (uniform, normal or lognormal)"),
+    let axis = if kind == "integers" {
+        let whole = |x: &toml::Value| {
+            x.as_integer()
+                .ok_or_else(|| anyhow!("{key}: integers takes whole numbers [low, high], not {x}"))
+        };
+        let list = spec
+            .as_array()
+            .filter(|a| a.len() == 2)
+            .ok_or_else(|| anyhow!("{key}: integers takes [low, high]"))?;
+        Axis::Integers(whole(&list[0])?, whole(&list[1])?)
+    } else {
+        let (a, b) = pair(spec, key, kind)?;
+        match kind.as_str() {
+            "uniform" => Axis::Uniform(a, b),
+            "normal" => Axis::Normal(a, b),
+            "lognormal" => Axis::LogNormal(a, b),
+            other => bail!(
+                "{key}: unknown distribution \"{other}\" (uniform, normal, lognormal or integers)"
+            ),
+        }
     };
+    Sampler::of(&axis).map_err(|e| anyhow!("{key}: {e}"))?;
     Ok(axis)
 }
 
@@ -333,15 +421,12 @@ impl Campaign {
                     g += 1;
                     list[chosen[g - 1]].clone()
                 }
-                Axis::Uniform(a, b) => {
-                    Value::real(Uniform::new(*a, *b).expect("a < b").sample(&mut rng))
-                }
-                Axis::Normal(m, s) => {
-                    Value::real(Normal::new(*m, *s).expect("s ≥ 0").sample(&mut rng))
-                }
-                Axis::LogNormal(m, s) => {
-                    Value::real(LogNormal::new(*m, *s).expect("s ≥ 0").sample(&mut rng))
-                }
+                // Parsing and `check::campaign` refuse an axis without a sampler before
+                // any run; NaN is what the FMU would refuse, not a panic.
+                random => match Sampler::of(random) {
+                    Ok(Some(sampler)) => sampler.draw(&mut rng),
+                    _ => Value::real(f64::NAN),
+                },
             };
             values.push((key.clone(), v));
         }
@@ -450,5 +535,47 @@ mod tests {
         assert!(err("[random]\n\"a.m\" = { beta = [2, 1] }").contains("unknown distribution"));
         assert!(err("samples = 0").contains("samples"));
         assert!(err("colour = 1").contains("unknown field"));
+        // Bounds no draw can come from, refused when read (uniform on [0, inf] panicked
+        // in the first run).
+        let random = |spec: &str| err(&format!("[random]\n\"a.m\" = {{ {spec} }}"));
+        assert_eq!(
+            random("uniform = [0, inf]"),
+            "a.m: uniform needs finite a < b (got 0.0, inf)"
+        );
+        assert_eq!(
+            random("uniform = [-1e308, 1e308]"),
+            "a.m: uniform on [-1e308, 1e308]: Non-finite range in uniform distribution"
+        );
+        assert!(random("normal = [nan, 1]").contains("finite centre"));
+        assert!(random("normal = [0, inf]").contains("finite spread"));
+        assert!(random("lognormal = [800, 1]").contains("exp(μ) a number"));
+        assert!(random("integers = [5, 5]").contains("low < high (high is excluded"));
+        assert!(random("integers = [0, 1.5]").contains("whole numbers"));
+        let grid = |spec: &str| err(&format!("[grid]\n\"a.m\" = {{ {spec} }}"));
+        assert!(grid("linspace = [0, inf, 3]").contains("finite ends"));
+        assert_eq!(
+            grid("logspace = [300, 400, 2]"),
+            "a.m: logspace [300, 400, 2] reaches inf, which is not a finite number"
+        );
+    }
+
+    #[test]
+    fn integers_are_whole_numbers_with_the_high_end_excluded() {
+        let c = Campaign::parse("samples = 6000\n[random]\n\"wind.seed\" = { integers = [1, 7] }")
+            .unwrap();
+        let mut counts = [0u32; 8];
+        for k in 0..c.count() {
+            let v = &c.run(k).values[0].1;
+            let n: i64 = v.text.parse().expect("a whole number as text");
+            assert_eq!(v.number, Some(n as f64));
+            counts[n as usize] += 1;
+        }
+        assert_eq!((counts[0], counts[7]), (0, 0), "{counts:?}");
+        // A fair die: each face 1000 ± 4 standard deviations (about 37).
+        assert!(
+            counts[1..7].iter().all(|&n| n.abs_diff(1000) < 150),
+            "{counts:?}"
+        );
+        assert_eq!(c.run(42), c.run(42));
     }
 }

@@ -12,6 +12,8 @@ use cosim::results::{self, Recorder};
 use cosim::{Library, Observer, Plan, Simulation, ssp};
 
 use crate::campaign::{Campaign, Run};
+use crate::check::{self, Refused};
+use model_description::read::ModelDescription;
 
 /// The tracking metrics of a run, computed as it goes (the one definition, `metrics`).
 pub struct Tracking {
@@ -113,10 +115,14 @@ pub struct Setup {
     pub series: Option<PathBuf>,
     /// The `instance.variable` columns the tracking metrics read, if the system has them.
     tracked: Option<Vec<String>>,
+    /// How many columns a run's time series has (its outputs).
+    outputs: usize,
 }
 
 impl Setup {
-    /// `system`: the campaign's system file (the caller resolves the default).
+    /// `system`: the campaign's system file (the caller resolves the default). A campaign
+    /// whose names, values or plan the system cannot take is [`Refused`] here, before any
+    /// run.
     pub fn new(campaign: Campaign, system: &Path, series: Option<PathBuf>) -> Result<Setup> {
         let loaded = ssp::load(system, system)?;
         let library = Library::load(&loaded)?;
@@ -137,16 +143,25 @@ impl Setup {
                 .map(|i| probe.columns[i].clone())
                 .collect()
         });
+        let components: Vec<(&str, &ModelDescription)> = probe
+            .slaves
+            .iter()
+            .map(|s| (s.name.as_str(), &s.description))
+            .collect();
+        check::campaign(&campaign, &components)?;
+        let outputs = probe.columns.len();
         drop(probe);
-        let plan = Plan::new(start, stop, step, fixed.as_deref())?;
+        let plan = Plan::new(start, stop, step, fixed.as_deref())
+            .map_err(|e| Refused(format!("the campaign's plan: {e:#}")))?;
         let every = match campaign.output_interval {
             None => 1,
             Some(dt) => {
                 let n = dt / step;
                 if !(n >= 1.0 && (n - n.round()).abs() <= 1e-9 * n) {
-                    return Err(anyhow!(
+                    return Err(Refused(format!(
                         "output_interval {dt}: must be a positive multiple of the step {step}"
-                    ));
+                    ))
+                    .into());
                 }
                 n.round() as u64
             }
@@ -160,7 +175,17 @@ impl Setup {
             every,
             series,
             tracked,
+            outputs,
         })
+    }
+
+    /// About how many bytes `runs` runs' time series take as CSV (0 without them).
+    pub fn series_bytes(&self, runs: u64) -> u64 {
+        if self.series.is_none() {
+            return 0;
+        }
+        let rows = (self.plan.count() + 1).div_ceil(self.every);
+        results::csv_size(rows, self.outputs).saturating_mul(runs)
     }
 
     /// The file run `index`'s outputs go to.

@@ -5,6 +5,7 @@
 //! where it stopped; a range of runs can be run alone (what the Ray runner shards).
 
 pub mod campaign;
+pub mod check;
 pub mod execute;
 pub mod summary;
 pub mod table;
@@ -17,6 +18,7 @@ use std::sync::atomic::AtomicBool;
 use anyhow::{Context, Result, bail};
 
 pub use campaign::Campaign;
+pub use check::Refused;
 pub use execute::{Outcome, Setup, Tracking};
 use table::{Progress, Row};
 
@@ -32,6 +34,8 @@ pub struct Request {
     pub workers: usize,
     /// Only these runs, into `table` alone (no progress file, no summary): a shard.
     pub shard: Option<(Range<u64>, PathBuf)>,
+    /// Write time series beyond [`check::LARGEST_RESULT`].
+    pub force: bool,
 }
 
 /// What a sweep did.
@@ -51,23 +55,42 @@ impl Request {
 }
 
 /// Runs the request; `progress` hears (runs done, runs in all) after each run.
+///
+/// A campaign that cannot run as written — names no component has, values of the wrong
+/// type, a plan the system cannot take, time series beyond [`check::LARGEST_RESULT`] — is
+/// refused ([`Refused`]) before anything is written.
 pub fn sweep(
     request: &Request,
     stop: &AtomicBool,
     progress: &(dyn Fn(u64, u64) + Sync),
 ) -> Result<Report> {
     let c = &request.campaign;
-    std::fs::create_dir_all(&request.out).with_context(|| format!("{}", request.out.display()))?;
     let total = c.count();
+    if let Some((range, _)) = &request.shard
+        && (range.end > total || range.start >= range.end)
+    {
+        return Err(Refused(format!(
+            "runs {}..{}: the campaign has runs 0..{total}",
+            range.start, range.end
+        ))
+        .into());
+    }
+    if let Some((_, table)) = &request.shard {
+        check::result_file(table, "--table")?;
+    }
+    let setup = Setup::new(c.clone(), &request.system, Some(request.path("")))?;
+    let runs = request
+        .shard
+        .as_ref()
+        .map_or(total, |(r, _)| r.end - r.start);
+    check::result_size(
+        setup.series_bytes(runs),
+        "the campaign's time series",
+        "set a longer output_interval, or time_series = false",
+        request.force,
+    )?;
+    std::fs::create_dir_all(&request.out).with_context(|| format!("{}", request.out.display()))?;
     if let Some((range, table)) = &request.shard {
-        if range.end > total || range.start >= range.end {
-            bail!(
-                "runs {}..{}: the campaign has runs 0..{total}",
-                range.start,
-                range.end
-            );
-        }
-        let setup = Setup::new(c.clone(), &request.system, Some(request.path("")))?;
         let todo: Vec<u64> = range.clone().collect();
         let count = std::sync::atomic::AtomicU64::new(0);
         let outcomes = setup.execute(&todo, request.workers, stop, &|_| {
@@ -90,6 +113,14 @@ pub fn sweep(
         request.path(".progress.csv"),
         request.path(".progress.toml"),
     );
+    // A progress file without a finished run holds nothing to resume: start over.
+    let finished = std::fs::read_to_string(&progress_file)
+        .map(|t| t.lines().skip(1).any(|l| !l.trim().is_empty()))
+        .unwrap_or(false);
+    if progress_file.exists() && !finished {
+        std::fs::remove_file(&progress_file)
+            .with_context(|| format!("{}", progress_file.display()))?;
+    }
     if progress_file.exists() {
         let was = std::fs::read_to_string(&stamp).unwrap_or_default();
         if was != request.text {
@@ -109,7 +140,6 @@ pub fn sweep(
     let todo: Vec<u64> = (0..total)
         .filter(|k| !done.iter().any(|r| r.run == *k))
         .collect();
-    let setup = Setup::new(c.clone(), &request.system, Some(request.path("")))?;
     if let Some(dir) = &setup.series {
         std::fs::create_dir_all(dir)?;
     }
@@ -167,11 +197,12 @@ pub fn sweep(
     })
 }
 
-/// A table as CSV, or Parquet for `.parquet`.
+/// A table as CSV (`.csv`), or Parquet (`.parquet`, `.pq`).
 pub fn write_table(path: &Path, c: &Campaign, rows: &[Row]) -> Result<()> {
-    match path.extension().and_then(|e| e.to_str()) {
-        Some("parquet" | "pq") => table::write_parquet(path, c, rows),
-        _ => table::write_csv(path, c, rows),
+    if check::result_file(path, "table")? {
+        table::write_parquet(path, c, rows)
+    } else {
+        table::write_csv(path, c, rows)
     }
 }
 

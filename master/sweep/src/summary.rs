@@ -72,6 +72,7 @@ fn describe(axis: &Axis) -> String {
         Axis::Uniform(a, b) => format!("uniform on [{a}, {b}]"),
         Axis::Normal(m, s) => format!("normal, mean {m}, sd {s}"),
         Axis::LogNormal(m, s) => format!("lognormal, exp(N({m}, {s}²))"),
+        Axis::Integers(low, high) => format!("whole numbers {low} ≤ k < {high}, uniform"),
     }
 }
 
