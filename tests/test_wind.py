@@ -73,3 +73,35 @@ def test_same_seed_same_wind():
     b = simulate_fmu(str(wind), stop_time=5.0, step_size=0.01, start_values=start)
     c = simulate_fmu(str(wind), stop_time=5.0, step_size=0.01, start_values={**start, "seed": 4})
     assert np.array_equal(a["wind_x"], b["wind_x"]) and not np.array_equal(a["wind_x"], c["wind_x"])
+
+
+STILL = "plant is fed a wind but its aerodynamic coefficients (drag_x, drag_y, drag_z, rotor_drag, " \
+        "rotor_drag_axial, flapping) are all 0, so the wind does nothing"
+
+
+def test_a_wind_on_a_plant_without_aerodynamics_is_a_warning(quadfmu_bin, tmp_path):
+    """The Wind wired to a plant whose coefficients are all 0 (their defaults) does
+    nothing, as docs/wind.md says and users miss: the packager and the master say so."""
+    from master_helpers import PACKAGE, run as run_binary
+
+    parts = [f"{n}={packaged(f)}" for n, f in
+             [("trajectory", "Trajectory"), ("controller", "CascadedPid"), ("plant", "Quadrotor"), ("wind", "Wind")]]
+    ssp = tmp_path / "Still.ssp"
+    done = run_binary(PACKAGE, "ssp", ssp, *parts)
+    assert done.returncode == 0, done.stderr
+    assert f"quadfmu-package: warning: {STILL}; set them, e.g. --set plant.drag_x=0.009" in done.stderr, done.stderr
+    done = run_binary(PACKAGE, "ssp", tmp_path / "Air.ssp", *parts, "--set", "plant.rotor_drag=3e-4")
+    assert done.returncode == 0 and "warning" not in done.stderr, done.stderr
+
+    out = tmp_path / "r.csv"
+    done = run_binary(quadfmu_bin, "run", ssp, "--stop", "0.1", "--out", out)
+    assert done.returncode == 0, done.stderr
+    assert f"quadfmu: warning: {STILL}" in done.stderr, done.stderr
+    assert len([line for line in done.stderr.splitlines() if "fed a wind" in line]) == 1
+    done = run_binary(quadfmu_bin, "run", ssp, "--stop", "0.1", "--out", out, "--set", "plant.drag_x=0.009")
+    assert done.returncode == 0 and "fed a wind" not in done.stderr, done.stderr
+    done = run_binary(quadfmu_bin, "run", ssp, "--stop", "0.1", "--out", out, "--strict")
+    assert done.returncode == 1, done.stderr
+    # The systems quadfmu ships with a wind have their aerodynamics on.
+    done = run_binary(quadfmu_bin, "run", packaged("CircleTrackingWind", ".ssp"), "--stop", "0.1", "--out", out)
+    assert done.returncode == 0 and "fed a wind" not in done.stderr, done.stderr

@@ -270,6 +270,13 @@ fn make_ssp(args: &[String]) -> Result<(), String> {
             "quadfmu-package: note: {input} is not connected: the system states its start value"
         );
     }
+    let still = system.still_air(&connections);
+    if !still.is_empty() {
+        eprintln!(
+            "quadfmu-package: warning: {}",
+            ssp::still_air_warning(&still)
+        );
+    }
     system.write(&out)?;
     println!(
         "{} ({} components, {} connections)",

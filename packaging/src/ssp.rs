@@ -40,6 +40,35 @@ pub struct System {
     pub values: Vec<(String, String, String)>,
 }
 
+/// The Quadrotor's coefficients through which the air acts on it: every one 0 (its
+/// default) and a wind changes nothing.
+pub const AERODYNAMIC_COEFFICIENTS: [&str; 6] = [
+    "drag_x",
+    "drag_y",
+    "drag_z",
+    "rotor_drag",
+    "rotor_drag_axial",
+    "flapping",
+];
+
+/// The inputs a wind reaches a plant through.
+const WIND_INPUTS: [&str; 3] = ["wind_x", "wind_y", "wind_z"];
+
+/// The one-line warning for `plants`, components fed a wind whose aerodynamic
+/// coefficients are all 0 (`quadfmu-package ssp` and `quadfmu run` say the same).
+pub fn still_air_warning(plants: &[String]) -> String {
+    let first = plants.first().map_or("plant", String::as_str);
+    let one = plants.len() == 1;
+    format!(
+        "{} {} fed a wind but {} aerodynamic coefficients ({}) are all 0, so the wind does \
+         nothing; set them, e.g. --set {first}.drag_x=0.009 (docs/quadrotor.md, Aerodynamics)",
+        plants.join(", "),
+        if one { "is" } else { "are" },
+        if one { "its" } else { "their" },
+        AERODYNAMIC_COEFFICIENTS.join(", ")
+    )
+}
+
 /// A connection from `from.0`'s output `from.1` to `to.0`'s input `to.1`.
 #[derive(Debug, PartialEq)]
 pub struct Connection {
@@ -316,6 +345,38 @@ impl System {
             }
         }
         Ok((connections, unconnected))
+    }
+
+    /// The components `connections` feed a wind (`wind_x`, `wind_y`, `wind_z` from another
+    /// component) while every aerodynamic coefficient they have is 0, by their start
+    /// values and the values the system states.
+    pub fn still_air(&self, connections: &[Connection]) -> Vec<String> {
+        let value = |c: &Component, name: &str| -> Option<f64> {
+            let stated = self
+                .values
+                .iter()
+                .rev()
+                .find(|(i, n, _)| *i == c.name && n == name)
+                .map(|(_, _, v)| v.clone());
+            let port = c.info.ports.iter().find(|p| p.name == name)?;
+            stated.or(port.start.clone())?.parse().ok()
+        };
+        self.components
+            .iter()
+            .filter(|c| {
+                connections
+                    .iter()
+                    .any(|k| k.to.0 == c.name && WIND_INPUTS.contains(&k.to.1.as_str()))
+            })
+            .filter(|c| {
+                let values: Option<Vec<f64>> = AERODYNAMIC_COEFFICIENTS
+                    .iter()
+                    .map(|n| value(c, n))
+                    .collect();
+                values.is_some_and(|v| v.iter().all(|&x| x == 0.0))
+            })
+            .map(|c| c.name.clone())
+            .collect()
     }
 
     /// For an input `NAME_k` of a shared component in a system of vehicles, where vehicle
@@ -746,5 +807,42 @@ mod tests {
         assert!(
             ssd.contains("<ssv:Parameter name=\"k\"><ssv:Real value=\"2.5\"/></ssv:Parameter>")
         );
+    }
+
+    #[test]
+    fn a_wind_on_a_plant_without_aerodynamics_is_found() {
+        let mut ports = vec![
+            ("wind_x", "input"),
+            ("wind_y", "input"),
+            ("wind_z", "input"),
+        ];
+        ports.extend(AERODYNAMIC_COEFFICIENTS.map(|n| (n, "parameter")));
+        let mut plant = component("plant", &ports);
+        for p in &mut plant.info.ports {
+            p.start = Some("0.0".into());
+        }
+        let wind = component(
+            "wind",
+            &[
+                ("wind_x", "output"),
+                ("wind_y", "output"),
+                ("wind_z", "output"),
+            ],
+        );
+        let mut s = system(vec![wind, plant]);
+        let (connections, _) = s.connections().unwrap();
+        assert_eq!(s.still_air(&connections), ["plant"]);
+        assert_eq!(
+            still_air_warning(&s.still_air(&connections)),
+            "plant is fed a wind but its aerodynamic coefficients (drag_x, drag_y, drag_z, \
+             rotor_drag, rotor_drag_axial, flapping) are all 0, so the wind does nothing; set \
+             them, e.g. --set plant.drag_x=0.009 (docs/quadrotor.md, Aerodynamics)"
+        );
+        s.set("plant", "rotor_drag", "3e-4").unwrap();
+        assert!(s.still_air(&connections).is_empty());
+        // Without a wind there is nothing to warn of.
+        let alone = system(vec![s.components.remove(1)]);
+        let (connections, _) = alone.connections().unwrap();
+        assert!(alone.still_air(&connections).is_empty());
     }
 }

@@ -1,9 +1,11 @@
 //! What `quadfmu run` checks before the first step, beyond what the master refuses on its
-//! own: start values that name nothing settable (with the names meant), and results of
-//! unknown kind or beyond a sane size.
+//! own: start values that name nothing settable (with the names meant), and systems that
+//! would silently do less than they look like doing.
 
-use cosim::Simulation;
+use anyhow::Result;
+use cosim::{Simulation, ssp};
 use model_description::read::ModelDescription;
+use packaging::ssp::AERODYNAMIC_COEFFICIENTS;
 use sweep::Refused;
 
 /// Every `--set` names a parameter or input of a component and fits its type.
@@ -14,6 +16,36 @@ pub fn start_values(sim: &Simulation, values: &[(String, String, String)]) -> Re
         .map(|s| (s.name.as_str(), &s.description))
         .collect();
     sweep::check::start_values(&components, values)
+}
+
+/// A warning for the components another component feeds a wind while every aerodynamic
+/// coefficient they have is 0: the wind then changes nothing (docs/wind.md). Read from
+/// the initialized FMUs, so parameter sets and `--set` count.
+pub fn still_air(sim: &mut Simulation, system: &ssp::System) -> Result<Option<String>> {
+    let mut still = Vec::new();
+    for slave in &mut sim.slaves {
+        let fed = system.connections.iter().any(|c| {
+            c.to.element.as_deref() == Some(slave.name.as_str())
+                && ["wind_x", "wind_y", "wind_z"].contains(&c.to.connector.as_str())
+                && c.from
+                    .element
+                    .as_ref()
+                    .is_some_and(|from| *from != slave.name)
+        });
+        let vrs: Option<Vec<u32>> = AERODYNAMIC_COEFFICIENTS
+            .iter()
+            .map(|n| slave.variable(n).map(|v| v.value_reference))
+            .collect();
+        let Some(vrs) = vrs.filter(|_| fed) else {
+            continue;
+        };
+        let mut values = vec![0.0; vrs.len()];
+        slave.get_real(&vrs, &mut values)?;
+        if values.iter().all(|&v| v == 0.0) {
+            still.push(slave.name.clone());
+        }
+    }
+    Ok((!still.is_empty()).then(|| packaging::ssp::still_air_warning(&still)))
 }
 
 /// Above this a run's results get a warning (bytes, estimated in the file's format).

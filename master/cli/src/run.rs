@@ -145,6 +145,7 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
         .map_err(|e| sweep::Refused::from_error(&e))?;
     sim.initialize(start, Some(stop), &values)?;
     let mut warnings = sim.warnings.clone();
+    warnings.extend(crate::checks::still_air(&mut sim, &system)?);
     notes.extend(sim.loops.iter().cloned());
     // Parameters the user set on one FMU that another one has with another value.
     let named: Vec<String> = values
