@@ -120,6 +120,8 @@ def test_a_result_beyond_10_gb_is_refused_unless_forced(quadfmu_bin, tmp_path):
 
 
 def test_help_version_completions_and_a_bare_command(quadfmu_bin):
+    done = run(quadfmu_bin, "--help")
+    assert "with FMI 2.0 and FMI 3.0 FMUs (Co-Simulation and Model Exchange)" in " ".join(done.stdout.split()), done.stdout
     for command in ("run", "bench", "view", "import", "completions"):
         done = run(quadfmu_bin, command, "--help")
         assert done.returncode == 0, (command, done.stderr)

@@ -38,8 +38,9 @@ pub fn print_line(text: std::fmt::Arguments) {
     }
 }
 
-/// Co-simulation of FMI 2.0 Co-Simulation FMUs wired by SSP 1.0 systems, with a 3D viewer
-/// and CAD import: the quadfmu quadrotor simulator.
+/// Co-simulation of FMI 2.0 and FMI 3.0 FMUs (Co-Simulation, and Model Exchange integrated
+/// here) wired by SSP 1.0 systems, with a 3D viewer and CAD import: the quadfmu quadrotor
+/// simulator.
 #[derive(Parser)]
 #[command(name = "quadfmu", version, about, long_about = None)]
 struct Cli {
