@@ -271,8 +271,9 @@ impl Model for Trajectory {
         model_name: "Trajectory",
         model_identifier: "Trajectory",
         description: "Reference trajectory for the quadrotor: hover, step, circle (default: the seed's \
-                      unit circle at 1 m, 1 rad/s) or Lissajous/figure-eight, with analytic \
-                      velocity and acceleration",
+                      unit circle at 1 m, 1 rad/s), Lissajous, figure-eight, helix, or \
+                      minimum-snap through waypoints, with analytic velocity, acceleration, \
+                      jerk and snap",
         default_experiment: DefaultExperiment {
             start_time: 0.0,
             stop_time: 10.0,
@@ -334,6 +335,29 @@ impl Model for Trajectory {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The modelDescription's description names every shape (it once missed helix and
+    /// minimum-snap): a new shape must be added here, and so to the description.
+    #[test]
+    fn the_description_names_every_shape() {
+        let named = |shape: Shape| match shape {
+            Shape::Hover => "hover",
+            Shape::Step => "step",
+            Shape::Circle => "circle",
+            Shape::Lissajous => "Lissajous",
+            Shape::FigureEight => "figure-eight",
+            Shape::Helix => "helix",
+            Shape::MinSnap => "minimum-snap",
+        };
+        let description = <Trajectory as Model>::INFO.description;
+        let mut p = Parameters::default();
+        for value in 1..=7 {
+            p.shape = value;
+            let word = named(p.shape());
+            assert!(description.contains(word), "{word}: {description}");
+        }
+        assert!(description.contains("jerk and snap"), "{description}");
+    }
 
     /// Velocity and acceleration are the derivatives of position (central differences).
     #[test]
