@@ -102,6 +102,40 @@ pub struct Reference {
     pub psi: f64,
 }
 
+impl Reference {
+    /// Every output a number — or why not: parameters so large that a derivative (a
+    /// circle's `radius·angular_rate⁴`, say) overflows.
+    fn check(&self, time: f64) -> Result<(), ModelError> {
+        const NAMES: [[&str; 3]; 5] = [
+            ["x_ref", "y_ref", "z_ref"],
+            ["vx_ref", "vy_ref", "vz_ref"],
+            ["ax_ref", "ay_ref", "az_ref"],
+            ["jx_ref", "jy_ref", "jz_ref"],
+            ["sx_ref", "sy_ref", "sz_ref"],
+        ];
+        let values = [
+            self.position,
+            self.velocity,
+            self.acceleration,
+            self.jerk,
+            self.snap,
+        ];
+        let named = NAMES
+            .iter()
+            .flatten()
+            .zip(values.iter().flatten())
+            .chain([(&"psi_ref", &self.psi)]);
+        match named.into_iter().find(|(_, x)| !x.is_finite()) {
+            None => Ok(()),
+            Some((name, x)) => Err(format!(
+                "{name} = {x} at t = {time}: the shape's parameters are too large for its \
+                 derivatives to be numbers"
+            )
+            .into()),
+        }
+    }
+}
+
 /// One sinusoidal axis `c + a·sin(w·t + phase)` and its first four derivatives.
 fn sine(c: f64, a: f64, w: f64, t: f64, phase: f64) -> [f64; 5] {
     let (s, co) = (w * t + phase).sin_cos();
@@ -323,7 +357,7 @@ impl Model for Trajectory {
         self.refresh_spline()?;
         let spline = self.spline.as_ref().map(|(_, s)| s);
         self.out = self.params.at(self.time, spline);
-        Ok(())
+        self.out.check(self.time)
     }
 
     // Model Exchange: no states; the reference is a function of the time the master sets.

@@ -174,7 +174,7 @@ impl Model for Backstepping {
 
     fn calculate_outputs(&mut self) -> Result<(), ModelError> {
         self.compute();
-        Ok(())
+        self.ports.check_outputs()
     }
 }
 

@@ -331,7 +331,7 @@ impl Model for CascadedPid {
 
     fn calculate_outputs(&mut self) -> Result<(), ModelError> {
         self.compute();
-        Ok(())
+        self.ports.check_outputs()
     }
 
     fn derivatives(&mut self) -> Result<(), ModelError> {

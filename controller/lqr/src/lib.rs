@@ -229,7 +229,7 @@ impl Model for Lqr {
 
     fn calculate_outputs(&mut self) -> Result<(), ModelError> {
         self.compute();
-        Ok(())
+        self.ports.check_outputs()
     }
 }
 
@@ -268,6 +268,28 @@ mod tests {
         }
         for i in 0..3 {
             assert_eq!(c.k(i, ATT + 2), 0.0, "K[u{}][psi]", i + 1);
+        }
+    }
+
+    /// A heavy position weight and a light integral weight design at once and stabilise
+    /// the hover model. The closed-loop check by eigenvalues (nalgebra's unbounded Schur
+    /// iteration) took 346 s and 261 s on these; the sign of A − BK takes milliseconds.
+    #[test]
+    fn far_apart_weights_design_a_stabilising_gain() {
+        // (q_position, q_integral, a time by which every mode has decayed: a light
+        // integral weight makes a slow integral mode.)
+        for (position, integral, long) in [(1e6, None, 2e3), (1.0, Some(1e-6), 1e6)] {
+            let mut c = Lqr::new();
+            c.weights.position = position;
+            if let Some(q) = integral {
+                c.weights.integral = q;
+            }
+            c.design().expect("a stabilising design");
+            let (a, b) = linearize::hover(&c.ports.vehicle);
+            let k = DMatrix::from_fn(INPUTS, STATES, |i, j| c.k(i, j));
+            // Every mode decays: e^((A − BK)·T) is small after long enough.
+            let decay = ((a - b * k) * long).exp().norm();
+            assert!(decay < 1e-3, "q_position {position}, {integral:?}: {decay}");
         }
     }
 

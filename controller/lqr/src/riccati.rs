@@ -9,6 +9,35 @@
 
 use nalgebra::DMatrix;
 
+/// The most sweeps of the SVD (it converges in tens): nalgebra's unbounded iteration need
+/// not end on a badly scaled matrix.
+const MAX_ITERATIONS: usize = 10_000;
+
+/// `sign(M)` by Newton's iteration `Z ← (Z/c + c·Z⁻¹)/2`, `c = |det Z|^(1/n)`, until
+/// `Z² = I`; `None` when an iterate is singular (an eigenvalue on the imaginary axis) or
+/// it does not converge in 100 steps.
+fn sign(m: DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let n = m.nrows();
+    let mut z = m;
+    for _ in 0..100 {
+        let lu = z.clone().lu();
+        let det = lu.determinant().abs();
+        let inv = lu.try_inverse()?;
+        let c = if det.is_finite() && det > 0.0 {
+            det.powf(1.0 / n as f64)
+        } else {
+            1.0
+        };
+        let next = (&z / c + inv * c) * 0.5;
+        let change = (&next - &z).norm() / next.norm();
+        z = next;
+        if change < 1e-13 {
+            return z.iter().all(|x| x.is_finite()).then_some(z);
+        }
+    }
+    None
+}
+
 /// The stabilising solution `P` (symmetric, positive semi-definite) and the gain
 /// `K = R⁻¹BᵀP` of `u = −K·x`.
 pub fn care(
@@ -18,6 +47,10 @@ pub fn care(
     r: &DMatrix<f64>,
 ) -> Result<(DMatrix<f64>, DMatrix<f64>), String> {
     let n = a.nrows();
+    let finite = |m: &DMatrix<f64>| m.iter().all(|x| x.is_finite());
+    if ![a, b, q, r].into_iter().all(finite) {
+        return Err("the Riccati equation's matrices are not all finite numbers".into());
+    }
     let r_inv = r
         .clone()
         .try_inverse()
@@ -29,31 +62,12 @@ pub fn care(
     h.view_mut((n, 0), (n, n)).copy_from(&(-q));
     h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
 
-    // Z ← (Z/c + c·Z⁻¹)/2 with c = |det Z|^(1/2n), until Z² = I.
-    let mut z = h;
-    let mut converged = false;
-    for _ in 0..100 {
-        let lu = z.clone().lu();
-        let det = lu.determinant().abs();
-        let inv = lu
-            .try_inverse()
-            .ok_or("the Hamiltonian has eigenvalues on the imaginary axis: is (A, B) stabilisable and (A, Q) detectable?")?;
-        let c = if det.is_finite() && det > 0.0 {
-            det.powf(1.0 / (2 * n) as f64)
-        } else {
-            1.0
-        };
-        let next = (&z / c + inv * c) * 0.5;
-        let change = (&next - &z).norm() / next.norm();
-        z = next;
-        if change < 1e-13 {
-            converged = true;
-            break;
-        }
-    }
-    if !converged {
-        return Err("the sign-function iteration for the Riccati equation did not converge".into());
-    }
+    let z = sign(h).ok_or(
+        "the sign-function iteration for the Riccati equation did not converge: the \
+         Hamiltonian has eigenvalues on or near the imaginary axis (is (A, B) stabilisable \
+         and (A, Q) detectable?), or weights and vehicle constants of very different \
+         magnitudes",
+    )?;
     // [W12; W22 + I]·P = −[W11 + I; W21], solved in the least-squares sense.
     let w11 = z.view((0, 0), (n, n)).into_owned();
     let w12 = z.view((0, n), (n, n)).into_owned();
@@ -66,23 +80,28 @@ pub fn care(
     let mut rhs = DMatrix::<f64>::zeros(2 * n, n);
     rhs.view_mut((0, 0), (n, n)).copy_from(&(-(w11 + &eye)));
     rhs.view_mut((n, 0), (n, n)).copy_from(&(-w21));
+    // Bounded iterations: nalgebra's unbounded SVD and Schur iterations need not end on
+    // badly scaled matrices.
     let p = lhs
-        .svd(true, true)
+        .try_svd(true, true, f64::EPSILON, MAX_ITERATIONS)
+        .ok_or("Riccati: the SVD of the stable subspace did not converge")?
         .solve(&rhs, 1e-14)
         .map_err(|e| format!("Riccati: {e}"))?;
     let p = (&p + p.transpose()) * 0.5;
     let k = r_inv * b.transpose() * &p;
     // An unstabilisable mode still gives a solution of the iteration, not a stabilising one.
+    // A − BK is Hurwitz exactly when its sign is −I: the same quadratically convergent
+    // iteration, where an eigenvalue solver (nalgebra's Schur) took minutes on the LQR's
+    // 15 states at q_position = 1e6.
     let closed = a - b * &k;
-    if let Some(ev) = closed
-        .complex_eigenvalues()
-        .iter()
-        .find(|ev| ev.re >= 0.0 || ev.re.is_nan())
-    {
-        return Err(format!(
-            "no stabilising Riccati solution (closed-loop eigenvalue {ev}): (A, B) is not \
+    let stable = finite(&closed)
+        && sign(closed).is_some_and(|s| (s + &eye).norm() <= 1e-6 * (n as f64).sqrt());
+    if !stable {
+        return Err(
+            "no stabilising Riccati solution (A − BK is not Hurwitz): (A, B) is not \
              stabilisable or (A, Q) not detectable"
-        ));
+                .into(),
+        );
     }
     Ok((p, k))
 }

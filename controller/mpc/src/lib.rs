@@ -333,6 +333,7 @@ impl Model for Mpc {
     }
 
     fn calculate_outputs(&mut self) -> Result<(), ModelError> {
-        Ok(self.compute()?)
+        self.compute()?;
+        self.ports.check_outputs()
     }
 }

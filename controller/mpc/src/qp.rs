@@ -97,6 +97,18 @@ impl Qp {
             + DMatrix::<f64>::identity(n, n) * design.r_acceleration)
             * 2.0;
         let linear = gamma.transpose() * &qbar * &phi * 2.0;
+        // Weights so far apart (or so large) that the Hessian is not a positive definite
+        // matrix of numbers: refused here, with the weights, before OSQP says only
+        // "non-convex".
+        if !hessian.iter().chain(linear.iter()).all(|x| x.is_finite())
+            || hessian.clone().cholesky().is_none()
+        {
+            return Err(format!(
+                "MPC: the QP's Hessian is not positive definite in floating point (q_position = \
+                 {}, q_velocity = {}, r_acceleration = {}): choose weights of closer magnitudes",
+                design.q_position, design.q_velocity, design.r_acceleration
+            ));
+        }
         // Variables [w_x; w_y; w_z]: P is block diagonal, upper triangle stored.
         let mut p = DMatrix::<f64>::zeros(3 * n, 3 * n);
         for axis in 0..3 {

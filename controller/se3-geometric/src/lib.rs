@@ -186,6 +186,6 @@ impl Model for Se3Geometric {
 
     fn calculate_outputs(&mut self) -> Result<(), ModelError> {
         self.compute();
-        Ok(())
+        self.ports.check_outputs()
     }
 }

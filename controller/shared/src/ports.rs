@@ -73,6 +73,58 @@ pub struct Ports {
     pub vehicle: Vehicle,
 }
 
+impl Ports {
+    /// The outputs, each a number — or why not: the inputs are beyond what the law can
+    /// compute in floating point (errors near 1e308 overflow), and the step says so
+    /// instead of handing a master NaN or inf with an OK.
+    pub fn check_outputs(&self) -> Result<(), fmu::ModelError> {
+        let o = &self.out;
+        let named = [
+            ("omega_cmd[1]", o.omega_cmd[0]),
+            ("omega_cmd[2]", o.omega_cmd[1]),
+            ("omega_cmd[3]", o.omega_cmd[2]),
+            ("omega_cmd[4]", o.omega_cmd[3]),
+            ("u1", o.u[0]),
+            ("u2", o.u[1]),
+            ("u3", o.u[2]),
+            ("u4", o.u[3]),
+            ("phi_des", o.phi_des),
+            ("theta_des", o.theta_des),
+        ];
+        let Some((name, x)) = named.iter().find(|(_, x)| !x.is_finite()) else {
+            return Ok(());
+        };
+        let (r, m) = (&self.reference, &self.measured);
+        let inputs = REFERENCE_INPUTS
+            .iter()
+            .zip(
+                r.position
+                    .iter()
+                    .chain(&r.velocity)
+                    .chain(&r.acceleration)
+                    .chain([&r.psi]),
+            )
+            .chain(JERK_INPUTS.iter().zip(&r.jerk))
+            .chain(
+                MEASURED_INPUTS.iter().zip(
+                    m.position
+                        .iter()
+                        .chain(&m.attitude)
+                        .chain(&m.velocity)
+                        .chain(&m.rates),
+                ),
+            );
+        let (input, value) = inputs
+            .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+            .expect("inputs");
+        Err(format!(
+            "{name} = {x}: the control law overflows on inputs this large (the largest: \
+             {input} = {value:e}); the outputs would not be numbers"
+        )
+        .into())
+    }
+}
+
 /// A controller with the drop-in ports.
 pub trait DropIn {
     fn ports(&mut self) -> &mut Ports;

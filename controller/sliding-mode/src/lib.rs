@@ -148,7 +148,7 @@ impl Model for SlidingMode {
 
     fn calculate_outputs(&mut self) -> Result<(), ModelError> {
         self.compute();
-        Ok(())
+        self.ports.check_outputs()
     }
 }
 

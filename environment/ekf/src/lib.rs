@@ -497,6 +497,75 @@ impl Model for Ekf {
 
     fn calculate_outputs(&mut self) -> Result<(), ModelError> {
         self.update_outputs();
-        Ok(())
+        self.out.check(self.time)
+    }
+}
+
+impl Outputs {
+    /// The names of the outputs, in the order [`Outputs::values`] gives them.
+    const NAMES: [&str; 31] = [
+        "x",
+        "y",
+        "z",
+        "phi",
+        "theta",
+        "psi",
+        "vx",
+        "vy",
+        "vz",
+        "p",
+        "q",
+        "r",
+        "q_w",
+        "q_x",
+        "q_y",
+        "q_z",
+        "accel_bias_x",
+        "accel_bias_y",
+        "accel_bias_z",
+        "gyro_bias_x",
+        "gyro_bias_y",
+        "gyro_bias_z",
+        "sigma_x",
+        "sigma_y",
+        "sigma_z",
+        "sigma_vx",
+        "sigma_vy",
+        "sigma_vz",
+        "sigma_roll",
+        "sigma_pitch",
+        "sigma_yaw",
+    ];
+
+    fn values(&self) -> impl Iterator<Item = f64> + '_ {
+        self.position
+            .iter()
+            .chain(&self.attitude)
+            .chain(&self.velocity)
+            .chain(&self.rates)
+            .chain(&self.quaternion)
+            .chain(&self.accel_bias)
+            .chain(&self.gyro_bias)
+            .chain(&self.sigma_position)
+            .chain(&self.sigma_velocity)
+            .chain(&self.sigma_attitude)
+            .copied()
+    }
+
+    /// Every output a number — or why not: measurements or noise parameters so extreme
+    /// that the filter overflowed.
+    fn check(&self, time: f64) -> Result<(), ModelError> {
+        match Self::NAMES
+            .iter()
+            .zip(self.values())
+            .find(|(_, x)| !x.is_finite())
+        {
+            None => Ok(()),
+            Some((name, x)) => Err(format!(
+                "{name} = {x} at t = {time}: the estimate overflowed; the measurements or the \
+                 noise parameters are beyond what the filter can compute"
+            )
+            .into()),
+        }
     }
 }

@@ -442,6 +442,38 @@ impl Model for Sensors {
 
     fn calculate_outputs(&mut self) -> Result<(), ModelError> {
         self.refresh();
-        Ok(())
+        self.out.check(self.time)
+    }
+}
+
+impl Outputs {
+    /// Every measurement a number — or why not: a true state (or a parameter) so large
+    /// that the sensor model overflows.
+    fn check(&self, time: f64) -> Result<(), ModelError> {
+        let xyz = |prefix: &'static str| -> [String; 3] {
+            ["x", "y", "z"].map(|a| format!("{prefix}{a}"))
+        };
+        let named = xyz("accel_")
+            .into_iter()
+            .zip(self.accel)
+            .chain(xyz("gyro_").into_iter().zip(self.gyro))
+            .chain(xyz("gps_").into_iter().zip(self.gps.position))
+            .chain(xyz("gps_v").into_iter().zip(self.gps.velocity))
+            .chain(xyz("mag_").into_iter().zip(self.mag))
+            .chain([
+                ("baro_pressure".to_string(), self.baro_pressure),
+                ("imu_time".to_string(), self.imu_time),
+                ("gps_time".to_string(), self.gps.time),
+                ("baro_time".to_string(), self.baro_time),
+                ("mag_time".to_string(), self.mag_time),
+            ]);
+        match named.into_iter().find(|(_, x)| !x.is_finite()) {
+            None => Ok(()),
+            Some((name, x)) => Err(format!(
+                "{name} = {x} at t = {time}: the true state or the sensor parameters are too \
+                 large for the measurement to be a number"
+            )
+            .into()),
+        }
     }
 }

@@ -68,7 +68,8 @@ impl Sampler {
 /// `p(z)` of the International Standard Atmosphere's troposphere, from the pressure at z = 0
 /// (15 °C at the origin, lapse rate 6.5 K/km).
 pub fn isa_pressure(p0: f64, z: f64) -> f64 {
-    p0 * (1.0 - 2.25577e-5 * z).powf(5.25588)
+    // Above 44.3 km the troposphere's formula reaches 0 and then has no real value.
+    p0 * (1.0 - 2.25577e-5 * z).max(0.0).powf(5.25588)
 }
 
 /// The altitude at which the ISA pressure is `p` (the inverse of [`isa_pressure`]).
@@ -79,6 +80,16 @@ pub fn isa_altitude(p0: f64, p: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Above 44.3 km the troposphere's formula reaches 0: the pressure stays 0 there (it
+    /// was NaN, a negative number to a fractional power).
+    #[test]
+    fn the_isa_pressure_is_zero_above_the_formula_s_reach() {
+        assert_eq!(isa_pressure(101_325.0, 50_000.0), 0.0);
+        assert_eq!(isa_pressure(101_325.0, 1e308), 0.0);
+        let p = isa_pressure(101_325.0, 1000.0);
+        assert!((p - 89_874.6).abs() < 1.0, "{p}");
+    }
 
     #[test]
     fn samples_fall_on_the_rate_grid() {

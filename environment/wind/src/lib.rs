@@ -81,6 +81,9 @@ impl Wind {
     }
 }
 
+/// The most turbulence sub-steps one step may take.
+const MAX_SUBSTEPS: f64 = 1e7;
+
 impl Model for Wind {
     const INFO: ModelInfo = ModelInfo {
         // Model Exchange too: a sampled-data model, one step per time event.
@@ -154,7 +157,17 @@ impl Model for Wind {
             let (_, length) = dryden::intensities(self.position[2], self.params.w20);
             // Sub-steps of at most 1 ms; a step a rounding error longer than a whole number
             // of them (a master's t1 − t0) takes no extra one.
-            let n = (step / 1e-3 * (1.0 - 1e-9)).ceil().max(1.0) as usize;
+            let n = (step / 1e-3 * (1.0 - 1e-9)).ceil().max(1.0);
+            // As the Quadrotor: a step that would take ten million sub-steps (an hour of
+            // simulated air at once, or 1e300 s) is refused rather than run for ever.
+            if n > MAX_SUBSTEPS {
+                return Err(format!(
+                    "a step of {step:e} s would need {n:.0e} turbulence sub-steps of 1 ms (at \
+                     most {MAX_SUBSTEPS:e}); take shorter steps"
+                )
+                .into());
+            }
+            let n = n as usize;
             let h = step / n as f64;
             let rng = &mut self.rng;
             let mut noise = || StandardNormal.sample(rng);
@@ -170,13 +183,44 @@ impl Model for Wind {
     fn calculate_outputs(&mut self) -> Result<(), ModelError> {
         let (turbulence, gust) = (self.turbulence(), self.gust(self.time));
         self.out = std::array::from_fn(|i| self.params.mean[i] + turbulence[i] + gust[i]);
-        Ok(())
+        match ["wind_x", "wind_y", "wind_z"]
+            .iter()
+            .zip(self.out)
+            .find(|(_, w)| !w.is_finite())
+        {
+            None => Ok(()),
+            Some((name, w)) => Err(format!(
+                "{name} = {w} at t = {}: the mean, gust and turbulence (w20 = {}) add up \
+                 beyond what a number holds",
+                self.time, self.params.w20
+            )
+            .into()),
+        }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A step of 1e300 s looped over 1e303 sub-steps (for ever); one that needs more
+    /// than ten million is refused, saying so, and a long one that fits still runs.
+    #[test]
+    fn a_step_beyond_ten_million_sub_steps_is_refused() {
+        let mut w = Wind::new();
+        w.params.w20 = 15.0;
+        w.initialize(0.0, &Logger::silent()).unwrap();
+        let err = w.do_step(0.0, 1e300, &Logger::silent()).unwrap_err();
+        assert!(
+            err.0
+                .contains("a step of 1e300 s would need 1e303 turbulence sub-steps"),
+            "{err}"
+        );
+        assert!(w.clone().do_step(0.0, 1e5, &Logger::silent()).is_err());
+        w.do_step(0.0, 100.0, &Logger::silent()).unwrap();
+        w.calculate_outputs().unwrap();
+        assert!(w.out.iter().all(|x| x.is_finite()));
+    }
 
     fn run(setup: impl FnOnce(&mut Wind), steps: usize, h: f64) -> Vec<[f64; 3]> {
         let mut w = Wind::new();

@@ -263,6 +263,31 @@ impl Model for World {
             slot.clearance = slot.obstacle_clearance.min(slot.vehicle_clearance);
             slot.collision = slot.clearance <= 0.0;
         }
+        self.check()
+    }
+}
+
+impl World {
+    /// Every clearance a number — or why not: positions or sizes so large that a
+    /// distance overflows.
+    fn check(&self) -> Result<(), ModelError> {
+        for (k, slot) in self.slots.iter().enumerate() {
+            let named = [
+                ("clearance", slot.clearance),
+                ("obstacle_clearance", slot.obstacle_clearance),
+                ("vehicle_clearance", slot.vehicle_clearance),
+            ];
+            if let Some((name, x)) = named.iter().find(|(_, x)| !x.is_finite()) {
+                return Err(format!(
+                    "{name}_{} = {x} at t = {}: the positions or sizes (vehicle_radius = {}) are \
+                     too large for the distance to be a number",
+                    k + 1,
+                    self.time,
+                    self.params.vehicle_radius
+                )
+                .into());
+            }
+        }
         Ok(())
     }
 }

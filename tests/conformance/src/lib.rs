@@ -6,7 +6,13 @@
 //! - [`check_against_the_model`]: through the C API, after every call of a long sequence,
 //!   every output equals what the model computes for the same calls.
 //!
+//! - [`check_extremes`]: extreme but legal inputs, parameters and steps give finite
+//!   outputs or a refusal with a message.
+//!
 //! Each model crate's tests call them with samples of its parameter space.
+
+mod extremes;
+pub use extremes::{STEPS, check_extremes};
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::ffi::CString;

@@ -1,0 +1,86 @@
+//! Every model under extreme but legal inputs, parameters and steps: finite outputs, or a
+//! refusal with a message (`conformance::check_extremes`).
+
+use conformance::{Sample, check_extremes};
+
+/// Random mixtures of extreme inputs per model, beside every input alone at each extreme.
+const MIXES: usize = 300;
+
+#[test]
+fn cascaded_pid_stays_finite_or_says_why() {
+    check_extremes::<cascaded_pid::CascadedPid>(&Sample::new(&[]), MIXES, &[]);
+}
+
+#[test]
+fn se3_geometric_stays_finite_or_says_why() {
+    check_extremes::<se3_geometric::Se3Geometric>(&Sample::new(&[]), MIXES, &[]);
+}
+
+#[test]
+fn lqr_stays_finite_or_says_why() {
+    check_extremes::<lqr::Lqr>(&Sample::new(&[]), MIXES, &[]);
+}
+
+#[test]
+fn sliding_mode_stays_finite_or_says_why() {
+    check_extremes::<sliding_mode::SlidingMode>(&Sample::new(&[]), MIXES, &[]);
+}
+
+#[test]
+fn backstepping_stays_finite_or_says_why() {
+    check_extremes::<backstepping::Backstepping>(&Sample::new(&[]), MIXES, &[]);
+}
+
+#[test]
+fn mpc_stays_finite_or_says_why() {
+    // The QP at every sample; no wall-clock time among the outputs.
+    let sample = Sample::new(&[("control_period", 1e-3), ("measure_solve_time", 0.0)]);
+    check_extremes::<mpc::Mpc>(&sample, MIXES, &[]);
+}
+
+#[test]
+fn trajectory_stays_finite_or_says_why() {
+    for shape in 1..=7 {
+        check_extremes::<trajectory::Trajectory>(
+            &Sample::new(&[("shape", f64::from(shape))]),
+            20,
+            &[],
+        );
+    }
+}
+
+#[test]
+fn wind_stays_finite_or_says_why() {
+    let gusty = [("w20", 15.0), ("gust_x", 3.0), ("gust_duration", 2.0)];
+    check_extremes::<wind::Wind>(&Sample::new(&gusty), MIXES, &[]);
+}
+
+#[test]
+fn sensors_stay_finite_or_say_why() {
+    check_extremes::<sensors::Sensors>(&Sample::new(&[]), MIXES, &[]);
+}
+
+#[test]
+fn ekf_stays_finite_or_says_why() {
+    check_extremes::<ekf::Ekf>(&Sample::new(&[]), MIXES, &[]);
+}
+
+#[test]
+fn world_stays_finite_or_says_why() {
+    const COURSE: &str = r#"{"obstacle": [
+        {"shape": "cylinder", "center": [1.5, 1.5], "radius": 0.15, "top": 3},
+        {"shape": "box", "center": [2, -3, 0.5], "size": [0.5, 0.5, 1], "yaw": 45},
+        {"shape": "sphere", "center": [0, 0, 2.6], "radius": 0.5}]}"#;
+    let sample = Sample::new(&[("vehicles", 3.0)]).text("world", COURSE);
+    check_extremes::<world::World>(&sample, MIXES, &[]);
+}
+
+#[test]
+fn quadrotor_stays_finite_or_says_why() {
+    for dynamics in [1.0, 2.0] {
+        let sample = Sample::new(&[("dynamics", dynamics), ("z0", 1.0)]);
+        // Pacing to the wall clock (realtime_factor = 1e-300 waits for ages, as asked) and
+        // the telemetry port are not the model's arithmetic.
+        check_extremes::<plant::Quadrotor>(&sample, MIXES, &["realtime_factor", "telemetry_port"]);
+    }
+}
