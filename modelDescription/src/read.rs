@@ -158,6 +158,8 @@ pub struct ScalarVariable {
     /// The value references of the clocks it belongs to (FMI 3.0 `clocks`): a clocked
     /// variable.
     pub clocks: Vec<u32>,
+    /// Its `description` attribute (what a user searching for a name reads).
+    pub description: Option<String>,
 }
 
 /// A unit of `<UnitDefinitions>`: SI base-unit exponents, and `factor`, `offset` such that
@@ -473,6 +475,7 @@ fn declared3(v: roxmltree::Node, types: &Types) -> Result<Declared, String> {
             derivative: None,
             element: None,
             clocks,
+            description: v.attribute("description").map(str::to_string),
         },
         dimensions,
         starts,
@@ -729,6 +732,7 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
             items,
             element: None,
             clocks: Vec::new(),
+            description: v.attribute("description").map(str::to_string),
         });
     }
     let count = md.variables.len();

@@ -102,6 +102,40 @@ pub struct Reference {
     pub psi: f64,
 }
 
+impl Reference {
+    /// Every output a number — or why not: parameters so large that a derivative (a
+    /// circle's `radius·angular_rate⁴`, say) overflows.
+    fn check(&self, time: f64) -> Result<(), ModelError> {
+        const NAMES: [[&str; 3]; 5] = [
+            ["x_ref", "y_ref", "z_ref"],
+            ["vx_ref", "vy_ref", "vz_ref"],
+            ["ax_ref", "ay_ref", "az_ref"],
+            ["jx_ref", "jy_ref", "jz_ref"],
+            ["sx_ref", "sy_ref", "sz_ref"],
+        ];
+        let values = [
+            self.position,
+            self.velocity,
+            self.acceleration,
+            self.jerk,
+            self.snap,
+        ];
+        let named = NAMES
+            .iter()
+            .flatten()
+            .zip(values.iter().flatten())
+            .chain([(&"psi_ref", &self.psi)]);
+        match named.into_iter().find(|(_, x)| !x.is_finite()) {
+            None => Ok(()),
+            Some((name, x)) => Err(format!(
+                "{name} = {x} at t = {time}: the shape's parameters are too large for its \
+                 derivatives to be numbers"
+            )
+            .into()),
+        }
+    }
+}
+
 /// One sinusoidal axis `c + a·sin(w·t + phase)` and its first four derivatives.
 fn sine(c: f64, a: f64, w: f64, t: f64, phase: f64) -> [f64; 5] {
     let (s, co) = (w * t + phase).sin_cos();
@@ -271,8 +305,9 @@ impl Model for Trajectory {
         model_name: "Trajectory",
         model_identifier: "Trajectory",
         description: "Reference trajectory for the quadrotor: hover, step, circle (default: the seed's \
-                      unit circle at 1 m, 1 rad/s) or Lissajous/figure-eight, with analytic \
-                      velocity and acceleration",
+                      unit circle at 1 m, 1 rad/s), Lissajous, figure-eight, helix, or \
+                      minimum-snap through waypoints, with analytic velocity, acceleration, \
+                      jerk and snap",
         default_experiment: DefaultExperiment {
             start_time: 0.0,
             stop_time: 10.0,
@@ -322,7 +357,7 @@ impl Model for Trajectory {
         self.refresh_spline()?;
         let spline = self.spline.as_ref().map(|(_, s)| s);
         self.out = self.params.at(self.time, spline);
-        Ok(())
+        self.out.check(self.time)
     }
 
     // Model Exchange: no states; the reference is a function of the time the master sets.
@@ -334,6 +369,29 @@ impl Model for Trajectory {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The modelDescription's description names every shape (it once missed helix and
+    /// minimum-snap): a new shape must be added here, and so to the description.
+    #[test]
+    fn the_description_names_every_shape() {
+        let named = |shape: Shape| match shape {
+            Shape::Hover => "hover",
+            Shape::Step => "step",
+            Shape::Circle => "circle",
+            Shape::Lissajous => "Lissajous",
+            Shape::FigureEight => "figure-eight",
+            Shape::Helix => "helix",
+            Shape::MinSnap => "minimum-snap",
+        };
+        let description = <Trajectory as Model>::INFO.description;
+        let mut p = Parameters::default();
+        for value in 1..=7 {
+            p.shape = value;
+            let word = named(p.shape());
+            assert!(description.contains(word), "{word}: {description}");
+        }
+        assert!(description.contains("jerk and snap"), "{description}");
+    }
 
     /// Velocity and acceleration are the derivatives of position (central differences).
     #[test]

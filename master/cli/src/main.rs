@@ -4,6 +4,7 @@
 //! Exit codes: 0 done, 1 a failed run (or command), 2 a usage error, 130 interrupted.
 
 mod bench;
+mod checks;
 mod compare;
 mod files;
 mod linearize;
@@ -37,8 +38,9 @@ pub fn print_line(text: std::fmt::Arguments) {
     }
 }
 
-/// Co-simulation of FMI 2.0 Co-Simulation FMUs wired by SSP 1.0 systems, with a 3D viewer
-/// and CAD import: the quadfmu quadrotor simulator.
+/// Co-simulation of FMI 2.0 and FMI 3.0 FMUs (Co-Simulation, and Model Exchange integrated
+/// here) wired by SSP 1.0 systems, with a 3D viewer and CAD import: the quadfmu quadrotor
+/// simulator.
 #[derive(Parser)]
 #[command(name = "quadfmu", version, about, long_about = None)]
 struct Cli {
@@ -223,6 +225,9 @@ pub struct RunArgs {
     /// Treat warnings (unconnected inputs, disagreeing parameters, …) as errors.
     #[arg(long)]
     strict: bool,
+    /// Write the results even when they would take more than 10 GB.
+    #[arg(long)]
+    force: bool,
     /// Print only errors and the results.
     #[arg(long, short)]
     quiet: bool,
@@ -261,6 +266,7 @@ impl RunArgs {
             tolerance: 1e-8,
             loop_iterations: 100,
             strict: false,
+            force: false,
             quiet: true,
             view: false,
             wait: false,
@@ -303,10 +309,10 @@ pub struct CompareArgs {
     #[arg(long, default_value = "nominal,mass+30%,motor-lag-40ms")]
     conditions: String,
     /// Length of each run.
-    #[arg(long, default_value_t = 10.0, value_parser = positive)]
+    #[arg(long, default_value_t = 10.0, value_parser = positive, allow_hyphen_values = true)]
     stop: f64,
     /// Communication step.
-    #[arg(long, default_value_t = 1e-3, value_parser = positive)]
+    #[arg(long, default_value_t = 1e-3, value_parser = positive, allow_hyphen_values = true)]
     step: f64,
     /// The folder with Quadrotor.fmu, Trajectory.fmu and the controllers' FMUs
     /// [default: target/fmu of the checkout]
@@ -328,8 +334,8 @@ pub struct SweepArgs {
     /// The campaign file (TOML; see docs/sweep.md).
     campaign: PathBuf,
     /// Parallel workers [default: one per core].
-    #[arg(long, short = 'j')]
-    workers: Option<usize>,
+    #[arg(long, short = 'j', value_parser = clap::value_parser!(u32).range(1..))]
+    workers: Option<u32>,
     /// Where CAMPAIGN.csv, .parquet, .md, the plots and the progress file go.
     #[arg(long, short, default_value = "results")]
     out: PathBuf,
@@ -343,9 +349,13 @@ pub struct SweepArgs {
     /// Print the number of runs and exit.
     #[arg(long)]
     count: bool,
-    /// Exit with status 1 when a run failed (its row says why either way).
+    /// Exit with status 1 when a run failed (its row says why either way; when every run
+    /// failed, the status is 1 without it).
     #[arg(long)]
     strict: bool,
+    /// Write time series even when they would take more than 10 GB.
+    #[arg(long)]
+    force: bool,
     /// No progress bar, no summary.
     #[arg(long, short)]
     quiet: bool,
@@ -403,8 +413,20 @@ pub struct Failure {
 }
 
 impl From<anyhow::Error> for Failure {
+    /// Exit 1, or 2 when the error is a refusal of what the user asked
+    /// ([`::sweep::Refused`]: names, values, a plan or a result the system cannot take).
     fn from(error: anyhow::Error) -> Self {
-        Failure { code: 1, error }
+        let refused = error.chain().any(|e| e.is::<::sweep::Refused>());
+        Failure {
+            code: if refused { 2 } else { 1 },
+            error,
+        }
+    }
+}
+
+impl From<::sweep::Refused> for Failure {
+    fn from(refused: ::sweep::Refused) -> Self {
+        Failure::usage(refused.into())
     }
 }
 

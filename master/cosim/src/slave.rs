@@ -733,6 +733,7 @@ mod tests {
             derivative: None,
             element: None,
             clocks: Vec::new(),
+            description: None,
         }
     }
 
