@@ -93,6 +93,37 @@ def test_usage_errors_exit_2_with_a_message(quadfmu_bin, tmp_path, args, words):
     assert not (tmp_path / "r.csv").exists()
 
 
+def test_an_fmu_run_alone_takes_its_variables_by_bare_name(quadfmu_bin, quadrotor_fmu, tmp_path):
+    """Alone, an FMU's variables have no instance prefix: `--set z0=1` sets its start
+    value (the check once looked for a component named "" and refused every name); a
+    prefixed, unknown or malformed one is a usage error that lists what there is."""
+    out = tmp_path / "alone.csv"
+    done = run(quadfmu_bin, "run", quadrotor_fmu, "--set", "z0=1", "--stop", "0.01", "--out", out)
+    assert done.returncode == 0, done.stderr
+    first = read_csv(out)
+    assert first["z"][0] == 1.0
+    for bad, words in [
+        ("plant.z0=1", "Quadrotor has no variable plant.z0; the parameters and inputs: omega_cmd[1]"),
+        ("zz0=1", "(did you mean `vz0` (Initial velocity z (inertial)) or `z0` (Initial altitude z)?)"),
+        ("z0=abc", '"abc" is not a number (Quadrotor.z0 is a Real)'),
+        ("x=1", "cannot be set, it is a continuous output"),
+    ]:
+        done = run(quadfmu_bin, "run", quadrotor_fmu, "--set", bad, "--out", tmp_path / "bad.csv")
+        assert done.returncode == 2 and words in done.stderr, (bad, done.stderr)
+        assert not (tmp_path / "bad.csv").exists()
+
+
+@pytest.mark.parametrize("name", ["broken.fmu", "broken.ssp", "broken"])
+def test_a_file_that_is_no_archive_is_named_neither_fmu_nor_ssp(quadfmu_bin, tmp_path, name):
+    """`run` takes an FMU or an SSP: a file that is neither said "not an SSP archive",
+    whatever its name."""
+    (tmp_path / name).write_text("not a zip")
+    done = run(quadfmu_bin, "run", tmp_path / name, "--out", tmp_path / "r.csv")
+    assert done.returncode == 1, done.stderr
+    assert f"{name}: neither an FMU nor an SSP" in done.stderr, done.stderr
+    assert "panicked" not in done.stderr
+
+
 @pytest.mark.parametrize("name", ["r.txt", "r", "r.CSV.gz"])
 def test_a_results_file_of_unknown_kind_is_refused(quadfmu_bin, tmp_path, name):
     """It used to be written as CSV whatever its name."""

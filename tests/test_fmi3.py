@@ -224,6 +224,21 @@ def test_the_layer_checks_what_fmi3_adds(unpacked):
             s.getFloat32([vr_of(md, "z0")])
         assert "this FMU has no Float32 variables" in log.text()
 
+    # A value reference of another type is refused in FMI 3.0's words (before, the
+    # function read the variable as its own type).
+    for call, name, words in [
+        ("getFloat64", "ground_contact", "is ground_contact of type Boolean, not Float64"),
+        ("setFloat64", "telemetry_port", "is telemetry_port of type Int32, not Float64"),
+        ("getBoolean", "z0", "is z0 of type Float64, not Boolean"),
+        ("getInt32", "event_indicator[1]", "is event_indicator[1] of type Float64, not Int32"),
+    ]:
+        with probe(md, d) as (s, log):
+            s.enterInitializationMode()
+            args = ([vr_of(md, name)], [1.0]) if call.startswith("set") else ([vr_of(md, name)],)
+            with pytest.raises(Exception):
+                getattr(s, call)(*args)
+            assert f"value reference {vr_of(md, name)} {words}" in log.text(), log.text()
+
     log = Messages()
     with pytest.raises(Exception):
         slave(md, d, log, eventModeUsed=True)

@@ -23,6 +23,11 @@ NAMES = sorted(p.stem for p in FMU_DIR.glob("*.fmu"))
 SSPS = sorted(FMU_DIR.glob("*.ssp")) + sorted(FMU3_DIR.glob("*.ssp"))
 
 
+# Guards against a hang only (a loaded 2-core machine runs the longest, FormationWorld in
+# OMSimulator, in ~1 min; ten times that still passes): subprocess.run kills the tool.
+HANG = 1200
+
+
 def tool(name):
     path = shutil.which(name)
     if path is None:
@@ -58,7 +63,7 @@ def test_fmusim_runs_every_fmu_with_its_defaults(name, version, interface, tmp_p
     fmu = packaged(FMU_DIR if version == "2.0" else FMU3_DIR, name)
     out = tmp_path / "fmusim.csv"
     done = subprocess.run([fmusim, "--interface-type", interface, "--output-file", out, fmu],
-                          capture_output=True, text=True)
+                          capture_output=True, text=True, timeout=HANG)
     log = done.stdout + done.stderr
     assert done.returncode == 0, log
     assert not re.search(r"\[(Error|Warning|Fatal)\]", log), log
@@ -72,6 +77,55 @@ def test_fmusim_runs_every_fmu_with_its_defaults(name, version, interface, tmp_p
     # The MPC's solve_time is a wall-clock reading: no two runs agree on it.
     theirs = {k: v for k, v in read(out).items() if k != "solve_time"}
     assert_equal_columns(read(ours), theirs, 1e-12, f"{name} {version} {interface}")
+
+
+G = 9.81
+
+
+@pytest.mark.parametrize("version", ["2.0", "3.0"])
+def test_fmusim_model_exchange_flies_the_quadrotor_as_physics_and_quadfmu_run_say(version, tmp_path):
+    """Beyond the defaults (at rest on the ground), the Quadrotor in fmusim's Model
+    Exchange with CVODE: dropped from 1 m with the rotors off it falls as z = 1 - g t²/2,
+    rests on the ground from t = sqrt(2/g) on; with every command 10 % above hover it
+    climbs at the constant acceleration 4 kb ω² / m - g (ideal motors, the defaults in
+    Model Exchange: the rotors are at their command). `quadfmu run --interface me`
+    (rk4) flies both the same."""
+    from fmpy import read_model_description
+    fmusim = tool("fmusim")
+    fmu = packaged(FMU_DIR if version == "2.0" else FMU3_DIR, "Quadrotor")
+    start = {v.name: float(v.start) for v in read_model_description(str(fmu)).modelVariables
+             if v.name in ("m", "kb")}
+    hover = (start["m"] * G / (4 * start["kb"])) ** 0.5
+    command = 1.1 * hover
+    climb = 4 * start["kb"] * command**2 / start["m"] - G
+    cases = {"drop": ["z0=1"], "climb": [f"omega_cmd[{i}]={command!r}" for i in (1, 2, 3, 4)]}
+    for case, sets in cases.items():
+        out = tmp_path / f"{case}.csv"
+        args = [fmusim, "--interface-type", "me", "--solver", "cvode", "--tolerance", "1e-10",
+                "--stop-time", "1", "--output-interval", "0.01", "--output-file", out]
+        for s in sets:
+            args += ["--start-value", *s.split("=")]
+        done = subprocess.run([*args, fmu], capture_output=True, text=True, timeout=HANG)
+        assert done.returncode == 0, done.stdout + done.stderr
+        theirs = read_csv(out)
+        t, z = theirs["time"], theirs["z"]
+        if case == "drop":
+            falling, landed = t < (2 / G) ** 0.5 - 0.01, t > (2 / G) ** 0.5 + 0.01
+            assert np.allclose(z[falling], 1 - G * t[falling] ** 2 / 2, atol=1e-8, rtol=0)
+            assert landed.sum() > 40 and np.all(z[landed] == 0.0)
+        else:
+            assert np.allclose(z, climb * t**2 / 2, atol=1e-8, rtol=0)
+            assert np.allclose(theirs["omega[1]"], command, rtol=1e-12, atol=0)
+        ours = tmp_path / f"{case}_quadfmu.csv"
+        sets = [a for s in sets for a in ("--set", s)]
+        done = run(QUADFMU, "run", fmu, "--interface", "me", *sets, "--stop", "1",
+                   "--output-interval", "0.01", "--quiet", "--out", ours)
+        assert done.returncode == 0, done.stderr
+        ours = read_csv(ours)
+        # fmusim adds a row at each event (the touchdown): compare at the grid's times.
+        grid = np.isin(np.round(t, 9), np.round(ours["time"], 9))
+        assert grid.sum() == len(ours["time"])
+        assert np.allclose(z[grid], ours["z"], atol=1e-8, rtol=0), case
 
 
 # --- FMUComplianceChecker -------------------------------------------------------------
@@ -91,7 +145,8 @@ def test_the_compliance_checker_finds_nothing(name, interface, tmp_path):
     check = tool("fmuCheck.linux64")
     fmu = packaged(FMU_DIR, name)
     done = subprocess.run([check, "-k", interface, "-o", tmp_path / "out.csv", fmu],
-                          capture_output=True, text=True, cwd=tmp_path)
+                          capture_output=True, text=True, cwd=tmp_path,
+                          timeout=HANG)
     log = done.stdout + done.stderr
     assert summary(log) == (0, 0, 0), log
     assert "[FATAL]" not in log and "Simulation finished successfully" in log, log
@@ -100,16 +155,23 @@ def test_the_compliance_checker_finds_nothing(name, interface, tmp_path):
 # --- OMSimulator ----------------------------------------------------------------------
 
 
+def omsimulator(*args, cwd):
+    """OMSimulator with `args` in `cwd`, its results in cwd/oms.csv, its temporary folders
+    in cwd/temp; its log, after asserting it ended well."""
+    oms = tool("OMSimulator")
+    done = subprocess.run([oms, *args[:-1], "--resultFile=oms.csv", f"--tempDir={cwd / 'temp'}", args[-1]],
+                          capture_output=True, text=True, cwd=cwd, timeout=HANG)
+    log = done.stdout + done.stderr
+    assert done.returncode == 0, log
+    return log
+
+
 def oms_run(ssp, where, stop):
     """OMSimulator on `ssp` in a folder of its own (its temporary folders are named by a
     seed it repeats), one row per time (`--emitEvents=false`), its CSV as columns named
     `component.variable` as quadfmu run names them."""
-    oms = tool("OMSimulator")
     where.mkdir()
-    done = subprocess.run([oms, f"--stopTime={stop}", "--emitEvents=false", "--resultFile=oms.csv",
-                           f"--tempDir={where / 'temp'}", ssp], capture_output=True, text=True, cwd=where)
-    log = done.stdout + done.stderr
-    assert done.returncode == 0, log
+    log = omsimulator(f"--stopTime={stop}", "--emitEvents=false", ssp, cwd=where)
     assert not re.search(r"^error:|info:\s+[1-9]\d* errors", log, re.M), log
     # Clean: the only warnings are the ones the FMUs raise about the flight (a World's
     # collisions), which quadfmu run reports too.
@@ -184,12 +246,8 @@ def test_omsimulator_flies_every_system_as_quadfmu_run_does(ssp, tmp_path):
 def test_omsimulator_runs_every_fmu_alone(name, version, mode, tmp_path):
     """An FMU given to OMSimulator alone, with its defaults: Model Exchange (its default,
     with CVODE) or Co-Simulation."""
-    oms = tool("OMSimulator")
     fmu = packaged(FMU_DIR if version == "2.0" else FMU3_DIR, name)
-    done = subprocess.run([oms, f"--mode={mode}", "--stopTime=1", "--resultFile=oms.csv",
-                           f"--tempDir={tmp_path / 'temp'}", fmu], capture_output=True, text=True, cwd=tmp_path)
-    log = done.stdout + done.stderr
-    assert done.returncode == 0, log
+    log = omsimulator(f"--mode={mode}", "--stopTime=1", fmu, cwd=tmp_path)
     assert not re.search(r"^(error|warning):", log, re.M), log
     r = read_csv(tmp_path / "oms.csv")
     assert r["time"][-1] == pytest.approx(1.0)

@@ -121,3 +121,21 @@ def test_a_refusal_quotes_the_fmu(quadfmu_bin, tmp_path):
     assert done.returncode == 1
     assert "dynamics = seed integrates Euler angles and is Co-Simulation only; Model Exchange " \
            "integrates the rigid body (dynamics = rigid_body)" in done.stderr, done.stderr
+
+
+def test_set_takes_run_s_names_and_values(quadfmu_bin, tmp_path):
+    """`--set` is checked as `quadfmu run` checks it before the FMU is loaded (exit 2, the
+    name meant); an Enumeration takes its item's name, a Boolean true/false/1/0 only."""
+    fmu = packaged("Quadrotor")
+    done = run(quadfmu_bin, "linearize", fmu, "--set", "dynamics=rigid_body", "--out", tmp_path / "e.json")
+    assert done.returncode == 0, done.stderr
+    assert "linearized at dynamics = rigid_body" in done.stdout
+    for bad, words in [
+        ("mm=1", "mm: Quadrotor has no variable mm (did you mean `m` (Mass)?)"),
+        ("m=abc", '"abc" is not a number (Quadrotor.m is a Real)'),
+        ("ground_contact=yes", '"yes" is not true or false (Quadrotor.ground_contact is a Boolean)'),
+        ("dynamics=fast", '"fast" is not one of seed, rigid_body'),
+    ]:
+        done = run(quadfmu_bin, "linearize", fmu, "--set", bad, "--out", tmp_path / "x.json")
+        assert done.returncode == 2 and words in done.stderr, (bad, done.stderr)
+        assert not (tmp_path / "x.json").exists()

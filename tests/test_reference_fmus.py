@@ -339,6 +339,16 @@ def test_every_fmi3_type_with_its_own_getter_and_setter(quadfmu_bin, fmusim, tmp
     assert float(ours["Float32_continuous_output"][0]) == 0.10000000149011612
 
 
+def test_a_float32_beyond_its_range_is_refused_not_made_infinite(quadfmu_bin, tmp_path):
+    """1e39 as a Float32 is inf: the set is refused with the range (it was set as inf);
+    3e38 is a Float32 and is set."""
+    path = fmu("3.0", "Feedthrough")
+    done = run(quadfmu_bin, "run", path, "--set", "Float32_continuous_input=1e39", "--out", tmp_path / "x.csv")
+    assert done.returncode == 1 and "is outside the range of Float32 (±3.4028235e38)" in done.stderr, done.stderr
+    quadfmu(quadfmu_bin, path, "--set", "Float32_continuous_input=3e38", "--stop", "0.1", "--out", tmp_path / "q.csv")
+    assert float(read(tmp_path / "q.csv")["Float32_continuous_output"][0]) == pytest.approx(3e38, rel=1e-7)
+
+
 def test_every_fmi3_type_moves_between_fmus(quadfmu_bin, tmp_path):
     """Two Feedthroughs, a's outputs connected to b's inputs of the same type: b's outputs
     are the values set on a's inputs, through two FMUs and a connection each."""
@@ -371,7 +381,8 @@ def test_every_fmi3_type_moves_between_fmus(quadfmu_bin, tmp_path):
 def test_array_values_are_set_whole_or_by_element(quadfmu_bin, fmusim, tmp_path):
     """`--set 'u=4 5 6'` sets an array in row-major order (fmusim's `--start-value u "4 5 6"`
     alike), `--set u[2]=7` one element (the others keep theirs); a structural parameter,
-    a wrong count and an unknown element are refused."""
+    a wrong count and an unknown element are refused as usage errors (exit 2), before the FMU
+    is loaded."""
     path = fmu("3.0", "StateSpace")
     quadfmu(quadfmu_bin, path, "--set", "u=4 5 6", "--set", "x0=1 0 -1", "--out", tmp_path / "q.csv")
     theirs = simulate(fmusim, path, tmp_path / "f.csv", "--interface-type", "cs",
@@ -380,12 +391,34 @@ def test_array_values_are_set_whole_or_by_element(quadfmu_bin, fmusim, tmp_path)
     quadfmu(quadfmu_bin, path, "--set", "u[2]=7", "--stop", "0.1", "--step", "0.1", "--out", tmp_path / "e.csv")
     assert [read(tmp_path / "e.csv")[f"y[{i}]"][0] for i in (1, 2, 3)] == ["1.0", "7.0", "3.0"]
     for bad, why in [
-        ("n=2", "n is a structural parameter: the master sizes the FMU's arrays from its start value"),
+        ("n=2", "StateSpace.n is a structural parameter; this master keeps structural parameters"),
         ("u=1 2", "the array has 3 elements, the value gives 2"),
         ("u[4]=1", "has no variable u[4]"),
     ]:
         done = run(quadfmu_bin, "run", path, "--set", bad, "--out", tmp_path / "x.csv")
-        assert done.returncode == 1 and why in done.stderr, done.stderr
+        assert done.returncode == 2 and why in done.stderr, done.stderr
+
+
+def test_a_system_sets_a_components_array_whole_and_a_campaign_by_element(quadfmu_bin, tmp_path):
+    """In a system, `--set 'a.u=4 5 6'` sets component a's array (the check once knew only
+    scalars and refused it); the count is checked, and a campaign, which varies numbers,
+    takes an array's elements, refusing the whole."""
+    path = fmu("3.0", "StateSpace")
+    ssp = make_ssp(tmp_path / "two.ssp", a=path, b=path)
+    quadfmu(quadfmu_bin, ssp, "--set", "a.u=4 5 6", "--stop", "0.1", "--out", tmp_path / "s.csv")
+    first = {k: v[0] for k, v in read(tmp_path / "s.csv").items()}
+    assert [first[f"a.y[{i}]"] for i in (1, 2, 3)] == ["4.0", "5.0", "6.0"]
+    assert [first[f"b.y[{i}]"] for i in (1, 2, 3)] == ["1.0", "2.0", "3.0"]
+    done = run(quadfmu_bin, "run", ssp, "--set", "a.u=4 5", "--out", tmp_path / "x.csv")
+    assert done.returncode == 2 and "a.u: the array has 3 elements, the value gives 2" in done.stderr
+    campaign = tmp_path / "c.toml"
+    campaign.write_text('system = "two.ssp"\n[grid]\n"a.u" = [1.0, 2.0]\n')
+    done = run(quadfmu_bin, "sweep", campaign, "--quiet", "--out", tmp_path / "sweep")
+    assert done.returncode == 2 and "u is an array; a campaign varies its elements one by one (u[1], …)" \
+        in done.stderr, done.stderr
+    campaign.write_text('system = "two.ssp"\n[set]\n"a.u" = "4 5 6"\n[grid]\n"a.u[1]" = [1.0, 2.0]\n')
+    done = run(quadfmu_bin, "sweep", campaign, "--quiet", "--out", tmp_path / "sweep")
+    assert done.returncode == 0, done.stderr
 
 
 def test_arrays_connect_whole(quadfmu_bin, tmp_path):
@@ -459,7 +492,8 @@ def test_fmi1_fmus_are_refused_with_the_reason(quadfmu_bin, tmp_path, kind):
 def test_an_fmu_alone_is_named_after_its_model(quadfmu_bin, tmp_path):
     """Alone, the results go to results/<model>.csv, the columns named by variable; the
     options that belong to systems (--plant) or to an FMU alone (--interface) are usage
-    errors elsewhere (exit 2); an interface the FMU does not have is refused."""
+    errors elsewhere (exit 2); an interface the FMU does not have is refused, a usage error
+    too."""
     path = fmu("3.0", "Dahlquist")
     done = run(quadfmu_bin, "run", path, "--quiet", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
@@ -472,4 +506,4 @@ def test_an_fmu_alone_is_named_after_its_model(quadfmu_bin, tmp_path):
     done = run(quadfmu_bin, "run", ssp, "--set", "x=2", cwd=tmp_path)
     assert done.returncode == 2 and "expected INSTANCE.VARIABLE=VALUE" in done.stderr
     done = run(quadfmu_bin, "run", fmu("3.0", "Clocks"), "--interface", "me", cwd=tmp_path)
-    assert done.returncode == 1 and "--interface me: " in done.stderr and "has no <ModelExchange>" in done.stderr
+    assert done.returncode == 2 and "--interface me: " in done.stderr and "has no <ModelExchange>" in done.stderr

@@ -314,6 +314,45 @@ fn fmi3_ref(i: u32) -> u32 {
     reference(i as usize)
 }
 
+/// The table type a get or set function takes, and its FMI 3.0 name.
+type Typed = (ScalarType, &'static str);
+const FLOAT64: Typed = (ScalarType::Real, "Float64");
+const INTEGER: Typed = (ScalarType::Integer, "Int32 or Enumeration");
+const BOOLEAN: Typed = (ScalarType::Boolean, "Boolean");
+const STRING: Typed = (ScalarType::String, "String");
+
+/// A variable's FMI 3.0 type, as its modelDescription declares it.
+fn fmi3_type<M>(v: &model_description::Variable<M>) -> &'static str {
+    match v.kind {
+        Kind::Real { .. } => "Float64",
+        Kind::Integer { .. } => "Int32",
+        Kind::Enumeration { .. } => "Enumeration",
+        Kind::Boolean { .. } => "Boolean",
+        Kind::String { .. } => "String",
+    }
+}
+
+/// Refuses, in FMI 3.0's words, table references whose variables are not of the type
+/// `ty` a function takes (`time` and the event indicators are Float64).
+fn of_type<M: Model>(inst: &Instance<M>, refs: &[u32], (ty, name): Typed) -> Result<(), String> {
+    for &r in refs {
+        let what = match inst.table.variables.get(r as usize) {
+            Some(v) if v.scalar_type() == ty => continue,
+            Some(v) => format!("{} of type {}", v.name, fmi3_type(v)),
+            None if ty == ScalarType::Real => continue,
+            None => match extra(inst, r) {
+                Some(Extra::Indicator(k)) => format!("event_indicator[{}] of type Float64", k + 1),
+                _ => "time, of type Float64".to_string(),
+            },
+        };
+        return Err(format!(
+            "value reference {} is {what}, not {name}",
+            fmi3_ref(r)
+        ));
+    }
+    Ok(())
+}
+
 /// Runs `body` with the table references of the arrays `arrays` (pointer, length, name)
 /// that an FMI 2.0 body takes, which knows the table's variables only (not `time` or the
 /// event indicators); a reference it cannot take is refused under `function`.
@@ -323,6 +362,7 @@ fn fmi3_ref(i: u32) -> u32 {
 unsafe fn with_refs<M: Model, const N: usize>(
     c: fmi3Instance,
     function: &str,
+    ty: Option<Typed>,
     arrays: [(*const u32, usize, &str); N],
     body: impl FnOnce([Refs; N]) -> fmi2Status,
 ) -> fmi3Status {
@@ -331,6 +371,9 @@ unsafe fn with_refs<M: Model, const N: usize>(
         for (slot, (p, n, what)) in refs.iter_mut().zip(arrays) {
             // SAFETY: as the function's contract says.
             *slot = table_refs(inst, unsafe { slice(p, n, what)? })?;
+            if let Some(ty) = ty {
+                of_type(inst, slot, ty)?;
+            }
             if let Some(&r) = slot.iter().find(|&&r| extra(inst, r).is_some()) {
                 return Err(format!(
                     "{what}: value reference {} is time or an event indicator, which {function} \
@@ -395,6 +438,7 @@ fn float64<M: Model>(inst: &mut Instance<M>, vr: u32, z: &mut Vec<f64>) -> Resul
 unsafe fn getter<M: Model, T>(
     c: fmi3Instance,
     function: &str,
+    ty: Typed,
     (vr, n, values, n_values): (*const fmi3ValueReference, usize, *mut T, usize),
     body: impl FnOnce(&mut Instance<M>, &[u32], &mut [T]) -> Outcome,
 ) -> fmi3Status {
@@ -409,6 +453,7 @@ unsafe fn getter<M: Model, T>(
             )
         };
         let refs = table_refs(inst, vrs)?;
+        of_type(inst, &refs, ty)?;
         body(inst, &refs, out)
     })
 }
@@ -420,6 +465,7 @@ unsafe fn getter<M: Model, T>(
 unsafe fn setter<M: Model, T>(
     c: fmi3Instance,
     function: &str,
+    ty: Typed,
     (vr, n, values, n_values): (*const fmi3ValueReference, usize, *const T, usize),
     body: impl FnOnce(&mut Instance<M>, &[u32], &[T]) -> Outcome,
 ) -> fmi3Status {
@@ -434,6 +480,7 @@ unsafe fn setter<M: Model, T>(
             )
         };
         let refs = table_refs(inst, vrs)?;
+        of_type(inst, &refs, ty)?;
         body(inst, &refs, vals)
     })
 }
@@ -450,6 +497,7 @@ pub unsafe fn get_float64<M: Model>(
         getter::<M, _>(
             c,
             "fmi3GetFloat64",
+            FLOAT64,
             (vr, n, values, n_values),
             |inst, vrs, out| {
                 inst.refresh_outputs()?;
@@ -479,6 +527,7 @@ pub unsafe fn set_float64<M: Model>(
         setter::<M, _>(
             c,
             "fmi3SetFloat64",
+            FLOAT64,
             (vr, n, values, n_values),
             |inst, vrs, vals| {
                 if let Some((r, e)) = vrs.iter().find_map(|&r| extra(inst, r).map(|e| (r, e))) {
@@ -539,6 +588,7 @@ pub unsafe fn get_int32<M: Model>(
         getter::<M, _>(
             c,
             "fmi3GetInt32",
+            INTEGER,
             (vr, n, values, n_values),
             |inst, vrs, out| {
                 integer_kind(inst, vrs, false)?;
@@ -561,6 +611,7 @@ pub unsafe fn set_int32<M: Model>(
         setter::<M, _>(
             c,
             "fmi3SetInt32",
+            INTEGER,
             (vr, n, values, n_values),
             |inst, vrs, vals| {
                 integer_kind(inst, vrs, false)?;
@@ -582,6 +633,7 @@ pub unsafe fn get_int64<M: Model>(
         getter::<M, _>(
             c,
             "fmi3GetInt64",
+            INTEGER,
             (vr, n, values, n_values),
             |inst, vrs, out| {
                 integer_kind(inst, vrs, true)?;
@@ -609,6 +661,7 @@ pub unsafe fn set_int64<M: Model>(
         setter::<M, _>(
             c,
             "fmi3SetInt64",
+            INTEGER,
             (vr, n, values, n_values),
             |inst, vrs, vals| {
                 integer_kind(inst, vrs, true)?;
@@ -639,6 +692,7 @@ pub unsafe fn get_boolean<M: Model>(
         getter::<M, _>(
             c,
             "fmi3GetBoolean",
+            BOOLEAN,
             (vr, n, values, n_values),
             |inst, vrs, out| {
                 inst.refresh_outputs()?;
@@ -663,6 +717,7 @@ pub unsafe fn set_boolean<M: Model>(
         setter::<M, _>(
             c,
             "fmi3SetBoolean",
+            BOOLEAN,
             (vr, n, values, n_values),
             |inst, vrs, vals| Ok(inst.set_booleans(vrs, vals)?),
         )
@@ -681,9 +736,13 @@ pub unsafe fn get_string<M: Model>(
     }
     // SAFETY: the same arguments as fmi2GetString (FMI 3.0).
     unsafe {
-        with_refs::<M, 1>(c, "fmi3GetString", [(vr, n, "valueReferences")], |[r]| {
-            api::get_string::<M>(c, r.as_ptr(), n, values)
-        })
+        with_refs::<M, 1>(
+            c,
+            "fmi3GetString",
+            Some(STRING),
+            [(vr, n, "valueReferences")],
+            |[r]| api::get_string::<M>(c, r.as_ptr(), n, values),
+        )
     }
 }
 
@@ -699,9 +758,13 @@ pub unsafe fn set_string<M: Model>(
     }
     // SAFETY: the same arguments as fmi2SetString (FMI 3.0).
     unsafe {
-        with_refs::<M, 1>(c, "fmi3SetString", [(vr, n, "valueReferences")], |[r]| {
-            api::set_string::<M>(c, r.as_ptr(), n, values)
-        })
+        with_refs::<M, 1>(
+            c,
+            "fmi3SetString",
+            Some(STRING),
+            [(vr, n, "valueReferences")],
+            |[r]| api::set_string::<M>(c, r.as_ptr(), n, values),
+        )
     }
 }
 
@@ -960,7 +1023,7 @@ pub unsafe fn get_directional_derivative<M: Model>(
     ];
     // SAFETY: the same arrays as fmi2GetDirectionalDerivative (FMI 3.0).
     unsafe {
-        with_refs::<M, 2>(c, "fmi3GetDirectionalDerivative", arrays, |[u, k]| {
+        with_refs::<M, 2>(c, "fmi3GetDirectionalDerivative", None, arrays, |[u, k]| {
             api::get_directional_derivative::<M>(
                 c,
                 u.as_ptr(),

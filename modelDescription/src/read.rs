@@ -374,6 +374,34 @@ impl Types<'_> {
     }
 }
 
+/// A variable with what FMI 2.0 and 3.0 declare alike (causality, variability and the
+/// description, with the standards' defaults); its type's attributes left empty.
+fn declared(
+    v: roxmltree::Node,
+    name: String,
+    value_reference: u32,
+    (ty, primitive): (VarType, Primitive),
+) -> ScalarVariable {
+    ScalarVariable {
+        name,
+        value_reference,
+        ty,
+        primitive,
+        causality: v.attribute("causality").unwrap_or("local").to_string(),
+        variability: v
+            .attribute("variability")
+            .unwrap_or(default_variability(ty))
+            .to_string(),
+        start: None,
+        unit: None,
+        items: Vec::new(),
+        derivative: None,
+        element: None,
+        clocks: Vec::new(),
+        description: v.attribute("description").map(str::to_string),
+    }
+}
+
 fn value_reference(v: roxmltree::Node, name: &str) -> Result<u32, String> {
     v.attribute("valueReference")
         .and_then(|r| r.parse().ok())
@@ -460,22 +488,11 @@ fn declared3(v: roxmltree::Node, types: &Types) -> Result<Declared, String> {
     };
     Ok(Declared {
         var: ScalarVariable {
-            name,
-            value_reference,
-            ty,
-            primitive,
-            causality: v.attribute("causality").unwrap_or("local").to_string(),
-            variability: v
-                .attribute("variability")
-                .unwrap_or(default_variability(ty))
-                .to_string(),
             start,
             unit,
             items,
-            derivative: None,
-            element: None,
             clocks,
-            description: v.attribute("description").map(str::to_string),
+            ..declared(v, name, value_reference, (ty, primitive))
         },
         dimensions,
         starts,
@@ -712,15 +729,6 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
             element.and_then(|e| e.attribute("unit")),
         );
         md.variables.push(ScalarVariable {
-            name,
-            value_reference,
-            ty,
-            primitive,
-            causality: v.attribute("causality").unwrap_or("local").to_string(),
-            variability: v
-                .attribute("variability")
-                .unwrap_or(default_variability(ty))
-                .to_string(),
             start: element
                 .and_then(|e| e.attribute("start"))
                 .map(str::to_string),
@@ -730,9 +738,7 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
                 .and_then(|d| d.checked_sub(1)),
             unit,
             items,
-            element: None,
-            clocks: Vec::new(),
-            description: v.attribute("description").map(str::to_string),
+            ..declared(v, name, value_reference, (ty, primitive))
         });
     }
     let count = md.variables.len();

@@ -59,7 +59,7 @@ pub const AERODYNAMIC_COEFFICIENTS: [&str; 7] = [
 ];
 
 /// The inputs a wind reaches a plant through.
-const WIND_INPUTS: [&str; 3] = ["wind_x", "wind_y", "wind_z"];
+pub const WIND_INPUTS: [&str; 3] = ["wind_x", "wind_y", "wind_z"];
 
 /// The one-line warning for `plants`, components fed a wind whose aerodynamic
 /// coefficients are all 0 (`quadfmu-package ssp` and `quadfmu run` say the same).

@@ -5,7 +5,7 @@
 use anyhow::Result;
 use cosim::{Simulation, ssp};
 use model_description::read::ModelDescription;
-use packaging::ssp::AERODYNAMIC_COEFFICIENTS;
+use packaging::ssp::{AERODYNAMIC_COEFFICIENTS, WIND_INPUTS};
 use sweep::Refused;
 
 /// Every `--set` names a parameter or input of a component and fits its type.
@@ -26,7 +26,7 @@ pub fn still_air(sim: &mut Simulation, system: &ssp::System) -> Result<Option<St
     for slave in &mut sim.slaves {
         let fed = system.connections.iter().any(|c| {
             c.to.element.as_deref() == Some(slave.name.as_str())
-                && ["wind_x", "wind_y", "wind_z"].contains(&c.to.connector.as_str())
+                && WIND_INPUTS.contains(&c.to.connector.as_str())
                 && c.from
                     .element
                     .as_ref()

@@ -10,6 +10,11 @@ mod embedded {
     include!(concat!(env!("OUT_DIR"), "/embedded.rs"));
 }
 
+/// Whether `path` is a zip archive at all (an FMU or an SSP is one).
+pub fn is_zip(path: &Path) -> bool {
+    std::fs::File::open(path).is_ok_and(|f| zip::ZipArchive::new(f).is_ok())
+}
+
 /// Whether `path` is an FMU archive (a modelDescription.xml at its root) rather than an
 /// SSP (a SystemStructure.ssd).
 pub fn is_fmu(path: &Path) -> bool {

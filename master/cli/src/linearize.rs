@@ -81,6 +81,16 @@ pub fn command(args: LinearizeArgs) -> Outcome {
     } else if let Some(other) = &args.at {
         return Err(anyhow!("--at {other}: the operating points are: hover").into());
     }
+    // Names and values checked as `quadfmu run` checks them (exit 2, the names meant).
+    let md = read::parse(&read::text_of_fmu(&args.fmu).map_err(|e| anyhow!(e))?)
+        .map_err(|e| anyhow!(e))?;
+    let stated: Vec<(String, String, String)> = values
+        .iter()
+        .map(|(n, v)| (String::new(), n.clone(), v.clone()))
+        .collect();
+    // Named after its model, as `quadfmu run` names an FMU run alone.
+    sweep::check::start_values(&[(md.model_name.as_str(), &md)], &stated)
+        .map_err(anyhow::Error::from)?;
     // The FMU's own words on a refusal (the library's instance is named "linearize").
     cosim::fmu_log::install(true);
     let lin = linearize::linearize(

@@ -120,6 +120,12 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
     let single = files::is_fmu(&path);
     let mut system = if single {
         single_fmu(&path, args.interface)?
+    } else if path.is_file() && !files::is_zip(&path) {
+        // `run` takes either; ssp::load alone would call it "not an SSP archive".
+        bail!(
+            "{}: neither an FMU nor an SSP (an FMU or SSP is a zip archive; this is none)",
+            shown.display()
+        );
     } else {
         ssp::load(&path, &shown)?
     };
@@ -212,11 +218,13 @@ fn single_fmu(path: &Path, interface: Option<crate::InterfaceArg>) -> Result<ssp
         (md.co_simulation.is_some(), "CoSimulation")
     };
     if interface.is_some() && !has {
-        bail!(
+        // A usage error (exit 2): the FMU cannot be run the way asked.
+        return Err(::sweep::Refused(format!(
             "--interface {}: {} has no <{element}>",
             if exchange { "me" } else { "cs" },
             path.display()
-        );
+        ))
+        .into());
     }
     let name = if md.model_name.is_empty() {
         path.file_stem()

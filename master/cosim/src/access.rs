@@ -442,7 +442,24 @@ impl Access {
                             i.set_float64(&c.vrs, &buf).map_err(|e| failed(f, e))?;
                         }
                         Primitive::Float32 => {
-                            // A Float32 takes the nearest float to each value.
+                            // A Float32 takes the nearest float to each value; a finite one
+                            // beyond its range would become infinite.
+                            let beyond = c
+                                .slots
+                                .iter()
+                                .flatten()
+                                .map(|&s| (s, values[s]))
+                                .find(|(_, x)| x.is_finite() && x.abs() > f64::from(f32::MAX));
+                            if let Some((s, x)) = beyond {
+                                return Err(failed(
+                                    f,
+                                    format!(
+                                        "{x} for {} is outside the range of Float32 (±{:e})",
+                                        self.names[s],
+                                        f32::MAX
+                                    ),
+                                ));
+                            }
                             let narrow: Vec<f32> = values.iter().map(|&x| x as f32).collect();
                             let current = if c.partial() {
                                 Some(get3!(i, c, get_float32, f32))

@@ -180,20 +180,30 @@ pub fn linearize(fmu: &Path, at: &Point) -> Result<Linearization> {
             .find(|v| v.name == *name)
             .ok_or_else(|| anyhow!("--set {name}: the FMU has no such variable"))?;
         let vr = [v.value_reference];
-        let bad = || anyhow!("--set {name}={text}: not a {:?} value", v.ty);
+        let bad = || anyhow!("--set {name}={text}: not a {} value", v.ty.name());
+        let item = || {
+            v.items
+                .iter()
+                .find(|(n, _)| n == text)
+                .and_then(|(_, x)| i32::try_from(*x).ok())
+        };
         match v.ty {
             VarType::Real => check(
                 instance.set_real(&vr, &[text.parse().map_err(|_| bad())?]),
                 &format!("setting {name}"),
             )?,
             VarType::Integer | VarType::Enumeration => check(
-                instance.set_integer(&vr, &[text.parse().map_err(|_| bad())?]),
+                instance.set_integer(&vr, &[text.parse().ok().or_else(item).ok_or_else(bad)?]),
                 &format!("setting {name}"),
             )?,
-            VarType::Boolean => check(
-                instance.set_boolean(&vr, &[i32::from(text == "true" || text == "1")]),
-                &format!("setting {name}"),
-            )?,
+            VarType::Boolean => {
+                let b = match text.as_str() {
+                    "true" | "1" => 1,
+                    "false" | "0" => 0,
+                    _ => return Err(bad()),
+                };
+                check(instance.set_boolean(&vr, &[b]), &format!("setting {name}"))?
+            }
             // An FMI 2.0 FMU (the only version linearized) has neither Binary nor Clock.
             VarType::String | VarType::Binary | VarType::Clock => bail!(
                 "--set {name}: {} parameters are not supported here",

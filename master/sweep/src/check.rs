@@ -125,18 +125,40 @@ fn closest_variables(variable: &str, among: &[&ScalarVariable]) -> String {
     })
 }
 
-/// The variables `instance.variable` sets (`*`: every component's of that name), or why
-/// it names none that can be set.
+/// The variable `variable` of `md`, or the elements of the array of that name (FMI 3.0).
+fn named<'a>(md: &'a ModelDescription, variable: &str) -> Vec<&'a ScalarVariable> {
+    match md.variable(variable) {
+        Some(v) => vec![v],
+        None => md
+            .elements_of(variable)
+            .into_iter()
+            .map(|i| &md.variables[i])
+            .collect(),
+    }
+}
+
+/// How a message names `instance.variable` (an FMU run alone: `variable`).
+fn label(instance: &str, variable: &str) -> String {
+    if instance.is_empty() {
+        variable.to_string()
+    } else {
+        format!("{instance}.{variable}")
+    }
+}
+
+/// The variables `instance.variable` sets — `*`: every component's of that name; no
+/// instance: the one component of an FMU run alone; an array's name: each of its
+/// elements — or why it names none that can be set.
 pub fn targets<'a>(
     components: &Components<'a>,
     instance: &str,
     variable: &str,
 ) -> Result<Vec<(&'a str, &'a ScalarVariable)>, String> {
-    let label = format!("{instance}.{variable}");
+    let label = label(instance, variable);
     let found: Vec<(&str, &ScalarVariable)> = if instance == "*" {
         let found: Vec<_> = components
             .iter()
-            .filter_map(|(name, md)| Some((*name, md.variable(variable)?)))
+            .flat_map(|(name, md)| named(md, variable).into_iter().map(move |v| (*name, v)))
             .collect();
         if found.is_empty() {
             let all: Vec<&ScalarVariable> = components
@@ -150,7 +172,8 @@ pub fn targets<'a>(
         }
         found
     } else {
-        let Some((name, md)) = components.iter().find(|(n, _)| *n == instance) else {
+        let alone = instance.is_empty() && components.len() == 1;
+        let Some((name, md)) = components.iter().find(|(n, _)| *n == instance || alone) else {
             let names: Vec<&str> = components.iter().map(|(n, _)| *n).collect();
             let close = suggestions(
                 instance,
@@ -162,16 +185,24 @@ pub fn targets<'a>(
                 names.join(", ")
             ));
         };
-        let Some(v) = md.variable(variable) else {
+        let found = named(md, variable);
+        if found.is_empty() {
             let all: Vec<&ScalarVariable> = md.variables.iter().collect();
             return Err(format!(
                 "{label}: {name} has no variable {variable}{}",
                 closest_variables(variable, &all)
             ));
-        };
-        vec![(*name, v)]
+        }
+        found.into_iter().map(|v| (*name, v)).collect()
     };
-    for (_, v) in &found {
+    for (owner, v) in &found {
+        if v.causality == "structuralParameter" {
+            return Err(format!(
+                "{label}: {owner}.{} is a structural parameter; this master keeps structural \
+                 parameters at their start values",
+                v.name
+            ));
+        }
         if !settable(v) {
             return Err(format!(
                 "{label}: cannot be set, it is {} {} {} (only parameters and inputs can)",
@@ -188,20 +219,49 @@ pub fn targets<'a>(
     Ok(found)
 }
 
-/// `instance.variable = text`: the variables exist, can be set and take the text.
+/// `instance.variable = text`: the variables exist, can be set and take the text (an
+/// array: one value per element, separated by spaces, in row-major order).
 pub fn start_value(
     components: &Components,
     instance: &str,
     variable: &str,
     text: &str,
 ) -> Result<(), String> {
-    for (owner, v) in targets(components, instance, variable)? {
-        cosim::slave::parse_value(v, text).map_err(|why| {
-            format!(
-                "{instance}.{variable}: {why} ({owner}.{variable} is {})",
-                type_name(v)
-            )
-        })?;
+    let label = label(instance, variable);
+    let found = targets(components, instance, variable)?;
+    let mut owners: Vec<&str> = found.iter().map(|(o, _)| *o).collect();
+    owners.dedup();
+    for owner in owners {
+        let vs: Vec<&ScalarVariable> = found
+            .iter()
+            .filter(|(o, _)| *o == owner)
+            .map(|(_, v)| *v)
+            .collect();
+        // The array's name (not one element's) gives every element a value.
+        let array = vs.len() > 1 || vs[0].name != variable;
+        let texts: Vec<&str> = if array {
+            if vs[0].ty == VarType::String {
+                return Err(format!(
+                    "{label}: an array of strings is set element by element ({variable}[1]=…)"
+                ));
+            }
+            text.split_whitespace().collect()
+        } else {
+            vec![text]
+        };
+        if texts.len() != vs.len() {
+            return Err(format!(
+                "{label}: the array has {} elements, the value gives {} (separate them by \
+                 spaces, in row-major order)",
+                vs.len(),
+                texts.len()
+            ));
+        }
+        for (v, t) in vs.into_iter().zip(texts) {
+            cosim::slave::parse_value(v, t).map_err(|why| {
+                format!("{label}: {why} ({owner}.{} is {})", v.name, type_name(v))
+            })?;
+        }
     }
     Ok(())
 }
@@ -250,6 +310,17 @@ pub fn campaign(c: &Campaign, components: &Components) -> Result<(), Refused> {
         };
         if let Err(e) = Sampler::of(axis) {
             problems.push(format!("{key}: {e}"));
+            continue;
+        }
+        if let Some((_, v)) = found
+            .iter()
+            .find(|(_, v)| v.element.is_some() && v.name != variable)
+        {
+            let first = v.element.as_ref().map_or("", |e| e.array.as_str());
+            problems.push(format!(
+                "{key}: {variable} is an array; a campaign varies its elements one by one \
+                 ({first}[1], …)"
+            ));
             continue;
         }
         for (owner, v) in found {
