@@ -40,7 +40,7 @@ $(VENV)/.installed: tests/requirements.txt | system-deps
 	touch $@
 
 # The Linux libraries against glibc 2.17 (zig through cargo-zigbuild, pip-installed into
-# target/zigbuild; the native build where they cannot be had): tools/linux.sh.
+# ~/.cache/quadfmu/zigbuild-<digest>; the native build where they cannot be had): tools/linux.sh.
 fmus: system-deps
 	$(CARGO) build --release -p packaging
 	CARGO=$(CARGO) tools/linux.sh $(FMU_CRATES)
