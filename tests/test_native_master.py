@@ -138,7 +138,7 @@ def test_errors_a_user_can_act_on(quadfmu_bin, circle_tracking_ssp, tmp_path):
 
     fails(tmp_path / "none.ssp", expect="none.ssp: No such file")
     (tmp_path / "junk.ssp").write_bytes(b"not a zip")
-    fails(tmp_path / "junk.ssp", expect="not an SSP archive")
+    fails(tmp_path / "junk.ssp", expect="neither an FMU nor an SSP")
 
     ssd = zipfile.ZipFile(circle_tracking_ssp).read("SystemStructure.ssd").decode()
 
