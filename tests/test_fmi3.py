@@ -439,3 +439,29 @@ def test_value_references_outside_the_model_are_refused_by_number(unpacked):
                 s.getFloat64([bad])
             assert f"value reference {bad} is no variable of this FMU; its value references are 1 to {last}" \
                 in log.text(), log.text()
+
+
+def test_fmi3_messages_name_fmi3_functions_and_keep_what_the_user_wrote(unpacked):
+    """Each version names its own functions over one core; nothing else is reworded
+    (FMI 3.0 messages were FMI 2.0 text rewritten, which turned a path holding "fmi2"
+    into one holding "fmi3")."""
+    md, d = unpacked("Trajectory")
+    with probe(md, d) as (s, log):
+        s.setInt64([vr_of(md, "shape")], [7])  # min_snap
+        with pytest.raises(Exception):
+            s.setString([vr_of(md, "waypoints_file")], ["fmi2_tours/none.csv"])
+        text = log.text()
+        assert "fmi2_tours/none.csv: No such file" in text and "fmi3_tours" not in text, text
+        assert "fmi3SetString: waypoints_file" in text and "fmi2" not in text.replace("fmi2_tours", ""), text
+        assert "only fmi3Get…, fmi3GetFMUState, fmi3SetFMUState, fmi3Reset and fmi3FreeInstance" in text, text
+    md, d = unpacked("Quadrotor")
+    with probe(md, d) as (s, log):
+        s.enterInitializationMode()
+        s.exitInitializationMode()
+        with pytest.raises(Exception):
+            s.setFloat64([vr_of(md, "m")], [2.0])
+        assert "m is a fixed parameter; it can only be set before fmi3ExitInitializationMode" in log.text()
+    with probe(md, d) as (s, log):
+        with pytest.raises(Exception):
+            s.doStep(0.0, 1e-3)
+        assert "fmi3DoStep is not allowed in state Instantiated; allowed in: StepMode" in log.text(), log.text()

@@ -15,7 +15,7 @@
 //! and String) is refused with fmi3Error and a message saying so.
 //!
 //! # Safety
-//! As in `api`: every function is called as the FMI 3.0 standard specifies for the
+//! As in `fmi2`: every function is called as the FMI 3.0 standard specifies for the
 //! function of the same name; NULL pointers and wrong counts are detected and refused.
 #![allow(clippy::missing_safety_doc)]
 
@@ -27,8 +27,8 @@ use model_description::{Causality, Dependencies, Kind, Role, ScalarType};
 use smallvec::SmallVec;
 
 use crate::Model;
-use crate::api::{self, Failure, Outcome, READABLE, WRITABLE, instance, put, run, slice};
-use crate::api::{slice_mut, text};
+use crate::fmi2::{self, Failure, Outcome, READABLE, WRITABLE, instance, put, run_named, slice};
+use crate::fmi2::{slice_mut, text};
 use crate::instance::{ALL_STATES, Instance};
 use crate::logger::Logger;
 use crate::sys::{fmi2EventInfo, fmi2Status, fmi2Status_fmi2Error};
@@ -39,7 +39,7 @@ fn status(s: fmi2Status) -> fmi3Status {
     s as fmi3Status
 }
 
-/// Runs `body` on the instance behind `c`, as `api::run` does.
+/// Runs `body` on the instance behind `c`, as `fmi2::run` does.
 fn with<M: Model>(
     c: fmi3Instance,
     function: &str,
@@ -47,7 +47,7 @@ fn with<M: Model>(
 ) -> fmi3Status {
     // SAFETY: the master passes what fmi3Instantiate… returned (FMI 3.0).
     match unsafe { instance::<M>(c) } {
-        Some(inst) => status(run(inst, function, body)),
+        Some(inst) => status(run_named(inst, function, body)),
         None => status(fmi2Status_fmi2Error),
     }
 }
@@ -95,7 +95,7 @@ pub unsafe fn set_debug_logging<M: Model>(
     categories: *const fmi3String,
 ) -> fmi3Status {
     // SAFETY: the same arguments as fmi2SetDebugLogging (FMI 3.0).
-    status(unsafe { api::set_debug_logging::<M>(c, i32::from(on), n, categories) })
+    status(unsafe { fmi2::set_debug_logging::<M>(c, i32::from(on), n, categories) })
 }
 
 /// Both interfaces' instantiation: `resourcePath` is a directory path in FMI 3.0.
@@ -131,11 +131,11 @@ unsafe fn instantiate<M: Model>(
     let place = |log: &Logger| match path {
         Some(p) => {
             let p = p?;
-            api::resources_in(PathBuf::from(p), &format!("resourcePath {p}"), log)
+            fmi2::resources_in(PathBuf::from(p), &format!("resourcePath {p}"), log)
         }
         None => Ok((None, None)),
     };
-    api::new_instance::<M>(name, token, exchange, kind_ok, place, logger, function)
+    fmi2::new_instance::<M>(name, token, exchange, kind_ok, place, logger, function)
 }
 
 pub unsafe fn instantiate_model_exchange<M: Model>(
@@ -241,7 +241,7 @@ pub unsafe fn instantiate_scheduled_execution<M: Model>(
 
 pub unsafe fn free_instance<M: Model>(c: fmi3Instance) {
     // SAFETY: what fmi3Instantiate… returned, freed once (FMI 3.0).
-    unsafe { api::free_instance::<M>(c) }
+    unsafe { fmi2::free_instance::<M>(c) }
 }
 
 pub unsafe fn enter_initialization_mode<M: Model>(
@@ -255,7 +255,7 @@ pub unsafe fn enter_initialization_mode<M: Model>(
     // FMI 3.0 folds fmi2SetupExperiment into this call.
     // SAFETY: the instance is the master's (FMI 3.0).
     let set = unsafe {
-        api::setup_experiment::<M>(
+        fmi2::setup_experiment::<M>(
             c,
             i32::from(tolerance_defined),
             tolerance,
@@ -268,27 +268,27 @@ pub unsafe fn enter_initialization_mode<M: Model>(
         return status(set);
     }
     // SAFETY: as above.
-    status(unsafe { api::enter_initialization_mode::<M>(c) })
+    status(unsafe { fmi2::enter_initialization_mode::<M>(c) })
 }
 
 pub unsafe fn exit_initialization_mode<M: Model>(c: fmi3Instance) -> fmi3Status {
     // SAFETY: the instance is the master's (FMI 3.0).
-    status(unsafe { api::exit_initialization_mode::<M>(c) })
+    status(unsafe { fmi2::exit_initialization_mode::<M>(c) })
 }
 
 pub unsafe fn enter_event_mode<M: Model>(c: fmi3Instance) -> fmi3Status {
     // SAFETY: the instance is the master's (FMI 3.0).
-    status(unsafe { api::enter_event_mode::<M>(c) })
+    status(unsafe { fmi2::enter_event_mode::<M>(c) })
 }
 
 pub unsafe fn terminate<M: Model>(c: fmi3Instance) -> fmi3Status {
     // SAFETY: the instance is the master's (FMI 3.0).
-    status(unsafe { api::terminate::<M>(c) })
+    status(unsafe { fmi2::terminate::<M>(c) })
 }
 
 pub unsafe fn reset<M: Model>(c: fmi3Instance) -> fmi3Status {
     // SAFETY: the instance is the master's (FMI 3.0).
-    status(unsafe { api::reset::<M>(c) })
+    status(unsafe { fmi2::reset::<M>(c) })
 }
 
 /// Table references: an FMI 3.0 call's value references, each checked and turned into
@@ -443,7 +443,7 @@ unsafe fn getter<M: Model, T>(
     body: impl FnOnce(&mut Instance<M>, &[u32], &mut [T]) -> Outcome,
 ) -> fmi3Status {
     with::<M>(c, function, |inst| {
-        inst.require(function, READABLE)?;
+        inst.require_named(function, READABLE)?;
         counts(n, n_values)?;
         // SAFETY: as the function's contract says.
         let (vrs, out) = unsafe {
@@ -470,7 +470,7 @@ unsafe fn setter<M: Model, T>(
     body: impl FnOnce(&mut Instance<M>, &[u32], &[T]) -> Outcome,
 ) -> fmi3Status {
     with::<M>(c, function, |inst| {
-        inst.require(function, WRITABLE)?;
+        inst.require_named(function, WRITABLE)?;
         counts(n, n_values)?;
         // SAFETY: as the function's contract says.
         let (vrs, vals) = unsafe {
@@ -741,7 +741,7 @@ pub unsafe fn get_string<M: Model>(
             "fmi3GetString",
             Some(STRING),
             [(vr, n, "valueReferences")],
-            |[r]| api::get_string::<M>(c, r.as_ptr(), n, values),
+            |[r]| fmi2::get_string::<M>(c, r.as_ptr(), n, values),
         )
     }
 }
@@ -763,7 +763,7 @@ pub unsafe fn set_string<M: Model>(
             "fmi3SetString",
             Some(STRING),
             [(vr, n, "valueReferences")],
-            |[r]| api::set_string::<M>(c, r.as_ptr(), n, values),
+            |[r]| fmi2::set_string::<M>(c, r.as_ptr(), n, values),
         )
     }
 }
@@ -778,7 +778,7 @@ fn none_of_type<M: Model>(
     n: usize,
 ) -> fmi3Status {
     with::<M>(c, function, |inst| {
-        inst.require(function, ALL_STATES)?;
+        inst.require_named(function, ALL_STATES)?;
         // SAFETY: an array of n value references (FMI 3.0).
         let vrs = unsafe { slice(vr, n, "valueReferences")? };
         match vrs.first() {
@@ -954,17 +954,17 @@ pub unsafe fn get_variable_dependencies<M: Model>(
 
 pub unsafe fn get_fmu_state<M: Model>(c: fmi3Instance, state: *mut fmi3FMUState) -> fmi3Status {
     // SAFETY: the same arguments as fmi2GetFMUstate (FMI 3.0).
-    status(unsafe { api::get_fmu_state::<M>(c, state) })
+    status(unsafe { fmi2::get_fmu_state::<M>(c, state) })
 }
 
 pub unsafe fn set_fmu_state<M: Model>(c: fmi3Instance, state: fmi3FMUState) -> fmi3Status {
     // SAFETY: the same arguments as fmi2SetFMUstate (FMI 3.0).
-    status(unsafe { api::set_fmu_state::<M>(c, state) })
+    status(unsafe { fmi2::set_fmu_state::<M>(c, state) })
 }
 
 pub unsafe fn free_fmu_state<M: Model>(c: fmi3Instance, state: *mut fmi3FMUState) -> fmi3Status {
     // SAFETY: the same arguments as fmi2FreeFMUstate (FMI 3.0).
-    status(unsafe { api::free_fmu_state::<M>(c, state) })
+    status(unsafe { fmi2::free_fmu_state::<M>(c, state) })
 }
 
 pub unsafe fn serialized_fmu_state_size<M: Model>(
@@ -973,7 +973,7 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
     size: *mut usize,
 ) -> fmi3Status {
     // SAFETY: the same arguments as fmi2SerializedFMUstateSize (FMI 3.0).
-    status(unsafe { api::serialized_fmu_state_size::<M>(c, state, size) })
+    status(unsafe { fmi2::serialized_fmu_state_size::<M>(c, state, size) })
 }
 
 pub unsafe fn serialize_fmu_state<M: Model>(
@@ -983,7 +983,7 @@ pub unsafe fn serialize_fmu_state<M: Model>(
     size: usize,
 ) -> fmi3Status {
     // SAFETY: the same arguments as fmi2SerializeFMUstate (FMI 3.0).
-    status(unsafe { api::serialize_fmu_state::<M>(c, state, bytes.cast(), size) })
+    status(unsafe { fmi2::serialize_fmu_state::<M>(c, state, bytes.cast(), size) })
 }
 
 pub unsafe fn deserialize_fmu_state<M: Model>(
@@ -993,7 +993,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
     state: *mut fmi3FMUState,
 ) -> fmi3Status {
     // SAFETY: the same arguments as fmi2DeSerializeFMUstate (FMI 3.0).
-    status(unsafe { api::deserialize_fmu_state::<M>(c, bytes.cast(), size, state) })
+    status(unsafe { fmi2::deserialize_fmu_state::<M>(c, bytes.cast(), size, state) })
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -1024,7 +1024,7 @@ pub unsafe fn get_directional_derivative<M: Model>(
     // SAFETY: the same arrays as fmi2GetDirectionalDerivative (FMI 3.0).
     unsafe {
         with_refs::<M, 2>(c, "fmi3GetDirectionalDerivative", None, arrays, |[u, k]| {
-            api::get_directional_derivative::<M>(
+            fmi2::get_directional_derivative::<M>(
                 c,
                 u.as_ptr(),
                 n_unknowns,
@@ -1134,7 +1134,7 @@ pub unsafe fn update_discrete_states<M: Model>(
         nextEventTime: 0.0,
     };
     // SAFETY: the instance is the master's; `info` is ours.
-    let s = status(unsafe { api::new_discrete_states::<M>(c, &mut info) });
+    let s = status(unsafe { fmi2::new_discrete_states::<M>(c, &mut info) });
     if s == fmi3Status_fmi3OK {
         // SAFETY: all checked non-NULL; the master's variables (FMI 3.0).
         unsafe {
@@ -1151,7 +1151,7 @@ pub unsafe fn update_discrete_states<M: Model>(
 
 pub unsafe fn enter_continuous_time_mode<M: Model>(c: fmi3Instance) -> fmi3Status {
     // SAFETY: the instance is the master's (FMI 3.0).
-    status(unsafe { api::enter_continuous_time_mode::<M>(c) })
+    status(unsafe { fmi2::enter_continuous_time_mode::<M>(c) })
 }
 
 pub unsafe fn completed_integrator_step<M: Model>(
@@ -1168,7 +1168,7 @@ pub unsafe fn completed_integrator_step<M: Model>(
     let (mut event, mut stop) = (0, 0);
     // SAFETY: the instance is the master's; the flags are ours.
     let s = status(unsafe {
-        api::completed_integrator_step::<M>(c, i32::from(no_set_prior), &mut event, &mut stop)
+        fmi2::completed_integrator_step::<M>(c, i32::from(no_set_prior), &mut event, &mut stop)
     });
     // SAFETY: both checked non-NULL; the master's variables.
     unsafe {
@@ -1180,7 +1180,7 @@ pub unsafe fn completed_integrator_step<M: Model>(
 
 pub unsafe fn set_time<M: Model>(c: fmi3Instance, time: fmi3Float64) -> fmi3Status {
     // SAFETY: the instance is the master's (FMI 3.0).
-    status(unsafe { api::set_time::<M>(c, time) })
+    status(unsafe { fmi2::set_time::<M>(c, time) })
 }
 
 pub unsafe fn set_continuous_states<M: Model>(
@@ -1189,7 +1189,7 @@ pub unsafe fn set_continuous_states<M: Model>(
     n: usize,
 ) -> fmi3Status {
     // SAFETY: the same arguments as fmi2SetContinuousStates (FMI 3.0).
-    status(unsafe { api::set_continuous_states::<M>(c, x, n) })
+    status(unsafe { fmi2::set_continuous_states::<M>(c, x, n) })
 }
 
 pub unsafe fn get_continuous_state_derivatives<M: Model>(
@@ -1198,7 +1198,7 @@ pub unsafe fn get_continuous_state_derivatives<M: Model>(
     n: usize,
 ) -> fmi3Status {
     // SAFETY: the same arguments as fmi2GetDerivatives (FMI 3.0).
-    status(unsafe { api::get_derivatives::<M>(c, dx, n) })
+    status(unsafe { fmi2::get_derivatives::<M>(c, dx, n) })
 }
 
 pub unsafe fn get_event_indicators<M: Model>(
@@ -1207,7 +1207,7 @@ pub unsafe fn get_event_indicators<M: Model>(
     n: usize,
 ) -> fmi3Status {
     // SAFETY: the same arguments as fmi2GetEventIndicators (FMI 3.0).
-    status(unsafe { api::get_event_indicators::<M>(c, z, n) })
+    status(unsafe { fmi2::get_event_indicators::<M>(c, z, n) })
 }
 
 pub unsafe fn get_continuous_states<M: Model>(
@@ -1216,7 +1216,7 @@ pub unsafe fn get_continuous_states<M: Model>(
     n: usize,
 ) -> fmi3Status {
     // SAFETY: the same arguments as fmi2GetContinuousStates (FMI 3.0).
-    status(unsafe { api::get_continuous_states::<M>(c, x, n) })
+    status(unsafe { fmi2::get_continuous_states::<M>(c, x, n) })
 }
 
 pub unsafe fn get_nominals_of_continuous_states<M: Model>(
@@ -1225,7 +1225,7 @@ pub unsafe fn get_nominals_of_continuous_states<M: Model>(
     n: usize,
 ) -> fmi3Status {
     // SAFETY: the same arguments as fmi2GetNominalsOfContinuousStates (FMI 3.0).
-    status(unsafe { api::get_nominals_of_continuous_states::<M>(c, x, n) })
+    status(unsafe { fmi2::get_nominals_of_continuous_states::<M>(c, x, n) })
 }
 
 pub unsafe fn get_number_of_event_indicators<M: Model>(
@@ -1292,7 +1292,7 @@ pub unsafe fn do_step<M: Model>(
         );
     }
     // SAFETY: the instance is the master's (FMI 3.0).
-    let s = status(unsafe { api::do_step::<M>(c, time, step, i32::from(no_set_prior)) });
+    let s = status(unsafe { fmi2::do_step::<M>(c, time, step, i32::from(no_set_prior)) });
     // SAFETY: the instance is live (the step above used it).
     let now = unsafe { instance::<M>(c) }.map_or(time, |inst| inst.time);
     // SAFETY: all checked non-NULL; the master's variables. A step either completes or

@@ -8,6 +8,7 @@ use std::mem::MaybeUninit;
 use model_description::{Kind, ScalarType, Variable};
 use serde::{Deserialize, Serialize};
 
+use crate::call::{Call, Version};
 use crate::snapshot::Snapshot;
 use crate::table::{Slot, Table};
 use crate::{Logger, Model};
@@ -41,10 +42,12 @@ const STATES: [State; 7] = [
 ];
 
 impl State {
-    pub fn name(self) -> &'static str {
+    /// The state's name in `version` (FMI 3.0 calls FMI 2.0's stepComplete Step Mode).
+    pub fn name(self, version: Version) -> &'static str {
         match self {
             State::Instantiated => "Instantiated",
             State::InitializationMode => "InitializationMode",
+            State::StepComplete if version == Version::Fmi3 => "StepMode",
             State::StepComplete => "StepComplete (initialized)",
             State::Terminated => "Terminated",
             State::Error => "Error",
@@ -73,7 +76,7 @@ pub struct Instance<M: Model> {
     /// only these are accepted back, and whatever is left is freed with the instance.
     pub fmu_states: HashSet<usize>,
     /// Instantiated for Model Exchange (else Co-Simulation).
-    pub exchange: bool,
+    pub model_exchange: bool,
     /// Model Exchange of a sampled-data model: the samples taken so far (the next time
     /// event is at start + (samples + 1)·period).
     pub samples: u64,
@@ -121,15 +124,33 @@ impl<M: Model> Instance<M> {
             outputs_stale: true,
             string_buffer: Vec::new(),
             fmu_states: HashSet::new(),
-            exchange: false,
+            model_exchange: false,
             samples: 0,
         }
     }
 
-    /// Refuses a call made in a state the FMI 2.0 call sequence does not allow; `allowed`
-    /// is a set of [`State`] bits.
+    /// The FMI version the instance was made through (its logger's).
     #[inline]
-    pub fn require(&self, function: &str, allowed: u8) -> Result<(), String> {
+    pub fn version(&self) -> Version {
+        self.logger.version()
+    }
+
+    /// `call`'s C name in the instance's FMI version.
+    #[inline]
+    pub fn name(&self, call: Call) -> &'static str {
+        call.name(self.version())
+    }
+
+    /// Refuses a call made in a state the call sequence does not allow; `allowed` is a
+    /// set of [`State`] bits.
+    #[inline]
+    pub fn require(&self, call: Call, allowed: u8) -> Result<(), String> {
+        self.require_named(self.name(call), allowed)
+    }
+
+    /// [`Instance::require`] for a function named `function` (FMI 3.0's own).
+    #[inline]
+    pub fn require_named(&self, function: &str, allowed: u8) -> Result<(), String> {
         if allowed & self.state as u8 != 0 {
             Ok(())
         } else {
@@ -142,17 +163,18 @@ impl<M: Model> Instance<M> {
         let names: Vec<&str> = STATES
             .iter()
             .filter(|s| allowed & **s as u8 != 0)
-            .map(|s| s.name())
+            .map(|s| s.name(self.version()))
             .collect();
         if names.is_empty() {
             return format!(
                 "{function} is not allowed: this FMU never has a step in progress \
-                 (fmi2DoStep completes before it returns)"
+                 ({} completes before it returns)",
+                self.name(Call::DoStep)
             );
         }
         format!(
             "{function} is not allowed in state {}; allowed in: {}",
-            self.state.name(),
+            self.state.name(self.version()),
             names.join(", ")
         )
     }
@@ -179,7 +201,7 @@ impl<M: Model> Instance<M> {
             _ => return Ok(()),
         }
         // Model Exchange: the derivatives are read like outputs.
-        if self.exchange {
+        if self.model_exchange {
             self.model.derivatives().map_err(|e| e.0)?;
         }
         self.outputs_stale = false;
@@ -219,7 +241,7 @@ impl<M: Model> Instance<M> {
                 )),
             }
         };
-        let exchange = self.exchange;
+        let exchange = self.model_exchange;
         for &vr in knowns {
             let v = real(vr, "known")?;
             let ok = v.causality == Causality::Input || (exchange && v.role == Role::State);
@@ -382,7 +404,7 @@ impl<M: Model> Instance<M> {
             return self.set_many(vrs, values, ty, check, load, store);
         }
         let table = self.table;
-        let state = self.state;
+        let state = (self.state, self.version());
         let mut undo = Undo::<T>::new();
         let (mut parameter, mut moves) = (false, false);
         let mut result = Ok(());
@@ -430,7 +452,7 @@ impl<M: Model> Instance<M> {
         let table = self.table;
         let (mut parameter, mut moves) = (false, false);
         for (&vr, &x) in vrs.iter().zip(values) {
-            let slot = table.settable_slot(vr, ty, self.state)?;
+            let slot = table.settable_slot(vr, ty, (self.state, self.version()))?;
             check(slot, x).map_err(|why| format!("{} = {why}", table.name(vr)))?;
             parameter |= slot.parameter;
             moves |= slot.moves_outputs;
@@ -484,7 +506,7 @@ impl<M: Model> Instance<M> {
         let (mut parameter, mut moves) = (false, false);
         let mut result = Ok(());
         for (&vr, x) in vrs.iter().zip(values) {
-            let slot = match table.settable_slot(vr, ty, self.state) {
+            let slot = match table.settable_slot(vr, ty, (self.state, self.version())) {
                 Ok(s) => s,
                 Err(e) => {
                     result = Err(e);

@@ -9,16 +9,18 @@
 //! machines, value-reference dispatch, logging, FMU state and panic containment.
 #![deny(unsafe_op_in_unsafe_fn)]
 
-pub mod api;
+mod call;
 pub mod defaults;
-mod exchange;
+pub mod fmi2;
 pub mod fmi3;
 mod instance;
 mod logger;
+mod model_exchange;
 pub mod panic;
 mod snapshot;
 mod table;
 
+pub use call::{Call, Version};
 pub use fmi_sys::fmi2 as sys;
 pub use fmi_sys::fmi3 as sys3;
 pub use logger::Logger;
@@ -81,7 +83,7 @@ pub trait Model: Clone + Serialize + DeserializeOwned + Send + 'static {
     /// Tells the model which interface its instance was made for — Model Exchange (the
     /// master integrates) or Co-Simulation — once, at instantiation, before any value is
     /// set. Models whose equations read alike in both need not care.
-    fn set_exchange(&mut self, _exchange: bool) {}
+    fn set_model_exchange(&mut self, _exchange: bool) {}
 
     /// Checks the parameters together (what a single variable's range cannot say). Runs
     /// after every change of a parameter, in every state, and at the end of
@@ -198,7 +200,7 @@ macro_rules! export_fmu {
         pub unsafe extern "C" fn quadfmu_model_description(buffer: *mut ::std::ffi::c_char, capacity: usize) -> usize {
             $crate::panic::quiet();
             // SAFETY: the caller provides the buffer as documented above.
-            unsafe { $crate::api::describe::<$model>($crate::api::Text::ModelDescription, ::std::ptr::null(), buffer, capacity) }
+            unsafe { $crate::fmi2::describe::<$model>($crate::fmi2::Text::ModelDescription, ::std::ptr::null(), buffer, capacity) }
         }
 
         /// The modelDescription.xml with start values from `parameters` (the text of a
@@ -214,7 +216,7 @@ macro_rules! export_fmu {
         ) -> usize {
             $crate::panic::quiet();
             // SAFETY: the caller provides the string and the buffer as documented above.
-            unsafe { $crate::api::describe::<$model>($crate::api::Text::ModelDescription, parameters, buffer, capacity) }
+            unsafe { $crate::fmi2::describe::<$model>($crate::fmi2::Text::ModelDescription, parameters, buffer, capacity) }
         }
 
         /// The FMI 3.0 modelDescription.xml (`with` start values from `parameters`, or
@@ -230,7 +232,7 @@ macro_rules! export_fmu {
         ) -> usize {
             $crate::panic::quiet();
             // SAFETY: the caller provides the string (or NULL) and the buffer as documented above.
-            unsafe { $crate::api::describe::<$model>($crate::api::Text::ModelDescription3, parameters, buffer, capacity) }
+            unsafe { $crate::fmi2::describe::<$model>($crate::fmi2::Text::ModelDescription3, parameters, buffer, capacity) }
         }
 
         /// The Markdown variable reference of this library's model; as above.
@@ -241,7 +243,7 @@ macro_rules! export_fmu {
         pub unsafe extern "C" fn quadfmu_variable_docs(buffer: *mut ::std::ffi::c_char, capacity: usize) -> usize {
             $crate::panic::quiet();
             // SAFETY: the caller provides the buffer as documented above.
-            unsafe { $crate::api::describe::<$model>($crate::api::Text::VariableDocs, ::std::ptr::null(), buffer, capacity) }
+            unsafe { $crate::fmi2::describe::<$model>($crate::fmi2::Text::VariableDocs, ::std::ptr::null(), buffer, capacity) }
         }
 
         $crate::__export_functions! { $model;
@@ -386,7 +388,7 @@ macro_rules! __export_functions {
                 $crate::panic::quiet();
                 // SAFETY: the master keeps the FMI 2.0 calling contract; the layer checks
                 // every pointer and value it can and refuses the rest.
-                unsafe { $crate::api::$imp::<$model>($($arg),*) }
+                unsafe { $crate::fmi2::$imp::<$model>($($arg),*) }
             }
             const _: $crate::sys::$ty = Some($name);
         )*

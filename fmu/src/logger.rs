@@ -16,6 +16,8 @@ use fmi_sys::fmi2::{
 };
 use model_description::LOG_CATEGORIES;
 
+use crate::call::Version;
+
 /// Index of a category in [`LOG_CATEGORIES`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Category {
@@ -69,6 +71,14 @@ impl Logger {
             sink: Sink::Fmi2(callback, environment),
             instance_name,
             enabled,
+        }
+    }
+
+    /// The FMI version whose logger this is: it decides how messages name functions.
+    pub(crate) fn version(&self) -> Version {
+        match self.sink {
+            Sink::Fmi2(..) => Version::Fmi2,
+            Sink::Fmi3(..) => Version::Fmi3,
         }
     }
 
@@ -159,40 +169,13 @@ impl Logger {
                 }
             }
             Sink::Fmi3(Some(callback), environment) => {
-                let text = format!("{}: {}", self.instance_name(), fmi3_words(message));
+                let text = format!("{}: {message}", self.instance_name());
                 let message = CString::new(text.replace('\0', " ")).unwrap_or_default();
                 // SAFETY: as above; fmi3Status has the values of fmi2Status for OK to Error.
                 unsafe { callback(environment, status, name.as_ptr(), message.as_ptr()) };
             }
         }
     }
-}
-
-/// The layer's messages name FMI 2.0 functions and states; an FMI 3.0 instance runs the
-/// same code, so its messages are reworded with the FMI 3.0 names.
-pub(crate) fn fmi3_words(message: &str) -> String {
-    const RENAMED: &[(&str, &str)] = &[
-        ("fmi2GetReal", "fmi3GetFloat64"),
-        ("fmi2SetReal", "fmi3SetFloat64"),
-        ("fmi2GetInteger", "fmi3GetInt32"),
-        ("fmi2SetInteger", "fmi3SetInt32"),
-        ("fmi2DeSerializeFMUstate", "fmi3DeserializeFMUState"),
-        ("FMUstate", "FMUState"),
-        ("fmi2NewDiscreteStates", "fmi3UpdateDiscreteStates"),
-        ("fmi2GetDerivatives", "fmi3GetContinuousStateDerivatives"),
-        ("fmi2SetupExperiment", "fmi3EnterInitializationMode"),
-        ("fmi2Error", "fmi3Error"),
-        ("fmi2", "fmi3"),
-        ("StepComplete (initialized)", "StepMode"),
-        ("FMI 2.0", "FMI 3.0"),
-    ];
-    let mut text = message.to_string();
-    for (from, to) in RENAMED {
-        if text.contains(from) {
-            text = text.replace(from, to);
-        }
-    }
-    text
 }
 
 #[cfg(test)]

@@ -9,6 +9,7 @@ use model_description::{Causality, Check, Dependencies, Enumeration, Field, Kind
 use model_description::{Variability, Variable};
 
 use crate::Model;
+use crate::call::{Call, Version};
 use crate::instance::State;
 
 #[derive(Debug, Clone, Copy)]
@@ -40,9 +41,15 @@ pub(crate) struct Table<M> {
     default_guid: OnceLock<Result<String, String>>,
 }
 
-/// Where `field` puts its value inside an `M`, if it is the same place inside the struct
-/// for two instances at different addresses (a plain projection, not a pointer away).
+/// Where `field` puts its value inside an `M`: for a `field!` path (struct fields and
+/// literal indices, so no enum or `Option` between the model and the value), the place
+/// it finds if it lies inside the struct and is the same for two instances at different
+/// addresses (not a pointer away, as through a `Box` or a `Vec`). Every other accessor
+/// is called for each get and set.
 fn place<M, T>(field: Field<M, T>, a: &mut M, b: &mut M) -> Option<usize> {
+    if !field.plain_path {
+        return None;
+    }
     let offset = |m: &mut M| -> Option<usize> {
         let base = m as *mut M as usize;
         let at = (field.access)(m) as *mut T as usize;
@@ -155,17 +162,23 @@ impl<M: Model> Table<M> {
 
     /// The slot of `vr` if it has type `ty` and may be set in `state`; otherwise why not.
     #[inline]
-    pub fn settable_slot(&self, vr: u32, ty: ScalarType, state: State) -> Result<&Slot, String> {
+    /// (`version` words the refusal.)
+    pub fn settable_slot(
+        &self,
+        vr: u32,
+        ty: ScalarType,
+        (state, version): (State, Version),
+    ) -> Result<&Slot, String> {
         match self.slots.get(vr as usize) {
             Some(s) if s.ty == ty && s.settable & state as u8 != 0 => Ok(s),
-            _ => Err(self.not_settable_as(vr, ty, state)),
+            _ => Err(self.not_settable_as(vr, ty, state, version)),
         }
     }
 
     #[cold]
-    fn not_settable_as(&self, vr: u32, ty: ScalarType, state: State) -> String {
+    fn not_settable_as(&self, vr: u32, ty: ScalarType, state: State, version: Version) -> String {
         match self.slot(vr, ty) {
-            Ok(_) => self.not_settable(vr, state),
+            Ok(_) => self.not_settable(vr, state, version),
             Err(e) => e,
         }
     }
@@ -188,7 +201,7 @@ impl<M: Model> Table<M> {
     }
 
     #[cold]
-    pub fn not_settable(&self, vr: u32, state: State) -> String {
+    pub fn not_settable(&self, vr: u32, state: State, version: Version) -> String {
         let v = &self.variables[vr as usize];
         match v.causality {
             Causality::Output | Causality::Local => format!(
@@ -197,10 +210,11 @@ impl<M: Model> Table<M> {
                 v.causality.as_str()
             ),
             Causality::Parameter if state == State::StepComplete => format!(
-                "{} is a fixed parameter; it can only be set before fmi2ExitInitializationMode",
-                v.name
+                "{} is a fixed parameter; it can only be set before {}",
+                v.name,
+                Call::ExitInitializationMode.name(version)
             ),
-            _ => format!("{} cannot be set in state {}", v.name, state.name()),
+            _ => format!("{} cannot be set in state {}", v.name, state.name(version)),
         }
     }
 }

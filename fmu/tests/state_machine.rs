@@ -7,7 +7,7 @@ use std::ffi::CString;
 
 use common::*;
 use fmu::sys::*;
-use fmu::{Model, api};
+use fmu::{Model, fmi2};
 
 #[test]
 fn outputs_after_a_step_are_those_of_the_new_state() {
@@ -49,7 +49,7 @@ fn a_step_must_be_positive_and_stay_within_the_stop_time() {
     let c = instantiate("time4");
     assert_eq!(
         // SAFETY: live instances and valid pointers, as a master must pass them.
-        unsafe { api::setup_experiment::<Integrator>(c, 0, 0.0, 2.0, 1, 1.0) },
+        unsafe { fmi2::setup_experiment::<Integrator>(c, 0, 0.0, 2.0, 1, 1.0) },
         ERROR
     );
     assert!(log_of("time4").contains("stopTime 1 is before startTime 2"));
@@ -73,11 +73,11 @@ fn after_an_error_only_getters_states_reset_and_free_work() {
     assert_eq!(set(c, U, 1.0), ERROR);
     // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe {
-        assert_eq!(api::terminate::<Integrator>(c), ERROR);
-        assert_eq!(api::enter_initialization_mode::<Integrator>(c), ERROR);
-        assert_eq!(api::exit_initialization_mode::<Integrator>(c), ERROR);
+        assert_eq!(fmi2::terminate::<Integrator>(c), ERROR);
+        assert_eq!(fmi2::enter_initialization_mode::<Integrator>(c), ERROR);
+        assert_eq!(fmi2::exit_initialization_mode::<Integrator>(c), ERROR);
         assert_eq!(
-            api::setup_experiment::<Integrator>(c, 0, 0.0, 0.0, 0, 0.0),
+            fmi2::setup_experiment::<Integrator>(c, 0, 0.0, 0.0, 0, 0.0),
             ERROR
         );
     }
@@ -86,11 +86,11 @@ fn after_an_error_only_getters_states_reset_and_free_work() {
     let mut state: fmi2FMUstate = std::ptr::null_mut();
     // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe {
-        assert_eq!(api::get_fmu_state::<Integrator>(c, &mut state), OK);
-        assert_eq!(api::free_fmu_state::<Integrator>(c, &mut state), OK);
-        assert_eq!(api::reset::<Integrator>(c), OK);
-        assert_eq!(api::enter_initialization_mode::<Integrator>(c), OK);
-        assert_eq!(api::exit_initialization_mode::<Integrator>(c), OK);
+        assert_eq!(fmi2::get_fmu_state::<Integrator>(c, &mut state), OK);
+        assert_eq!(fmi2::free_fmu_state::<Integrator>(c, &mut state), OK);
+        assert_eq!(fmi2::reset::<Integrator>(c), OK);
+        assert_eq!(fmi2::enter_initialization_mode::<Integrator>(c), OK);
+        assert_eq!(fmi2::exit_initialization_mode::<Integrator>(c), OK);
     }
     assert_eq!(step(c, 0.0, 0.1), OK);
     free(c);
@@ -104,13 +104,13 @@ fn a_state_taken_before_an_error_restores_the_instance() {
     let mut state: fmi2FMUstate = std::ptr::null_mut();
     // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe {
-        assert_eq!(api::get_fmu_state::<Integrator>(c, &mut state), OK);
+        assert_eq!(fmi2::get_fmu_state::<Integrator>(c, &mut state), OK);
         assert_eq!(step(c, 5.0, 0.1), ERROR); // wrong time
         assert_eq!(step(c, 0.1, 0.1), ERROR); // Error state
-        assert_eq!(api::set_fmu_state::<Integrator>(c, state), OK);
+        assert_eq!(fmi2::set_fmu_state::<Integrator>(c, state), OK);
         assert_eq!(step(c, 0.1, 0.1), OK);
         assert_eq!(get(c, X), Some(0.2));
-        assert_eq!(api::free_fmu_state::<Integrator>(c, &mut state), OK);
+        assert_eq!(fmi2::free_fmu_state::<Integrator>(c, &mut state), OK);
     }
     free(c);
 }
@@ -122,24 +122,24 @@ fn a_refused_set_writes_nothing_and_cross_checks_run_in_every_state() {
     unsafe {
         let vrs = [X0, K];
         assert_eq!(
-            api::set_real::<Integrator>(c, vrs.as_ptr(), 2, [5.0, -1.0].as_ptr()),
+            fmi2::set_real::<Integrator>(c, vrs.as_ptr(), 2, [5.0, -1.0].as_ptr()),
             ERROR
         );
         assert!(log_of("atomic").contains("k = -1 must be > 0"));
-        assert_eq!(api::reset::<Integrator>(c), OK);
-        assert_eq!(api::enter_initialization_mode::<Integrator>(c), OK);
+        assert_eq!(fmi2::reset::<Integrator>(c), OK);
+        assert_eq!(fmi2::enter_initialization_mode::<Integrator>(c), OK);
         assert_eq!(get(c, X), Some(0.0)); // x0 was not written
-        assert_eq!(api::exit_initialization_mode::<Integrator>(c), OK);
+        assert_eq!(fmi2::exit_initialization_mode::<Integrator>(c), OK);
         // Tunable, after initialization: the cross-parameter check still applies.
         assert_eq!(set(c, K, 20.0), ERROR);
         assert!(log_of("atomic").contains("k = 20 must stay below limit = 10; none of the values"));
         assert_eq!(get(c, Y), Some(0.0));
-        assert_eq!(api::reset::<Integrator>(c), OK);
-        assert_eq!(api::enter_initialization_mode::<Integrator>(c), OK);
+        assert_eq!(fmi2::reset::<Integrator>(c), OK);
+        assert_eq!(fmi2::enter_initialization_mode::<Integrator>(c), OK);
         // Together in one call the pair is consistent.
         let vrs = [LIMIT, K];
         assert_eq!(
-            api::set_real::<Integrator>(c, vrs.as_ptr(), 2, [30.0, 20.0].as_ptr()),
+            fmi2::set_real::<Integrator>(c, vrs.as_ptr(), 2, [30.0, 20.0].as_ptr()),
             OK
         );
     }
@@ -153,20 +153,20 @@ fn states_are_checked_before_they_are_used() {
     let mut state: fmi2FMUstate = std::ptr::null_mut();
     // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe {
-        assert_eq!(api::get_fmu_state::<Integrator>(a, &mut state), OK);
+        assert_eq!(fmi2::get_fmu_state::<Integrator>(a, &mut state), OK);
         // Another instance's state, a made-up pointer: refused, never dereferenced.
-        assert_eq!(api::set_fmu_state::<Integrator>(b, state), ERROR);
+        assert_eq!(fmi2::set_fmu_state::<Integrator>(b, state), ERROR);
         assert!(log_of("states_b").contains("is not an FMU state of this instance"));
         let mut bogus = 0x1234usize as fmi2FMUstate;
-        assert_eq!(api::free_fmu_state::<Integrator>(a, &mut bogus), ERROR);
+        assert_eq!(fmi2::free_fmu_state::<Integrator>(a, &mut bogus), ERROR);
         let stale = state;
-        assert_eq!(api::free_fmu_state::<Integrator>(a, &mut state), OK);
+        assert_eq!(fmi2::free_fmu_state::<Integrator>(a, &mut state), OK);
         assert!(state.is_null());
-        assert_eq!(api::reset::<Integrator>(a), OK);
-        assert_eq!(api::set_fmu_state::<Integrator>(a, stale), ERROR);
+        assert_eq!(fmi2::reset::<Integrator>(a), OK);
+        assert_eq!(fmi2::set_fmu_state::<Integrator>(a, stale), ERROR);
         let mut size = 0usize;
         assert_eq!(
-            api::serialized_fmu_state_size::<Integrator>(b, stale, &mut size),
+            fmi2::serialized_fmu_state_size::<Integrator>(b, stale, &mut size),
             ERROR
         );
     }
@@ -182,21 +182,21 @@ fn serialization_accepts_a_larger_buffer_and_checks_guid_and_layout() {
     let mut state: fmi2FMUstate = std::ptr::null_mut();
     // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe {
-        assert_eq!(api::get_fmu_state::<Integrator>(c, &mut state), OK);
+        assert_eq!(fmi2::get_fmu_state::<Integrator>(c, &mut state), OK);
         let mut size = 0usize;
         assert_eq!(
-            api::serialized_fmu_state_size::<Integrator>(c, state, &mut size),
+            fmi2::serialized_fmu_state_size::<Integrator>(c, state, &mut size),
             OK
         );
         let mut bytes = vec![0xAAu8; size + 32];
         let p = bytes.as_mut_ptr().cast::<fmi2Byte>();
         assert_eq!(
-            api::serialize_fmu_state::<Integrator>(c, state, p, size - 1),
+            fmi2::serialize_fmu_state::<Integrator>(c, state, p, size - 1),
             ERROR
         );
-        assert_eq!(api::reset::<Integrator>(c), OK);
+        assert_eq!(fmi2::reset::<Integrator>(c), OK);
         assert_eq!(
-            api::serialize_fmu_state::<Integrator>(c, state, p, size + 32),
+            fmi2::serialize_fmu_state::<Integrator>(c, state, p, size + 32),
             OK
         );
         assert!(bytes[size..].iter().all(|&b| b == 0xAA));
@@ -204,16 +204,16 @@ fn serialization_accepts_a_larger_buffer_and_checks_guid_and_layout() {
         let mut restored: fmi2FMUstate = std::ptr::null_mut();
         let q = bytes.as_ptr().cast::<fmi2Byte>();
         assert_eq!(
-            api::deserialize_fmu_state::<Integrator>(c, q, size + 32, &mut restored),
+            fmi2::deserialize_fmu_state::<Integrator>(c, q, size + 32, &mut restored),
             OK
         );
-        assert_eq!(api::set_fmu_state::<Integrator>(c, restored), OK);
+        assert_eq!(fmi2::set_fmu_state::<Integrator>(c, restored), OK);
         assert_eq!(get(c, X), Some(3.0));
         // A different data layout behind the same GUID is refused by name.
         let other = initialized_other("serial_other");
         let mut into: fmi2FMUstate = std::ptr::null_mut();
         assert_eq!(
-            api::deserialize_fmu_state::<Wider>(other, q, size, &mut into),
+            fmi2::deserialize_fmu_state::<Wider>(other, q, size, &mut into),
             ERROR
         );
         let log = log_of("serial_other");
@@ -221,9 +221,9 @@ fn serialization_accepts_a_larger_buffer_and_checks_guid_and_layout() {
             log.contains("data layout") && log.contains("differs from this binary's"),
             "{log}"
         );
-        api::free_instance::<Wider>(other);
-        assert_eq!(api::free_fmu_state::<Integrator>(c, &mut restored), OK);
-        assert_eq!(api::free_fmu_state::<Integrator>(c, &mut state), OK);
+        fmi2::free_instance::<Wider>(other);
+        assert_eq!(fmi2::free_fmu_state::<Integrator>(c, &mut restored), OK);
+        assert_eq!(fmi2::free_fmu_state::<Integrator>(c, &mut state), OK);
     }
     free(c);
 }
@@ -284,7 +284,7 @@ fn initialized_other(name: &str) -> fmi2Component {
     let name = CString::new(name).unwrap();
     // SAFETY: valid arguments; the callbacks are leaked, so they outlive the instance.
     let c = unsafe {
-        api::instantiate::<Wider>(
+        fmi2::instantiate::<Wider>(
             name.as_ptr(),
             fmi2Type_fmi2CoSimulation,
             guid().as_ptr(),
@@ -305,7 +305,7 @@ fn status_queries_and_unsupported_functions_check_the_state_first() {
     // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe {
         assert_eq!(
-            api::get_real_status::<Integrator>(c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut t),
+            fmi2::get_real_status::<Integrator>(c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut t),
             ERROR
         );
         assert!(
@@ -318,21 +318,24 @@ fn status_queries_and_unsupported_functions_check_the_state_first() {
     unsafe {
         step(c, 0.0, 0.25);
         assert_eq!(
-            api::get_real_status::<Integrator>(c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut t),
+            fmi2::get_real_status::<Integrator>(c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut t),
             OK
         );
         assert_eq!(t, 0.25);
         let mut i = 0;
-        assert_eq!(api::get_integer_status::<Integrator>(c, 0, &mut i), DISCARD);
+        assert_eq!(
+            fmi2::get_integer_status::<Integrator>(c, 0, &mut i),
+            DISCARD
+        );
         // A discard changes nothing: the instance steps on.
         assert_eq!(step(c, 0.25, 0.25), OK);
         let (vr, mut dv) = (Y, 0.0);
         assert_eq!(
-            api::get_directional_derivative::<Integrator>(c, &vr, 1, &U, 1, &1.0, &mut dv),
+            fmi2::get_directional_derivative::<Integrator>(c, &vr, 1, &U, 1, &1.0, &mut dv),
             ERROR
         );
         assert!(log_of("status2").contains("does not provide directional derivatives"));
-        assert_eq!(api::cancel_step::<Integrator>(c), ERROR);
+        assert_eq!(fmi2::cancel_step::<Integrator>(c), ERROR);
     }
     free(c);
 }
@@ -343,7 +346,7 @@ fn instantiation_refuses_an_empty_name_and_a_foreign_resource_uri() {
     let guid = guid();
     // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe {
-        let c = api::instantiate::<Integrator>(
+        let c = fmi2::instantiate::<Integrator>(
             c"".as_ptr(),
             fmi2Type_fmi2CoSimulation,
             guid.as_ptr(),
@@ -354,7 +357,7 @@ fn instantiation_refuses_an_empty_name_and_a_foreign_resource_uri() {
         );
         assert!(c.is_null());
         assert!(log_of("").contains("instanceName is empty"));
-        let c = api::instantiate::<Integrator>(
+        let c = fmi2::instantiate::<Integrator>(
             c"web".as_ptr(),
             fmi2Type_fmi2CoSimulation,
             guid.as_ptr(),
@@ -380,7 +383,7 @@ fn logging_categories_do_what_they_say() {
     unsafe {
         let off = [c"logStatusError".as_ptr()];
         assert_eq!(
-            api::set_debug_logging::<Integrator>(c, 0, 1, off.as_ptr()),
+            fmi2::set_debug_logging::<Integrator>(c, 0, 1, off.as_ptr()),
             OK
         );
         assert_eq!(set(c, 9999, 1.0), ERROR);
@@ -388,7 +391,7 @@ fn logging_categories_do_what_they_say() {
         // An unknown name changes nothing, not even the names before it.
         let on = [c"logStatusError".as_ptr(), c"bogus".as_ptr()];
         assert_eq!(
-            api::set_debug_logging::<Integrator>(c, 1, 2, on.as_ptr()),
+            fmi2::set_debug_logging::<Integrator>(c, 1, 2, on.as_ptr()),
             ERROR
         );
         assert_eq!(set(c, 9998, 1.0), ERROR);
@@ -400,7 +403,7 @@ fn logging_categories_do_what_they_say() {
         };
         assert_eq!(refusals(), 0);
         assert_eq!(
-            api::set_debug_logging::<Integrator>(c, 1, 0, std::ptr::null()),
+            fmi2::set_debug_logging::<Integrator>(c, 1, 0, std::ptr::null()),
             OK
         );
         assert_eq!(set(c, 9997, 1.0), ERROR);
@@ -426,9 +429,9 @@ fn a_panic_in_the_model_becomes_fmi2error_and_reset_recovers() {
     assert_eq!(step(c, 0.0, 0.1), ERROR);
     // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe {
-        assert_eq!(api::reset::<Integrator>(c), OK);
-        assert_eq!(api::enter_initialization_mode::<Integrator>(c), OK);
-        assert_eq!(api::exit_initialization_mode::<Integrator>(c), OK);
+        assert_eq!(fmi2::reset::<Integrator>(c), OK);
+        assert_eq!(fmi2::enter_initialization_mode::<Integrator>(c), OK);
+        assert_eq!(fmi2::exit_initialization_mode::<Integrator>(c), OK);
     }
     assert_eq!(step(c, 0.0, 0.1), OK);
     free(c);
@@ -502,8 +505,8 @@ fn the_description_functions_never_unwind() {
     let mut buffer = vec![0u8; 256];
     // SAFETY: live instances and valid pointers, as a master must pass them.
     let n = unsafe {
-        api::describe::<Broken>(
-            api::Text::ModelDescription,
+        fmi2::describe::<Broken>(
+            fmi2::Text::ModelDescription,
             std::ptr::null(),
             buffer.as_mut_ptr().cast(),
             buffer.len(),
@@ -522,11 +525,11 @@ fn null_pointers_are_refused() {
     // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe {
         assert_eq!(
-            api::do_step::<Integrator>(std::ptr::null_mut(), 0.0, 0.1, 1),
+            fmi2::do_step::<Integrator>(std::ptr::null_mut(), 0.0, 0.1, 1),
             ERROR
         );
         let guid = guid();
-        let c = api::instantiate::<Integrator>(
+        let c = fmi2::instantiate::<Integrator>(
             std::ptr::null(),
             fmi2Type_fmi2CoSimulation,
             guid.as_ptr(),
@@ -541,7 +544,7 @@ fn null_pointers_are_refused() {
     // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe {
         assert_eq!(
-            api::get_real::<Integrator>(c, std::ptr::null(), 2, std::ptr::null_mut()),
+            fmi2::get_real::<Integrator>(c, std::ptr::null(), 2, std::ptr::null_mut()),
             ERROR
         );
         assert!(log_of("nulls").contains("vr is NULL but 2 values were announced"));

@@ -2,41 +2,99 @@
 
 use crate::units::Unit;
 
+/// A variable's causality. quadfmu's models declare the first four; the others are
+/// what an imported FMU may declare (FMI 2.0 `calculatedParameter`, `independent`; FMI
+/// 3.0 `structuralParameter`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Causality {
     Parameter,
     Input,
     Output,
     Local,
+    CalculatedParameter,
+    StructuralParameter,
+    Independent,
 }
 
 impl Causality {
+    const ALL: [Causality; 7] = [
+        Causality::Parameter,
+        Causality::Input,
+        Causality::Output,
+        Causality::Local,
+        Causality::CalculatedParameter,
+        Causality::StructuralParameter,
+        Causality::Independent,
+    ];
+
     pub fn as_str(self) -> &'static str {
         match self {
             Causality::Parameter => "parameter",
             Causality::Input => "input",
             Causality::Output => "output",
             Causality::Local => "local",
+            Causality::CalculatedParameter => "calculatedParameter",
+            Causality::StructuralParameter => "structuralParameter",
+            Causality::Independent => "independent",
         }
+    }
+
+    /// The causality an FMI attribute names.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|c| c.as_str() == text)
+            .ok_or_else(|| format!("causality \"{text}\" is none FMI defines"))
     }
 }
 
+impl std::fmt::Display for Causality {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// A variable's variability (`constant`: an imported FMU's; quadfmu declares none).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Variability {
     Fixed,
     Tunable,
     Discrete,
     Continuous,
+    Constant,
 }
 
 impl Variability {
+    const ALL: [Variability; 5] = [
+        Variability::Fixed,
+        Variability::Tunable,
+        Variability::Discrete,
+        Variability::Continuous,
+        Variability::Constant,
+    ];
+
     pub fn as_str(self) -> &'static str {
         match self {
             Variability::Fixed => "fixed",
             Variability::Tunable => "tunable",
             Variability::Discrete => "discrete",
             Variability::Continuous => "continuous",
+            Variability::Constant => "constant",
         }
+    }
+
+    /// The variability an FMI attribute names.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|v| v.as_str() == text)
+            .ok_or_else(|| format!("variability \"{text}\" is none FMI defines"))
+    }
+}
+
+impl std::fmt::Display for Variability {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
     }
 }
 
@@ -140,15 +198,32 @@ impl ScalarType {
 /// model to one of its fields. Write it with [`field!`](crate::field), as a plain path of
 /// struct fields and array elements (`field!(out.position[0])`): the export layer then
 /// reads and writes the value at its fixed place in `M` without calling the accessor.
+/// An accessor made with [`Field::new`] may be anything (a method, a match) and is always
+/// called.
 pub struct Field<M, T> {
     pub access: fn(&mut M) -> &mut T,
+    /// Made by `field!` from a path of struct fields and literal indices only: the place
+    /// cannot move with an enum's variant or an `Option` (a path through either does not
+    /// compile), so the export layer may use the place it finds.
+    pub plain_path: bool,
 }
 
 impl<M, T> Field<M, T> {
-    /// A field reached by `access`, which must always return the same place in `M`
-    /// (the export layer checks that it lies inside `M` before relying on it).
+    /// A field reached by `access`, called for every get and set.
     pub const fn new(access: fn(&mut M) -> &mut T) -> Self {
-        Field { access }
+        Field {
+            access,
+            plain_path: false,
+        }
+    }
+
+    /// What `field!` makes: `access` is a path of struct fields and literal indices.
+    #[doc(hidden)]
+    pub const fn plain_path(access: fn(&mut M) -> &mut T) -> Self {
+        Field {
+            access,
+            plain_path: true,
+        }
     }
 }
 
@@ -160,12 +235,24 @@ impl<M, T> Clone for Field<M, T> {
 
 impl<M, T> Copy for Field<M, T> {}
 
-/// `field!(path.to[0].value)`: the [`Field`] at that path inside the model.
+/// `field!(path.to[0].value)`: the [`Field`] at that path inside the model. The path is
+/// struct fields (`.name`) and literal array indices (`[0]`) only, checked as the macro
+/// expands; anything else is a compile error (use [`Field::new`] for other accessors).
 #[macro_export]
 macro_rules! field {
-    ($($path:tt)+) => {
-        $crate::Field::new(|m| &mut m.$($path)+)
-    };
+    ($head:ident $($rest:tt)*) => {{
+        $crate::__plain_path!($($rest)*);
+        $crate::Field::plain_path(|m| &mut m.$head $($rest)*)
+    }};
+}
+
+/// Accepts `.field` and `[literal]` segments only (`field!`'s check).
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __plain_path {
+    () => {};
+    (. $f:ident $($rest:tt)*) => { $crate::__plain_path!($($rest)*) };
+    ([$i:literal] $($rest:tt)*) => { $crate::__plain_path!($($rest)*) };
 }
 
 /// The type of a variable and where its value lives inside the model `M`.
@@ -496,9 +583,11 @@ impl<M> Variable<M> {
     /// FMI 2.0 `initial`: parameters are exact, computed variables calculated, inputs none.
     pub fn initial(&self) -> Option<&'static str> {
         match self.causality {
-            Causality::Parameter => Some("exact"),
-            Causality::Input => None,
-            Causality::Output | Causality::Local => Some("calculated"),
+            Causality::Parameter | Causality::StructuralParameter => Some("exact"),
+            Causality::Input | Causality::Independent => None,
+            Causality::Output | Causality::Local | Causality::CalculatedParameter => {
+                Some("calculated")
+            }
         }
     }
 

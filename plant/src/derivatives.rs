@@ -11,7 +11,7 @@ use nalgebra::{Quaternion, RealField, SVector, UnitQuaternion, Vector3};
 use num_dual::Dual64;
 
 use crate::dynamics::{self, RotorLoad, SeedState};
-use crate::exchange::STATES;
+use crate::model_exchange::STATES;
 use crate::{Body, Outputs, Quadrotor};
 use airframe::{canonical_euler, euler_zyx, real};
 

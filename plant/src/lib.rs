@@ -9,7 +9,7 @@
 pub mod aero;
 mod derivatives;
 pub mod dynamics;
-pub mod exchange;
+pub mod model_exchange;
 pub mod motors;
 mod variables;
 
@@ -149,7 +149,7 @@ pub struct Quadrotor {
     angles: [f64; 3],
     inertia_inverse: Matrix3<f64>,
     /// Model Exchange: the state vector, its derivative, the ground contact.
-    pub me: exchange::Continuous,
+    pub me: model_exchange::Continuous,
     /// Live telemetry and wall-clock pacing: not part of the FMU state.
     #[serde(skip)]
     telemetry: Option<Telemetry>,
@@ -423,7 +423,7 @@ impl Model for Quadrotor {
     const INFO: ModelInfo = ModelInfo {
         directional_derivatives: true,
         model_exchange: Some(ModelExchange {
-            event_indicators: exchange::EVENT_INDICATORS,
+            event_indicators: model_exchange::EVENT_INDICATORS,
             sampled: false,
         }),
         model_name: "Quadrotor",
@@ -452,7 +452,7 @@ impl Model for Quadrotor {
             yaw: ContinuousYaw::new(0.0),
             angles: [0.0; 3],
             inertia_inverse: Matrix3::identity(),
-            me: exchange::Continuous::default(),
+            me: model_exchange::Continuous::default(),
             telemetry: None,
             pacer: Pacer::new(),
         };
@@ -513,7 +513,7 @@ impl Model for Quadrotor {
         Ok(())
     }
 
-    fn set_exchange(&mut self, exchange: bool) {
+    fn set_model_exchange(&mut self, exchange: bool) {
         self.me.active = exchange;
     }
 

@@ -152,7 +152,7 @@ pub fn table() -> Vec<V> {
 /// State `K` of the Model Exchange state vector and its derivative (field accessors must
 /// be plain functions, hence the const).
 fn state<const K: usize>() -> [V; 2] {
-    use crate::exchange::{DERIVATIVE_NAMES, STATE_DESCRIPTIONS, STATE_NAMES};
+    use crate::model_exchange::{DERIVATIVE_NAMES, STATE_DESCRIPTIONS, STATE_NAMES};
     let (unit, rate) = match K {
         0..=2 => (METER, METER_PER_SECOND),
         3..=5 => (METER_PER_SECOND, METER_PER_SECOND2),

@@ -9,7 +9,7 @@ use std::sync::atomic::{AtomicIsize, Ordering};
 use fmu::model_description::units::ONE;
 use fmu::model_description::{Check, DefaultExperiment, ModelInfo, Variable};
 use fmu::sys::*;
-use fmu::{Logger, Model, ModelError, api, field};
+use fmu::{Logger, Model, ModelError, field, fmi2};
 use serde::{Deserialize, Serialize};
 
 /// Live copies of the model (instances, defaults, FMU states): tells whether the layer
@@ -204,7 +204,7 @@ pub fn instantiate(name: &str) -> fmi2Component {
     let guid = guid();
     // SAFETY: all arguments are valid for the call; the callbacks live forever.
     let c = unsafe {
-        api::instantiate::<Integrator>(
+        fmi2::instantiate::<Integrator>(
             name.as_ptr(),
             fmi2Type_fmi2CoSimulation,
             guid.as_ptr(),
@@ -224,7 +224,7 @@ pub fn initialized(name: &str, stop: Option<f64>) -> fmi2Component {
     // SAFETY: live instances and valid pointers, as a master must pass them.
     unsafe {
         assert_eq!(
-            api::setup_experiment::<Integrator>(
+            fmi2::setup_experiment::<Integrator>(
                 c,
                 0,
                 0.0,
@@ -234,30 +234,30 @@ pub fn initialized(name: &str, stop: Option<f64>) -> fmi2Component {
             ),
             OK
         );
-        assert_eq!(api::enter_initialization_mode::<Integrator>(c), OK);
-        assert_eq!(api::exit_initialization_mode::<Integrator>(c), OK);
+        assert_eq!(fmi2::enter_initialization_mode::<Integrator>(c), OK);
+        assert_eq!(fmi2::exit_initialization_mode::<Integrator>(c), OK);
     }
     c
 }
 
 pub fn set(c: fmi2Component, vr: u32, value: f64) -> fmi2Status {
     // SAFETY: live instances and valid pointers, as a master must pass them.
-    unsafe { api::set_real::<Integrator>(c, &vr, 1, &value) }
+    unsafe { fmi2::set_real::<Integrator>(c, &vr, 1, &value) }
 }
 
 pub fn get(c: fmi2Component, vr: u32) -> Option<f64> {
     let mut v = f64::NAN;
     // SAFETY: live instances and valid pointers, as a master must pass them.
-    let status = unsafe { api::get_real::<Integrator>(c, &vr, 1, &mut v) };
+    let status = unsafe { fmi2::get_real::<Integrator>(c, &vr, 1, &mut v) };
     (status == OK).then_some(v)
 }
 
 pub fn step(c: fmi2Component, t: f64, h: f64) -> fmi2Status {
     // SAFETY: live instances and valid pointers, as a master must pass them.
-    unsafe { api::do_step::<Integrator>(c, t, h, 1) }
+    unsafe { fmi2::do_step::<Integrator>(c, t, h, 1) }
 }
 
 pub fn free(c: fmi2Component) {
     // SAFETY: live instances and valid pointers, as a master must pass them.
-    unsafe { api::free_instance::<Integrator>(c) }
+    unsafe { fmi2::free_instance::<Integrator>(c) }
 }

@@ -19,7 +19,7 @@ use std::ffi::CString;
 
 use fmu::model_description::{Causality, Dependencies, Kind, Variable};
 use fmu::sys::*;
-use fmu::{Logger, Model, api};
+use fmu::{Logger, Model, fmi2};
 
 /// A point to check at: start values (by name; Integer, Enumeration and Boolean values as
 /// numbers), a start time, and how many steps of `step` to take before the inputs are
@@ -272,7 +272,7 @@ fn exchange_dependencies<M: Model>(
     }
     let log = Logger::silent();
     let mut base = configured::<M>(variables, sample);
-    base.set_exchange(true);
+    base.set_model_exchange(true);
     // A sample Model Exchange refuses (its derivatives say why) has nothing to check.
     if base.initialize(sample.start, &log).is_err() || base.derivatives().is_err() {
         return;
@@ -319,13 +319,13 @@ static CALLBACKS: Callbacks = Callbacks(fmi2CallbackFunctions {
 });
 
 /// A new Co-Simulation instance of `M` with its built-in start values; the caller frees it
-/// with `api::free_instance`.
+/// with `fmi2::free_instance`.
 pub fn instantiate<M: Model>() -> fmi2Component {
     let name = CString::new("conformance").unwrap();
     let guid = CString::new(fmu::guid::<M>().unwrap()).unwrap();
     // SAFETY: valid NUL-terminated strings for the call; the callbacks are static.
     let c = unsafe {
-        api::instantiate::<M>(
+        fmi2::instantiate::<M>(
             name.as_ptr(),
             fmi2Type_fmi2CoSimulation,
             guid.as_ptr(),
@@ -391,9 +391,9 @@ pub fn check_against_the_model<M: Model>(
         // SAFETY: `c` is a live instance; one value reference and one value.
         unsafe {
             match v.kind {
-                Kind::Real { .. } => api::set_real::<M>(c, &vr, 1, &x),
-                Kind::Boolean { .. } => api::set_boolean::<M>(c, &vr, 1, &i32::from(x != 0.0)),
-                _ => api::set_integer::<M>(c, &vr, 1, &(x as i32)),
+                Kind::Real { .. } => fmi2::set_real::<M>(c, &vr, 1, &x),
+                Kind::Boolean { .. } => fmi2::set_boolean::<M>(c, &vr, 1, &i32::from(x != 0.0)),
+                _ => fmi2::set_integer::<M>(c, &vr, 1, &(x as i32)),
             }
         }
     };
@@ -401,7 +401,7 @@ pub fn check_against_the_model<M: Model>(
         let mut values = vec![0.0; out.len()];
         // SAFETY: `c` is a live instance; arrays of out.len() elements.
         status("fmi2GetReal", unsafe {
-            api::get_real::<M>(c, out.as_ptr(), out.len(), values.as_mut_ptr())
+            fmi2::get_real::<M>(c, out.as_ptr(), out.len(), values.as_mut_ptr())
         });
         values
     };
@@ -415,9 +415,9 @@ pub fn check_against_the_model<M: Model>(
     unsafe {
         status(
             "setup",
-            api::setup_experiment::<M>(c, 0, 0.0, sample.start, 0, 0.0),
+            fmi2::setup_experiment::<M>(c, 0, 0.0, sample.start, 0, 0.0),
         );
-        status("enter", api::enter_initialization_mode::<M>(c));
+        status("enter", fmi2::enter_initialization_mode::<M>(c));
     }
     for (n, x) in &sample.values {
         let i = index(n);
@@ -427,11 +427,11 @@ pub fn check_against_the_model<M: Model>(
         let (vr, text) = (index(n) as u32, CString::new(*text).unwrap());
         // SAFETY: `c` is a live instance; one value reference and one string.
         status(n, unsafe {
-            api::set_string::<M>(c, &vr, 1, &text.as_ptr())
+            fmi2::set_string::<M>(c, &vr, 1, &text.as_ptr())
         });
     }
     // SAFETY: `c` is a live instance.
-    status("exit", unsafe { api::exit_initialization_mode::<M>(c) });
+    status("exit", unsafe { fmi2::exit_initialization_mode::<M>(c) });
     assert_eq!(read(c), direct(&mut shadow), "after initialization");
 
     let mut random = Random::new(0x5eed ^ calls as u64);
@@ -451,7 +451,7 @@ pub fn check_against_the_model<M: Model>(
         } else if r < 0.8 {
             let h = sample.step * (1.0 + (random.uniform() * 3.0).floor());
             // SAFETY: `c` is a live instance.
-            status("fmi2DoStep", unsafe { api::do_step::<M>(c, t, h, 1) });
+            status("fmi2DoStep", unsafe { fmi2::do_step::<M>(c, t, h, 1) });
             // What the layer promises such a model (`Model::STEPS_FROM_OUTPUTS`).
             if M::STEPS_FROM_OUTPUTS {
                 shadow.calculate_outputs().unwrap();
@@ -472,5 +472,5 @@ pub fn check_against_the_model<M: Model>(
         );
     }
     // SAFETY: `c` is a live instance, freed once.
-    unsafe { api::free_instance::<M>(c) };
+    unsafe { fmi2::free_instance::<M>(c) };
 }

@@ -7,7 +7,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicIsize, Ordering};
 
 use fmu::sys::*;
-use fmu::{Model, api};
+use fmu::{Model, fmi2};
 
 struct Counting;
 
@@ -38,25 +38,25 @@ fn live_bytes<M: Model>() -> isize {
         let c = conformance::instantiate::<M>();
         // SAFETY: a live instance.
         unsafe {
-            assert_eq!(api::enter_initialization_mode::<M>(c), fmi2Status_fmi2OK);
-            assert_eq!(api::exit_initialization_mode::<M>(c), fmi2Status_fmi2OK);
-            assert_eq!(api::do_step::<M>(c, 0.0, 1e-3, 1), fmi2Status_fmi2OK);
+            assert_eq!(fmi2::enter_initialization_mode::<M>(c), fmi2Status_fmi2OK);
+            assert_eq!(fmi2::exit_initialization_mode::<M>(c), fmi2Status_fmi2OK);
+            assert_eq!(fmi2::do_step::<M>(c, 0.0, 1e-3, 1), fmi2Status_fmi2OK);
         }
         c
     };
     // SAFETY: a live instance, freed once.
-    unsafe { api::free_instance::<M>(make()) }; // builds the shared table
+    unsafe { fmi2::free_instance::<M>(make()) }; // builds the shared table
     let before = BYTES.load(Ordering::SeqCst);
     let c = make();
     let live = BYTES.load(Ordering::SeqCst) - before;
     for _ in 0..10 {
         let mut state: fmi2FMUstate = std::ptr::null_mut();
         // SAFETY: a live instance and a NULL state variable to fill.
-        let status = unsafe { api::get_fmu_state::<M>(c, &mut state) };
+        let status = unsafe { fmi2::get_fmu_state::<M>(c, &mut state) };
         assert_eq!(status, fmi2Status_fmi2OK);
     }
     // SAFETY: as above.
-    unsafe { api::free_instance::<M>(c) };
+    unsafe { fmi2::free_instance::<M>(c) };
     let left = BYTES.load(Ordering::SeqCst) - before;
     assert_eq!(
         left,

@@ -16,13 +16,14 @@ use std::ffi::{CStr, CString, c_char};
 use std::path::PathBuf;
 
 use crate::Model;
+use crate::call::{Call, Version};
 use crate::instance::{ALL_STATES, Instance, State};
 use crate::logger::Logger;
 use crate::snapshot::Snapshot;
 use crate::sys::*;
 use crate::table::Table;
 
-pub use crate::exchange::*;
+pub use crate::model_exchange::*;
 
 const INSTANTIATED: u8 = State::Instantiated as u8;
 const INITIALIZATION: u8 = State::InitializationMode as u8;
@@ -71,8 +72,19 @@ pub(crate) unsafe fn instance<'a, M: Model>(c: fmi2Component) -> Option<&'a mut 
     unsafe { c.cast::<Instance<M>>().as_mut() }
 }
 
-/// Runs `body` on `inst`, turning failures and panics into a status and a logged message.
+/// Runs `body` on `inst` for `call`, turning failures and panics into a status and a
+/// logged message that names the call in the instance's FMI version.
 pub(crate) fn run<M: Model>(
+    inst: &mut Instance<M>,
+    call: Call,
+    body: impl FnOnce(&mut Instance<M>) -> Outcome,
+) -> fmi2Status {
+    let function = inst.name(call);
+    run_named(inst, function, body)
+}
+
+/// [`run`] for a function named `function` (FMI 3.0's own functions).
+pub(crate) fn run_named<M: Model>(
     inst: &mut Instance<M>,
     function: &str,
     body: impl FnOnce(&mut Instance<M>) -> Outcome,
@@ -88,16 +100,28 @@ pub(crate) fn run<M: Model>(
     }
 }
 
-/// Every fmi2Error moves the instance to the Error state (FMI 2.0 §2.1.3).
+/// Every error status moves the instance to the Error state (FMI 2.0 §2.1.3, FMI 3.0
+/// §3.2).
 #[cold]
 fn fail<M: Model>(inst: &mut Instance<M>, function: &str, message: &str) -> fmi2Status {
     let entering = inst.state != State::Error;
     inst.state = State::Error;
     let note = if entering {
-        "; the instance is now in the Error state (only fmi2Get…, fmi2GetFMUstate, \
-         fmi2SetFMUstate, fmi2Reset and fmi2FreeInstance are allowed)"
+        let v = inst.version();
+        let prefix = match v {
+            Version::Fmi2 => "fmi2",
+            Version::Fmi3 => "fmi3",
+        };
+        format!(
+            "; the instance is now in the Error state (only {prefix}Get…, {}, {}, {} and {} \
+             are allowed)",
+            Call::GetFmuState.name(v),
+            Call::SetFmuState.name(v),
+            Call::Reset.name(v),
+            Call::FreeInstance.name(v)
+        )
     } else {
-        ""
+        String::new()
     };
     inst.logger.error(&format!("{function}: {message}{note}"));
     fmi2Status_fmi2Error
@@ -250,7 +274,7 @@ pub unsafe fn set_debug_logging<M: Model>(
     categories: *const fmi2String,
 ) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2SetDebugLogging", |inst| {
+    run(inst, Call::SetDebugLogging, |inst| {
         // SAFETY: categories is an array of n strings (FMI 2.0).
         let pointers = unsafe { slice(categories, n, "categories") }?;
         let mut names = Vec::with_capacity(n);
@@ -346,7 +370,7 @@ pub unsafe fn instantiate<M: Model>(
         kind_ok,
         place,
         logger,
-        "fmi2Instantiate",
+        Call::Instantiate.name(Version::Fmi2),
     );
     made.cast()
 }
@@ -388,7 +412,7 @@ pub(crate) fn new_instance<M: Model>(
         if let Some(dir) = &dir {
             defaults.set_resources(dir);
         }
-        defaults.set_exchange(exchange);
+        defaults.set_model_exchange(exchange);
         if given != expected {
             let read = if parameters.is_some() {
                 "with the start values of its resources/parameters.txt"
@@ -401,7 +425,7 @@ pub(crate) fn new_instance<M: Model>(
             ));
         }
         let mut instance = Instance::new(table, Logger::silent(), expected, defaults);
-        instance.exchange = exchange;
+        instance.model_exchange = exchange;
         Ok(instance)
     });
     match made {
@@ -444,8 +468,8 @@ pub unsafe fn setup_experiment<M: Model>(
     stop: fmi2Real,
 ) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2SetupExperiment", |inst| {
-        inst.require("fmi2SetupExperiment", INSTANTIATED)?;
+    run(inst, Call::SetupExperiment, |inst| {
+        inst.require(Call::SetupExperiment, INSTANTIATED)?;
         if !start.is_finite() {
             return Err(format!("startTime {start} is not finite").into());
         }
@@ -472,53 +496,55 @@ pub unsafe fn setup_experiment<M: Model>(
 
 pub unsafe fn enter_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2EnterInitializationMode", |inst| {
-        inst.require("fmi2EnterInitializationMode", INSTANTIATED)?;
+    run(inst, Call::EnterInitializationMode, |inst| {
+        inst.require(Call::EnterInitializationMode, INSTANTIATED)?;
         inst.state = State::InitializationMode;
         inst.outputs_stale = true;
-        inst.logger.event("fmi2EnterInitializationMode");
+        inst.logger.event(inst.name(Call::EnterInitializationMode));
         Ok(())
     })
 }
 
 pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2ExitInitializationMode", |inst| {
-        inst.require("fmi2ExitInitializationMode", INITIALIZATION)?;
+    run(inst, Call::ExitInitializationMode, |inst| {
+        inst.require(Call::ExitInitializationMode, INITIALIZATION)?;
         inst.model.validate().map_err(|e| e.0)?;
         inst.model
             .initialize(inst.start_time, &inst.logger)
             .map_err(|e| e.0)?;
         inst.model.calculate_outputs().map_err(|e| e.0)?;
-        inst.outputs_stale = !inst.exchange;
+        inst.outputs_stale = !inst.model_exchange;
         inst.samples = 0;
         inst.time = inst.start_time;
         // Model Exchange goes on in Event Mode (FMI 2.0 §3.2.3), Co-Simulation steps.
-        inst.state = if inst.exchange {
+        inst.state = if inst.model_exchange {
             State::EventMode
         } else {
             State::StepComplete
         };
-        inst.logger.event("fmi2ExitInitializationMode: initialized");
+        let done = format!("{}: initialized", inst.name(Call::ExitInitializationMode));
+        inst.logger.event(&done);
         Ok(())
     })
 }
 
 pub unsafe fn terminate<M: Model>(c: fmi2Component) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2Terminate", |inst| {
-        inst.require("fmi2Terminate", STEP_COMPLETE | EVENT | CONTINUOUS)?;
+    run(inst, Call::Terminate, |inst| {
+        inst.require(Call::Terminate, STEP_COMPLETE | EVENT | CONTINUOUS)?;
         inst.state = State::Terminated;
-        inst.logger.event("fmi2Terminate");
+        inst.logger.event(inst.name(Call::Terminate));
         Ok(())
     })
 }
 
 pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2Reset", |inst| {
+    run(inst, Call::Reset, |inst| {
         inst.reset();
-        inst.logger.event("fmi2Reset: start values restored");
+        let done = format!("{}: start values restored", inst.name(Call::Reset));
+        inst.logger.event(&done);
         Ok(())
     })
 }
@@ -530,8 +556,8 @@ pub unsafe fn get_real<M: Model>(
     values: *mut f64,
 ) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2GetReal", |inst| {
-        inst.require("fmi2GetReal", READABLE)?;
+    run(inst, Call::GetReal, |inst| {
+        inst.require(Call::GetReal, READABLE)?;
         // SAFETY: vr and values are arrays of n elements (FMI 2.0).
         let (vrs, out) = unsafe { (slice(vr, n, "vr")?, slice_mut(values, n, "value")?) };
         inst.refresh_outputs()?;
@@ -546,8 +572,8 @@ pub unsafe fn get_integer<M: Model>(
     values: *mut i32,
 ) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2GetInteger", |inst| {
-        inst.require("fmi2GetInteger", READABLE)?;
+    run(inst, Call::GetInteger, |inst| {
+        inst.require(Call::GetInteger, READABLE)?;
         // SAFETY: vr and values are arrays of n elements (FMI 2.0).
         let (vrs, out) = unsafe { (slice(vr, n, "vr")?, slice_mut(values, n, "value")?) };
         inst.refresh_outputs()?;
@@ -562,8 +588,8 @@ pub unsafe fn get_boolean<M: Model>(
     values: *mut fmi2Boolean,
 ) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2GetBoolean", |inst| {
-        inst.require("fmi2GetBoolean", READABLE)?;
+    run(inst, Call::GetBoolean, |inst| {
+        inst.require(Call::GetBoolean, READABLE)?;
         // SAFETY: vr and values are arrays of n elements (FMI 2.0).
         let (vrs, out) = unsafe { (slice(vr, n, "vr")?, slice_mut(values, n, "value")?) };
         inst.refresh_outputs()?;
@@ -581,8 +607,8 @@ pub unsafe fn get_string<M: Model>(
     values: *mut fmi2String,
 ) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2GetString", |inst| {
-        inst.require("fmi2GetString", READABLE)?;
+    run(inst, Call::GetString, |inst| {
+        inst.require(Call::GetString, READABLE)?;
         // SAFETY: vr and values are arrays of n elements (FMI 2.0).
         let (vrs, out) = unsafe { (slice(vr, n, "vr")?, slice_mut(values, n, "value")?) };
         inst.refresh_outputs()?;
@@ -607,8 +633,8 @@ pub unsafe fn set_real<M: Model>(
     values: *const f64,
 ) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2SetReal", |inst| {
-        inst.require("fmi2SetReal", WRITABLE)?;
+    run(inst, Call::SetReal, |inst| {
+        inst.require(Call::SetReal, WRITABLE)?;
         // SAFETY: vr and values are arrays of n elements (FMI 2.0).
         let (vrs, vals) = unsafe { (slice(vr, n, "vr")?, slice(values, n, "value")?) };
         Ok(inst.set_reals(vrs, vals)?)
@@ -622,8 +648,8 @@ pub unsafe fn set_integer<M: Model>(
     values: *const i32,
 ) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2SetInteger", |inst| {
-        inst.require("fmi2SetInteger", WRITABLE)?;
+    run(inst, Call::SetInteger, |inst| {
+        inst.require(Call::SetInteger, WRITABLE)?;
         // SAFETY: vr and values are arrays of n elements (FMI 2.0).
         let (vrs, vals) = unsafe { (slice(vr, n, "vr")?, slice(values, n, "value")?) };
         Ok(inst.set_integers(vrs, vals)?)
@@ -637,8 +663,8 @@ pub unsafe fn set_boolean<M: Model>(
     values: *const fmi2Boolean,
 ) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2SetBoolean", |inst| {
-        inst.require("fmi2SetBoolean", WRITABLE)?;
+    run(inst, Call::SetBoolean, |inst| {
+        inst.require(Call::SetBoolean, WRITABLE)?;
         // SAFETY: vr and values are arrays of n elements (FMI 2.0).
         let (vrs, vals) = unsafe { (slice(vr, n, "vr")?, slice(values, n, "value")?) };
         let bools: Vec<bool> = vals.iter().map(|&b| b != 0).collect();
@@ -653,8 +679,8 @@ pub unsafe fn set_string<M: Model>(
     values: *const fmi2String,
 ) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2SetString", |inst| {
-        inst.require("fmi2SetString", WRITABLE)?;
+    run(inst, Call::SetString, |inst| {
+        inst.require(Call::SetString, WRITABLE)?;
         // SAFETY: vr and values are arrays of n elements (FMI 2.0).
         let (vrs, pointers) = unsafe { (slice(vr, n, "vr")?, slice(values, n, "value")?) };
         let mut texts = Vec::with_capacity(n);
@@ -677,7 +703,9 @@ fn own_state<M: Model>(
     } else {
         Err(format!(
             "{state:?} is not an FMU state of this instance (one it made with \
-             fmi2GetFMUstate or fmi2DeSerializeFMUstate and has not freed)"
+             {} or {} and has not freed)",
+            inst.name(Call::GetFmuState),
+            inst.name(Call::DeserializeFmuState)
         ))
     }
 }
@@ -693,7 +721,7 @@ unsafe fn store_state<M: Model>(
     snapshot: Snapshot<M>,
 ) -> Result<(), String> {
     if state.is_null() {
-        return Err("FMUstate is NULL".into());
+        return Err(format!("{} is NULL", inst.version().fmu_state()));
     }
     // SAFETY: checked non-NULL; the master's variable.
     let current = unsafe { state.read() };
@@ -712,8 +740,8 @@ unsafe fn store_state<M: Model>(
 
 pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2GetFMUstate", |inst| {
-        inst.require("fmi2GetFMUstate", ALL_STATES)?;
+    run(inst, Call::GetFmuState, |inst| {
+        inst.require(Call::GetFmuState, ALL_STATES)?;
         let snapshot = Snapshot::take(inst);
         // SAFETY: state is the master's fmi2FMUstate variable (FMI 2.0).
         Ok(unsafe { store_state(inst, state, snapshot) }?)
@@ -722,8 +750,8 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
 
 pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2SetFMUstate", |inst| {
-        inst.require("fmi2SetFMUstate", ALL_STATES)?;
+    run(inst, Call::SetFmuState, |inst| {
+        inst.require(Call::SetFmuState, ALL_STATES)?;
         let own = own_state(inst, state)?;
         // SAFETY: a live snapshot of this instance (checked by own_state).
         let snapshot = unsafe { &*own };
@@ -734,7 +762,7 @@ pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> 
 
 pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2FreeFMUstate", |inst| {
+    run(inst, Call::FreeFmuState, |inst| {
         if state.is_null() {
             return Ok(());
         }
@@ -760,7 +788,7 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
     size: *mut usize,
 ) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2SerializedFMUstateSize", |inst| {
+    run(inst, Call::SerializedFmuStateSize, |inst| {
         let own = own_state(inst, state)?;
         // SAFETY: a live snapshot of this instance (checked by own_state).
         let bytes = unsafe { &*own }.to_bytes(&inst.guid, &inst.table.layout)?;
@@ -776,14 +804,15 @@ pub unsafe fn serialize_fmu_state<M: Model>(
     size: usize,
 ) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2SerializeFMUstate", |inst| {
+    run(inst, Call::SerializeFmuState, |inst| {
         let own = own_state(inst, state)?;
         // SAFETY: a live snapshot of this instance (checked by own_state).
         let data = unsafe { &*own }.to_bytes(&inst.guid, &inst.table.layout)?;
         if size < data.len() {
             return Err(format!(
-                "the buffer holds {size} bytes; the state needs {} (fmi2SerializedFMUstateSize)",
-                data.len()
+                "the buffer holds {size} bytes; the state needs {} ({})",
+                data.len(),
+                inst.name(Call::SerializedFmuStateSize)
             )
             .into());
         }
@@ -801,7 +830,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2DeSerializeFMUstate", |inst| {
+    run(inst, Call::DeserializeFmuState, |inst| {
         // SAFETY: the master provides `size` readable bytes (FMI 2.0).
         let data = unsafe { slice(bytes.cast::<u8>(), size, "serializedState") }?;
         let snapshot = Snapshot::<M>::from_bytes(data, &inst.guid, &inst.table.layout)?;
@@ -820,9 +849,9 @@ pub unsafe fn get_directional_derivative<M: Model>(
     dv_unknown: *mut f64,
 ) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2GetDirectionalDerivative", |inst| {
+    run(inst, Call::GetDirectionalDerivative, |inst| {
         inst.require(
-            "fmi2GetDirectionalDerivative",
+            Call::GetDirectionalDerivative,
             STEP_COMPLETE | EVENT | CONTINUOUS | TERMINATED | ERROR,
         )?;
         if !M::INFO.directional_derivatives {
@@ -854,8 +883,8 @@ pub unsafe fn set_real_input_derivatives<M: Model>(
     _values: *const f64,
 ) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2SetRealInputDerivatives", |inst| {
-        inst.require("fmi2SetRealInputDerivatives", WRITABLE)?;
+    run(inst, Call::SetRealInputDerivatives, |inst| {
+        inst.require(Call::SetRealInputDerivatives, WRITABLE)?;
         Err("not supported: this FMU cannot interpolate inputs (canInterpolateInputs=false)".into())
     })
 }
@@ -868,9 +897,9 @@ pub unsafe fn get_real_output_derivatives<M: Model>(
     _values: *mut f64,
 ) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2GetRealOutputDerivatives", |inst| {
+    run(inst, Call::GetRealOutputDerivatives, |inst| {
         inst.require(
-            "fmi2GetRealOutputDerivatives",
+            Call::GetRealOutputDerivatives,
             STEP_COMPLETE | TERMINATED | ERROR,
         )?;
         Err(
@@ -887,12 +916,14 @@ pub unsafe fn do_step<M: Model>(
     _no_set_prior: fmi2Boolean,
 ) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2DoStep", |inst| {
-        inst.require("fmi2DoStep", STEP_COMPLETE)?;
+    run(inst, Call::DoStep, |inst| {
+        inst.require(Call::DoStep, STEP_COMPLETE)?;
         if !(step > 0.0 && step.is_finite()) {
-            return Err(
-                format!("communicationStepSize {step} must be > 0 and finite (FMI 2.0)").into(),
-            );
+            return Err(format!(
+                "communicationStepSize {step} must be > 0 and finite ({})",
+                inst.version().label()
+            )
+            .into());
         }
         let tolerance = |t: f64| 1e-9 * t.abs().max(1.0);
         if !time.is_finite() || (time - inst.time).abs() > tolerance(inst.time) {
@@ -926,8 +957,8 @@ pub unsafe fn do_step<M: Model>(
 
 pub unsafe fn cancel_step<M: Model>(c: fmi2Component) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2CancelStep", |inst| {
-        inst.require("fmi2CancelStep", 0)?;
+    run(inst, Call::CancelStep, |inst| {
+        inst.require(Call::CancelStep, 0)?;
         Ok(())
     })
 }
@@ -938,8 +969,8 @@ pub unsafe fn get_status<M: Model>(
     _value: *mut fmi2Status,
 ) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2GetStatus", |inst| {
-        inst.require("fmi2GetStatus", STATUS)?;
+    run(inst, Call::GetStatus, |inst| {
+        inst.require(Call::GetStatus, STATUS)?;
         Err(Failure::Discard(
             "no asynchronous step is pending; fmi2DoStep is synchronous".into(),
         ))
@@ -952,8 +983,8 @@ pub unsafe fn get_real_status<M: Model>(
     value: *mut f64,
 ) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2GetRealStatus", |inst| {
-        inst.require("fmi2GetRealStatus", STATUS)?;
+    run(inst, Call::GetRealStatus, |inst| {
+        inst.require(Call::GetRealStatus, STATUS)?;
         if kind != fmi2StatusKind_fmi2LastSuccessfulTime {
             return Err(Failure::Discard(
                 "only fmi2LastSuccessfulTime is available".into(),
@@ -970,8 +1001,8 @@ pub unsafe fn get_integer_status<M: Model>(
     _value: *mut i32,
 ) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2GetIntegerStatus", |inst| {
-        inst.require("fmi2GetIntegerStatus", STATUS)?;
+    run(inst, Call::GetIntegerStatus, |inst| {
+        inst.require(Call::GetIntegerStatus, STATUS)?;
         Err(Failure::Discard(
             "no integer status is defined for FMI 2.0 Co-Simulation".into(),
         ))
@@ -984,8 +1015,8 @@ pub unsafe fn get_boolean_status<M: Model>(
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2GetBooleanStatus", |inst| {
-        inst.require("fmi2GetBooleanStatus", STATUS)?;
+    run(inst, Call::GetBooleanStatus, |inst| {
+        inst.require(Call::GetBooleanStatus, STATUS)?;
         if kind != fmi2StatusKind_fmi2Terminated {
             return Err(Failure::Discard("only fmi2Terminated is available".into()));
         }
@@ -1001,8 +1032,8 @@ pub unsafe fn get_string_status<M: Model>(
     _value: *mut fmi2String,
 ) -> fmi2Status {
     let inst = instance_or_error!(M, c);
-    run(inst, "fmi2GetStringStatus", |inst| {
-        inst.require("fmi2GetStringStatus", STATUS)?;
+    run(inst, Call::GetStringStatus, |inst| {
+        inst.require(Call::GetStringStatus, STATUS)?;
         Err(Failure::Discard(
             "no asynchronous step is pending, so there is no status text".into(),
         ))

@@ -1,4 +1,4 @@
-//! The FMI 2.0 Model Exchange functions, generic over the model (re-exported by `api`,
+//! The FMI 2.0 Model Exchange functions, generic over the model (re-exported by `fmi2`,
 //! which `export_fmu!` names them from; the safety contract is the one stated there).
 //!
 //! An instance made for Model Exchange leaves Initialization Mode in Event Mode; the
@@ -8,7 +8,8 @@
 #![allow(clippy::missing_safety_doc)]
 
 use crate::Model;
-use crate::api::{CONTINUOUS, EVENT, Outcome, instance, run, slice, slice_mut};
+use crate::call::Call;
+use crate::fmi2::{CONTINUOUS, EVENT, Outcome, instance, run, slice, slice_mut};
 use crate::instance::{Instance, State};
 use crate::sys::*;
 
@@ -18,18 +19,18 @@ const AFTER_INIT: u8 = EVENT | CONTINUOUS | State::Terminated as u8 | State::Err
 /// Runs `body` on the Model Exchange instance behind `c`.
 fn with<M: Model>(
     c: fmi2Component,
-    function: &str,
+    call: Call,
     body: impl FnOnce(&mut Instance<M>) -> Outcome,
 ) -> fmi2Status {
     // SAFETY: the master passes what fmi2Instantiate returned (FMI 2.0).
     let Some(inst) = (unsafe { instance::<M>(c) }) else {
         return fmi2Status_fmi2Error;
     };
-    run(inst, function, |inst| {
-        if !inst.exchange {
+    run(inst, call, |inst| {
+        if !inst.model_exchange {
             return Err(format!(
-                "{function} is a Model Exchange function; this instance was made for \
-                 Co-Simulation"
+                "{} is a Model Exchange function; this instance was made for Co-Simulation",
+                inst.name(call)
             )
             .into());
         }
@@ -49,8 +50,8 @@ fn count<M: Model>(n: usize, what: &str, expected: usize) -> Result<(), String> 
 }
 
 pub unsafe fn enter_event_mode<M: Model>(c: fmi2Component) -> fmi2Status {
-    with::<M>(c, "fmi2EnterEventMode", |inst| {
-        inst.require("fmi2EnterEventMode", EVENT | CONTINUOUS)?;
+    with::<M>(c, Call::EnterEventMode, |inst| {
+        inst.require(Call::EnterEventMode, EVENT | CONTINUOUS)?;
         inst.state = State::EventMode;
         Ok(())
     })
@@ -60,8 +61,8 @@ pub unsafe fn new_discrete_states<M: Model>(
     c: fmi2Component,
     info: *mut fmi2EventInfo,
 ) -> fmi2Status {
-    with::<M>(c, "fmi2NewDiscreteStates", |inst| {
-        inst.require("fmi2NewDiscreteStates", EVENT)?;
+    with::<M>(c, Call::NewDiscreteStates, |inst| {
+        inst.require(Call::NewDiscreteStates, EVENT)?;
         if info.is_null() {
             return Err("fmi2EventInfo is NULL".into());
         }
@@ -110,8 +111,8 @@ fn sample<M: Model>(inst: &mut Instance<M>) -> Result<Option<f64>, String> {
 }
 
 pub unsafe fn enter_continuous_time_mode<M: Model>(c: fmi2Component) -> fmi2Status {
-    with::<M>(c, "fmi2EnterContinuousTimeMode", |inst| {
-        inst.require("fmi2EnterContinuousTimeMode", EVENT)?;
+    with::<M>(c, Call::EnterContinuousTimeMode, |inst| {
+        inst.require(Call::EnterContinuousTimeMode, EVENT)?;
         inst.state = State::ContinuousTimeMode;
         Ok(())
     })
@@ -123,8 +124,8 @@ pub unsafe fn completed_integrator_step<M: Model>(
     enter_event_mode: *mut fmi2Boolean,
     terminate_simulation: *mut fmi2Boolean,
 ) -> fmi2Status {
-    with::<M>(c, "fmi2CompletedIntegratorStep", |inst| {
-        inst.require("fmi2CompletedIntegratorStep", CONTINUOUS)?;
+    with::<M>(c, Call::CompletedIntegratorStep, |inst| {
+        inst.require(Call::CompletedIntegratorStep, CONTINUOUS)?;
         if enter_event_mode.is_null() || terminate_simulation.is_null() {
             return Err("enterEventMode or terminateSimulation is NULL".into());
         }
@@ -140,8 +141,8 @@ pub unsafe fn completed_integrator_step<M: Model>(
 }
 
 pub unsafe fn set_time<M: Model>(c: fmi2Component, time: fmi2Real) -> fmi2Status {
-    with::<M>(c, "fmi2SetTime", |inst| {
-        inst.require("fmi2SetTime", EVENT | CONTINUOUS)?;
+    with::<M>(c, Call::SetTime, |inst| {
+        inst.require(Call::SetTime, EVENT | CONTINUOUS)?;
         if !time.is_finite() {
             return Err(format!("time {time} is not finite").into());
         }
@@ -157,8 +158,8 @@ pub unsafe fn set_continuous_states<M: Model>(
     x: *const fmi2Real,
     nx: usize,
 ) -> fmi2Status {
-    with::<M>(c, "fmi2SetContinuousStates", |inst| {
-        inst.require("fmi2SetContinuousStates", CONTINUOUS)?;
+    with::<M>(c, Call::SetContinuousStates, |inst| {
+        inst.require(Call::SetContinuousStates, CONTINUOUS)?;
         count::<M>(nx, "states", inst.table.states.len())?;
         // SAFETY: x is an array of nx values (FMI 2.0).
         let x = unsafe { slice(x, nx, "x")? };
@@ -180,8 +181,8 @@ pub unsafe fn get_continuous_states<M: Model>(
     x: *mut fmi2Real,
     nx: usize,
 ) -> fmi2Status {
-    with::<M>(c, "fmi2GetContinuousStates", |inst| {
-        inst.require("fmi2GetContinuousStates", INITIALIZATION | AFTER_INIT)?;
+    with::<M>(c, Call::GetContinuousStates, |inst| {
+        inst.require(Call::GetContinuousStates, INITIALIZATION | AFTER_INIT)?;
         count::<M>(nx, "states", inst.table.states.len())?;
         // SAFETY: x is an array of nx values (FMI 2.0).
         let x = unsafe { slice_mut(x, nx, "x")? };
@@ -198,8 +199,8 @@ pub unsafe fn get_derivatives<M: Model>(
     dx: *mut fmi2Real,
     nx: usize,
 ) -> fmi2Status {
-    with::<M>(c, "fmi2GetDerivatives", |inst| {
-        inst.require("fmi2GetDerivatives", INITIALIZATION | AFTER_INIT)?;
+    with::<M>(c, Call::GetDerivatives, |inst| {
+        inst.require(Call::GetDerivatives, INITIALIZATION | AFTER_INIT)?;
         count::<M>(nx, "derivatives", inst.table.derivatives.len())?;
         // SAFETY: dx is an array of nx values (FMI 2.0).
         let dx = unsafe { slice_mut(dx, nx, "derivatives")? };
@@ -216,8 +217,8 @@ pub unsafe fn get_event_indicators<M: Model>(
     z: *mut fmi2Real,
     ni: usize,
 ) -> fmi2Status {
-    with::<M>(c, "fmi2GetEventIndicators", |inst| {
-        inst.require("fmi2GetEventIndicators", INITIALIZATION | AFTER_INIT)?;
+    with::<M>(c, Call::GetEventIndicators, |inst| {
+        inst.require(Call::GetEventIndicators, INITIALIZATION | AFTER_INIT)?;
         let expected = M::INFO.model_exchange.map_or(0, |m| m.event_indicators);
         count::<M>(ni, "event indicators", expected)?;
         // SAFETY: z is an array of ni values (FMI 2.0).
@@ -233,9 +234,9 @@ pub unsafe fn get_nominals_of_continuous_states<M: Model>(
     x: *mut fmi2Real,
     nx: usize,
 ) -> fmi2Status {
-    with::<M>(c, "fmi2GetNominalsOfContinuousStates", |inst| {
+    with::<M>(c, Call::GetNominalsOfContinuousStates, |inst| {
         inst.require(
-            "fmi2GetNominalsOfContinuousStates",
+            Call::GetNominalsOfContinuousStates,
             State::Instantiated as u8 | INITIALIZATION | AFTER_INIT,
         )?;
         count::<M>(nx, "states", inst.table.states.len())?;
