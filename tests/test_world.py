@@ -148,3 +148,20 @@ def test_the_native_master_reports_who_hit_what(flight):
     assert scene["scene"]["vehicles"][8] == [9, "plant_9"]
     assert [c["vehicle"] for c in scene["collisions"]] == ["plant_9", "plant_9"]
     assert scene["collisions"][0]["deepest"] < -0.3
+
+
+def test_an_inline_world_with_comments_and_lines_reaches_the_fmu_through_an_ssp(quadfmu_bin, tmp_path):
+    """`quadfmu-package ssp --set w.world=…` stores the text in the World FMU's copy as its
+    start value (resources/parameters.txt): a TOML course of several lines with `#`
+    comments arrives whole (the file's format once cut values at `#` and at line ends),
+    and the vehicle at the origin, inside the sphere, collides."""
+    from master_helpers import PACKAGE, read_csv, run
+    course = '# one sphere at the origin\n[[obstacle]]\nname = "ball # 1"\nshape = "sphere"\n' \
+             'center = [0.0, 0.0, 0.0]  # where vehicle 1 starts\nradius = 1.0\n'
+    ssp = tmp_path / "w.ssp"
+    done = run(PACKAGE, "ssp", ssp, f"w={packaged('World')}", "--set", f"w.world={course}")
+    assert done.returncode == 0, done.stderr
+    done = run(quadfmu_bin, "run", ssp, "--stop", "0.01", "--out", tmp_path / "w.csv")
+    assert done.returncode == 0, done.stderr
+    assert 'vehicle 1 collides with obstacle "ball # 1"' in done.stdout + done.stderr, done.stdout + done.stderr
+    assert read_csv(tmp_path / "w.csv")["w.collision_1"][-1] == 1

@@ -1,9 +1,11 @@
 //! Start values an FMU can carry in `resources/parameters.txt`, over the model's built-in
 //! defaults: how one binary serves many vehicles (`quadfmu import` writes the file).
 //!
-//! One `name = value` per line; `#` starts a comment. Only parameters may be given. The
-//! values become the instance's start values (also after `fmi2Reset`), and the
-//! modelDescription.xml — and so the GUID — is the one generated with them.
+//! One `name = value` per line; `#` starts a comment. A value that holds a `#`, a line
+//! break or surrounding blanks (a String's) is written as a JSON string, `name = "…"`:
+//! `model_description::parameters::line` writes either form. Only parameters may be given. The values become the
+//! instance's start values (also after a reset), and the modelDescription.xml — and so
+//! the GUID — is the one generated with them.
 
 use std::path::PathBuf;
 
@@ -18,15 +20,17 @@ pub fn apply<M: Model>(text: &str) -> Result<M, String> {
     let mut model = M::new();
     let variables = M::variables();
     for (n, line) in text.lines().enumerate() {
-        let line = line.split('#').next().unwrap_or("").trim();
-        if line.is_empty() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
             continue;
         }
         let at = |why: String| format!("{PARAMETERS_FILE} line {}: {why}", n + 1);
         let (name, value) = line
             .split_once('=')
             .ok_or_else(|| at(format!("\"{line}\" is not name = value")))?;
-        let (name, value) = (name.trim(), value.trim());
+        let name = name.trim();
+        let value = model_description::parameters::value(value.trim()).map_err(at)?;
+        let value = value.as_str();
         let v = variables
             .iter()
             .find(|v| v.name == name)

@@ -7,6 +7,7 @@
 //! also reads any FMU's modelDescription.xml ([`read`]).
 
 pub mod docs;
+pub mod parameters;
 #[cfg(feature = "read")]
 pub mod read;
 pub mod units;

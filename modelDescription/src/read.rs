@@ -20,6 +20,8 @@
 use std::io::Read;
 use std::path::Path;
 
+use crate::{Causality, Variability};
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum VarType {
     Real,
@@ -33,7 +35,28 @@ pub enum VarType {
     Clock,
 }
 
+impl std::fmt::Display for VarType {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 impl VarType {
+    const ALL: [VarType; 7] = [
+        VarType::Real,
+        VarType::Integer,
+        VarType::Boolean,
+        VarType::String,
+        VarType::Enumeration,
+        VarType::Binary,
+        VarType::Clock,
+    ];
+
+    /// The type `name` names ("Real", …, as [`VarType::name`] writes it).
+    pub fn parse(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|t| t.name() == name)
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             VarType::Real => "Real",
@@ -143,10 +166,8 @@ pub struct ScalarVariable {
     pub ty: VarType,
     /// The exact type its getter and setter take.
     pub primitive: Primitive,
-    /// "parameter", "calculatedParameter", "input", "output", "local", "independent",
-    /// "structuralParameter" (FMI 3.0).
-    pub causality: String,
-    pub variability: String,
+    pub causality: Causality,
+    pub variability: Variability,
     pub start: Option<String>,
     pub unit: Option<String>,
     /// Enumeration items (name, value) of its declared type.
@@ -381,17 +402,20 @@ fn declared(
     name: String,
     value_reference: u32,
     (ty, primitive): (VarType, Primitive),
-) -> ScalarVariable {
-    ScalarVariable {
+) -> Result<ScalarVariable, String> {
+    let at = |e: String| format!("modelDescription.xml: variable {name}: {e}");
+    let causality = Causality::parse(v.attribute("causality").unwrap_or("local")).map_err(at)?;
+    let variability = match v.attribute("variability") {
+        Some(text) => Variability::parse(text).map_err(at)?,
+        None => default_variability(ty),
+    };
+    Ok(ScalarVariable {
         name,
         value_reference,
         ty,
         primitive,
-        causality: v.attribute("causality").unwrap_or("local").to_string(),
-        variability: v
-            .attribute("variability")
-            .unwrap_or(default_variability(ty))
-            .to_string(),
+        causality,
+        variability,
         start: None,
         unit: None,
         items: Vec::new(),
@@ -399,7 +423,7 @@ fn declared(
         element: None,
         clocks: Vec::new(),
         description: v.attribute("description").map(str::to_string),
-    }
+    })
 }
 
 fn value_reference(v: roxmltree::Node, name: &str) -> Result<u32, String> {
@@ -409,11 +433,11 @@ fn value_reference(v: roxmltree::Node, name: &str) -> Result<u32, String> {
 }
 
 /// FMI's default variability: continuous for reals, discrete for the rest.
-fn default_variability(ty: VarType) -> &'static str {
+fn default_variability(ty: VarType) -> Variability {
     if ty == VarType::Real {
-        "continuous"
+        Variability::Continuous
     } else {
-        "discrete"
+        Variability::Discrete
     }
 }
 
@@ -492,7 +516,7 @@ fn declared3(v: roxmltree::Node, types: &Types) -> Result<Declared, String> {
             unit,
             items,
             clocks,
-            ..declared(v, name, value_reference, (ty, primitive))
+            ..declared(v, name, value_reference, (ty, primitive))?
         },
         dimensions,
         starts,
@@ -531,8 +555,8 @@ fn shape(d: &Declared, all: &[Declared]) -> Result<Vec<usize>, String> {
                         )
                     })?;
                 let size = (p.var.primitive == Primitive::UInt64
-                    && (p.var.causality == "structuralParameter"
-                        || p.var.variability == "constant"))
+                    && (p.var.causality == Causality::StructuralParameter
+                        || p.var.variability == Variability::Constant))
                     .then(|| p.var.start.as_deref()?.trim().parse::<usize>().ok())
                     .flatten();
                 size.ok_or_else(|| {
@@ -738,7 +762,7 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
                 .and_then(|d| d.checked_sub(1)),
             unit,
             items,
-            ..declared(v, name, value_reference, (ty, primitive))
+            ..declared(v, name, value_reference, (ty, primitive))?
         });
     }
     let count = md.variables.len();

@@ -4,15 +4,15 @@
 
 use std::path::Path;
 
-pub use model_description::read::UnitDefinition;
+use model_description::Causality;
+pub use model_description::read::{UnitDefinition, VarType};
 
 #[derive(Debug, Clone)]
 pub struct Port {
     pub name: String,
-    /// "input", "output" or "parameter".
-    pub causality: String,
-    /// "Real", "Integer", "Boolean", "String", "Enumeration" or "Binary".
-    pub ty: String,
+    /// Input, output or parameter.
+    pub causality: Causality,
+    pub ty: VarType,
     /// The declared start value, as written in the modelDescription.
     pub start: Option<String>,
     /// The unit of a Real, as its `<UnitDefinitions>` entry defines it.
@@ -53,11 +53,16 @@ pub fn read(path: &Path) -> Result<FmuInfo, String> {
     let ports = md
         .variables
         .iter()
-        .filter(|v| matches!(v.causality.as_str(), "input" | "output" | "parameter"))
+        .filter(|v| {
+            matches!(
+                v.causality,
+                Causality::Input | Causality::Output | Causality::Parameter
+            )
+        })
         .map(|v| Port {
             name: v.name.clone(),
-            causality: v.causality.clone(),
-            ty: v.ty.name().to_string(),
+            causality: v.causality,
+            ty: v.ty,
             start: v.start.clone(),
             unit: v.unit.as_deref().and_then(|u| md.unit(u)).cloned(),
             items: v.items.clone(),

@@ -18,7 +18,9 @@ use std::path::{Path, PathBuf};
 use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, ZipWriter};
 
-use crate::fmu_info::{self, FmuInfo};
+use model_description::Causality;
+
+use crate::fmu_info::{self, FmuInfo, VarType};
 
 pub struct Component {
     pub name: String,
@@ -156,7 +158,9 @@ impl System {
             if shared.contains(&c.name) {
                 // A shared component that takes every vehicle (a World) is told how many.
                 if c.info.ports.iter().any(|p| {
-                    p.name == "vehicles" && p.causality == "parameter" && p.ty == "Integer"
+                    p.name == "vehicles"
+                        && p.causality == Causality::Parameter
+                        && p.ty == VarType::Integer
                 }) {
                     values.push((c.name.clone(), "vehicles".into(), vehicles.to_string()));
                 }
@@ -170,7 +174,7 @@ impl System {
                     c.info
                         .ports
                         .iter()
-                        .any(|p| p.name == n && p.causality == "parameter")
+                        .any(|p| p.name == n && p.causality == Causality::Parameter)
                 };
                 for (n, v) in [("x0", x), ("y0", y), ("center_x", x), ("center_y", y)] {
                     if has(n) {
@@ -214,10 +218,10 @@ impl System {
             .components
             .iter_mut()
             .find(|c| c.name == name)
-            .ok_or_else(|| format!("--exchange {name}: there is no component \"{name}\""))?;
+            .ok_or_else(|| format!("--model-exchange {name}: there is no component \"{name}\""))?;
         if !c.info.model_exchange {
             return Err(format!(
-                "--exchange {name}: {} is not a Model Exchange FMU",
+                "--model-exchange {name}: {} is not a Model Exchange FMU",
                 c.fmu.display()
             ));
         }
@@ -254,17 +258,17 @@ impl System {
             .iter()
             .find(|p| p.name == name)
             .ok_or_else(|| format!("{instance} has no variable \"{name}\""))?;
-        if port.causality == "output" {
+        if port.causality == Causality::Output {
             return Err(format!(
                 "{instance}.{name} is an output: only parameters and inputs take values"
             ));
         }
-        let ok = match port.ty.as_str() {
-            "Real" => value.parse::<f64>().is_ok_and(f64::is_finite),
-            "Integer" => value.parse::<i32>().is_ok(),
-            "Enumeration" => port.item(value).is_some(),
-            "Boolean" => matches!(value, "true" | "false"),
-            "Binary" => {
+        let ok = match port.ty {
+            VarType::Real => value.parse::<f64>().is_ok_and(f64::is_finite),
+            VarType::Integer => value.parse::<i32>().is_ok(),
+            VarType::Enumeration => port.item(value).is_some(),
+            VarType::Boolean => matches!(value, "true" | "false"),
+            VarType::Binary => {
                 value.len().is_multiple_of(2) && value.bytes().all(|b| b.is_ascii_hexdigit())
             }
             _ => true,
@@ -288,7 +292,12 @@ impl System {
         let mut connections = Vec::new();
         let mut unconnected = Vec::new();
         for sink in &self.components {
-            for input in sink.info.ports.iter().filter(|p| p.causality == "input") {
+            for input in sink
+                .info
+                .ports
+                .iter()
+                .filter(|p| p.causality == Causality::Input)
+            {
                 // A shared component's input `NAME_k` takes vehicle k's output `NAME`.
                 let per_vehicle = self.per_vehicle(sink, &input.name);
                 let wanted = per_vehicle.map_or(input.name.as_str(), |(name, _)| name);
@@ -306,7 +315,7 @@ impl System {
                         }
                     })
                     .flat_map(|c| c.info.ports.iter().map(move |p| (c, p)))
-                    .filter(|(_, p)| p.causality == "output" && p.name == wanted)
+                    .filter(|(_, p)| p.causality == Causality::Output && p.name == wanted)
                     .collect();
                 let preferred: Vec<&String> = self
                     .feeds
@@ -435,12 +444,12 @@ impl System {
             );
             x.push_str("        <ssd:Connectors>\n");
             // Inputs first, then outputs, as the SSD schema's examples order them.
-            for kind in ["input", "output"] {
+            for kind in [Causality::Input, Causality::Output] {
                 for p in c.info.ports.iter().filter(|p| p.causality == kind) {
                     // An ssc:Enumeration must name an ssd:Enumerations entry; the connector
                     // leaves its type to the FMU instead (SSP 1.0 makes the type optional).
-                    let ty = match p.ty.as_str() {
-                        "Enumeration" => String::new(),
+                    let ty = match p.ty {
+                        VarType::Enumeration => String::new(),
                         t => format!("<ssc:{t}/>"),
                     };
                     let _ = writeln!(
@@ -510,7 +519,7 @@ impl System {
             c.info
                 .ports
                 .iter()
-                .any(|p| p.name == name && matches!(p.ty.as_str(), "String" | "Enumeration"))
+                .any(|p| p.name == name && matches!(p.ty, VarType::String | VarType::Enumeration))
         };
         if !self.values.iter().any(|(i, n, _)| *i == c.name && typed(n))
             || !crate::variant::is_quadfmu(&c.fmu)
@@ -541,7 +550,10 @@ impl System {
         if baked.is_empty() {
             return std::fs::read(&c.fmu).map_err(|e| format!("{}: {e}", c.fmu.display()));
         }
-        let text: String = baked.iter().map(|(n, v)| format!("{n} = {v}\n")).collect();
+        let text: String = baked
+            .iter()
+            .map(|(n, v)| model_description::parameters::line(n, v))
+            .collect();
         let dir = tempfile::tempdir().map_err(|e| format!("temporary directory: {e}"))?;
         let out = dir.path().join(self.stored_name(c));
         crate::variant::derive(&c.fmu, &text, &[], &out)
@@ -613,24 +625,29 @@ fn stated_values(
         .iter()
         .filter(|p| {
             matches!(
-                p.ty.as_str(),
-                "Real" | "Integer" | "Boolean" | "String" | "Binary" | "Enumeration"
+                p.ty,
+                VarType::Real
+                    | VarType::Integer
+                    | VarType::Boolean
+                    | VarType::String
+                    | VarType::Binary
+                    | VarType::Enumeration
             )
         })
         .filter_map(|p| {
             if let Some(v) = value_of(p) {
                 return Some((p, v));
             }
-            let open =
-                p.causality == "input" && unconnected.contains(&format!("{}.{}", c.name, p.name));
+            let open = p.causality == Causality::Input
+                && unconnected.contains(&format!("{}.{}", c.name, p.name));
             open.then(|| p.start.clone()).flatten().map(|v| (p, v))
         })
         // ssv:Integer is 32-bit (xs:int): a wider start value stays the FMU's own; an
         // ssv:Enumeration names its item.
         .filter_map(|(p, v)| {
-            let stated = match p.ty.as_str() {
-                "Integer" => v.trim().parse::<i32>().is_ok().then_some(v),
-                "Enumeration" => p.item(&v).map(str::to_string),
+            let stated = match p.ty {
+                VarType::Integer => v.trim().parse::<i32>().is_ok().then_some(v),
+                VarType::Enumeration => p.item(&v).map(str::to_string),
                 _ => Some(v),
             };
             if stated.is_none() {
@@ -654,8 +671,8 @@ fn stated_values(
     let mut units: Vec<&fmu_info::UnitDefinition> = Vec::new();
     for (p, value) in &open {
         // Reals carry their unit (defined below), as SSP tools that read ssv:Real expect.
-        let unit = match (&p.unit, p.ty.as_str()) {
-            (Some(u), "Real") => {
+        let unit = match (&p.unit, p.ty) {
+            (Some(u), VarType::Real) => {
                 if !units.iter().any(|k| k.name == u.name) {
                     units.push(u);
                 }
@@ -727,8 +744,8 @@ mod tests {
                     .iter()
                     .map(|(n, c)| Port {
                         name: n.to_string(),
-                        causality: c.to_string(),
-                        ty: "Real".into(),
+                        causality: Causality::parse(c).unwrap(),
+                        ty: VarType::Real,
                         start: Some("0.5".into()),
                         unit: None,
                         items: Vec::new(),
@@ -861,8 +878,8 @@ mod tests {
         );
         world.info.ports.push(Port {
             name: "vehicles".into(),
-            causality: "parameter".into(),
-            ty: "Integer".into(),
+            causality: Causality::Parameter,
+            ty: VarType::Integer,
             start: Some("1".into()),
             unit: None,
             items: Vec::new(),
@@ -917,8 +934,8 @@ mod tests {
     fn stated_values_of_every_kind_and_no_empty_connections() {
         let port = |name: &str, ty: &str, start: &str| Port {
             name: name.into(),
-            causality: "input".into(),
-            ty: ty.into(),
+            causality: Causality::Input,
+            ty: VarType::parse(ty).unwrap(),
             start: Some(start.into()),
             unit: None,
             items: vec![("Option 1".into(), 1), ("Option 2".into(), 2)],

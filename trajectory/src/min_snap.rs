@@ -186,28 +186,6 @@ impl MinSnap {
         }
         out
     }
-
-    /// `∫ (d⁴p/dt⁴)² dt` over the whole trajectory, summed over the axes (Simpson's rule).
-    pub fn snap_cost(&self) -> f64 {
-        let (t0, t1) = (self.start_time(), self.end_time());
-        let n = 20_000;
-        let h = (t1 - t0) / n as f64;
-        (0..=n)
-            .map(|i| {
-                let w = if i == 0 || i == n {
-                    1.0
-                } else if i % 2 == 1 {
-                    4.0
-                } else {
-                    2.0
-                };
-                let snap = self.at(t0 + i as f64 * h)[4];
-                w * snap.iter().map(|v| v * v).sum::<f64>()
-            })
-            .sum::<f64>()
-            * h
-            / 3.0
-    }
 }
 
 #[cfg(test)]

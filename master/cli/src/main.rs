@@ -5,6 +5,7 @@
 
 mod bench;
 mod checks;
+mod collisions;
 mod compare;
 mod files;
 mod linearize;

@@ -258,18 +258,16 @@ fn use_plant(
     for c in system.components.iter().filter(|c| c.name != "plant") {
         let theirs = model_description::read::from_fmu(&c.fmu).map_err(|e| anyhow!(e))?;
         let mut copied = Vec::new();
-        for v in theirs
-            .variables
-            .iter()
-            .filter(|v| v.causality == "parameter" && v.ty == cosim::VarType::Real)
-        {
+        for v in theirs.variables.iter().filter(|v| {
+            v.causality == model_description::Causality::Parameter && v.ty == cosim::VarType::Real
+        }) {
             let explicit = sets.iter().any(|s| {
                 s.starts_with(&format!("{}.{}=", c.name, v.name))
                     || s.starts_with(&format!("*.{}=", v.name))
             });
             let plant_value = md
                 .variable(&v.name)
-                .filter(|p| p.causality == "parameter")
+                .filter(|p| p.causality == model_description::Causality::Parameter)
                 .and_then(|p| p.start.clone());
             if let (false, Some(x)) = (explicit, plant_value) {
                 copied.push(format!("{} = {x}", v.name));
@@ -363,7 +361,7 @@ pub fn command(args: RunArgs) -> Outcome {
     } else {
         None
     };
-    let mut worlds = cosim::collisions::Collisions::of(&mut p.sim, &p.system)?;
+    let mut worlds = crate::collisions::Collisions::of(&mut p.sim, &p.system)?;
     let mut pacing = args.realtime.filter(|&f| f > 0.0).map(Pacing::new);
 
     let mut live = None;

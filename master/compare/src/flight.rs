@@ -157,7 +157,7 @@ pub fn fly(
         };
         if plant
             .variable(&name)
-            .is_none_or(|v| v.causality != "parameter")
+            .is_none_or(|v| v.causality != model_description::Causality::Parameter)
         {
             bail!(
                 "condition {}: the plant has no parameter {name}",

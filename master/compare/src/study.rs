@@ -146,7 +146,7 @@ pub fn controllers_in(dir: &Path) -> Vec<String> {
             model_description::read::from_fmu(path).is_ok_and(|md| {
                 (1..=4).all(|i| {
                     md.variable(&format!("omega_cmd[{i}]"))
-                        .is_some_and(|v| v.causality == "output")
+                        .is_some_and(|v| v.causality == model_description::Causality::Output)
                 })
             })
         })

@@ -9,13 +9,11 @@
 //! - [`simulation`]: the system's FMUs and how they are stepped ([`Algorithm`]);
 //! - [`run`]: the communication points of a run and the loop that feeds observers;
 //! - [`results`]: CSV and Parquet result files;
-//! - [`collisions`]: collision reports from the system's World FMUs.
 
 pub mod access;
-pub mod collisions;
 pub mod conversion;
-pub mod exchange;
 pub mod fmu_log;
+pub mod integrator;
 pub mod ports;
 pub mod python_host;
 pub mod results;
@@ -25,7 +23,7 @@ pub mod simulation;
 pub mod slave;
 pub mod ssp;
 
-pub use exchange::Solver;
+pub use integrator::Solver;
 pub use model_description::read::VarType;
 pub use run::{Observer, Outcome, Plan};
 pub use simulation::{Algorithm, Library, Options, Simulation};

@@ -12,13 +12,15 @@
 
 use std::collections::BTreeMap;
 
+use crate::access::Ty;
+
 /// A node: an output (`input` false) or an input of FMU `slave`, by its position in that
 /// FMU's list of outputs or inputs of its type.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct Node {
     pub slave: usize,
     pub input: bool,
-    pub ty: u8,
+    pub ty: Ty,
     pub index: usize,
 }
 
@@ -28,7 +30,7 @@ pub enum Step {
     Batch {
         slave: usize,
         input: bool,
-        ty: u8,
+        ty: Ty,
         indices: Vec<usize>,
     },
     /// An algebraic loop: `body` is repeated until the outputs it reads settle.
@@ -144,7 +146,7 @@ impl Graph {
         let looping =
             |p: usize| parts[p].len() > 1 || self.edges[parts[p][0]].contains(&parts[p][0]);
         // Group plain nodes by (level, slave, kind, type); each loop is one step at its level.
-        let mut steps: BTreeMap<(usize, usize, usize, bool, u8), Step> = BTreeMap::new();
+        let mut steps: BTreeMap<(usize, usize, usize, bool, Ty), Step> = BTreeMap::new();
         for (p, members) in parts.iter().enumerate() {
             if looping(p) {
                 let nodes: Vec<Node> = members.iter().map(|&m| self.nodes[m]).collect();
@@ -154,7 +156,10 @@ impl Graph {
                     Step::Batch { input, .. } => !*input,
                     Step::Loop { .. } => true,
                 });
-                steps.insert((level[p], 1, p, false, 0), Step::Loop { body, nodes });
+                steps.insert(
+                    (level[p], 1, p, false, Ty::Real),
+                    Step::Loop { body, nodes },
+                );
                 continue;
             }
             let n = self.nodes[members[0]];
@@ -181,7 +186,7 @@ impl Graph {
 
 /// The nodes as one batch per (slave, kind, type), in a fixed order.
 pub fn batches(nodes: &[Node]) -> Vec<Step> {
-    let mut groups: BTreeMap<(usize, bool, u8), Vec<usize>> = BTreeMap::new();
+    let mut groups: BTreeMap<(usize, bool, Ty), Vec<usize>> = BTreeMap::new();
     for n in nodes {
         groups
             .entry((n.slave, n.input, n.ty))
@@ -210,7 +215,7 @@ mod tests {
         Node {
             slave,
             input: false,
-            ty: 0,
+            ty: Ty::Real,
             index,
         }
     }
@@ -218,7 +223,7 @@ mod tests {
         Node {
             slave,
             input: true,
-            ty: 0,
+            ty: Ty::Real,
             index,
         }
     }
@@ -240,7 +245,7 @@ mod tests {
             Step::Batch {
                 slave: 0,
                 input: false,
-                ty: 0,
+                ty: Ty::Real,
                 indices: vec![0]
             }
         );
@@ -249,7 +254,7 @@ mod tests {
             Step::Batch {
                 slave: 0,
                 input: false,
-                ty: 0,
+                ty: Ty::Real,
                 indices: vec![1]
             }
         );
@@ -289,13 +294,13 @@ mod tests {
                 Step::Batch {
                     slave: 0,
                     input: false,
-                    ty: 0,
+                    ty: Ty::Real,
                     indices: vec![0, 1]
                 },
                 Step::Batch {
                     slave: 1,
                     input: true,
-                    ty: 0,
+                    ty: Ty::Real,
                     indices: vec![0, 1]
                 },
             ]

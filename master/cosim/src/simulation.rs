@@ -11,6 +11,7 @@ use std::collections::HashMap;
 
 use anyhow::{Result, anyhow, bail};
 use model_description::read::{Primitive, ScalarVariable, VarType};
+use model_description::{Causality, Variability};
 
 use crate::access::{Ty, ty_of};
 use crate::conversion::{
@@ -68,7 +69,7 @@ pub struct Options {
     /// exchange needs (a campaign that looks at a few metrics reads and copies less).
     pub outputs: Option<Vec<String>>,
     /// How Model Exchange FMUs are integrated.
-    pub solver: crate::exchange::Solver,
+    pub solver: crate::integrator::Solver,
     /// Record every variable (parameters, locals, inputs too), not only the outputs.
     pub all_variables: bool,
     /// Name columns by variable alone, not `instance.variable` (a single FMU's run, as
@@ -83,7 +84,7 @@ impl Default for Options {
             loop_tolerance: 1e-10,
             loop_iterations: 100,
             outputs: None,
-            solver: crate::exchange::Solver::default(),
+            solver: crate::integrator::Solver::default(),
             all_variables: false,
             bare_columns: false,
         }
@@ -278,9 +279,9 @@ impl Simulation {
         for (s, slave) in slaves.iter().enumerate() {
             for (vi, v) in slave.description.variables.iter().enumerate() {
                 let read = if options.all_variables {
-                    v.causality != "independent"
+                    v.causality != Causality::Independent
                 } else {
-                    v.causality == "output"
+                    v.causality == Causality::Output
                 };
                 if !read || !wanted(slave, &v.name) {
                     continue;
@@ -351,10 +352,10 @@ impl Simulation {
                         &slaves[sa].description.variables[va],
                         &slaves[sb].description.variables[vb],
                     );
-                    let parameter_link =
-                        out.causality == "calculatedParameter" && inp.causality == "parameter";
+                    let parameter_link = out.causality == Causality::CalculatedParameter
+                        && inp.causality == Causality::Parameter;
                     if !parameter_link {
-                        if out.causality != "output" {
+                        if out.causality != Causality::Output {
                             bail!(
                                 "{label}: {}.{} is {}, not an output",
                                 a,
@@ -362,7 +363,7 @@ impl Simulation {
                                 out.causality
                             );
                         }
-                        if inp.causality != "input" {
+                        if inp.causality != Causality::Input {
                             bail!(
                                 "{label}: {}.{} is {}, not an input",
                                 b,
@@ -519,7 +520,7 @@ impl Simulation {
                 anyhow!("{}: parameter {name}: {why}", p.at)
             })?;
             let v = slaves[slave].description.variables[vi].clone();
-            if v.causality == "structuralParameter" {
+            if v.causality == Causality::StructuralParameter {
                 bail!(
                     "{}: parameter {name}: {}",
                     p.at,
@@ -531,7 +532,7 @@ impl Simulation {
                     "{}: parameter {name}: {}.{name} is a{} {}, not a parameter or input",
                     p.at,
                     slaves[slave].name,
-                    an(&v.causality),
+                    an(v.causality.as_str()),
                     v.causality
                 );
             }
@@ -543,7 +544,7 @@ impl Simulation {
         // connections to forget).
         for (s, slave) in slaves.iter().enumerate().filter(|_| !system.single) {
             for (vi, v) in slave.description.variables.iter().enumerate() {
-                if v.causality == "input"
+                if v.causality == Causality::Input
                     && !in_pos.contains_key(&(s, vi))
                     && !start_values.iter().any(|(a, b, ..)| (*a, *b) == (s, vi))
                 {
@@ -661,7 +662,7 @@ impl Simulation {
                     steps.push(Step::Batch {
                         slave: s,
                         input,
-                        ty: t as u8,
+                        ty: t,
                         indices: (0..n).collect(),
                     });
                 }
@@ -680,7 +681,7 @@ impl Simulation {
                     nodes.push(Node {
                         slave: s,
                         input: false,
-                        ty: t as u8,
+                        ty: Ty::ALL[t],
                         index: i,
                     });
                 }
@@ -688,7 +689,7 @@ impl Simulation {
                     nodes.push(Node {
                         slave: s,
                         input: true,
-                        ty: t as u8,
+                        ty: Ty::ALL[t],
                         index: i,
                     });
                 }
@@ -707,7 +708,7 @@ impl Simulation {
                         Node {
                             slave: s,
                             input: true,
-                            ty: t as u8,
+                            ty: Ty::ALL[t],
                             index: i,
                         },
                     )
@@ -718,7 +719,7 @@ impl Simulation {
                     let out = Node {
                         slave: s,
                         input: false,
-                        ty: t as u8,
+                        ty: Ty::ALL[t],
                         index: i,
                     };
                     let vi = p.out_vars[t][i];
@@ -743,7 +744,7 @@ impl Simulation {
                     let from = Node {
                         slave: source.slave,
                         input: false,
-                        ty: t as u8,
+                        ty: Ty::ALL[t],
                         index: source.pos,
                     };
                     g.edge(
@@ -751,7 +752,7 @@ impl Simulation {
                         at[&Node {
                             slave: s,
                             input: true,
-                            ty: t as u8,
+                            ty: Ty::ALL[t],
                             index: i,
                         }],
                     );
@@ -874,7 +875,7 @@ impl Simulation {
                     let watch: Vec<(usize, Ty, usize)> = nodes
                         .iter()
                         .filter(|n| !n.input)
-                        .map(|n| (n.slave, Ty::ALL[n.ty as usize], n.index))
+                        .map(|n| (n.slave, n.ty, n.index))
                         .collect();
                     let names: Vec<String> = nodes.iter().map(|n| self.node_name(n)).collect();
                     Op::Loop {
@@ -983,15 +984,16 @@ impl Simulation {
             };
             for (i, t) in positions.into_iter().zip(texts) {
                 let v = slave.description.variables[i].clone();
-                if v.causality == "structuralParameter" {
+                if v.causality == Causality::StructuralParameter {
                     bail!("{label}: {}", structural(&slave.name, &v));
                 }
-                let settable = (v.causality == "parameter" && v.variability != "constant")
-                    || v.causality == "input";
+                let settable = (v.causality == Causality::Parameter
+                    && v.variability != Variability::Constant)
+                    || v.causality == Causality::Input;
                 if !settable {
                     bail!(
                         "{label}: cannot be set, it is a{} {} {} (only parameters and inputs can)",
-                        an(&v.variability),
+                        an(v.variability.as_str()),
                         v.variability,
                         v.causality
                     );
@@ -1120,7 +1122,7 @@ impl Simulation {
             for s in &mut self.slaves {
                 let Some(i) = s.index(name).filter(|&i| {
                     let v = &s.description.variables[i];
-                    v.causality == "parameter" && v.ty == VarType::Real
+                    v.causality == Causality::Parameter && v.ty == VarType::Real
                 }) else {
                     continue;
                 };

@@ -19,8 +19,8 @@ use fmi::{CS, ME};
 use model_description::read::{ModelDescription, ScalarVariable, VarType};
 
 use crate::access::{Access, Failed, Handle, Ty, ty_of};
-use crate::exchange::Integrated;
 use crate::fmu_log;
+use crate::integrator::Integrated;
 
 pub struct Slave {
     pub name: String,
@@ -90,7 +90,7 @@ pub struct Unpacked {
 impl Unpacked {
     /// Instantiates the FMU (on the thread that will drive it); a Model Exchange FMU is
     /// integrated with `solver`.
-    pub fn instantiate(&self, solver: crate::exchange::Solver) -> Result<Slave> {
+    pub fn instantiate(&self, solver: crate::integrator::Solver) -> Result<Slave> {
         let Unpacked {
             name,
             label,
@@ -121,7 +121,7 @@ impl Unpacked {
                 let me: Instance<ME> = import.instantiate_me(&name, false, true).map_err(failed)?;
                 Kind::Me(Integrated::new(
                     me,
-                    &crate::exchange::FMI2,
+                    &crate::integrator::FMI2,
                     states,
                     indicators,
                     solver,
@@ -134,7 +134,7 @@ impl Unpacked {
                 let me = import.instantiate_me(&name, false, true).map_err(failed)?;
                 Kind::Me3(Box::new(Integrated::new(
                     me,
-                    &crate::exchange::FMI3,
+                    &crate::integrator::FMI3,
                     states,
                     indicators,
                     solver,
@@ -725,8 +725,8 @@ mod tests {
             value_reference: 1,
             ty,
             primitive,
-            causality: "input".into(),
-            variability: "discrete".into(),
+            causality: model_description::Causality::Input,
+            variability: model_description::Variability::Discrete,
             start: None,
             unit: None,
             items: vec![("big".into(), 5_000_000_000)],

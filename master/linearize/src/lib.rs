@@ -15,6 +15,7 @@ use anyhow::{Context, Result, anyhow, bail};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{Common, Instance, ModelExchange};
 use fmi::{EventFlags, ME};
+use model_description::Causality;
 use model_description::read::{self, VarType};
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
@@ -149,14 +150,14 @@ pub fn linearize(fmu: &Path, at: &Point) -> Result<Linearization> {
             fmu.display()
         );
     }
-    let real = |causality: &str| -> Vec<(u32, String)> {
+    let real = |causality: Causality| -> Vec<(u32, String)> {
         md.variables
             .iter()
             .filter(|v| v.causality == causality && v.ty == VarType::Real)
             .map(|v| (v.value_reference, v.name.clone()))
             .collect()
     };
-    let (inputs, outputs) = (real("input"), real("output"));
+    let (inputs, outputs) = (real(Causality::Input), real(Causality::Output));
     let import: Fmi2Import =
         fmi::import::from_path(fmu).map_err(|e| anyhow!("{}: {e}", fmu.display()))?;
     let mut instance = import

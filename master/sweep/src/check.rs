@@ -7,6 +7,7 @@
 use std::path::Path;
 
 use model_description::read::{ModelDescription, ScalarVariable, VarType};
+use model_description::{Causality, Variability};
 
 use crate::campaign::{Axis, Campaign, Sampler};
 
@@ -33,7 +34,8 @@ impl Refused {
 pub type Components<'a> = [(&'a str, &'a ModelDescription)];
 
 fn settable(v: &ScalarVariable) -> bool {
-    (v.causality == "parameter" && v.variability != "constant") || v.causality == "input"
+    (v.causality == Causality::Parameter && v.variability != Variability::Constant)
+        || v.causality == Causality::Input
 }
 
 /// How far apart two names are for a typo: Damerau–Levenshtein, ignoring case.
@@ -196,7 +198,7 @@ pub fn targets<'a>(
         found.into_iter().map(|v| (*name, v)).collect()
     };
     for (owner, v) in &found {
-        if v.causality == "structuralParameter" {
+        if v.causality == Causality::StructuralParameter {
             return Err(format!(
                 "{label}: {owner}.{} is a structural parameter; this master keeps structural \
                  parameters at their start values",
@@ -206,7 +208,10 @@ pub fn targets<'a>(
         if !settable(v) {
             return Err(format!(
                 "{label}: cannot be set, it is {} {} {} (only parameters and inputs can)",
-                if v.variability.starts_with(['a', 'e', 'i', 'o', 'u']) {
+                if v.variability
+                    .as_str()
+                    .starts_with(['a', 'e', 'i', 'o', 'u'])
+                {
                     "an"
                 } else {
                     "a"
@@ -440,11 +445,11 @@ mod tests {
                 VarType::String => model_description::read::Primitive::String,
                 _ => model_description::read::Primitive::Int32,
             },
-            causality: causality.into(),
+            causality: Causality::parse(causality).unwrap(),
             variability: if causality == "parameter" {
-                "fixed".into()
+                Variability::Fixed
             } else {
-                "continuous".into()
+                Variability::Continuous
             },
             start: None,
             unit: None,

@@ -3,14 +3,17 @@
 //! obstacle by name, or the other vehicle) and how deep, until the flag falls again.
 //!
 //! The obstacles are named as the World names them: its `world` and `world_file`
-//! parameters, read back from the instance, parsed by the World's own reader.
+//! parameters, read back from the instance, parsed by the World's own reader. It lives
+//! in the command line, not in the co-simulation library, so that the library does not
+//! carry a model crate (and the export layer with it): it is an `Observer` like any
+//! other.
 
 use anyhow::{Context, Result};
 use serde::Serialize;
 
-use crate::run::Observer;
-use crate::simulation::Simulation;
-use crate::ssp::System;
+use cosim::run::Observer;
+use cosim::simulation::Simulation;
+use cosim::ssp::System;
 
 /// One collision: from `start` until `end` (`None`: still at the end of the run).
 #[derive(Debug, Clone, PartialEq, Serialize)]
