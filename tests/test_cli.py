@@ -343,3 +343,22 @@ def test_a_copied_binary_runs_imports_and_views(quadfmu_bin, tmp_path):
         url = re.search(r"http://127\.0\.0\.1:\d+/?\S*", line).group(0)
         page = urllib.request.urlopen(url, timeout=30).read().decode()
         assert "<html" in page.lower() and "<script" in page.lower()
+
+
+def test_quadfmu_package_parses_its_arguments_as_quadfmu_does(quadfmu_bin, quadrotor_fmu, tmp_path):
+    """quadfmu-package's options are clap's too (they were parsed by hand): --help for each
+    command, usage errors exit 2 with the form expected, a negative start time is a value,
+    and --exchange stays an alias of --model-exchange."""
+    from master_helpers import PACKAGE
+    for command in ("fmu", "docs", "ssp"):
+        done = run(PACKAGE, command, "--help")
+        assert done.returncode == 0 and "Usage: quadfmu-package " + command in done.stdout, done.stderr
+    done = run(PACKAGE, "ssp", tmp_path / "x.ssp", "plant")
+    assert done.returncode == 2 and "components are given as NAME=path/to.fmu" in done.stderr, done.stderr
+    done = run(PACKAGE, "ssp", tmp_path / "x.ssp", f"plant={quadrotor_fmu}", "--set", "m=2")
+    assert done.returncode == 2 and "give it as INSTANCE.NAME=VALUE" in done.stderr, done.stderr
+    done = run(PACKAGE, "ssp", tmp_path / "x.ssp", f"plant={quadrotor_fmu}", "--start", "-1", "--stop", "1",
+               "--exchange", "plant")
+    assert done.returncode == 0, done.stderr
+    ssd = zipfile.ZipFile(tmp_path / "x.ssp").read("SystemStructure.ssd").decode()
+    assert 'startTime="-1.0"' in ssd and 'implementation="ModelExchange"' in ssd, ssd

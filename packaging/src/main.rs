@@ -11,7 +11,7 @@
 //!                                               # and binaries/win64/ from the DLLs in --windows DIR;
 //!                                               # the FMI 3.0 FMU of the same binaries in DIR3
 //! quadfmu-package docs LIBRARY... [--out DIR]   # DIR/<modelName>.md (default docs/variables)
-//! quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H] [--feed SINK=SOURCE] [--set INSTANCE.NAME=VALUE] [--vehicles N [--spacing D] [--shared NAME]] [--exchange NAME]
+//! quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H] [--feed SINK=SOURCE] [--set INSTANCE.NAME=VALUE] [--vehicles N [--spacing D] [--shared NAME]] [--model-exchange NAME]
 //! ```
 //!
 //! `ssp` wires the FMUs by equal names: every input is connected to the output of the
@@ -22,10 +22,142 @@ use packaging::{archive, library, ssp};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use clap::{Args, Parser, Subcommand};
 use library::ModelLibrary;
 
+/// Turns the models' shared libraries into FMUs, their variable docs, and SSP systems.
+#[derive(Parser)]
+#[command(name = "quadfmu-package", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// DIR/<modelIdentifier>.fmu for each library (FMI 2.0; with --fmi3 the FMI 3.0 FMU of
+    /// the same binaries too)
+    Fmu(FmuArgs),
+    /// DIR/<modelName>.md, each library's variable reference
+    Docs(DocsArgs),
+    /// An SSP system of FMUs wired by equal names: every input is connected to the output
+    /// of the same name of another component
+    Ssp(SspArgs),
+}
+
+#[derive(Args)]
+struct FmuArgs {
+    /// The models' shared libraries (target/dist/libNAME_fmu.so)
+    #[arg(required = true)]
+    libraries: Vec<PathBuf>,
+    /// Where the FMUs go
+    #[arg(long, default_value = "target/fmu")]
+    out: PathBuf,
+    /// The files of DIR in the resources/ of the model with this identifier
+    #[arg(long, value_name = "ID=DIR", value_parser = id_and_dir)]
+    resources: Vec<(String, PathBuf)>,
+    /// The Windows DLLs (NAME.dll for libNAME.so), put in binaries/win64/
+    #[arg(long, value_name = "DIR")]
+    windows: Option<PathBuf>,
+    /// Where the FMI 3.0 FMUs of the same binaries go
+    #[arg(long, value_name = "DIR")]
+    fmi3: Option<PathBuf>,
+}
+
+#[derive(Args)]
+struct DocsArgs {
+    /// The models' shared libraries
+    #[arg(required = true)]
+    libraries: Vec<PathBuf>,
+    /// Where the pages go
+    #[arg(long, default_value = "docs/variables")]
+    out: PathBuf,
+}
+
+#[derive(Args)]
+#[command(allow_negative_numbers = true)]
+struct SspArgs {
+    /// The system to write
+    out: PathBuf,
+    /// The components, NAME=path/to.fmu
+    #[arg(required = true, value_name = "NAME=FMU", value_parser = component)]
+    components: Vec<(String, PathBuf)>,
+    /// The system's name [default: OUT's stem]
+    #[arg(long)]
+    name: Option<String>,
+    /// The DefaultExperiment's start time
+    #[arg(long, default_value_t = 0.0)]
+    start: f64,
+    /// The DefaultExperiment's stop time
+    #[arg(long, default_value_t = 10.0)]
+    stop: f64,
+    /// The step (the annotation OMSimulator's FixedStepMaster reads)
+    #[arg(long, default_value_t = 1e-3)]
+    step: f64,
+    /// SINK's inputs come from SOURCE where other components have outputs of the same
+    /// names too
+    #[arg(long, value_name = "SINK=SOURCE", value_parser = sink_and_source)]
+    feed: Vec<(String, String)>,
+    /// A start value in the system (a parameter binding, or the FMU copy's start value
+    /// for a String or Enumeration of a quadfmu FMU)
+    #[arg(long, value_name = "INSTANCE.NAME=VALUE", value_parser = start_value)]
+    set: Vec<(String, String, String)>,
+    /// N vehicles: every component but the --shared ones once per vehicle (NAME_k), on a
+    /// square grid --spacing apart, each vehicle's seed its number
+    #[arg(long, value_name = "N")]
+    vehicles: Option<usize>,
+    /// The formation's spacing (m)
+    #[arg(long, default_value_t = 3.0, requires = "vehicles")]
+    spacing: f64,
+    /// A component all vehicles share (once in the system)
+    #[arg(long, value_name = "NAME", requires = "vehicles")]
+    shared: Vec<String>,
+    /// A component to run as Model Exchange (integrated by the master)
+    #[arg(
+        long = "model-exchange",
+        visible_alias = "exchange",
+        value_name = "NAME"
+    )]
+    model_exchange: Vec<String>,
+}
+
+fn id_and_dir(text: &str) -> Result<(String, PathBuf), String> {
+    let (id, dir) = text
+        .split_once('=')
+        .ok_or("expected MODEL_IDENTIFIER=DIR")?;
+    Ok((id.to_string(), PathBuf::from(dir)))
+}
+
+fn component(text: &str) -> Result<(String, PathBuf), String> {
+    let (name, path) = text
+        .split_once('=')
+        .ok_or("components are given as NAME=path/to.fmu")?;
+    Ok((name.to_string(), PathBuf::from(path)))
+}
+
+fn sink_and_source(text: &str) -> Result<(String, String), String> {
+    let (sink, source) = text.split_once('=').ok_or("give it as SINK=SOURCE")?;
+    Ok((sink.to_string(), source.to_string()))
+}
+
+fn start_value(text: &str) -> Result<(String, String, String), String> {
+    let (lhs, value) = text
+        .split_once('=')
+        .ok_or("give it as INSTANCE.NAME=VALUE")?;
+    let (instance, name) = lhs
+        .split_once('.')
+        .ok_or("give it as INSTANCE.NAME=VALUE")?;
+    Ok((instance.to_string(), name.to_string(), value.to_string()))
+}
+
 fn main() -> ExitCode {
-    match run(std::env::args().skip(1).collect()) {
+    // Usage errors exit 2 (clap's own), failures 1.
+    let result = match Cli::parse().command {
+        Command::Fmu(args) => fmus(&args),
+        Command::Docs(args) => docs(&args),
+        Command::Ssp(args) => make_ssp(&args),
+    };
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(message) => {
             eprintln!("quadfmu-package: {message}");
@@ -34,89 +166,56 @@ fn main() -> ExitCode {
     }
 }
 
-fn run(args: Vec<String>) -> Result<(), String> {
-    let usage = "usage: quadfmu-package fmu|docs LIBRARY... [--out DIR] [--resources ID=DIR] [--windows DIR] [--fmi3 DIR]\n       \
-                 quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H] [--feed SINK=SOURCE] [--set INSTANCE.NAME=VALUE] [--vehicles N [--spacing D] [--shared NAME]] [--exchange NAME]";
-    let (command, rest) = args.split_first().ok_or(usage)?;
-    if command == "ssp" {
-        return make_ssp(rest).map_err(|e| format!("{e}\n{usage}"));
-    }
-    let mut libraries = Vec::new();
-    let mut out = None;
-    let mut resources: Vec<(String, PathBuf)> = Vec::new();
-    let mut windows = None;
-    let mut fmi3 = None;
-    let mut it = rest.iter();
-    while let Some(arg) = it.next() {
-        if arg == "--out" {
-            out = Some(PathBuf::from(it.next().ok_or("--out needs a directory")?));
-        } else if arg == "--windows" {
-            windows = Some(PathBuf::from(
-                it.next().ok_or("--windows needs a directory")?,
-            ));
-        } else if arg == "--fmi3" {
-            fmi3 = Some(PathBuf::from(it.next().ok_or("--fmi3 needs a directory")?));
-        } else if arg == "--resources" {
-            let given = it.next().ok_or("--resources needs ID=DIR")?;
-            let (id, dir) = given.split_once('=').ok_or(format!(
-                "--resources {given}: expected MODEL_IDENTIFIER=DIR"
-            ))?;
-            resources.push((id.to_string(), PathBuf::from(dir)));
-        } else {
-            libraries.push(PathBuf::from(arg));
+fn fmus(args: &FmuArgs) -> Result<(), String> {
+    let mut used = vec![false; args.resources.len()];
+    for lib in &args.libraries {
+        let versions = [
+            Some((Version::Fmi2, &args.out)),
+            args.fmi3.as_ref().map(|d| (Version::Fmi3, d)),
+        ];
+        for (version, dir) in versions.into_iter().flatten() {
+            let path = package(
+                lib,
+                dir,
+                &args.resources,
+                &mut used,
+                args.windows.as_deref(),
+                version,
+            )?;
+            println!("{}", path.display());
         }
     }
-    if libraries.is_empty() {
-        return Err(usage.to_string());
-    }
-    match command.as_str() {
-        "fmu" => {
-            let out = out.unwrap_or_else(|| PathBuf::from("target/fmu"));
-            let mut used = vec![false; resources.len()];
-            for lib in &libraries {
-                let versions = [
-                    Some((Version::Fmi2, &out)),
-                    fmi3.as_ref().map(|d| (Version::Fmi3, d)),
-                ];
-                for (version, dir) in versions.into_iter().flatten() {
-                    let path =
-                        package(lib, dir, &resources, &mut used, windows.as_deref(), version)?;
-                    println!("{}", path.display());
-                }
-            }
-            match resources.iter().zip(&used).find(|(_, used)| !**used) {
-                Some(((id, _), _)) => Err(format!(
-                    "--resources {id}=...: no library given is model {id}"
-                )),
-                None => Ok(()),
-            }
-        }
-        "docs" => {
-            let out = out.unwrap_or_else(|| PathBuf::from("docs/variables"));
-            for lib in &libraries {
-                let model = ModelLibrary::open(lib)?;
-                std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
-                let path = out.join(format!("{}.md", model.model_name()?));
-                std::fs::write(&path, model.variable_docs()?)
-                    .map_err(|e| format!("{}: {e}", path.display()))?;
-                println!("{}", path.display());
-            }
-            Ok(())
-        }
-        other => Err(format!("unknown command \"{other}\"; {usage}")),
+    match args.resources.iter().zip(&used).find(|(_, used)| !**used) {
+        Some(((id, _), _)) => Err(format!(
+            "--resources {id}=...: no library given is model {id}"
+        )),
+        None => Ok(()),
     }
 }
 
-/// Writes `<out>/<modelIdentifier>.fmu` for the model in `library`, with the files of the
-/// `resources` folders given for its identifier (marked in `used`), and the same model's
-/// Windows DLL from `windows` (`libNAME.so` → `NAME.dll`, cross-built from the same
-/// source: the modelDescription is the Linux library's).
+fn docs(args: &DocsArgs) -> Result<(), String> {
+    let out = &args.out;
+    for lib in &args.libraries {
+        let model = ModelLibrary::open(lib)?;
+        std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+        let path = out.join(format!("{}.md", model.model_name()?));
+        std::fs::write(&path, model.variable_docs()?)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        println!("{}", path.display());
+    }
+    Ok(())
+}
+
 #[derive(Clone, Copy, PartialEq)]
 enum Version {
     Fmi2,
     Fmi3,
 }
 
+/// Writes `<out>/<modelIdentifier>.fmu` for the model in `library`, with the files of the
+/// `resources` folders given for its identifier (marked in `used`), and the same model's
+/// Windows DLL from `windows` (`libNAME.so` → `NAME.dll`, cross-built from the same
+/// source: the modelDescription is the Linux library's).
 fn package(
     library: &Path,
     out: &Path,
@@ -184,85 +283,28 @@ fn package(
     Ok(path)
 }
 
-/// `quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H] [--feed SINK=SOURCE] [--set INSTANCE.NAME=VALUE] [--vehicles N [--spacing D] [--shared NAME]] [--exchange NAME]`
-fn make_ssp(args: &[String]) -> Result<(), String> {
-    let (out, rest) = args.split_first().ok_or("ssp needs an output path")?;
-    let out = PathBuf::from(out);
-    let mut name = out
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let (mut start, mut stop, mut step) = (0.0, 10.0, 1e-3);
-    let mut components = Vec::new();
-    let (mut feeds, mut values) = (Vec::new(), Vec::new());
-    let (mut vehicles, mut spacing, mut shared) = (None::<usize>, 3.0, Vec::new());
-    let mut exchange = Vec::new();
-    let mut it = rest.iter();
-    while let Some(arg) = it.next() {
-        let mut number = |flag: &str| -> Result<f64, String> {
-            let text = it.next().ok_or(format!("{flag} needs a value"))?;
-            text.parse()
-                .map_err(|_| format!("{flag} {text}: not a number"))
-        };
-        match arg.as_str() {
-            "--start" => start = number("--start")?,
-            "--stop" => stop = number("--stop")?,
-            "--step" => step = number("--step")?,
-            "--name" => name = it.next().ok_or("--name needs a value")?.clone(),
-            "--vehicles" => {
-                let text = it.next().ok_or("--vehicles needs a number")?;
-                vehicles = Some(
-                    text.parse()
-                        .map_err(|_| format!("--vehicles {text}: not a whole number"))?,
-                );
-            }
-            "--spacing" => spacing = number("--spacing")?,
-            "--shared" => shared.push(it.next().ok_or("--shared needs a component name")?.clone()),
-            "--exchange" => exchange.push(
-                it.next()
-                    .ok_or("--exchange needs a component name")?
-                    .clone(),
-            ),
-            "--feed" => {
-                let text = it.next().ok_or("--feed needs SINK=SOURCE")?;
-                let (sink, source) = text
-                    .split_once('=')
-                    .ok_or(format!("--feed {text}: give it as SINK=SOURCE"))?;
-                feeds.push((sink.to_string(), source.to_string()));
-            }
-            "--set" => {
-                let text = it.next().ok_or("--set needs INSTANCE.NAME=VALUE")?;
-                let parsed = text
-                    .split_once('=')
-                    .and_then(|(lhs, v)| lhs.split_once('.').map(|(i, n)| (i, n, v)));
-                let (instance, variable, value) =
-                    parsed.ok_or(format!("--set {text}: give it as INSTANCE.NAME=VALUE"))?;
-                values.push((
-                    instance.to_string(),
-                    variable.to_string(),
-                    value.to_string(),
-                ));
-            }
-            component => {
-                let (instance, path) = component.split_once('=').ok_or(format!(
-                    "\"{component}\": components are given as NAME=path/to.fmu"
-                ))?;
-                components.push((instance.to_string(), PathBuf::from(path)));
-            }
-        }
-    }
-    let mut system = ssp::System::new(&name, &components, start, stop, step)?;
-    for (sink, source) in &feeds {
+/// `quadfmu-package ssp`: the system `args` describe, written to `args.out`.
+fn make_ssp(args: &SspArgs) -> Result<(), String> {
+    let out = &args.out;
+    let name = args.name.clone().unwrap_or_else(|| {
+        out.file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    });
+    let (components, feeds, values) = (&args.components, &args.feed, &args.set);
+    let (start, stop, step) = (args.start, args.stop, args.step);
+    let mut system = ssp::System::new(&name, components, start, stop, step)?;
+    for (sink, source) in feeds {
         system.feed(sink, source)?;
     }
-    for (instance, variable, value) in &values {
+    for (instance, variable, value) in values {
         system.set(instance, variable, value)?;
     }
-    for name in &exchange {
+    for name in &args.model_exchange {
         system.model_exchange(name)?;
     }
-    if let Some(n) = vehicles {
-        system.formation(n, spacing, &shared)?;
+    if let Some(n) = args.vehicles {
+        system.formation(n, args.spacing, &args.shared)?;
     }
     let (connections, unconnected) = system.connections()?;
     for input in &unconnected {
@@ -277,7 +319,7 @@ fn make_ssp(args: &[String]) -> Result<(), String> {
             ssp::still_air_warning(&still)
         );
     }
-    system.write(&out)?;
+    system.write(out)?;
     println!(
         "{} ({} components, {} connections)",
         out.display(),
