@@ -121,8 +121,10 @@ rust-test: system-deps
 windows-deps:
 	@tools/system-deps.sh --windows
 
+# One pytest worker per core (pytest-xdist); a file's tests stay in one worker, which
+# keeps its module fixtures (a flight, a built FMU) shared as before.
 python-test: fmus master venv windows-deps
-	$(PY) -m pytest -q tests
+	$(PY) -m pytest -q -n auto --dist loadfile tests
 
 test: lint rust-test check-docs python-test viewer-test
 
