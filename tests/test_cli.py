@@ -255,6 +255,18 @@ def test_a_huge_run_warns_and_ctrl_c_ends_it_cleanly(quadfmu_bin, tmp_path):
     assert float(lines[-1].split(",")[0]) == pytest.approx(stopped, abs=1e-9)
 
 
+def test_strict_refuses_a_large_result_before_writing_it(quadfmu_bin, tmp_path):
+    """`--stop 100000 --strict` only warned about the size and wrote 39.8 GB: the size
+    warning is a warning like the others, and --strict makes it an error before the run."""
+    out = tmp_path / "big.csv"
+    done = run(quadfmu_bin, "run", "--stop", "1000", "--strict", "--out", out)
+    assert done.returncode == 1, done.stderr
+    warning, error = done.stderr.strip().splitlines()[-2:]
+    assert "warning: this run writes 1000001 rows of 53 columns" in warning, done.stderr
+    assert "--strict makes them errors (nothing was run or written)" in error, done.stderr
+    assert not out.exists() and "steps of" not in done.stdout, done.stdout
+
+
 def test_a_closed_pipe_ends_the_run_quietly(quadfmu_bin, tmp_path):
     """`quadfmu run | head -1`."""
     with started(quadfmu_bin, "run", "--out", tmp_path / "r.csv") as process:

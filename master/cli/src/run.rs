@@ -355,6 +355,14 @@ pub fn command(args: RunArgs) -> Outcome {
     let rows = points.div_ceil(every);
     if let Some(w) = crate::checks::result_size(&out, rows, selected.len(), args.force)? {
         eprintln!("quadfmu: warning: {w}");
+        // As every other warning: a --strict run that would write gigabytes stops here,
+        // before a step is taken or a byte written.
+        if args.strict {
+            return Err(anyhow!(
+                "1 warning(s), and --strict makes them errors (nothing was run or written)"
+            )
+            .into());
+        }
     }
     let mut writer = Recorder::create(&p.sim, &out, selected, every)?;
     let mut vehicles = Tracking::each(&p.sim);
