@@ -63,10 +63,10 @@ def blocks(path):
     found = []
     for m in FENCE.finditer(text):
         before = text[:m.start()].rstrip()
-        marker = MARKER.search(before[-300:]) if before.endswith("-->") else None
+        markers = MARKER.findall(before[-300:]) if before.endswith("-->") else []
         body = "\n".join(line[len(m.group(1)):] for line in m.group(3).splitlines())
         found.append(Block(path, text.count("\n", 0, m.start()) + 1, m.group(2), body,
-                           marker.group(1) if marker else None))
+                           markers[-1] if markers else None))
     runnable = []
     for i, b in enumerate(found):
         if b.marker in ("prints", "prints exactly"):
