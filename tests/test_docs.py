@@ -13,8 +13,8 @@ convention (docs/testing.md#the-docs-test):
 - A command whose program is not installed (OMSimulator, fmusim, …) is skipped, saying so.
 - `quadfmu view …` and `quadfmu run --view …` serve until stopped: they are started, must
   print their URL, and are stopped.
-- A fenced block after `<!-- doc-test: prints -->` states lines of the output (stdout and
-  stderr) of the block run before it, in order; `<!-- doc-test: prints exactly -->` states
+- A fenced block (or a markdown table) after `<!-- doc-test: prints -->` states lines of
+  the output (stdout and stderr) of the block run before it, in order; `<!-- doc-test: prints exactly -->` states
   all of it. In them `…` stands for any text (timings are left out so), runs of spaces for
   any spaces, and each number holds to the precision it is written with (`0.0295` means
   0.02945 ≤ x < 0.02955).
@@ -67,6 +67,10 @@ def blocks(path):
         body = "\n".join(line[len(m.group(1)):] for line in m.group(3).splitlines())
         found.append(Block(path, text.count("\n", 0, m.start()) + 1, m.group(2), body,
                            markers[-1] if markers else None))
+    # A stated output may be a markdown table right after its marker, rendered as a table.
+    for m in re.finditer(r"<!--\s*doc-test:\s*(prints(?: exactly)?)\s*-->[ \t]*\n((?:\|[^\n]*\n)+)", text):
+        found.append(Block(path, text.count("\n", 0, m.start(2)) + 1, "table", m.group(2), m.group(1)))
+    found.sort(key=lambda b: b.line)
     runnable = []
     for i, b in enumerate(found):
         if b.marker in ("prints", "prints exactly"):
@@ -151,10 +155,10 @@ def run_block(block):
     if block.lang == "python":
         if SKIP in block.text:
             return None, [block.text.split(SKIP, 1)[1].splitlines()[0].strip()]
-        done = subprocess.run([sys.executable, "-c", block.text], cwd=ROOT, env=env,
-                              capture_output=True, text=True, timeout=600)
-        assert done.returncode == 0, f"{block.id}: exit {done.returncode}\n{done.stdout}{done.stderr}"
-        return done.stdout + done.stderr, []
+        done = subprocess.run([sys.executable, "-c", block.text], cwd=ROOT, env=env, stdout=subprocess.PIPE,
+                              stderr=subprocess.STDOUT, text=True, timeout=600)
+        assert done.returncode == 0, f"{block.id}: exit {done.returncode}\n{done.stdout}"
+        return done.stdout, []
     output, skipped = [], []
     for k, command, comment in commands(block.text):
         where = f"{block.id}+{k}: `{command}`"
@@ -171,11 +175,11 @@ def run_block(block):
             output.append(run_server(command, env))
             continue
         expected = int(m.group(1)) if (m := re.match(r"exit (\d+)\b", comment)) else 0
-        done = subprocess.run(["bash", "-c", command], cwd=ROOT, env=env, capture_output=True,
-                              text=True, timeout=600)
+        done = subprocess.run(["bash", "-c", command], cwd=ROOT, env=env, stdout=subprocess.PIPE,
+                              stderr=subprocess.STDOUT, text=True, timeout=600)
         assert done.returncode == expected, \
-            f"{where} exited {done.returncode}, the docs say {expected}\n{done.stdout}{done.stderr}"
-        output.append(done.stdout + done.stderr)
+            f"{where} exited {done.returncode}, the docs say {expected}\n{done.stdout}"
+        output.append(done.stdout)
     return "".join(output), skipped
 
 
@@ -194,7 +198,7 @@ def pattern(line):
 def literal(text):
     """Stated text as a regex: `…` any text, a run of spaces any spaces."""
     return ".*?".join("".join(r"\s+" if t.isspace() else re.escape(t) for t in re.split(r"(\s+)", piece))
-                      for piece in text.split("…"))
+                      for piece in re.split(r"\s*…\s*", text))
 
 
 def close(actual, stated):
@@ -269,7 +273,7 @@ def test_every_doc_has_its_blocks_found():
     """A fence the parser misses (an indented one, a typo) would silently not run."""
     for path in DOCS:
         fences = sum(1 for line in path.read_text().splitlines() if line.strip().startswith("```"))
-        found, _ = blocks(path)
+        found = [b for b in blocks(path)[0] if b.lang != "table"]
         assert fences == 2 * len(found), f"{path.name}: {fences} fence lines, {len(found)} blocks read"
 
 
