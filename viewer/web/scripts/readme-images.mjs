@@ -16,7 +16,8 @@ const csv = path.join(RESULTS, "CircleTracking.csv");
 const out = path.join(ROOT, "docs", "images", "viewer.png");
 mkdirSync(path.dirname(out), { recursive: true });
 execFileSync(QUADFMU, ["run", "--quiet", "--out", csv], { cwd: ROOT });
-const server = await start(["view", csv, "--port", "0"], /quadfmu viewer: (http:\/\/\S+)/);
+// Relative to the checkout, as the HUD shows it.
+const server = await start(["view", path.relative(ROOT, csv), "--port", "0"], /quadfmu viewer: (http:\/\/\S+)/);
 let browser;
 try {
   browser = await launch();
