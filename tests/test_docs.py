@@ -2,22 +2,22 @@
 
 Every fenced `sh` and `python` block of README.md and docs/*.md runs, from the checkout's
 root, with `target/release` on PATH; what the docs state as its output is checked. The
-convention (docs/testing.md#the-docs-test):
+convention is docs/testing.md's (#the-docs-test), in short:
 
 - A ```python block runs as a script; it must exit 0.
 - A ```sh block runs line by line (a line ending in `\\` goes on); each command must
   exit 0, or the number its trailing comment begins with (`# exit 2: …`).
 - A line whose comment says `not run by the docs test: REASON`, or a block after
   `<!-- doc-test: skip: REASON -->`, is not run, and the test says why.
-- `make …` lines are the build: `make test` has built the tree before it runs this test.
+- `make …` lines are not run: `make test` has built the tree before it runs this test.
 - A command whose program is not installed (OMSimulator, fmusim, …) is skipped, saying so.
 - `quadfmu view …` and `quadfmu run --view …` serve until stopped: they are started, must
   print their URL, and are stopped.
 - A fenced block (or a markdown table) after `<!-- doc-test: prints -->` states lines of
-  the output (stdout and stderr) of the block run before it, in order; `<!-- doc-test: prints exactly -->` states
-  all of it. In them `…` stands for any text (timings are left out so), runs of spaces for
-  any spaces, and each number holds to the precision it is written with (`0.0295` means
-  0.02945 ≤ x < 0.02955).
+  the output (stdout and stderr) of the block run before it, in order;
+  `<!-- doc-test: prints exactly -->` states all of it. In them `…` stands for any text
+  (timings are left out so), runs of spaces for any spaces, and each number holds to the
+  precision it is written with (`0.0295` means 0.02945 ≤ x ≤ 0.02955).
 - A block after `<!-- doc-test: file PATH -->` is the text of that file in the tree (less
   the comment lines it starts with).
 """
