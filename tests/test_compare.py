@@ -25,7 +25,7 @@ def test_every_combination_ran(study):
     _, _, rows = study
     assert len(rows) == 6 * 4 * 3
     assert {r["controller"] for r in rows} == set(CONTROLLERS)
-    assert {r["trajectory"] for r in rows} == {"circle", "figure8", "waypoints", "step"}
+    assert {r["trajectory"] for r in rows} == {"circle", "figure_eight", "waypoints", "step"}
     assert {r["condition"] for r in rows} == {"nominal", "mass+30%", "motor-lag-40ms"}
     assert all(r["error"] == "" for r in rows), [r for r in rows if r["error"]]
 
@@ -42,7 +42,7 @@ def test_every_controller_stays_stable_under_the_perturbed_plants(study):
     _, _, rows = study
     for r in rows:
         if r["trajectory"] == "circle":
-            assert float(r["rms_3d"]) < 0.2 and float(r["max_tilt"]) < 1.2, r
+            assert float(r["rms_3d"]) < 0.2 and float(r["max_tilt_deg"]) < 68.7, r
 
 
 def test_the_plant_conditions_change_the_plant_only(study):
@@ -58,7 +58,7 @@ def test_the_plant_conditions_change_the_plant_only(study):
 
 def test_tables_report_and_plots(study):
     out, done, _ = study
-    for t in ("circle", "figure8", "waypoints", "step"):
+    for t in ("circle", "figure_eight", "waypoints", "step"):
         assert f"## {t} " in done.stdout
         png = out / f"compare_{t}.png"
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -100,7 +100,8 @@ def test_the_imported_fmu_flies_the_seed_scenario(quadfmu_bin, imported, control
     done = run(quadfmu_bin, "run", ssp, "--quiet", "--out", tmp_path / "r.csv", "--set", f"controller.m={p['m']}",
                "--set", f"controller.l={p['l']}")
     assert done.returncode == 0, done.stderr
-    rms = {line.split("|")[1].strip(): float(line.split("|")[3]) for line in done.stdout.splitlines()
+    # Not the seed scenario (another plant, values set): no seed column, ours is the last.
+    rms = {line.split("|")[1].strip(): float(line.split("|")[-2]) for line in done.stdout.splitlines()
            if line.startswith("| RMS")}
     assert rms["RMS x error, 3-10 s [m]"] <= 0.04 and rms["RMS y error, 3-10 s [m]"] <= 0.04, rms
     assert rms["RMS z error, 3-10 s [m]"] <= 0.03, rms

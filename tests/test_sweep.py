@@ -58,7 +58,7 @@ def test_a_run_in_a_sweep_is_quadfmu_run_with_its_values(quadfmu_bin, tmp_path):
         assert direct.returncode == 0, direct.stderr
         assert out.read_bytes() == (tmp_path / "out" / "mass" / f"run_{k:06d}.csv").read_bytes(), k
         printed = [line for line in direct.stdout.splitlines() if line.startswith("| RMS x")][0]
-        assert printed.split("|")[3].strip() == f"{row['rms_x']:.4f}"
+        assert printed.split("|")[-2].strip() == f"{row['rms_x']:.4f}"
     # The Parquet table is the CSV's.
     p = pd.read_parquet(tmp_path / "out" / "mass.parquet")
     assert list(p.columns) == list(t.columns)

@@ -31,13 +31,18 @@ pub fn command(args: CompareArgs) -> Outcome {
     cosim::fmu_log::install(true);
     let study = compare::Study::parse(
         &args.controllers,
+        &args.controller,
         &args.trajectories,
         &args.conditions,
         args.stop,
         args.step,
         fmu_dir(&args)?,
     )
+    .and_then(|s| s.with_sets(&args.set))
     .map_err(Failure::usage)?;
+    for note in &study.notes {
+        eprintln!("quadfmu: note: {note}");
+    }
     study.check_fmus().map_err(Failure::usage)?;
     // Where the report goes, before the runs: a folder that cannot be made ends nothing
     // late.

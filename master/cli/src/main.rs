@@ -7,8 +7,10 @@ mod bench;
 mod checks;
 mod compare;
 mod files;
+mod flight;
 mod linearize;
 mod live;
+mod new;
 mod run;
 mod sweep;
 
@@ -68,11 +70,41 @@ enum Command {
     /// A, B, C, D of a Model Exchange FMU at an operating point, its eigenvalues and
     /// controllability (results/linearize_<FMU>.json).
     Linearize(LinearizeArgs),
+    /// Start a project of your own: `new controller NAME` writes a drop-in controller
+    /// (a Rust crate, or with --python a pythonfmu class) that builds into NAME.fmu.
+    New {
+        #[command(subcommand)]
+        what: NewCommand,
+    },
     /// Print a shell completion script (e.g. `quadfmu completions bash > ~/.local/share/bash-completion/completions/quadfmu`).
     Completions {
         #[arg(value_enum)]
         shell: clap_complete::Shell,
     },
+}
+
+#[derive(Subcommand)]
+enum NewCommand {
+    /// A drop-in controller: the ports of quadfmu's controllers declared, a law to
+    /// replace, a README, a test that flies the seed circle (docs/your-controller.md).
+    Controller(NewControllerArgs),
+}
+
+#[derive(Args)]
+pub struct NewControllerArgs {
+    /// The controller's name: its FMU's model identifier (NAME.fmu), the Rust type or
+    /// Python class (a letter, then letters, digits or _).
+    name: String,
+    /// The folder to write (new, or empty) [default: ./NAME]
+    #[arg(long, short, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// A pythonfmu class instead of a Rust crate.
+    #[arg(long)]
+    python: bool,
+    /// The quadfmu checkout the Rust crate depends on by path [default: the one in or
+    /// above the working directory or this binary, else the one it was built from]
+    #[arg(long, value_name = "CHECKOUT", conflicts_with = "python")]
+    quadfmu: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -208,6 +240,10 @@ pub struct RunArgs {
     /// component `plant`, and the other components' vehicle constants follow it.
     #[arg(long, value_name = "PLANT.fmu")]
     plant: Option<PathBuf>,
+    /// Fly the system with this controller FMU (from anywhere, with the drop-in ports:
+    /// docs/your-controller.md): it replaces the component `controller`.
+    #[arg(long, value_name = "PATH.fmu")]
+    controller: Option<PathBuf>,
     /// Relative tolerance of the fixed-point iteration of algebraic loops.
     #[arg(long, default_value_t = 1e-10, value_parser = positive, allow_hyphen_values = true)]
     loop_tolerance: f64,
@@ -261,6 +297,7 @@ impl RunArgs {
             all_variables: false,
             algorithm: AlgorithmArg::JacobiFeedthrough,
             plant: None,
+            controller: None,
             loop_tolerance: 1e-10,
             solver: SolverArg::Rk4,
             tolerance: 1e-8,
@@ -297,17 +334,27 @@ pub struct BenchArgs {
 #[derive(Args)]
 pub struct CompareArgs {
     /// Controller FMUs by model name, comma-separated, or `all`
-    /// (CascadedPid, Se3Geometric, Lqr, SlidingMode, Backstepping, Mpc).
+    /// (CascadedPid, Se3Geometric, Lqr, SlidingMode, Backstepping, Mpc), or `none`.
     #[arg(long, default_value = "all")]
     controllers: String,
-    /// Trajectories, comma-separated, or `all`: circle, figure8, helix, waypoints, step.
-    #[arg(long, default_value = "circle,figure8,waypoints,step")]
+    /// A controller FMU from anywhere, with the drop-in ports (docs/your-controller.md),
+    /// flown beside --controllers and named by its file name; repeatable.
+    #[arg(long, value_name = "PATH.fmu")]
+    controller: Vec<PathBuf>,
+    /// Trajectories, comma-separated, or `all`: circle, figure_eight (alias figure8),
+    /// helix, waypoints, step.
+    #[arg(long, default_value = "circle,figure_eight,waypoints,step")]
     trajectories: String,
     /// Plant conditions, comma-separated: nominal, mass+30%, inertia-20%, thrust-10%,
     /// motor-lag-40ms, PARAMETER=VALUE, or several joined by & (the plant changes, the
     /// controllers keep their nominal constants). The first is the one plotted.
     #[arg(long, default_value = "nominal,mass+30%,motor-lag-40ms")]
     conditions: String,
+    /// A start value in every run: INSTANCE.VARIABLE=VALUE, the instance trajectory,
+    /// controller (every controller) or plant (e.g. controller.m=1.56: a heavier vehicle the
+    /// controllers know about; trajectory.radius=2); repeatable.
+    #[arg(long, value_name = "INSTANCE.VARIABLE=VALUE", value_parser = assignment)]
+    set: Vec<String>,
     /// Length of each run.
     #[arg(long, default_value_t = 10.0, value_parser = positive, allow_hyphen_values = true)]
     stop: f64,
@@ -454,6 +501,9 @@ fn main() -> ExitCode {
         Some(Command::View(args)) => view(args),
         Some(Command::Import(args)) => import(args),
         Some(Command::Linearize(args)) => linearize::command(args),
+        Some(Command::New {
+            what: NewCommand::Controller(args),
+        }) => new::command(args),
         Some(Command::Completions { shell }) => {
             clap_complete::generate(
                 shell,

@@ -131,6 +131,13 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
     };
     let mut notes = Vec::new();
     let mut values: Vec<(String, String, String)> = Vec::new();
+    // The controller first: with --plant too, it takes the new plant's constants.
+    if let Some(controller) = &args.controller {
+        // A usage error (exit 2): the FMU given cannot stand in for the controller.
+        let swapped = compare::dropin::swap_into(&mut system, controller)
+            .map_err(|e| ::sweep::Refused(format!("{e:#}")))?;
+        notes.extend(swapped);
+    }
     if let Some(plant) = &args.plant {
         values.extend(use_plant(&mut system, plant, &args.set, &mut notes)?);
     }
@@ -292,9 +299,9 @@ pub fn command(args: RunArgs) -> Outcome {
     cosim::fmu_log::install(args.quiet);
     catch_interrupts();
     let single = args.system.as_deref().is_some_and(files::is_fmu);
-    if single && args.plant.is_some() {
+    if single && (args.plant.is_some() || args.controller.is_some()) {
         return Err(Failure::usage(anyhow!(
-            "--plant replaces a component of a system; an FMU run alone has none to replace"
+            "--plant and --controller replace a component of a system; an FMU run alone has none to replace"
         )));
     }
     if !single && args.interface.is_some() {
@@ -363,6 +370,12 @@ pub fn command(args: RunArgs) -> Outcome {
     } else {
         None
     };
+    // Tilt and saturation go with the tracking metrics of a single vehicle.
+    let mut rotors = if tracking.is_some() {
+        crate::flight::Rotors::of(&mut p.sim)?
+    } else {
+        None
+    };
     let mut worlds = cosim::collisions::Collisions::of(&mut p.sim, &p.system)?;
     let mut pacing = args.realtime.filter(|&f| f > 0.0).map(Pacing::new);
 
@@ -403,6 +416,9 @@ pub fn command(args: RunArgs) -> Outcome {
         let mut observers: Vec<&mut dyn Observer> = vec![&mut writer];
         if let Some(t) = tracking.as_mut() {
             observers.push(t);
+        }
+        if let Some(r) = rotors.as_mut() {
+            observers.push(r);
         }
         for (_, t) in vehicles.iter_mut() {
             observers.push(t);
@@ -476,6 +492,7 @@ pub fn command(args: RunArgs) -> Outcome {
         factor(simulated / wall.max(1e-12))
     );
     say!("results: {}", out.display());
+    let mut written = Vec::new();
     if let Some(m) = tracking.as_ref().and_then(|t| t.tracker.metrics()) {
         say!("");
         let label = if outcome.interrupted {
@@ -483,7 +500,26 @@ pub fn command(args: RunArgs) -> Outcome {
         } else {
             format!("quadfmu run ({})", p.sim.options.algorithm.name())
         };
-        say!("{}", metrics::table(&m, &label).trim_end());
+        let mut more = Vec::new();
+        if let Some(r) = &rotors {
+            more.push((
+                "max tilt, whole run [deg]",
+                format!("{:.1}", r.max_tilt.to_degrees()),
+            ));
+            if let Some(s) = r.saturated {
+                more.push(("rotor command at a limit [s]", metrics::fmt(s)));
+            }
+        }
+        say!(
+            "{}",
+            metrics::report(&m, &more, &label, seed_scenario(&args, &p.system)).trim_end()
+        );
+        let vehicle = tracking
+            .as_ref()
+            .and_then(|_| p.sim.columns_of(&["x", "y", "z", "psi"]))
+            .map(|(s, _)| p.sim.slaves[s].name.clone())
+            .unwrap_or_default();
+        written.push((vehicle, m));
     }
     let each: Vec<(String, metrics::Metrics)> = vehicles
         .iter()
@@ -492,6 +528,19 @@ pub fn command(args: RunArgs) -> Outcome {
     if !each.is_empty() {
         say!("");
         say!("{}", metrics::vehicles_table(&each).trim_end());
+        written.extend(each);
+    }
+    if !written.is_empty() {
+        let rows: Vec<crate::flight::Written> = written
+            .iter()
+            .map(|(vehicle, metrics)| crate::flight::Written {
+                vehicle: vehicle.as_str(),
+                metrics,
+                rotors: rotors.as_ref(),
+            })
+            .collect();
+        let files = crate::flight::write_metrics(&out, &p.label, &rows)?;
+        say!("metrics: {}, {}", files[0].display(), files[1].display());
     }
     for w in &worlds {
         let scene = world_file(&out);
@@ -522,6 +571,16 @@ pub fn command(args: RunArgs) -> Outcome {
         wait_for_interrupt();
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Whether the run is the seed's scenario, whose Table 3 its metrics are set beside: the
+/// system `CircleTracking` (as `make fmus` packages it, or bundled) as it is, no value
+/// set, no component swapped.
+fn seed_scenario(args: &RunArgs, system: &ssp::System) -> bool {
+    system.name == "CircleTracking"
+        && args.set.is_empty()
+        && args.plant.is_none()
+        && args.controller.is_none()
 }
 
 /// Where the World's obstacles and collisions go beside the results: `NAME.world.json`

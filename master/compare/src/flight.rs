@@ -145,12 +145,25 @@ pub fn fly(
         .into_iter()
         .map(|(v, x)| ("trajectory".into(), v.into(), x.into()))
         .collect();
+    // The study's --set values, then the condition's (which scale a plant value --set
+    // gave, else the plant's start value).
+    values.extend(study.sets.iter().cloned());
+    let set_on_plant = |name: &str| {
+        study
+            .sets
+            .iter()
+            .rev()
+            .find(|(i, v, _)| i == "plant" && v == name)
+            .and_then(|(_, _, x)| x.parse::<f64>().ok())
+    };
     for change in &condition.changes {
         let (name, value) = match change {
             Change::Scale(name, f) => {
-                let start = start_of(&plant, name).ok_or_else(|| {
-                    anyhow!("the plant has no Real parameter {name} with a start value")
-                })?;
+                let start = set_on_plant(name)
+                    .or_else(|| start_of(&plant, name))
+                    .ok_or_else(|| {
+                        anyhow!("the plant has no Real parameter {name} with a start value")
+                    })?;
                 (name.to_string(), start * f)
             }
             Change::Set(name, v) => (name.clone(), *v),

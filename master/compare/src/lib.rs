@@ -5,10 +5,12 @@
 //! and, for the nominal plant, plots of the tracking.
 //!
 //! - [`study`]: what to compare (controllers, trajectories, conditions) and how names parse;
+//! - [`dropin`]: whether an FMU from anywhere has the controller ports, and swapping one in;
 //! - [`flight`]: one run and its metrics;
 //! - [`report`]: the tables, the CSV and the Markdown report;
 //! - [`plot`]: the PNG plots.
 
+pub mod dropin;
 pub mod flight;
 pub mod plot;
 pub mod report;
@@ -52,7 +54,7 @@ fn systems(study: &Study) -> Result<Systems> {
         let fmu = |name: &str| study.fmus.join(format!("{name}.fmu"));
         let components = [
             ("trajectory".to_string(), fmu("Trajectory")),
-            ("controller".to_string(), fmu(controller)),
+            ("controller".to_string(), study.controller_fmu(controller)),
             ("plant".to_string(), fmu("Quadrotor")),
         ];
         for (_, path) in &components {
@@ -100,11 +102,23 @@ pub fn run(study: Study, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Res
             }
         }
     }
+    // One interpreter serves every instance of a pythonfmu FMU in the process, and its
+    // first instantiation starts it: such flights go one at a time (the GIL would
+    // serialize their Python anyway), the others in parallel beside them.
+    static PYTHON: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let python: Vec<&String> = study
+        .controllers
+        .iter()
+        .filter(|c| cosim::python_host::embeds_python(&study.controller_fmu(c)))
+        .collect();
     let total = jobs.len();
     let done = std::sync::atomic::AtomicUsize::new(0);
     let outcomes = jobs
         .into_par_iter()
         .map(|(controller, path, trajectory, condition)| {
+            let _one_at_a_time = python
+                .contains(&&controller)
+                .then(|| PYTHON.lock().unwrap_or_else(|e| e.into_inner()));
             let flight =
                 flight::fly(&path, &study, trajectory, &condition).map_err(|e| format!("{e:#}"));
             let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
@@ -120,21 +134,46 @@ pub fn run(study: Study, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Res
     Ok(Results { study, outcomes })
 }
 
-/// Writes `compare.md`, `compare.csv` and one `compare_<trajectory>.png` per trajectory
-/// into `out`; returns the paths written and the plots that could not be drawn (why).
+/// The plot of `trajectory` under the `k`-th condition: `compare_<trajectory>.png` for the
+/// first, `compare_<trajectory>_<condition>.png` for the others (the condition's name
+/// with `%` as `pct` and anything but letters, digits, `+`, `-`, `.` as `_`).
+pub fn plot_name(trajectory: TrajectoryKind, k: usize, condition: &Condition) -> String {
+    if k == 0 {
+        return format!("compare_{}.png", trajectory.name());
+    }
+    let slug: String = condition
+        .name
+        .replace('%', "pct")
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "+-.".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    format!("compare_{}_{slug}.png", trajectory.name())
+}
+
+/// Writes `compare.md`, `compare.csv` and a plot per trajectory and condition
+/// ([`plot_name`]) into `out`; returns the paths written and the plots that could not be
+/// drawn (why).
 pub fn write(results: &Results, out: &Path) -> Result<(Vec<PathBuf>, Vec<String>)> {
     std::fs::create_dir_all(out).with_context(|| out.display().to_string())?;
     let mut written = Vec::new();
     let mut problems = Vec::new();
     let mut plots = Vec::new();
     for trajectory in &results.study.trajectories {
-        let path = out.join(format!("compare_{}.png", trajectory.name()));
-        match plot::tracking(results, *trajectory, &path) {
-            Ok(()) => {
-                plots.push((*trajectory, path.clone()));
-                written.push(path);
+        for (k, condition) in results.study.conditions.iter().enumerate() {
+            let path = out.join(plot_name(*trajectory, k, condition));
+            match plot::tracking(results, *trajectory, condition, &path) {
+                Ok(()) => {
+                    plots.push((*trajectory, condition.clone(), path.clone()));
+                    written.push(path);
+                }
+                Err(e) => problems.push(format!("{}: {e:#}", path.display())),
             }
-            Err(e) => problems.push(format!("{}: {e:#}", path.display())),
         }
     }
     let md = out.join("compare.md");

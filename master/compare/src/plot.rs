@@ -1,6 +1,5 @@
-//! The study's plots: per trajectory, x, y and z against the reference and the 3-D error
-//! over time, one colour per controller, for the first condition (the nominal plant by
-//! default). Drawn with plotters into a PNG; the text needs a TrueType font, DejaVu Sans
+//! The study's plots: per trajectory and condition, x, y and z against the reference and
+//! the 3-D error over time, one colour per controller. Drawn with plotters into a PNG; the text needs a TrueType font, DejaVu Sans
 //! from Debian's fonts-dejavu-core (installed by `make`).
 
 use std::path::Path;
@@ -11,7 +10,7 @@ use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
 
 use crate::Results;
-use crate::study::TrajectoryKind;
+use crate::study::{Condition, TrajectoryKind};
 
 const FONTS: [&str; 3] = [
     "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
@@ -36,18 +35,27 @@ pub fn font() -> Result<()> {
     .map_err(|e| anyhow!(e))
 }
 
-const COLOURS: [RGBColor; 6] = [
+// matplotlib's tab10: the six built-in controllers keep the first six.
+const COLOURS: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
     RGBColor(214, 39, 40),
     RGBColor(148, 103, 189),
     RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
 ];
 
-pub fn tracking(results: &Results, trajectory: TrajectoryKind, path: &Path) -> Result<()> {
+pub fn tracking(
+    results: &Results,
+    trajectory: TrajectoryKind,
+    condition: &Condition,
+    path: &Path,
+) -> Result<()> {
     font()?;
-    let condition = &results.study.conditions[0];
     let flights: Vec<(&str, &crate::Flight)> = results
         .outcomes
         .iter()

@@ -3,7 +3,7 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use crate::study::TrajectoryKind;
+use crate::study::{Condition, TrajectoryKind};
 use crate::{Outcome, Results};
 
 const HEADER: &str = "| controller | condition | RMS x [m] | RMS y [m] | RMS z [m] | RMS 3-D [m] | max error [m] | max tilt [deg] | effort [10⁶ rad²/s] | saturated [s] | settled [s] |";
@@ -75,15 +75,16 @@ pub fn tables(results: &Results) -> String {
     out
 }
 
-pub fn markdown(results: &Results, plots: &[(TrajectoryKind, PathBuf)]) -> String {
+pub fn markdown(results: &Results, plots: &[(TrajectoryKind, Condition, PathBuf)]) -> String {
     let s = &results.study;
     let mut out = String::from("# quadfmu compare\n\n");
     let _ = writeln!(
         out,
         "{} controllers × {} trajectories × {} plant conditions = {} runs of {} s at a {} s step on the native master. \
          RMS and max error over 3–10 s; max tilt, effort (∫Σω² dt of the actual rotor speeds), time with a rotor command \
-         at a limit over the whole run; settled: when the 3-D error entered {} m for good. Conditions change the plant \
-         only: each controller keeps its nominal vehicle constants.\n",
+         at a limit over the whole run; settled: when the 3-D error entered {} m for good (never: it did not; `inf` in \
+         compare.csv, whose columns are in the tables' units but effort, in rad²/s). Conditions change the plant \
+         only: each controller keeps its nominal vehicle constants{}.\n",
         s.controllers.len(),
         s.trajectories.len(),
         s.conditions.len(),
@@ -91,15 +92,25 @@ pub fn markdown(results: &Results, plots: &[(TrajectoryKind, PathBuf)]) -> Strin
         s.stop,
         s.step,
         crate::flight::SETTLED,
+        if s.sets.is_empty() {
+            String::new()
+        } else {
+            let sets: Vec<String> = s
+                .sets
+                .iter()
+                .map(|(i, v, x)| format!("{i}.{v}={x}"))
+                .collect();
+            format!(", and every run has {}", sets.join(", "))
+        },
     );
     out.push_str(&tables(results));
-    for (t, path) in plots {
+    for (t, condition, path) in plots {
         let name = path.file_name().unwrap_or_default().to_string_lossy();
         let _ = writeln!(
             out,
             "![{} tracking, {}]({name})\n",
             t.name(),
-            s.conditions[0].name
+            condition.name
         );
     }
     out
@@ -108,7 +119,7 @@ pub fn markdown(results: &Results, plots: &[(TrajectoryKind, PathBuf)]) -> Strin
 /// One row per run.
 pub fn csv(results: &Results) -> String {
     let mut out = String::from(
-        "controller,trajectory,condition,rms_x,rms_y,rms_z,rms_3d,max_error,max_tilt,effort,saturated,settling,error\n",
+        "controller,trajectory,condition,rms_x,rms_y,rms_z,rms_3d,max_error,max_tilt_deg,effort,saturated,settling,error\n",
     );
     for o in &results.outcomes {
         let _ = write!(
@@ -129,7 +140,7 @@ pub fn csv(results: &Results) -> String {
                     m.rms[2],
                     m.rms[3],
                     m.max_error,
-                    m.max_tilt,
+                    m.max_tilt.to_degrees(),
                     m.effort,
                     m.saturated,
                     m.settling
@@ -158,7 +169,7 @@ mod tests {
             saturated: 0.0,
             settling: f64::INFINITY,
         };
-        let study = Study::parse("A,B", "circle", "nominal", 10.0, 1e-3, "f".into()).unwrap();
+        let study = Study::parse("A,B", &[], "circle", "nominal", 10.0, 1e-3, "f".into()).unwrap();
         let outcome = |controller: &str, flight| Outcome {
             controller: controller.into(),
             trajectory: TrajectoryKind::Circle,

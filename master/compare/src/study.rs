@@ -6,6 +6,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Result, anyhow, bail};
 
+/// The components of every study's system, as `--set` names them.
+pub const INSTANCES: [&str; 3] = ["trajectory", "controller", "plant"];
+
 /// Every drop-in controller quadfmu ships, in the order the tables list them.
 pub const CONTROLLERS: [&str; 6] = [
     "CascadedPid",
@@ -18,19 +21,31 @@ pub const CONTROLLERS: [&str; 6] = [
 
 #[derive(Debug, Clone)]
 pub struct Study {
+    /// The controllers' names, in the tables' order: quadfmu's by model name, then those
+    /// given by path by their file name.
     pub controllers: Vec<String>,
+    /// The controllers given by path (`--controller PATH.fmu`): name, FMU.
+    pub given: Vec<(String, PathBuf)>,
     pub trajectories: Vec<TrajectoryKind>,
     pub conditions: Vec<Condition>,
     pub stop: f64,
     pub step: f64,
     /// The folder with Quadrotor.fmu, Trajectory.fmu and the controllers' FMUs.
     pub fmus: PathBuf,
+    /// Start values for every run, after the trajectory's preset and the condition's:
+    /// (instance, variable, value), the instance `trajectory`, `controller` or `plant`.
+    pub sets: Vec<(String, String, String)>,
+    /// What a user should know about how the lists were read (an old name taken).
+    pub notes: Vec<String>,
 }
 
 impl Study {
-    /// A study from the command line's lists (`all` or comma-separated names).
+    /// A study from the command line's lists (`all` or comma-separated names; `none` for
+    /// no controller of quadfmu's) and the controller FMUs `given` by path, each named by
+    /// its file name and flown after quadfmu's.
     pub fn parse(
         controllers: &str,
+        given: &[PathBuf],
         trajectories: &str,
         conditions: &str,
         stop: f64,
@@ -44,15 +59,50 @@ impl Study {
                 .map(String::from)
                 .collect()
         };
-        let controllers = if controllers.trim() == "all" {
-            CONTROLLERS.iter().map(|s| s.to_string()).collect()
-        } else {
-            list(controllers)
+        let mut controllers = match controllers.trim() {
+            "all" => CONTROLLERS.iter().map(|s| s.to_string()).collect(),
+            "none" => Vec::new(),
+            names => list(names),
         };
+        let mut named = Vec::new();
+        for path in given {
+            if !path.is_file() {
+                bail!("--controller {}: no such file", path.display());
+            }
+            let name = path
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .filter(|s| !s.is_empty())
+                .ok_or_else(|| {
+                    anyhow!(
+                        "--controller {}: a file name is needed to name it in the tables",
+                        path.display()
+                    )
+                })?
+                .to_string();
+            if controllers.contains(&name) {
+                bail!(
+                    "--controller {}: the study already has a controller named {name} (the tables name each by its file name: rename the file)",
+                    path.display()
+                );
+            }
+            controllers.push(name.clone());
+            named.push((name, path.clone()));
+        }
+        let mut notes = Vec::new();
         let trajectories = if trajectories.trim() == "all" {
             TrajectoryKind::ALL.to_vec()
         } else {
-            list(trajectories)
+            let names = list(trajectories);
+            for name in &names {
+                if let Some(t) = TrajectoryKind::alias(name) {
+                    notes.push(format!(
+                        "trajectory {name} is {} (the Trajectory FMU's name for it; {name} is kept as an alias)",
+                        t.name()
+                    ));
+                }
+            }
+            names
                 .iter()
                 .map(|t| TrajectoryKind::parse(t))
                 .collect::<Result<_>>()?
@@ -69,12 +119,51 @@ impl Study {
         }
         Ok(Study {
             controllers,
+            given: named,
             trajectories,
             conditions,
             stop,
             step,
             fmus,
+            sets: Vec::new(),
+            notes,
         })
+    }
+
+    /// Adds start values for every run, each `INSTANCE.VARIABLE=VALUE` with the instance
+    /// `trajectory`, `controller` (every controller) or `plant`; checked against the FMUs
+    /// by [`Study::check_fmus`].
+    pub fn with_sets(mut self, sets: &[String]) -> Result<Study> {
+        for text in sets {
+            let parsed = text.split_once('=').and_then(|(target, value)| {
+                let (instance, variable) = target.split_once('.')?;
+                Some((
+                    instance.to_string(),
+                    variable.to_string(),
+                    value.to_string(),
+                ))
+            });
+            let Some((instance, variable, value)) = parsed.filter(|(_, v, _)| !v.is_empty()) else {
+                bail!("--set {text}: expected INSTANCE.VARIABLE=VALUE");
+            };
+            if !INSTANCES.contains(&instance.as_str()) {
+                bail!(
+                    "--set {text}: a study's instances are {}",
+                    INSTANCES.join(", ")
+                );
+            }
+            self.sets.push((instance, variable, value));
+        }
+        Ok(self)
+    }
+
+    /// The FMU of controller `name`: the one given by path, else `NAME.fmu` in the folder.
+    pub fn controller_fmu(&self, name: &str) -> PathBuf {
+        self.given
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, p)| p.clone())
+            .unwrap_or_else(|| self.fmus.join(format!("{name}.fmu")))
     }
 
     pub fn runs(&self) -> usize {
@@ -94,9 +183,19 @@ impl Study {
                 );
             }
         }
+        let read = |name: &str| {
+            let path = self.fmus.join(format!("{name}.fmu"));
+            model_description::read::from_fmu(&path).map_err(|e| anyhow!("{}: {e}", path.display()))
+        };
+        if !self.given.is_empty() {
+            let (trajectory, plant) = (read("Trajectory")?, read("Quadrotor")?);
+            for (_, path) in &self.given {
+                crate::dropin::check(path, &trajectory, &plant)?;
+            }
+        }
         let found = controllers_in(&self.fmus);
         for name in &self.controllers {
-            if found.contains(name) {
+            if found.contains(name) || self.given.iter().any(|(n, _)| n == name) {
                 continue;
             }
             let close: Vec<&String> = found
@@ -126,7 +225,41 @@ impl Study {
                 }
             );
         }
-        Ok(())
+        self.check_sets()
+    }
+
+    /// Every `--set` names a parameter or input of its FMU (of each controller's, for
+    /// `controller.`): all that do not, in one error.
+    fn check_sets(&self) -> Result<()> {
+        let mut wrong = Vec::new();
+        for (instance, variable, value) in &self.sets {
+            let fmus: Vec<(String, PathBuf)> = match instance.as_str() {
+                "trajectory" => vec![("Trajectory".into(), self.fmus.join("Trajectory.fmu"))],
+                "plant" => vec![("Quadrotor".into(), self.fmus.join("Quadrotor.fmu"))],
+                _ => self
+                    .controllers
+                    .iter()
+                    .map(|c| (c.clone(), self.controller_fmu(c)))
+                    .collect(),
+            };
+            for (name, path) in fmus {
+                let md = model_description::read::from_fmu(&path)
+                    .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+                let settable = md
+                    .variable(variable)
+                    .is_some_and(|v| v.causality == "parameter" || v.causality == "input");
+                if !settable {
+                    wrong.push(format!(
+                        "--set {instance}.{variable}={value}: {name} has no parameter or input {variable}"
+                    ));
+                }
+            }
+        }
+        if wrong.is_empty() {
+            Ok(())
+        } else {
+            bail!("{}", wrong.join("; "))
+        }
     }
 }
 
@@ -189,7 +322,7 @@ impl TrajectoryKind {
     pub fn name(self) -> &'static str {
         match self {
             TrajectoryKind::Circle => "circle",
-            TrajectoryKind::Figure8 => "figure8",
+            TrajectoryKind::Figure8 => "figure_eight",
             TrajectoryKind::Helix => "helix",
             TrajectoryKind::Waypoints => "waypoints",
             TrajectoryKind::Step => "step",
@@ -208,11 +341,18 @@ impl TrajectoryKind {
         }
     }
 
+    /// Names compare took before it took the Trajectory FMU's (`shape`'s item names).
+    pub const ALIASES: [(&'static str, TrajectoryKind); 2] = [
+        ("figure8", TrajectoryKind::Figure8),
+        ("figure-eight", TrajectoryKind::Figure8),
+    ];
+
     pub fn parse(name: &str) -> Result<TrajectoryKind> {
         let all = TrajectoryKind::ALL;
         all.iter()
             .copied()
-            .find(|t| t.name() == name || (name == "figure-eight" && *t == TrajectoryKind::Figure8))
+            .find(|t| t.name() == name)
+            .or_else(|| Self::alias(name))
             .ok_or_else(|| {
                 let names: Vec<&str> = all.iter().map(|t| t.name()).collect();
                 anyhow!(
@@ -220,6 +360,14 @@ impl TrajectoryKind {
                     names.join(", ")
                 )
             })
+    }
+
+    /// The trajectory an old name means.
+    pub fn alias(name: &str) -> Option<TrajectoryKind> {
+        Self::ALIASES
+            .iter()
+            .find(|(a, _)| *a == name)
+            .map(|(_, t)| *t)
     }
 
     /// Start values of the Trajectory FMU (variable, value).
@@ -361,7 +509,8 @@ mod tests {
     fn studies_parse() {
         let s = Study::parse(
             "all",
-            "circle,figure8,waypoints,step",
+            &[],
+            "circle,figure_eight,waypoints,step",
             "nominal,mass+30%",
             10.0,
             1e-3,
@@ -371,10 +520,56 @@ mod tests {
         assert_eq!(s.controllers.len(), 6);
         assert_eq!(s.runs(), 6 * 4 * 2);
         assert!(
-            Study::parse("Lqr", "spiral", "nominal", 10.0, 1e-3, "f".into())
+            Study::parse("Lqr", &[], "spiral", "nominal", 10.0, 1e-3, "f".into())
                 .unwrap_err()
                 .to_string()
                 .contains("choose from")
         );
+    }
+
+    #[test]
+    fn the_old_trajectory_name_is_an_alias_with_a_note() {
+        let s = Study::parse(
+            "Lqr",
+            &[],
+            "figure8,circle",
+            "nominal",
+            10.0,
+            1e-3,
+            "f".into(),
+        )
+        .unwrap();
+        assert_eq!(s.trajectories[0], TrajectoryKind::Figure8);
+        assert_eq!(s.trajectories[0].name(), "figure_eight");
+        assert_eq!(s.notes.len(), 1);
+        assert!(
+            s.notes[0].contains("figure8 is figure_eight"),
+            "{}",
+            s.notes[0]
+        );
+        let s = Study::parse(
+            "Lqr",
+            &[],
+            "figure_eight",
+            "nominal",
+            10.0,
+            1e-3,
+            "f".into(),
+        )
+        .unwrap();
+        assert!(s.notes.is_empty());
+    }
+
+    #[test]
+    fn sets_name_an_instance_of_the_study() {
+        let s = Study::parse("Lqr", &[], "circle", "nominal", 10.0, 1e-3, "f".into()).unwrap();
+        let s = s
+            .with_sets(&["controller.m=1.56".into(), "trajectory.radius=2".into()])
+            .unwrap();
+        assert_eq!(s.sets[0], ("controller".into(), "m".into(), "1.56".into()));
+        for bad in ["wind.w20=1", "m=1", "controller.=1", "controller.m"] {
+            assert!(s.clone().with_sets(&[bad.into()]).is_err(), "{bad}");
+        }
+        assert!(Study::parse("none", &[], "circle", "nominal", 10.0, 1e-3, "f".into()).is_err());
     }
 }

@@ -28,6 +28,37 @@ pub fn prepare(library: &Path) -> Result<(), String> {
     Ok(())
 }
 
+/// Whether the FMU at `fmu` carries a Linux library that imports the Python C API (a
+/// pythonfmu FMU): its instances share one interpreter, whatever thread calls them.
+pub fn embeds_python(fmu: &Path) -> bool {
+    use std::io::Read;
+    let Ok(file) = std::fs::File::open(fmu) else {
+        return false;
+    };
+    let Ok(mut zip) = zip::ZipArchive::new(file) else {
+        return false;
+    };
+    let names: Vec<String> = zip
+        .file_names()
+        .filter(|n| n.starts_with("binaries/linux64/") && n.ends_with(".so"))
+        .map(String::from)
+        .collect();
+    names.iter().any(|name| {
+        let mut bytes = Vec::new();
+        zip.by_name(name)
+            .is_ok_and(|mut f| f.read_to_end(&mut bytes).is_ok())
+            && imports_python(&bytes)
+    })
+}
+
+fn imports_python(data: &[u8]) -> bool {
+    use object::{Object, ObjectSymbol};
+    object::File::parse(data).is_ok_and(|elf| {
+        elf.dynamic_symbols()
+            .any(|s| s.is_undefined() && s.name_bytes() == Ok(b"Py_Initialize"))
+    })
+}
+
 /// Whether an ELF library imports the Python C API. Only its dynamic symbol table is
 /// read (a library is a megabyte; the table a few kilobytes); a file that is not ELF
 /// (another platform's library) imports nothing this host could provide.

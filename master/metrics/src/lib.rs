@@ -144,7 +144,9 @@ impl Tracker {
     }
 }
 
-fn fmt(v: f64) -> String {
+/// A metric as the tables show it: "never" for an infinite time, 2 decimals from 1 up
+/// (and for 0), 4 below.
+pub fn fmt(v: f64) -> String {
     if v.is_infinite() {
         "never".into()
     } else if v.abs() >= 1.0 || v == 0.0 {
@@ -156,6 +158,13 @@ fn fmt(v: f64) -> String {
 
 /// A Markdown table in the layout of the Python report: metric, seed, ours.
 pub fn table(ours: &Metrics, label: &str) -> String {
+    report(ours, &[], label, true)
+}
+
+/// The table of [`table`] with more rows after the metrics (name, value as shown; no
+/// seed figure), and the seed's Table 3 column only with `seed` (a run of the seed
+/// scenario: elsewhere its figures compare with nothing).
+pub fn report(ours: &Metrics, more: &[(&str, String)], label: &str, seed: bool) -> String {
     let rows = [
         ("RMS x error, 3-10 s [m]", SEED.rms[0], ours.rms[0]),
         ("RMS y error, 3-10 s [m]", SEED.rms[1], ours.rms[1]),
@@ -176,32 +185,36 @@ pub fn table(ours: &Metrics, label: &str) -> String {
             ours.settling_s,
         ),
     ];
-    let mut body: Vec<[String; 3]> = vec![["metric".into(), "seed Table 3".into(), label.into()]];
+    let mut body: Vec<Vec<String>> =
+        vec![vec!["metric".into(), "seed Table 3".into(), label.into()]];
     body.extend(
         rows.iter()
-            .map(|(n, s, o)| [n.to_string(), fmt(*s), fmt(*o)]),
+            .map(|(n, s, o)| vec![n.to_string(), fmt(*s), fmt(*o)]),
     );
-    let w: Vec<usize> = (0..3)
-        .map(|i| body.iter().map(|r| r[i].len()).max().unwrap_or(0))
+    body.extend(
+        more.iter()
+            .map(|(n, o)| vec![n.to_string(), "-".into(), o.clone()]),
+    );
+    if !seed {
+        for r in &mut body {
+            r.remove(1);
+        }
+    }
+    let columns = body[0].len();
+    let w: Vec<usize> = (0..columns)
+        .map(|i| body.iter().map(|r| r[i].chars().count()).max().unwrap_or(0))
         .collect();
     let mut out = String::new();
     for (k, r) in body.iter().enumerate() {
-        out += &format!(
-            "| {:<a$} | {:<b$} | {:<c$} |\n",
-            r[0],
-            r[1],
-            r[2],
-            a = w[0],
-            b = w[1],
-            c = w[2]
-        );
+        for (cell, w) in r.iter().zip(&w) {
+            out += &format!("| {cell:<w$} ");
+        }
+        out += "|\n";
         if k == 0 {
-            out += &format!(
-                "|{}|{}|{}|\n",
-                "-".repeat(w[0] + 2),
-                "-".repeat(w[1] + 2),
-                "-".repeat(w[2] + 2)
-            );
+            for w in &w {
+                out += &format!("|{}", "-".repeat(w + 2));
+            }
+            out += "|\n";
         }
     }
     out
@@ -320,6 +333,35 @@ mod tests {
             m.sample(t, [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, z, 0.0]);
         }
         assert!(m.kept() < 50_000, "{}", m.kept());
+    }
+
+    #[test]
+    fn the_seed_column_is_shown_only_when_asked() {
+        let m = SEED;
+        let with = report(&m, &[("max tilt [deg]", "10.7".into())], "ours", true);
+        assert!(with.starts_with("| metric "), "{with}");
+        assert!(with.contains("| seed Table 3 |"), "{with}");
+        let cells = |table: &str, row: &str| -> Vec<String> {
+            let line = table
+                .lines()
+                .find(|l| l.starts_with(&format!("| {row} ")))
+                .unwrap();
+            line.split('|')
+                .map(|c| c.trim().to_string())
+                .filter(|c| !c.is_empty())
+                .collect()
+        };
+        assert_eq!(
+            cells(&with, "max tilt [deg]"),
+            ["max tilt [deg]", "-", "10.7"]
+        );
+        let without = report(&m, &[], "ours", false);
+        assert!(!without.contains("seed Table 3"), "{without}");
+        assert_eq!(
+            cells(&without, "RMS x error, 3-10 s [m]"),
+            ["RMS x error, 3-10 s [m]", "0.0320"]
+        );
+        assert_eq!(table(&m, "ours"), report(&m, &[], "ours", true));
     }
 
     #[test]

@@ -19,6 +19,9 @@ const LABELS: [&str; 6] = [
     "z settling time, 2 % band [s]",
 ];
 
+/// The settling time's place in [`LABELS`] (and in a row's metrics).
+const SETTLING: usize = 5;
+
 /// The p-quantile of sorted `v` by linear interpolation (numpy's default).
 pub fn quantile(v: &[f64], p: f64) -> f64 {
     if v.is_empty() {
@@ -101,8 +104,9 @@ pub fn markdown(campaign: &Campaign, system: &Path, rows: &[Row], plots: &[PathB
     for (k, a) in &campaign.axes {
         s += &format!("- `{k}`: {}\n", describe(a));
     }
-    s += "\nThe metrics over the runs that succeeded (quantiles interpolated linearly):\n\n";
-    s += "| metric | n | mean | min | 5 % | 25 % | median | 75 % | 95 % | max |\n";
+    s += "\nThe metrics over the runs that succeeded (quantiles interpolated linearly); runs: how \
+          many runs each row's mean and quantiles cover.\n\n";
+    s += "| metric | runs | mean | min | 5 % | 25 % | median | 75 % | 95 % | max |\n";
     s += "|---|---|---|---|---|---|---|---|---|---|\n";
     for (m, label) in LABELS.iter().enumerate() {
         let v = values(rows, m);
@@ -120,6 +124,17 @@ pub fn markdown(campaign: &Campaign, system: &Path, rows: &[Row], plots: &[PathB
             v.len(),
             fmt(mean),
             q.join(" | ")
+        );
+    }
+    let never = rows
+        .iter()
+        .filter(|r| r.ok() && r.metrics[SETTLING].is_infinite())
+        .count();
+    if never > 0 {
+        s += &format!(
+            "\nThe settling time leaves out the {never} run(s) that never settled (`inf` in the table): \
+             its quantiles are over the {} that did.\n",
+            values(rows, SETTLING).len()
         );
     }
     let failed: Vec<&Row> = rows.iter().filter(|r| !r.ok()).collect();
@@ -159,8 +174,16 @@ fn file_safe(name: &str) -> String {
 
 const BLUE: RGBColor = RGBColor(31, 119, 180);
 
-/// A histogram per metric, and for each numeric varied parameter every metric against
-/// it: PNG files beside `stem`. Returns the files written.
+/// Whether a varied parameter is a random seed (its variable's name has `seed` in it): a
+/// metric against a seed shows nothing but noise, so it is not plotted.
+pub fn is_seed(parameter: &str) -> bool {
+    let variable = parameter.rsplit_once('.').map_or(parameter, |(_, v)| v);
+    variable.to_ascii_lowercase().contains("seed")
+}
+
+/// A histogram per metric, and for each numeric varied parameter but seeds
+/// ([`is_seed`]) every metric against it: PNG files beside `stem`. Returns the files
+/// written.
 pub fn plots(campaign: &Campaign, rows: &[Row], dir: &Path) -> Result<Vec<PathBuf>> {
     compare::plot::font()?;
     let mut files = Vec::new();
@@ -175,6 +198,9 @@ pub fn plots(campaign: &Campaign, rows: &[Row], dir: &Path) -> Result<Vec<PathBu
     )?;
     files.push(hist);
     for (p, name) in campaign.parameters().iter().enumerate() {
+        if is_seed(name) {
+            continue;
+        }
         let points: Vec<(f64, [f64; 6])> = rows
             .iter()
             .filter(|r| r.ok())
@@ -301,5 +327,11 @@ mod tests {
         assert_eq!(quantile(&v, 0.0), 1.0);
         assert_eq!(quantile(&v, 1.0), 4.0);
         assert!((quantile(&v, 0.25) - 1.75).abs() < 1e-15);
+    }
+
+    #[test]
+    fn seeds_are_told_apart_from_parameters() {
+        assert!(is_seed("wind.seed") && is_seed("sensors.noise_seed") && is_seed("Seed"));
+        assert!(!is_seed("plant.m") && !is_seed("seedling.m"));
     }
 }
