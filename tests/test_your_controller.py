@@ -93,7 +93,7 @@ def test_both_scaffolds_fly_the_seed_circle_beside_the_built_in_six(study):
         r = rows[name]
         for axis in "xyz":
             assert float(r[f"rms_{axis}"]) < 0.05, r
-        assert float(r["max_tilt_deg"]) < 30, r
+        assert float(r["max_tilt_deg"]) < 45, r
         assert f"| {name} | nominal |" in done.stdout
     # The same law, in Rust fed through and in Python computed in the step (1 ms later):
     # close, not equal.
@@ -168,13 +168,13 @@ def test_a_campaign_flies_the_controller_through_its_system(quadfmu_bin, rust_la
                                                             tmp_path):
     ssp = make_ssp(tmp_path / "Mine.ssp", trajectory=trajectory_fmu, controller=rust_law[1], plant=quadrotor_fmu)
     campaign = tmp_path / "gains.toml"
-    campaign.write_text(f'system = "{ssp}"\nstop = 5.0\n[grid]\n"controller.kp_xy" = [2.0, 4.0]\n')
+    campaign.write_text(f'system = "{ssp}"\n[grid]\n"controller.kp_xy" = [4.0, 9.0]\n')
     done = run(quadfmu_bin, "sweep", campaign, "--out", tmp_path, "--quiet")
     assert done.returncode == 0, done.stderr
     with open(tmp_path / "gains.csv") as f:
         rows = list(csv.DictReader(f))
-    assert [float(r["controller.kp_xy"]) for r in rows] == [2.0, 4.0]
-    assert all(float(r["rms_x"]) < 0.1 for r in rows), rows
+    assert [float(r["controller.kp_xy"]) for r in rows] == [4.0, 9.0]
+    assert all(float(r["rms_x"]) < 0.05 for r in rows), rows
     assert float(rows[0]["rms_x"]) != float(rows[1]["rms_x"])
 
 

@@ -14,7 +14,9 @@ use fmu::model_description::units::*;
 use fmu::model_description::{Check, DefaultExperiment, ModelExchange, ModelInfo, Variable};
 use fmu::{Logger, Model, ModelError, field};
 use shared::attitude::{euler_moments, thrust_for, tilt_for};
-use shared::ports::{MEASURED_INPUTS, Options, REFERENCE_INPUTS, port_variables, vehicle_variables};
+use shared::ports::{
+    MEASURED_INPUTS, Options, REFERENCE_INPUTS, port_variables, vehicle_variables,
+};
 use shared::{Deps, DropIn, OutputDeps, Ports, mixer};
 
 /// The gains of the law: second-order error dynamics `ë = −kp·e − kd·ė` per channel.
@@ -149,6 +151,7 @@ fmu::export_fmu!({{NAME}});
 /// fewer inputs may say so; more than it reads is safe.
 const INPUTS: [&str; 22] = shared::ports::join(&REFERENCE_INPUTS, &MEASURED_INPUTS);
 /// Every parameter: what the first outputs may depend on.
+#[rustfmt::skip]
 const PARAMETERS: &[&str] = &[
     "kp_xy", "kd_xy", "kp_z", "kd_z", "kp_attitude", "kd_attitude", "kp_yaw", "kd_yaw",
     "max_tilt", "m", "g", "Jx", "Jy", "Jz", "kb", "kd", "l", "omega_max",

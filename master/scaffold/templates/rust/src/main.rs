@@ -1,4 +1,4 @@
-//! `cargo run --release`: packages the library cargo has just built beside this program
+//! `cargo run --release`: packages the library cargo has just built with this program
 //! (`lib{{CRATE}}.so`) as `{{NAME}}.fmu` in the crate's folder, or in the folder given
 //! as the first argument. The library writes its own modelDescription.xml.
 
@@ -24,8 +24,12 @@ fn main() -> ExitCode {
 
 fn package(out: PathBuf) -> Result<PathBuf, String> {
     let exe = std::env::current_exe().map_err(|e| format!("cannot find this program: {e}"))?;
-    let library = exe
-        .with_file_name(format!("lib{{CRATE}}.{}", std::env::consts::DLL_EXTENSION));
+    let name = format!("lib{{CRATE}}.{}", std::env::consts::DLL_EXTENSION);
+    // Beside this program after `cargo run` or `cargo build`; in deps/ after `cargo test`.
+    let library = [exe.with_file_name(&name), exe.with_file_name("deps").join(&name)]
+        .into_iter()
+        .find(|p| p.is_file())
+        .ok_or_else(|| format!("{name} is not beside {}: build it first", exe.display()))?;
     let model = packaging::library::ModelLibrary::open(&library)?;
     let xml = model.model_description()?;
     let identifier = model.model_identifier()?;
