@@ -228,7 +228,9 @@ def test_fly_the_seed_scenario_around_an_imported_plant(quadfmu_bin, tmp_path):
     assert "disagree" not in done.stderr
     csv = read_csv(out)
     assert csv["controller.u1"][-1] == pytest.approx(m * 9.81, rel=0.02)
-    rms_x = float(re.search(r"RMS x error, 3-10 s \[m\]\s*\|\s*0\.0320\s*\|\s*([0-9.]+)", done.stdout).group(1))
+    # A plant swapped in: no seed column (the seed's Table 3 is for the seed's vehicle).
+    assert "0.0320" not in done.stdout, done.stdout
+    rms_x = float(re.search(r"RMS x error, 3-10 s \[m\]\s*\|\s*([0-9.]+)\s*\|", done.stdout).group(1))
     assert rms_x < 0.05
 
 
