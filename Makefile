@@ -114,8 +114,10 @@ lint: system-deps
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --release --workspace --all-targets -- -D warnings
 
+# Every crate's unit and integration tests; not doc-tests (the crates have no examples in
+# their docs, and a rustdoc pass per crate costs CI a minute for nothing).
 rust-test: system-deps
-	$(CARGO) test --release --workspace
+	$(CARGO) test --release --workspace --lib --bins --tests
 
 # wine, for the test that runs the FMUs' Windows DLLs (optional: skipped without it).
 windows-deps:
