@@ -128,16 +128,11 @@ pub fn write_metrics(results: &Path, system: &str, rows: &[Written]) -> Result<[
         let tilt = r.rotors.map(|x| x.max_tilt.to_degrees());
         let saturated = r.rotors.and_then(|x| x.saturated);
         let text = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
+        let values = m.values().map(|v| v.to_string()).join(",");
         let _ = writeln!(
             csv,
-            "{},{},{},{},{},{},{},{},{}",
+            "{},{values},{},{}",
             r.vehicle,
-            m.rms[0],
-            m.rms[1],
-            m.rms[2],
-            m.max_yaw,
-            m.overshoot_pct,
-            m.settling_s,
             text(tilt),
             text(saturated)
         );

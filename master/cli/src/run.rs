@@ -120,14 +120,18 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
     let single = files::is_fmu(&path);
     let mut system = if single {
         single_fmu(&path, args.interface)?
-    } else if path.is_file() && !files::is_zip(&path) {
-        // `run` takes either; ssp::load alone would call it "not an SSP archive".
-        bail!(
-            "{}: neither an FMU nor an SSP (an FMU or SSP is a zip archive; this is none)",
-            shown.display()
-        );
     } else {
-        ssp::load(&path, &shown)?
+        ssp::load(&path, &shown).map_err(|e| {
+            // `run` takes either; ssp::load alone calls a non-zip "not an SSP archive".
+            if path.is_file() && !files::is_zip(&path) {
+                anyhow!(
+                    "{}: neither an FMU nor an SSP (an FMU or SSP is a zip archive; this is none)",
+                    shown.display()
+                )
+            } else {
+                e
+            }
+        })?
     };
     let mut notes = Vec::new();
     let mut values: Vec<(String, String, String)> = Vec::new();

@@ -19,6 +19,14 @@ pub struct Metrics {
     pub settling_s: f64,
 }
 
+impl Metrics {
+    /// The metrics in their table order: RMS x, y, z, max yaw error, overshoot, settling.
+    pub fn values(&self) -> [f64; 6] {
+        let [x, y, z] = self.rms;
+        [x, y, z, self.max_yaw, self.overshoot_pct, self.settling_s]
+    }
+}
+
 /// The seed's Table 3 and the claims of its text.
 pub const SEED: Metrics = Metrics {
     rms: [0.032, 0.028, 0.008],

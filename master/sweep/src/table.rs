@@ -46,18 +46,7 @@ impl Row {
             .map(|p| varied[*p].clone())
             .collect();
         let (status, error, metrics) = match &outcome.result {
-            Ok(Some(m)) => (
-                "ok",
-                String::new(),
-                [
-                    m.rms[0],
-                    m.rms[1],
-                    m.rms[2],
-                    m.max_yaw,
-                    m.overshoot_pct,
-                    m.settling_s,
-                ],
-            ),
+            Ok(Some(m)) => ("ok", String::new(), m.values()),
             Ok(None) => ("ok", String::new(), [f64::NAN; 6]),
             Err(e) => ("failed", e.clone(), [f64::NAN; 6]),
         };
