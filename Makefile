@@ -7,11 +7,9 @@ CARGO ?= cargo
 FMU_DIR := target/fmu
 # The same models as FMI 3.0 FMUs (the same binaries, an FMI 3.0 modelDescription).
 FMU3_DIR := target/fmu3
-# Model libraries (crate output name) packaged into FMUs.
-CONTROLLERS := cascaded_pid se3_geometric lqr sliding_mode backstepping mpc
-ENVIRONMENT := wind sensors ekf world
-MODEL_LIBS := target/dist/libquadrotor_fmu.so target/dist/libtrajectory_fmu.so $(foreach c,$(CONTROLLERS) $(ENVIRONMENT),target/dist/lib$(c)_fmu.so)
-FMU_CRATES := -p quadrotor-fmu -p trajectory-fmu $(foreach c,$(CONTROLLERS) $(ENVIRONMENT),-p $(subst _,-,$(c))-fmu)
+# The models are registered in models.toml; the packager reads it (after its own build):
+# the export crates to build, each model's library in target/dist and its resources.
+MODELS := target/release/quadfmu-package models
 SSP := $(FMU_DIR)/CircleTracking.ssp
 # The seed system in a realistic world: the plant's aerodynamics (RotorPy's Hummingbird
 # scaled to this vehicle) in moderate Dryden turbulence (W20 = 15.4 m/s); and flown on the
@@ -43,10 +41,9 @@ $(VENV)/.installed: tests/requirements.txt | system-deps
 # ~/.cache/quadfmu/zigbuild-<digest>; the native build where they cannot be had): tools/linux.sh.
 fmus: system-deps
 	$(CARGO) build --release -p packaging
-	CARGO=$(CARGO) tools/linux.sh $(FMU_CRATES)
-	windows=$$(CARGO=$(CARGO) tools/windows.sh $(FMU_CRATES)) && \
-	  target/release/quadfmu-package fmu $(MODEL_LIBS) --out $(FMU_DIR) --fmi3 $(FMU3_DIR) $$windows \
-	  --resources Trajectory=trajectory/resources --resources World=environment/world/resources
+	CARGO=$(CARGO) tools/linux.sh $$($(MODELS) --cargo)
+	windows=$$(CARGO=$(CARGO) tools/windows.sh $$($(MODELS) --cargo)) && \
+	  target/release/quadfmu-package fmu --registry target/dist --out $(FMU_DIR) --fmi3 $(FMU3_DIR) $$windows
 	target/release/quadfmu-package ssp $(SSP) --name CircleTracking --start 0 --stop 10 --step 0.001 $(SEED_COMPONENTS)
 	target/release/quadfmu-package ssp $(FMU3_DIR)/CircleTracking.ssp --name CircleTracking --start 0 --stop 10 --step 0.001 \
 	  trajectory=$(FMU3_DIR)/Trajectory.fmu controller=$(FMU3_DIR)/CascadedPid.fmu plant=$(FMU3_DIR)/Quadrotor.fmu
@@ -81,11 +78,11 @@ viewer-test: viewer fmus master venv browser-deps
 	node --test --test-timeout=300000 viewer/web/tests/browser/
 
 docs: fmus
-	target/release/quadfmu-package docs $(MODEL_LIBS) --out docs/variables
+	target/release/quadfmu-package docs --registry target/dist --out docs/variables
 
 # The variable reference in docs/ must be what the variable tables generate now.
 check-docs: fmus
-	@tmp=$$(mktemp -d) && target/release/quadfmu-package docs $(MODEL_LIBS) --out $$tmp >/dev/null && \
+	@tmp=$$(mktemp -d) && target/release/quadfmu-package docs --registry target/dist --out $$tmp >/dev/null && \
 	  if ! diff -r $$tmp docs/variables; then echo "docs/variables is stale: run make docs" >&2; rm -rf $$tmp; exit 1; fi; \
 	  rm -rf $$tmp
 

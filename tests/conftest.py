@@ -2,11 +2,16 @@
 
 import pathlib
 import sys
+import tomllib
 
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 FMU_DIR = ROOT / "target" / "fmu"
+# The models quadfmu ships, from the registry every list is derived from.
+MODELS = tomllib.loads((ROOT / "models.toml").read_text())["model"]
+# The drop-in controllers, in the registry's (and every table's) order.
+DROP_IN = [m["name"] for m in MODELS if "drop-in-controller" in m.get("implements", [])]
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 sys.path.insert(0, str(ROOT))
 

@@ -1,4 +1,4 @@
-"""`quadfmu compare`: the default study (6 controllers x 4 trajectories x 3 plant
+"""`quadfmu compare`: the default study (every drop-in controller x 4 trajectories x 3 plant
 conditions) in one process; its tables, CSV, report and plots, and a failed run kept as a
 row instead of ending the study."""
 
@@ -6,9 +6,8 @@ import csv
 
 import pytest
 
+from conftest import DROP_IN as CONTROLLERS
 from master_helpers import run
-
-CONTROLLERS = ["CascadedPid", "Se3Geometric", "Lqr", "SlidingMode", "Backstepping", "Mpc"]
 
 
 @pytest.fixture(scope="module")
@@ -23,7 +22,7 @@ def study(quadfmu_bin, tmp_path_factory):
 
 def test_every_combination_ran(study):
     _, _, rows = study
-    assert len(rows) == 6 * 4 * 3
+    assert len(rows) == len(CONTROLLERS) * 4 * 3
     assert {r["controller"] for r in rows} == set(CONTROLLERS)
     assert {r["trajectory"] for r in rows} == {"circle", "figure_eight", "waypoints", "step"}
     assert {r["condition"] for r in rows} == {"nominal", "mass+30%", "motor-lag-40ms"}
@@ -84,7 +83,7 @@ def test_a_failed_run_is_a_row_not_the_end(quadfmu_bin, tmp_path):
     (["--controllers", "Nope"], "Nope.fmu is not in the folder"),
     # It said "is missing … run `make fmus`" with every FMU built (exit 1).
     (["--controllers", "Lqrr"], "controller Lqrr (did you mean Lqr?)"),
-    (["--controllers", "Lqrr"], ": CascadedPid, Se3Geometric, Lqr, SlidingMode, Backstepping, Mpc"),
+    (["--controllers", "Lqrr"], ": " + ", ".join(CONTROLLERS)),
     (["--controllers", "Trajectory"], "is not a drop-in controller"),
     (["--stop", "-1"], "-1 must be above 0"),
     (["--fmus", "/nonexistent"], "/nonexistent/Trajectory.fmu is missing"),

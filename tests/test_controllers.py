@@ -1,4 +1,4 @@
-"""The five further control laws as FMUs: each validates in fmpy and against fmpy's schema,
+"""The further control laws as FMUs: each validates in fmpy and against fmpy's schema,
 and flies the seed circle from an SSP (the CascadedPid swapped out by name) in fmpy.ssp,
 libcosim and the native master within RMS 0.02 m per axis over 3-10 s."""
 
@@ -10,12 +10,13 @@ import pytest
 from fmpy import simulate_fmu
 from fmpy.validation import validate_fmu
 
-from conftest import packaged
+from conftest import DROP_IN, packaged
 from evaluation import masters
 from evaluation.metrics import tracking_metrics
 from master_helpers import make_ssp, read_csv, run
 
-CONTROLLERS = ["Se3Geometric", "Lqr", "SlidingMode", "Backstepping", "Mpc"]
+# Every drop-in law beside the seed's, which the SSPs swap out.
+CONTROLLERS = [name for name in DROP_IN if name != "CascadedPid"]
 BOUND = 0.02
 
 

@@ -1,6 +1,6 @@
 """Bring your own law: `quadfmu new controller` scaffolds (a Rust crate built offline
 against this checkout, a pythonfmu class built by pythonfmu's builder), each flying the
-seed circle in `quadfmu compare` beside the built-in six; `compare --controller` and
+seed circle in `quadfmu compare` beside the built-in laws; `compare --controller` and
 `run --controller` take any FMU with the drop-in ports and name every port that does not
 match before any run; a campaign flies such an FMU through its SSP."""
 
@@ -13,9 +13,8 @@ import sys
 
 import pytest
 
+from conftest import DROP_IN as BUILT_IN
 from master_helpers import ROOT, make_ssp, read_csv, rewrite_member, run
-
-BUILT_IN = ["CascadedPid", "Se3Geometric", "Lqr", "SlidingMode", "Backstepping", "Mpc"]
 # The embedded interpreter of a pythonfmu FMU is the python3 on PATH: this one, which has
 # pythonfmu.
 PY_ENV = dict(os.environ, PATH=f"{pathlib.Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}")
@@ -84,7 +83,7 @@ def study(quadfmu_bin, rust_law, python_law, tmp_path_factory):
     return out, done
 
 
-def test_both_scaffolds_fly_the_seed_circle_beside_the_built_in_six(study):
+def test_both_scaffolds_fly_the_seed_circle_beside_the_built_in_laws(study):
     out, done = study
     rows = rows_of(out)
     assert list(rows) == BUILT_IN + ["MyLaw", "PyLaw"]

@@ -4,7 +4,7 @@
 # rustc as a native build; zig, through cargo-zigbuild, links them against glibc 2.17's
 # symbol versions and compiles the C in them (OSQP):
 #
-#   tools/linux.sh -p CRATE...              e.g. -p quadrotor-fmu -p trajectory-fmu
+#   tools/linux.sh -p CRATE...              e.g. $(quadfmu-package models --cargo)
 #   tools/linux.sh test CARGO_TEST_ARGS...  cargo test built the same way (tests/test_portability.py)
 #
 # The libraries are left where a native `cargo build --profile dist` leaves them and the

@@ -2,7 +2,7 @@
 # Cross-builds the FMU libraries for 64-bit Windows (x86_64-pc-windows-gnu, Debian's
 # mingw-w64) from the same source as the Linux ones:
 #
-#   tools/windows.sh CARGO_PACKAGE_FLAGS...     e.g. -p quadrotor-fmu -p trajectory-fmu
+#   tools/windows.sh CARGO_PACKAGE_FLAGS...     e.g. $(quadfmu-package models --cargo)
 #
 # On success prints "--windows DIR" (the packager's flag for the folder of the DLLs) and
 # nothing else on stdout. Where this machine cannot (no Rust target for Windows and none to

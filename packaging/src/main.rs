@@ -5,12 +5,14 @@
 //! archive always describes exactly the binary it carries.
 //!
 //! ```text
-//! quadfmu-package fmu  LIBRARY... [--out DIR] [--resources ID=DIR]... [--windows DIR] [--fmi3 DIR3]
+//! quadfmu-package fmu  [LIBRARY...] [--registry LIBDIR] [--out DIR] [--resources ID=DIR]... [--windows DIR] [--fmi3 DIR3]
 //!                                               # DIR/<modelIdentifier>.fmu (default target/fmu),
 //!                                               # the files of DIR in the resources/ of model ID,
 //!                                               # and binaries/win64/ from the DLLs in --windows DIR;
 //!                                               # the FMI 3.0 FMU of the same binaries in DIR3
-//! quadfmu-package docs LIBRARY... [--out DIR]   # DIR/<modelName>.md (default docs/variables)
+//!                                               # --registry: every model in models.toml, from LIBDIR
+//! quadfmu-package docs [LIBRARY...] [--registry LIBDIR] [--out DIR]   # DIR/<modelName>.md (default docs/variables)
+//! quadfmu-package models [--cargo]              # the registry: a line per model, or cargo's -p flags
 //! quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H] [--feed SINK=SOURCE] [--set INSTANCE.NAME=VALUE] [--vehicles N [--spacing D] [--shared NAME]] [--model-exchange NAME]
 //! ```
 //!
@@ -43,13 +45,26 @@ enum Command {
     /// An SSP system of FMUs wired by equal names: every input is connected to the output
     /// of the same name of another component
     Ssp(SspArgs),
+    /// The models registered in models.toml: name, kind and export crate, a line each
+    Models(ModelsArgs),
+}
+
+#[derive(Args)]
+struct ModelsArgs {
+    /// Print the export crates as cargo's package flags (-p NAME ...) instead
+    #[arg(long)]
+    cargo: bool,
 }
 
 #[derive(Args)]
 struct FmuArgs {
     /// The models' shared libraries (target/dist/libNAME_fmu.so)
-    #[arg(required = true)]
+    #[arg(required_unless_present = "registry")]
     libraries: Vec<PathBuf>,
+    /// Every model registered in models.toml, its library from this folder, with its
+    /// registered resources
+    #[arg(long, value_name = "LIBDIR")]
+    registry: Option<PathBuf>,
     /// Where the FMUs go
     #[arg(long, default_value = "target/fmu")]
     out: PathBuf,
@@ -67,8 +82,11 @@ struct FmuArgs {
 #[derive(Args)]
 struct DocsArgs {
     /// The models' shared libraries
-    #[arg(required = true)]
+    #[arg(required_unless_present = "registry")]
     libraries: Vec<PathBuf>,
+    /// Every model registered in models.toml, its library from this folder
+    #[arg(long, value_name = "LIBDIR")]
+    registry: Option<PathBuf>,
     /// Where the pages go
     #[arg(long, default_value = "docs/variables")]
     out: PathBuf,
@@ -156,6 +174,10 @@ fn main() -> ExitCode {
         Command::Fmu(args) => fmus(&args),
         Command::Docs(args) => docs(&args),
         Command::Ssp(args) => make_ssp(&args),
+        Command::Models(args) => {
+            print!("{}", models(&args));
+            Ok(())
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -166,9 +188,43 @@ fn main() -> ExitCode {
     }
 }
 
+/// The registry, as `quadfmu-package models` prints it.
+fn models(args: &ModelsArgs) -> String {
+    let models = registry::models();
+    if args.cargo {
+        let flags: Vec<String> = models
+            .iter()
+            .map(|m| format!("-p {}", m.export_package()))
+            .collect();
+        return flags.join(" ") + "\n";
+    }
+    models
+        .iter()
+        .map(|m| format!("{} {} {}\n", m.name, m.kind, m.export_package()))
+        .collect()
+}
+
+/// The libraries given, then those of every registered model in `registry` (a folder).
+fn libraries(given: &[PathBuf], registry: Option<&Path>) -> Vec<PathBuf> {
+    let registered = registry.into_iter().flat_map(|dir| {
+        registry::models()
+            .iter()
+            .map(move |m| dir.join(m.library()))
+    });
+    given.iter().cloned().chain(registered).collect()
+}
+
 fn fmus(args: &FmuArgs) -> Result<(), String> {
-    let mut used = vec![false; args.resources.len()];
-    for lib in &args.libraries {
+    let mut resources = args.resources.clone();
+    if args.registry.is_some() {
+        // Registered resources, relative to the tree's top (where make runs this).
+        resources.extend(registry::models().iter().filter_map(|m| {
+            let dir = m.resources.as_ref()?;
+            Some((m.name.clone(), PathBuf::from(dir)))
+        }));
+    }
+    let mut used = vec![false; resources.len()];
+    for lib in &libraries(&args.libraries, args.registry.as_deref()) {
         let versions = [
             Some((Version::Fmi2, &args.out)),
             args.fmi3.as_ref().map(|d| (Version::Fmi3, d)),
@@ -177,7 +233,7 @@ fn fmus(args: &FmuArgs) -> Result<(), String> {
             let path = package(
                 lib,
                 dir,
-                &args.resources,
+                &resources,
                 &mut used,
                 args.windows.as_deref(),
                 version,
@@ -185,7 +241,7 @@ fn fmus(args: &FmuArgs) -> Result<(), String> {
             println!("{}", path.display());
         }
     }
-    match args.resources.iter().zip(&used).find(|(_, used)| !**used) {
+    match resources.iter().zip(&used).find(|(_, used)| !**used) {
         Some(((id, _), _)) => Err(format!(
             "--resources {id}=...: no library given is model {id}"
         )),
@@ -195,7 +251,7 @@ fn fmus(args: &FmuArgs) -> Result<(), String> {
 
 fn docs(args: &DocsArgs) -> Result<(), String> {
     let out = &args.out;
-    for lib in &args.libraries {
+    for lib in &libraries(&args.libraries, args.registry.as_deref()) {
         let model = ModelLibrary::open(lib)?;
         std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
         let path = out.join(format!("{}.md", model.model_name()?));

@@ -334,8 +334,8 @@ pub struct BenchArgs {
 
 #[derive(Args)]
 pub struct CompareArgs {
-    /// Controller FMUs by model name, comma-separated, or `all`
-    /// (CascadedPid, Se3Geometric, Lqr, SlidingMode, Backstepping, Mpc), or `none`.
+    /// Controller FMUs by model name, comma-separated, or `all` (every one quadfmu
+    /// ships; a name it does not know lists them), or `none`.
     #[arg(long, default_value = "all")]
     controllers: String,
     /// A controller FMU from anywhere, with the drop-in ports (docs/your-controller.md),

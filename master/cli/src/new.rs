@@ -32,16 +32,9 @@ fn checkout(args: &NewControllerArgs) -> Result<PathBuf, Failure> {
 
 pub fn command(args: NewControllerArgs) -> Outcome {
     scaffold::check_name(&args.name).map_err(Failure::usage)?;
-    let taken = compare::study::CONTROLLERS.iter().chain(&[
-        "Quadrotor",
-        "Trajectory",
-        "Wind",
-        "Sensors",
-        "Ekf",
-        "World",
-    ]);
-    if let Some(t) = taken
-        .into_iter()
+    if let Some(t) = registry::models()
+        .iter()
+        .map(|m| &m.name)
         .find(|t| t.eq_ignore_ascii_case(&args.name))
     {
         return Err(Failure::usage(anyhow!(

@@ -9,15 +9,12 @@ use anyhow::{Result, anyhow, bail};
 /// The components of every study's system, as `--set` names them.
 pub const INSTANCES: [&str; 3] = ["trajectory", "controller", "plant"];
 
-/// Every drop-in controller quadfmu ships, in the order the tables list them.
-pub const CONTROLLERS: [&str; 6] = [
-    "CascadedPid",
-    "Se3Geometric",
-    "Lqr",
-    "SlidingMode",
-    "Backstepping",
-    "Mpc",
-];
+/// Every drop-in controller quadfmu ships (models.toml), in the order the tables list them.
+pub fn built_in() -> Vec<&'static str> {
+    registry::drop_in_controllers()
+        .map(|m| m.name.as_str())
+        .collect()
+}
 
 #[derive(Debug, Clone)]
 pub struct Study {
@@ -60,7 +57,7 @@ impl Study {
                 .collect()
         };
         let mut controllers = match controllers.trim() {
-            "all" => CONTROLLERS.iter().map(|s| s.to_string()).collect(),
+            "all" => built_in().into_iter().map(String::from).collect(),
             "none" => Vec::new(),
             names => list(names),
         };
@@ -286,12 +283,8 @@ pub fn controllers_in(dir: &Path) -> Vec<String> {
         })
         .map(|(stem, _)| stem)
         .collect();
-    let rank = |n: &String| {
-        CONTROLLERS
-            .iter()
-            .position(|c| c == n)
-            .unwrap_or(CONTROLLERS.len())
-    };
+    let ours = built_in();
+    let rank = |n: &String| ours.iter().position(|c| c == n).unwrap_or(ours.len());
     found.sort_by(|a, b| rank(a).cmp(&rank(b)).then(a.cmp(b)));
     found
 }

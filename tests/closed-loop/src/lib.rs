@@ -113,3 +113,75 @@ pub fn fly<C: Model + DropIn>(mut s: Setup<C>) -> Flight {
         reversals_per_second: reversals as f64 / (metrics::WINDOW.1 - metrics::WINDOW.0),
     }
 }
+
+fn nominal<C: Model + DropIn>() -> Flight {
+    fly(Setup::<C>::seed())
+}
+
+fn perturbed<C: Model + DropIn>(mass: f64, lag: f64) -> Flight {
+    let mut s = Setup::<C>::seed();
+    s.plant.params.frame.m *= mass;
+    s.plant.params.motor_time_constant = lag;
+    fly(s)
+}
+
+/// What every drop-in law passes: on the seed circle with the rigid-body plant, RMS x, y,
+/// z ≤ 0.02 m over 3–10 s without chattering; every other reference shape stable and
+/// within 0.1 m; stable with +30 % unmodelled mass and a 40 ms motor lag. Panics with the
+/// first miss.
+pub fn check<C: Model + DropIn>() {
+    check_within::<C>(0.02)
+}
+
+/// [`check`] with another bound on the seed circle's RMS errors (the seed's own law with
+/// its Table 2 gains tracks to 3 cm, not 2).
+pub fn check_within<C: Model + DropIn>(rms: f64) {
+    let name = C::INFO.model_name;
+    let f = nominal::<C>();
+    let m = f.metrics;
+    eprintln!(
+        "{name}: nominal RMS {:?}, max tilt {:.3}, u2 reversals {:.1}/s",
+        m.rms, f.max_tilt, f.reversals_per_second
+    );
+    assert!(
+        f.reversals_per_second < 20.0,
+        "{name} chatters: {} reversals/s",
+        f.reversals_per_second
+    );
+    for (axis, e) in ["x", "y", "z"].iter().zip(m.rms) {
+        assert!(e <= rms, "{name}: RMS {axis} {e} > {rms} m");
+    }
+    // Every other reference shape, nominal plant: stable and close.
+    for shape in [
+        trajectory::Shape::FigureEight,
+        trajectory::Shape::Helix,
+        trajectory::Shape::MinSnap,
+        trajectory::Shape::Step,
+    ] {
+        let mut s = Setup::<C>::seed();
+        s.trajectory.params.shape = shape as i32;
+        let f = fly(s);
+        let worst = f.metrics.rms.iter().cloned().fold(0.0, f64::max);
+        eprintln!("{name}: {shape:?}: RMS {:?}", f.metrics.rms);
+        assert!(
+            f.finite && worst < 0.1,
+            "{name} on {shape:?}: RMS {:?}",
+            f.metrics.rms
+        );
+    }
+    for (mass, lag) in [(1.3, 0.0), (1.0, 0.04), (1.3, 0.04)] {
+        let f = perturbed::<C>(mass, lag);
+        eprintln!(
+            "{name}: mass x{mass}, lag {lag}: RMS {:?}, max error {:.3}",
+            f.metrics.rms, f.max_error
+        );
+        assert!(f.finite, "{name}: diverged with mass x{mass}, lag {lag}");
+        // Stable: the vehicle stays on the circle (errors bounded, no growth to the end).
+        let worst = f.metrics.rms.iter().cloned().fold(0.0, f64::max);
+        assert!(
+            worst < 0.3,
+            "{name}: mass x{mass}, lag {lag}: RMS {:?}",
+            f.metrics.rms
+        );
+    }
+}

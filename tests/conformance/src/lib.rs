@@ -9,9 +9,16 @@
 //! - [`check_extremes`]: extreme but legal inputs, parameters and steps give finite
 //!   outputs or a refusal with a message.
 //!
-//! Each model crate's tests call them with samples of its parameter space.
+//! - [`memory::live_bytes`]: the heap one live instance holds, all given back when freed.
+//!
+//! Each model crate's tests call them with samples of its parameter space; every drop-in
+//! controller runs the same set on itself, flights included: [`drop_in_tests!`].
 
+pub mod drop_in;
 mod extremes;
+pub mod memory;
+/// The in-process closed loop the drop-in flights use, for a law's own further flights.
+pub use closed_loop;
 pub use extremes::{STEPS, check_extremes};
 
 use std::collections::{BTreeMap, BTreeSet};

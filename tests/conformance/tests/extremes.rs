@@ -1,42 +1,11 @@
-//! Every model under extreme but legal inputs, parameters and steps: finite outputs, or a
-//! refusal with a message (`conformance::check_extremes`).
+//! Every model but the drop-in controllers (each checks itself: `conformance::drop_in_tests!`)
+//! under extreme but legal inputs, parameters and steps: finite outputs, or a refusal with
+//! a message (`conformance::check_extremes`).
 
 use conformance::{Sample, check_extremes};
 
 /// Random mixtures of extreme inputs per model, beside every input alone at each extreme.
 const MIXES: usize = 300;
-
-#[test]
-fn cascaded_pid_stays_finite_or_says_why() {
-    check_extremes::<cascaded_pid::CascadedPid>(&Sample::new(&[]), MIXES, &[]);
-}
-
-#[test]
-fn se3_geometric_stays_finite_or_says_why() {
-    check_extremes::<se3_geometric::Se3Geometric>(&Sample::new(&[]), MIXES, &[]);
-}
-
-#[test]
-fn lqr_stays_finite_or_says_why() {
-    check_extremes::<lqr::Lqr>(&Sample::new(&[]), MIXES, &[]);
-}
-
-#[test]
-fn sliding_mode_stays_finite_or_says_why() {
-    check_extremes::<sliding_mode::SlidingMode>(&Sample::new(&[]), MIXES, &[]);
-}
-
-#[test]
-fn backstepping_stays_finite_or_says_why() {
-    check_extremes::<backstepping::Backstepping>(&Sample::new(&[]), MIXES, &[]);
-}
-
-#[test]
-fn mpc_stays_finite_or_says_why() {
-    // The QP at every sample; no wall-clock time among the outputs.
-    let sample = Sample::new(&[("control_period", 1e-3), ("measure_solve_time", 0.0)]);
-    check_extremes::<mpc::Mpc>(&sample, MIXES, &[]);
-}
 
 #[test]
 fn trajectory_stays_finite_or_says_why() {

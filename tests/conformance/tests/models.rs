@@ -5,7 +5,6 @@ use conformance::{
     Sample, check_against_the_model, check_declared_dependencies, check_dependencies,
 };
 
-use cascaded_pid::CascadedPid;
 use plant::Quadrotor;
 use trajectory::Trajectory;
 
@@ -95,46 +94,6 @@ fn quadrotor_outputs_through_the_c_api_are_the_models() {
     }
 }
 
-// --- CascadedPid -------------------------------------------------------------------------
-
-const CONTROLLER_INPUTS: [&str; 22] = [
-    "x_ref", "y_ref", "z_ref", "vx_ref", "vy_ref", "vz_ref", "ax_ref", "ay_ref", "az_ref",
-    "psi_ref", "x", "y", "z", "phi", "theta", "psi", "vx", "vy", "vz", "p", "q", "r",
-];
-
-/// Inputs with small errors everywhere, so that no limit is active and every dependency
-/// shows; `psi_ref` away from 0 so that both position channels reach both angles.
-fn controller_samples() -> Vec<Sample> {
-    let mut samples = Vec::new();
-    for (k, (feedforward, on_measurement)) in
-        [(1.0, 1.0), (0.0, 1.0), (1.0, 0.0)].into_iter().enumerate()
-    {
-        let mut values: Vec<(&'static str, f64)> = CONTROLLER_INPUTS
-            .iter()
-            .enumerate()
-            .map(|(i, &n)| (n, 0.03 * (1.3 * i as f64 + k as f64).sin()))
-            .collect();
-        values.push(("psi_ref", 0.01 + 0.005 * k as f64));
-        values.push(("accel_feedforward", feedforward));
-        values.push(("derivative_on_measurement", on_measurement));
-        samples.push(Sample::new(&values).after(5 * k, 1e-2));
-    }
-    samples
-}
-
-#[test]
-fn cascaded_pid_declares_exactly_its_dependencies() {
-    check_dependencies::<CascadedPid>(&controller_samples());
-}
-
-#[test]
-fn cascaded_pid_outputs_through_the_c_api_are_the_models() {
-    let ranges: Vec<(&str, f64, f64)> = CONTROLLER_INPUTS.iter().map(|&n| (n, -0.2, 0.2)).collect();
-    for sample in controller_samples() {
-        check_against_the_model::<CascadedPid>(&sample, &ranges, 600);
-    }
-}
-
 // --- Trajectory --------------------------------------------------------------------------
 
 fn trajectory_samples() -> Vec<Sample> {
@@ -165,96 +124,6 @@ fn trajectory_declares_exactly_its_dependencies() {
 fn trajectory_outputs_through_the_c_api_are_the_models() {
     for sample in trajectory_samples() {
         check_against_the_model::<Trajectory>(&sample, &[], 100);
-    }
-}
-
-// --- The drop-in controllers -------------------------------------------------------------
-
-const JERK_INPUTS: [&str; 3] = ["jx_ref", "jy_ref", "jz_ref"];
-
-/// Small errors everywhere (no limit active), `psi_ref` away from 0 so both horizontal
-/// channels reach both angles; unequal Jx, Jy in one sample so the gyroscopic term of
-/// the yaw moment shows; `extra` values in every sample.
-fn drop_in_samples(jerk: bool, inertia: bool, extra: &[(&'static str, f64)]) -> Vec<Sample> {
-    let names: Vec<&'static str> = CONTROLLER_INPUTS
-        .iter()
-        .chain(if jerk { &JERK_INPUTS[..] } else { &[] })
-        .copied()
-        .collect();
-    let mut samples = Vec::new();
-    for k in 0..3 {
-        let mut values: Vec<(&'static str, f64)> = names
-            .iter()
-            .enumerate()
-            .map(|(i, &n)| (n, 0.03 * (1.3 * i as f64 + k as f64).sin()))
-            .collect();
-        values.push(("psi_ref", 0.01 + 0.005 * k as f64));
-        if inertia && k == 1 {
-            values.push(("Jx", 0.025));
-        }
-        values.extend_from_slice(extra);
-        samples.push(Sample::new(&values).after(5 * k, 1e-2));
-    }
-    samples
-}
-
-fn drop_in_ranges(jerk: bool) -> Vec<(&'static str, f64, f64)> {
-    CONTROLLER_INPUTS
-        .iter()
-        .chain(if jerk { &JERK_INPUTS[..] } else { &[] })
-        .map(|&n| (n, -0.2, 0.2))
-        .collect()
-}
-
-macro_rules! drop_in_checks {
-    ($model:ty, $deps:ident, $api:ident, jerk: $jerk:expr, extra: $extra:expr) => {
-        #[test]
-        fn $deps() {
-            check_dependencies::<$model>(&drop_in_samples($jerk, true, $extra));
-        }
-
-        #[test]
-        fn $api() {
-            for sample in drop_in_samples($jerk, true, $extra) {
-                check_against_the_model::<$model>(&sample, &drop_in_ranges($jerk), 400);
-            }
-        }
-    };
-}
-
-drop_in_checks!(se3_geometric::Se3Geometric, se3_geometric_declares_exactly_its_dependencies, se3_geometric_outputs_through_the_c_api_are_the_models, jerk: true, extra: &[]);
-drop_in_checks!(lqr::Lqr, lqr_declares_exactly_its_dependencies, lqr_outputs_through_the_c_api_are_the_models, jerk: false, extra: &[]);
-drop_in_checks!(sliding_mode::SlidingMode, sliding_mode_declares_exactly_its_dependencies, sliding_mode_outputs_through_the_c_api_are_the_models, jerk: true, extra: &[]);
-drop_in_checks!(backstepping::Backstepping, backstepping_declares_exactly_its_dependencies, backstepping_outputs_through_the_c_api_are_the_models, jerk: true, extra: &[]);
-// The QP solved at every sample, and no wall-clock time in the outputs.
-const MPC: &[(&str, f64)] = &[("control_period", 1e-3), ("measure_solve_time", 0.0)];
-
-/// Also a sample far from the reference, where the tilt constraints are active and
-/// couple the horizontal channels to the thrust (descending, so the desired tilt stays
-/// inside max_tilt).
-fn mpc_samples() -> Vec<Sample> {
-    let mut samples = drop_in_samples(true, true, MPC);
-    let mut far: Vec<(&'static str, f64)> = MPC.to_vec();
-    far.extend([
-        ("x_ref", 0.4),
-        ("y_ref", -0.4),
-        ("z_ref", -0.3),
-        ("psi_ref", 0.02),
-        ("thrust_min", 0.0),
-    ]);
-    samples.push(Sample::new(&far).after(3, 1e-2));
-    samples
-}
-
-#[test]
-fn mpc_declares_exactly_its_dependencies() {
-    check_dependencies::<mpc::Mpc>(&mpc_samples());
-}
-
-#[test]
-fn mpc_outputs_through_the_c_api_are_the_models() {
-    for sample in mpc_samples() {
-        check_against_the_model::<mpc::Mpc>(&sample, &drop_in_ranges(true), 400);
     }
 }
 

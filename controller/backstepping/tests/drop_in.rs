@@ -1,0 +1,3 @@
+//! Backstepping as every drop-in law is checked (`conformance::drop_in_tests!`).
+
+conformance::drop_in_tests!(backstepping::Backstepping);
