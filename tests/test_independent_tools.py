@@ -67,15 +67,15 @@ def test_fmusim_runs_every_fmu_with_its_defaults(name, version, interface, tmp_p
     log = done.stdout + done.stderr
     assert done.returncode == 0, log
     assert not re.search(r"\[(Error|Warning|Fatal)\]", log), log
-    r = read_csv(out)
-    assert r["time"][-1] == pytest.approx(10.0) and len(r["time"]) > 1000
-    for k, v in r.items():
-        assert np.all(np.isfinite(v)), k
+    theirs = read(out)
+    assert float(theirs["time"][-1]) == pytest.approx(10.0) and len(theirs["time"]) > 1000
+    for k, v in theirs.items():
+        assert np.all(np.isfinite(np.array(v, dtype=float))), k
     ours = tmp_path / "quadfmu.csv"
     done = run(QUADFMU, "run", fmu, "--interface", interface, "--quiet", "--out", ours)
     assert done.returncode == 0, done.stderr
     # The MPC's solve_time is a wall-clock reading: no two runs agree on it.
-    theirs = {k: v for k, v in read(out).items() if k != "solve_time"}
+    theirs.pop("solve_time", None)
     assert_equal_columns(read(ours), theirs, 1e-12, f"{name} {version} {interface}")
 
 

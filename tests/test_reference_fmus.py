@@ -62,6 +62,9 @@ def read(path):
     columns = {}
     for j, name in enumerate(header):
         cells = [r[j] for r in body]
+        if floats(cells) is not None:  # the common case, at numpy's speed
+            columns[name] = cells
+            continue
         split = [c.split(" ") for c in cells]
         numbers = all(number(part) is not None for s in split for part in s)
         if split and numbers and all(len(s) > 1 for s in split):
@@ -79,6 +82,14 @@ def number(text):
         return None
 
 
+def floats(cells):
+    """The cells as an array of floats, or None if one is not a number."""
+    try:
+        return np.array(cells, dtype=float)
+    except ValueError:
+        return None
+
+
 def assert_equal_columns(ours, theirs, tolerance, what):
     """Every column of `theirs` in `ours`, row for row: numbers to `tolerance` (relative to
     1 + |value|), Float32 ones as the same float (fmusim prints a float's shortest text,
@@ -87,6 +98,12 @@ def assert_equal_columns(ours, theirs, tolerance, what):
     worst = 0.0
     for name, cells in theirs.items():
         assert name in ours, f"{what}: no column {name} (have {sorted(ours)})"
+        x, y = floats(ours[name]), floats(cells)
+        if x is not None and y is not None and not name.startswith("Float32"):
+            # Numbers only: the same measure as below, at numpy's speed.
+            if len(y):
+                worst = max(worst, float(np.max(np.abs(x - y) / (1 + np.abs(y)))))
+            continue
         for k, (a, b) in enumerate(zip(ours[name], cells)):
             x, y = number(a), number(b)
             if x is None or y is None:

@@ -22,6 +22,8 @@ sys.path.insert(0, str(ROOT))
 from evaluation import masters  # noqa: E402
 
 SYSTEM = ROOT / "target" / "fmu" / "FormationWorld.ssp"
+# How long the masters but quadfmu run fly the system.
+OTHERS_STOP = 3.0
 COURSE = ROOT / "environment" / "world" / "resources" / "course.toml"
 RADIUS = 0.45  # the World's default vehicle_radius
 VEHICLES = 9
@@ -95,7 +97,9 @@ def flight(request, quadfmu_bin, tmp_path_factory):
         done = run(quadfmu_bin, "run", SYSTEM, "--strict", "--out", out)
         assert done.returncode == 0, done.stderr
         return request.param, read_csv(out), done.stdout, out
-    return request.param, masters.RUNNERS[request.param](str(SYSTEM)), None, None
+    # The other masters fly through the first collision (2.46 s) only: nine vehicles in
+    # fmpy.ssp take a minute and a half for the whole 10 s, which `quadfmu run` covers.
+    return request.param, masters.RUNNERS[request.param](str(SYSTEM), stop=OTHERS_STOP), None, None
 
 
 def test_clearances_are_the_geometry_of_the_flown_positions(flight):
@@ -125,7 +129,8 @@ def test_only_the_vehicle_flown_into_the_crate_collides(flight):
             assert r[f"world.clearance_{k}"][t > 0.5].min() > 0.1, (master, k)
     hit = r["world.clearance_9"] <= 0
     starts = t[1:][hit[1:] & ~hit[:-1]]
-    assert len(starts) == 2 and abs(starts[0] - 2.46) < 0.01 and abs(starts[1] - 8.628) < 0.01, (master, starts)
+    crashes = [2.46, 8.628] if t[-1] > 9.0 else [2.46]
+    assert len(starts) == len(crashes) and np.all(np.abs(starts - crashes) < 0.01), (master, starts)
     if "world.collision_9" in r:  # Booleans: not recorded by the libcosim runner
         assert np.all((r["world.collision_9"] != 0) == hit)
 
