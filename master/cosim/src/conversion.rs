@@ -1,13 +1,15 @@
-//! How a value changes on its way: unit conversion between connectors (or a parameter
-//! and its variable), SSP transformations on connections and parameter mappings, and
-//! the start value a parameter binding gives a variable.
+//! How a value changes on its way: the conversion a connection applies (unit
+//! conversion, then its SSP transformation), that of a component output recorded as a
+//! system output, and the start value a parameter binding (or a system connector) gives
+//! a variable. The units themselves: [`crate::units`].
 
 use anyhow::{Result, anyhow, bail};
-use model_description::read::{ScalarVariable, VarType};
+use model_description::read::{ModelDescription, ScalarVariable, VarType};
 
 use crate::ports::Conversion;
-use crate::slave::{Scalar, Slave, integer_value};
-use crate::ssp::{self, ConnectorType, End, ParameterValue, System, Transformation, Unit, Value};
+use crate::slave::{Scalar, integer_value};
+use crate::ssp::{Connection, End, ParameterValue, System, Transformation, Value};
+use crate::units::{component_connector_unit, scale, system_connector_unit, unit_of};
 
 /// `instance.connector`, or a system connector's name.
 pub fn show(e: &End) -> String {
@@ -17,102 +19,43 @@ pub fn show(e: &End) -> String {
     }
 }
 
-pub fn connector_unit(connectors: &[ssp::Connector], name: &str) -> Option<String> {
-    connectors
-        .iter()
-        .find(|k| k.name == name)
-        .and_then(|k| match &k.ty {
-            Some(ConnectorType::Real { unit }) => unit.clone(),
-            _ => None,
-        })
-}
-
-pub fn system_connector_unit(system: &System, name: &str) -> Option<String> {
-    connector_unit(&system.connectors, name)
-}
-
-/// A variable's unit: the SSD connector's if it gives one, else the FMU's.
-pub fn unit_of(v: &ScalarVariable, connector: Option<String>) -> Option<String> {
-    connector.or_else(|| v.unit.clone())
-}
-
-/// SI exponents, factor and offset of unit `name`, from the SSD's (and parameter sets')
-/// definitions, else from the FMUs'.
-fn unit_definition<'a>(system: &'a System, fmus: &[&'a Slave], name: &str) -> Option<&'a Unit> {
-    system
-        .units
-        .iter()
-        .find(|u| u.name == name)
-        .or_else(|| fmus.iter().find_map(|s| s.description.unit(name)))
-}
-
-/// `(factor, offset)` taking a value in unit `from` to unit `to`.
-pub fn unit_conversion(
-    system: &System,
-    fmus: &[&Slave],
-    from: Option<&str>,
-    to: Option<&str>,
-    label: &str,
-) -> Result<(f64, f64)> {
-    let (Some(from), Some(to)) = (from, to) else {
-        return Ok((1.0, 0.0));
-    };
-    if from == to {
-        return Ok((1.0, 0.0));
+/// `factor·x + offset` as a conversion (none for the identity).
+fn linear((f, o): (f64, f64)) -> Conversion {
+    if (f, o) == (1.0, 0.0) {
+        Conversion::Identity
+    } else {
+        Conversion::Linear(f, o)
     }
-    let defined = |u: &str| {
-        unit_definition(system, fmus, u).ok_or_else(|| anyhow!("{label}: the unit {u} has no definition (in the SSD, its parameter sets or the FMUs), so {from} cannot be converted to {to}"))
-    };
-    let (a, b) = (defined(from)?, defined(to)?);
-    if a.exponents != b.exponents {
-        bail!("{label}: {from} cannot be converted to {to}: they measure different quantities");
-    }
-    // SI = f_a·x + o_a = f_b·y + o_b  →  y = (f_a/f_b)·x + (o_a − o_b)/f_b
-    Ok((a.factor / b.factor, (a.offset - b.offset) / b.factor))
 }
 
-/// The conversion a connection applies: unit conversion (unless suppressed), then its
+/// The conversion connection `c` applies from output `out` (of the FMU `md_out`
+/// describes) to input `inp`: unit conversion (unless suppressed), then its
 /// transformation.
 pub fn conversion(
     system: &System,
-    slaves: &[Slave],
-    (sa, out, from): (usize, &ScalarVariable, &End),
-    (sb, inp, to): (usize, &ScalarVariable, &End),
-    transformation: Option<&Transformation>,
-    suppress: bool,
+    c: &Connection,
+    (md_out, out): (&ModelDescription, &ScalarVariable),
+    (md_in, inp): (&ModelDescription, &ScalarVariable),
     label: &str,
 ) -> Result<Conversion> {
-    let component_unit = |e: &End| {
-        e.element
-            .as_deref()
-            .and_then(|c| system.component(c))
-            .and_then(|c| connector_unit(&c.connectors, &e.connector))
-    };
-    match (out.ty, transformation) {
+    match (out.ty, c.transformation.as_ref()) {
         (VarType::Real, t) => {
-            let (mut f, mut o) = if suppress {
-                (1.0, 0.0)
-            } else {
-                unit_conversion(
-                    system,
-                    &[&slaves[sa], &slaves[sb]],
-                    unit_of(out, component_unit(from)).as_deref(),
-                    unit_of(inp, component_unit(to)).as_deref(),
-                    label,
-                )?
-            };
-            match t {
-                None => {}
-                Some(Transformation::Linear { factor, offset }) => {
-                    (f, o) = (factor * f, factor * o + offset);
-                }
-                Some(other) => bail!("{label}: {other:?} does not apply to Real values"),
+            let units = (
+                unit_of(out, component_connector_unit(system, &c.from)),
+                unit_of(inp, component_connector_unit(system, &c.to)),
+            );
+            let f_o = scale(
+                system,
+                &[md_out, md_in],
+                (units.0.as_deref(), units.1.as_deref()),
+                t,
+                c.suppress_unit_conversion,
+                label,
+            )?;
+            if let Some(other) = t.filter(|t| !matches!(t, Transformation::Linear { .. })) {
+                bail!("{label}: {other:?} does not apply to Real values");
             }
-            Ok(if (f, o) == (1.0, 0.0) {
-                Conversion::Identity
-            } else {
-                Conversion::Linear(f, o)
-            })
+            Ok(linear(f_o))
         }
         (_, None) => Ok(Conversion::Identity),
         (VarType::Integer | VarType::Enumeration, Some(Transformation::Integer(t))) => Ok(
@@ -143,11 +86,59 @@ pub fn conversion(
     }
 }
 
-/// The value a parameter binding gives variable `v` of `slave`: converted from the set's
-/// unit to the variable's, then transformed.
+/// The conversion of output `out` (of the FMU `md` describes) recorded as the system
+/// output connection `c` leads to: unit conversion (unless suppressed) to the system
+/// connector's unit, then a linear transformation.
+pub fn output_conversion(
+    system: &System,
+    c: &Connection,
+    md: &ModelDescription,
+    out: &ScalarVariable,
+    label: &str,
+) -> Result<Conversion> {
+    let from = unit_of(out, component_connector_unit(system, &c.from));
+    let to = system_connector_unit(system, &c.to.connector);
+    let f_o = scale(
+        system,
+        &[md],
+        (from.as_deref(), to.as_deref()),
+        c.transformation.as_ref(),
+        c.suppress_unit_conversion,
+        label,
+    )?;
+    Ok(linear(f_o))
+}
+
+/// The value system connector `value` gives variable `v` (of the FMU `md` describes)
+/// through connection `c`: that of a parameter binding of the variable (in the
+/// connector's unit where the binding gives none), then the connection's linear
+/// transformation.
+pub fn routed_start_value(
+    system: &System,
+    c: &Connection,
+    value: &ParameterValue,
+    md: &ModelDescription,
+    v: &ScalarVariable,
+) -> Result<Scalar> {
+    let mut routed = value.clone();
+    routed.target = c.to.clone();
+    if routed.unit.is_none() {
+        routed.unit = system_connector_unit(system, &c.from.connector);
+    }
+    let scalar = start_value(system, md, v, &routed)?;
+    Ok(match (&scalar, &c.transformation) {
+        (Scalar::Real(x), Some(Transformation::Linear { factor, offset })) => {
+            Scalar::Real(factor * x + offset)
+        }
+        _ => scalar,
+    })
+}
+
+/// The value parameter binding `p` gives variable `v` (of the FMU `md` describes):
+/// converted from the set's unit to the variable's, then transformed.
 pub fn start_value(
     system: &System,
-    slave: &Slave,
+    md: &ModelDescription,
     v: &ScalarVariable,
     p: &ParameterValue,
 ) -> Result<Scalar> {
@@ -165,26 +156,15 @@ pub fn start_value(
     };
     Ok(match (&p.value, v.ty) {
         (Value::Real(x), VarType::Real) => {
-            let (mut f, mut o) = if p.suppress_unit_conversion {
-                (1.0, 0.0)
-            } else {
-                let connector = p
-                    .target
-                    .element
-                    .as_deref()
-                    .and_then(|c| system.component(c))
-                    .and_then(|c| connector_unit(&c.connectors, &p.target.connector));
-                unit_conversion(
-                    system,
-                    &[slave],
-                    p.unit.as_deref(),
-                    unit_of(v, connector).as_deref(),
-                    &label,
-                )?
-            };
-            if let Some(Transformation::Linear { factor, offset }) = &p.transformation {
-                (f, o) = (factor * f, factor * o + offset);
-            }
+            let to = unit_of(v, component_connector_unit(system, &p.target));
+            let (f, o) = scale(
+                system,
+                &[md],
+                (p.unit.as_deref(), to.as_deref()),
+                p.transformation.as_ref(),
+                p.suppress_unit_conversion,
+                &label,
+            )?;
             Scalar::Real(f * x + o)
         }
         (Value::Integer(x), VarType::Integer | VarType::Enumeration) => map_int((*x).into())?,

@@ -5,6 +5,10 @@
 //! - [`ssp`]: reading a system (components, connectors, connections with transformations,
 //!   units, parameter sets and mappings, the default experiment);
 //! - [`slave`]: one FMU instance;
+//! - [`wiring`]: the system resolved against the FMUs' declared variables, before any
+//!   is instantiated (connections, system connectors, start values, recorded columns);
+//! - [`units`] and [`conversion`]: unit conversions, and what connections and parameter
+//!   bindings do to a value;
 //! - [`schedule`]: the order of gets and sets from the variable-level dependency graph;
 //! - [`simulation`]: the system's FMUs and how they are stepped ([`Algorithm`]);
 //! - [`run`]: the communication points of a run and the loop that feeds observers;
@@ -22,6 +26,8 @@ pub mod schedule;
 pub mod simulation;
 pub mod slave;
 pub mod ssp;
+pub mod units;
+pub mod wiring;
 
 pub use integrator::Solver;
 pub use model_description::read::VarType;

@@ -5,22 +5,21 @@
 //! exchange; inputs are set from those caches through each connection's conversion (unit
 //! conversion, then the SSP transformation). Recording reads the caches, so no value is
 //! fetched twice. The order of the gets and sets is the variable-level schedule of
-//! [`crate::schedule`].
+//! [`crate::schedule`]. What is connected to what comes resolved from
+//! [`crate::wiring`].
 
 use std::collections::HashMap;
 
 use anyhow::{Result, anyhow, bail};
-use model_description::read::{Primitive, ScalarVariable, VarType};
+use model_description::read::VarType;
 use model_description::{Causality, Variability};
 
-use crate::access::{Ty, ty_of};
-use crate::conversion::{
-    connector_unit, conversion, show, start_value, system_connector_unit, unit_conversion, unit_of,
-};
-use crate::ports::{Batch, Conversion, Key, Ports, Source};
+use crate::access::Ty;
+use crate::ports::{Batch, Conversion, Key, Ports};
 use crate::schedule::{Graph, Node, Step};
 use crate::slave::{Scalar, Slave, Unpacked};
-use crate::ssp::{Connection, End, ParameterValue, System, Transformation};
+use crate::ssp::System;
+use crate::wiring::{self, Declared, StartValue, Wiring, an, structural};
 
 /// How the FMUs are stepped and their values exchanged.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -115,21 +114,6 @@ struct Column {
     last: Option<(Vec<u8>, u64)>,
 }
 
-/// How a variable is written in a result file.
-fn column_type(v: &ScalarVariable) -> crate::results::ColumnType {
-    use crate::results::ColumnType;
-    match (v.ty, v.primitive) {
-        (VarType::Real, _) => ColumnType::Real,
-        (VarType::Boolean, _) => ColumnType::Boolean,
-        (VarType::String, _) => ColumnType::String,
-        (VarType::Binary, _) => ColumnType::Binary,
-        // Wider than 32 bits (or unsigned 32): written exactly, as 64-bit integers.
-        (_, Primitive::Int64 | Primitive::UInt32) => ColumnType::Int64,
-        (_, Primitive::UInt64) => ColumnType::UInt64,
-        _ => ColumnType::Integer,
-    }
-}
-
 /// The FMUs of a system, unpacked once (in parallel): simulations made from it share
 /// each FMU's folder and library.
 pub struct Library {
@@ -159,6 +143,15 @@ impl Library {
             fmus: unpacked.into_iter().collect::<Result<Vec<_>>>()?,
         })
     }
+
+    /// Each FMU's declared variables, under its instance name (what the wiring is
+    /// resolved against, before any instance exists).
+    pub fn declared(&self) -> Vec<Declared<'_>> {
+        self.fmus
+            .iter()
+            .map(|u| Declared::new(u.name(), u.description()))
+            .collect()
+    }
 }
 
 pub struct Simulation {
@@ -176,8 +169,8 @@ pub struct Simulation {
     pub columns: Vec<String>,
     column_sources: Vec<Column>,
     row: Vec<f64>,
-    /// Start values from the system (parameter bindings, system parameters and inputs).
-    start_values: Vec<(usize, usize, Scalar, String)>,
+    /// Start values from the system (system connectors' values, parameter bindings).
+    start_values: Vec<StartValue>,
     /// The text of the recorded String and Binary values, numbered as the rows hold
     /// them (shared with the result writer).
     pub texts: crate::results::Texts,
@@ -193,54 +186,6 @@ fn ty_index(ty: Ty) -> usize {
     ty as usize
 }
 
-/// `system`'s connections with each end that names a whole array (FMI 3.0) replaced by
-/// its elements, pairwise: `y → u` of two 3-element arrays is `y[1] → u[1]`, … .
-fn element_connections(system: &System, slaves: &[Slave]) -> Result<Vec<Connection>> {
-    let elements = |e: &End| -> Vec<String> {
-        let Some(slave) = e
-            .element
-            .as_deref()
-            .and_then(|n| slaves.iter().find(|s| s.name == n))
-        else {
-            return vec![e.connector.clone()];
-        };
-        if slave.index(&e.connector).is_some() {
-            return vec![e.connector.clone()];
-        }
-        let positions = slave.description.elements_of(&e.connector);
-        if positions.is_empty() {
-            return vec![e.connector.clone()];
-        }
-        positions
-            .iter()
-            .map(|&p| slave.description.variables[p].name.clone())
-            .collect()
-    };
-    let mut out = Vec::new();
-    for c in &system.connections {
-        let (from, to) = (elements(&c.from), elements(&c.to));
-        if from.len() != to.len() {
-            bail!(
-                "{}: connection {} -> {}: {} has {} elements, {} has {}",
-                c.at,
-                show(&c.from),
-                show(&c.to),
-                show(&c.from),
-                from.len(),
-                show(&c.to),
-                to.len()
-            );
-        }
-        for (a, b) in from.into_iter().zip(to) {
-            let mut e = c.clone();
-            e.from.connector = a;
-            e.to.connector = b;
-            out.push(e);
-        }
-    }
-    Ok(out)
-}
-
 impl Simulation {
     /// Loads every FMU of `system`, checks every connection, and plans the exchange.
     pub fn new(system: &System, options: Options) -> Result<Self> {
@@ -248,316 +193,47 @@ impl Simulation {
     }
 
     /// A simulation of `system` whose FMUs are instantiated from `library` (unpacked
-    /// once, shared by every simulation made from it).
+    /// once, shared by every simulation made from it). The wiring is resolved from the
+    /// FMUs' declared variables first, so a system wired wrong is refused before any
+    /// FMU is instantiated.
     pub fn from_library(system: &System, library: &Library, options: Options) -> Result<Self> {
-        let mut slaves = Vec::new();
-        for u in &library.fmus {
-            slaves.push(u.instantiate(options.solver)?);
-        }
-        let index: HashMap<&str, usize> = slaves
+        let fmus = library.declared();
+        let wiring = wiring::resolve(system, &fmus, &options)?;
+        let ports = wiring.ports(&fmus);
+        let slaves = library
+            .fmus
             .iter()
-            .enumerate()
-            .map(|(i, s)| (s.name.as_str(), i))
+            .map(|u| u.instantiate(options.solver))
+            .collect::<Result<Vec<_>>>()?;
+        Self::wired(slaves, ports, wiring, options)
+    }
+
+    /// The simulation of `slaves` wired as `wiring` says (`ports` its exchange), with the
+    /// exchange planned.
+    fn wired(
+        slaves: Vec<Slave>,
+        ports: Vec<Ports>,
+        wiring: Wiring,
+        options: Options,
+    ) -> Result<Self> {
+        let Wiring {
+            columns: recorded,
+            start_values,
+            warnings,
+            ..
+        } = wiring;
+        let columns: Vec<String> = recorded.iter().map(|c| c.name.clone()).collect();
+        let column_sources = recorded
+            .into_iter()
+            .map(|c| Column {
+                slave: c.slave,
+                ty: c.ty,
+                pos: c.pos,
+                conversion: c.conversion,
+                kind: c.kind,
+                last: None,
+            })
             .collect();
-        let mut warnings = Vec::new();
-        let connections = element_connections(system, &slaves)?;
-
-        // Every output of every FMU is of interest (recorded), unless the options name the
-        // few wanted; inputs as connected.
-        let wanted = |slave: &Slave, name: &str| match &options.outputs {
-            None => true,
-            Some(list) => {
-                list.iter().any(|o| *o == format!("{}.{name}", slave.name))
-                    || connections.iter().any(|c| {
-                        c.from.element.as_deref() == Some(slave.name.as_str())
-                            && c.from.connector == name
-                    })
-            }
-        };
-        let mut ports: Vec<Ports> = slaves.iter().map(|_| Ports::default()).collect();
-        let mut out_pos: HashMap<(usize, usize), (Ty, usize)> = HashMap::new();
-        for (s, slave) in slaves.iter().enumerate() {
-            for (vi, v) in slave.description.variables.iter().enumerate() {
-                let read = if options.all_variables {
-                    v.causality != Causality::Independent
-                } else {
-                    v.causality == Causality::Output
-                };
-                if !read || !wanted(slave, &v.name) {
-                    continue;
-                }
-                let Some(ty) = ty_of(v) else { continue };
-                let p = &mut ports[s];
-                let t = ty_index(ty);
-                out_pos.insert((s, vi), (ty, p.out_vars[t].len()));
-                p.out_vars[t].push(vi);
-                p.out_names[t].push(v.name.clone());
-            }
-            ports[s].allocate();
-        }
-
-        // System connectors: where their values come from, and where they go.
-        let system_value = |name: &str| -> Option<&ParameterValue> {
-            system
-                .parameters
-                .iter()
-                .rev()
-                .find(|p| p.target.element.is_none() && p.target.connector == name)
-        };
-        let mut start_values: Vec<(usize, usize, Scalar, String)> = Vec::new();
-        let mut in_pos: HashMap<(usize, usize), (Ty, usize)> = HashMap::new();
-        let mut column_sources = Vec::new();
-        let mut columns = Vec::new();
-        for (s, slave) in slaves.iter().enumerate() {
-            for t in Ty::ALL {
-                let p = &ports[s];
-                for (pos, name) in p.out_names[ty_index(t)].iter().enumerate() {
-                    let column = format!("{}.{name}", slave.name);
-                    // Read for the exchange, but not asked for: not recorded.
-                    if options
-                        .outputs
-                        .as_ref()
-                        .is_some_and(|o| !o.contains(&column))
-                    {
-                        continue;
-                    }
-                    let v = &slave.description.variables[p.out_vars[ty_index(t)][pos]];
-                    columns.push(if options.bare_columns {
-                        name.clone()
-                    } else {
-                        column
-                    });
-                    column_sources.push(Column {
-                        slave: s,
-                        ty: t,
-                        pos,
-                        conversion: Conversion::Identity,
-                        kind: column_type(v),
-                        last: None,
-                    });
-                }
-            }
-        }
-
-        for c in &connections {
-            let label = format!("{}: connection {} -> {}", c.at, show(&c.from), show(&c.to));
-            match (&c.from.element, &c.to.element) {
-                (Some(a), Some(b)) => {
-                    let (sa, sb) = (index[a.as_str()], index[b.as_str()]);
-                    let (va, vb) = (
-                        variable(&slaves[sa], &c.from.connector, &label)?,
-                        variable(&slaves[sb], &c.to.connector, &label)?,
-                    );
-                    let (out, inp) = (
-                        &slaves[sa].description.variables[va],
-                        &slaves[sb].description.variables[vb],
-                    );
-                    let parameter_link = out.causality == Causality::CalculatedParameter
-                        && inp.causality == Causality::Parameter;
-                    if !parameter_link {
-                        if out.causality != Causality::Output {
-                            bail!(
-                                "{label}: {}.{} is {}, not an output",
-                                a,
-                                out.name,
-                                out.causality
-                            );
-                        }
-                        if inp.causality != Causality::Input {
-                            bail!(
-                                "{label}: {}.{} is {}, not an input",
-                                b,
-                                inp.name,
-                                inp.causality
-                            );
-                        }
-                    }
-                    let ty = same_type(out, inp, &label)?;
-                    let conversion = conversion(
-                        system,
-                        &slaves,
-                        (sa, out, &c.from),
-                        (sb, inp, &c.to),
-                        c.transformation.as_ref(),
-                        c.suppress_unit_conversion,
-                        &label,
-                    )?;
-                    if parameter_link {
-                        warnings.push(format!(
-                            "{label}: calculated parameter to parameter connections are applied once, with the start value of {a}.{}",
-                            out.name
-                        ));
-                        continue;
-                    }
-                    let &(_, pos) = out_pos.get(&(sa, va)).ok_or_else(|| {
-                        anyhow!(
-                            "{label}: {a}.{} is not a value the exchange can carry",
-                            out.name
-                        )
-                    })?;
-                    add_input(
-                        &mut ports,
-                        &mut in_pos,
-                        sb,
-                        vb,
-                        inp,
-                        ty,
-                        Source {
-                            slave: sa,
-                            pos,
-                            conversion,
-                        },
-                        &label,
-                    )?;
-                }
-                (None, Some(b)) => {
-                    // A system connector into a component: a parameter or a constant input.
-                    let sb = index[b.as_str()];
-                    let vb = variable(&slaves[sb], &c.to.connector, &label)?;
-                    let inp = slaves[sb].description.variables[vb].clone();
-                    let Some(value) = system_value(&c.from.connector) else {
-                        warnings.push(format!(
-                            "{label}: the system connector {} has no value; {b}.{} keeps its start value",
-                            c.from.connector, inp.name
-                        ));
-                        continue;
-                    };
-                    let mut routed = value.clone();
-                    routed.target = c.to.clone();
-                    let connector_unit = system_connector_unit(system, &c.from.connector);
-                    if routed.unit.is_none() {
-                        routed.unit = connector_unit;
-                    }
-                    let scalar = start_value(system, &slaves[sb], &inp, &routed)?;
-                    let scalar = match (&scalar, &c.transformation) {
-                        (Scalar::Real(x), Some(Transformation::Linear { factor, offset })) => {
-                            Scalar::Real(factor * x + offset)
-                        }
-                        _ => scalar,
-                    };
-                    start_values.push((sb, vb, scalar, format!("{} via {}", value.at, c.at)));
-                }
-                (Some(a), None) => {
-                    // A component output to a system output: recorded under the system's name.
-                    let sa = index[a.as_str()];
-                    let va = variable(&slaves[sa], &c.from.connector, &label)?;
-                    let Some(&(ty, pos)) = out_pos.get(&(sa, va)) else {
-                        bail!("{label}: {a}.{} is not an output", c.from.connector);
-                    };
-                    let unit_from = unit_of(
-                        &slaves[sa].description.variables[va],
-                        system
-                            .component(a)
-                            .and_then(|k| connector_unit(&k.connectors, &c.from.connector)),
-                    );
-                    let unit_to = system_connector_unit(system, &c.to.connector);
-                    let mut factor_offset = if c.suppress_unit_conversion {
-                        (1.0, 0.0)
-                    } else {
-                        unit_conversion(
-                            system,
-                            &[&slaves[sa]],
-                            unit_from.as_deref(),
-                            unit_to.as_deref(),
-                            &label,
-                        )?
-                    };
-                    if let Some(Transformation::Linear { factor, offset }) = &c.transformation {
-                        factor_offset =
-                            (factor * factor_offset.0, factor * factor_offset.1 + offset);
-                    }
-                    columns.push(c.to.connector.clone());
-                    column_sources.push(Column {
-                        slave: sa,
-                        ty,
-                        pos,
-                        conversion: if factor_offset == (1.0, 0.0) {
-                            Conversion::Identity
-                        } else {
-                            Conversion::Linear(factor_offset.0, factor_offset.1)
-                        },
-                        kind: column_type(&slaves[sa].description.variables[va]),
-                        last: None,
-                    });
-                }
-                (None, None) => {
-                    warnings.push(format!("{label}: connections between two system connectors carry nothing in a top-level system; ignored"));
-                }
-            }
-        }
-
-        // Start values the system's parameter bindings give components.
-        for p in &system.parameters {
-            let (slave, name) = match &p.target.element {
-                Some(e) if index.contains_key(e.as_str()) => {
-                    (index[e.as_str()], p.target.connector.as_str())
-                }
-                Some(_) | None => {
-                    let whole = match &p.target.element {
-                        Some(e) => format!("{e}.{}", p.target.connector),
-                        None => p.target.connector.clone(),
-                    };
-                    if system.connectors.iter().any(|k| k.name == whole) {
-                        continue; // a system connector: routed by its connections above
-                    }
-                    bail!(
-                        "{}: parameter {whole}: there is no component or system connector of that name",
-                        p.at
-                    );
-                }
-            };
-            let vi = slaves[slave].index(name).ok_or_else(|| {
-                let elements = slaves[slave].description.elements_of(name).len();
-                let why = if elements > 0 {
-                    format!(
-                        "{}.{name} is an array of {elements} elements; a parameter set gives \
-                         each its own value ({name}[1], …)",
-                        slaves[slave].name
-                    )
-                } else {
-                    format!("{} has no variable of that name", slaves[slave].name)
-                };
-                anyhow!("{}: parameter {name}: {why}", p.at)
-            })?;
-            let v = slaves[slave].description.variables[vi].clone();
-            if v.causality == Causality::StructuralParameter {
-                bail!(
-                    "{}: parameter {name}: {}",
-                    p.at,
-                    structural(&slaves[slave].name, &v)
-                );
-            }
-            if !matches!(v.causality.as_str(), "parameter" | "input") {
-                bail!(
-                    "{}: parameter {name}: {}.{name} is a{} {}, not a parameter or input",
-                    p.at,
-                    slaves[slave].name,
-                    an(v.causality.as_str()),
-                    v.causality
-                );
-            }
-            let scalar = start_value(system, &slaves[slave], &v, p)?;
-            start_values.push((slave, vi, scalar, p.at.clone()));
-        }
-
-        // Inputs nobody feeds keep their start values: say so (an FMU run alone has no
-        // connections to forget).
-        for (s, slave) in slaves.iter().enumerate().filter(|_| !system.single) {
-            for (vi, v) in slave.description.variables.iter().enumerate() {
-                if v.causality == Causality::Input
-                    && !in_pos.contains_key(&(s, vi))
-                    && !start_values.iter().any(|(a, b, ..)| (*a, *b) == (s, vi))
-                {
-                    warnings.push(format!(
-                        "{}.{} is not connected: it keeps its start value {}",
-                        slave.name,
-                        v.name,
-                        v.start.as_deref().unwrap_or("(none declared)")
-                    ));
-                }
-            }
-        }
-
         let width = columns.len();
         let mut sim = Simulation {
             texts: crate::results::Texts::default(),
@@ -902,10 +578,10 @@ impl Simulation {
             s.setup(start, stop)?;
             s.enter_initialization()?;
         }
-        for (slave, vi, value, at) in self.start_values.clone() {
-            self.slaves[slave]
-                .set_value(vi, &value)
-                .map_err(|e| anyhow!("{at}: {e:#}"))?;
+        for v in &self.start_values {
+            self.slaves[v.slave]
+                .set_value(v.variable, &v.value)
+                .map_err(|e| anyhow!("{}: {e:#}", v.source))?;
         }
         for (instance, variable, text) in values {
             self.set_start_value(instance, variable, text)?;
@@ -1144,73 +820,6 @@ impl Simulation {
 
 /// A parameter name and the different values FMUs give it: (instance, value).
 pub type Disagreement = (String, Vec<(String, f64)>);
-
-fn an(word: &str) -> &'static str {
-    if word.starts_with(['a', 'e', 'i', 'o', 'u']) {
-        "n"
-    } else {
-        ""
-    }
-}
-
-fn variable(slave: &Slave, name: &str, label: &str) -> Result<usize> {
-    slave
-        .index(name)
-        .ok_or_else(|| anyhow!("{label}: {} has no variable \"{name}\"", slave.name))
-}
-
-fn same_type(out: &ScalarVariable, inp: &ScalarVariable, label: &str) -> Result<Ty> {
-    match (ty_of(out), ty_of(inp)) {
-        (Some(a), Some(b)) if a == b => Ok(a),
-        _ => bail!(
-            "{label}: type mismatch, {} is {} but {} is {}{}",
-            out.name,
-            out.ty.name(),
-            inp.name,
-            inp.ty.name(),
-            if out.ty == VarType::Clock || inp.ty == VarType::Clock {
-                " (Clocks are not supported)"
-            } else {
-                ""
-            }
-        ),
-    }
-}
-
-#[allow(clippy::too_many_arguments)]
-fn add_input(
-    ports: &mut [Ports],
-    in_pos: &mut HashMap<(usize, usize), (Ty, usize)>,
-    slave: usize,
-    vi: usize,
-    v: &ScalarVariable,
-    ty: Ty,
-    source: Source,
-    label: &str,
-) -> Result<()> {
-    if in_pos.contains_key(&(slave, vi)) {
-        bail!(
-            "{label}: {} is already connected; an input takes one connection",
-            v.name
-        );
-    }
-    let p = &mut ports[slave];
-    let t = ty_index(ty);
-    in_pos.insert((slave, vi), (ty, p.in_vars[t].len()));
-    p.in_vars[t].push(vi);
-    p.in_names[t].push(v.name.clone());
-    p.in_sources[t].push(source);
-    Ok(())
-}
-
-/// Why a structural parameter cannot be set.
-fn structural(instance: &str, v: &ScalarVariable) -> String {
-    format!(
-        "{instance}.{} is a structural parameter: the master sizes the FMU's arrays from its \
-         start value and does not change it (no Configuration Mode)",
-        v.name
-    )
-}
 
 /// Runs the operations of an exchange. `(t, h)`: the step a Gauss-Seidel round takes;
 /// an FMU that asks to end the simulation is noted in `ended`.

@@ -88,6 +88,16 @@ pub struct Unpacked {
 }
 
 impl Unpacked {
+    /// The instance name it is unpacked for.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Its modelDescription, read when unpacking.
+    pub fn description(&self) -> &ModelDescription {
+        &self.description
+    }
+
     /// Instantiates the FMU (on the thread that will drive it); a Model Exchange FMU is
     /// integrated with `solver`.
     pub fn instantiate(&self, solver: crate::integrator::Solver) -> Result<Slave> {
