@@ -111,7 +111,7 @@ pub struct Replay {
 /// … (pose; the reference of the trajectory with its number; its World collision flag and
 /// clearance: the slot `slots` gives it, else its number).
 pub fn load_all(path: &Path, slots: &[(usize, String)]) -> Result<Replay> {
-    let (header, rows) = read(path)?;
+    let (header, text) = read(path)?;
     let header: Vec<&str> = header.iter().map(String::as_str).collect();
     let mut wanted = wanted(path, &header)?;
     let vehicles = vehicles(&header);
@@ -170,12 +170,12 @@ pub fn load_all(path: &Path, slots: &[(usize, String)]) -> Result<Replay> {
         }
     }
     let max_rows = (MAX_VALUES / wanted.len().max(1)).clamp(1000, MAX_ROWS);
-    let columns = take(path, &header, &rows, &wanted, max_rows)?;
+    let columns = take(path, &header, &text, &wanted, max_rows)?;
     Ok(Replay { columns, vehicles })
 }
 
-/// The header and the data rows of a CSV results file.
-fn read(path: &Path) -> Result<(Vec<String>, Vec<String>)> {
+/// The header and the text of a CSV results file.
+fn read(path: &Path) -> Result<(Vec<String>, Vec<u8>)> {
     if matches!(
         path.extension().and_then(|e| e.to_str()),
         Some("parquet" | "pq")
@@ -185,19 +185,49 @@ fn read(path: &Path) -> Result<(Vec<String>, Vec<String>)> {
             path.display()
         ));
     }
-    let text = std::fs::read_to_string(path).map_err(|e| anyhow!("{}: {e}", path.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<String> = lines
-        .next()
-        .unwrap_or("")
-        .split(',')
-        .map(|h| h.trim().trim_matches('"').to_string())
+    let text = std::fs::read(path).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    let mut first = csv::StringRecord::new();
+    reader(&text)
+        .read_record(&mut first)
+        .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    // A name quoted after a space (`a, "b"`) is not a quoted field to CSV: drop its quotes.
+    let header = first
+        .iter()
+        .map(|h| h.trim_matches('"').to_string())
         .collect();
-    let rows = lines
-        .filter(|l| !l.trim().is_empty())
-        .map(str::to_string)
-        .collect();
-    Ok((header, rows))
+    Ok((header, text))
+}
+
+/// A reader of a results file: RFC 4180 (fmpy quotes its header, quadfmu does not),
+/// fields trimmed; a short row is named by its missing column (in `take`), not refused.
+fn reader(text: &[u8]) -> csv::Reader<&[u8]> {
+    csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(text)
+}
+
+/// The data rows of `text`, after its header: a line of blanks is none (an empty line is
+/// none to the reader already).
+fn rows<'a>(path: &'a Path, text: &'a [u8]) -> impl Iterator<Item = Result<csv::ByteRecord>> {
+    reader(text)
+        .into_byte_records()
+        .skip(1)
+        .filter(|r| !r.as_ref().is_ok_and(|r| r.len() == 1 && r[0].is_empty()))
+        .map(move |r| r.map_err(|e| anyhow!("{}: {e}", path.display())))
+}
+
+/// The line of `text` on which `record` starts (from 1).
+fn line(text: &[u8], record: &csv::ByteRecord) -> usize {
+    let start = record.position().map_or(0, |p| p.byte() as usize);
+    // The reader's position is where it began to read: before the empty lines it skipped.
+    let start = start
+        + text[start..]
+            .iter()
+            .take_while(|b| matches!(b, b'\r' | b'\n'))
+            .count();
+    1 + text[..start].iter().filter(|&&b| b == b'\n').count()
 }
 
 /// The columns the page plays: (name sent, column in the file).
@@ -244,34 +274,41 @@ fn wanted(path: &Path, header: &[&str]) -> Result<Vec<(String, usize)>> {
     Ok(wanted)
 }
 
-/// The `wanted` columns of `rows`, thinned evenly to at most `max_rows` (first and last
-/// kept).
+/// The `wanted` columns of the rows of `text`, thinned evenly to at most `max_rows` (first
+/// and last kept). Two passes over the text, the first to count the rows: only the rows
+/// kept are held, and only they need to be numbers.
 fn take(
     path: &Path,
     header: &[&str],
-    rows: &[String],
+    text: &[u8],
     wanted: &[(String, usize)],
     max_rows: usize,
 ) -> Result<Vec<(String, Vec<f64>)>> {
-    let stride = rows.len().div_ceil(max_rows).max(1);
+    let mut count: usize = 0;
+    for row in rows(path, text) {
+        row?;
+        count += 1;
+    }
+    let stride = count.div_ceil(max_rows).max(1);
     let mut columns: Vec<(String, Vec<f64>)> = wanted
         .iter()
         .map(|(n, _)| (n.clone(), Vec::new()))
         .collect();
-    for (k, row) in rows.iter().enumerate() {
-        if k % stride != 0 && k + 1 != rows.len() {
+    for (k, row) in rows(path, text).enumerate() {
+        if k % stride != 0 && k + 1 != count {
             continue;
         }
-        let fields: Vec<&str> = row.split(',').collect();
+        let row = row?;
         for ((_, c), (_, values)) in wanted.iter().zip(columns.iter_mut()) {
-            let v = fields
+            let v = row
                 .get(*c)
-                .and_then(|f| f.trim().parse::<f64>().ok())
+                .and_then(|f| std::str::from_utf8(f).ok())
+                .and_then(|f| f.parse::<f64>().ok())
                 .ok_or_else(|| {
                     anyhow!(
                         "{}: line {}: column {} is not a number",
                         path.display(),
-                        k + 2,
+                        line(text, &row),
                         header[*c]
                     )
                 })?;
@@ -376,6 +413,28 @@ mod tests {
         // One vehicle: no v-columns.
         let f = write("time,x,y,z,phi,theta,psi,omega[1]\n0,0,0,0,0,0,0,1\n");
         assert!(load_all(f.path(), &[]).unwrap().vehicles.is_empty());
+    }
+
+    /// RFC 4180: fmpy's quoted header, and a text column whose comma and quotes do not
+    /// shift the columns after it.
+    #[test]
+    fn reads_quoted_fields() {
+        let f = write(
+            "\"note\",\"time\",\"x\",\"y\",\"z\",\"phi\",\"theta\",\"psi\"\n\
+             \"a, \"\"b\"\"\",0, 1 ,2,3,0,0,0\n\n\"c\",0.5,1.5,2,3,0,0,0\n",
+        );
+        let cols = load(f.path()).unwrap();
+        let get = |n: &str| &cols.iter().find(|(k, _)| k == n).unwrap().1;
+        assert_eq!(get("time"), &vec![0.0, 0.5]);
+        assert_eq!(get("x"), &vec![1.0, 1.5]);
+    }
+
+    #[test]
+    fn names_the_file_and_line_of_a_bad_value() {
+        let f = write("time,x,y,z,phi,theta,psi\n0,0,0,0,0,0,0\n\n0.1,0,\"a,b\",0,0,0,0\n");
+        let err = load(f.path()).unwrap_err().to_string();
+        let expected = format!("{}: line 4: column y is not a number", f.path().display());
+        assert_eq!(err, expected);
     }
 
     #[test]

@@ -180,7 +180,8 @@ pub fn write(results: &Results, out: &Path) -> Result<(Vec<PathBuf>, Vec<String>
     std::fs::write(&md, report::markdown(results, &plots))
         .with_context(|| md.display().to_string())?;
     let csv = out.join("compare.csv");
-    std::fs::write(&csv, report::csv(results)).with_context(|| csv.display().to_string())?;
+    let text = report::csv(results).with_context(|| csv.display().to_string())?;
+    std::fs::write(&csv, text).with_context(|| csv.display().to_string())?;
     written.splice(0..0, [md, csv]);
     Ok((written, problems))
 }

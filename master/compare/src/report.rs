@@ -116,25 +116,35 @@ pub fn markdown(results: &Results, plots: &[(TrajectoryKind, Condition, PathBuf)
     out
 }
 
-/// One row per run.
-pub fn csv(results: &Results) -> String {
-    let mut out = String::from(
-        "controller,trajectory,condition,rms_x,rms_y,rms_z,rms_3d,max_error,max_tilt_deg,effort,saturated,settling,error\n",
-    );
+/// The columns of `compare.csv`.
+const CSV_HEADER: [&str; 13] = [
+    "controller",
+    "trajectory",
+    "condition",
+    "rms_x",
+    "rms_y",
+    "rms_z",
+    "rms_3d",
+    "max_error",
+    "max_tilt_deg",
+    "effort",
+    "saturated",
+    "settling",
+    "error",
+];
+
+/// One row per run, RFC 4180 (quoted only where a field needs it: an error's commas and
+/// quotes survive a round trip); numbers as Rust prints them, which every reader parses.
+pub fn csv(results: &Results) -> anyhow::Result<String> {
+    let mut out = csv::WriterBuilder::new()
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_writer(Vec::new());
+    out.write_record(CSV_HEADER)?;
     for o in &results.outcomes {
-        let _ = write!(
-            out,
-            "{},{},\"{}\",",
-            o.controller,
-            o.trajectory.name(),
-            o.condition.name
-        );
-        match &o.flight {
+        let (metrics, error) = match &o.flight {
             Ok(f) => {
                 let m = &f.metrics;
-                let _ = writeln!(
-                    out,
-                    "{},{},{},{},{},{},{},{},{},",
+                let values = [
                     m.rms[0],
                     m.rms[1],
                     m.rms[2],
@@ -143,15 +153,22 @@ pub fn csv(results: &Results) -> String {
                     m.max_tilt.to_degrees(),
                     m.effort,
                     m.saturated,
-                    m.settling
-                );
+                    m.settling,
+                ];
+                (values.map(|v| v.to_string()), "")
             }
-            Err(e) => {
-                let _ = writeln!(out, ",,,,,,,,,\"{}\"", e.replace('"', "'"));
-            }
-        }
+            Err(e) => (Default::default(), e.as_str()),
+        };
+        let mut fields = vec![
+            o.controller.as_str(),
+            o.trajectory.name(),
+            &o.condition.name,
+        ];
+        fields.extend(metrics.iter().map(String::as_str));
+        fields.push(error);
+        out.write_record(fields)?;
     }
-    out
+    Ok(String::from_utf8(out.into_inner()?)?)
 }
 
 #[cfg(test)]
@@ -193,20 +210,22 @@ mod tests {
 
     #[test]
     fn every_csv_row_has_every_column() {
-        let text = csv(&results());
-        let lines: Vec<&str> = text.lines().collect();
-        let columns = lines[0].split(',').count();
-        // Commas inside quotes do not count: the error is the only quoted field with one.
-        for line in &lines[1..] {
-            let outside_quotes = line
-                .split('"')
-                .step_by(2)
-                .map(|s| s.matches(',').count())
-                .sum::<usize>();
-            assert_eq!(outside_quotes + 1, columns, "{line}");
-        }
-        assert!(lines[1].ends_with(",inf,"), "{}", lines[1]);
-        assert!(lines[2].contains("'badly'"), "{}", lines[2]);
+        let text = csv(&results()).unwrap();
+        let mut reader = csv::Reader::from_reader(text.as_bytes());
+        let columns = reader.headers().unwrap().len();
+        assert_eq!(columns, CSV_HEADER.len());
+        let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+        assert!(rows.iter().all(|r| r.len() == columns), "{text}");
+        assert_eq!(&rows[0][11], "inf");
+        // The error's comma and quotes read back as written.
+        assert_eq!(&rows[1][12], "diverged, \"badly\" | here");
+        // Quoted only where a field needs it: the rows read as they did when every
+        // condition was quoted.
+        assert!(text.contains("\nA,circle,nominal,0.01,"), "{text}");
+        assert!(
+            text.ends_with(",\"diverged, \"\"badly\"\" | here\"\n"),
+            "{text}"
+        );
     }
 
     #[test]

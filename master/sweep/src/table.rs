@@ -72,23 +72,15 @@ pub fn header(campaign: &Campaign) -> Vec<String> {
     h
 }
 
-/// The header as the CSV's first line.
-fn header_line(campaign: &Campaign) -> String {
-    header(campaign)
-        .iter()
-        .map(|h| field(h))
-        .collect::<Vec<_>>()
-        .join(",")
-}
-
-/// A CSV field: quoted when it must be (RFC 4180), newlines made spaces.
-fn field(text: &str) -> String {
-    let text = text.replace(['\n', '\r'], " ");
-    if text.contains([',', '"']) {
-        format!("\"{}\"", text.replace('"', "\"\""))
-    } else {
-        text
-    }
+/// One CSV line (with its newline) of `fields`: RFC 4180, quoted only where a field must
+/// be, and newlines made spaces, so that every record is one line — the progress file is
+/// read a line at a time, to skip one an interruption cut short.
+fn line<'a>(fields: impl IntoIterator<Item = &'a str>) -> Result<Vec<u8>> {
+    let mut out = csv::WriterBuilder::new()
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_writer(Vec::new());
+    out.write_record(fields.into_iter().map(|f| f.replace(['\n', '\r'], " ")))?;
+    Ok(out.into_inner()?)
 }
 
 /// Numbers as Rust's shortest round-trip text: the CSV reads back to the same bits.
@@ -100,72 +92,75 @@ fn number(x: f64) -> String {
     }
 }
 
-pub fn csv_line(row: &Row) -> String {
-    let mut cells = vec![row.run.to_string()];
-    cells.extend(row.values.iter().map(|v| field(&v.text)));
-    cells.push(row.status.clone());
-    cells.push(field(&row.error));
-    cells.extend(row.metrics.iter().map(|&m| number(m)));
-    cells.join(",")
+/// The CSV line of `row`.
+pub fn csv_line(row: &Row) -> Result<Vec<u8>> {
+    let run = row.run.to_string();
+    let metrics = row.metrics.map(number);
+    let mut cells = vec![run.as_str()];
+    cells.extend(row.values.iter().map(|v| v.text.as_str()));
+    cells.extend([row.status.as_str(), row.error.as_str()]);
+    cells.extend(metrics.iter().map(String::as_str));
+    line(cells)
 }
 
-/// Splits a CSV line written by [`csv_line`] into its fields.
-fn split(line: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut cur = String::new();
-    let mut quoted = false;
-    let mut chars = line.chars().peekable();
-    while let Some(c) = chars.next() {
-        match (c, quoted) {
-            ('"', true) if chars.peek() == Some(&'"') => {
-                cur.push('"');
-                chars.next();
-            }
-            ('"', _) => quoted = !quoted,
-            (',', false) => out.push(std::mem::take(&mut cur)),
-            (c, _) => cur.push(c),
-        }
-    }
-    out.push(cur);
-    out
+/// The CSV line of the header.
+fn header_line(campaign: &Campaign) -> Result<Vec<u8>> {
+    line(header(campaign).iter().map(String::as_str))
+}
+
+/// The fields of one line of a table (without its newline).
+fn fields(line: &str) -> csv::Result<Vec<String>> {
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .from_reader(line.as_bytes());
+    let mut record = csv::StringRecord::new();
+    reader.read_record(&mut record)?;
+    Ok(record.iter().map(str::to_string).collect())
 }
 
 pub fn write_csv(path: &Path, campaign: &Campaign, rows: &[Row]) -> Result<()> {
-    let mut text = header_line(campaign);
-    text.push('\n');
+    let mut text = header_line(campaign)?;
     for r in rows {
-        text.push_str(&csv_line(r));
-        text.push('\n');
+        text.extend(csv_line(r)?);
     }
     std::fs::write(path, text).with_context(|| format!("{}", path.display()))
 }
 
-/// Reads a table written by [`write_csv`] (or the progress file) back into rows.
+/// Reads a table written by [`write_csv`] (or the progress file) back into rows. A line at
+/// a time, not as one CSV stream: a line an interruption cut short (inside a quoted field,
+/// say) is skipped, and the rows after it still read.
 pub fn read_csv(path: &Path, campaign: &Campaign) -> Result<Vec<Row>> {
     let file = File::open(path).with_context(|| format!("{}", path.display()))?;
     let mut lines = BufReader::new(file).lines();
-    match lines.next().transpose()? {
-        Some(h) if h == header_line(campaign) => {}
-        _ => bail!(
+    let at = |k: usize| format!("{}: line {}", path.display(), k + 1);
+    let first = lines.next().transpose().with_context(|| at(0))?;
+    let header = first
+        .as_deref()
+        .map(fields)
+        .transpose()
+        .with_context(|| at(0))?;
+    if header.as_ref() != Some(&self::header(campaign)) {
+        bail!(
             "{}: not this campaign's table (its header differs)",
             path.display()
-        ),
+        );
     }
     let n = campaign.parameters().len();
     let mut rows = Vec::new();
-    for (k, line) in lines.enumerate() {
-        let line = line?;
+    for (k, line) in lines.enumerate().map(|(k, l)| (k + 1, l)) {
+        let line = line.with_context(|| at(k))?;
         if line.trim().is_empty() {
             continue;
         }
-        let f = split(&line);
+        let f = fields(&line).with_context(|| at(k))?;
         // A line cut short by an interruption is not a row.
         if f.len() != 3 + n + METRICS.len() {
             continue;
         }
         let run: u64 = f[0]
             .parse()
-            .map_err(|_| anyhow!("{}: line {}: bad run number", path.display(), k + 2))?;
+            .map_err(|_| anyhow!("{}: bad run number {:?}", at(k), f[0]))?;
         let values = f[1..=n]
             .iter()
             .map(|t| Value {
@@ -204,7 +199,8 @@ impl Progress {
             read_csv(path, campaign)?
         } else {
             let mut f = File::create(path).with_context(|| format!("{}", path.display()))?;
-            writeln!(f, "{}", header_line(campaign))?;
+            f.write_all(&header_line(campaign)?)
+                .with_context(|| format!("{}", path.display()))?;
             Vec::new()
         };
         let mut file = OpenOptions::new().append(true).open(path)?;
@@ -217,7 +213,8 @@ impl Progress {
     }
 
     pub fn append(&mut self, row: &Row) -> Result<()> {
-        writeln!(self.file, "{}", csv_line(row))?;
+        // One write of the whole line: an interruption cuts it short less often.
+        self.file.write_all(&csv_line(row)?)?;
         self.file.flush()?;
         Ok(())
     }
@@ -383,5 +380,28 @@ mod tests {
         );
         assert!(back[1].metrics.iter().all(|m| m.is_nan()));
         write_parquet(&dir.path().join("t.parquet"), &c, &rows).unwrap();
+    }
+
+    /// A line cut short inside a quoted field is skipped, and the rows after it read: the
+    /// table is read a line at a time.
+    #[test]
+    fn a_cut_line_is_skipped() {
+        let c = Campaign::parse("[grid]\n\"a.s\" = [\"x,y\", \"q\"]").unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.csv");
+        let header = "run,a.s,status,error,rms_x,rms_y,rms_z,max_yaw,overshoot_pct,settling_s";
+        let text = format!(
+            "{header}\n0,\"x,y\",ok,,1.0,,,,,\n1,\"x,\n2,q,failed,\"a, \"\"b\"\"\",,,,,,\n"
+        );
+        std::fs::write(&path, text).unwrap();
+        let rows = read_csv(&path, &c).unwrap();
+        assert_eq!(rows.len(), 2);
+        assert_eq!((rows[0].run, rows[0].values[0].text.as_str()), (0, "x,y"));
+        assert_eq!((rows[1].run, rows[1].error.as_str()), (2, "a, \"b\""));
+        // A bad row is named by file and line.
+        std::fs::write(&path, format!("{header}\n\nx,q,ok,,,,,,,\n")).unwrap();
+        let err = read_csv(&path, &c).unwrap_err().to_string();
+        let expected = format!("{}: line 3: bad run number \"x\"", path.display());
+        assert_eq!(err, expected);
     }
 }
