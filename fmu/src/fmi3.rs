@@ -9,7 +9,7 @@
 //! Value references are 1-based positions in `<ModelVariables>` (the FMI 2.0 reference
 //! plus one, then `time` and the event indicators: `model_description::xml3`). Each call's
 //! references are turned into the table's at the boundary ([`table_refs`]); inside,
-//! `time` and the indicators follow the table ([`extra`]). What the FMUs do not offer (clocks, Scheduled
+//! `time` and the indicators follow the table (`Table::extra`). What the FMUs do not offer (clocks, Scheduled
 //! Execution, configuration mode, event mode in Co-Simulation, adjoint derivatives,
 //! intermediate update, types other than Float64, Int32, Enumeration (Int64), Boolean
 //! and String) is refused with fmi3Error and a message saying so.
@@ -27,12 +27,14 @@ use model_description::{Causality, Dependencies, Kind, Role, ScalarType};
 use smallvec::SmallVec;
 
 use crate::Model;
+use crate::call::Version;
 use crate::fmi2::{self, Failure, Outcome, READABLE, WRITABLE, instance, put, run_named, slice};
 use crate::fmi2::{slice_mut, text};
 use crate::instance::{ALL_STATES, Instance};
 use crate::logger::Logger;
 use crate::sys::{fmi2EventInfo, fmi2Status, fmi2Status_fmi2Error};
 use crate::sys3::*;
+use crate::table::Extra;
 
 fn status(s: fmi2Status) -> fmi3Status {
     // fmi3OK … fmi3Error have the values of fmi2OK … fmi2Error.
@@ -314,45 +316,6 @@ fn fmi3_ref(i: u32) -> u32 {
     reference(i as usize)
 }
 
-/// The table type a get or set function takes, and its FMI 3.0 name.
-type Typed = (ScalarType, &'static str);
-const FLOAT64: Typed = (ScalarType::Real, "Float64");
-const INTEGER: Typed = (ScalarType::Integer, "Int32 or Enumeration");
-const BOOLEAN: Typed = (ScalarType::Boolean, "Boolean");
-const STRING: Typed = (ScalarType::String, "String");
-
-/// A variable's FMI 3.0 type, as its modelDescription declares it.
-fn fmi3_type<M>(v: &model_description::Variable<M>) -> &'static str {
-    match v.kind {
-        Kind::Real { .. } => "Float64",
-        Kind::Integer { .. } => "Int32",
-        Kind::Enumeration { .. } => "Enumeration",
-        Kind::Boolean { .. } => "Boolean",
-        Kind::String { .. } => "String",
-    }
-}
-
-/// Refuses, in FMI 3.0's words, table references whose variables are not of the type
-/// `ty` a function takes (`time` and the event indicators are Float64).
-fn of_type<M: Model>(inst: &Instance<M>, refs: &[u32], (ty, name): Typed) -> Result<(), String> {
-    for &r in refs {
-        let what = match inst.table.variables.get(r as usize) {
-            Some(v) if v.scalar_type() == ty => continue,
-            Some(v) => format!("{} of type {}", v.name, fmi3_type(v)),
-            None if ty == ScalarType::Real => continue,
-            None => match extra(inst, r) {
-                Some(Extra::Indicator(k)) => format!("event_indicator[{}] of type Float64", k + 1),
-                _ => "time, of type Float64".to_string(),
-            },
-        };
-        return Err(format!(
-            "value reference {} is {what}, not {name}",
-            fmi3_ref(r)
-        ));
-    }
-    Ok(())
-}
-
 /// Runs `body` with the table references of the arrays `arrays` (pointer, length, name)
 /// that an FMI 2.0 body takes, which knows the table's variables only (not `time` or the
 /// event indicators); a reference it cannot take is refused under `function`.
@@ -362,7 +325,7 @@ fn of_type<M: Model>(inst: &Instance<M>, refs: &[u32], (ty, name): Typed) -> Res
 unsafe fn with_refs<M: Model, const N: usize>(
     c: fmi3Instance,
     function: &str,
-    ty: Option<Typed>,
+    ty: Option<ScalarType>,
     arrays: [(*const u32, usize, &str); N],
     body: impl FnOnce([Refs; N]) -> fmi2Status,
 ) -> fmi3Status {
@@ -372,9 +335,9 @@ unsafe fn with_refs<M: Model, const N: usize>(
             // SAFETY: as the function's contract says.
             *slot = table_refs(inst, unsafe { slice(p, n, what)? })?;
             if let Some(ty) = ty {
-                of_type(inst, slot, ty)?;
+                inst.table.check_types(slot, ty, Version::Fmi3)?;
             }
-            if let Some(&r) = slot.iter().find(|&&r| extra(inst, r).is_some()) {
+            if let Some(&r) = slot.iter().find(|&&r| inst.table.extra(r).is_some()) {
                 return Err(format!(
                     "{what}: value reference {} is time or an event indicator, which {function} \
                      does not take",
@@ -391,25 +354,9 @@ unsafe fn with_refs<M: Model, const N: usize>(
     status(body(refs))
 }
 
-/// What a value reference beyond the table is in FMI 3.0.
-enum Extra {
-    Time,
-    Indicator(usize),
-}
-
-fn extra<M: Model>(inst: &Instance<M>, vr: u32) -> Option<Extra> {
-    let n = inst.table.variables.len();
-    let indicators = M::INFO.model_exchange.map_or(0, |m| m.event_indicators);
-    match (vr as usize).checked_sub(n)? {
-        0 => Some(Extra::Time),
-        k if k <= indicators => Some(Extra::Indicator(k - 1)),
-        _ => None,
-    }
-}
-
 /// The Float64 value of `vr`, for a call that names `time` or an event indicator.
 fn float64<M: Model>(inst: &mut Instance<M>, vr: u32, z: &mut Vec<f64>) -> Result<f64, String> {
-    match extra(inst, vr) {
+    match inst.table.extra(vr) {
         None => {
             let mut v = [0.0];
             inst.get_reals(&[vr], &mut v)?;
@@ -438,7 +385,7 @@ fn float64<M: Model>(inst: &mut Instance<M>, vr: u32, z: &mut Vec<f64>) -> Resul
 unsafe fn getter<M: Model, T>(
     c: fmi3Instance,
     function: &str,
-    ty: Typed,
+    ty: ScalarType,
     (vr, n, values, n_values): (*const fmi3ValueReference, usize, *mut T, usize),
     body: impl FnOnce(&mut Instance<M>, &[u32], &mut [T]) -> Outcome,
 ) -> fmi3Status {
@@ -453,7 +400,7 @@ unsafe fn getter<M: Model, T>(
             )
         };
         let refs = table_refs(inst, vrs)?;
-        of_type(inst, &refs, ty)?;
+        inst.table.check_types(&refs, ty, Version::Fmi3)?;
         body(inst, &refs, out)
     })
 }
@@ -465,7 +412,7 @@ unsafe fn getter<M: Model, T>(
 unsafe fn setter<M: Model, T>(
     c: fmi3Instance,
     function: &str,
-    ty: Typed,
+    ty: ScalarType,
     (vr, n, values, n_values): (*const fmi3ValueReference, usize, *const T, usize),
     body: impl FnOnce(&mut Instance<M>, &[u32], &[T]) -> Outcome,
 ) -> fmi3Status {
@@ -480,7 +427,7 @@ unsafe fn setter<M: Model, T>(
             )
         };
         let refs = table_refs(inst, vrs)?;
-        of_type(inst, &refs, ty)?;
+        inst.table.check_types(&refs, ty, Version::Fmi3)?;
         body(inst, &refs, vals)
     })
 }
@@ -497,7 +444,7 @@ pub unsafe fn get_float64<M: Model>(
         getter::<M, _>(
             c,
             "fmi3GetFloat64",
-            FLOAT64,
+            ScalarType::Real,
             (vr, n, values, n_values),
             |inst, vrs, out| {
                 inst.refresh_outputs()?;
@@ -527,10 +474,13 @@ pub unsafe fn set_float64<M: Model>(
         setter::<M, _>(
             c,
             "fmi3SetFloat64",
-            FLOAT64,
+            ScalarType::Real,
             (vr, n, values, n_values),
             |inst, vrs, vals| {
-                if let Some((r, e)) = vrs.iter().find_map(|&r| extra(inst, r).map(|e| (r, e))) {
+                if let Some((r, e)) = vrs
+                    .iter()
+                    .find_map(|&r| inst.table.extra(r).map(|e| (r, e)))
+                {
                     let what = match e {
                         Extra::Time => "time is the independent variable (set it with fmi3SetTime)",
                         Extra::Indicator(_) => "an event indicator is computed by the model",
@@ -588,7 +538,7 @@ pub unsafe fn get_int32<M: Model>(
         getter::<M, _>(
             c,
             "fmi3GetInt32",
-            INTEGER,
+            ScalarType::Integer,
             (vr, n, values, n_values),
             |inst, vrs, out| {
                 integer_kind(inst, vrs, false)?;
@@ -611,7 +561,7 @@ pub unsafe fn set_int32<M: Model>(
         setter::<M, _>(
             c,
             "fmi3SetInt32",
-            INTEGER,
+            ScalarType::Integer,
             (vr, n, values, n_values),
             |inst, vrs, vals| {
                 integer_kind(inst, vrs, false)?;
@@ -633,7 +583,7 @@ pub unsafe fn get_int64<M: Model>(
         getter::<M, _>(
             c,
             "fmi3GetInt64",
-            INTEGER,
+            ScalarType::Integer,
             (vr, n, values, n_values),
             |inst, vrs, out| {
                 integer_kind(inst, vrs, true)?;
@@ -661,7 +611,7 @@ pub unsafe fn set_int64<M: Model>(
         setter::<M, _>(
             c,
             "fmi3SetInt64",
-            INTEGER,
+            ScalarType::Integer,
             (vr, n, values, n_values),
             |inst, vrs, vals| {
                 integer_kind(inst, vrs, true)?;
@@ -692,7 +642,7 @@ pub unsafe fn get_boolean<M: Model>(
         getter::<M, _>(
             c,
             "fmi3GetBoolean",
-            BOOLEAN,
+            ScalarType::Boolean,
             (vr, n, values, n_values),
             |inst, vrs, out| {
                 inst.refresh_outputs()?;
@@ -717,7 +667,7 @@ pub unsafe fn set_boolean<M: Model>(
         setter::<M, _>(
             c,
             "fmi3SetBoolean",
-            BOOLEAN,
+            ScalarType::Boolean,
             (vr, n, values, n_values),
             |inst, vrs, vals| Ok(inst.set_booleans(vrs, vals)?),
         )
@@ -739,7 +689,7 @@ pub unsafe fn get_string<M: Model>(
         with_refs::<M, 1>(
             c,
             "fmi3GetString",
-            Some(STRING),
+            Some(ScalarType::String),
             [(vr, n, "valueReferences")],
             |[r]| fmi2::get_string::<M>(c, r.as_ptr(), n, values),
         )
@@ -761,7 +711,7 @@ pub unsafe fn set_string<M: Model>(
         with_refs::<M, 1>(
             c,
             "fmi3SetString",
-            Some(STRING),
+            Some(ScalarType::String),
             [(vr, n, "valueReferences")],
             |[r]| fmi2::set_string::<M>(c, r.as_ptr(), n, values),
         )
@@ -872,7 +822,7 @@ fn dependencies_of<M: Model>(inst: &Instance<M>, given: u32) -> Result<Vec<u32>,
     let inputs: Vec<usize> = (0..variables.len())
         .filter(|&i| variables[i].causality == Causality::Input)
         .collect();
-    let mut on: Vec<usize> = match (variables.get(vr as usize), extra(inst, vr)) {
+    let mut on: Vec<usize> = match (variables.get(vr as usize), inst.table.extra(vr)) {
         (Some(v), _) if v.causality == Causality::Output => {
             let deps = Dependencies::of(variables)?;
             let (_, d) = deps

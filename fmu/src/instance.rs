@@ -545,30 +545,30 @@ impl<M: Model> Instance<M> {
     /// `fmi2GetReal` into `out` (outputs already refreshed by the caller).
     #[inline]
     pub fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), String> {
-        let table = self.table;
+        let (table, version) = (self.table, self.version());
         for (slot_out, &vr) in out.iter_mut().zip(vrs) {
-            let slot = table.slot(vr, ScalarType::Real)?;
+            let slot = table.slot(vr, ScalarType::Real, version)?;
             *slot_out = self.load_real(vr, slot);
         }
         Ok(())
     }
 
     pub fn get_integers(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), String> {
-        let table = self.table;
+        let (table, version) = (self.table, self.version());
         for (slot_out, &vr) in out.iter_mut().zip(vrs) {
-            let slot = table.slot(vr, ScalarType::Integer)?;
+            let slot = table.slot(vr, ScalarType::Integer, version)?;
             *slot_out = self.load_integer(vr, slot);
         }
         Ok(())
     }
 
     pub fn get_boolean(&mut self, vr: u32) -> Result<bool, String> {
-        self.table.slot(vr, ScalarType::Boolean)?;
+        self.table.slot(vr, ScalarType::Boolean, self.version())?;
         Ok(*self.boolean_field(vr))
     }
 
     pub fn get_string(&mut self, vr: u32) -> Result<String, String> {
-        self.table.slot(vr, ScalarType::String)?;
+        self.table.slot(vr, ScalarType::String, self.version())?;
         Ok(self.string_field(vr).clone())
     }
 

@@ -6,11 +6,39 @@ use std::any::{Any, TypeId};
 use std::sync::{Mutex, OnceLock};
 
 use model_description::{Causality, Check, Dependencies, Enumeration, Field, Kind, ScalarType};
-use model_description::{Variability, Variable};
+use model_description::{Variability, Variable, xml3};
 
 use crate::Model;
 use crate::call::{Call, Version};
 use crate::instance::State;
+
+/// What an FMI 3.0 value reference after the table's variables is.
+pub(crate) enum Extra {
+    Time,
+    Indicator(usize),
+}
+
+/// A variable's type as `version`'s modelDescription declares it.
+fn type_name<M>(v: &Variable<M>, version: Version) -> &'static str {
+    match (version, &v.kind) {
+        (Version::Fmi2, _) => v.scalar_type().as_str(),
+        (Version::Fmi3, Kind::Real { .. }) => "Float64",
+        (Version::Fmi3, Kind::Integer { .. }) => "Int32",
+        (Version::Fmi3, Kind::Enumeration { .. }) => "Enumeration",
+        (Version::Fmi3, Kind::Boolean { .. }) => "Boolean",
+        (Version::Fmi3, Kind::String { .. }) => "String",
+    }
+}
+
+/// The type an FMI 3.0 function of the table's type `ty` takes.
+fn fmi3_name(ty: ScalarType) -> &'static str {
+    match ty {
+        ScalarType::Real => "Float64",
+        ScalarType::Integer => "Int32 or Enumeration",
+        ScalarType::Boolean => "Boolean",
+        ScalarType::String => "String",
+    }
+}
 
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Slot {
@@ -151,12 +179,38 @@ impl<M: Model> Table<M> {
         self.default_guid.get_or_init(|| crate::guid::<M>()).clone()
     }
 
-    /// The slot of `vr` if it has type `ty`; otherwise why not.
+    /// The slot of `vr` if it has type `ty`; otherwise why not, in `version`'s words.
     #[inline]
-    pub fn slot(&self, vr: u32, ty: ScalarType) -> Result<&Slot, String> {
+    pub fn slot(&self, vr: u32, ty: ScalarType, version: Version) -> Result<&Slot, String> {
         match self.slots.get(vr as usize) {
             Some(s) if s.ty == ty => Ok(s),
-            _ => Err(self.wrong_type(vr, ty)),
+            _ => Err(self.wrong_type(vr, ty, version)),
+        }
+    }
+
+    /// Refuses the first of `vrs` that is not of type `ty`, in `version`'s words. The FMI
+    /// 3.0 getters and setters check a whole call before their bodies run, which refresh
+    /// outputs first and read `time` and the event indicators (after the variables, both
+    /// Float64) apart.
+    pub fn check_types(&self, vrs: &[u32], ty: ScalarType, version: Version) -> Result<(), String> {
+        let fits = |vr: u32| match self.slots.get(vr as usize) {
+            Some(s) => s.ty == ty,
+            None => version == Version::Fmi3 && ty == ScalarType::Real,
+        };
+        match vrs.iter().find(|&&vr| !fits(vr)) {
+            Some(&vr) => Err(self.wrong_type(vr, ty, version)),
+            None => Ok(()),
+        }
+    }
+
+    /// What FMI 3.0 value reference `vr` after the table's variables is (FMI 2.0 has no
+    /// such references).
+    pub fn extra(&self, vr: u32) -> Option<Extra> {
+        let indicators = M::INFO.model_exchange.map_or(0, |m| m.event_indicators);
+        match (vr as usize).checked_sub(self.variables.len())? {
+            0 => Some(Extra::Time),
+            k if k <= indicators => Some(Extra::Indicator(k - 1)),
+            _ => None,
         }
     }
 
@@ -177,23 +231,32 @@ impl<M: Model> Table<M> {
 
     #[cold]
     fn not_settable_as(&self, vr: u32, ty: ScalarType, state: State, version: Version) -> String {
-        match self.slot(vr, ty) {
+        match self.slot(vr, ty, version) {
             Ok(_) => self.not_settable(vr, state, version),
             Err(e) => e,
         }
     }
 
+    /// Why `vr` is not of type `ty`, with the references and type names of `version`
+    /// (FMI 3.0: 1-based references; Float64, Int32, Enumeration where FMI 2.0 has Real
+    /// and Integer).
     #[cold]
-    fn wrong_type(&self, vr: u32, ty: ScalarType) -> String {
-        match self.variables.get(vr as usize) {
-            Some(v) => format!(
-                "value reference {vr} is {} of type {}, not {}",
-                v.name,
-                v.scalar_type().as_str(),
-                ty.as_str()
-            ),
-            None => format!("there is no variable with value reference {vr}"),
-        }
+    fn wrong_type(&self, vr: u32, ty: ScalarType, version: Version) -> String {
+        let what = match (self.variables.get(vr as usize), version) {
+            (Some(v), _) => format!("{} of type {}", v.name, type_name(v, version)),
+            (None, Version::Fmi2) => {
+                return format!("there is no variable with value reference {vr}");
+            }
+            (None, Version::Fmi3) => match self.extra(vr) {
+                Some(Extra::Indicator(k)) => format!("event_indicator[{}] of type Float64", k + 1),
+                _ => "time, of type Float64".to_string(),
+            },
+        };
+        let (vr, wanted) = match version {
+            Version::Fmi2 => (vr, ty.as_str()),
+            Version::Fmi3 => (xml3::reference(vr as usize), fmi3_name(ty)),
+        };
+        format!("value reference {vr} is {what}, not {wanted}")
     }
 
     pub fn name(&self, vr: u32) -> &str {
