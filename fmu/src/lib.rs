@@ -19,6 +19,10 @@ mod model_exchange;
 pub mod panic;
 mod snapshot;
 mod table;
+// For tests and benchmarks (here, in the FMUs' crates, in the conformance checks): a
+// crate of its own would depend on this one and make a cycle with this crate's tests.
+#[doc(hidden)]
+pub mod testing;
 
 pub use call::{Call, Version};
 pub use fmi_sys::fmi2 as sys;

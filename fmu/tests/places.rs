@@ -9,7 +9,6 @@ mod common;
 
 use fmu::model_description::units::ONE;
 use fmu::model_description::{DefaultExperiment, Field, ModelInfo, Variable};
-use fmu::sys::*;
 use fmu::{Logger, Model, ModelError, field, fmi2};
 use serde::{Deserialize, Serialize};
 
@@ -83,27 +82,10 @@ impl Model for Staged {
 
 #[test]
 fn a_value_inside_an_enum_is_set_where_the_variant_keeps_it() {
-    let callbacks = common::callbacks();
-    let name = c"staged";
-    let guid = std::ffi::CString::new(fmu::guid::<Staged>().unwrap()).unwrap();
+    let c = fmu::testing::initializing::<Staged>("staged", common::shared());
     let (gain, y) = (0u32, 1u32);
     // SAFETY: valid arguments, as a master passes them; the instance is freed at the end.
     unsafe {
-        let c = fmi2::instantiate::<Staged>(
-            name.as_ptr(),
-            fmi2Type_fmi2CoSimulation,
-            guid.as_ptr(),
-            std::ptr::null(),
-            &callbacks,
-            0,
-            0,
-        );
-        assert!(!c.is_null());
-        assert_eq!(
-            fmi2::setup_experiment::<Staged>(c, 0, 0.0, 0.0, 0, 0.0),
-            common::OK
-        );
-        assert_eq!(fmi2::enter_initialization_mode::<Staged>(c), common::OK);
         assert_eq!(fmi2::exit_initialization_mode::<Staged>(c), common::OK);
         assert_eq!(fmi2::do_step::<Staged>(c, 0.0, 0.1, 1), common::OK);
         // Now in Flight: the gain is the variant's second field.

@@ -2,7 +2,6 @@
 //! call of the model's step (the difference is the export layer's), and `fmi2GetReal` /
 //! `fmi2SetReal` of a master's step. Run with `make bench`; criterion prints the times.
 
-use std::ffi::CString;
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -17,38 +16,17 @@ const STEP: f64 = 1e-3;
 /// # Safety
 /// The caller frees the instance once, with fmi2FreeInstance.
 unsafe fn hovering(dynamics: i32) -> fmi2Component {
-    let callbacks = fmi2CallbackFunctions {
-        logger: None,
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: std::ptr::null_mut(),
-    };
-    let name = CString::new("bench").unwrap();
-    let guid = CString::new(fmu::guid::<Quadrotor>().unwrap()).unwrap();
     let vr = |n: &str| {
         <Quadrotor as fmu::Model>::variables()
             .iter()
             .position(|v| v.name == n)
             .unwrap() as u32
     };
+    // The exported functions below take the instance the layer made: both are the layer's
+    // calls for Quadrotor.
+    let c = fmu::testing::initializing::<Quadrotor>("bench", &fmu::testing::SILENT);
     // SAFETY: the component is a live instance made by `hovering`; arrays match their lengths.
     unsafe {
-        let c = fmi2Instantiate(
-            name.as_ptr(),
-            fmi2Type_fmi2CoSimulation,
-            guid.as_ptr(),
-            std::ptr::null(),
-            &callbacks,
-            0,
-            0,
-        );
-        assert!(!c.is_null());
-        assert_eq!(
-            fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0),
-            fmi2Status_fmi2OK
-        );
-        assert_eq!(fmi2EnterInitializationMode(c), fmi2Status_fmi2OK);
         let w = airframe::TABLE1.hover_speed();
         let vrs = [
             vr("omega_cmd[1]"),

@@ -197,7 +197,13 @@ unsafe impl Send for Shared {}
 
 static SHARED: std::sync::LazyLock<Shared> = std::sync::LazyLock::new(|| Shared(callbacks()));
 
-/// A new instance named `name` (each test its own name, so logs do not mix).
+/// The callbacks every instance of these tests gets: its messages to [`log_of`].
+pub fn shared() -> &'static fmi2CallbackFunctions {
+    &SHARED.0
+}
+
+/// A new instance named `name` (each test its own name, so logs do not mix); a failure
+/// shows what the instance logged.
 pub fn instantiate(name: &str) -> fmi2Component {
     let callbacks = &SHARED.0;
     let name = CString::new(name).unwrap();

@@ -303,40 +303,11 @@ fn exchange_dependencies<M: Model>(
     }
 }
 
-/// Callbacks without a logger (the checks read statuses, not messages), alive for the
-/// whole process as FMI 2.0 asks of a master.
-struct Callbacks(fmi2CallbackFunctions);
-
-// SAFETY: no logger and a NULL environment: nothing in it is ever dereferenced or written.
-unsafe impl Sync for Callbacks {}
-
-static CALLBACKS: Callbacks = Callbacks(fmi2CallbackFunctions {
-    logger: None,
-    allocateMemory: None,
-    freeMemory: None,
-    stepFinished: None,
-    componentEnvironment: std::ptr::null_mut(),
-});
-
-/// A new Co-Simulation instance of `M` with its built-in start values; the caller frees it
-/// with `fmi2::free_instance`.
+/// A new Co-Simulation instance of `M` with its built-in start values, without a logger
+/// (the checks read statuses, not messages); the caller frees it with
+/// `fmi2::free_instance`.
 pub fn instantiate<M: Model>() -> fmi2Component {
-    let name = CString::new("conformance").unwrap();
-    let guid = CString::new(fmu::guid::<M>().unwrap()).unwrap();
-    // SAFETY: valid NUL-terminated strings for the call; the callbacks are static.
-    let c = unsafe {
-        fmi2::instantiate::<M>(
-            name.as_ptr(),
-            fmi2Type_fmi2CoSimulation,
-            guid.as_ptr(),
-            std::ptr::null(),
-            &CALLBACKS.0,
-            0,
-            0,
-        )
-    };
-    assert!(!c.is_null(), "fmi2Instantiate of {}", M::INFO.model_name);
-    c
+    fmu::testing::instantiate::<M>("conformance", &fmu::testing::SILENT)
 }
 
 /// A small deterministic random number generator (xorshift64*): the checks must repeat
