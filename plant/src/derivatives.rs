@@ -24,19 +24,17 @@ pub(crate) enum BodyAt<T: RealField + Copy> {
     Rigid(SVector<T, 13>),
 }
 
-impl Outputs {
-    fn from_flat(v: [f64; OUTPUTS]) -> Outputs {
-        let take = |from: usize, n: usize| v[from..from + n].to_vec();
-        Outputs {
-            position: take(0, 3).try_into().expect("3"),
-            attitude: take(3, 3).try_into().expect("3"),
-            velocity: take(6, 3).try_into().expect("3"),
-            rates: take(9, 3).try_into().expect("3"),
-            omega: take(12, 4).try_into().expect("4"),
-            acceleration: take(16, 3).try_into().expect("3"),
-            specific_force: take(19, 3).try_into().expect("3"),
-            quaternion: take(22, 4).try_into().expect("4"),
-        }
+fn from_flat(v: [f64; OUTPUTS]) -> Outputs {
+    let take = |from: usize, n: usize| v[from..from + n].to_vec();
+    Outputs {
+        position: take(0, 3).try_into().expect("3"),
+        attitude: take(3, 3).try_into().expect("3"),
+        velocity: take(6, 3).try_into().expect("3"),
+        rates: take(9, 3).try_into().expect("3"),
+        omega: take(12, 4).try_into().expect("4"),
+        acceleration: take(16, 3).try_into().expect("3"),
+        specific_force: take(19, 3).try_into().expect("3"),
+        quaternion: take(22, 4).try_into().expect("4"),
     }
 }
 
@@ -134,7 +132,7 @@ impl Quadrotor {
             }
             let body = BodyAt::Rigid(SVector::<Dual64, 13>::from_fn(|i, _| x[i]));
             let omega = self.rotor_speeds_at(&x, cmd);
-            d.out = Outputs::from_flat(self.outputs_at(&body, omega, wind).map(|v| v.eps));
+            d.out = from_flat(self.outputs_at(&body, omega, wind).map(|v| v.eps));
         } else {
             // Co-Simulation: the outputs against the inputs at the step's states.
             let body = match &self.body {
@@ -142,7 +140,7 @@ impl Quadrotor {
                 Body::Rigid(x) => BodyAt::Rigid(x.map(Dual64::from)),
             };
             let omega = self.omega.map(Dual64::from);
-            d.out = Outputs::from_flat(self.outputs_at(&body, omega, wind).map(|v| v.eps));
+            d.out = from_flat(self.outputs_at(&body, omega, wind).map(|v| v.eps));
         }
         Ok(d)
     }
@@ -183,7 +181,7 @@ mod tests {
         let body = BodyAt::Rigid(SVector::<f64, 13>::from_fn(|i, _| m.me.x[i]));
         let omega = std::array::from_fn(|i| m.me.x[13 + i]);
         let flat = m.outputs_at(&body, omega, m.wind);
-        let published = Outputs::from_flat(flat);
+        let published = from_flat(flat);
         let o = &m.out;
         let pairs = [
             (published.position, o.position),

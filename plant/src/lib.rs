@@ -109,21 +109,8 @@ impl Parameters {
     }
 }
 
-/// The published outputs.
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-pub struct Outputs {
-    pub position: [f64; 3],
-    pub attitude: [f64; 3],
-    pub velocity: [f64; 3],
-    pub rates: [f64; 3],
-    pub omega: [f64; 4],
-    /// Inertial acceleration of the centre of mass.
-    pub acceleration: [f64; 3],
-    /// What an accelerometer at the centre of mass measures: `Rᵀ(a + g·e_z)`, body frame.
-    pub specific_force: [f64; 3],
-    /// The attitude quaternion (w, x, y, z), body to inertial.
-    pub quaternion: [f64; 4],
-}
+/// The published outputs: the bus's State.
+pub use bus::State as Outputs;
 
 /// The body's state in the representation of the selected `dynamics`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -135,10 +122,10 @@ pub enum Body {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Quadrotor {
     pub params: Parameters,
-    pub omega_cmd: [f64; 4],
+    pub omega_cmd: bus::RotorCommand,
     /// Wind velocity at the vehicle, inertial frame (inputs `wind_x, wind_y, wind_z`), held
     /// over a communication step.
-    pub wind: [f64; 3],
+    pub wind: bus::Wind,
     pub out: Outputs,
     pub body: Body,
     /// Actual rotor speeds (the motor state).

@@ -25,6 +25,11 @@ pub static DYNAMICS: Enumeration = Enumeration {
 
 type V = Variable<Quadrotor>;
 
+// Where the Quadrotor keeps the bus's messages.
+bus::port!(Command: Quadrotor => bus::RotorCommand, omega_cmd);
+bus::port!(Out: Quadrotor => bus::State, out);
+bus::port!(WindIn: Quadrotor => bus::Wind, wind);
+
 const PI: f64 = std::f64::consts::PI;
 const HALF_PI: f64 = std::f64::consts::FRAC_PI_2;
 
@@ -61,29 +66,28 @@ pub fn table() -> Vec<V> {
     // With aerodynamics on, the acceleration feels the wind at once; as Model Exchange with
     // ideal motors, the commands too.
     const LOAD: &[&str] = &["omega_cmd[1]", "omega_cmd[2]", "omega_cmd[3]", "omega_cmd[4]", "wind_x", "wind_y", "wind_z"];
-    let mut table = vec![
-        // Inputs
-        V::input("omega_cmd[1]", ROTOR_SPEED, "Commanded speed of rotor 1 (CCW, at (-l, -l))", field!(omega_cmd[0])),
-        V::input("omega_cmd[2]", ROTOR_SPEED, "Commanded speed of rotor 2 (CCW, at (+l, +l))", field!(omega_cmd[1])),
-        V::input("omega_cmd[3]", ROTOR_SPEED, "Commanded speed of rotor 3 (CW, at (-l, +l))", field!(omega_cmd[2])),
-        V::input("omega_cmd[4]", ROTOR_SPEED, "Commanded speed of rotor 4 (CW, at (+l, -l))", field!(omega_cmd[3])),
-        // Outputs
-        V::output("x", METER, "Position x of the centre of mass, inertial frame", field!(out.position[0])).initially_depends_on(&["x0"]),
-        V::output("y", METER, "Position y of the centre of mass, inertial frame", field!(out.position[1])).initially_depends_on(&["y0"]),
-        V::output("z", METER, "Altitude z of the centre of mass (up), inertial frame", field!(out.position[2])).initially_depends_on(&["z0"]),
-        V::output("phi", RADIAN, "Roll angle (ZYX Euler), in (-pi, pi]", field!(out.attitude[0])).within(Range(-PI, PI)).initially_depends_on(ATTITUDE0),
-        V::output("theta", RADIAN, "Pitch angle (ZYX Euler), in [-pi/2, pi/2]", field!(out.attitude[1])).within(Range(-HALF_PI, HALF_PI)).initially_depends_on(ATTITUDE0),
-        V::output("psi", RADIAN, "Yaw angle (ZYX Euler), continuous: counts whole turns, returns to its start after a loop", field!(out.attitude[2])).initially_depends_on(ATTITUDE0),
-        V::output("vx", METER_PER_SECOND, "Velocity x, inertial frame", field!(out.velocity[0])).initially_depends_on(&["vx0"]),
-        V::output("vy", METER_PER_SECOND, "Velocity y, inertial frame", field!(out.velocity[1])).initially_depends_on(&["vy0"]),
-        V::output("vz", METER_PER_SECOND, "Velocity z, inertial frame", field!(out.velocity[2])).initially_depends_on(&["vz0"]),
-        V::output("p", RADIAN_PER_SECOND, "Body roll rate (seed dynamics: d(phi)/dt)", field!(out.rates[0])).initially_depends_on(&["p0"]),
-        V::output("q", RADIAN_PER_SECOND, "Body pitch rate (seed dynamics: d(theta)/dt)", field!(out.rates[1])).initially_depends_on(&["q0"]),
-        V::output("r", RADIAN_PER_SECOND, "Body yaw rate (seed dynamics: d(psi)/dt)", field!(out.rates[2])).initially_depends_on(&["r0"]),
-        V::output("omega[1]", ROTOR_SPEED, "Actual speed of rotor 1", field!(out.omega[0])).within(NonNegative).depends_on(&["omega_cmd[1]"]).initially_depends_on(&["omega_max"]),
-        V::output("omega[2]", ROTOR_SPEED, "Actual speed of rotor 2", field!(out.omega[1])).within(NonNegative).depends_on(&["omega_cmd[2]"]).initially_depends_on(&["omega_max"]),
-        V::output("omega[3]", ROTOR_SPEED, "Actual speed of rotor 3", field!(out.omega[2])).within(NonNegative).depends_on(&["omega_cmd[3]"]).initially_depends_on(&["omega_max"]),
-        V::output("omega[4]", ROTOR_SPEED, "Actual speed of rotor 4", field!(out.omega[3])).within(NonNegative).depends_on(&["omega_cmd[4]"]).initially_depends_on(&["omega_max"]),
+    // Inputs, then the kinematic outputs and the rotor speeds: the bus's RotorCommand and State.
+    let mut table: Vec<V> = bus::inputs::<Quadrotor, Command>(&["omega_cmd"]).into_iter().collect();
+    table.extend(bus::outputs::<Quadrotor, Out>(&["position", "attitude", "velocity", "rates", "omega"]).map(|v| {
+        let initially: &'static [&'static str] = match v.name.as_str() {
+            "x" => &["x0"], "y" => &["y0"], "z" => &["z0"],
+            "vx" => &["vx0"], "vy" => &["vy0"], "vz" => &["vz0"],
+            "p" => &["p0"], "q" => &["q0"], "r" => &["r0"],
+            "phi" | "theta" | "psi" => ATTITUDE0,
+            _ => &["omega_max"],
+        };
+        let v = match v.name.as_str() {
+            "phi" => v.within(Range(-PI, PI)),
+            "theta" => v.within(Range(-HALF_PI, HALF_PI)),
+            "omega[1]" => v.within(NonNegative).depends_on(&["omega_cmd[1]"]),
+            "omega[2]" => v.within(NonNegative).depends_on(&["omega_cmd[2]"]),
+            "omega[3]" => v.within(NonNegative).depends_on(&["omega_cmd[3]"]),
+            "omega[4]" => v.within(NonNegative).depends_on(&["omega_cmd[4]"]),
+            _ => v,
+        };
+        v.initially_depends_on(initially)
+    }));
+    table.extend([
         // Vehicle (seed Table 1)
         V::parameter("m", unit(KILOGRAM), Positive, "Mass", field!(params.frame.m)),
         V::parameter("Jx", unit(KILOGRAM_METER2), Positive, "Moment of inertia about x_b", field!(params.frame.jx)),
@@ -120,17 +124,11 @@ pub fn table() -> Vec<V> {
         V::parameter("p0", unit(RADIAN_PER_SECOND), Finite, "Initial body roll rate", field!(params.rates0[0])),
         V::parameter("q0", unit(RADIAN_PER_SECOND), Finite, "Initial body pitch rate", field!(params.rates0[1])),
         V::parameter("r0", unit(RADIAN_PER_SECOND), Finite, "Initial body yaw rate", field!(params.rates0[2])),
-        // Sensor outputs and aerodynamics (appended, so the value references above stay)
-        V::output("ax", METER_PER_SECOND2, "Inertial acceleration x of the centre of mass (0 while resting on the ground)", field!(out.acceleration[0])).depends_on(LOAD).initially_depends_on(ACCELERATION0),
-        V::output("ay", METER_PER_SECOND2, "Inertial acceleration y of the centre of mass", field!(out.acceleration[1])).depends_on(LOAD).initially_depends_on(ACCELERATION0),
-        V::output("az", METER_PER_SECOND2, "Inertial acceleration z of the centre of mass", field!(out.acceleration[2])).depends_on(LOAD).initially_depends_on(ACCELERATION0),
-        V::output("specific_force_x", METER_PER_SECOND2, "Specific force (what an accelerometer at the CoM reads) along x_b: R^T (a + g e_z)", field!(out.specific_force[0])).depends_on(LOAD).initially_depends_on(ACCELERATION0),
-        V::output("specific_force_y", METER_PER_SECOND2, "Specific force along y_b", field!(out.specific_force[1])).depends_on(LOAD).initially_depends_on(ACCELERATION0),
-        V::output("specific_force_z", METER_PER_SECOND2, "Specific force along z_b (+g at rest)", field!(out.specific_force[2])).depends_on(LOAD).initially_depends_on(ACCELERATION0),
-        V::output("q_w", ONE, "Attitude quaternion, scalar part (body to inertial)", field!(out.quaternion[0])).initially_depends_on(ATTITUDE0),
-        V::output("q_x", ONE, "Attitude quaternion, x part", field!(out.quaternion[1])).initially_depends_on(ATTITUDE0),
-        V::output("q_y", ONE, "Attitude quaternion, y part", field!(out.quaternion[2])).initially_depends_on(ATTITUDE0),
-        V::output("q_z", ONE, "Attitude quaternion, z part", field!(out.quaternion[3])).initially_depends_on(ATTITUDE0),
+    ]);
+    // Sensor outputs and aerodynamics (appended, so the value references above stay)
+    table.extend(bus::outputs::<Quadrotor, Out>(&["acceleration", "specific_force"]).map(|v| v.depends_on(LOAD).initially_depends_on(ACCELERATION0)));
+    table.extend(bus::outputs::<Quadrotor, Out>(&["quaternion"]).map(|v| v.initially_depends_on(ATTITUDE0)));
+    table.extend([
         V::parameter("drag_x", unit(KILOGRAM_PER_METER), NonNegative, "Parasitic drag coefficient of the body along x_b: D = -|v_a| c_D v_a (air-relative velocity v_a); 0 = off", field!(params.aero.body_drag[0])),
         V::parameter("drag_y", unit(KILOGRAM_PER_METER), NonNegative, "Parasitic drag coefficient along y_b", field!(params.aero.body_drag[1])),
         V::parameter("drag_z", unit(KILOGRAM_PER_METER), NonNegative, "Parasitic drag coefficient along z_b", field!(params.aero.body_drag[2])),
@@ -138,10 +136,10 @@ pub fn table() -> Vec<V> {
         V::parameter("rotor_drag_axial", unit(KILOGRAM_PER_RADIAN), NonNegative, "Rotor drag along the rotor axis (inflow term), k_z", field!(params.aero.rotor_drag_axial)),
         V::parameter("flapping", unit(KILOGRAM_METER_PER_RADIAN), NonNegative, "Blade flapping moment: M_i = -k_flap omega_i (v_i x e3), per rotor; 0 = off", field!(params.aero.flapping)),
         V::parameter("rotor_radius", unit(METER), NonNegative, "Rotor radius for ground effect (Cheeseman-Bennett, bounded below half a radius); 0 = off", field!(params.aero.rotor_radius)),
-        V::input("wind_x", METER_PER_SECOND, "Wind velocity x at the vehicle, inertial frame (the Wind FMU's output); the aerodynamic terms act on the air-relative velocity", field!(wind[0])),
-        V::input("wind_y", METER_PER_SECOND, "Wind velocity y at the vehicle, inertial frame", field!(wind[1])),
-        V::input("wind_z", METER_PER_SECOND, "Wind velocity z at the vehicle, inertial frame (up)", field!(wind[2])),
-    ];
+    ]);
+    table.extend(bus::inputs::<Quadrotor, WindIn>(&["wind"]).describe(&[
+        ("wind_x", "Wind velocity x at the vehicle, inertial frame (the Wind FMU's output); the aerodynamic terms act on the air-relative velocity"),
+    ]));
     // Model Exchange's states and derivatives, appended: the value references above stay.
     table.extend(states!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16));
     // Appended after the states: every value reference above stays.

@@ -91,49 +91,39 @@ impl Parameters {
     }
 }
 
-/// Position and its derivatives up to snap, and the yaw.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct Reference {
-    pub position: [f64; 3],
-    pub velocity: [f64; 3],
-    pub acceleration: [f64; 3],
-    pub jerk: [f64; 3],
-    pub snap: [f64; 3],
-    pub psi: f64,
-}
+/// Position and its derivatives up to snap, and the yaw: the bus's message.
+pub use bus::Reference;
 
-impl Reference {
-    /// Every output a number — or why not: parameters so large that a derivative (a
-    /// circle's `radius·angular_rate⁴`, say) overflows.
-    fn check(&self, time: f64) -> Result<(), ModelError> {
-        const NAMES: [[&str; 3]; 5] = [
-            ["x_ref", "y_ref", "z_ref"],
-            ["vx_ref", "vy_ref", "vz_ref"],
-            ["ax_ref", "ay_ref", "az_ref"],
-            ["jx_ref", "jy_ref", "jz_ref"],
-            ["sx_ref", "sy_ref", "sz_ref"],
-        ];
-        let values = [
-            self.position,
-            self.velocity,
-            self.acceleration,
-            self.jerk,
-            self.snap,
-        ];
-        let named = NAMES
-            .iter()
-            .flatten()
-            .zip(values.iter().flatten())
-            .chain([(&"psi_ref", &self.psi)]);
-        match named.into_iter().find(|(_, x)| !x.is_finite()) {
-            None => Ok(()),
-            Some((name, x)) => Err(format!(
-                "{name} = {x} at t = {time}: the shape's parameters are too large for its \
-                 derivatives to be numbers"
-            )
-            .into()),
-        }
-    }
+/// Every output a number — or why not: parameters so large that a derivative (a
+/// circle's `radius·angular_rate⁴`, say) overflows.
+fn check(r: &Reference, time: f64) -> Result<(), ModelError> {
+    // In the order of the bus's names below.
+    const FIELDS: [&str; 6] = [
+        "position",
+        "velocity",
+        "acceleration",
+        "jerk",
+        "snap",
+        "psi",
+    ];
+    let values = r
+        .position
+        .iter()
+        .chain(&r.velocity)
+        .chain(&r.acceleration)
+        .chain(&r.jerk)
+        .chain(&r.snap)
+        .chain([&r.psi]);
+    let Some((i, x)) = values.enumerate().find(|(_, x)| !x.is_finite()) else {
+        return Ok(());
+    };
+    let names = bus::names::<Reference>(&FIELDS);
+    let name = names.get(i).copied().unwrap_or("an output");
+    Err(format!(
+        "{name} = {x} at t = {time}: the shape's parameters are too large for its \
+         derivatives to be numbers"
+    )
+    .into())
 }
 
 /// One sinusoidal axis `c + a·sin(w·t + phase)` and its first four derivatives.
@@ -149,15 +139,13 @@ fn sine(c: f64, a: f64, w: f64, t: f64, phase: f64) -> [f64; 5] {
     ]
 }
 
-impl Reference {
-    /// Sets axis `i` from its derivatives 0..=4.
-    fn set_axis(&mut self, i: usize, d: [f64; 5]) {
-        self.position[i] = d[0];
-        self.velocity[i] = d[1];
-        self.acceleration[i] = d[2];
-        self.jerk[i] = d[3];
-        self.snap[i] = d[4];
-    }
+/// Sets axis `i` of `r` from its derivatives 0..=4.
+fn set_axis(r: &mut Reference, i: usize, d: [f64; 5]) {
+    r.position[i] = d[0];
+    r.velocity[i] = d[1];
+    r.acceleration[i] = d[2];
+    r.jerk[i] = d[3];
+    r.snap[i] = d[4];
 }
 
 impl Parameters {
@@ -207,15 +195,16 @@ impl Parameters {
                 // cos(θ) = sin(θ + π/2): the x axis is a sine a quarter turn ahead.
                 let quarter = std::f64::consts::FRAC_PI_2;
                 let (w, p) = (self.angular_rate, self.phase);
-                r.set_axis(0, sine(cx, self.radius, w, t, p + quarter));
-                r.set_axis(1, sine(cy, self.radius, w, t, p));
+                set_axis(&mut r, 0, sine(cx, self.radius, w, t, p + quarter));
+                set_axis(&mut r, 1, sine(cy, self.radius, w, t, p));
             }
             Shape::Helix => {
                 let quarter = std::f64::consts::FRAC_PI_2;
                 let (w, p) = (self.angular_rate, self.phase);
-                r.set_axis(0, sine(cx, self.radius, w, t, p + quarter));
-                r.set_axis(1, sine(cy, self.radius, w, t, p));
-                r.set_axis(
+                set_axis(&mut r, 0, sine(cx, self.radius, w, t, p + quarter));
+                set_axis(&mut r, 1, sine(cy, self.radius, w, t, p));
+                set_axis(
+                    &mut r,
                     2,
                     [
                         self.altitude + self.climb_rate * t,
@@ -233,14 +222,14 @@ impl Parameters {
                 } else {
                     self.frequency_ratio
                 };
-                r.set_axis(0, sine(cx, self.amplitude[0], w, t, self.phase));
-                r.set_axis(1, sine(cy, self.amplitude[1], w * ratio, t, 0.0));
+                set_axis(&mut r, 0, sine(cx, self.amplitude[0], w, t, self.phase));
+                set_axis(&mut r, 1, sine(cy, self.amplitude[1], w * ratio, t, 0.0));
             }
             Shape::MinSnap => {
                 if let Some(spline) = spline {
                     let d = spline.at(t);
                     for i in 0..3 {
-                        r.set_axis(i, d.map(|derivative| derivative[i]));
+                        set_axis(&mut r, i, d.map(|derivative| derivative[i]));
                     }
                 }
             }
@@ -357,7 +346,7 @@ impl Model for Trajectory {
         self.refresh_spline()?;
         let spline = self.spline.as_ref().map(|(_, s)| s);
         self.out = self.params.at(self.time, spline);
-        self.out.check(self.time)
+        check(&self.out, self.time)
     }
 
     // Model Exchange: no states; the reference is a function of the time the master sets.

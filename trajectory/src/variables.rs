@@ -1,4 +1,5 @@
-//! The Trajectory's variable table. Output names are the CascadedPid's input names.
+//! The Trajectory's variable table: its outputs are the bus's Reference, which the
+//! controllers read.
 
 use fmu::field;
 use fmu::model_description::units::*;
@@ -48,6 +49,8 @@ pub static SHAPE: Enumeration = Enumeration {
 };
 
 type V = Variable<Trajectory>;
+
+bus::port!(Out: Trajectory => bus::Reference, out);
 
 // In Initialization Mode the outputs depend on the parameters of the shapes that use
 // them (the String parameters waypoints and waypoints_file too, for min_snap; FMI 2.0
@@ -125,24 +128,25 @@ const DZ: &[&str] = &["shape", "shape_override", "waypoints", "waypoints_file"];
 pub fn table() -> Vec<V> {
     use Check::*;
     let unit = Some;
-    vec![
-        // Outputs
-        V::output("x_ref", METER, "Reference position x", field!(out.position[0])).initially_depends_on(X),
-        V::output("y_ref", METER, "Reference position y", field!(out.position[1])).initially_depends_on(Y),
-        V::output("z_ref", METER, "Reference altitude z", field!(out.position[2])).initially_depends_on(Z),
-        V::output("vx_ref", METER_PER_SECOND, "Reference velocity x", field!(out.velocity[0])).initially_depends_on(DX),
-        V::output("vy_ref", METER_PER_SECOND, "Reference velocity y", field!(out.velocity[1])).initially_depends_on(DY),
-        V::output("vz_ref", METER_PER_SECOND, "Reference velocity z", field!(out.velocity[2])).initially_depends_on(VZ),
-        V::output("ax_ref", METER_PER_SECOND2, "Reference acceleration x", field!(out.acceleration[0])).initially_depends_on(DX),
-        V::output("ay_ref", METER_PER_SECOND2, "Reference acceleration y", field!(out.acceleration[1])).initially_depends_on(DY),
-        V::output("az_ref", METER_PER_SECOND2, "Reference acceleration z", field!(out.acceleration[2])).initially_depends_on(DZ),
-        V::output("psi_ref", RADIAN, "Reference yaw angle", field!(out.psi)).initially_depends_on(&["yaw"]),
-        V::output("jx_ref", METER_PER_SECOND3, "Reference jerk x", field!(out.jerk[0])).initially_depends_on(DX),
-        V::output("jy_ref", METER_PER_SECOND3, "Reference jerk y", field!(out.jerk[1])).initially_depends_on(DY),
-        V::output("jz_ref", METER_PER_SECOND3, "Reference jerk z", field!(out.jerk[2])).initially_depends_on(DZ),
-        V::output("sx_ref", METER_PER_SECOND4, "Reference snap x", field!(out.snap[0])).initially_depends_on(DX),
-        V::output("sy_ref", METER_PER_SECOND4, "Reference snap y", field!(out.snap[1])).initially_depends_on(DY),
-        V::output("sz_ref", METER_PER_SECOND4, "Reference snap z", field!(out.snap[2])).initially_depends_on(DZ),
+    // Outputs: the bus's Reference, all of it.
+    let all = ["position", "velocity", "acceleration", "psi", "jerk", "snap"];
+    let mut table: Vec<V> = bus::outputs::<Trajectory, Out>(&all)
+        .map(|v| {
+            let initially = match v.name.as_str() {
+                "x_ref" => X,
+                "y_ref" => Y,
+                "z_ref" => Z,
+                "vx_ref" | "ax_ref" | "jx_ref" | "sx_ref" => DX,
+                "vy_ref" | "ay_ref" | "jy_ref" | "sy_ref" => DY,
+                "vz_ref" => VZ,
+                "psi_ref" => &["yaw"],
+                _ => DZ,
+            };
+            v.initially_depends_on(initially)
+        })
+        .into_iter()
+        .collect();
+    table.extend([
         // Shape
         V::enumeration_parameter("shape", &SHAPE, "Reference shape", field!(params.shape)),
         V::integer_parameter("shape_override", Range(0.0, 7.0), "Integer twin of shape for masters without Enumeration support (libcosim): 0 = use shape, else the shape's value (1 hover ... 7 min_snap)", field!(params.shape_override)),
@@ -163,5 +167,6 @@ pub fn table() -> Vec<V> {
         V::parameter("climb_rate", unit(METER_PER_SECOND), Finite, "Helix climb rate", field!(params.climb_rate)),
         V::string_parameter("waypoints", "min_snap waypoints inline, \"t x y z; t x y z; ...\" (s, m); empty = read waypoints_file", field!(params.waypoints)),
         V::string_parameter("waypoints_file", "min_snap waypoint file in the FMU's resources folder, one \"t,x,y,z\" per line (# comments, a header allowed)", field!(params.waypoints_file)),
-    ]
+    ]);
+    table
 }

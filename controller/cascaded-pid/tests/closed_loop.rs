@@ -151,12 +151,14 @@ fn fly(
             acceleration: r.acceleration,
             jerk: r.jerk,
             psi: r.psi,
+            ..Default::default()
         };
         ctrl.ports.measured = shared::Measurement {
             position: o.position,
             attitude: o.attitude,
             velocity: o.velocity,
             rates: o.rates,
+            ..Default::default()
         };
         ctrl.calculate_outputs().unwrap();
         plant.omega_cmd = ctrl.ports.out.omega_cmd;

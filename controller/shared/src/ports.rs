@@ -7,33 +7,18 @@ use serde::{Deserialize, Serialize};
 
 use airframe::Airframe;
 use fmu::model_description::units::*;
-use fmu::model_description::{Check, Field, Variable};
+use fmu::model_description::{Check, Field, Kind, Variable};
 
-/// Reference: position, velocity, acceleration, jerk, yaw.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct Reference {
-    pub position: [f64; 3],
-    pub velocity: [f64; 3],
-    pub acceleration: [f64; 3],
-    pub jerk: [f64; 3],
-    pub psi: f64,
-}
+/// The reference (the Trajectory's outputs): position, velocity, acceleration, jerk, yaw.
+pub use bus::Reference;
 
-/// The plant's measured state.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct Measurement {
-    pub position: [f64; 3],
-    /// ZYX Euler angles φ, θ, ψ.
-    pub attitude: [f64; 3],
-    /// Inertial velocity.
-    pub velocity: [f64; 3],
-    /// Body rates p, q, r.
-    pub rates: [f64; 3],
-}
+/// The plant's measured state (the Quadrotor's or the Ekf's outputs): a controller reads
+/// its position, attitude (ZYX Euler), inertial velocity and body rates.
+pub type Measurement = bus::State;
 
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Outputs {
-    pub omega_cmd: [f64; 4],
+    pub omega_cmd: bus::RotorCommand,
     /// Requested thrust and moments (before the rotor limits).
     pub u: [f64; 4],
     pub phi_des: f64,
@@ -94,29 +79,20 @@ impl Ports {
         let Some((name, x)) = named.iter().find(|(_, x)| !x.is_finite()) else {
             return Ok(());
         };
-        let (r, m) = (&self.reference, &self.measured);
-        let inputs = REFERENCE_INPUTS
-            .iter()
-            .zip(
-                r.position
-                    .iter()
-                    .chain(&r.velocity)
-                    .chain(&r.acceleration)
-                    .chain([&r.psi]),
-            )
-            .chain(JERK_INPUTS.iter().zip(&r.jerk))
-            .chain(
-                MEASURED_INPUTS.iter().zip(
-                    m.position
-                        .iter()
-                        .chain(&m.attitude)
-                        .chain(&m.velocity)
-                        .chain(&m.rates),
-                ),
-            );
-        let (input, value) = inputs
-            .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
-            .expect("inputs");
+        // Every input as its row reads it, so the names are the bus's.
+        let mut ports = self.clone();
+        let inputs = port_rows::<Ports>(Options {
+            jerk: true,
+            inertia: false,
+        })
+        .into_iter()
+        .filter_map(|v| match v.kind {
+            Kind::Real { field, .. } => Some((v.name, *(field.access)(&mut ports))),
+            _ => None,
+        });
+        let Some((input, value)) = inputs.max_by(|a, b| a.1.abs().total_cmp(&b.1.abs())) else {
+            return Err(format!("{name} = {x}: the outputs would not be numbers").into());
+        };
         Err(format!(
             "{name} = {x}: the control law overflows on inputs this large (the largest: \
              {input} = {value:e}); the outputs would not be numbers"
@@ -146,15 +122,11 @@ pub struct OutputDeps {
     pub theta_des: Deps,
 }
 
-/// The input names in the order of the variable table.
-pub const REFERENCE_INPUTS: [&str; 10] = [
-    "x_ref", "y_ref", "z_ref", "vx_ref", "vy_ref", "vz_ref", "ax_ref", "ay_ref", "az_ref",
-    "psi_ref",
-];
-pub const JERK_INPUTS: [&str; 3] = ["jx_ref", "jy_ref", "jz_ref"];
-pub const MEASURED_INPUTS: [&str; 12] = [
-    "x", "y", "z", "phi", "theta", "psi", "vx", "vy", "vz", "p", "q", "r",
-];
+/// The input names in the order of the variable table: the bus's.
+pub use bus::{
+    JERK_NAMES as JERK_INPUTS, KINEMATICS_NAMES as MEASURED_INPUTS,
+    REFERENCE_NAMES as REFERENCE_INPUTS,
+};
 
 const HALF_PI: f64 = std::f64::consts::FRAC_PI_2;
 
@@ -174,43 +146,16 @@ pub fn port_variables<M: DropIn>(deps: &OutputDeps, options: Options) -> Vec<Var
         ($($path:tt)+) => { Field::new(|m: &mut M| &mut m.ports().$($path)+) };
     }
     type V<M> = Variable<M>;
-    let mut rows = vec![
-        V::input("x_ref", METER, "Reference position x", port!(reference.position[0])),
-        V::input("y_ref", METER, "Reference position y", port!(reference.position[1])),
-        V::input("z_ref", METER, "Reference altitude z", port!(reference.position[2])),
-        V::input("vx_ref", METER_PER_SECOND, "Reference velocity x", port!(reference.velocity[0])),
-        V::input("vy_ref", METER_PER_SECOND, "Reference velocity y", port!(reference.velocity[1])),
-        V::input("vz_ref", METER_PER_SECOND, "Reference velocity z", port!(reference.velocity[2])),
-        V::input("ax_ref", METER_PER_SECOND2, "Reference acceleration x (feed-forward)", port!(reference.acceleration[0])),
-        V::input("ay_ref", METER_PER_SECOND2, "Reference acceleration y (feed-forward)", port!(reference.acceleration[1])),
-        V::input("az_ref", METER_PER_SECOND2, "Reference acceleration z (feed-forward)", port!(reference.acceleration[2])),
-        V::input("psi_ref", RADIAN, "Reference yaw angle", port!(reference.psi)),
-    ];
-    if options.jerk {
-        rows.extend([
-            V::input("jx_ref", METER_PER_SECOND3, "Reference jerk x (feed-forward of the body rates)", port!(reference.jerk[0])),
-            V::input("jy_ref", METER_PER_SECOND3, "Reference jerk y (feed-forward of the body rates)", port!(reference.jerk[1])),
-            V::input("jz_ref", METER_PER_SECOND3, "Reference jerk z (feed-forward of the body rates)", port!(reference.jerk[2])),
-        ]);
-    }
+    let mut rows: Vec<V<M>> = port_rows(options).into_iter().collect();
+    // Outputs: sampled, held over the step, fed through from the inputs
+    let command = bus::outputs::<M, CommandOut>(&["omega_cmd"]).describe(&[
+        ("omega_cmd[1]", "Rotor 1 speed command"),
+        ("omega_cmd[2]", "Rotor 2 speed command"),
+        ("omega_cmd[3]", "Rotor 3 speed command"),
+        ("omega_cmd[4]", "Rotor 4 speed command"),
+    ]);
+    rows.extend(command.map(|v| v.within(Check::NonNegative).discrete().depends_on(deps.omega_cmd.inputs).initially_depends_on(deps.omega_cmd.initially)));
     rows.extend([
-        V::input("x", METER, "Measured position x", port!(measured.position[0])),
-        V::input("y", METER, "Measured position y", port!(measured.position[1])),
-        V::input("z", METER, "Measured altitude z", port!(measured.position[2])),
-        V::input("phi", RADIAN, "Measured roll angle", port!(measured.attitude[0])),
-        V::input("theta", RADIAN, "Measured pitch angle", port!(measured.attitude[1])),
-        V::input("psi", RADIAN, "Measured yaw angle", port!(measured.attitude[2])),
-        V::input("vx", METER_PER_SECOND, "Measured velocity x (inertial)", port!(measured.velocity[0])),
-        V::input("vy", METER_PER_SECOND, "Measured velocity y (inertial)", port!(measured.velocity[1])),
-        V::input("vz", METER_PER_SECOND, "Measured velocity z (inertial)", port!(measured.velocity[2])),
-        V::input("p", RADIAN_PER_SECOND, "Measured roll rate", port!(measured.rates[0])),
-        V::input("q", RADIAN_PER_SECOND, "Measured pitch rate", port!(measured.rates[1])),
-        V::input("r", RADIAN_PER_SECOND, "Measured yaw rate", port!(measured.rates[2])),
-        // Outputs: sampled, held over the step, fed through from the inputs
-        V::output("omega_cmd[1]", ROTOR_SPEED, "Rotor 1 speed command", port!(out.omega_cmd[0])).within(Check::NonNegative).discrete().depends_on(deps.omega_cmd.inputs).initially_depends_on(deps.omega_cmd.initially),
-        V::output("omega_cmd[2]", ROTOR_SPEED, "Rotor 2 speed command", port!(out.omega_cmd[1])).within(Check::NonNegative).discrete().depends_on(deps.omega_cmd.inputs).initially_depends_on(deps.omega_cmd.initially),
-        V::output("omega_cmd[3]", ROTOR_SPEED, "Rotor 3 speed command", port!(out.omega_cmd[2])).within(Check::NonNegative).discrete().depends_on(deps.omega_cmd.inputs).initially_depends_on(deps.omega_cmd.initially),
-        V::output("omega_cmd[4]", ROTOR_SPEED, "Rotor 4 speed command", port!(out.omega_cmd[3])).within(Check::NonNegative).discrete().depends_on(deps.omega_cmd.inputs).initially_depends_on(deps.omega_cmd.initially),
         V::output("u1", NEWTON, "Total thrust command u1", port!(out.u[0])).discrete().depends_on(deps.u[0].inputs).initially_depends_on(deps.u[0].initially),
         V::output("u2", NEWTON_METER, "Roll moment command u2", port!(out.u[1])).discrete().depends_on(deps.u[1].inputs).initially_depends_on(deps.u[1].initially),
         V::output("u3", NEWTON_METER, "Pitch moment command u3", port!(out.u[2])).discrete().depends_on(deps.u[2].inputs).initially_depends_on(deps.u[2].initially),
@@ -218,6 +163,68 @@ pub fn port_variables<M: DropIn>(deps: &OutputDeps, options: Options) -> Vec<Var
         V::output("phi_des", RADIAN, "Desired roll angle", port!(out.phi_des)).within(Check::Range(-HALF_PI, HALF_PI)).discrete().depends_on(deps.phi_des.inputs).initially_depends_on(deps.phi_des.initially),
         V::output("theta_des", RADIAN, "Desired pitch angle", port!(out.theta_des)).within(Check::Range(-HALF_PI, HALF_PI)).discrete().depends_on(deps.theta_des.inputs).initially_depends_on(deps.theta_des.initially),
     ]);
+    rows
+}
+
+/// Where the drop-in ports keep the bus's messages.
+pub struct ReferenceIn;
+pub struct MeasuredIn;
+pub struct CommandOut;
+
+impl<M: DropIn> bus::Port<M> for ReferenceIn {
+    type Message = bus::Reference;
+    const AT: Field<M, bus::Reference> = Field::new(|m: &mut M| &mut m.ports().reference);
+}
+
+impl<M: DropIn> bus::Port<M> for MeasuredIn {
+    type Message = bus::State;
+    const AT: Field<M, bus::State> = Field::new(|m: &mut M| &mut m.ports().measured);
+}
+
+impl<M: DropIn> bus::Port<M> for CommandOut {
+    type Message = bus::RotorCommand;
+    const AT: Field<M, bus::RotorCommand> = Field::new(|m: &mut M| &mut m.ports().out.omega_cmd);
+}
+
+impl DropIn for Ports {
+    fn ports(&mut self) -> &mut Ports {
+        self
+    }
+}
+
+/// The input rows: the reference (with `options.jerk` its jerk) and the measured
+/// kinematics, from the bus, worded as a controller reads them.
+#[rustfmt::skip]
+fn port_rows<M: DropIn>(options: Options) -> Vec<Variable<M>> {
+    let mut rows: Vec<Variable<M>> = bus::inputs::<M, ReferenceIn>(&["position", "velocity", "acceleration", "psi"])
+        .describe(&[
+            ("ax_ref", "Reference acceleration x (feed-forward)"),
+            ("ay_ref", "Reference acceleration y (feed-forward)"),
+            ("az_ref", "Reference acceleration z (feed-forward)"),
+        ])
+        .into_iter()
+        .collect();
+    if options.jerk {
+        rows.extend(bus::inputs::<M, ReferenceIn>(&["jerk"]).describe(&[
+            ("jx_ref", "Reference jerk x (feed-forward of the body rates)"),
+            ("jy_ref", "Reference jerk y (feed-forward of the body rates)"),
+            ("jz_ref", "Reference jerk z (feed-forward of the body rates)"),
+        ]));
+    }
+    rows.extend(bus::inputs::<M, MeasuredIn>(&["position", "attitude", "velocity", "rates"]).describe(&[
+        ("x", "Measured position x"),
+        ("y", "Measured position y"),
+        ("z", "Measured altitude z"),
+        ("phi", "Measured roll angle"),
+        ("theta", "Measured pitch angle"),
+        ("psi", "Measured yaw angle"),
+        ("vx", "Measured velocity x (inertial)"),
+        ("vy", "Measured velocity y (inertial)"),
+        ("vz", "Measured velocity z (inertial)"),
+        ("p", "Measured roll rate"),
+        ("q", "Measured pitch rate"),
+        ("r", "Measured yaw rate"),
+    ]));
     rows
 }
 

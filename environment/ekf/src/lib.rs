@@ -86,38 +86,11 @@ impl Default for Parameters {
     }
 }
 
-/// What the Sensors FMU gives (the inputs).
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-pub struct Inputs {
-    pub accel: [f64; 3],
-    pub gyro: [f64; 3],
-    pub imu_time: f64,
-    pub imu_count: i32,
-    pub gps_position: [f64; 3],
-    pub gps_velocity: [f64; 3],
-    pub gps_time: f64,
-    pub gps_count: i32,
-    pub baro_pressure: f64,
-    pub baro_time: f64,
-    pub baro_count: i32,
-    pub mag: [f64; 3],
-    pub mag_time: f64,
-    pub mag_count: i32,
-}
+/// What the Sensors FMU gives (the inputs): the bus's SensorReadings.
+pub type Inputs = bus::SensorReadings;
 
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-pub struct Outputs {
-    pub position: [f64; 3],
-    pub attitude: [f64; 3],
-    pub velocity: [f64; 3],
-    pub rates: [f64; 3],
-    pub quaternion: [f64; 4],
-    pub accel_bias: [f64; 3],
-    pub gyro_bias: [f64; 3],
-    pub sigma_position: [f64; 3],
-    pub sigma_velocity: [f64; 3],
-    pub sigma_attitude: [f64; 3],
-}
+/// The estimate (the outputs): the bus's Estimate.
+pub type Outputs = bus::Estimate;
 
 /// A measurement waiting for the fusion horizon to reach its time of validity.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -234,15 +207,15 @@ impl Ekf {
             self.seen.imu = i.imu_count;
         }
         let p = &self.params;
-        if i.gps_count != self.seen.gps {
-            if p.use_gps && finite(&i.gps_position) && finite(&i.gps_velocity) {
+        if i.gps.count != self.seen.gps {
+            if p.use_gps && finite(&i.gps.position) && finite(&i.gps.velocity) {
                 self.pending.push(Pending::Gps {
-                    time: i.gps_time,
-                    position: i.gps_position,
-                    velocity: i.gps_velocity,
+                    time: i.gps.time,
+                    position: i.gps.position,
+                    velocity: i.gps.velocity,
                 });
             }
-            self.seen.gps = i.gps_count;
+            self.seen.gps = i.gps.count;
         }
         if i.baro_count != self.seen.baro {
             if p.use_baro && i.baro_pressure > 0.0 {
@@ -497,75 +470,50 @@ impl Model for Ekf {
 
     fn calculate_outputs(&mut self) -> Result<(), ModelError> {
         self.update_outputs();
-        self.out.check(self.time)
+        check(&self.out, self.time)
     }
 }
 
-impl Outputs {
-    /// The names of the outputs, in the order [`Outputs::values`] gives them.
-    const NAMES: [&str; 31] = [
-        "x",
-        "y",
-        "z",
-        "phi",
-        "theta",
-        "psi",
-        "vx",
-        "vy",
-        "vz",
-        "p",
-        "q",
-        "r",
-        "q_w",
-        "q_x",
-        "q_y",
-        "q_z",
-        "accel_bias_x",
-        "accel_bias_y",
-        "accel_bias_z",
-        "gyro_bias_x",
-        "gyro_bias_y",
-        "gyro_bias_z",
-        "sigma_x",
-        "sigma_y",
-        "sigma_z",
-        "sigma_vx",
-        "sigma_vy",
-        "sigma_vz",
-        "sigma_roll",
-        "sigma_pitch",
-        "sigma_yaw",
-    ];
+/// The fields of the outputs, in the order [`values`] gives them (the bus names them).
+const FIELDS: [&str; 10] = [
+    "position",
+    "attitude",
+    "velocity",
+    "rates",
+    "quaternion",
+    "accel_bias",
+    "gyro_bias",
+    "sigma_position",
+    "sigma_velocity",
+    "sigma_attitude",
+];
 
-    fn values(&self) -> impl Iterator<Item = f64> + '_ {
-        self.position
-            .iter()
-            .chain(&self.attitude)
-            .chain(&self.velocity)
-            .chain(&self.rates)
-            .chain(&self.quaternion)
-            .chain(&self.accel_bias)
-            .chain(&self.gyro_bias)
-            .chain(&self.sigma_position)
-            .chain(&self.sigma_velocity)
-            .chain(&self.sigma_attitude)
-            .copied()
-    }
+fn values(out: &Outputs) -> impl Iterator<Item = f64> + '_ {
+    out.position
+        .iter()
+        .chain(&out.attitude)
+        .chain(&out.velocity)
+        .chain(&out.rates)
+        .chain(&out.quaternion)
+        .chain(&out.accel_bias)
+        .chain(&out.gyro_bias)
+        .chain(&out.sigma_position)
+        .chain(&out.sigma_velocity)
+        .chain(&out.sigma_attitude)
+        .copied()
+}
 
-    /// Every output a number — or why not: measurements or noise parameters so extreme
-    /// that the filter overflowed.
-    fn check(&self, time: f64) -> Result<(), ModelError> {
-        match Self::NAMES
-            .iter()
-            .zip(self.values())
-            .find(|(_, x)| !x.is_finite())
-        {
-            None => Ok(()),
-            Some((name, x)) => Err(format!(
-                "{name} = {x} at t = {time}: the estimate overflowed; the measurements or the \
-                 noise parameters are beyond what the filter can compute"
-            )
-            .into()),
-        }
-    }
+/// Every output a number — or why not: measurements or noise parameters so extreme
+/// that the filter overflowed.
+fn check(out: &Outputs, time: f64) -> Result<(), ModelError> {
+    let Some((i, x)) = values(out).enumerate().find(|(_, x)| !x.is_finite()) else {
+        return Ok(());
+    };
+    let names = bus::names::<Outputs>(&FIELDS);
+    let name = names.get(i).copied().unwrap_or("an output");
+    Err(format!(
+        "{name} = {x} at t = {time}: the estimate overflowed; the measurements or the \
+         noise parameters are beyond what the filter can compute"
+    )
+    .into())
 }

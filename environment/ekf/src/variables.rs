@@ -10,6 +10,9 @@ use crate::Ekf;
 
 type V = Variable<Ekf>;
 
+bus::port!(In: Ekf => bus::SensorReadings, input);
+bus::port!(Out: Ekf => bus::Estimate, out);
+
 // In Initialization Mode the estimate is the initial state; after that no output but the
 // rates depends directly on an input: IMU samples carry the estimate forward only over the
 // interval that follows them, and measurements are fused on the delayed horizon.
@@ -21,65 +24,45 @@ const ATTITUDE0: &[&str] = &["phi0", "theta0", "psi0"];
 pub fn table() -> Vec<V> {
     use Check::*;
     let unit = Some;
-    vec![
-        // Inputs: the Sensors' outputs
-        V::input("accel_x", METER_PER_SECOND2, "Accelerometer x_b", field!(input.accel[0])),
-        V::input("accel_y", METER_PER_SECOND2, "Accelerometer y_b", field!(input.accel[1])),
-        V::input("accel_z", METER_PER_SECOND2, "Accelerometer z_b", field!(input.accel[2])),
-        V::input("gyro_x", RADIAN_PER_SECOND, "Gyroscope x_b", field!(input.gyro[0])),
-        V::input("gyro_y", RADIAN_PER_SECOND, "Gyroscope y_b", field!(input.gyro[1])),
-        V::input("gyro_z", RADIAN_PER_SECOND, "Gyroscope z_b", field!(input.gyro[2])),
-        V::input("imu_time", SECOND, "Time of the IMU sample", field!(input.imu_time)),
-        V::integer_input("imu_count", "IMU sample count: a new sample when it changes", field!(input.imu_count)),
-        V::input("gps_x", METER, "GPS position x", field!(input.gps_position[0])),
-        V::input("gps_y", METER, "GPS position y", field!(input.gps_position[1])),
-        V::input("gps_z", METER, "GPS altitude z", field!(input.gps_position[2])),
-        V::input("gps_vx", METER_PER_SECOND, "GPS velocity x", field!(input.gps_velocity[0])),
-        V::input("gps_vy", METER_PER_SECOND, "GPS velocity y", field!(input.gps_velocity[1])),
-        V::input("gps_vz", METER_PER_SECOND, "GPS velocity z", field!(input.gps_velocity[2])),
-        V::input("gps_time", SECOND, "Time of validity of the GPS fix", field!(input.gps_time)),
-        V::integer_input("gps_count", "GPS fix count", field!(input.gps_count)),
-        V::input("baro_pressure", PASCAL, "Static pressure", field!(input.baro_pressure)),
-        V::input("baro_time", SECOND, "Time of the barometer sample", field!(input.baro_time)),
-        V::integer_input("baro_count", "Barometer sample count", field!(input.baro_count)),
-        V::input("mag_x", MICROTESLA, "Magnetometer x_b", field!(input.mag[0])),
-        V::input("mag_y", MICROTESLA, "Magnetometer y_b", field!(input.mag[1])),
-        V::input("mag_z", MICROTESLA, "Magnetometer z_b", field!(input.mag[2])),
-        V::input("mag_time", SECOND, "Time of the magnetometer sample", field!(input.mag_time)),
-        V::integer_input("mag_count", "Magnetometer sample count", field!(input.mag_count)),
-        // The estimate, under the plant's names
-        V::output("x", METER, "Estimated position x (inertial), carried forward to now", field!(out.position[0])).initially_depends_on(POSITION0),
-        V::output("y", METER, "Estimated position y", field!(out.position[1])).initially_depends_on(POSITION0),
-        V::output("z", METER, "Estimated altitude z", field!(out.position[2])).initially_depends_on(POSITION0),
-        V::output("phi", RADIAN, "Estimated roll angle (ZYX Euler)", field!(out.attitude[0])).initially_depends_on(ATTITUDE0),
-        V::output("theta", RADIAN, "Estimated pitch angle", field!(out.attitude[1])).initially_depends_on(ATTITUDE0),
-        V::output("psi", RADIAN, "Estimated yaw angle, continuous as the plant's", field!(out.attitude[2])).initially_depends_on(ATTITUDE0),
-        V::output("vx", METER_PER_SECOND, "Estimated velocity x (inertial)", field!(out.velocity[0])).initially_depends_on(VELOCITY0),
-        V::output("vy", METER_PER_SECOND, "Estimated velocity y", field!(out.velocity[1])).initially_depends_on(VELOCITY0),
-        V::output("vz", METER_PER_SECOND, "Estimated velocity z", field!(out.velocity[2])).initially_depends_on(VELOCITY0),
-        V::output("p", RADIAN_PER_SECOND, "Body roll rate: gyroscope less its estimated bias", field!(out.rates[0])).depends_on(&["gyro_x"]).initially_depends_on(&["imu_count"]),
-        V::output("q", RADIAN_PER_SECOND, "Body pitch rate", field!(out.rates[1])).depends_on(&["gyro_y"]).initially_depends_on(&["imu_count"]),
-        V::output("r", RADIAN_PER_SECOND, "Body yaw rate", field!(out.rates[2])).depends_on(&["gyro_z"]).initially_depends_on(&["imu_count"]),
-        V::output("q_w", ONE, "Estimated attitude quaternion, scalar part", field!(out.quaternion[0])).initially_depends_on(ATTITUDE0),
-        V::output("q_x", ONE, "Estimated attitude quaternion, x part", field!(out.quaternion[1])).initially_depends_on(ATTITUDE0),
-        V::output("q_y", ONE, "Estimated attitude quaternion, y part", field!(out.quaternion[2])).initially_depends_on(ATTITUDE0),
-        V::output("q_z", ONE, "Estimated attitude quaternion, z part", field!(out.quaternion[3])).initially_depends_on(ATTITUDE0),
-        // What the filter knows of itself
-        V::output("accel_bias_x", METER_PER_SECOND2, "Estimated accelerometer bias x_b", field!(out.accel_bias[0])),
-        V::output("accel_bias_y", METER_PER_SECOND2, "Estimated accelerometer bias y_b", field!(out.accel_bias[1])),
-        V::output("accel_bias_z", METER_PER_SECOND2, "Estimated accelerometer bias z_b", field!(out.accel_bias[2])),
-        V::output("gyro_bias_x", RADIAN_PER_SECOND, "Estimated gyroscope bias x_b", field!(out.gyro_bias[0])),
-        V::output("gyro_bias_y", RADIAN_PER_SECOND, "Estimated gyroscope bias y_b", field!(out.gyro_bias[1])),
-        V::output("gyro_bias_z", RADIAN_PER_SECOND, "Estimated gyroscope bias z_b", field!(out.gyro_bias[2])),
-        V::output("sigma_x", METER, "Standard deviation of the position estimate x, at the fusion horizon", field!(out.sigma_position[0])).initially_depends_on(&["sigma_position0"]),
-        V::output("sigma_y", METER, "Standard deviation of the position estimate y", field!(out.sigma_position[1])).initially_depends_on(&["sigma_position0"]),
-        V::output("sigma_z", METER, "Standard deviation of the altitude estimate", field!(out.sigma_position[2])).initially_depends_on(&["sigma_position0"]),
-        V::output("sigma_vx", METER_PER_SECOND, "Standard deviation of the velocity estimate x", field!(out.sigma_velocity[0])).initially_depends_on(&["sigma_velocity0"]),
-        V::output("sigma_vy", METER_PER_SECOND, "Standard deviation of the velocity estimate y", field!(out.sigma_velocity[1])).initially_depends_on(&["sigma_velocity0"]),
-        V::output("sigma_vz", METER_PER_SECOND, "Standard deviation of the velocity estimate z", field!(out.sigma_velocity[2])).initially_depends_on(&["sigma_velocity0"]),
-        V::output("sigma_roll", RADIAN, "Standard deviation of the attitude error about x_b", field!(out.sigma_attitude[0])).initially_depends_on(&["sigma_attitude0"]),
-        V::output("sigma_pitch", RADIAN, "Standard deviation of the attitude error about y_b", field!(out.sigma_attitude[1])).initially_depends_on(&["sigma_attitude0"]),
-        V::output("sigma_yaw", RADIAN, "Standard deviation of the attitude error about z_b", field!(out.sigma_attitude[2])).initially_depends_on(&["sigma_attitude0"]),
+    // Inputs: the Sensors' outputs (the bus's SensorReadings), worded as the filter reads them
+    let all = ["accel", "gyro", "imu_time", "imu_count", "gps", "baro_pressure", "baro_time", "baro_count", "mag", "mag_time", "mag_count"];
+    let mut table: Vec<V> = bus::inputs::<Ekf, In>(&all)
+        .describe(&[
+            ("accel_x", "Accelerometer x_b"),
+            ("accel_z", "Accelerometer z_b"),
+            ("gyro_x", "Gyroscope x_b"),
+            ("imu_time", "Time of the IMU sample"),
+            ("imu_count", "IMU sample count: a new sample when it changes"),
+            ("gps_x", "GPS position x"),
+            ("gps_time", "Time of validity of the GPS fix"),
+            ("gps_count", "GPS fix count"),
+            ("baro_pressure", "Static pressure"),
+            ("baro_time", "Time of the barometer sample"),
+            ("baro_count", "Barometer sample count"),
+            ("mag_x", "Magnetometer x_b"),
+            ("mag_time", "Time of the magnetometer sample"),
+            ("mag_count", "Magnetometer sample count"),
+        ])
+        .into_iter()
+        .collect();
+    // The estimate, under the plant's names, and what the filter knows of itself: the bus's Estimate
+    let estimate = ["position", "attitude", "velocity", "rates", "quaternion", "accel_bias", "gyro_bias", "sigma_position", "sigma_velocity", "sigma_attitude"];
+    table.extend(bus::outputs::<Ekf, Out>(&estimate).map(|v| {
+        let (inputs, initially): (&'static [&'static str], &'static [&'static str]) = match v.name.as_str() {
+            "x" | "y" | "z" => (&[], POSITION0),
+            "phi" | "theta" | "psi" | "q_w" | "q_x" | "q_y" | "q_z" => (&[], ATTITUDE0),
+            "vx" | "vy" | "vz" => (&[], VELOCITY0),
+            "p" => (&["gyro_x"], &["imu_count"]),
+            "q" => (&["gyro_y"], &["imu_count"]),
+            "r" => (&["gyro_z"], &["imu_count"]),
+            "sigma_x" | "sigma_y" | "sigma_z" => (&[], &["sigma_position0"]),
+            "sigma_vx" | "sigma_vy" | "sigma_vz" => (&[], &["sigma_velocity0"]),
+            "sigma_roll" | "sigma_pitch" | "sigma_yaw" => (&[], &["sigma_attitude0"]),
+            _ => (&[], &[]),
+        };
+        v.depends_on(inputs).initially_depends_on(initially)
+    }));
+    table.extend([
         // Sensor noise as the filter models it (the Sensors' parameters of the same names)
         V::parameter("accel_noise_density", unit(ACCEL_NOISE_DENSITY), Positive, "Accelerometer white-noise density", field!(params.noise.accel)),
         V::parameter("gyro_noise_density", unit(GYRO_NOISE_DENSITY), Positive, "Gyroscope white-noise density", field!(params.noise.gyro)),
@@ -114,5 +97,6 @@ pub fn table() -> Vec<V> {
         V::parameter("sigma_attitude0", unit(RADIAN), Positive, "Initial standard deviation of the attitude error, per axis", field!(params.sigma_attitude0)),
         V::parameter("sigma_accel_bias0", unit(METER_PER_SECOND2), Positive, "Initial standard deviation of the accelerometer bias (ADIS16448's turn-on and drift spreads)", field!(params.sigma_accel_bias0)),
         V::parameter("sigma_gyro_bias0", unit(RADIAN_PER_SECOND), Positive, "Initial standard deviation of the gyroscope bias", field!(params.sigma_gyro_bias0)),
-    ]
+    ]);
+    table
 }

@@ -56,7 +56,7 @@ fn fly(seed: i32, setup: impl Fn(&mut Sensors, &mut Ekf)) -> Run {
         let t = k as f64 * H;
         trajectory.calculate_outputs().unwrap();
         plant.calculate_outputs().unwrap();
-        let o = plant.out.clone();
+        let o = plant.out;
         let s = &mut sensors.truth;
         s.specific_force = o.specific_force;
         s.rates = o.rates;
@@ -74,16 +74,11 @@ fn fly(seed: i32, setup: impl Fn(&mut Sensors, &mut Ekf)) -> Run {
             ba: ba.into(),
             bg: bg.into(),
         });
-        let m = &sensors.out;
-        let i = &mut ekf.input;
-        (i.accel, i.gyro, i.imu_time, i.imu_count) = (m.accel, m.gyro, m.imu_time, m.imu_count);
-        (i.gps_position, i.gps_velocity, i.gps_time, i.gps_count) =
-            (m.gps.position, m.gps.velocity, m.gps.time, m.gps.count);
-        (i.baro_pressure, i.baro_time, i.baro_count) = (m.baro_pressure, m.baro_time, m.baro_count);
-        (i.mag, i.mag_time, i.mag_count) = (m.mag, m.mag_time, m.mag_count);
+        // One struct at both ends: the bus's SensorReadings.
+        ekf.input = sensors.out;
         ekf.calculate_outputs().unwrap();
-        let e = ekf.out.clone();
-        let r = trajectory.out.clone();
+        let e = ekf.out;
+        let r = trajectory.out;
         if (3.0..=10.0).contains(&t) {
             for (a, sum) in track.iter_mut().enumerate() {
                 *sum += (o.position[a] - r.position[a]).powi(2);
@@ -117,12 +112,14 @@ fn fly(seed: i32, setup: impl Fn(&mut Sensors, &mut Ekf)) -> Run {
             acceleration: r.acceleration,
             jerk: r.jerk,
             psi: r.psi,
+            ..Default::default()
         };
         ports.measured = shared::Measurement {
             position: e.position,
             attitude: e.attitude,
             velocity: e.velocity,
             rates: e.rates,
+            ..Default::default()
         };
         controller.calculate_outputs().unwrap();
         plant.omega_cmd = controller.ports().out.omega_cmd;

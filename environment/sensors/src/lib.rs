@@ -101,51 +101,23 @@ impl Default for Parameters {
     }
 }
 
-/// The plant's true state (the inputs).
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct Truth {
-    pub specific_force: [f64; 3],
-    pub rates: [f64; 3],
-    pub position: [f64; 3],
-    pub velocity: [f64; 3],
-    pub quaternion: [f64; 4],
-}
+/// The plant's true state (the inputs): the bus's State, of which the Sensors read the
+/// specific force, rates, position, velocity and quaternion.
+pub type Truth = bus::State;
 
-impl Default for Truth {
-    fn default() -> Self {
-        Truth {
-            specific_force: [0.0; 3],
-            rates: [0.0; 3],
-            position: [0.0; 3],
-            velocity: [0.0; 3],
-            quaternion: [1.0, 0.0, 0.0, 0.0],
-        }
+/// The attitude a Truth starts at before the plant's first outputs: level.
+fn level() -> Truth {
+    Truth {
+        quaternion: [1.0, 0.0, 0.0, 0.0],
+        ..Truth::default()
     }
 }
 
-/// A GPS fix: what the receiver measured at `time`, shown from `time + latency`.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-pub struct Fix {
-    pub time: f64,
-    pub count: i32,
-    pub position: [f64; 3],
-    pub velocity: [f64; 3],
-}
+/// A GPS fix as shown: the bus's.
+pub use bus::GpsFix as Fix;
 
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-pub struct Outputs {
-    pub accel: [f64; 3],
-    pub gyro: [f64; 3],
-    pub imu_time: f64,
-    pub imu_count: i32,
-    pub gps: Fix,
-    pub baro_pressure: f64,
-    pub baro_time: f64,
-    pub baro_count: i32,
-    pub mag: [f64; 3],
-    pub mag_time: f64,
-    pub mag_count: i32,
-}
+/// The samples shown (the outputs): the bus's SensorReadings.
+pub type Outputs = bus::SensorReadings;
 
 /// The standard normal draws of the next sample of each sensor, taken when the previous
 /// sample is committed, so that outputs computed again at the same instant agree.
@@ -331,7 +303,7 @@ impl Model for Sensors {
         let rng = Pcg64Mcg::seed_from_u64(params.seed as u64);
         let mut s = Sensors {
             params,
-            truth: Truth::default(),
+            truth: level(),
             out: Outputs::default(),
             time: 0.0,
             accel_bias: [Drift::default(); 3],
@@ -442,38 +414,35 @@ impl Model for Sensors {
 
     fn calculate_outputs(&mut self) -> Result<(), ModelError> {
         self.refresh();
-        self.out.check(self.time)
+        check(&self.out, self.time)
     }
 }
 
-impl Outputs {
-    /// Every measurement a number — or why not: a true state (or a parameter) so large
-    /// that the sensor model overflows.
-    fn check(&self, time: f64) -> Result<(), ModelError> {
-        let xyz = |prefix: &'static str| -> [String; 3] {
-            ["x", "y", "z"].map(|a| format!("{prefix}{a}"))
-        };
-        let named = xyz("accel_")
-            .into_iter()
-            .zip(self.accel)
-            .chain(xyz("gyro_").into_iter().zip(self.gyro))
-            .chain(xyz("gps_").into_iter().zip(self.gps.position))
-            .chain(xyz("gps_v").into_iter().zip(self.gps.velocity))
-            .chain(xyz("mag_").into_iter().zip(self.mag))
-            .chain([
-                ("baro_pressure".to_string(), self.baro_pressure),
-                ("imu_time".to_string(), self.imu_time),
-                ("gps_time".to_string(), self.gps.time),
-                ("baro_time".to_string(), self.baro_time),
-                ("mag_time".to_string(), self.mag_time),
-            ]);
-        match named.into_iter().find(|(_, x)| !x.is_finite()) {
-            None => Ok(()),
-            Some((name, x)) => Err(format!(
-                "{name} = {x} at t = {time}: the true state or the sensor parameters are too \
-                 large for the measurement to be a number"
-            )
-            .into()),
-        }
+/// Every measurement a number — or why not: a true state (or a parameter) so large
+/// that the sensor model overflows.
+fn check(out: &Outputs, time: f64) -> Result<(), ModelError> {
+    let xyz =
+        |prefix: &'static str| -> [String; 3] { ["x", "y", "z"].map(|a| format!("{prefix}{a}")) };
+    let named = xyz("accel_")
+        .into_iter()
+        .zip(out.accel)
+        .chain(xyz("gyro_").into_iter().zip(out.gyro))
+        .chain(xyz("gps_").into_iter().zip(out.gps.position))
+        .chain(xyz("gps_v").into_iter().zip(out.gps.velocity))
+        .chain(xyz("mag_").into_iter().zip(out.mag))
+        .chain([
+            ("baro_pressure".to_string(), out.baro_pressure),
+            ("imu_time".to_string(), out.imu_time),
+            ("gps_time".to_string(), out.gps.time),
+            ("baro_time".to_string(), out.baro_time),
+            ("mag_time".to_string(), out.mag_time),
+        ]);
+    match named.into_iter().find(|(_, x)| !x.is_finite()) {
+        None => Ok(()),
+        Some((name, x)) => Err(format!(
+            "{name} = {x} at t = {time}: the true state or the sensor parameters are too \
+             large for the measurement to be a number"
+        )
+        .into()),
     }
 }

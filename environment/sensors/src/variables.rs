@@ -8,6 +8,9 @@ use crate::Sensors;
 
 type V = Variable<Sensors>;
 
+bus::port!(TruthIn: Sensors => bus::State, truth);
+bus::port!(Out: Sensors => bus::SensorReadings, out);
+
 // Every sample reads its inputs when it is taken; in Initialization Mode (the first
 // samples) the outputs also depend on the parameters that shape them.
 const IMU: &[&str] = &[
@@ -49,52 +52,54 @@ const ATTITUDE: &[&str] = &["q_w", "q_x", "q_y", "q_z"];
 pub fn table() -> Vec<V> {
     use Check::*;
     let unit = Some;
-    vec![
-        // Inputs: the plant's outputs of the same names
-        V::input("specific_force_x", METER_PER_SECOND2, "True specific force along x_b (the plant's)", field!(truth.specific_force[0])),
-        V::input("specific_force_y", METER_PER_SECOND2, "True specific force along y_b", field!(truth.specific_force[1])),
-        V::input("specific_force_z", METER_PER_SECOND2, "True specific force along z_b", field!(truth.specific_force[2])),
-        V::input("p", RADIAN_PER_SECOND, "True body roll rate", field!(truth.rates[0])),
-        V::input("q", RADIAN_PER_SECOND, "True body pitch rate", field!(truth.rates[1])),
-        V::input("r", RADIAN_PER_SECOND, "True body yaw rate", field!(truth.rates[2])),
-        V::input("x", METER, "True position x, inertial frame", field!(truth.position[0])),
-        V::input("y", METER, "True position y", field!(truth.position[1])),
-        V::input("z", METER, "True altitude z", field!(truth.position[2])),
-        V::input("vx", METER_PER_SECOND, "True velocity x, inertial frame", field!(truth.velocity[0])),
-        V::input("vy", METER_PER_SECOND, "True velocity y", field!(truth.velocity[1])),
-        V::input("vz", METER_PER_SECOND, "True velocity z", field!(truth.velocity[2])),
-        V::input("q_w", ONE, "True attitude quaternion, scalar part (body to inertial)", field!(truth.quaternion[0])),
-        V::input("q_x", ONE, "True attitude quaternion, x part", field!(truth.quaternion[1])),
-        V::input("q_y", ONE, "True attitude quaternion, y part", field!(truth.quaternion[2])),
-        V::input("q_z", ONE, "True attitude quaternion, z part", field!(truth.quaternion[3])),
-        // IMU
-        V::output("accel_x", METER_PER_SECOND2, "Accelerometer x_b: specific force with scale error, biases, noise, saturation; held between samples", field!(out.accel[0])).discrete().depends_on(&["specific_force_x"]).initially_depends_on(IMU),
-        V::output("accel_y", METER_PER_SECOND2, "Accelerometer y_b", field!(out.accel[1])).discrete().depends_on(&["specific_force_y"]).initially_depends_on(IMU),
-        V::output("accel_z", METER_PER_SECOND2, "Accelerometer z_b (+g at rest)", field!(out.accel[2])).discrete().depends_on(&["specific_force_z"]).initially_depends_on(IMU),
-        V::output("gyro_x", RADIAN_PER_SECOND, "Gyroscope x_b: body roll rate with scale error, biases, noise, saturation", field!(out.gyro[0])).discrete().depends_on(&["p"]).initially_depends_on(IMU),
-        V::output("gyro_y", RADIAN_PER_SECOND, "Gyroscope y_b", field!(out.gyro[1])).discrete().depends_on(&["q"]).initially_depends_on(IMU),
-        V::output("gyro_z", RADIAN_PER_SECOND, "Gyroscope z_b", field!(out.gyro[2])).discrete().depends_on(&["r"]).initially_depends_on(IMU),
-        V::output("imu_time", SECOND, "Time of the IMU sample shown", field!(out.imu_time)).discrete().initially_depends_on(&["imu_rate"]),
-        V::integer_output("imu_count", "IMU samples given so far (a new sample when it changes)", field!(out.imu_count)).initially_depends_on(&["imu_rate"]),
-        // GPS
-        V::output("gps_x", METER, "GPS position x (local, inertial frame) measured at gps_time, shown gps_latency later", field!(out.gps.position[0])).discrete().depends_on(&["x"]).initially_depends_on(GPS),
-        V::output("gps_y", METER, "GPS position y", field!(out.gps.position[1])).discrete().depends_on(&["y"]).initially_depends_on(GPS),
-        V::output("gps_z", METER, "GPS altitude z", field!(out.gps.position[2])).discrete().depends_on(&["z"]).initially_depends_on(GPS),
-        V::output("gps_vx", METER_PER_SECOND, "GPS velocity x", field!(out.gps.velocity[0])).discrete().depends_on(&["vx"]).initially_depends_on(GPS),
-        V::output("gps_vy", METER_PER_SECOND, "GPS velocity y", field!(out.gps.velocity[1])).discrete().depends_on(&["vy"]).initially_depends_on(GPS),
-        V::output("gps_vz", METER_PER_SECOND, "GPS velocity z", field!(out.gps.velocity[2])).discrete().depends_on(&["vz"]).initially_depends_on(GPS),
-        V::output("gps_time", SECOND, "Time of validity of the fix shown (its measurement instant)", field!(out.gps.time)).discrete().initially_depends_on(&["gps_rate", "gps_latency"]),
-        V::integer_output("gps_count", "Fixes shown so far (0 until the first arrives)", field!(out.gps.count)).initially_depends_on(&["gps_rate", "gps_latency"]),
-        // Barometer
-        V::output("baro_pressure", PASCAL, "Static pressure: ISA troposphere at the true altitude, plus noise", field!(out.baro_pressure)).discrete().depends_on(&["z"]).initially_depends_on(BARO),
-        V::output("baro_time", SECOND, "Time of the barometer sample shown", field!(out.baro_time)).discrete().initially_depends_on(&["baro_rate"]),
-        V::integer_output("baro_count", "Barometer samples given so far", field!(out.baro_count)).initially_depends_on(&["baro_rate"]),
-        // Magnetometer
-        V::output("mag_x", MICROTESLA, "Magnetometer x_b: the Earth's field in the body frame, plus noise", field!(out.mag[0])).discrete().depends_on(ATTITUDE).initially_depends_on(MAG),
-        V::output("mag_y", MICROTESLA, "Magnetometer y_b", field!(out.mag[1])).discrete().depends_on(ATTITUDE).initially_depends_on(MAG),
-        V::output("mag_z", MICROTESLA, "Magnetometer z_b", field!(out.mag[2])).discrete().depends_on(ATTITUDE).initially_depends_on(MAG),
-        V::output("mag_time", SECOND, "Time of the magnetometer sample shown", field!(out.mag_time)).discrete().initially_depends_on(&["mag_rate"]),
-        V::integer_output("mag_count", "Magnetometer samples given so far", field!(out.mag_count)).initially_depends_on(&["mag_rate"]),
+    // Inputs: the plant's outputs (the bus's State), as the truth the sensors measure
+    let mut table: Vec<V> = bus::inputs::<Sensors, TruthIn>(&["specific_force", "rates", "position", "velocity", "quaternion"])
+        .describe(&[
+            ("specific_force_x", "True specific force along x_b (the plant's)"),
+            ("specific_force_y", "True specific force along y_b"),
+            ("specific_force_z", "True specific force along z_b"),
+            ("p", "True body roll rate"),
+            ("q", "True body pitch rate"),
+            ("r", "True body yaw rate"),
+            ("x", "True position x, inertial frame"),
+            ("y", "True position y"),
+            ("z", "True altitude z"),
+            ("vx", "True velocity x, inertial frame"),
+            ("vy", "True velocity y"),
+            ("vz", "True velocity z"),
+            ("q_w", "True attitude quaternion, scalar part (body to inertial)"),
+            ("q_x", "True attitude quaternion, x part"),
+            ("q_y", "True attitude quaternion, y part"),
+            ("q_z", "True attitude quaternion, z part"),
+        ])
+        .into_iter()
+        .collect();
+    // Outputs: the bus's SensorReadings, each sample held until the next
+    let all = ["accel", "gyro", "imu_time", "imu_count", "gps", "baro_pressure", "baro_time", "baro_count", "mag", "mag_time", "mag_count"];
+    table.extend(bus::outputs::<Sensors, Out>(&all).map(|v| {
+        let (inputs, initially): (&'static [&'static str], &'static [&'static str]) = match v.name.as_str() {
+            "accel_x" => (&["specific_force_x"], IMU),
+            "accel_y" => (&["specific_force_y"], IMU),
+            "accel_z" => (&["specific_force_z"], IMU),
+            "gyro_x" => (&["p"], IMU),
+            "gyro_y" => (&["q"], IMU),
+            "gyro_z" => (&["r"], IMU),
+            "imu_time" | "imu_count" => (&[], &["imu_rate"]),
+            "gps_x" => (&["x"], GPS),
+            "gps_y" => (&["y"], GPS),
+            "gps_z" => (&["z"], GPS),
+            "gps_vx" => (&["vx"], GPS),
+            "gps_vy" => (&["vy"], GPS),
+            "gps_vz" => (&["vz"], GPS),
+            "gps_time" | "gps_count" => (&[], &["gps_rate", "gps_latency"]),
+            "baro_pressure" => (&["z"], BARO),
+            "baro_time" | "baro_count" => (&[], &["baro_rate"]),
+            "mag_x" | "mag_y" | "mag_z" => (ATTITUDE, MAG),
+            _ => (&[], &["mag_rate"]),
+        };
+        v.discrete().depends_on(inputs).initially_depends_on(initially)
+    }));
+    table.extend([
         // IMU parameters (ADIS16448)
         V::parameter("imu_rate", unit(HERTZ), Positive, "IMU sample rate", field!(params.imu_rate)),
         V::parameter("accel_noise_density", unit(ACCEL_NOISE_DENSITY), NonNegative, "Accelerometer white-noise density N (velocity random walk)", field!(params.accel.noise_density)),
@@ -125,5 +130,6 @@ pub fn table() -> Vec<V> {
         V::parameter("mag_field_y", unit(MICROTESLA), Finite, "The Earth's magnetic field y, inertial frame", field!(params.mag_field[1])),
         V::parameter("mag_field_z", unit(MICROTESLA), Finite, "The Earth's magnetic field z, inertial frame (up)", field!(params.mag_field[2])),
         V::integer_parameter("seed", Finite, "Seed of every noise process (same seed, same readings)", field!(params.seed)),
-    ]
+    ]);
+    table
 }

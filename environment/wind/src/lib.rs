@@ -48,10 +48,10 @@ impl Default for Parameters {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Wind {
     pub params: Parameters,
-    /// The vehicle position (input).
-    pub position: [f64; 3],
+    /// The vehicle (inputs: the bus's State, of which the Wind reads the position).
+    pub vehicle: bus::State,
     /// The wind velocity (outputs).
-    pub out: [f64; 3],
+    pub out: bus::Wind,
     pub time: f64,
     pub filters: dryden::Filters,
     rng: Pcg64Mcg,
@@ -76,7 +76,7 @@ impl Wind {
         if p.w20 == 0.0 {
             return [0.0; 3];
         }
-        let (sigma, length) = dryden::intensities(self.position[2], p.w20);
+        let (sigma, length) = dryden::intensities(self.vehicle.position[2], p.w20);
         self.filters.output(&sigma, &length, p.turbulence_airspeed)
     }
 }
@@ -110,7 +110,7 @@ impl Model for Wind {
         let rng = Pcg64Mcg::seed_from_u64(params.seed as u64);
         let mut w = Wind {
             params,
-            position: [0.0; 3],
+            vehicle: bus::State::default(),
             out: [0.0; 3],
             time: 0.0,
             filters: dryden::Filters::default(),
@@ -141,7 +141,7 @@ impl Model for Wind {
         // Start in the stationary distribution: one long step from rest.
         self.filters = dryden::Filters::default();
         if self.params.w20 != 0.0 {
-            let (_, length) = dryden::intensities(self.position[2], self.params.w20);
+            let (_, length) = dryden::intensities(self.vehicle.position[2], self.params.w20);
             let rng = &mut self.rng;
             let mut noise = || StandardNormal.sample(rng);
             for _ in 0..2 {
@@ -154,7 +154,7 @@ impl Model for Wind {
 
     fn do_step(&mut self, time: f64, step: f64, _log: &Logger) -> Result<(), ModelError> {
         if self.params.w20 != 0.0 {
-            let (_, length) = dryden::intensities(self.position[2], self.params.w20);
+            let (_, length) = dryden::intensities(self.vehicle.position[2], self.params.w20);
             // Sub-steps of at most 1 ms; a step a rounding error longer than a whole number
             // of them (a master's t1 − t0) takes no extra one.
             let n = (step / 1e-3 * (1.0 - 1e-9)).ceil().max(1.0);
@@ -282,7 +282,7 @@ mod tests {
         let go = |steps: &[(f64, f64)]| {
             let mut w = Wind::new();
             w.params.w20 = 15.4;
-            w.position[2] = 10.0;
+            w.vehicle.position[2] = 10.0;
             w.initialize(0.0, &Logger::silent()).unwrap();
             for &(t, h) in steps {
                 w.do_step(t, h, &Logger::silent()).unwrap();
@@ -302,7 +302,7 @@ mod tests {
                 |w| {
                     w.params.w20 = 15.4;
                     w.params.seed = seed;
-                    w.position[2] = 10.0
+                    w.vehicle.position[2] = 10.0
                 },
                 500,
                 0.01,
@@ -319,7 +319,7 @@ mod tests {
         let out = run(
             |w| {
                 w.params.w20 = 15.4;
-                w.position[2] = 30.0;
+                w.vehicle.position[2] = 30.0;
                 w.params.turbulence_airspeed = 10.0
             },
             400_000,

@@ -8,6 +8,9 @@ use crate::Wind;
 
 type V = Variable<Wind>;
 
+bus::port!(Vehicle: Wind => bus::State, vehicle);
+bus::port!(Out: Wind => bus::Wind, out);
+
 // The turbulence's intensities and scales follow the altitude: z feeds through.
 const ALTITUDE: &[&str] = &["z"];
 const PARAMETERS: &[&str] = &[
@@ -28,13 +31,17 @@ const PARAMETERS: &[&str] = &[
 pub fn table() -> Vec<V> {
     use Check::*;
     let unit = Some;
-    vec![
-        V::input("x", METER, "Vehicle position x (not used by these models: time, not position, moves through the frozen field)", field!(position[0])),
-        V::input("y", METER, "Vehicle position y (not used, as x)", field!(position[1])),
-        V::input("z", METER, "Vehicle altitude z: sets the Dryden intensities and length scales", field!(position[2])),
-        V::output("wind_x", METER_PER_SECOND, "Wind velocity x at the vehicle, inertial frame", field!(out[0])).discrete().depends_on(ALTITUDE).initially_depends_on(PARAMETERS),
-        V::output("wind_y", METER_PER_SECOND, "Wind velocity y at the vehicle, inertial frame", field!(out[1])).discrete().depends_on(ALTITUDE).initially_depends_on(PARAMETERS),
-        V::output("wind_z", METER_PER_SECOND, "Wind velocity z at the vehicle, inertial frame (up)", field!(out[2])).discrete().depends_on(ALTITUDE).initially_depends_on(PARAMETERS),
+    // The vehicle's position in (the bus's State), the wind out (the bus's Wind).
+    let mut table: Vec<V> = bus::inputs::<Wind, Vehicle>(&["position"])
+        .describe(&[
+            ("x", "Vehicle position x (not used by these models: time, not position, moves through the frozen field)"),
+            ("y", "Vehicle position y (not used, as x)"),
+            ("z", "Vehicle altitude z: sets the Dryden intensities and length scales"),
+        ])
+        .into_iter()
+        .collect();
+    table.extend(bus::outputs::<Wind, Out>(&["wind"]).map(|v| v.discrete().depends_on(ALTITUDE).initially_depends_on(PARAMETERS)));
+    table.extend([
         V::parameter("mean_x", unit(METER_PER_SECOND), Finite, "Constant (mean) wind x", field!(params.mean[0])).tunable(),
         V::parameter("mean_y", unit(METER_PER_SECOND), Finite, "Constant (mean) wind y", field!(params.mean[1])).tunable(),
         V::parameter("mean_z", unit(METER_PER_SECOND), Finite, "Constant (mean) wind z", field!(params.mean[2])).tunable(),
@@ -46,5 +53,6 @@ pub fn table() -> Vec<V> {
         V::parameter("gust_start", unit(SECOND), Finite, "When the gust starts", field!(params.gust_start)),
         V::parameter("gust_duration", unit(SECOND), Positive, "Rise time d of the gust: (V_m/2)(1 - cos(pi t'/d)) over d, then V_m held", field!(params.gust_duration)),
         V::integer_parameter("seed", Finite, "Seed of the turbulence's random numbers (same seed, same wind)", field!(params.seed)),
-    ]
+    ]);
+    table
 }

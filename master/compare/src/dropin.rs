@@ -13,13 +13,8 @@ use anyhow::{Result, anyhow, bail};
 use cosim::ssp;
 use model_description::read::{ModelDescription, VarType};
 
-/// The outputs every controller must have.
-pub const REQUIRED: [&str; 4] = [
-    "omega_cmd[1]",
-    "omega_cmd[2]",
-    "omega_cmd[3]",
-    "omega_cmd[4]",
-];
+/// The outputs every controller must have: the bus's RotorCommand.
+pub const REQUIRED: [&str; 4] = bus::ROTOR_COMMAND_NAMES;
 
 fn read(fmu: &Path) -> Result<ModelDescription> {
     model_description::read::from_fmu(fmu).map_err(|e| anyhow!("{}: {e}", fmu.display()))

@@ -79,12 +79,14 @@ pub fn fly<C: Model + DropIn>(mut s: Setup<C>) -> Flight {
             acceleration: r.acceleration,
             jerk: r.jerk,
             psi: r.psi,
+            ..Default::default()
         };
         ports.measured = shared::Measurement {
             position: o.position,
             attitude: o.attitude,
             velocity: o.velocity,
             rates: o.rates,
+            ..Default::default()
         };
         s.controller.calculate_outputs().unwrap();
         let u2 = s.controller.ports().out.u[1];

@@ -97,10 +97,9 @@ fn quadrotor_outputs_through_the_c_api_are_the_models() {
 
 // --- CascadedPid -------------------------------------------------------------------------
 
-const CONTROLLER_INPUTS: [&str; 22] = [
-    "x_ref", "y_ref", "z_ref", "vx_ref", "vy_ref", "vz_ref", "ax_ref", "ay_ref", "az_ref",
-    "psi_ref", "x", "y", "z", "phi", "theta", "psi", "vx", "vy", "vz", "p", "q", "r",
-];
+/// The drop-in inputs: the bus's reference and measured kinematics.
+const CONTROLLER_INPUTS: [&str; 22] =
+    shared::ports::join(&bus::REFERENCE_NAMES, &bus::KINEMATICS_NAMES);
 
 /// Inputs with small errors everywhere, so that no limit is active and every dependency
 /// shows; `psi_ref` away from 0 so that both position channels reach both angles.
@@ -170,7 +169,7 @@ fn trajectory_outputs_through_the_c_api_are_the_models() {
 
 // --- The drop-in controllers -------------------------------------------------------------
 
-const JERK_INPUTS: [&str; 3] = ["jx_ref", "jy_ref", "jz_ref"];
+const JERK_INPUTS: [&str; 3] = bus::JERK_NAMES;
 
 /// Small errors everywhere (no limit active), `psi_ref` away from 0 so both horizontal
 /// channels reach both angles; unequal Jx, Jy in one sample so the gyroscopic term of
