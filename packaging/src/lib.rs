@@ -7,3 +7,4 @@ pub mod fmu_info;
 pub mod library;
 pub mod ssp;
 pub mod variant;
+pub mod wiring;

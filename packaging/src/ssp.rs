@@ -338,12 +338,8 @@ impl System {
                 match sources.as_slice() {
                     [] => unconnected.push(format!("{}.{}", sink.name, input.name)),
                     [(c, p)] => {
-                        if p.ty != input.ty {
-                            return Err(format!(
-                                "{}.{} is {} but {}.{} is {}",
-                                c.name, p.name, p.ty, sink.name, input.name, input.ty
-                            ));
-                        }
+                        // One type, and the bus's unit for a bus signal.
+                        crate::wiring::check((&c.name, p), (&sink.name, input))?;
                         connections.push(Connection {
                             from: (c.name.clone(), p.name.clone()),
                             to: (sink.name.clone(), input.name.clone()),
