@@ -3,11 +3,9 @@
 
 use conformance::Sample;
 
-/// The 22 inputs every drop-in law has.
-const INPUTS: [&str; 22] = [
-    "x_ref", "y_ref", "z_ref", "vx_ref", "vy_ref", "vz_ref", "ax_ref", "ay_ref", "az_ref",
-    "psi_ref", "x", "y", "z", "phi", "theta", "psi", "vx", "vy", "vz", "p", "q", "r",
-];
+/// The 22 inputs every drop-in law has: the bus's reference and measured kinematics.
+const INPUTS: [&str; 22] =
+    shared::ports::join(&shared::ports::REFERENCE_INPUTS, &shared::ports::MEASURED_INPUTS);
 
 /// Inputs with small errors everywhere, so that no limit is active and every dependency
 /// shows; `psi_ref` away from 0 so that both position channels reach both angles; the

@@ -8,12 +8,10 @@ use shared::DropIn;
 
 use crate::{Sample, check_against_the_model, check_dependencies, check_extremes};
 
-/// The reference and measured-state inputs every drop-in controller has.
-const INPUTS: [&str; 22] = [
-    "x_ref", "y_ref", "z_ref", "vx_ref", "vy_ref", "vz_ref", "ax_ref", "ay_ref", "az_ref",
-    "psi_ref", "x", "y", "z", "phi", "theta", "psi", "vx", "vy", "vz", "p", "q", "r",
-];
-const JERK_INPUTS: [&str; 3] = ["jx_ref", "jy_ref", "jz_ref"];
+/// The reference and measured-state inputs every drop-in controller has (the bus's).
+const INPUTS: [&str; 22] =
+    shared::ports::join(&shared::ports::REFERENCE_INPUTS, &shared::ports::MEASURED_INPUTS);
+const JERK_INPUTS: [&str; 3] = shared::ports::JERK_INPUTS;
 
 /// Random mixtures of extreme inputs, beside every input alone at each extreme.
 pub const MIXES: usize = 300;
