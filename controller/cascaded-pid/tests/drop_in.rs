@@ -4,8 +4,10 @@
 use conformance::Sample;
 
 /// The 22 inputs every drop-in law has: the bus's reference and measured kinematics.
-const INPUTS: [&str; 22] =
-    shared::ports::join(&shared::ports::REFERENCE_INPUTS, &shared::ports::MEASURED_INPUTS);
+const INPUTS: [&str; 22] = shared::ports::join(
+    &shared::ports::REFERENCE_INPUTS,
+    &shared::ports::MEASURED_INPUTS,
+);
 
 /// Inputs with small errors everywhere, so that no limit is active and every dependency
 /// shows; `psi_ref` away from 0 so that both position channels reach both angles; the

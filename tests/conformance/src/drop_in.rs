@@ -9,8 +9,10 @@ use shared::DropIn;
 use crate::{Sample, check_against_the_model, check_dependencies, check_extremes};
 
 /// The reference and measured-state inputs every drop-in controller has (the bus's).
-const INPUTS: [&str; 22] =
-    shared::ports::join(&shared::ports::REFERENCE_INPUTS, &shared::ports::MEASURED_INPUTS);
+const INPUTS: [&str; 22] = shared::ports::join(
+    &shared::ports::REFERENCE_INPUTS,
+    &shared::ports::MEASURED_INPUTS,
+);
 const JERK_INPUTS: [&str; 3] = shared::ports::JERK_INPUTS;
 
 /// Random mixtures of extreme inputs, beside every input alone at each extreme.
