@@ -1,6 +1,7 @@
 """Bring your own law: `quadfmu new controller` scaffolds (a Rust crate built offline
 against this checkout, a pythonfmu class built by pythonfmu's builder), each flying the
-seed circle in `quadfmu compare` beside the built-in laws; `compare --controller` and
+seed circle in `quadfmu compare` beside the built-in laws and an FMU written without
+either template (tests/fixtures/external-law); `compare --controller` and
 `run --controller` take any FMU with the drop-in ports and name every port that does not
 match before any run; a campaign flies such an FMU through its SSP."""
 
@@ -69,16 +70,28 @@ def python_law(quadfmu_bin, tmp_path_factory):
     return where, where / "PyLaw.fmu"
 
 
+@pytest.fixture(scope="module")
+def external_law(tmp_path_factory):
+    """An FMU from anywhere: a pythonfmu class written without quadfmu's template
+    (tests/fixtures/external-law: no units, no diagnostics, a subset of the inputs)."""
+    where = tmp_path_factory.mktemp("external")
+    shutil.copy(ROOT / "tests" / "fixtures" / "external-law" / "ExternalLaw.py", where)
+    built = subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", "ExternalLaw.py"], cwd=where,
+                           capture_output=True, text=True)
+    assert built.returncode == 0, built.stderr
+    return where / "ExternalLaw.fmu"
+
+
 def rows_of(out):
     with open(out / "compare.csv") as f:
         return {r["controller"]: r for r in csv.DictReader(f)}
 
 
 @pytest.fixture(scope="module")
-def study(quadfmu_bin, rust_law, python_law, tmp_path_factory):
+def study(quadfmu_bin, rust_law, python_law, external_law, tmp_path_factory):
     out = tmp_path_factory.mktemp("compare")
     done = run(quadfmu_bin, "compare", "--controller", rust_law[1], "--controller", python_law[1],
-               "--trajectories", "circle", "--conditions", "nominal", "--out", out, "--quiet", env=PY_ENV)
+               "--controller", external_law, "--trajectories", "circle", "--conditions", "nominal", "--out", out, "--quiet", env=PY_ENV)
     assert done.returncode == 0, done.stderr
     return out, done
 
@@ -86,7 +99,7 @@ def study(quadfmu_bin, rust_law, python_law, tmp_path_factory):
 def test_both_scaffolds_fly_the_seed_circle_beside_the_built_in_laws(study):
     out, done = study
     rows = rows_of(out)
-    assert list(rows) == BUILT_IN + ["MyLaw", "PyLaw"]
+    assert list(rows) == BUILT_IN + ["MyLaw", "PyLaw", "ExternalLaw"]
     assert all(r["error"] == "" for r in rows.values()), rows
     for name in ("MyLaw", "PyLaw"):
         r = rows[name]
@@ -99,8 +112,18 @@ def test_both_scaffolds_fly_the_seed_circle_beside_the_built_in_laws(study):
     for axis in "xyz":
         a, b = float(rows["MyLaw"][f"rms_{axis}"]), float(rows["PyLaw"][f"rms_{axis}"])
         assert abs(a - b) < 0.01, (axis, a, b)
-    assert "8 runs in" in done.stderr
+    assert f"{len(BUILT_IN) + 3} runs in" in done.stderr
 
+
+def test_an_fmu_from_anywhere_flies_beside_them(study):
+    """Only `omega_cmd[1..4]` out and the inputs it reads in, no units: it flies the seed
+    circle in the same study (a PD without feed-forward: centimetres behind)."""
+    out, done = study
+    r = rows_of(out)["ExternalLaw"]
+    assert r["error"] == "", r
+    for axis in "xyz":
+        assert float(r[f"rms_{axis}"]) < 0.1, r
+    assert "| ExternalLaw | nominal |" in done.stdout
 
 def test_the_built_in_rows_do_not_change_beside_them(quadfmu_bin, study, tmp_path):
     out, _ = study
