@@ -125,7 +125,19 @@ windows-deps:
 python-test: fmus master venv windows-deps
 	$(PY) -m pytest -q -n auto --dist loadfile tests
 
-test: lint rust-test check-docs python-test viewer-test
+# The downloads the Python and browser tests need (the venv's packages, chromium, wine) go
+# on beside the Rust builds and tests, which need none of them; the first system-deps runs
+# alone, so that only one apt runs at a time. Their log is printed when the builds are done.
+PREP_LOG := target/test-prep.log
+
+test: system-deps
+	@mkdir -p target; \
+	  $(MAKE) --no-print-directory venv browser-deps windows-deps >$(PREP_LOG) 2>&1 & prep=$$!; \
+	  $(MAKE) --no-print-directory lint rust-test check-docs; built=$$?; \
+	  wait $$prep; prepared=$$?; cat $(PREP_LOG); \
+	  if [ $$prepared -ne 0 ]; then echo "make test: installing the test tools failed (above)" >&2; exit 1; fi; \
+	  if [ $$built -ne 0 ]; then exit $$built; fi; \
+	  $(MAKE) --no-print-directory python-test viewer-test
 
 bench: fmus master venv
 	$(CARGO) bench -p quadrotor-fmu
