@@ -144,9 +144,12 @@ def test_a_result_beyond_10_gb_is_refused_unless_forced(quadfmu_bin, tmp_path):
     # Parquet is estimated at half: 100,000 s of every output is about 50 GB.
     done = run(quadfmu_bin, "run", "--stop", "100000", "--out", tmp_path / "huge.parquet")
     assert done.returncode == 2 and "about 50.4 GB" in done.stderr, done.stderr
-    # Written less often it fits.
-    done = run(quadfmu_bin, "run", "--stop", "20000", "--output-interval", "1", "--record", "plant.z",
-               "--out", out, "--quiet")
+    # Written less often it fits: at a 2 ms step 20,000 s of every output would be 10.1 GB,
+    # one column once a second is 20,001 rows (10 million steps, half those of a 1 ms step).
+    done = run(quadfmu_bin, "run", "--stop", "20000", "--step", "0.002", "--out", out)
+    assert done.returncode == 2 and "about 10.1 GB" in done.stderr, done.stderr
+    done = run(quadfmu_bin, "run", "--stop", "20000", "--step", "0.002", "--output-interval", "1",
+               "--record", "plant.z", "--out", out, "--quiet")
     assert done.returncode == 0, done.stderr
 
 
