@@ -3,12 +3,6 @@
 
 use conformance::Sample;
 
-/// The 22 inputs every drop-in law has: the bus's reference and measured kinematics.
-const INPUTS: [&str; 22] = shared::ports::join(
-    &shared::ports::REFERENCE_INPUTS,
-    &shared::ports::MEASURED_INPUTS,
-);
-
 /// Inputs with small errors everywhere, so that no limit is active and every dependency
 /// shows; `psi_ref` away from 0 so that both position channels reach both angles; the
 /// acceleration feed-forward off in one sample, the D terms on the error in another.
@@ -17,7 +11,7 @@ fn samples() -> Vec<Sample> {
     for (k, (feedforward, on_measurement)) in
         [(1.0, 1.0), (0.0, 1.0), (1.0, 0.0)].into_iter().enumerate()
     {
-        let mut values: Vec<(&'static str, f64)> = INPUTS
+        let mut values: Vec<(&'static str, f64)> = conformance::drop_in::INPUTS
             .iter()
             .enumerate()
             .map(|(i, &n)| (n, 0.03 * (1.3 * i as f64 + k as f64).sin()))

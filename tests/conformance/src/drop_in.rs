@@ -9,7 +9,7 @@ use shared::DropIn;
 use crate::{Sample, check_against_the_model, check_dependencies, check_extremes};
 
 /// The reference and measured-state inputs every drop-in controller has (the bus's).
-const INPUTS: [&str; 22] = shared::ports::join(
+pub const INPUTS: [&str; 22] = shared::ports::join(
     &shared::ports::REFERENCE_INPUTS,
     &shared::ports::MEASURED_INPUTS,
 );
