@@ -692,6 +692,19 @@ pub unsafe fn set_string<M: Model>(
     })
 }
 
+/// A model that declares `canGetAndSetFMUstate = false` refuses to save a state (a
+/// restored copy would disagree with the part of its state that lives elsewhere).
+fn state_supported<M: Model>() -> Result<(), String> {
+    if M::INFO.fmu_state {
+        return Ok(());
+    }
+    Err(format!(
+        "{} cannot save or restore its FMU state (canGetAndSetFMUstate = false): part of \
+         its state lives outside the FMU",
+        M::INFO.model_identifier
+    ))
+}
+
 /// `state` as one of this instance's snapshots, if it is one (never dereferenced
 /// otherwise: a pointer of another FMU, or a freed one, is refused).
 fn own_state<M: Model>(
@@ -742,6 +755,7 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
     let inst = instance_or_error!(M, c);
     run(inst, Call::GetFmuState, |inst| {
         inst.require(Call::GetFmuState, ALL_STATES)?;
+        state_supported::<M>()?;
         let snapshot = Snapshot::take(inst);
         // SAFETY: state is the master's fmi2FMUstate variable (FMI 2.0).
         Ok(unsafe { store_state(inst, state, snapshot) }?)
@@ -833,6 +847,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
     run(inst, Call::DeserializeFmuState, |inst| {
         // SAFETY: the master provides `size` readable bytes (FMI 2.0).
         let data = unsafe { slice(bytes.cast::<u8>(), size, "serializedState") }?;
+        state_supported::<M>()?;
         let snapshot = Snapshot::<M>::from_bytes(data, &inst.guid, &inst.table.layout)?;
         // SAFETY: state is the master's fmi2FMUstate variable.
         Ok(unsafe { store_state(inst, state, snapshot) }?)

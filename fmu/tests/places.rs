@@ -29,6 +29,7 @@ struct Staged {
 impl Model for Staged {
     const INFO: ModelInfo = ModelInfo {
         directional_derivatives: false,
+        fmu_state: true,
         model_exchange: None,
         model_name: "Staged",
         model_identifier: "Staged",

@@ -35,6 +35,11 @@ pub struct ModelInfo {
     /// The model computes exact directional derivatives (`providesDirectionalDerivative`):
     /// its `Model::directional_derivative` is implemented.
     pub directional_derivatives: bool,
+    /// The model's FMU state can be saved, restored and serialized
+    /// (`canGetAndSetFMUstate`, `canSerializeFMUstate`): false for a model whose state
+    /// lives partly outside it (a bridge to another process), which the layer then
+    /// refuses to save.
+    pub fmu_state: bool,
 }
 
 #[derive(Debug, Clone, Copy)]

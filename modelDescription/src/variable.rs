@@ -442,20 +442,32 @@ impl<M> Variable<M> {
         Self::discrete_integer(name, Causality::Output, description, field)
     }
 
+    /// A discrete Boolean input (a switch).
+    pub fn boolean_input(
+        name: impl Into<String>,
+        description: &'static str,
+        field: Field<M, bool>,
+    ) -> Self {
+        Self::discrete_boolean(name, Causality::Input, description, field)
+    }
+
     /// A discrete Boolean output (a flag), calculated by the model.
     pub fn boolean_output(
         name: impl Into<String>,
         description: &'static str,
         field: Field<M, bool>,
     ) -> Self {
+        Self::discrete_boolean(name, Causality::Output, description, field)
+    }
+
+    fn discrete_boolean(
+        name: impl Into<String>,
+        causality: Causality,
+        description: &'static str,
+        field: Field<M, bool>,
+    ) -> Self {
         let kind = Kind::Boolean { field };
-        Self::new(
-            name,
-            Causality::Output,
-            Variability::Discrete,
-            description,
-            kind,
-        )
+        Self::new(name, causality, Variability::Discrete, description, kind)
     }
 
     fn discrete_integer(

@@ -88,10 +88,11 @@ fn render<M>(
             x,
             "  <ModelExchange modelIdentifier=\"{}\" needsExecutionTool=\"false\" \
              completedIntegratorStepNotNeeded=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" \
-             canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" \
-             canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"{}\"/>",
+             canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"{state}\" \
+             canSerializeFMUstate=\"{state}\" providesDirectionalDerivative=\"{}\"/>",
             e(info.model_identifier),
-            info.directional_derivatives
+            info.directional_derivatives,
+            state = info.fmu_state,
         );
     }
     let _ = writeln!(
@@ -100,10 +101,11 @@ fn render<M>(
          canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"false\" \
          maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\" \
          canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\" \
-         canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" \
+         canGetAndSetFMUstate=\"{state}\" canSerializeFMUstate=\"{state}\" \
          providesDirectionalDerivative=\"{}\"/>",
         e(info.model_identifier),
-        info.directional_derivatives
+        info.directional_derivatives,
+        state = info.fmu_state,
     );
 
     write_units(&mut x, variables);
@@ -494,6 +496,7 @@ mod tests {
 
     const INFO: ModelInfo = ModelInfo {
         directional_derivatives: false,
+        fmu_state: true,
         model_exchange: None,
         model_name: "Toy",
         model_identifier: "Toy",

@@ -63,9 +63,10 @@ pub fn model_description<M>(
     );
     let common = format!(
         "needsExecutionTool=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" \
-         canGetAndSetFMUState=\"true\" canSerializeFMUState=\"true\" \
+         canGetAndSetFMUState=\"{state}\" canSerializeFMUState=\"{state}\" \
          providesDirectionalDerivatives=\"{}\" providesAdjointDerivatives=\"false\"",
-        info.directional_derivatives
+        info.directional_derivatives,
+        state = info.fmu_state,
     );
     if info.model_exchange.is_some() {
         let _ = writeln!(
@@ -289,6 +290,7 @@ mod tests {
 
     const INFO: ModelInfo = ModelInfo {
         directional_derivatives: false,
+        fmu_state: true,
         model_exchange: Some(ModelExchange {
             event_indicators: 2,
             sampled: false,

@@ -409,6 +409,7 @@ fn state_slice(body: &Body) -> &[f64] {
 impl Model for Quadrotor {
     const INFO: ModelInfo = ModelInfo {
         directional_derivatives: true,
+        fmu_state: true,
         model_exchange: Some(ModelExchange {
             event_indicators: model_exchange::EVENT_INDICATORS,
             sampled: false,

@@ -287,6 +287,7 @@ impl Model for Trajectory {
     const INFO: ModelInfo = ModelInfo {
         // Model Exchange too: no states, no events; the outputs follow the time.
         directional_derivatives: false,
+        fmu_state: true,
         model_exchange: Some(fmu::model_description::ModelExchange {
             event_indicators: 0,
             sampled: false,

@@ -273,6 +273,7 @@ impl Model for CascadedPid {
     const INFO: ModelInfo = ModelInfo {
         // Model Exchange too: the six integrals as continuous states, two bounds each.
         directional_derivatives: true,
+        fmu_state: true,
         model_exchange: Some(fmu::model_description::ModelExchange {
             event_indicators: 12,
             sampled: false,

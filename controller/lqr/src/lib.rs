@@ -166,6 +166,7 @@ impl Model for Lqr {
     const INFO: ModelInfo = ModelInfo {
         // Model Exchange too: a sampled-data model, one step per time event.
         directional_derivatives: false,
+        fmu_state: true,
         model_exchange: Some(fmu::model_description::ModelExchange::SAMPLED),
         model_name: "Lqr",
         model_identifier: "Lqr",

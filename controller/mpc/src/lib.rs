@@ -236,6 +236,7 @@ impl Model for Mpc {
     const INFO: ModelInfo = ModelInfo {
         // Model Exchange too: a sampled-data model, one step per time event.
         directional_derivatives: false,
+        fmu_state: true,
         model_exchange: Some(fmu::model_description::ModelExchange::SAMPLED),
         model_name: "Mpc",
         model_identifier: "Mpc",

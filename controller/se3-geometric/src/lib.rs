@@ -136,6 +136,7 @@ impl Model for Se3Geometric {
     const INFO: ModelInfo = ModelInfo {
         // Model Exchange too: a sampled-data model, one step per time event.
         directional_derivatives: false,
+        fmu_state: true,
         model_exchange: Some(fmu::model_description::ModelExchange::SAMPLED),
         model_name: "Se3Geometric",
         model_identifier: "Se3Geometric",

@@ -382,6 +382,7 @@ impl Model for Ekf {
     const INFO: ModelInfo = ModelInfo {
         // Model Exchange too: a sampled-data model, one step per time event.
         directional_derivatives: false,
+        fmu_state: true,
         model_exchange: Some(fmu::model_description::ModelExchange::SAMPLED),
         model_name: "Ekf",
         model_identifier: "Ekf",

@@ -281,6 +281,7 @@ impl Model for Sensors {
     const INFO: ModelInfo = ModelInfo {
         // Model Exchange too: a sampled-data model, one step per time event.
         directional_derivatives: false,
+        fmu_state: true,
         model_exchange: Some(fmu::model_description::ModelExchange::SAMPLED),
         model_name: "Sensors",
         model_identifier: "Sensors",

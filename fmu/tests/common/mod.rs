@@ -55,6 +55,7 @@ pub struct Integrator {
 impl Model for Integrator {
     const INFO: ModelInfo = ModelInfo {
         directional_derivatives: false,
+        fmu_state: true,
         model_exchange: None,
         model_name: "Integrator",
         model_identifier: "Integrator",

@@ -99,6 +99,7 @@ impl Model for {{NAME}} {
         // Model Exchange too: a sampled-data model, one step per time event.
         model_exchange: Some(ModelExchange::SAMPLED),
         directional_derivatives: false,
+        fmu_state: true,
     };
 
     fn variables() -> Vec<Variable<Self>> {
