@@ -17,9 +17,23 @@ SSP := $(FMU_DIR)/CircleTracking.ssp
 # per m/s of steady wind, see docs/sensors.md).
 AERO := --set plant.rotor_drag=3e-4 --set plant.rotor_drag_axial=5.9e-4 \
   --set plant.drag_x=0.009 --set plant.drag_y=0.009 --set plant.drag_z=0.018
+# The seed circle flown by Betaflight (attitude and rate loops, mixer) with our position
+# loop: the bridge starts the SITL `make betaflight` builds (named by its absolute path, so
+# the system runs from any directory), a free port base each run.
+BETAFLIGHT_SITL := --set flightstack.launch=$(CURDIR)/target/betaflight/betaflight_SITL \
+  --set flightstack.eeprom=$(CURDIR)/target/betaflight/eeprom.bin --set flightstack.address=udp:127.0.0.1:0
 SEED_COMPONENTS := trajectory=$(FMU_DIR)/Trajectory.fmu controller=$(FMU_DIR)/CascadedPid.fmu plant=$(FMU_DIR)/Quadrotor.fmu
 
-.PHONY: all demo test fmus master viewer viewer-test browser-deps windows-deps docs check-docs bench lint rust-test python-test system-deps venv clean hover-drop
+# What builds the packager and quadfmu: the crate alone (make demo, make fmus); in make
+# test, the workspace's bin and test targets, a set rust-test has built with the same
+# features, so that cargo reuses those builds rather than compiling the shared
+# dependencies again for the crate's own feature set.
+TOOLS_BUILD ?= -p packaging
+CLI_BUILD ?= -p cli
+TEST_BUILD := --workspace --lib --bins --tests
+TOOLS_IN_TEST := --workspace --bins --tests
+
+.PHONY: all demo test fmus master viewer viewer-test browser-deps windows-deps docs check-docs bench lint rust-test python-test system-deps venv clean hover-drop betaflight
 
 all: fmus master viewer
 
@@ -40,7 +54,7 @@ $(VENV)/.installed: tests/requirements.txt | system-deps
 # The Linux libraries against glibc 2.17 (zig through cargo-zigbuild, pip-installed into
 # ~/.cache/quadfmu/zigbuild-<digest>; the native build where they cannot be had): tools/linux.sh.
 fmus: system-deps
-	$(CARGO) build --release -p packaging
+	$(CARGO) build --release $(TOOLS_BUILD)
 	CARGO=$(CARGO) tools/linux.sh $$($(MODELS) --cargo)
 	windows=$$(CARGO=$(CARGO) tools/windows.sh $$($(MODELS) --cargo)) && \
 	  target/release/quadfmu-package fmu --registry target/dist --out $(FMU_DIR) --fmi3 $(FMU3_DIR) $$windows
@@ -56,11 +70,17 @@ fmus: system-deps
 	target/release/quadfmu-package ssp $(FMU_DIR)/FormationWorld.ssp --name FormationWorld \
 	  --start 0 --stop 10 --step 0.001 --vehicles 9 --spacing 3 $(SEED_COMPONENTS) \
 	  world=$(FMU_DIR)/World.fmu --shared world --set world.world_file=course.toml
+	target/release/quadfmu-package ssp $(FMU_DIR)/BetaflightCircle.ssp --name BetaflightCircle \
+	  --start 0 --stop 10 --step 0.001 $(SEED_COMPONENTS) flightstack=$(FMU_DIR)/FlightStack.fmu \
+	  --feed plant=flightstack $(BETAFLIGHT_SITL)
+	target/release/quadfmu-package ssp $(FMU3_DIR)/BetaflightCircle.ssp --name BetaflightCircle \
+	  --start 0 --stop 10 --step 0.001 trajectory=$(FMU3_DIR)/Trajectory.fmu controller=$(FMU3_DIR)/CascadedPid.fmu \
+	  plant=$(FMU3_DIR)/Quadrotor.fmu flightstack=$(FMU3_DIR)/FlightStack.fmu --feed plant=flightstack $(BETAFLIGHT_SITL)
 
 # The command line, target/release/quadfmu. Built after the FMUs and the page, which it
 # embeds (the bundled seed scenario, the stock Quadrotor for import, the viewer).
 master: fmus viewer
-	$(CARGO) build --release -p cli
+	$(CARGO) build --release $(CLI_BUILD)
 
 # The 3D viewer page (TypeScript, three.js, uPlot; built with vite into viewer/web/dist).
 viewer: viewer/web/dist/index.html
@@ -86,7 +106,7 @@ check-docs: fmus
 	  if ! diff -r $$tmp docs/variables; then echo "docs/variables is stale: run make docs" >&2; rm -rf $$tmp; exit 1; fi; \
 	  rm -rf $$tmp
 
-demo: fmus master viewer venv
+demo: fmus master viewer venv betaflight
 	$(PY) -m evaluation.seed_scenario $(SSP)
 	@echo
 	@echo "The same system in the native master: target/release/quadfmu run"
@@ -97,6 +117,9 @@ demo: fmus master viewer venv
 	@echo
 	@echo "Nine vehicles among obstacles, with a World that reports collisions: target/release/quadfmu run $(FMU_DIR)/FormationWorld.ssp"
 	target/release/quadfmu run $(FMU_DIR)/FormationWorld.ssp --output-interval 0.01 --quiet
+	@echo
+	@echo "Betaflight SITL in the loop (its attitude and rate loops and mixer, our position loop): target/release/quadfmu run $(FMU_DIR)/BetaflightCircle.ssp"
+	target/release/quadfmu run $(FMU_DIR)/BetaflightCircle.ssp --out results/BetaflightCircle.csv
 	@echo
 	@echo "Six controllers, four trajectories, three plant conditions: target/release/quadfmu compare"
 	target/release/quadfmu compare --quiet
@@ -114,7 +137,7 @@ lint: system-deps
 # Every crate's unit and integration tests; not doc-tests (the crates have no examples in
 # their docs, and a rustdoc pass per crate costs CI a minute for nothing).
 rust-test: system-deps
-	$(CARGO) test --release --workspace --lib --bins --tests
+	$(CARGO) test --release $(TEST_BUILD)
 
 # wine, for the test that runs the FMUs' Windows DLLs (optional: skipped without it).
 windows-deps:
@@ -122,22 +145,23 @@ windows-deps:
 
 # One pytest worker per core (pytest-xdist); a file's tests stay in one worker, which
 # keeps its module fixtures (a flight, a built FMU) shared as before.
-python-test: fmus master venv windows-deps
-	$(PY) -m pytest -q -n auto --dist loadfile tests
+python-test: fmus master venv windows-deps betaflight
+	$(PY) -m pytest -q -n auto --dist loadfile --durations=20 tests
 
-# The downloads the Python and browser tests need (the venv's packages, chromium, wine) go
+# The downloads the Python and browser tests need (the venv's packages, chromium, wine,
+# Betaflight's source, built into its SITL) go
 # on beside the Rust builds and tests, which need none of them; the first system-deps runs
 # alone, so that only one apt runs at a time. Their log is printed when the builds are done.
 PREP_LOG := target/test-prep.log
 
 test: system-deps
 	@mkdir -p target; \
-	  $(MAKE) --no-print-directory venv browser-deps windows-deps >$(PREP_LOG) 2>&1 & prep=$$!; \
-	  $(MAKE) --no-print-directory lint rust-test check-docs; built=$$?; \
+	  $(MAKE) --no-print-directory venv browser-deps windows-deps betaflight >$(PREP_LOG) 2>&1 & prep=$$!; \
+	  $(MAKE) --no-print-directory lint rust-test check-docs TOOLS_BUILD="$(TOOLS_IN_TEST)"; built=$$?; \
 	  wait $$prep; prepared=$$?; cat $(PREP_LOG); \
 	  if [ $$prepared -ne 0 ]; then echo "make test: installing the test tools failed (above)" >&2; exit 1; fi; \
 	  if [ $$built -ne 0 ]; then exit $$built; fi; \
-	  $(MAKE) --no-print-directory python-test viewer-test
+	  $(MAKE) --no-print-directory python-test viewer-test TOOLS_BUILD="$(TOOLS_IN_TEST)" CLI_BUILD="$(TOOLS_IN_TEST)"
 
 bench: fmus master venv
 	$(CARGO) bench -p quadrotor-fmu
@@ -147,3 +171,7 @@ bench: fmus master venv
 clean:
 	$(CARGO) clean
 	rm -rf $(VENV) results
+
+# Betaflight 4.6 SITL with the lockstep patch, configured (target/betaflight): tools/betaflight.sh.
+betaflight:
+	tools/betaflight.sh

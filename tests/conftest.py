@@ -68,3 +68,41 @@ def working_directory_stays():
     if now != before:
         os.chdir(before)
         pytest.fail(f"the working directory was changed to {now}")
+
+
+_WITH_STACK = {}
+
+
+def with_its_stack(fmu):
+    """`fmu`, or for FlightStack — a bridge that needs a flight stack to talk to — the copy
+    of it inside the sibling BetaflightCircle.ssp, whose start values start the Betaflight
+    SITL `make betaflight` built (absolute paths, a free port base): what "run it with
+    its default values" means for a bridge. Extracted once per process, as FlightStack.fmu."""
+    import tempfile
+    import zipfile
+
+    fmu = pathlib.Path(fmu)
+    if fmu.stem != "FlightStack":
+        return fmu
+    if fmu not in _WITH_STACK:
+        ssp = fmu.parent / "BetaflightCircle.ssp"
+        if not ssp.exists():
+            pytest.fail(f"{ssp} is missing: run `make fmus` (or `make test`) first")
+        where = pathlib.Path(tempfile.mkdtemp(prefix="quadfmu-flightstack-")) / fmu.parent.name
+        where.mkdir()
+        out = where / "FlightStack.fmu"
+        out.write_bytes(zipfile.ZipFile(ssp).read("resources/FlightStack_flightstack.fmu"))
+        _WITH_STACK[fmu] = out
+    return _WITH_STACK[fmu]
+
+
+def sitl_port_offset():
+    """A port offset whose Betaflight SITL ports are all free now: tools/betaflight/
+    configure.py's own choice, which the tests share."""
+    import importlib.util
+
+    path = ROOT / "tools" / "betaflight" / "configure.py"
+    spec = importlib.util.spec_from_file_location("betaflight_configure", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.free_offset()

@@ -1,4 +1,4 @@
-"""The twelve models as FMI 3.0 FMUs (target/fmu3: the same binaries, an FMI 3.0
+"""The thirteen models as FMI 3.0 FMUs (target/fmu3: the same binaries, an FMI 3.0
 modelDescription from the same table): fmpy's validation and the FMI 3.0 schema pass;
 fmpy simulates each as FMI 3.0 Co-Simulation and Model Exchange with the values of its
 FMI 2.0 twin; the hover is exact; the seed scenario, flown by an fmpy loop over FMI 3.0
@@ -19,7 +19,7 @@ from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 from fmpy.validation import validate_fmu
 
-from conftest import ROOT, packaged
+from conftest import ROOT, packaged, with_its_stack
 
 FMU3_DIR = ROOT / "target" / "fmu3"
 NAMES = sorted(f.stem for f in packaged("Quadrotor").parent.glob("*.fmu"))
@@ -83,8 +83,8 @@ def test_fmpy_simulates_fmi3_as_it_does_fmi2(name, interface):
     the last bit that fmpy's two code paths leave (1e-12)."""
     kw = dict(fmi_type=interface, stop_time=0.2, output_interval=1e-3, start_values=STARTS.get(name, {}))
     kw.update(relative_tolerance=1e-10) if interface == "ModelExchange" else kw.update(step_size=1e-3)
-    a = simulate_fmu(str(fmu3(name)), **kw)
-    b = simulate_fmu(str(packaged(name)), **kw)
+    a = simulate_fmu(str(with_its_stack(fmu3(name))), **kw)
+    b = simulate_fmu(str(with_its_stack(packaged(name))), **kw)
     assert len(a) == len(b) and columns(a) == columns(b)
     for c in columns(b):
         x, y = a[c].astype(float), b[c].astype(float)
@@ -155,9 +155,10 @@ def unpacked():
     dirs = []
 
     def make(name):
-        d = extract(str(fmu3(name)))
+        fmu = with_its_stack(fmu3(name))
+        d = extract(str(fmu))
         dirs.append(d)
-        return read_model_description(str(fmu3(name))), d
+        return read_model_description(str(fmu)), d
 
     yield make
     for d in dirs:

@@ -14,7 +14,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from conftest import FMU_DIR, ROOT
+from conftest import FMU_DIR, ROOT, with_its_stack
 from master_helpers import read_csv, run
 
 FMU3_DIR = ROOT / "target" / "fmu3"
@@ -36,10 +36,11 @@ def tool(name):
 
 
 def packaged(directory, name):
+    """The FMU to run with its defaults (FlightStack: with a Betaflight SITL to talk to)."""
     path = directory / f"{name}.fmu"
     if not path.exists():
         pytest.fail(f"{path} is missing: run `make fmus` (or `make test`) first")
-    return path
+    return with_its_stack(path)
 
 
 def close(a, b, rel=1e-9):

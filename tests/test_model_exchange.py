@@ -15,7 +15,7 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
-from conftest import packaged
+from conftest import packaged, with_its_stack
 from master_helpers import PACKAGE as PACKAGE_BIN
 
 G = 9.81
@@ -295,6 +295,7 @@ def test_every_fmu_is_model_exchange_and_gives_its_co_simulation_values(fmu):
     CascadedPid's integrals and the Trajectory are integrated and evaluated."""
     assert validate_fmu(str(fmu)) == []
     assert read_model_description(str(fmu)).modelExchange is not None
+    fmu = with_its_stack(fmu)
     start = STARTS.get(fmu.stem, {})
     a = simulate_fmu(str(fmu), fmi_type="ModelExchange", stop_time=0.2, output_interval=1e-3,
                      start_values=start, relative_tolerance=1e-10)

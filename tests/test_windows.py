@@ -12,6 +12,8 @@ import zipfile
 
 import pytest
 
+from conftest import with_its_stack
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 FMUS = sorted((ROOT / "target" / "fmu").glob("*.fmu"))
 HOST = ROOT / "tests" / "host"
@@ -59,6 +61,20 @@ def windows_path(path):
     return "Z:" + str(path).replace("/", "\\")
 
 
+def stop_marked(mark):
+    """Kills every Betaflight SITL whose environment holds QUADFMU_TEST_MARK=mark (not
+    wine's own processes, which carry it too)."""
+    needle = f"QUADFMU_TEST_MARK={mark}".encode()
+    for d in pathlib.Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                if (os.readlink(d / "exe").endswith("betaflight_SITL")
+                        and needle in (d / "environ").read_bytes().split(b"\0")):
+                    os.kill(int(d.name), 9)
+            except OSError:
+                pass
+
+
 def run_both(hosts, fmu, tmp_path, sets):
     """The values of every Real output after STEPS steps: Linux host, wine host."""
     from fmpy import read_model_description
@@ -78,9 +94,20 @@ def run_both(hosts, fmu, tmp_path, sets):
                             (tmp_path / "resources").as_uri(), *args], capture_output=True, text=True)
     assert linux.returncode == 0, linux.stderr
     resources = "file:///" + windows_path(tmp_path / "resources").replace("\\", "/")
-    win = subprocess.run([wine, where / "fmi2host.exe", windows_path(tmp_path / "binaries" / "win64" / f"{ident}.dll"),
-                          md.guid, resources, *args], capture_output=True, text=True, env=env)
-    assert win.returncode == 0, win.stderr
+    # Output to files, not pipes: a process the FMU starts (FlightStack's SITL, a Linux
+    # program wine runs for the DLL) inherits them, and wine cannot stop it when the DLL
+    # asks; it is found by a mark in its environment and stopped here.
+    mark = f"quadfmu-windows-test-{os.getpid()}-{ident}"
+    out, err = tmp_path / "wine.out", tmp_path / "wine.err"
+    try:
+        with out.open("w") as o, err.open("w") as e:
+            win = subprocess.run([wine, where / "fmi2host.exe", windows_path(tmp_path / "binaries" / "win64" / f"{ident}.dll"),
+                                  md.guid, resources, *args], stdout=o, stderr=e, text=True,
+                                 env={**env, "QUADFMU_TEST_MARK": mark})
+    finally:
+        stop_marked(mark)
+    win.stdout = out.read_text()
+    assert win.returncode == 0, err.read_text()
     parse = lambda out: {int(k): float(v) for k, v in (line.split("=") for line in out.split())}
     names = {v.valueReference: v.name for v in md.modelVariables}
     return ({names[k]: v for k, v in parse(linux.stdout).items()},
@@ -106,7 +133,7 @@ def test_the_quadrotor_hovers_exactly_on_windows(hosts, tmp_path):
 
 @pytest.mark.parametrize("fmu", FMUS, ids=[f.stem for f in FMUS])
 def test_the_windows_dll_gives_the_linux_values(hosts, fmu, tmp_path):
-    linux, win = run_both(hosts, fmu, tmp_path, {})
+    linux, win = run_both(hosts, with_its_stack(fmu), tmp_path, {})
     assert linux.keys() == win.keys() and linux
     # The same source: the same numbers, to the last bits the two C libraries' sin, cos,
     # exp may differ in.

@@ -58,6 +58,11 @@ python3 -c 'import venv, ensurepip' 2>/dev/null || missing+=(python3-venv)
 # tools/linux.sh installs zig under a lock (flock).
 { command -v unshare && command -v flock; } >/dev/null || missing+=(util-linux)
 command -v ip >/dev/null || missing+=(iproute2)
+# tools/betaflight.sh downloads Betaflight's source and builds its SITL with the host's C
+# compiler (present wherever Rust links; named so a minimal machine gets them).
+command -v curl >/dev/null || missing+=(curl)
+command -v make >/dev/null || missing+=(make)
+command -v gcc >/dev/null || missing+=(gcc)
 if $browser && ! command -v chromium >/dev/null; then missing+=(chromium); fi
 
 optional=()

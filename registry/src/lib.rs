@@ -12,12 +12,14 @@ pub const SOURCE: &str = include_str!("../../models.toml");
 
 /// What a model is, which decides where it sits in a system.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "kebab-case")]
 pub enum Kind {
     Plant,
     Trajectory,
     Controller,
     Environment,
+    /// A bridge to real flight software.
+    FlightStack,
 }
 
 impl std::fmt::Display for Kind {
@@ -27,6 +29,7 @@ impl std::fmt::Display for Kind {
             Kind::Trajectory => "trajectory",
             Kind::Controller => "controller",
             Kind::Environment => "environment",
+            Kind::FlightStack => "flight-stack",
         })
     }
 }
@@ -157,9 +160,11 @@ mod tests {
     use std::path::Path;
 
     #[test]
-    fn the_registry_reads_and_names_twelve_models() {
+    fn the_registry_reads_and_names_thirteen_models() {
         let models = parse(SOURCE).unwrap();
-        assert_eq!(models.len(), 12);
+        assert_eq!(models.len(), 13);
+        assert_eq!(model("FlightStack").unwrap().kind, Kind::FlightStack);
+        assert_eq!(Kind::FlightStack.to_string(), "flight-stack");
         assert_eq!(model("Quadrotor").unwrap().library(), "libquadrotor_fmu.so");
         assert_eq!(model("Quadrotor").unwrap().package(), "plant");
         let laws: Vec<&str> = drop_in_controllers().map(|m| m.name.as_str()).collect();

@@ -455,6 +455,23 @@ simulate_fmu("${path.join(ROOT, "target/fmu/Quadrotor.fmu")}", stop_time=3.0, ou
     await page.screenshot({ path: path.join(RESULTS, "viewer_run_live.png") });
   });
 
+  it("shows Betaflight SITL flying live in quadfmu run --view", async (t) => {
+    // BetaflightCircle.ssp: the bridge starts the SITL (target/betaflight, built by make
+    // betaflight) and Betaflight's attitude loops fly the seed circle; --wait holds the
+    // run until the page is there, so it is seen from the start.
+    const out = path.join(work, "betaflight.csv");
+    const server = await start(["run", "target/fmu/BetaflightCircle.ssp", "--view", "--wait", "--port", "0", "--quiet", "--out", out],
+      /quadfmu viewer \(live\): (http:\/\/\S+)/);
+    t.after(() => stop(server.child));
+    const browser = await launch();
+    t.after(() => browser.close());
+    const { page } = await openViewer(browser, server.url);
+    // Up to the circle's 1 m after Betaflight arms at 1.5 s, and round it.
+    const s = await until(page, "s => s.time > 4 && s.position[2] > 0.8");
+    assert.ok(Math.hypot(s.position[0], s.position[1]) > 0.8, JSON.stringify(s.position));
+    await page.screenshot({ path: path.join(RESULTS, "viewer_betaflight_live.png") });
+  });
+
   it("with --wait, starts stepping when the first viewer connects", async (t) => {
     const out = path.join(work, "waited.csv");
     const server = await start(["run", "--view", "--wait", "--port", "0", "--stop", "1", "--quiet", "--out", out],
