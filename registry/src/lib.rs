@@ -20,6 +20,8 @@ pub enum Kind {
     Environment,
     /// A bridge to real flight software.
     FlightStack,
+    /// Between a reference and a controller: avoidance, swarm coordination.
+    Guidance,
 }
 
 impl std::fmt::Display for Kind {
@@ -30,6 +32,7 @@ impl std::fmt::Display for Kind {
             Kind::Controller => "controller",
             Kind::Environment => "environment",
             Kind::FlightStack => "flight-stack",
+            Kind::Guidance => "guidance",
         })
     }
 }
