@@ -315,7 +315,10 @@ impl System {
                         }
                     })
                     .flat_map(|c| c.info.ports.iter().map(move |p| (c, p)))
-                    .filter(|(_, p)| p.causality == Causality::Output && p.name == wanted)
+                    .filter(|(c, p)| {
+                        p.causality == Causality::Output
+                            && (p.name == wanted || for_vehicle(sink, c, p, &input.name))
+                    })
                     .collect();
                 let preferred: Vec<&String> = self
                     .feeds
@@ -720,6 +723,15 @@ fn base_unit_attributes(u: &fmu_info::UnitDefinition) -> String {
     a
 }
 
+/// A shared component's output `NAME_k` feeds vehicle k's inputs `NAME` (a World's
+/// perception of each vehicle, a Swarm's reference for each).
+fn for_vehicle(sink: &Component, source: &Component, port: &fmu_info::Port, input: &str) -> bool {
+    match (sink.vehicle, source.vehicle) {
+        (Some(k), None) => port.name == format!("{input}_{k}"),
+        _ => false,
+    }
+}
+
 fn file_name(path: &Path) -> String {
     path.file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -900,6 +912,28 @@ mod tests {
             s.values
                 .contains(&("world".into(), "vehicles".into(), "2".into()))
         );
+    }
+
+    /// A shared component's output `NAME_k` feeds vehicle k's input `NAME`, and only
+    /// vehicle k's.
+    #[test]
+    fn a_shared_component_feeds_each_vehicle_by_its_number() {
+        let world = component("world", &[("d_1", "output"), ("d_2", "output")]);
+        let mut s = system(vec![component("filter", &[("d", "input")]), world]);
+        s.formation(2, 2.0, &["world".to_string()]).unwrap();
+        let (connections, unconnected) = s.connections().unwrap();
+        let wired: Vec<(String, String)> = connections
+            .iter()
+            .map(|c| (c.from.1.clone(), c.to.0.clone()))
+            .collect();
+        assert_eq!(
+            wired,
+            [
+                ("d_1".into(), "filter_1".into()),
+                ("d_2".into(), "filter_2".into())
+            ]
+        );
+        assert!(unconnected.is_empty());
     }
 
     #[test]
