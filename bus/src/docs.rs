@@ -25,5 +25,6 @@ pub fn markdown() -> String {
     section::<crate::Wind>(&mut out);
     section::<crate::SensorReadings>(&mut out);
     section::<crate::Estimate>(&mut out);
+    section::<crate::Perception>(&mut out);
     out
 }

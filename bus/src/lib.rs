@@ -11,6 +11,7 @@
 
 pub mod docs;
 mod estimate;
+mod perception;
 mod readings;
 mod reference;
 mod rotor;
@@ -22,6 +23,7 @@ mod wind;
 mod tests;
 
 pub use estimate::Estimate;
+pub use perception::Perception;
 pub use model_description::{Field, Unit, field};
 pub use readings::{GpsFix, SensorReadings};
 pub use reference::{JERK_NAMES, REFERENCE_NAMES, Reference};
@@ -182,6 +184,7 @@ pub fn catalog() -> Vec<Entry> {
     all.extend(entries::<Wind>());
     all.extend(entries::<SensorReadings>());
     all.extend(entries::<Estimate>());
+    all.extend(entries::<Perception>());
     all
 }
 

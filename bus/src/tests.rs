@@ -62,12 +62,14 @@ fn messages_cover_their_structs() {
     covers::<Wind>();
     covers::<SensorReadings>();
     covers::<Estimate>();
+    covers::<Perception>();
     distinct_places::<Reference>();
     distinct_places::<State>();
     distinct_places::<RotorCommand>();
     distinct_places::<Wind>();
     distinct_places::<SensorReadings>();
     distinct_places::<Estimate>();
+    distinct_places::<Perception>();
 }
 
 #[test]
@@ -78,7 +80,8 @@ fn counts() {
     assert_eq!(names_of::<Wind>().len(), 3);
     assert_eq!(names_of::<SensorReadings>().len(), 24);
     assert_eq!(names_of::<Estimate>().len(), 31);
-    assert_eq!(catalog().len(), 16 + 26 + 4 + 3 + 24 + 31);
+    assert_eq!(names_of::<Perception>().len(), 14);
+    assert_eq!(catalog().len(), 16 + 26 + 4 + 3 + 24 + 31 + 14);
 }
 
 #[test]
@@ -90,6 +93,7 @@ fn no_name_twice_in_a_message() {
         names_of::<Wind>(),
         names_of::<SensorReadings>(),
         names_of::<Estimate>(),
+        names_of::<Perception>(),
     ];
     for names in messages {
         let mut sorted = names.clone();

@@ -520,6 +520,25 @@ mod tests {
         assert!((w.slots[0].rays[3] - 0.9).abs() < 1e-12, "left is now -x");
     }
 
+    /// Every signal of the bus's Perception is an output `NAME_k` of each slot, in the
+    /// bus's unit: what guidance reads is what the World writes.
+    #[test]
+    fn the_perception_outputs_are_the_bus_message_per_vehicle() {
+        use bus::{Message, Perception, Whole};
+        use fmu::model_description::Kind;
+        let table = World::variables();
+        for s in Perception::signals::<Perception, Whole<Perception>>() {
+            for k in [1, MAX_VEHICLES] {
+                let name = format!("{}_{k}", s.name);
+                let v = table.iter().find(|v| v.name == name).expect(&name);
+                let Kind::Real { unit, .. } = &v.kind else {
+                    panic!("{name} is not Real")
+                };
+                assert_eq!(unit.map(|u| u.name), s.unit().map(|u| u.name), "{name}");
+            }
+        }
+    }
+
     #[test]
     fn range_noise_is_seeded_and_within_the_range() {
         let mut w = world(POLE, &[[1.0, 0.0, 1.0]]);
