@@ -119,6 +119,8 @@ pub const NEWTON_PER_METER_SECOND: Unit = unit("N/(m.s)", 1, 0, -3, 0);
 // Aerodynamic coefficients: parasitic drag (N/(m/s)²), rotor drag (N/((rad/s)·(m/s))),
 // flapping (N·m/((rad/s)·(m/s))).
 pub const PASCAL: Unit = unit("Pa", 1, -1, -2, 0);
+/// The gain of a potential field's repulsion η·(1/h − 1/d₀)/h² (an acceleration).
+pub const METER3_PER_SECOND2: Unit = unit("m3/s2", 0, 3, -2, 0);
 pub const HERTZ: Unit = unit("Hz", 0, 0, -1, 0);
 pub const MICROTESLA: Unit = Unit {
     a: -1,

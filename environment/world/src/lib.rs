@@ -432,8 +432,8 @@ impl World {
 }
 
 impl World {
-    /// Every clearance a number — or why not: positions or sizes so large that a
-    /// distance overflows.
+    /// Every clearance, vector and range a number — or why not: positions, velocities or
+    /// sizes so large that a distance overflows.
     fn check(&self) -> Result<(), ModelError> {
         for (k, slot) in self.slots.iter().enumerate() {
             let named = [
@@ -441,9 +441,31 @@ impl World {
                 ("obstacle_clearance", slot.obstacle_clearance),
                 ("vehicle_clearance", slot.vehicle_clearance),
             ];
-            if let Some((name, x)) = named.iter().find(|(_, x)| !x.is_finite()) {
+            let vectors = [
+                ("obstacle_d", slot.obstacle_vector),
+                ("obstacle_n", slot.obstacle_normal),
+                ("neighbor_d", slot.neighbor_position),
+                ("neighbor_dv", slot.neighbor_velocity),
+            ];
+            let vectors = vectors.iter().flat_map(|(name, x)| {
+                ["x", "y", "z"]
+                    .iter()
+                    .zip(x)
+                    .map(move |(a, x)| (format!("{name}{a}"), *x))
+            });
+            let rays = slot
+                .rays
+                .iter()
+                .enumerate()
+                .map(|(j, x)| (format!("ray_{}", j + 1), *x));
+            let mut all = named
+                .iter()
+                .map(|(n, x)| (n.to_string(), *x))
+                .chain(vectors)
+                .chain(rays);
+            if let Some((name, x)) = all.find(|(_, x)| !x.is_finite()) {
                 return Err(format!(
-                    "{name}_{} = {x} at t = {}: the positions or sizes (vehicle_radius = {}) are \
+                    "{name}_{} = {x} at t = {}: the positions, velocities or sizes (vehicle_radius = {}) are \
                      too large for the distance to be a number",
                     k + 1,
                     self.time,

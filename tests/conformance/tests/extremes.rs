@@ -42,6 +42,16 @@ fn world_stays_finite_or_says_why() {
         {"shape": "sphere", "center": [0, 0, 2.6], "radius": 0.5}]}"#;
     let sample = Sample::new(&[("vehicles", 3.0)]).text("world", COURSE);
     check_extremes::<world::World>(&sample, MIXES, &[]);
+    let crashing = Sample::new(&[("vehicles", 3.0), ("contact", 1.0), ("ray_noise", 0.1)])
+        .text("world", COURSE);
+    check_extremes::<world::World>(&crashing, MIXES, &[]);
+}
+
+#[test]
+fn avoidance_stays_finite_or_says_why() {
+    check_extremes::<avoidance::Avoidance>(&Sample::new(&[]), MIXES, &[]);
+    let field = Sample::new(&[("potential_field", 1.0)]);
+    check_extremes::<avoidance::Avoidance>(&field, MIXES, &[]);
 }
 
 #[test]

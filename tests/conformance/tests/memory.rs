@@ -10,6 +10,7 @@ fn a_live_instance_holds_at_most_4_kib() {
     for (name, bytes) in [
         ("Quadrotor", live_bytes::<plant::Quadrotor>()),
         ("Trajectory", live_bytes::<trajectory::Trajectory>()),
+        ("Avoidance", live_bytes::<avoidance::Avoidance>()),
     ] {
         println!("{name}: {bytes} bytes per live instance");
         assert!(bytes <= 4096, "{name}: {bytes} bytes per live instance");
@@ -17,9 +18,11 @@ fn a_live_instance_holds_at_most_4_kib() {
 }
 
 #[test]
-fn a_world_holds_at_most_8_kib() {
-    // The World holds 32 vehicle slots (position and six outputs each).
+fn a_world_holds_at_most_32_kib() {
+    // The World holds 32 vehicle slots (state, perception and 8 rays each: 0.3 KiB),
+    // each slot's range noise for the step, and the layer's copy of its ~1200 variables
+    // (24 KiB measured when the rays came in).
     let bytes = live_bytes::<world::World>();
     println!("World: {bytes} bytes per live instance (32 slots)");
-    assert!(bytes <= 8 * 1024, "World: {bytes} bytes per live instance");
+    assert!(bytes <= 32 * 1024, "World: {bytes} bytes per live instance");
 }

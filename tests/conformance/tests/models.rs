@@ -294,10 +294,25 @@ fn world_samples() -> Vec<Sample> {
         ("x_3", 0.2),
         ("y_3", -0.1),
         ("z_3", 1.8),
+        ("vx_1", 0.5),
+        ("vy_2", -0.3),
+        ("vz_3", 0.2),
+        ("phi_1", 0.1),
+        ("theta_2", -0.2),
+        ("psi_3", 0.7),
     ];
+    let mut noisy = places.to_vec();
+    noisy.extend([("ray_noise", 0.02), ("contact", 1.0)]);
     vec![
         Sample::new(&places).text("world", COURSE).after(3, 1e-3),
         Sample::new(&places).after(2, 1e-3),
+        Sample::new(&noisy)
+            .text("world", COURSE)
+            .text(
+                "ray_directions",
+                "1 0 0; 0 0 -1; 1 1 0; 0.3 -1 0.2; 0 1 0; -1 0 0; 0 0 1; 1 0 -1",
+            )
+            .after(3, 1e-3),
     ]
 }
 
@@ -346,5 +361,76 @@ fn world_outputs_through_the_c_api_are_the_models() {
     for sample in world_samples() {
         let ranges = [("x_1", 0.5, 2.5), ("y_2", -3.5, -2.0), ("z_3", 0.5, 3.0)];
         check_against_the_model::<world::World>(&sample, &ranges, 300);
+    }
+}
+
+// --- Avoidance -----------------------------------------------------------------------------
+
+/// A vehicle on a reference that runs into an obstacle, a neighbour closing in: both
+/// constraints active, each alone, and far from everything.
+fn avoidance_samples() -> Vec<Sample> {
+    let moving = [
+        ("x_ref", 2.0),
+        ("y_ref", 0.3),
+        ("z_ref", 1.0),
+        ("vx_ref", 1.0),
+        ("vy_ref", 0.2),
+        ("vz_ref", 0.1),
+        ("ax_ref", 0.2),
+        ("ay_ref", -0.1),
+        ("az_ref", 0.05),
+        ("psi_ref", 0.3),
+        ("jx_ref", 0.4),
+        ("sz_ref", 0.5),
+        ("x", 0.0),
+        ("y", 0.1),
+        ("z", 0.9),
+        ("vx", 1.0),
+        ("vy", 0.1),
+        ("vz", -0.1),
+    ];
+    let near = |obstacle: f64, vehicle: f64, apf: f64| {
+        let mut v = moving.to_vec();
+        v.extend([
+            ("obstacle_clearance", obstacle),
+            ("obstacle_nx", -0.8),
+            ("obstacle_ny", 0.6),
+            ("obstacle_dx", 0.4),
+            ("vehicle_clearance", vehicle),
+            ("neighbor_dx", 0.3),
+            ("neighbor_dy", -0.9),
+            ("neighbor_dz", 0.1),
+            ("neighbor_dvx", -0.5),
+            ("neighbor_dvy", 1.2),
+            ("neighbor_dvz", 0.1),
+            ("potential_field", apf),
+        ]);
+        Sample::new(&v).after(3, 1e-3)
+    };
+    vec![
+        near(0.3, 0.35, 0.0),
+        near(0.3, 5.0, 0.0),
+        near(5.0, 0.3, 0.0),
+        near(0.5, 0.6, 1.0),
+        near(100.0, 100.0, 0.0),
+    ]
+}
+
+/// Every output that moves with an input declares it (not the exact check: with the
+/// filter idle the corrected outputs do not move with the perception they declare).
+#[test]
+fn avoidance_declares_every_dependency_it_has() {
+    check_declared_dependencies::<avoidance::Avoidance>(&avoidance_samples());
+}
+
+#[test]
+fn avoidance_outputs_through_the_c_api_are_the_models() {
+    for sample in avoidance_samples() {
+        let ranges = [
+            ("x", -1.0, 1.0),
+            ("obstacle_clearance", 0.0, 1.0),
+            ("neighbor_dvy", -2.0, 2.0),
+        ];
+        check_against_the_model::<avoidance::Avoidance>(&sample, &ranges, 300);
     }
 }
