@@ -163,9 +163,9 @@ mod tests {
     use std::path::Path;
 
     #[test]
-    fn the_registry_reads_and_names_thirteen_models() {
+    fn the_registry_reads_and_names_fourteen_models() {
         let models = parse(SOURCE).unwrap();
-        assert_eq!(models.len(), 13);
+        assert_eq!(models.len(), 14);
         assert_eq!(model("FlightStack").unwrap().kind, Kind::FlightStack);
         assert_eq!(Kind::FlightStack.to_string(), "flight-stack");
         assert_eq!(model("Quadrotor").unwrap().library(), "libquadrotor_fmu.so");

@@ -45,6 +45,12 @@ fn world_stays_finite_or_says_why() {
 }
 
 #[test]
+fn downwash_stays_finite_or_says_why() {
+    let stack = [("vehicles", 3.0), ("z_2", 1.5), ("x_2", 0.05), ("z_3", 2.0)];
+    check_extremes::<downwash::Downwash>(&Sample::new(&stack), MIXES, &[]);
+}
+
+#[test]
 fn quadrotor_stays_finite_or_says_why() {
     for dynamics in [1.0, 2.0] {
         let sample = Sample::new(&[("dynamics", dynamics), ("z0", 1.0)]);

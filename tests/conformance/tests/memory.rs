@@ -23,3 +23,14 @@ fn a_world_holds_at_most_8_kib() {
     println!("World: {bytes} bytes per live instance (32 slots)");
     assert!(bytes <= 8 * 1024, "World: {bytes} bytes per live instance");
 }
+
+#[test]
+fn a_downwash_holds_at_most_4_kib() {
+    // The Downwash holds 32 vehicle slots (position, wind and force each).
+    let bytes = live_bytes::<downwash::Downwash>();
+    println!("Downwash: {bytes} bytes per live instance (32 slots)");
+    assert!(
+        bytes <= 4 * 1024,
+        "Downwash: {bytes} bytes per live instance"
+    );
+}

@@ -348,3 +348,49 @@ fn world_outputs_through_the_c_api_are_the_models() {
         check_against_the_model::<world::World>(&sample, &ranges, 300);
     }
 }
+
+// --- Downwash ------------------------------------------------------------------------------
+
+/// Four vehicles in a loose stack (each wake reaches the ones below it, one across the zero
+/// width at 0.6875 m), and the same with the downwash bounded and off.
+fn downwash_samples() -> Vec<Sample> {
+    let stack = [
+        ("vehicles", 4.0),
+        ("x_1", 0.0),
+        ("y_1", 0.0),
+        ("z_1", 1.0),
+        ("x_2", 0.03),
+        ("y_2", -0.02),
+        ("z_2", 1.6),
+        ("x_3", 0.1),
+        ("y_3", 0.05),
+        ("z_3", 2.3),
+        ("x_4", -0.2),
+        ("y_4", 0.1),
+        ("z_4", 3.1),
+    ];
+    let mut bounded = stack.to_vec();
+    bounded.extend([("min_delta_z", 0.8), ("drag_z", 0.0)]);
+    let mut off = stack.to_vec();
+    off.push(("enabled", 0.0));
+    vec![
+        Sample::new(&stack).after(2, 1e-3),
+        Sample::new(&bounded).after(1, 1e-3),
+        Sample::new(&off),
+    ]
+}
+
+/// Every output that moves with an input declares it. Not the exact check: every wind
+/// declares every slot's position, and a vehicle moves only the ones below it.
+#[test]
+fn downwash_declares_every_dependency_it_has() {
+    check_declared_dependencies::<downwash::Downwash>(&downwash_samples());
+}
+
+#[test]
+fn downwash_outputs_through_the_c_api_are_the_models() {
+    for sample in downwash_samples() {
+        let ranges = [("x_2", -0.3, 0.3), ("z_1", 0.5, 1.5), ("y_4", -0.5, 0.5)];
+        check_against_the_model::<downwash::Downwash>(&sample, &ranges, 300);
+    }
+}
