@@ -2,7 +2,9 @@
 gym-pybullet-drones' `BaseAviary._downwash` (gym_pybullet_drones/envs/BaseAviary.py, the
 coefficients of gym_pybullet_drones/assets/cf2x.urdf): the force on every vehicle of
 random stacks, and the wind that carries it, which the Quadrotor's hover law
-(4 ω_h k_z w + c_Dz w|w|, docs/downwash.md) turns back into that force."""
+(4 ω_h k_z w + c_Dz w|w|, docs/downwash.md) turns back into that force; and two vehicles
+held one above the other by CascadedPid in a system `quadfmu-package ssp --shared downwash`
+wires, where the lower one's rotors carry the downwash."""
 
 import math
 
@@ -10,8 +12,11 @@ import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
-from conftest import packaged
+from conftest import FMU_DIR, packaged
 from fmi_helpers import Fmu, expect_error, in_initialization, initialized
+from master_helpers import PACKAGE, run
+
+from evaluation import masters
 
 # cf2x.urdf's <properties> and _downwash's cutoff.
 PROP_RADIUS, DW_COEFF_1, DW_COEFF_2, DW_COEFF_3 = 2.31348e-2, 2267.18, 0.16, -0.11
@@ -101,3 +106,37 @@ def test_bad_parameters_are_refused_with_a_message(fmu):
         s, log = in_initialization(fmu)
         expect_error(lambda: fmu.set(s, values), log, words)
         s.freeInstance()
+
+
+def test_a_stack_of_two_held_by_their_controllers_carries_the_downwash(tmp_path):
+    """Vehicle 2 hovers 1 m above vehicle 1, 2 cm aside: the packager wires each plant's
+    position into the Downwash and the Downwash's wind_*_k into plant k's wind. Holding
+    station against the model's force F, the lower vehicle's rotors turn faster than the
+    upper one's by F / (8 kb ω_h) (thrust kb ω², four rotors); without the downwash, not."""
+    for name in ("Trajectory", "CascadedPid", "Quadrotor", "Downwash"):
+        packaged(name)
+    ssp = tmp_path / "Stack2.ssp"
+    aero = {"rotor_drag": 3e-4, "rotor_drag_axial": 5.9e-4, "drag_x": 0.009, "drag_y": 0.009, "drag_z": 0.018}
+    sets = [f"plant.{k}={v}" for k, v in aero.items()]
+    sets += ["trajectory.shape=hover", "trajectory.altitude=1", "plant.z0=1"]
+    done = run(PACKAGE, "ssp", ssp, "--name", "Stack2", "--vehicles", 2, "--spacing", 0.02, "--stop", 4,
+               f"trajectory={FMU_DIR / 'Trajectory.fmu'}", f"controller={FMU_DIR / 'CascadedPid.fmu'}",
+               f"plant={FMU_DIR / 'Quadrotor.fmu'}", f"downwash={FMU_DIR / 'Downwash.fmu'}",
+               "--shared", "downwash", *[a for s in sets for a in ("--set", s)])
+    assert done.returncode == 0, done.stderr
+    # The formation sets every vehicle alike; vehicle 2 is put 1 m higher here.
+    above = {"trajectory_2.altitude": 2.0, "plant_2.z0": 2.0}
+    hover = math.sqrt(M * G / (4 * KB))
+    for enabled in (True, False):
+        r = masters.fmpy_ssp(str(ssp), {**above, "downwash.enabled": enabled}, stop=4.0)
+        late = r["time"] > 2.5
+        speed = {k: np.mean([r[f"plant_{k}.omega[{i}]"][late] for i in range(1, 5)]) for k in (1, 2)}
+        force = r["downwash.downwash_force_1"][late].mean()
+        if enabled:
+            dxy = np.hypot(r["plant_1.x"] - r["plant_2.x"], r["plant_1.y"] - r["plant_2.y"])[late].mean()
+            assert force == pytest.approx(source_downwash(np.array([[0, 0, 1.0], [dxy, 0, 2.0]]))[0], rel=0.01)
+            assert force < -0.06
+            assert speed[1] - speed[2] == pytest.approx(-force / (8 * KB * hover), rel=0.02)
+        else:
+            assert force == 0 and abs(speed[1] - speed[2]) < 1e-3
+        assert np.all(r["downwash.downwash_force_2"] == 0)

@@ -25,12 +25,13 @@ fn a_world_holds_at_most_8_kib() {
 }
 
 #[test]
-fn a_downwash_holds_at_most_4_kib() {
-    // The Downwash holds 32 vehicle slots (position, wind and force each).
+fn a_downwash_holds_at_most_8_kib() {
+    // As the World: 32 vehicle slots (position, wind and force each, 1.8 KiB) and the export
+    // layer's per-variable buffers for 237 variables (about 4 KiB in all).
     let bytes = live_bytes::<downwash::Downwash>();
     println!("Downwash: {bytes} bytes per live instance (32 slots)");
     assert!(
-        bytes <= 4 * 1024,
+        bytes <= 8 * 1024,
         "Downwash: {bytes} bytes per live instance"
     );
 }
