@@ -26,3 +26,15 @@ fn a_world_holds_at_most_32_kib() {
     println!("World: {bytes} bytes per live instance (32 slots)");
     assert!(bytes <= 32 * 1024, "World: {bytes} bytes per live instance");
 }
+
+#[test]
+fn a_downwash_holds_at_most_8_kib() {
+    // As the World: 32 vehicle slots (position, wind and force each, 1.8 KiB) and the export
+    // layer's per-variable buffers for 237 variables (about 4 KiB in all).
+    let bytes = live_bytes::<downwash::Downwash>();
+    println!("Downwash: {bytes} bytes per live instance (32 slots)");
+    assert!(
+        bytes <= 8 * 1024,
+        "Downwash: {bytes} bytes per live instance"
+    );
+}
