@@ -163,11 +163,13 @@ mod tests {
     use std::path::Path;
 
     #[test]
-    fn the_registry_reads_and_names_thirteen_models() {
+    fn the_registry_reads_and_names_fourteen_models() {
         let models = parse(SOURCE).unwrap();
-        assert_eq!(models.len(), 13);
+        assert_eq!(models.len(), 14);
         assert_eq!(model("FlightStack").unwrap().kind, Kind::FlightStack);
         assert_eq!(Kind::FlightStack.to_string(), "flight-stack");
+        assert_eq!(model("Swarm").unwrap().kind, Kind::Guidance);
+        assert_eq!(model("Swarm").unwrap().package(), "swarm");
         assert_eq!(model("Quadrotor").unwrap().library(), "libquadrotor_fmu.so");
         assert_eq!(model("Quadrotor").unwrap().package(), "plant");
         let laws: Vec<&str> = drop_in_controllers().map(|m| m.name.as_str()).collect();

@@ -53,3 +53,15 @@ fn quadrotor_stays_finite_or_says_why() {
         check_extremes::<plant::Quadrotor>(&sample, MIXES, &["realtime_factor", "telemetry_port"]);
     }
 }
+
+#[test]
+fn swarm_stays_finite_or_says_why() {
+    let sample = Sample::new(&[
+        ("vehicles", 3.0),
+        ("start_time", 0.0),
+        ("x_2", 1.0),
+        ("y_3", 1.0),
+    ])
+    .text("goals", "3 0 2; -3 0 2; 0 3 1.5");
+    check_extremes::<swarm::Swarm>(&sample, MIXES, &[]);
+}

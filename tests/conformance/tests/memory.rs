@@ -23,3 +23,11 @@ fn a_world_holds_at_most_8_kib() {
     println!("World: {bytes} bytes per live instance (32 slots)");
     assert!(bytes <= 8 * 1024, "World: {bytes} bytes per live instance");
 }
+
+#[test]
+fn a_swarm_holds_at_most_12_kib() {
+    // The Swarm holds 32 vehicle slots (measured state and reference agent each).
+    let bytes = live_bytes::<swarm::Swarm>();
+    println!("Swarm: {bytes} bytes per live instance (32 slots)");
+    assert!(bytes <= 12 * 1024, "Swarm: {bytes} bytes per live instance");
+}

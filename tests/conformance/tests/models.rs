@@ -348,3 +348,58 @@ fn world_outputs_through_the_c_api_are_the_models() {
         check_against_the_model::<world::World>(&sample, &ranges, 300);
     }
 }
+
+// --- Swarm ---------------------------------------------------------------------------------
+
+const GOALS: &str = "3 0 2; -3 0 2; 0 3 1.5";
+
+/// Three vehicles crossing near the centre (ORCA at work after some steps): leaving at
+/// once, and still holding before start_time; and one leaving at initialization, its
+/// reference starting from its measured velocity.
+fn swarm_samples() -> Vec<Sample> {
+    let state = [
+        ("vehicles", 3.0),
+        ("x_1", -0.6),
+        ("y_1", 0.1),
+        ("z_1", 0.2),
+        ("vx_1", 0.3),
+        ("vy_1", -0.1),
+        ("vz_1", 0.2),
+        ("x_2", 0.7),
+        ("y_2", -0.1),
+        ("z_2", 0.1),
+        ("vx_2", -0.2),
+        ("x_3", 0.1),
+        ("y_3", -1.0),
+        ("z_3", 0.0),
+        ("vy_3", 0.4),
+    ];
+    let mut now = state.to_vec();
+    now.push(("start_time", 0.0));
+    let mut later = state.to_vec();
+    later.push(("start_time", 0.05));
+    vec![
+        Sample::new(&now).text("goals", GOALS).after(40, 1e-2),
+        Sample::new(&later).text("goals", GOALS).after(3, 1e-2),
+        Sample::new(&now).text("goals", GOALS).at(1.0),
+        Sample::new(&[("x_1", 0.3), ("vx_1", 0.2), ("vy_1", -0.1)]).after(5, 1e-3),
+    ]
+}
+
+#[test]
+fn swarm_declares_exactly_its_dependencies() {
+    check_dependencies::<swarm::Swarm>(&swarm_samples());
+}
+
+#[test]
+fn swarm_outputs_through_the_c_api_are_the_models() {
+    let ranges = [
+        ("x_1", -1.0, 1.0),
+        ("y_2", -1.0, 1.0),
+        ("z_3", 0.0, 2.0),
+        ("vx_1", -1.0, 1.0),
+    ];
+    for sample in swarm_samples() {
+        check_against_the_model::<swarm::Swarm>(&sample, &ranges, 300);
+    }
+}
