@@ -89,6 +89,10 @@ pub struct Slot {
     pub a_ref: [f64; 3],
     pub psi_ref: f64,
     pub arrived: bool,
+    /// The preferred horizontal velocity ORCA starts from: it follows the goal's at most
+    /// `max_accel` per second (its own state, not the ORCA velocity's: an agent slowed
+    /// by its neighbours keeps wanting its goal, and slides along their half-planes).
+    pub preferred: [f64; 2],
 }
 
 impl Slot {
@@ -200,6 +204,7 @@ impl Swarm {
         s.v_ref = [v.x, v.y, s.velocity[2].clamp(-p.max_speed, p.max_speed)];
         s.a_ref = [0.0; 3];
         s.psi_ref = p.yaw;
+        s.preferred = [v.x, v.y];
     }
 
     /// Whether vehicle `k`'s measured position is within the tolerance of its goal.
@@ -390,19 +395,20 @@ impl Model for Swarm {
         let mut new = Vec::with_capacity(n);
         for k in 0..n {
             let (s, g) = (&self.slots[k], self.goals[k]);
-            let horizontal = if leaving {
+            let (horizontal, wanted) = if leaving {
                 let e = V2::new(g[0], g[1]) - s.p();
                 let target = preferred(e, p.max_speed, p.goal_gain, step);
-                let wanted = s.v() + (target - s.v()).limit(dv);
-                orca::new_velocity(&agents, k, wanted, &settings)
+                let before = V2::new(s.preferred[0], s.preferred[1]);
+                let wanted = before + (target - before).limit(dv);
+                (orca::new_velocity(&agents, k, wanted, &settings), wanted)
             } else {
-                V2::ZERO
+                (V2::ZERO, V2::ZERO)
             };
             let target = preferred_1d(g[2] - s.p_ref[2], p.max_speed, p.goal_gain, step);
             let vertical = s.v_ref[2] + (target - s.v_ref[2]).clamp(-dv, dv);
-            new.push((horizontal, vertical));
+            new.push((horizontal, vertical, wanted));
         }
-        for (k, (h, vz)) in new.into_iter().enumerate() {
+        for (k, (h, vz, wanted)) in new.into_iter().enumerate() {
             let arrived = self.arrived(k);
             let s = &mut self.slots[k];
             let a = ((h - s.v()) * (1.0 / step)).limit(p.max_accel);
@@ -414,6 +420,7 @@ impl Model for Swarm {
             }
             s.psi_ref = p.yaw;
             s.arrived = arrived;
+            s.preferred = [wanted.x, wanted.y];
         }
         self.time = time + step;
         self.check()
