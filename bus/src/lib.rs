@@ -23,8 +23,8 @@ mod wind;
 mod tests;
 
 pub use estimate::Estimate;
-pub use perception::Perception;
 pub use model_description::{Field, Unit, field};
+pub use perception::Perception;
 pub use readings::{GpsFix, SensorReadings};
 pub use reference::{JERK_NAMES, REFERENCE_NAMES, Reference};
 pub use rotor::{ROTOR_COMMAND_NAMES, RotorCommand};

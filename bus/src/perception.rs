@@ -25,8 +25,7 @@ pub struct Perception {
 
 impl Message for Perception {
     const NAME: &'static str = "Perception";
-    const ABOUT: &'static str =
-        "World to guidance (as `NAME_k` for vehicle k): the nearest obstacle and the nearest other vehicle";
+    const ABOUT: &'static str = "World to guidance (as `NAME_k` for vehicle k): the nearest obstacle and the nearest other vehicle";
 
     #[rustfmt::skip]
     fn signals<M, P: Port<M, Message = Self>>() -> Vec<Signal<M>> {
