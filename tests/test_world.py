@@ -1,8 +1,9 @@
 """The World FMU in a system of nine vehicles among obstacles (`FormationWorld.ssp`, built
-by `make fmus`): every master runs it; each vehicle's clearance is what an independent
-signed-distance computation (numpy, from the course's TOML) gives for the positions the
-master itself produced; the one vehicle flown into the crate collides there, the others
-never; and `quadfmu run` reports the collision with who and what."""
+by `make fmus`): every master runs it; each vehicle's clearance, nearest obstacle point and
+normal, nearest neighbour and range-finder rays are what an independent computation
+(numpy, from the course's TOML) gives for the states the master itself produced; the one
+vehicle flown into the crate collides there, the others never; and `quadfmu run` reports
+the collision with who and what."""
 
 import json
 import pathlib
@@ -62,6 +63,160 @@ def expected(r):
         to_vehicles = np.min([np.linalg.norm(pos[k] - pos[j], axis=1) for j in range(VEHICLES) if j != k], axis=0) - 2 * RADIUS
         out[k + 1] = (np.minimum(to_obstacles, 100.0), np.minimum(to_vehicles, 100.0))
     return out
+
+
+def nearest(o, p):
+    """The nearest surface point of obstacle o to points p (n x 3) and its outward normal."""
+    def box(local, h):
+        q = np.abs(local) - h
+        outside = np.any(q > 0, axis=1)
+        clamped = np.clip(local, -h, h)
+        diff = local - clamped
+        normal = diff / np.maximum(np.linalg.norm(diff, axis=1, keepdims=True), 1e-300)
+        # Inside: out through the face of the largest q (the first of equals).
+        i = np.argmax(q, axis=1)
+        sign = np.where(local[np.arange(len(p)), i] < 0, -1.0, 1.0)
+        face = local.copy()
+        face[np.arange(len(p)), i] = sign * h[i]
+        inward = np.zeros_like(local)
+        inward[np.arange(len(p)), i] = sign
+        return (np.where(outside[:, None], clamped, face),
+                np.where(outside[:, None], normal, inward))
+
+    if o["shape"] == "sphere":
+        c = np.asarray(o["center"])
+        n = (p - c) / np.linalg.norm(p - c, axis=1, keepdims=True)
+        return c + o["radius"] * n, n
+    if o["shape"] == "cylinder":
+        bottom, top = o.get("bottom", 0.0), o["top"]
+        mid = (bottom + top) / 2
+        d = p[:, :2] - np.asarray(o["center"])
+        r = np.linalg.norm(d, axis=1)
+        u = d / r[:, None]
+        pt, n = box(np.stack([r, p[:, 2] - mid], axis=1), np.array([o["radius"], (top - bottom) / 2]))
+        point = np.column_stack([o["center"][0] + pt[:, 0] * u[:, 0], o["center"][1] + pt[:, 0] * u[:, 1], mid + pt[:, 1]])
+        return point, np.column_stack([n[:, 0] * u[:, 0], n[:, 0] * u[:, 1], n[:, 1]])
+    yaw = np.radians(o.get("yaw", 0.0))
+    c, s = np.cos(yaw), np.sin(yaw)
+    rot = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])  # box frame to inertial
+    pt, n = box((p - np.asarray(o["center"])) @ rot, np.asarray(o["size"]) / 2)
+    return pt @ rot.T + np.asarray(o["center"]), n @ rot.T
+
+
+def ray_hits(o, origin, d):
+    """Distance along unit rays d from origin (n x 3) to obstacle o; inf for a miss, 0
+    from inside."""
+    n = len(origin)
+    inside = distance(o, origin) <= 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if o["shape"] == "sphere":
+            oc = origin - np.asarray(o["center"])
+            b = np.sum(oc * d, axis=1)
+            disc = b * b - (np.sum(oc * oc, axis=1) - o["radius"] ** 2)
+            t = -b - np.sqrt(np.maximum(disc, 0))
+            t = np.where((disc >= 0) & (t >= 0), t, np.inf)
+        elif o["shape"] == "box":
+            yaw = np.radians(o.get("yaw", 0.0))
+            c, s = np.cos(yaw), np.sin(yaw)
+            rot = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+            lo, ld = (origin - np.asarray(o["center"])) @ rot, d @ rot
+            h = np.asarray(o["size"]) / 2
+            t1, t2 = (-h - lo) / ld, (h - lo) / ld
+            parallel = ld == 0
+            near = np.where(parallel, np.where(np.abs(lo) <= h, -np.inf, np.inf), np.minimum(t1, t2))
+            far = np.where(parallel, np.where(np.abs(lo) <= h, np.inf, -np.inf), np.maximum(t1, t2))
+            enter, leave = np.maximum(near.max(axis=1), 0), far.min(axis=1)
+            t = np.where(enter <= leave, enter, np.inf)
+        else:
+            bottom, top, rad = o.get("bottom", 0.0), o["top"], o["radius"]
+            oc = origin[:, :2] - np.asarray(o["center"])
+            a = np.sum(d[:, :2] ** 2, axis=1)
+            b = np.sum(oc * d[:, :2], axis=1)
+            disc = b * b - a * (np.sum(oc * oc, axis=1) - rad ** 2)
+            side = (-b - np.sqrt(np.maximum(disc, 0))) / a
+            z = origin[:, 2] + side * d[:, 2]
+            side = np.where((a > 0) & (disc >= 0) & (side >= 0) & (z >= bottom) & (z <= top), side, np.inf)
+            caps = [side]
+            for cap in (bottom, top):
+                tc = (cap - origin[:, 2]) / d[:, 2]
+                q = origin[:, :2] + tc[:, None] * d[:, :2] - np.asarray(o["center"])
+                caps.append(np.where((d[:, 2] != 0) & (tc >= 0) & (np.linalg.norm(q, axis=1) <= rad), tc, np.inf))
+            t = np.min(caps, axis=0)
+    return np.where(inside, 0.0, t) if n else t
+
+
+def rotation(phi, theta, psi):
+    """R = Rz(psi) Ry(theta) Rx(phi), body to inertial, one per sample (n x 3 x 3)."""
+    cf, sf, ct, st, cp, sp = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi)
+    return np.stack([
+        np.stack([cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf], axis=-1),
+        np.stack([sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf], axis=-1),
+        np.stack([-st, ct * sf, ct * cf], axis=-1)], axis=-2)
+
+
+# ArduPilot's rng_1..6: forward, right, back, left, up, down (body x forward, y left, z up).
+RAYS = np.array([[1, 0, 0], [0, -1, 0], [-1, 0, 0], [0, 1, 0], [0, 0, 1], [0, 0, -1]], float)
+RAY_MAX = 10.0
+
+
+def perceived(r):
+    """Per vehicle, from the run's states: the nearest obstacle's vector and normal, the
+    nearest neighbour's relative position and velocity, and the six rays' ranges."""
+    obstacles = tomllib.loads(COURSE.read_text())["obstacle"]
+    state = {k: {a: np.stack([r[f"plant_{k}.{v}"] for v in vs], axis=1) for a, vs in
+                 (("p", "xyz"), ("v", ("vx", "vy", "vz")))} for k in range(1, VEHICLES + 1)}
+    out = {}
+    for k in range(1, VEHICLES + 1):
+        p, v = state[k]["p"], state[k]["v"]
+        d = np.array([distance(o, p) for o in obstacles])
+        j = np.argmin(d, axis=0)
+        points, normals = zip(*[nearest(o, p) for o in obstacles])
+        idx = np.arange(len(p))
+        vector = np.array(points)[j, idx] - p
+        normal = np.array(normals)[j, idx]
+        others = [i for i in range(1, VEHICLES + 1) if i != k]
+        gaps = np.array([np.linalg.norm(state[i]["p"] - p, axis=1) for i in others])
+        i = np.array(others)[np.argmin(gaps, axis=0)]
+        dp = np.array([state[n]["p"][t] for t, n in enumerate(i)]) - p
+        dv = np.array([state[n]["v"][t] for t, n in enumerate(i)]) - v
+        rot = rotation(*(r[f"plant_{k}.{a}"] for a in ("phi", "theta", "psi")))
+        rays = []
+        for body in RAYS:
+            ray = rot @ body
+            hits = [ray_hits(o, p, ray) for o in obstacles]
+            with np.errstate(divide="ignore"):
+                hits.append(np.where(p[:, 2] <= 0, 0.0, np.where(ray[:, 2] < 0, -p[:, 2] / ray[:, 2], np.inf)))
+            for n in others:
+                hits.append(ray_hits({"shape": "sphere", "center": [0, 0, 0], "radius": RADIUS}, p - state[n]["p"], ray))
+            rays.append(np.minimum(np.min(hits, axis=0), RAY_MAX))
+        out[k] = {"obstacle_d": vector, "obstacle_n": normal, "neighbor_d": dp, "neighbor_dv": dv, "ray": rays}
+    return out
+
+
+def test_perception_is_the_geometry_of_the_flown_states(flight):
+    """What the World perceives for each vehicle equals numpy's computation from the states
+    the master produced, to 1e-9: nearest obstacle point and normal, nearest neighbour's
+    relative position and velocity, each ray's range (obstacles, ground, other vehicles,
+    turned by the vehicle's attitude)."""
+    master, r, _, _ = flight
+    later = r["time"] > 0.01
+    r = {name: values[later] for name, values in r.items()}
+    for k, want in perceived(r).items():
+        got = {f"{name}{a}": r[f"world.{name}{a}_{k}"] for name in ("obstacle_d", "obstacle_n", "neighbor_d")
+               for a in "xyz"}
+        got.update({f"neighbor_dv{a}": r[f"world.neighbor_dv{a}_{k}"] for a in "xyz"})
+        expect = {f"{name}{a}": want[name][:, i] for name in ("obstacle_d", "obstacle_n", "neighbor_d", "neighbor_dv")
+                  for i, a in enumerate("xyz")}
+        for j in range(6):
+            got[f"ray_{j + 1}"] = r[f"world.ray_{j + 1}_{k}"]
+            expect[f"ray_{j + 1}"] = want["ray"][j]
+        for name, values in got.items():
+            e = expect[name]
+            # Either alignment: a Jacobi master gives the World the states of the step before.
+            errors = [np.max(np.abs(values[s:] - e[:len(e) - s])) for s in (0, 1)]
+            assert min(errors) < 1e-9, (master, k, name, errors)
+        # The two spare rays are not in use: they read the maximum range.
+        assert np.all(r[f"world.ray_7_{k}"] == RAY_MAX), (master, k)
 
 
 def test_world_validates_in_fmpy_and_against_the_schema(tmp_path):

@@ -13,7 +13,7 @@
 //!                                               # --registry: every model in models.toml, from LIBDIR
 //! quadfmu-package docs [LIBRARY...] [--registry LIBDIR] [--out DIR]   # DIR/<modelName>.md (default docs/variables)
 //! quadfmu-package models [--cargo]              # the registry: a line per model, or cargo's -p flags
-//! quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H] [--feed SINK=SOURCE] [--set INSTANCE.NAME=VALUE] [--vehicles N [--spacing D] [--shared NAME]] [--model-exchange NAME]
+//! quadfmu-package ssp OUT.ssp NAME=FMU... [--name N] [--start T0] [--stop T1] [--step H] [--feed SINK=SOURCE] [--set INSTANCE.NAME=VALUE] [--vehicles N [--spacing D | --circle R] [--shared NAME]] [--model-exchange NAME]
 //! ```
 //!
 //! `ssp` wires the FMUs by equal names: every input is connected to the output of the
@@ -127,6 +127,15 @@ struct SspArgs {
     /// The formation's spacing (m)
     #[arg(long, default_value_t = 3.0, requires = "vehicles")]
     spacing: f64,
+    /// The vehicles evenly on a circle of this radius (m) about the origin instead of a
+    /// grid: vehicle 1 on +x, counter-clockwise
+    #[arg(
+        long,
+        value_name = "R",
+        requires = "vehicles",
+        conflicts_with = "spacing"
+    )]
+    circle: Option<f64>,
     /// A component all vehicles share (once in the system)
     #[arg(long, value_name = "NAME", requires = "vehicles")]
     shared: Vec<String>,
@@ -360,7 +369,13 @@ fn make_ssp(args: &SspArgs) -> Result<(), String> {
         system.model_exchange(name)?;
     }
     if let Some(n) = args.vehicles {
-        system.formation(n, args.spacing, &args.shared)?;
+        let layout = match args.circle {
+            Some(radius) => ssp::Layout::Circle { radius },
+            None => ssp::Layout::Grid {
+                spacing: args.spacing,
+            },
+        };
+        system.formation(n, layout, &args.shared)?;
     }
     let (connections, unconnected) = system.connections()?;
     for input in &unconnected {

@@ -85,6 +85,48 @@ pub struct Connection {
     pub to: (String, String),
 }
 
+/// Where the vehicles of a formation stand.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Layout {
+    /// A square grid `spacing` apart centred on the origin, row by row from the top left.
+    Grid { spacing: f64 },
+    /// Evenly on a circle of `radius` about the origin, vehicle 1 on +x, counter-clockwise.
+    Circle { radius: f64 },
+}
+
+impl Layout {
+    fn check(&self) -> Result<(), String> {
+        match *self {
+            Layout::Grid { spacing } if !(spacing.is_finite() && spacing > 0.0) => {
+                Err(format!("--spacing {spacing}: must be a positive distance"))
+            }
+            Layout::Circle { radius } if !(radius.is_finite() && radius > 0.0) => {
+                Err(format!("--circle {radius}: must be a positive radius"))
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// Vehicle k's (1-based) place among `n`.
+    pub fn place(&self, k: usize, n: usize) -> (f64, f64) {
+        match *self {
+            Layout::Grid { spacing } => {
+                let cols = (n as f64).sqrt().ceil() as usize;
+                let rows = n.div_ceil(cols);
+                let (i, j) = ((k - 1) % cols, (k - 1) / cols);
+                (
+                    (i as f64 - (cols as f64 - 1.0) / 2.0) * spacing,
+                    ((rows as f64 - 1.0) / 2.0 - j as f64) * spacing,
+                )
+            }
+            Layout::Circle { radius } => {
+                let a = std::f64::consts::TAU * (k - 1) as f64 / n as f64;
+                (radius * a.cos(), radius * a.sin())
+            }
+        }
+    }
+}
+
 impl System {
     pub fn new(
         name: &str,
@@ -125,33 +167,23 @@ impl System {
 
     /// `vehicles` vehicles: every component not in `shared` once per vehicle, as
     /// `NAME_k` (k = 1 … vehicles), wired within its vehicle (and to the shared ones),
-    /// the vehicles on a square grid `spacing` apart centred on the origin: each
-    /// vehicle's `x0, y0` and `center_x, center_y` (where its components have them) are its
-    /// place, and its `seed` (where they have one) is k, so no two vehicles share noise.
+    /// placed by `layout`: each vehicle's `x0, y0` and `center_x, center_y` (where its
+    /// components have them) are its place, and its `seed` (where they have one) is k, so
+    /// no two vehicles share noise.
     pub fn formation(
         &mut self,
         vehicles: usize,
-        spacing: f64,
+        layout: Layout,
         shared: &[String],
     ) -> Result<(), String> {
         if vehicles < 2 {
             return Err(format!("--vehicles {vehicles}: a formation has 2 or more"));
         }
-        if !(spacing.is_finite() && spacing > 0.0) {
-            return Err(format!("--spacing {spacing}: must be a positive distance"));
-        }
+        layout.check()?;
         for s in shared {
             self.component(s)?;
         }
-        let cols = (vehicles as f64).sqrt().ceil() as usize;
-        let rows = vehicles.div_ceil(cols);
-        let place = |k: usize| {
-            let (i, j) = ((k - 1) % cols, (k - 1) / cols);
-            (
-                (i as f64 - (cols as f64 - 1.0) / 2.0) * spacing,
-                ((rows as f64 - 1.0) / 2.0 - j as f64) * spacing,
-            )
-        };
+        let place = |k: usize| layout.place(k, vehicles);
         let mut list = Vec::new();
         let mut values = Vec::new();
         for c in std::mem::take(&mut self.components) {
@@ -301,6 +333,9 @@ impl System {
                 // A shared component's input `NAME_k` takes vehicle k's output `NAME`.
                 let per_vehicle = self.per_vehicle(sink, &input.name);
                 let wanted = per_vehicle.map_or(input.name.as_str(), |(name, _)| name);
+                // A filter's input `NAME_in` takes the output `NAME` it passes on changed
+                // (FMI names are unique: its output is `NAME`).
+                let wanted = wanted.strip_suffix(FILTERED).unwrap_or(wanted);
                 let mut sources: Vec<(&Component, &fmu_info::Port)> = self
                     .components
                     .iter()
@@ -723,9 +758,14 @@ fn base_unit_attributes(u: &fmu_info::UnitDefinition) -> String {
     a
 }
 
+/// The suffix of a filter's inputs: `NAME_in` is fed by the output `NAME` of another
+/// component, which the filter passes on, changed, as its own output `NAME`.
+pub const FILTERED: &str = "_in";
+
 /// A shared component's output `NAME_k` feeds vehicle k's inputs `NAME` (a World's
 /// perception of each vehicle, a Swarm's reference for each).
 fn for_vehicle(sink: &Component, source: &Component, port: &fmu_info::Port, input: &str) -> bool {
+    let input = input.strip_suffix(FILTERED).unwrap_or(input);
     match (sink.vehicle, source.vehicle) {
         (Some(k), None) => port.name == format!("{input}_{k}"),
         _ => false,
@@ -853,7 +893,8 @@ mod tests {
             component("world", &[("w", "output")]),
         ]);
         s.set("ctl", "k", "2.0").unwrap();
-        s.formation(4, 2.0, &["world".to_string()]).unwrap();
+        s.formation(4, Layout::Grid { spacing: 2.0 }, &["world".to_string()])
+            .unwrap();
         assert_eq!(s.components.len(), 3 * 4 + 1);
         let (connections, _) = s.connections().unwrap();
         assert_eq!(connections.len(), 3 * 4);
@@ -874,7 +915,14 @@ mod tests {
         assert_eq!(value("plant_3", "seed").as_deref(), Some("3"));
         // A value set on the base name holds for every vehicle.
         assert_eq!(value("ctl_2", "k").as_deref(), Some("2.0"));
-        assert!(s.formation(1, 2.0, &[]).is_err());
+        assert!(s.formation(1, Layout::Grid { spacing: 2.0 }, &[]).is_err());
+        let ring = Layout::Circle { radius: 4.0 };
+        let (x, y) = ring.place(3, 8);
+        assert!(
+            x.abs() < 1e-12 && (y - 4.0).abs() < 1e-12,
+            "vehicle 3 of 8 at 90°"
+        );
+        assert!(Layout::Circle { radius: -1.0 }.check().is_err());
     }
 
     /// A shared World takes each vehicle's `y` as `y_k`, and is told how many there are.
@@ -893,7 +941,8 @@ mod tests {
             items: Vec::new(),
         });
         let mut s = system(vec![component("plant", &[("y", "output")]), world]);
-        s.formation(2, 2.0, &["world".to_string()]).unwrap();
+        s.formation(2, Layout::Grid { spacing: 2.0 }, &["world".to_string()])
+            .unwrap();
         let (connections, unconnected) = s.connections().unwrap();
         let wired: Vec<(String, String)> = connections
             .iter()
@@ -920,7 +969,8 @@ mod tests {
     fn a_shared_component_feeds_each_vehicle_by_its_number() {
         let world = component("world", &[("d_1", "output"), ("d_2", "output")]);
         let mut s = system(vec![component("filter", &[("d", "input")]), world]);
-        s.formation(2, 2.0, &["world".to_string()]).unwrap();
+        s.formation(2, Layout::Grid { spacing: 2.0 }, &["world".to_string()])
+            .unwrap();
         let (connections, unconnected) = s.connections().unwrap();
         let wired: Vec<(String, String)> = connections
             .iter()
@@ -933,6 +983,25 @@ mod tests {
                 ("d_2".into(), "filter_2".into())
             ]
         );
+        assert!(unconnected.is_empty());
+    }
+
+    /// A filter's input `NAME_in` takes the other components' `NAME`, and its output
+    /// `NAME` feeds the sink that `--feed` points at it.
+    #[test]
+    fn a_filter_takes_name_in_and_gives_name() {
+        let mut s = system(vec![
+            component("traj", &[("r", "output")]),
+            component("filter", &[("r_in", "input"), ("r", "output")]),
+            component("ctl", &[("r", "input")]),
+        ]);
+        s.feed("ctl", "filter").unwrap();
+        let (connections, unconnected) = s.connections().unwrap();
+        let wired: Vec<String> = connections
+            .iter()
+            .map(|c| format!("{}.{}->{}.{}", c.from.0, c.from.1, c.to.0, c.to.1))
+            .collect();
+        assert_eq!(wired, ["traj.r->filter.r_in", "filter.r->ctl.r"]);
         assert!(unconnected.is_empty());
     }
 

@@ -11,7 +11,12 @@ pub type End<'a> = (&'a str, &'a Port);
 /// Whether output `from` may feed input `to` (same name): the same type, and the same
 /// unit — the bus's, for a bus signal.
 pub fn check((source, output): End, (sink, input): End) -> Result<(), String> {
-    let signal = bus::find(&input.name);
+    // The bus names the signal by the input (or, for a filter's `NAME_in` or a shared
+    // component's `NAME_k`, by the other end).
+    let mut signal = bus::find(&input.name);
+    if signal.is_empty() {
+        signal = bus::find(&output.name);
+    }
     let message = signal
         .first()
         .map(|e| format!(" (bus message {})", messages(&signal, e.message)))

@@ -1,6 +1,7 @@
-//! The Avoidance's variable table: the bus's Reference in and out (the same names, so a
-//! system says `--feed controller=avoidance`), the vehicle's position and velocity, the
-//! World's Perception, the correction and the parameters.
+//! The Avoidance's variable table: the bus's Reference in (as `NAME_in`, a filter's
+//! inputs, which the Trajectory's `NAME` feeds) and out (as `NAME`, so a system says
+//! `--feed controller=avoidance`), the vehicle's position and velocity, the World's
+//! Perception, the correction and the parameters.
 
 use std::sync::OnceLock;
 
@@ -28,15 +29,15 @@ const REFERENCE: [&str; 6] = [
 
 /// Every input the correction reads.
 const ALL: &[&str] = &[
-    "x_ref",
-    "y_ref",
-    "z_ref",
-    "vx_ref",
-    "vy_ref",
-    "vz_ref",
-    "ax_ref",
-    "ay_ref",
-    "az_ref",
+    "x_ref_in",
+    "y_ref_in",
+    "z_ref_in",
+    "vx_ref_in",
+    "vy_ref_in",
+    "vz_ref_in",
+    "ax_ref_in",
+    "ay_ref_in",
+    "az_ref_in",
     "x",
     "y",
     "z",
@@ -71,23 +72,39 @@ const PARAMETERS: &[&str] = &[
     "apf_range",
 ];
 
-/// A pass-through output depends on its own input only (the names made once:
-/// dependencies are `'static`).
+/// The filter's input for its output `name`: `NAME_in`.
+fn input(name: &str) -> String {
+    format!("{name}_in")
+}
+
+/// A pass-through output `name` depends on its own input `NAME_in` only (the names made
+/// once: dependencies are `'static`).
 fn own(name: &str) -> &'static [&'static str] {
-    static NAMES: OnceLock<Vec<&'static str>> = OnceLock::new();
-    let all = NAMES.get_or_init(|| bus::names::<bus::Reference>(&REFERENCE));
+    static NAMES: OnceLock<Vec<(&'static str, &'static str)>> = OnceLock::new();
+    let all = NAMES.get_or_init(|| {
+        bus::names::<bus::Reference>(&REFERENCE)
+            .into_iter()
+            .map(|n| (n, &*String::leak(input(n))))
+            .collect()
+    });
     let i = all
         .iter()
-        .position(|n| *n == name)
+        .position(|(n, _)| *n == name)
         .expect("a reference signal");
-    std::slice::from_ref(&all[i])
+    std::slice::from_ref(&all[i].1)
 }
 
 #[rustfmt::skip]
 pub fn table() -> Vec<V> {
     use Check::*;
     let unit = Some;
-    let mut table: Vec<V> = bus::inputs::<Avoidance, ReferenceIn>(&REFERENCE).into_iter().collect();
+    let mut table: Vec<V> = bus::inputs::<Avoidance, ReferenceIn>(&REFERENCE)
+        .map(|mut v| {
+            v.name = input(&v.name);
+            v
+        })
+        .into_iter()
+        .collect();
     table.extend(bus::inputs::<Avoidance, VehicleIn>(&["position", "velocity"]));
     table.extend(bus::inputs::<Avoidance, PerceptionIn>(&[
         "obstacle_clearance", "obstacle_vector", "obstacle_normal",

@@ -1,6 +1,8 @@
 //! Collision reports from a system's `World` FMUs: when a vehicle's collision flag rises,
 //! which vehicle (the component that feeds the World its position), with what (the
-//! obstacle by name, or the other vehicle) and how deep, until the flag falls again.
+//! obstacle by name, or the other vehicle) and how deep, until the flag falls again;
+//! each vehicle's smallest clearance over the run; and when a vehicle crashed (the
+//! World's `crashed_k`, with its `contact` on), which may end the run.
 //!
 //! The obstacles are named as the World names them: its `world` and `world_file`
 //! parameters, read back from the instance, parsed by the World's own reader. It lives
@@ -29,6 +31,23 @@ pub struct Event {
     pub deepest: f64,
 }
 
+/// A vehicle that crashed (its World's `crashed_k` rose).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Crash {
+    pub time: f64,
+    pub slot: usize,
+    pub vehicle: String,
+}
+
+/// A vehicle's smallest clearance over the run, and when.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Closest {
+    pub slot: usize,
+    pub vehicle: String,
+    pub clearance: f64,
+    pub time: f64,
+}
+
 /// A World as the viewer draws it: its obstacles, the vehicles in its slots.
 #[derive(Debug, Clone, Serialize)]
 pub struct Scene {
@@ -45,7 +64,10 @@ struct Slot {
     /// Columns: collision, clearance, obstacle clearance, vehicle clearance, nearest
     /// obstacle, nearest vehicle.
     columns: [usize; 6],
+    /// `crashed_k`, where the World has it.
+    crashed: Option<usize>,
     open: Option<usize>,
+    closest: (f64, f64),
 }
 
 /// Watches one World through a run.
@@ -53,6 +75,9 @@ pub struct Collisions {
     pub scene: Scene,
     slots: Vec<Slot>,
     pub events: Vec<Event>,
+    pub crashes: Vec<Crash>,
+    /// End the run at the first crash.
+    pub stop_on_crash: bool,
 }
 
 impl Collisions {
@@ -106,7 +131,9 @@ impl Collisions {
                     number: k,
                     vehicle,
                     columns: columns.try_into().expect("six columns"),
+                    crashed: column("crashed"),
                     open: None,
+                    closest: (f64::INFINITY, 0.0),
                 });
             }
             out.push(Collisions {
@@ -121,6 +148,8 @@ impl Collisions {
                 },
                 slots,
                 events: Vec::new(),
+                crashes: Vec::new(),
+                stop_on_crash: false,
             });
         }
         Ok(out)
@@ -131,6 +160,47 @@ impl Collisions {
             .iter()
             .find(|s| s.number == slot)
             .map_or_else(|| format!("slot {slot}"), |s| s.vehicle.clone())
+    }
+
+    /// Each vehicle's smallest clearance (to an obstacle or another vehicle) and when.
+    pub fn closest(&self) -> Vec<Closest> {
+        self.slots
+            .iter()
+            .map(|s| Closest {
+                slot: s.number,
+                vehicle: s.vehicle.clone(),
+                clearance: s.closest.0,
+                time: s.closest.1,
+            })
+            .collect()
+    }
+
+    /// The smallest clearance of any vehicle over the run (infinite without vehicles).
+    pub fn min_clearance(&self) -> f64 {
+        self.slots
+            .iter()
+            .map(|s| s.closest.0)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Per vehicle: its smallest clearance, its collisions and its crash, in Markdown.
+    pub fn vehicles_table(&self) -> String {
+        let mut t = String::from(
+            "| vehicle | min clearance [m] | at [s] | collisions | crashed at [s] |\n|---|---|---|---|---|\n",
+        );
+        for s in &self.slots {
+            let hits = self.events.iter().filter(|e| e.slot == s.number).count();
+            let crash = self
+                .crashes
+                .iter()
+                .find(|c| c.slot == s.number)
+                .map_or("-".to_string(), |c| format!("{:.3}", c.time));
+            t.push_str(&format!(
+                "| {} | {:.3} | {:.3} | {hits} | {crash} |\n",
+                s.vehicle, s.closest.0, s.closest.1
+            ));
+        }
+        t
     }
 
     /// The events as a Markdown table (empty when there were none).
@@ -160,6 +230,20 @@ impl Observer for Collisions {
                 nearest_obstacle,
                 nearest_vehicle,
             ] = self.slots[i].columns.map(|c| row[c]);
+            if clearance < self.slots[i].closest.0 {
+                self.slots[i].closest = (clearance, t);
+            }
+            let number = self.slots[i].number;
+            if let Some(c) = self.slots[i].crashed
+                && row[c] != 0.0
+                && !self.crashes.iter().any(|k| k.slot == number)
+            {
+                self.crashes.push(Crash {
+                    time: t,
+                    slot: number,
+                    vehicle: self.slots[i].vehicle.clone(),
+                });
+            }
             match (hit != 0.0, self.slots[i].open) {
                 (true, None) => {
                     let with = if obstacle <= vehicle {
@@ -192,5 +276,14 @@ impl Observer for Collisions {
             }
         }
         Ok(())
+    }
+
+    fn ends_run(&self) -> Option<String> {
+        let first = self.crashes.first().filter(|_| self.stop_on_crash)?;
+        Some(format!(
+            "{} crashed at t = {} s (--stop-on-crash)",
+            first.vehicle,
+            cosim::run::seconds(first.time)
+        ))
     }
 }

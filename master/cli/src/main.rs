@@ -262,6 +262,10 @@ pub struct RunArgs {
     /// Treat warnings (unconnected inputs, disagreeing parameters, …) as errors.
     #[arg(long)]
     strict: bool,
+    /// End the run when a vehicle crashes (a World's crashed_k rises; its `contact`
+    /// must be on, e.g. --set world.contact=true). The results up to the crash are kept.
+    #[arg(long)]
+    stop_on_crash: bool,
     /// Write the results even when they would take more than 10 GB.
     #[arg(long)]
     force: bool,
@@ -304,6 +308,7 @@ impl RunArgs {
             tolerance: 1e-8,
             loop_iterations: 100,
             strict: false,
+            stop_on_crash: false,
             force: false,
             quiet: true,
             view: false,

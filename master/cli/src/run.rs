@@ -387,6 +387,14 @@ pub fn command(args: RunArgs) -> Outcome {
         None
     };
     let mut worlds = crate::collisions::Collisions::of(&mut p.sim, &p.system)?;
+    for w in &mut worlds {
+        w.stop_on_crash = args.stop_on_crash;
+    }
+    if args.stop_on_crash && worlds.is_empty() {
+        eprintln!(
+            "quadfmu: warning: --stop-on-crash, but the system has no World to report crashes"
+        );
+    }
     let mut pacing = args.realtime.filter(|&f| f > 0.0).map(Pacing::new);
 
     let mut live = None;
@@ -484,6 +492,13 @@ pub fn command(args: RunArgs) -> Outcome {
             outcome.steps,
             p.plan.count()
         )
+    } else if let Some(why) = &outcome.stopped {
+        format!(
+            "ended at t = {} s after {} of {} steps: {why}",
+            cosim::run::seconds(outcome.end),
+            outcome.steps,
+            p.plan.count()
+        )
     } else if let Some((fmu, at)) = &outcome.ended {
         format!(
             "ended at t = {} s after {} of {} steps: {fmu} asked to end the simulation at t = {} s",
@@ -562,7 +577,19 @@ pub fn command(args: RunArgs) -> Outcome {
                 say!("{}", w.table().trim_end());
             }
         }
-        let json = serde_json::json!({"scene": w.scene, "collisions": w.events});
+        say!(
+            "{}: minimum clearance {:.3} m, {} crash(es)",
+            w.scene.instance,
+            w.min_clearance(),
+            w.crashes.len()
+        );
+        say!("{}", w.vehicles_table().trim_end());
+        let json = serde_json::json!({
+            "scene": w.scene,
+            "collisions": w.events,
+            "crashes": w.crashes,
+            "closest": w.closest(),
+        });
         std::fs::write(
             &scene,
             serde_json::to_string_pretty(&json).map_err(anyhow::Error::from)?,

@@ -128,6 +128,12 @@ pub trait Observer {
     fn finish(&mut self, _t: f64, _row: &[f64]) -> Result<()> {
         Ok(())
     }
+
+    /// Whether this observer ends the run at the point it last observed, and why (a
+    /// crash with `quadfmu run --stop-on-crash`).
+    fn ends_run(&self) -> Option<String> {
+        None
+    }
 }
 
 /// How a run ended.
@@ -141,6 +147,8 @@ pub struct Outcome {
     pub interrupted: bool,
     /// Ended early because an FMU asked to end the simulation: which, and when.
     pub ended: Option<(String, f64)>,
+    /// Ended early because an observer said so ([`Observer::ends_run`]): why.
+    pub stopped: Option<String>,
 }
 
 /// Runs `sim` (initialized) over `plan`, handing each point to the observers; checks
@@ -178,6 +186,7 @@ pub fn run(
                 end: plan.time(k),
                 interrupted: true,
                 ended: None,
+                stopped: None,
             });
         }
         let t = plan.time(k);
@@ -192,17 +201,20 @@ pub fn run(
                 end: t,
                 interrupted: false,
                 ended: sim.ended.clone(),
+                stopped: None,
             });
         }
         observe(sim, observers, next)?;
         progress(k + 1, next);
-        if sim.ended.is_some() {
+        let stopped = observers.iter().find_map(|o| o.ends_run());
+        if sim.ended.is_some() || stopped.is_some() {
             finish(sim, observers, next)?;
             return Ok(Outcome {
                 steps: k + 1,
                 end: next,
                 interrupted: false,
                 ended: sim.ended.clone(),
+                stopped,
             });
         }
     }
@@ -212,6 +224,7 @@ pub fn run(
         end: plan.stop,
         interrupted: false,
         ended: None,
+        stopped: None,
     })
 }
 

@@ -370,18 +370,18 @@ fn world_outputs_through_the_c_api_are_the_models() {
 /// constraints active, each alone, and far from everything.
 fn avoidance_samples() -> Vec<Sample> {
     let moving = [
-        ("x_ref", 2.0),
-        ("y_ref", 0.3),
-        ("z_ref", 1.0),
-        ("vx_ref", 1.0),
-        ("vy_ref", 0.2),
-        ("vz_ref", 0.1),
-        ("ax_ref", 0.2),
-        ("ay_ref", -0.1),
-        ("az_ref", 0.05),
-        ("psi_ref", 0.3),
-        ("jx_ref", 0.4),
-        ("sz_ref", 0.5),
+        ("x_ref_in", 2.0),
+        ("y_ref_in", 0.3),
+        ("z_ref_in", 1.0),
+        ("vx_ref_in", 1.0),
+        ("vy_ref_in", 0.2),
+        ("vz_ref_in", 0.1),
+        ("ax_ref_in", 0.2),
+        ("ay_ref_in", -0.1),
+        ("az_ref_in", 0.05),
+        ("psi_ref_in", 0.3),
+        ("jx_ref_in", 0.4),
+        ("sz_ref_in", 0.5),
         ("x", 0.0),
         ("y", 0.1),
         ("z", 0.9),
@@ -432,6 +432,9 @@ fn avoidance_outputs_through_the_c_api_are_the_models() {
             ("neighbor_dvy", -2.0, 2.0),
         ];
         check_against_the_model::<avoidance::Avoidance>(&sample, &ranges, 300);
+    }
+}
+
 // --- Downwash ------------------------------------------------------------------------------
 
 /// Four vehicles in a loose stack (each wake reaches the ones below it, one across the zero
@@ -475,6 +478,9 @@ fn downwash_outputs_through_the_c_api_are_the_models() {
     for sample in downwash_samples() {
         let ranges = [("x_2", -0.3, 0.3), ("z_1", 0.5, 1.5), ("y_4", -0.5, 0.5)];
         check_against_the_model::<downwash::Downwash>(&sample, &ranges, 300);
+    }
+}
+
 // --- Swarm ---------------------------------------------------------------------------------
 
 const GOALS: &str = "3 0 2; -3 0 2; 0 3 1.5";
