@@ -329,7 +329,9 @@ describe("what a user of Gazebo or the PyBullet GUI expects", () => {
   });
 
   it("records one pass of the replay as a WebM video", async () => {
-    await page.evaluate(() => window.quadfmu.setSpeed(10));
+    // Twice real time: at 10x the pass lasted a second of wall time, in which a loaded
+    // machine's page drew no frame at all and the video came out empty.
+    await page.evaluate(() => window.quadfmu.setSpeed(2));
     const download = page.waitForEvent("download", { timeout: 0 });
     await page.click("#record");
     assert.equal(await page.evaluate(() => window.quadfmu.recording()), true);
