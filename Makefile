@@ -22,8 +22,8 @@ AERO := --set plant.rotor_drag=3e-4 --set plant.rotor_drag_axial=5.9e-4 \
 # the system runs from any directory), a free port base each run.
 BETAFLIGHT_SITL := --set flightstack.launch=$(CURDIR)/target/betaflight/betaflight_SITL \
   --set flightstack.eeprom=$(CURDIR)/target/betaflight/eeprom.bin --set flightstack.address=udp:127.0.0.1:0
-# SwarmSwap: eight vehicles on a circle of 3 m, each bound for the antipodal point.
-SWAP_GOALS := -3 0 1; -2.12132 -2.12132 1; 0 -3 1; 2.12132 -2.12132 1; 3 0 1; 2.12132 2.12132 1; 0 3 1; -2.12132 2.12132 1
+# SwarmSwap: eight vehicles on a circle of 4 m, each bound for the antipodal point.
+SWAP_GOALS := -4 0 1; -2.82843 -2.82843 1; 0 -4 1; 2.82843 -2.82843 1; 4 0 1; 2.82843 2.82843 1; 0 4 1; -2.82843 2.82843 1
 SEED_COMPONENTS := trajectory=$(FMU_DIR)/Trajectory.fmu controller=$(FMU_DIR)/CascadedPid.fmu plant=$(FMU_DIR)/Quadrotor.fmu
 
 # What builds the packager and quadfmu: the crate alone (make demo, make fmus); in make
@@ -77,7 +77,7 @@ fmus: system-deps
 	  avoidance=$(FMU_DIR)/Avoidance.fmu --feed controller=avoidance \
 	  world=$(FMU_DIR)/World.fmu --shared world --set world.world_file=course.toml
 	target/release/quadfmu-package ssp $(FMU_DIR)/SwarmSwap.ssp --name SwarmSwap \
-	  --start 0 --stop 16 --step 0.001 --vehicles 8 --circle 3 \
+	  --start 0 --stop 20 --step 0.001 --vehicles 8 --circle 4 \
 	  swarm=$(FMU_DIR)/Swarm.fmu controller=$(FMU_DIR)/CascadedPid.fmu plant=$(FMU_DIR)/Quadrotor.fmu \
 	  downwash=$(FMU_DIR)/Downwash.fmu world=$(FMU_DIR)/World.fmu \
 	  --shared swarm --shared downwash --shared world $(AERO) --set 'swarm.goals=$(SWAP_GOALS)'

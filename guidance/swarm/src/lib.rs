@@ -57,6 +57,8 @@ pub struct Parameters {
     pub goal_gain: f64,
     pub arrival_tolerance: f64,
     pub yaw: f64,
+    /// The clockwise turn of a preferred velocity among neighbours (rad).
+    pub keep_right: f64,
 }
 
 impl Default for Parameters {
@@ -73,6 +75,7 @@ impl Default for Parameters {
             time_horizon: 2.0,
             neighbor_dist: 5.0,
             goal_gain: 1.0,
+            keep_right: orca::KEEP_RIGHT,
             arrival_tolerance: 0.1,
             yaw: 0.0,
         }
@@ -309,6 +312,13 @@ impl Model for Swarm {
                 return Err(format!("{name} = {x} must be positive").into());
             }
         }
+        if !(p.keep_right.is_finite() && (0.0..std::f64::consts::FRAC_PI_2).contains(&p.keep_right)) {
+            return Err(format!(
+                "keep_right = {} must be within 0 and pi/2 (a clockwise turn in radians)",
+                p.keep_right
+            )
+            .into());
+        }
         if !(p.arrival_tolerance.is_finite() && p.arrival_tolerance >= 0.0) {
             return Err(format!("arrival_tolerance = {} must be ≥ 0", p.arrival_tolerance).into());
         }
@@ -381,6 +391,7 @@ impl Model for Swarm {
             time_step: step.max(MIN_ORCA_STEP),
             neighbor_dist: p.neighbor_dist,
             max_speed: p.max_speed,
+            keep_right: p.keep_right,
         };
         let agents: Vec<orca::Agent> = self.slots[..n]
             .iter()

@@ -102,6 +102,7 @@ pub fn table() -> Vec<V> {
         V::string_parameter("goals", "One goal per vehicle in use, \"x y z; x y z; ...\" (inertial frame, z up, metres), in the vehicles' order", field!(params.goals)),
         V::parameter("start_time", unit(SECOND), Finite, "When the vehicles leave for their goals; before it each holds its first measured x, y and climbs to its goal's altitude", field!(params.start_time)),
         V::parameter("max_speed", unit(METER_PER_SECOND), Positive, "Preferred (and greatest) horizontal speed; also the greatest climb rate", field!(params.max_speed)),
+        V::parameter("keep_right", unit(RADIAN), Range(0.0, 1.5), "ORCA stalls in perfect symmetry: a vehicle with neighbours turns its preferred velocity this far clockwise, so vehicles meeting head-on pass on the right and a crowd at a crossing turns as a roundabout", field!(params.keep_right)).display_unit("deg"),
         V::parameter("max_accel", unit(METER_PER_SECOND2), Positive, "How fast the preferred velocity may change, and the bound on the reference acceleration", field!(params.max_accel)),
         V::parameter("radius", unit(METER), Positive, "Safety radius of each vehicle in ORCA: two references keep 2 radius apart (default: the World's vehicle_radius 0.45 m plus a 0.1 m margin for tracking)", field!(params.radius)),
         V::parameter("time_horizon", unit(SECOND), Positive, "ORCA's time horizon tau: the velocities chosen keep the references apart for this long", field!(params.time_horizon)),

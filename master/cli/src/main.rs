@@ -3,6 +3,7 @@
 //!
 //! Exit codes: 0 done, 1 a failed run (or command), 2 a usage error, 130 interrupted.
 
+mod arrivals;
 mod bench;
 mod checks;
 mod collisions;

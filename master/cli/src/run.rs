@@ -390,6 +390,7 @@ pub fn command(args: RunArgs) -> Outcome {
     for w in &mut worlds {
         w.stop_on_crash = args.stop_on_crash;
     }
+    let mut swarms = crate::arrivals::Arrivals::of(&p.sim, &p.system);
     if args.stop_on_crash && worlds.is_empty() {
         eprintln!(
             "quadfmu: warning: --stop-on-crash, but the system has no World to report crashes"
@@ -443,6 +444,9 @@ pub fn command(args: RunArgs) -> Outcome {
         }
         for w in worlds.iter_mut() {
             observers.push(w);
+        }
+        for s in swarms.iter_mut() {
+            observers.push(s);
         }
         if let Some(v) = live.as_mut() {
             observers.push(v);
@@ -599,6 +603,14 @@ pub fn command(args: RunArgs) -> Outcome {
             "obstacles and collisions for the viewer: {}",
             scene.display()
         );
+    }
+    for s in &swarms {
+        say!("");
+        match s.all_arrived() {
+            Some(t) => say!("{}: every vehicle at its goal by t = {t:.3} s", s.instance),
+            None => say!("{}: not every vehicle reached its goal", s.instance),
+        }
+        say!("{}", s.table().trim_end());
     }
     if outcome.interrupted {
         return Ok(ExitCode::from(130));
