@@ -317,7 +317,9 @@ def stated_values(ssp):
 
 
 def libcosim(ssp, start_values=None, stop=10.0, step=1e-3):
-    """libcosim's fixed-step algorithm on the SSP as it is (its step from the annotation).
+    """libcosim's fixed-step algorithm on the SSP as it is: its step from the annotation
+    (every quadfmu system's is 1 ms), unless `step` is another one, which libcosim then
+    takes.
 
     libcosim ignores Enumeration variables, so an enumeration start value is applied
     through its Integer twin `<name>_override`, which quadfmu's FMUs provide."""
@@ -327,7 +329,7 @@ def libcosim(ssp, start_values=None, stop=10.0, step=1e-3):
     from libcosimpy.CosimObserver import CosimObserver
 
     log_output_level(CosimLogLevel.ERROR)
-    ex = CosimExecution.from_ssp_file(str(ssp))
+    ex = CosimExecution.from_ssp_file(str(ssp), None if step == 1e-3 else round(step * 1e9))
     slaves = {s.name.decode(): s.index for s in ex.slave_infos()}
     variables = {
         (name, v.name.decode()): v for name, index in slaves.items() for v in ex.slave_variables(index)

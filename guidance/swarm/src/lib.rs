@@ -21,8 +21,8 @@
 //! Planar: ORCA works in the horizontal plane (the vehicles fly at their goals'
 //! altitudes, and vehicles at different heights are still kept apart). The vertical
 //! reference approaches the goal's altitude with the same gain law, from the take-off
-//! height, from the start; before `start_time` the vehicles hold their first measured
-//! x, y.
+//! height, from the start; before `start_time` the references hold the vehicles'
+//! measured x, y.
 
 pub mod orca;
 mod variables;
@@ -117,6 +117,8 @@ pub struct Swarm {
     pub time: f64,
     /// Whether the first step has set the reference agents at the measured positions.
     pub started: bool,
+    /// Whether the vehicles have left for their goals (`start_time` reached).
+    pub left: bool,
 }
 
 /// Reads `goals`: "x y z" triples separated by `;` (numbers by spaces or commas; a
@@ -285,6 +287,7 @@ impl Model for Swarm {
             goals,
             time: 0.0,
             started: false,
+            left: false,
         };
         s.capture(0, 0.0);
         s
@@ -312,7 +315,8 @@ impl Model for Swarm {
                 return Err(format!("{name} = {x} must be positive").into());
             }
         }
-        if !(p.keep_right.is_finite() && (0.0..std::f64::consts::FRAC_PI_2).contains(&p.keep_right)) {
+        if !(p.keep_right.is_finite() && (0.0..std::f64::consts::FRAC_PI_2).contains(&p.keep_right))
+        {
             return Err(format!(
                 "keep_right = {} must be within 0 and pi/2 (a clockwise turn in radians)",
                 p.keep_right
@@ -345,6 +349,7 @@ impl Model for Swarm {
         self.goals = goals;
         self.time = start_time;
         self.started = false;
+        self.left = false;
         for k in 0..MAX_VEHICLES {
             if k < n {
                 self.capture(k, start_time);
@@ -371,12 +376,18 @@ impl Model for Swarm {
                 self.capture(k, time);
             }
             self.started = true;
+        }
+        if time >= p.start_time && !self.left {
+            // They leave: from where they are, which may be too close.
+            self.left = true;
             for k in 0..n {
                 for j in k + 1..n {
-                    let d = (self.slots[k].p() - self.slots[j].p()).abs();
+                    let d = (V2::new(self.slots[k].position[0], self.slots[k].position[1])
+                        - V2::new(self.slots[j].position[0], self.slots[j].position[1]))
+                    .abs();
                     if d < 2.0 * p.radius {
                         log.warning(&format!(
-                            "t = {time} s: vehicles {} and {} start {d:.3} m apart, within \
+                            "t = {time} s: vehicles {} and {} leave {d:.3} m apart, within \
                              2·radius = {} m; ORCA moves them apart",
                             k + 1,
                             j + 1,
@@ -402,6 +413,16 @@ impl Model for Swarm {
             })
             .collect();
         let leaving = time >= p.start_time;
+        if !leaving {
+            // Until they leave, the references hold each vehicle where it is now, not
+            // where the first step found it: a Jacobi master may give the Swarm its
+            // inputs' start values (every vehicle at the origin) at the first step, as
+            // fmpy.ssp does.
+            for s in &mut self.slots[..n] {
+                s.p_ref[0] = s.position[0];
+                s.p_ref[1] = s.position[1];
+            }
+        }
         let dv = p.max_accel * step;
         let mut new = Vec::with_capacity(n);
         for k in 0..n {
