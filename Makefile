@@ -129,6 +129,12 @@ demo: fmus master viewer venv betaflight
 	@echo "Nine vehicles among obstacles, with a World that reports collisions: target/release/quadfmu run $(FMU_DIR)/FormationWorld.ssp"
 	target/release/quadfmu run $(FMU_DIR)/FormationWorld.ssp --output-interval 0.01 --quiet
 	@echo
+	@echo "The same nine, each with an Avoidance filter (control barrier function): no collision: target/release/quadfmu run $(FMU_DIR)/FormationWorldAvoid.ssp"
+	target/release/quadfmu run $(FMU_DIR)/FormationWorldAvoid.ssp --output-interval 0.01 --quiet
+	@echo
+	@echo "Eight vehicles swap places across a circle through one Swarm (ORCA): target/release/quadfmu run $(FMU_DIR)/SwarmSwap.ssp"
+	target/release/quadfmu run $(FMU_DIR)/SwarmSwap.ssp --output-interval 0.01 --quiet
+	@echo
 	@echo "Betaflight SITL in the loop (its attitude and rate loops and mixer, our position loop): target/release/quadfmu run $(FMU_DIR)/BetaflightCircle.ssp"
 	target/release/quadfmu run $(FMU_DIR)/BetaflightCircle.ssp --out results/BetaflightCircle.csv
 	@echo

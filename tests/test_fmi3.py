@@ -1,4 +1,4 @@
-"""The thirteen models as FMI 3.0 FMUs (target/fmu3: the same binaries, an FMI 3.0
+"""The sixteen models as FMI 3.0 FMUs (target/fmu3: the same binaries, an FMI 3.0
 modelDescription from the same table): fmpy's validation and the FMI 3.0 schema pass;
 fmpy simulates each as FMI 3.0 Co-Simulation and Model Exchange with the values of its
 FMI 2.0 twin; the hover is exact; the seed scenario, flown by an fmpy loop over FMI 3.0

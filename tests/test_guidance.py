@@ -62,6 +62,9 @@ def native(quadfmu_bin, tmp_path_factory):
     """quadfmu run: each system at 1 ms (the swap with Downwash on and off), and at the
     other masters' 10 ms Jacobi."""
     where = tmp_path_factory.mktemp("guidance")
+    # What the tests read, not the World's 1000-odd outputs (a CSV of hundreds of MB).
+    patterns = {AVOID: ("trajectory_*", "avoidance_*"), PLAIN: ("trajectory_*",),
+                SWAP: ("downwash.downwash_force_?", "swarm.*")}
     runs = {}
     for label, system, extra in [
         (AVOID, AVOID, []),
@@ -72,7 +75,8 @@ def native(quadfmu_bin, tmp_path_factory):
         ("swap_jacobi", SWAP, ["--algorithm", "jacobi", "--step", str(COARSE), "--stop", str(STOPS[SWAP])]),
     ]:
         out = where / f"{label}.csv"
-        done = run(quadfmu_bin, "run", packaged(system, ".ssp"), "--out", out, *extra)
+        record = [a for p in ("world.clearance_?", "plant_*", *patterns[system]) for a in ("--record", p)]
+        done = run(quadfmu_bin, "run", packaged(system, ".ssp"), "--out", out, *record, *extra)
         assert done.returncode == 0, done.stderr
         runs[label] = (read_csv(out), done.stdout, json.loads(out.with_suffix(".world.json").read_text()))
     return runs

@@ -206,15 +206,22 @@ def without_feed_through(ssp, tmp_path):
     return names
 
 
+# The guidance systems (37 and 19 FMUs) over their first seconds only, to keep CI short:
+# the avoidance past vehicle 9's first pass by the crate, the swap past its closest
+# approach at the centre (7.7 s).
+SHORTER = {"FormationWorldAvoid": 3.0, "SwarmSwap": 8.0}
+
+
 @pytest.mark.parametrize("ssp", SSPS, ids=lambda p: f"{p.parent.name}/{p.stem}")
 def test_omsimulator_flies_every_system_as_quadfmu_run_does(ssp, tmp_path):
     """Every system in OMSimulator (its FixedStepMaster, as the SSD's annotation asks) over
-    the SSD's whole experiment: every output not fed through equal, row for row, to the
+    the SSD's whole experiment (the guidance systems' first seconds): every output not fed through equal, row for row, to the
     same system in `quadfmu run` (jacobi-feedthrough, which OMSimulator's master is)."""
     stop = float(re.search(r'stopTime="([^"]+)"',
                            __import__("zipfile").ZipFile(ssp).read("SystemStructure.ssd").decode()).group(1))
+    stop = min(stop, SHORTER.get(ssp.stem, stop))
     oms, log = oms_run(ssp, tmp_path / "oms", stop)
-    done = run(QUADFMU, "run", ssp, "--quiet", "--out", tmp_path / "quadfmu.csv")
+    done = run(QUADFMU, "run", ssp, "--quiet", "--stop", stop, "--out", tmp_path / "quadfmu.csv")
     assert done.returncode == 0, done.stderr
     ours = read_csv(tmp_path / "quadfmu.csv")
     assert len(oms["time"]) == len(ours["time"]) and np.all(close(oms["time"], ours["time"]))
@@ -237,7 +244,7 @@ def test_omsimulator_flies_every_system_as_quadfmu_run_does(ssp, tmp_path):
     if "Sensors" in ssp.stem:
         assert abs(max(abs(oms[k][split] - ours[k][split]) for k in stamps)) < 1e-15
     # The World's course reached OMSimulator: it flags the crash quadfmu run reports.
-    if "World" in ssp.stem:
+    if ssp.stem == "FormationWorld":
         assert 'vehicle 9 collides with obstacle "crate"' in log, log
 
 

@@ -7,6 +7,7 @@ the collision with who and what."""
 
 import json
 import pathlib
+import re
 import subprocess
 import sys
 import tomllib
@@ -249,7 +250,9 @@ def test_the_world_alone_in_fmpy_with_an_inline_json_world():
 def flight(request, quadfmu_bin, tmp_path_factory):
     if request.param == "native":
         out = tmp_path_factory.mktemp("world") / "formation.csv"
-        done = run(quadfmu_bin, "run", SYSTEM, "--strict", "--out", out)
+        # Slots 1 to 9 of the World's outputs (not the 23 unused ones) and the vehicles'.
+        done = run(quadfmu_bin, "run", SYSTEM, "--strict", "--out", out, "--record", "world.*_?",
+                   "--record", "plant_*", "--record", "trajectory_*", "--record", "controller_*")
         assert done.returncode == 0, done.stderr
         return request.param, read_csv(out), done.stdout, out
     # The other masters fly through the first collision (2.46 s) only: nine vehicles in
@@ -297,7 +300,7 @@ def test_the_native_master_reports_who_hit_what(flight):
     assert "world: 2 collision(s)" in printed
     assert '| 2.460 | 3.898 | plant_9 | obstacle "crate" |' in printed
     # One metrics row per vehicle, each within the seed scenario's bounds.
-    rows = [line for line in printed.splitlines() if line.startswith("| plant_")]
+    rows = [line for line in printed.splitlines() if line.startswith("| plant_")][:VEHICLES]
     assert len(rows) == VEHICLES
     for row in rows:
         rms = [float(v) for v in row.split("|")[2:5]]
@@ -308,6 +311,13 @@ def test_the_native_master_reports_who_hit_what(flight):
     assert scene["scene"]["vehicles"][8] == [9, "plant_9"]
     assert [c["vehicle"] for c in scene["collisions"]] == ["plant_9", "plant_9"]
     assert scene["collisions"][0]["deepest"] < -0.3
+    # Then each vehicle's closest approach, its collisions and (without contact) no crash.
+    assert re.search(r"world: minimum clearance -0\.4\d\d m, 0 crash\(es\)", printed), printed
+    assert re.search(r"\| plant_9 \| -0\.4\d\d \| [0-9.]+ \| 2 \| - \|", printed), printed
+    closest = {c["vehicle"]: c["clearance"] for c in scene["closest"]}
+    assert len(closest) == VEHICLES and closest["plant_9"] == min(closest.values())
+    assert all(v > 0.1 for k, v in closest.items() if k != "plant_9"), closest
+    assert scene["crashes"] == []
 
 
 def test_an_inline_world_with_comments_and_lines_reaches_the_fmu_through_an_ssp(quadfmu_bin, tmp_path):
@@ -325,3 +335,24 @@ def test_an_inline_world_with_comments_and_lines_reaches_the_fmu_through_an_ssp(
     assert done.returncode == 0, done.stderr
     assert 'vehicle 1 collides with obstacle "ball # 1"' in done.stdout + done.stderr, done.stdout + done.stderr
     assert read_csv(tmp_path / "w.csv")["w.collision_1"][-1] == 1
+
+
+def test_with_contact_the_crate_is_a_crash_that_ends_the_run(quadfmu_bin, tmp_path):
+    """`world.contact = true`: vehicle 9 flying into the crate faster than crash_speed is
+    marked crashed (the World's log says at what speed), and `--stop-on-crash` ends the run
+    there, its results kept."""
+    out = tmp_path / "crash.csv"
+    done = run(quadfmu_bin, "run", SYSTEM, "--out", out, "--stop-on-crash",
+               "--set", "world.contact=true", "--set", "world.crash_speed=0.5")
+    assert done.returncode == 0, done.stderr
+    said = done.stdout + done.stderr
+    assert "plant_9 crashed at t = 2.46" in said and "(--stop-on-crash)" in said, said
+    assert re.search(r"vehicle 9 crashed into obstacle \"crate\" at [0-9.]+ m/s", said), said
+    r = read_csv(out)
+    assert abs(r["time"][-1] - 2.461) < 0.002 and r["world.crashed_9"][-1] == 1
+    assert all(r[f"world.crashed_{k}"][-1] == 0 for k in range(1, VEHICLES))
+    scene = json.loads(out.with_suffix(".world.json").read_text())
+    assert [c["vehicle"] for c in scene["crashes"]] == ["plant_9"]
+    # Without contact the same run flies on through the crate.
+    done = run(quadfmu_bin, "run", SYSTEM, "--out", out, "--stop", "3", "--stop-on-crash")
+    assert done.returncode == 0 and "0 crash(es)" in done.stdout and "--stop-on-crash)" not in done.stdout, done.stdout
