@@ -18,7 +18,7 @@ pub mod xml3;
 pub use units::Unit;
 pub use variable::{
     Causality, Check, Dependencies, EnumItem, Enumeration, Field, Kind, Role, ScalarType,
-    Variability, Variable,
+    VEHICLE_SLOTS, Variability, Variable,
 };
 
 /// What a model says about itself beyond its variables.

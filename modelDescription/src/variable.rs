@@ -246,6 +246,56 @@ macro_rules! field {
     }};
 }
 
+/// How many vehicle slots a component shared by the vehicles of a system has (a World, a
+/// Swarm, a Downwash): FMI 2.0 fixes the variables in the modelDescription, so such a
+/// model declares this many and a parameter `vehicles` says how many are in use.
+pub const VEHICLE_SLOTS: usize = 32;
+
+/// `vehicle_slots!(slot)`: the rows of every vehicle slot, `slot::<K>()` for K = 0 … 31
+/// (a model's per-slot rows are a const-generic function, so that their field accessors
+/// are plain functions, as the export layer needs).
+#[macro_export]
+macro_rules! vehicle_slots {
+    ($slot:ident) => {{
+        let slots: Vec<Vec<_>> = vec![
+            $slot::<0>(),
+            $slot::<1>(),
+            $slot::<2>(),
+            $slot::<3>(),
+            $slot::<4>(),
+            $slot::<5>(),
+            $slot::<6>(),
+            $slot::<7>(),
+            $slot::<8>(),
+            $slot::<9>(),
+            $slot::<10>(),
+            $slot::<11>(),
+            $slot::<12>(),
+            $slot::<13>(),
+            $slot::<14>(),
+            $slot::<15>(),
+            $slot::<16>(),
+            $slot::<17>(),
+            $slot::<18>(),
+            $slot::<19>(),
+            $slot::<20>(),
+            $slot::<21>(),
+            $slot::<22>(),
+            $slot::<23>(),
+            $slot::<24>(),
+            $slot::<25>(),
+            $slot::<26>(),
+            $slot::<27>(),
+            $slot::<28>(),
+            $slot::<29>(),
+            $slot::<30>(),
+            $slot::<31>(),
+        ];
+        assert_eq!(slots.len(), $crate::VEHICLE_SLOTS, "one slot per vehicle");
+        slots
+    }};
+}
+
 /// Accepts `.field` and `[literal]` segments only (`field!`'s check).
 #[doc(hidden)]
 #[macro_export]

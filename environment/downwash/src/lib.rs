@@ -31,7 +31,7 @@ use fmu::model_description::{DefaultExperiment, ModelInfo};
 use fmu::{Logger, Model, ModelError};
 
 /// How many vehicles one Downwash takes (its slots); `vehicles` says how many are in use.
-pub const MAX_VEHICLES: usize = 32;
+pub const MAX_VEHICLES: usize = fmu::model_description::VEHICLE_SLOTS;
 
 /// The downwash model's coefficients (gym-pybullet-drones' names).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

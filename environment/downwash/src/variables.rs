@@ -67,14 +67,6 @@ fn slot<const K: usize>() -> Vec<V> {
     ]
 }
 
-macro_rules! slots {
-    ($($k:literal)*) => {{
-        let slots: Vec<Vec<V>> = vec![$(slot::<$k>()),*];
-        assert_eq!(slots.len(), MAX_VEHICLES, "one slot per vehicle");
-        slots
-    }};
-}
-
 #[rustfmt::skip]
 pub fn table() -> Vec<V> {
     use Check::*;
@@ -94,7 +86,7 @@ pub fn table() -> Vec<V> {
         V::parameter("rotor_drag_axial", unit(KILOGRAM_PER_RADIAN), NonNegative, "The plant's rotor_drag_axial k_z: its vertical force per m/s of vertical wind at hover is 4 omega_h k_z (default: the demos' 5.9e-4)", field!(params.conversion.rotor_drag_axial)),
         V::parameter("drag_z", unit(KILOGRAM_PER_METER), NonNegative, "The plant's drag_z c_Dz: adds c_Dz w|w| of vertical force in a vertical wind w (default: the demos' 0.018)", field!(params.conversion.drag_z)),
     ];
-    let slots = slots!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31);
+    let slots = fmu::model_description::vehicle_slots!(slot);
     table.extend(slots.into_iter().flatten());
     table
 }

@@ -42,7 +42,7 @@ pub use perception::MAX_RAYS;
 /// How many vehicles one World takes: FMI 2.0 fixes the variables in the
 /// modelDescription, so the World has this many slots and `vehicles` says how many are in
 /// use.
-pub const MAX_VEHICLES: usize = 32;
+pub const MAX_VEHICLES: usize = fmu::model_description::VEHICLE_SLOTS;
 
 /// The text of a world description: `inline` unless empty, else the file `file` (in
 /// `resources` unless absolute), else none. What the World reads, and what a master

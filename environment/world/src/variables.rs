@@ -121,14 +121,6 @@ fn ray<const K: usize, const J: usize>(seen: &'static [&'static str]) -> V {
     .initially_depends_on(PARAMETERS)
 }
 
-macro_rules! slots {
-    ($($k:literal)*) => {{
-        let slots: Vec<Vec<V>> = vec![$(slot::<$k>()),*];
-        assert_eq!(slots.len(), MAX_VEHICLES, "one slot per vehicle");
-        slots
-    }};
-}
-
 #[rustfmt::skip]
 pub fn table() -> Vec<V> {
     use Check::*;
@@ -146,7 +138,7 @@ pub fn table() -> Vec<V> {
         V::boolean_parameter("contact", "Judge crashes: a collision, or a touch of the ground, faster than crash_speed marks the vehicle crashed", field!(params.contact)),
         V::parameter("crash_speed", unit(METER_PER_SECOND), NonNegative, "With contact: the speed into an obstacle, another vehicle or the ground above which a collision is a crash", field!(params.crash_speed)),
     ];
-    let slots = slots!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31);
+    let slots = fmu::model_description::vehicle_slots!(slot);
     table.extend(slots.into_iter().flatten());
     table
 }

@@ -36,7 +36,7 @@ use orca::V2;
 
 /// How many vehicles one Swarm flies: FMI 2.0 fixes the variables in the modelDescription,
 /// so the Swarm has this many slots and `vehicles` says how many are in use (as the World).
-pub const MAX_VEHICLES: usize = 32;
+pub const MAX_VEHICLES: usize = fmu::model_description::VEHICLE_SLOTS;
 
 /// ORCA's time step for vehicles that overlap already (they are to be apart one step
 /// later) is the master's step, but not below this: shorter, the half-plane asks for a

@@ -85,14 +85,6 @@ fn slot<const K: usize>() -> Vec<V> {
     ]
 }
 
-macro_rules! slots {
-    ($($k:literal)*) => {{
-        let slots: Vec<Vec<V>> = vec![$(slot::<$k>()),*];
-        assert_eq!(slots.len(), MAX_VEHICLES, "one slot per vehicle");
-        slots
-    }};
-}
-
 #[rustfmt::skip]
 pub fn table() -> Vec<V> {
     use Check::*;
@@ -111,7 +103,7 @@ pub fn table() -> Vec<V> {
         V::parameter("arrival_tolerance", unit(METER), NonNegative, "A vehicle has arrived within this distance of its goal", field!(params.arrival_tolerance)),
         V::parameter("yaw", unit(RADIAN), Finite, "Reference yaw angle psi_ref of every vehicle", field!(params.yaw)),
     ];
-    let slots = slots!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31);
+    let slots = fmu::model_description::vehicle_slots!(slot);
     table.extend(slots.into_iter().flatten());
     table
 }
