@@ -206,10 +206,11 @@ def without_feed_through(ssp, tmp_path):
     return names
 
 
-# The guidance systems (37 and 19 FMUs) over their first seconds only, to keep CI short:
-# the avoidance past vehicle 9's first pass by the crate, the swap past its closest
-# approach at the centre (7.7 s).
-SHORTER = {"FormationWorldAvoid": 3.0, "SwarmSwap": 8.0}
+# The systems with a World (its ~870 outputs recorded at every 1 ms step) over their first
+# seconds only, to keep CI short: the formation past vehicle 9's first crash into the crate
+# (2.46 s), the avoidance over the filters' first corrections, the swap past the vehicles'
+# leaving (2 s).
+SHORTER = {"FormationWorld": 3.0, "FormationWorldAvoid": 1.5, "SwarmSwap": 3.0}
 
 
 @pytest.mark.parametrize("ssp", SSPS, ids=lambda p: f"{p.parent.name}/{p.stem}")

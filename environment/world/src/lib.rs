@@ -191,10 +191,13 @@ impl Model for World {
                       what each vehicle perceives: clearance, direction and normal of the nearest \
                       obstacle, the nearest other vehicle, range-finder rays; collision and \
                       crash flags",
+        // Alone (fmusim, OMSimulator with its defaults) a World has nothing to move it:
+        // 10 ms steps, since a tool records its ~870 outputs at every one. In a system
+        // the system's step holds.
         default_experiment: DefaultExperiment {
             start_time: 0.0,
             stop_time: 10.0,
-            step_size: 1e-3,
+            step_size: 1e-2,
         },
     };
 

@@ -266,7 +266,7 @@ impl Model for Swarm {
                       collision avoidance, van den Berg et al. 2011) in the horizontal plane",
         default_experiment: DefaultExperiment {
             start_time: 0.0,
-            stop_time: 20.0,
+            stop_time: 10.0,
             step_size: 1e-3,
         },
     };
@@ -377,7 +377,10 @@ impl Model for Swarm {
             }
             self.started = true;
         }
-        if time >= p.start_time && !self.left {
+        // Masters count time differently in the last bit (t0 + k·h, or h added up): a
+        // step that starts within a millionth of a step of start_time is the one.
+        let leaving = time + step * 1e-6 >= p.start_time;
+        if leaving && !self.left {
             // They leave: from where they are, which may be too close.
             self.left = true;
             for k in 0..n {
@@ -412,7 +415,6 @@ impl Model for Swarm {
                 radius: p.radius,
             })
             .collect();
-        let leaving = time >= p.start_time;
         if !leaving {
             // Until they leave, the references hold each vehicle where it is now, not
             // where the first step found it: a Jacobi master may give the Swarm its
