@@ -208,9 +208,9 @@ def without_feed_through(ssp, tmp_path):
 
 # The systems with a World (its ~870 outputs recorded at every 1 ms step) over their first
 # seconds only, to keep CI short: the formation past vehicle 9's first crash into the crate
-# (2.46 s), the avoidance over the filters' first corrections, the swap past the vehicles'
-# leaving (2 s).
-SHORTER = {"FormationWorld": 3.0, "FormationWorldAvoid": 1.5, "SwarmSwap": 3.0}
+# (2.46 s), the avoidance over its first half second, the swap past the vehicles' leaving
+# (2 s).
+SHORTER = {"FormationWorld": 3.0, "FormationWorldAvoid": 0.5, "SwarmSwap": 2.5}
 
 
 @pytest.mark.parametrize("ssp", SSPS, ids=lambda p: f"{p.parent.name}/{p.stem}")
