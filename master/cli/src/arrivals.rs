@@ -39,11 +39,7 @@ impl Arrivals {
                 let Some(column) = sim.column(&format!("{name}.arrived_{k}")) else {
                     break;
                 };
-                let Some(vehicle) = system.connections.iter().find_map(|c| {
-                    (c.to.element.as_deref() == Some(name.as_str())
-                        && c.to.connector == format!("x_{k}"))
-                    .then(|| c.from.element.clone().unwrap_or(c.from.connector.clone()))
-                }) else {
+                let Some(vehicle) = crate::collisions::vehicle_in(system, &name, k) else {
                     continue;
                 };
                 columns.push(column);

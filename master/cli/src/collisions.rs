@@ -70,6 +70,15 @@ struct Slot {
     closest: (f64, f64),
 }
 
+/// The vehicle in slot `k` of the shared component `instance` (a World, a Swarm): the
+/// component that feeds its `x_k`, if any does.
+pub fn vehicle_in(system: &System, instance: &str, k: usize) -> Option<String> {
+    system.connections.iter().find_map(|c| {
+        (c.to.element.as_deref() == Some(instance) && c.to.connector == format!("x_{k}"))
+            .then(|| c.from.element.clone().unwrap_or(c.from.connector.clone()))
+    })
+}
+
 /// Watches one World through a run.
 pub struct Collisions {
     pub scene: Scene,
@@ -109,11 +118,7 @@ impl Collisions {
                 .map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
             let mut slots = Vec::new();
             for k in 1..=world::MAX_VEHICLES {
-                let Some(vehicle) = system.connections.iter().find_map(|c| {
-                    (c.to.element.as_deref() == Some(name.as_str())
-                        && c.to.connector == format!("x_{k}"))
-                    .then(|| c.from.element.clone().unwrap_or(c.from.connector.clone()))
-                }) else {
+                let Some(vehicle) = vehicle_in(system, &name, k) else {
                     continue;
                 };
                 let column = |v: &str| sim.column(&format!("{name}.{v}_{k}"));
