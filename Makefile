@@ -163,7 +163,7 @@ windows-deps:
 # One pytest worker per core (pytest-xdist); a file's tests stay in one worker, which
 # keeps its module fixtures (a flight, a built FMU) shared as before.
 python-test: fmus master venv windows-deps betaflight
-	$(PY) -m pytest -q -n auto --dist loadfile --durations=20 tests
+	$(PY) -m pytest -q -n auto --dist loadfile --durations=40 tests
 
 # The downloads the Python and browser tests need (the venv's packages, chromium, wine,
 # Betaflight's source, built into its SITL) go

@@ -68,8 +68,10 @@ def test_the_force_is_gym_pybullet_drones_and_the_wind_carries_it(fmu, seed):
     start = {"vehicles": n}
     start.update({f"{a}_{k + 1}": pos[k, i] for k in range(n) for i, a in enumerate("xyz")})
     s, _ = initialized(fmu, start)
-    force = outputs(fmu, s, [f"downwash_force_{k}" for k in range(1, 33)])
-    wind = outputs(fmu, s, [f"wind_{a}_{k}" for k in range(1, 33) for a in "xyz"]).reshape(32, 3)
+    slots = sum(1 for name in fmu.vr if name.startswith("downwash_force_"))
+    assert slots == 16
+    force = outputs(fmu, s, [f"downwash_force_{k}" for k in range(1, slots + 1)])
+    wind = outputs(fmu, s, [f"wind_{a}_{k}" for k in range(1, slots + 1) for a in "xyz"]).reshape(slots, 3)
     expected = source_downwash(pos)
     assert np.any(expected < -1e-3), "the draw has some downwash to compare"
     np.testing.assert_allclose(force[:n], expected, rtol=1e-12, atol=1e-15)
@@ -101,7 +103,7 @@ def test_off_there_is_no_wind(fmu):
 
 def test_bad_parameters_are_refused_with_a_message(fmu):
     # A refusal leaves the instance in the Error state: one instance per case.
-    for values, words in [({"vehicles": 33}, "1 to 32"),
+    for values, words in [({"vehicles": 17}, "1 to 16"),
                           ({"rotor_drag_axial": 0.0, "drag_z": 0.0}, "feels no vertical wind")]:
         s, log = in_initialization(fmu)
         expect_error(lambda: fmu.set(s, values), log, words)

@@ -249,9 +249,13 @@ macro_rules! field {
 /// How many vehicle slots a component shared by the vehicles of a system has (a World, a
 /// Swarm, a Downwash): FMI 2.0 fixes the variables in the modelDescription, so such a
 /// model declares this many and a parameter `vehicles` says how many are in use.
-pub const VEHICLE_SLOTS: usize = 32;
+///
+/// 16 (a 4 × 4 formation): every slot costs tools that analyse the dependencies, which
+/// grow with the slots squared (each vehicle's perception depends on every other's
+/// position); OMSimulator took 150 s to load a World of 32 slots, 10 s one of 16.
+pub const VEHICLE_SLOTS: usize = 16;
 
-/// `vehicle_slots!(slot)`: the rows of every vehicle slot, `slot::<K>()` for K = 0 … 31
+/// `vehicle_slots!(slot)`: the rows of every vehicle slot, `slot::<K>()` for K = 0 … 15
 /// (a model's per-slot rows are a const-generic function, so that their field accessors
 /// are plain functions, as the export layer needs).
 #[macro_export]
@@ -274,22 +278,6 @@ macro_rules! vehicle_slots {
             $slot::<13>(),
             $slot::<14>(),
             $slot::<15>(),
-            $slot::<16>(),
-            $slot::<17>(),
-            $slot::<18>(),
-            $slot::<19>(),
-            $slot::<20>(),
-            $slot::<21>(),
-            $slot::<22>(),
-            $slot::<23>(),
-            $slot::<24>(),
-            $slot::<25>(),
-            $slot::<26>(),
-            $slot::<27>(),
-            $slot::<28>(),
-            $slot::<29>(),
-            $slot::<30>(),
-            $slot::<31>(),
         ];
         assert_eq!(slots.len(), $crate::VEHICLE_SLOTS, "one slot per vehicle");
         slots

@@ -189,8 +189,8 @@ fn bad_parameters_are_refused_with_their_names() {
         let e = d.validate().unwrap_err();
         assert!(e.0.contains(words), "{e}");
     };
-    refused(&|p| p.vehicles = 33, "1 to 32");
-    refused(&|p| p.vehicles = 0, "1 to 32");
+    refused(&|p| p.vehicles = 17, "1 to 16");
+    refused(&|p| p.vehicles = 0, "1 to 16");
     refused(&|p| p.coefficients.prop_radius = 0.0, "prop_radius");
     refused(&|p| p.coefficients.cutoff = f64::NAN, "cutoff");
     refused(&|p| p.coefficients.dw_coeff_1 = -1.0, "dw_coeff_1");

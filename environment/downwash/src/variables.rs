@@ -72,7 +72,7 @@ pub fn table() -> Vec<V> {
     use Check::*;
     let unit = Some;
     let mut table = vec![
-        V::integer_parameter("vehicles", Positive, "How many vehicles there are: slots 1 to vehicles (at most 32)", field!(params.vehicles)),
+        V::integer_parameter("vehicles", Positive, "How many vehicles there are: slots 1 to vehicles (at most 16)", field!(params.vehicles)),
         V::boolean_parameter("enabled", "Downwash on; off: every wind and force is 0", field!(params.enabled)),
         V::parameter("prop_radius", unit(METER), Positive, "Propeller radius R in alpha = dw_coeff_1 (R/(4 delta_z))^2 (gym-pybullet-drones' PROP_RADIUS, cf2x: 2.31348e-2 m)", field!(params.coefficients.prop_radius)),
         V::parameter("dw_coeff_1", unit(NEWTON), NonNegative, "Force scale DW_COEFF_1 of alpha = dw_coeff_1 (R/(4 delta_z))^2 (cf2x: 2267.18)", field!(params.coefficients.dw_coeff_1)),

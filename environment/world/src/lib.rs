@@ -630,6 +630,6 @@ mod tests {
     fn too_many_vehicles_are_refused() {
         let mut w = World::new();
         w.params.vehicles = MAX_VEHICLES as i32 + 1;
-        assert!(w.validate().unwrap_err().0.contains("1 to 32"));
+        assert!(w.validate().unwrap_err().0.contains("1 to 16"));
     }
 }

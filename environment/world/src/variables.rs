@@ -126,7 +126,7 @@ pub fn table() -> Vec<V> {
     use Check::*;
     let unit = Some;
     let mut table = vec![
-        V::integer_parameter("vehicles", Positive, "How many vehicles are in the world: slots 1 to vehicles (at most 32)", field!(params.vehicles)),
+        V::integer_parameter("vehicles", Positive, "How many vehicles are in the world: slots 1 to vehicles (at most 16)", field!(params.vehicles)),
         V::parameter("vehicle_radius", unit(METER), NonNegative, "Radius of the sphere around each vehicle's centre of mass that must stay clear (default: hub at l*sqrt(2) = 0.354 m plus a 0.1 m rotor)", field!(params.vehicle_radius)),
         V::parameter("range", unit(METER), Positive, "Clearances are capped here: beyond it (and in the slots not in use) they read range", field!(params.range)),
         V::string_parameter("world", "The world description inline, TOML or JSON ([[obstacle]] tables: box, cylinder, sphere); empty = read world_file", field!(params.world)),

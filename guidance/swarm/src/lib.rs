@@ -261,7 +261,7 @@ impl Model for Swarm {
         model_exchange: Some(fmu::model_description::ModelExchange::SAMPLED),
         model_name: "Swarm",
         model_identifier: "Swarm",
-        description: "Formation keeping for up to 32 vehicles: each vehicle's reference flies \
+        description: "Formation keeping for up to 16 vehicles: each vehicle's reference flies \
                       to its goal, kept clear of the others' by ORCA (optimal reciprocal \
                       collision avoidance, van den Berg et al. 2011) in the horizontal plane",
         default_experiment: DefaultExperiment {
@@ -575,7 +575,7 @@ mod tests {
     fn too_many_vehicles_are_refused() {
         let mut s = Swarm::new();
         s.params.vehicles = MAX_VEHICLES as i32 + 1;
-        assert!(s.validate().unwrap_err().0.contains("1 to 32"));
+        assert!(s.validate().unwrap_err().0.contains("1 to 16"));
         s.params.vehicles = 1;
         s.params.radius = 0.0;
         assert!(s.validate().unwrap_err().0.contains("radius = 0"));

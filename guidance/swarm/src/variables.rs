@@ -90,7 +90,7 @@ pub fn table() -> Vec<V> {
     use Check::*;
     let unit = Some;
     let mut table = vec![
-        V::integer_parameter("vehicles", Range(1.0, MAX_VEHICLES as f64), "How many vehicles the swarm flies: slots 1 to vehicles (at most 32; the packager sets it)", field!(params.vehicles)),
+        V::integer_parameter("vehicles", Range(1.0, MAX_VEHICLES as f64), "How many vehicles the swarm flies: slots 1 to vehicles (at most 16; the packager sets it)", field!(params.vehicles)),
         V::string_parameter("goals", "One goal per vehicle in use, \"x y z; x y z; ...\" (inertial frame, z up, metres), in the vehicles' order", field!(params.goals)),
         V::parameter("start_time", unit(SECOND), Finite, "When the vehicles leave for their goals; before it each holds its first measured x, y and climbs to its goal's altitude", field!(params.start_time)),
         V::parameter("max_speed", unit(METER_PER_SECOND), Positive, "Preferred (and greatest) horizontal speed; also the greatest climb rate", field!(params.max_speed)),

@@ -19,20 +19,20 @@ fn a_live_instance_holds_at_most_4_kib() {
 
 #[test]
 fn a_world_holds_at_most_32_kib() {
-    // The World holds 32 vehicle slots (state, perception and 8 rays each: 0.3 KiB),
+    // The World holds 16 vehicle slots (state, perception and 8 rays each: 0.3 KiB),
     // each slot's range noise for the step, and the layer's copy of its ~1200 variables
     // (24 KiB measured when the rays came in).
     let bytes = live_bytes::<world::World>();
-    println!("World: {bytes} bytes per live instance (32 slots)");
+    println!("World: {bytes} bytes per live instance (16 slots)");
     assert!(bytes <= 32 * 1024, "World: {bytes} bytes per live instance");
 }
 
 #[test]
 fn a_downwash_holds_at_most_8_kib() {
-    // As the World: 32 vehicle slots (position, wind and force each, 1.8 KiB) and the export
+    // As the World: 16 vehicle slots (position, wind and force each, 1.8 KiB) and the export
     // layer's per-variable buffers for 237 variables (about 4 KiB in all).
     let bytes = live_bytes::<downwash::Downwash>();
-    println!("Downwash: {bytes} bytes per live instance (32 slots)");
+    println!("Downwash: {bytes} bytes per live instance (16 slots)");
     assert!(
         bytes <= 8 * 1024,
         "Downwash: {bytes} bytes per live instance"
@@ -41,8 +41,8 @@ fn a_downwash_holds_at_most_8_kib() {
 
 #[test]
 fn a_swarm_holds_at_most_12_kib() {
-    // The Swarm holds 32 vehicle slots (measured state and reference agent each).
+    // The Swarm holds 16 vehicle slots (measured state and reference agent each).
     let bytes = live_bytes::<swarm::Swarm>();
-    println!("Swarm: {bytes} bytes per live instance (32 slots)");
+    println!("Swarm: {bytes} bytes per live instance (16 slots)");
     assert!(bytes <= 12 * 1024, "Swarm: {bytes} bytes per live instance");
 }

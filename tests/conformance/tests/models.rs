@@ -316,18 +316,18 @@ fn world_samples() -> Vec<Sample> {
     ]
 }
 
-/// All 32 slots in use, spread on a spiral within range of a balloon, two of them close
+/// All 16 slots in use, spread on a spiral within range of a balloon, two of them close
 /// beside it: each one's clearances move with its own position and its neighbour's.
 fn crowded_world_samples() -> Vec<Sample> {
-    const NAMES: [[&str; 3]; 32] = {
+    const NAMES: [[&str; 3]; 16] = {
         macro_rules! slots {
             ($($k:literal)*) => { [$([concat!("x_", $k), concat!("y_", $k), concat!("z_", $k)]),*] };
         }
-        slots!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32)
+        slots!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
     };
-    (0..16)
+    (0..8)
         .map(|pair| {
-            let mut values = vec![("vehicles", 32.0)];
+            let mut values = vec![("vehicles", 16.0)];
             for (k, names) in NAMES.iter().enumerate() {
                 let (a, r) = (k as f64 * 0.7, 4.0 + 1.5 * k as f64);
                 let mut p = [r * a.cos(), r * a.sin(), 1.0 + 0.05 * k as f64];
