@@ -56,6 +56,10 @@ pub struct Scene {
     pub obstacles: Vec<world::Obstacle>,
     /// `(slot, instance)` of every slot in use.
     pub vehicles: Vec<(usize, String)>,
+    /// The range finders' directions (body frame, unit) and maximum range, for the
+    /// viewer to draw `ray_j_k` along; empty for a World without rays.
+    pub rays: Vec<[f64; 3]>,
+    pub ray_max_range: f64,
 }
 
 struct Slot {
@@ -109,10 +113,26 @@ impl Collisions {
             let vrs = [vr("world")?, vr("world_file")?];
             let radius_vr = vr("vehicle_radius")?;
             let resources = slave.resources();
+            // Older Worlds have no rays: none to draw.
+            let rays_vrs = slave
+                .variable("ray_directions")
+                .zip(slave.variable("ray_max_range"))
+                .map(|(d, m)| (d.value_reference, m.value_reference));
             let slave = &mut sim.slaves[s];
             let text = slave.get_string(&vrs)?;
             let mut radius = [0.0];
             slave.get_real(&[radius_vr], &mut radius)?;
+            let (rays, ray_max_range) = match rays_vrs {
+                Some((d, m)) => {
+                    let mut max = [0.0];
+                    slave.get_real(&[m], &mut max)?;
+                    let text = slave.get_string(&[d])?;
+                    let rays = world::perception::directions(&text[0])
+                        .map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+                    (rays, max[0])
+                }
+                None => (Vec::new(), 0.0),
+            };
             let obstacles = world::description(&text[0], &text[1], Some(&resources))
                 .and_then(|t| world::obstacles::parse(&t))
                 .map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
@@ -150,6 +170,8 @@ impl Collisions {
                         .iter()
                         .map(|s| (s.number, s.vehicle.clone()))
                         .collect(),
+                    rays,
+                    ray_max_range,
                 },
                 slots,
                 events: Vec::new(),
