@@ -12,6 +12,17 @@ pub const MAX_VALUES: usize = 1_200_000;
 /// A vehicle's columns, sent as `v<i>.<name>` for the i-th vehicle (0-based).
 const VEHICLE: [&str; 6] = REQUIRED;
 const VEHICLE_REFERENCE: [&str; 3] = ["x_ref", "y_ref", "z_ref"];
+/// An Avoidance filter's modified reference and whether it is acting, sent as
+/// `v<i>.avoided_x_ref`, …, `v<i>.avoiding`.
+const AVOIDED: [&str; 4] = [
+    "avoided_x_ref",
+    "avoided_y_ref",
+    "avoided_z_ref",
+    "avoiding",
+];
+/// A World's per-slot outputs sent as `v<i>.<name>`; its rays `ray_j_k` as `v<i>.ray<j>`.
+const WORLD: [&str; 3] = ["collision", "clearance", "crashed"];
+const MAX_RAYS: usize = 8;
 
 const REQUIRED: [&str; 6] = ["x", "y", "z", "phi", "theta", "psi"];
 const OPTIONAL: [(&str, &str); 8] = [
@@ -99,6 +110,61 @@ fn number(instance: &str) -> Option<&str> {
         .filter(|k| !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()))
 }
 
+/// Whether `instance` is an Avoidance filter (it says when it is `avoiding`).
+fn is_avoidance(header: &[&str], instance: &str) -> bool {
+    header.contains(&format!("{instance}.avoiding").as_str())
+}
+
+/// The columns `names` of the first instance numbered `k` that `accept`s, in the order
+/// of the columns.
+fn numbered(
+    header: &[&str],
+    k: &str,
+    names: &[&str],
+    accept: impl Fn(&str) -> bool,
+) -> Option<Vec<usize>> {
+    header.iter().find_map(|h| {
+        let (instance, _) = h.rsplit_once('.')?;
+        if number(instance) != Some(k) || !accept(instance) {
+            return None;
+        }
+        names
+            .iter()
+            .map(|n| {
+                let full = format!("{instance}.{n}");
+                header.iter().position(|h| *h == full)
+            })
+            .collect()
+    })
+}
+
+/// Vehicle k's own reference: `x_ref, y_ref, z_ref` of its trajectory (an instance
+/// numbered k), not the Avoidance's modified one.
+fn numbered_reference(header: &[&str], k: &str) -> Option<Vec<usize>> {
+    numbered(header, k, &VEHICLE_REFERENCE, |i| !is_avoidance(header, i))
+}
+
+/// Vehicle k's Avoidance filter's modified reference and `avoiding` flag.
+fn avoidance_of(header: &[&str], k: &str) -> Option<Vec<usize>> {
+    let names = ["x_ref", "y_ref", "z_ref", "avoiding"];
+    numbered(header, k, &names, |i| is_avoidance(header, i))
+}
+
+/// The reference a shared component (a Swarm) gives the vehicle in `slot`:
+/// `x_ref_<slot>`, … of one instance.
+fn shared_reference(header: &[&str], slot: &str) -> Option<Vec<usize>> {
+    header.iter().find_map(|h| {
+        let instance = h.strip_suffix(&format!(".x_ref_{slot}"))?;
+        VEHICLE_REFERENCE
+            .iter()
+            .map(|n| {
+                let full = format!("{instance}.{n}_{slot}");
+                header.iter().position(|h| *h == full)
+            })
+            .collect()
+    })
+}
+
 /// A replay: the columns the page plays, and the vehicles among them (`v<i>.*`).
 pub struct Replay {
     pub columns: Vec<(String, Vec<f64>)>,
@@ -108,8 +174,10 @@ pub struct Replay {
 /// Reads `path`: `time`, the pose (required), rotor speeds and reference (when present),
 /// the estimate and the wind (when there are), thinned evenly (first and last row kept) to
 /// at most MAX_ROWS rows and MAX_VALUES values; and every vehicle of a system of several as `v<i>.x`,
-/// … (pose; the reference of the trajectory with its number; its World collision flag and
-/// clearance: the slot `slots` gives it, else its number).
+/// … (pose; its reference: the trajectory's with its number, or a shared component's
+/// `x_ref_<slot>`; its Avoidance's modified reference; its World collision and crash flags,
+/// clearance and rays: the slot `slots` gives it, else its number). The detailed vehicle's
+/// reference is the first vehicle's when it has one.
 pub fn load_all(path: &Path, slots: &[(usize, String)]) -> Result<Replay> {
     let (header, text) = read(path)?;
     let header: Vec<&str> = header.iter().map(String::as_str).collect();
@@ -137,36 +205,54 @@ pub fn load_all(path: &Path, slots: &[(usize, String)]) -> Result<Replay> {
             wanted.push((format!("v{i}.{n}"), exact(format!("{v}.{n}")).unwrap_or(0)));
         }
         let k = number(v);
-        if let Some(k) = k {
-            let reference: Option<Vec<usize>> = VEHICLE_REFERENCE
-                .iter()
-                .map(|n| {
-                    header.iter().position(|h| {
-                        h.rsplit_once('.')
-                            .is_some_and(|(i, m)| m == *n && number(i) == Some(k))
-                    })
-                })
-                .collect();
-            if let Some(cols) = reference {
-                wanted.extend(
-                    VEHICLE_REFERENCE
-                        .iter()
-                        .zip(cols)
-                        .map(|(n, c)| (format!("v{i}.{n}"), c)),
-                );
-            }
-        }
         let slot = slots
             .iter()
             .find(|(_, name)| name == v)
             .map(|(s, _)| s.to_string())
             .or(k.map(str::to_string));
+        let send = |wanted: &mut Vec<(String, usize)>, names: &[&str], cols: Vec<usize>| {
+            wanted.extend(
+                names
+                    .iter()
+                    .zip(cols)
+                    .map(|(n, c)| (format!("v{i}.{n}"), c)),
+            );
+        };
+        let avoidance = k.and_then(|k| avoidance_of(&header, k));
+        let reference = k
+            .and_then(|k| numbered_reference(&header, k))
+            .or_else(|| slot.as_deref().and_then(|s| shared_reference(&header, s)));
+        if let Some(cols) = reference {
+            send(&mut wanted, &VEHICLE_REFERENCE, cols);
+        }
+        if let Some(cols) = avoidance {
+            send(&mut wanted, &AVOIDED, cols);
+        }
         if let Some(slot) = slot {
-            for n in ["collision", "clearance"] {
+            for n in WORLD {
                 if let Some(c) = ending(format!("{n}_{slot}")) {
                     wanted.push((format!("v{i}.{n}"), c));
                 }
             }
+            for j in 1..=MAX_RAYS {
+                if let Some(c) = ending(format!("ray_{j}_{slot}")) {
+                    wanted.push((format!("v{i}.ray{j}"), c));
+                }
+            }
+        }
+    }
+    // The plots' reference is the detailed (first) vehicle's, wherever it comes from.
+    for n in VEHICLE_REFERENCE {
+        let Some(c) = wanted
+            .iter()
+            .find(|(w, _)| *w == format!("v0.{n}"))
+            .map(|w| w.1)
+        else {
+            continue;
+        };
+        match wanted.iter_mut().find(|(w, _)| w == n) {
+            Some(w) => w.1 = c,
+            None => wanted.push((n.to_string(), c)),
         }
     }
     let max_rows = (MAX_VALUES / wanted.len().max(1)).clamp(1000, MAX_ROWS);
@@ -413,6 +499,69 @@ mod tests {
         // One vehicle: no v-columns.
         let f = write("time,x,y,z,phi,theta,psi,omega[1]\n0,0,0,0,0,0,0,1\n");
         assert!(load_all(f.path(), &[]).unwrap().vehicles.is_empty());
+    }
+
+    /// The Avoidance's modified reference beside the trajectory's, the World's crash flag
+    /// and rays per slot; a Swarm's `x_ref_k` as the reference of the vehicle in slot k.
+    #[test]
+    fn sends_avoidance_rays_crashes_and_shared_references() {
+        let mut header = vec!["time".to_string()];
+        let mut row = vec!["0".to_string()];
+        for k in 1..=2 {
+            for n in ["x", "y", "z", "phi", "theta", "psi", "omega[1]"] {
+                header.push(format!("plant_{k}.{n}"));
+                row.push(format!("{k}"));
+            }
+            // The Avoidance comes first: the trajectory's reference is still the original.
+            header.extend(
+                ["x_ref", "y_ref", "z_ref", "avoiding"].map(|n| format!("avoidance_{k}.{n}")),
+            );
+            row.extend(["5", "6", "7", "1"].map(String::from));
+            header.extend(["x_ref", "y_ref", "z_ref"].map(|n| format!("trajectory_{k}.{n}")));
+            row.extend(["1", "2", "3"].map(String::from));
+            header.extend([
+                format!("world.crashed_{k}"),
+                format!("world.ray_1_{k}"),
+                format!("world.ray_8_{k}"),
+            ]);
+            row.extend([format!("{}", k - 1), format!("{k}.5"), "10".into()]);
+        }
+        let f = write(&format!("{}\n{}\n", header.join(","), row.join(",")));
+        let r = load_all(f.path(), &[]).unwrap();
+        let get = |n: &str| r.columns.iter().find(|(k, _)| k == n).map(|(_, v)| v[0]);
+        assert_eq!(get("v0.x_ref"), Some(1.0));
+        assert_eq!(get("v0.avoided_x_ref"), Some(5.0));
+        assert_eq!(get("v1.avoided_z_ref"), Some(7.0));
+        assert_eq!(get("v1.avoiding"), Some(1.0));
+        assert_eq!(get("v0.crashed"), Some(0.0));
+        assert_eq!(get("v1.crashed"), Some(1.0));
+        assert_eq!(get("v1.ray1"), Some(2.5));
+        assert_eq!(get("v1.ray8"), Some(10.0));
+        assert_eq!(get("v1.ray2"), None);
+        // The plots' reference is the first vehicle's original one.
+        assert_eq!(get("x_ref"), Some(1.0));
+
+        // A Swarm: no reference of a vehicle's own, one output per slot.
+        let mut header = vec!["time".to_string()];
+        let mut row = vec!["0".to_string()];
+        for k in 1..=2 {
+            for n in ["x", "y", "z", "phi", "theta", "psi", "omega[1]"] {
+                header.push(format!("plant_{k}.{n}"));
+                row.push("0".into());
+            }
+        }
+        for k in 1..=2 {
+            header.extend(["x_ref", "y_ref", "z_ref"].map(|n| format!("swarm.{n}_{k}")));
+            row.extend(["1", "2", "3"].map(|v| format!("{v}{k}")));
+        }
+        let f = write(&format!("{}\n{}\n", header.join(","), row.join(",")));
+        // The World's slots win over the numbers.
+        let r = load_all(f.path(), &[(2, "plant_1".into()), (1, "plant_2".into())]).unwrap();
+        let get = |n: &str| r.columns.iter().find(|(k, _)| k == n).map(|(_, v)| v[0]);
+        assert_eq!(get("v0.x_ref"), Some(12.0));
+        assert_eq!(get("v1.z_ref"), Some(31.0));
+        assert_eq!(get("y_ref"), Some(22.0));
+        assert_eq!(get("v0.avoiding"), None);
     }
 
     /// RFC 4180: fmpy's quoted header, and a text column whose comma and quotes do not
