@@ -108,6 +108,8 @@ export class Series {
 
   /** The vehicles of a system of several (`v<i>.*` columns), named as `names`. */
   static tracks(c: Record<string, number[]>, names: string[]): Track[] {
+    // Columns that come together or not at all: null when one is missing (or none is there).
+    const all = (cols: (number[] | undefined)[]) => (cols.length && cols.every((v) => v) ? (cols as number[][]) : null);
     return names
       .map((name, i) => {
         const col = (n: string) => c[`v${i}.${n}`];
@@ -121,6 +123,11 @@ export class Series {
           psi: col("psi"),
           collision: col("collision") ?? null,
           clearance: col("clearance") ?? null,
+          crashed: col("crashed") ?? null,
+          reference: all(["x_ref", "y_ref", "z_ref"].map(col)),
+          avoided: all(["avoided_x_ref", "avoided_y_ref", "avoided_z_ref"].map(col)),
+          avoiding: col("avoiding") ?? null,
+          rays: all([1, 2, 3, 4, 5, 6, 7, 8].map((j) => col(`ray${j}`)).filter((r) => r)),
         };
       })
       .filter((t) => t.x && t.y && t.z && t.phi && t.theta && t.psi);

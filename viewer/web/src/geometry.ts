@@ -61,3 +61,35 @@ export function thrustArrow(kb: number, omega: number, scale = 0.05): number {
 export function visibleSpinRate(omega: number, rotor: number, slow = 40): number {
   return (SPIN[rotor] * omega) / slow;
 }
+
+/** ArduPilot's rangefinder layout rng_1 … rng_6 (forward, right, back, left, up, down;
+ * body frame, x forward, y left, z up): the World's default `ray_directions`. */
+export const ARDUPILOT_RAYS: Vec3[] = [
+  [1, 0, 0],
+  [0, -1, 0],
+  [-1, 0, 0],
+  [0, 1, 0],
+  [0, 0, 1],
+  [0, 0, -1],
+];
+
+export interface Ray {
+  from: Vec3;
+  to: Vec3;
+  range: number;
+  /** Something nearer than the maximum range: the ray met it at `to`. */
+  hit: boolean;
+}
+
+/** Each range-finder ray as drawn: from the vehicle's centre along its body-frame
+ * direction turned by the attitude, as long as its range. */
+export function rayEnds(pose: Pose, directions: Vec3[], ranges: number[], maxRange: number): Ray[] {
+  const r = rotationZYX(...pose.attitude);
+  return directions.map((d, j) => {
+    const range = ranges[j];
+    const w = apply(r, d);
+    const to = [0, 1, 2].map((i) => pose.position[i] + w[i] * range) as Vec3;
+    // Within a millimetre of the maximum is a miss (the World caps ranges at it).
+    return { from: [...pose.position] as Vec3, to, range, hit: range < maxRange - 1e-3 };
+  });
+}

@@ -2,8 +2,10 @@
 // the plots. `window.quadfmu` is a small page API for scripts and tests:
 //   state() → {time, position, attitude, omega, estimate, wind, mode, ready}
 //   seek(t), play(), pause(), setSpeed(f), fps(), frames(), hubs(), plotPoints(),
-//   vehicles() → [{name, colour, position, attitude, collision, clearance, trail}],
-//   obstacles() → [{name, position}], collisions() → [{vehicle, with, start, visible, position}]
+//   vehicles() → [{name, colour, position, attitude, collision, clearance, crashed, reference,
+//     avoided, avoiding, rays, trail}], rays() → {visible, directions, maxRange, vehicles},
+//   setRays(on), crashedDrawn(), obstacles() → [{name, position}],
+//   collisions() → [{vehicle, with, start, visible, position}]
 
 import { type Frame, Series } from "./data";
 import { Plots } from "./plots";
@@ -66,6 +68,9 @@ class Viewer {
     this.scene.scene.add(fleet.group);
     document.body.classList.add("has-fleet");
     document.body.classList.toggle("has-world", !!fleet.world);
+    document.body.classList.toggle("has-rays", fleet.hasRays);
+    document.body.classList.toggle("has-avoidance", fleet.tracks.some((t) => t.avoided));
+    fleet.setRaysVisible(($("rays") as HTMLInputElement).checked);
     // Frame the whole formation: the farthest vehicle from the origin, and some room.
     let extent = 3;
     for (const t of fleet.tracks) for (let i = 0; i < t.x.length; i += 50) extent = Math.max(extent, Math.hypot(t.x[i], t.y[i]) + 2);
@@ -135,7 +140,12 @@ class Viewer {
     if (s.length) {
       this.current = s.frameAt(this.time);
       this.scene.update(this.current, dt);
-      if (this.fleet) this.fleet.update(...s.between(this.time), this.time);
+      if (this.fleet) {
+        const [i, a] = s.between(this.time);
+        this.fleet.update(i, a, this.time);
+        // The detailed drone is vehicle 0.
+        this.scene.setCrashed(this.fleet.crashed(0, i, this.time));
+      }
       this.updateTrail(now);
       this.plots.setCursor(this.time);
       // Live plots take new data at ~4 Hz.
@@ -189,8 +199,10 @@ class Viewer {
     }
     text += `rotors    ${f.omega.map((w) => w.toFixed(0).padStart(5)).join(" ")} rad/s`;
     if (this.fleet) {
-      const states = this.fleet.states(this.series.indexAt(this.time));
+      const states = this.fleet.states(this.series.indexAt(this.time), this.time);
       const hits = states.filter((v) => v.collision).map((v) => v.name);
+      const crashed = states.filter((v) => v.crashed).map((v) => v.name);
+      const avoiding = states.filter((v) => v.avoiding).map((v) => v.name);
       const begun = this.fleet.markers.filter((m) => m.mesh.visible).map((m) => m.collision);
       text += `\nvehicles  ${states.length} (detailed: ${states[0]?.name ?? "-"})`;
       if (this.fleet.world) {
@@ -198,8 +210,13 @@ class Viewer {
         text += `   closest clearance ${Number.isFinite(minimum) ? minimum.toFixed(2) : "-"} m`;
         text += `\ncollisions ${begun.length} of ${this.fleet.world.collisions.length} so far`;
         if (hits.length) text += `   now: ${hits.join(", ")}`;
+        text += `\ncrashes   ${crashed.length} so far`;
+        if (crashed.length) text += `: ${crashed.join(", ")} (grey)`;
         const last = begun[begun.length - 1];
         if (last) text += `\n  last: ${last.vehicle} with ${last.with} at ${last.start.toFixed(3)} s (red sphere)`;
+      }
+      if (states.some((v) => v.avoiding !== null)) {
+        text += `\navoiding  ${avoiding.length} now${avoiding.length ? `: ${avoiding.join(", ")}` : ""} (cyan: modified reference)`;
       }
     }
     $("hud").textContent = text;
@@ -217,14 +234,17 @@ class Viewer {
     ($("record") as HTMLButtonElement).onclick = () => this.record();
     ($("speed") as HTMLSelectElement).onchange = (e) => (this.speed = Number((e.target as HTMLSelectElement).value));
     ($("loop") as HTMLInputElement).onchange = (e) => (this.loop = (e.target as HTMLInputElement).checked);
+    ($("rays") as HTMLInputElement).onchange = (e) => this.fleet?.setRaysVisible((e.target as HTMLInputElement).checked);
     ($("scrub") as HTMLInputElement).oninput = (e) => {
       const s = this.series;
       this.seek(s.time[0] + (Number((e.target as HTMLInputElement).value) / 1000) * s.duration);
     };
-    // Space plays and pauses (not while typing in or working a control).
+    // Space plays and pauses, R shows and hides the rays (not while typing in or working a control).
     document.addEventListener("keydown", (e) => {
       const target = e.target as HTMLElement;
-      if (e.code !== "Space" || this.info.mode !== "replay" || /^(INPUT|SELECT|TEXTAREA|BUTTON)$/.test(target.tagName)) return;
+      if (/^(INPUT|SELECT|TEXTAREA|BUTTON)$/.test(target.tagName)) return;
+      if (e.code === "KeyR" && !e.ctrlKey && !e.metaKey && !e.altKey) this.setRays(!($("rays") as HTMLInputElement).checked);
+      if (e.code !== "Space" || this.info.mode !== "replay") return;
       e.preventDefault();
       if (this.playing) this.pause();
       else this.play();
@@ -236,6 +256,12 @@ class Viewer {
         this.scene.setCameraMode(b.dataset.camera as CameraMode);
       };
     });
+  }
+
+  /** Shows or hides the range-finder rays (the checkbox follows). */
+  setRays(on: boolean): void {
+    ($("rays") as HTMLInputElement).checked = on;
+    this.fleet?.setRaysVisible(on);
   }
 
   play(): void {
@@ -318,7 +344,24 @@ class Viewer {
         const g = this.scene.ghost;
         return { visible: g.visible, position: [g.position.x, g.position.y, g.position.z] };
       },
-      vehicles: () => (this.fleet ? this.fleet.states(this.series.indexAt(this.time)) : []),
+      vehicles: () => (this.fleet ? this.fleet.states(this.series.indexAt(this.time), this.time) : []),
+      // The rays as last drawn (empty while hidden).
+      rays: () => ({
+        visible: this.fleet?.rays.visible ?? false,
+        directions: this.fleet?.directions ?? [],
+        maxRange: this.fleet?.maxRange ?? null,
+        vehicles: this.fleet?.rays.visible ? this.fleet.drawnRays : [],
+      }),
+      setRays: (on: boolean) => this.setRays(on),
+      // What is drawn of the references: the original's marker, the modified one's and the line, per vehicle.
+      referenceMarkers: () =>
+        (this.fleet?.references ?? []).map((ball, k) => {
+          const { marker, line } = this.fleet!.avoided[k];
+          const at = (o: { position: { x: number; y: number; z: number } }) => [o.position.x, o.position.y, o.position.z];
+          return { reference: ball.visible ? at(ball) : null, avoided: marker.visible ? at(marker) : null, line: line.visible };
+        }),
+      // Whether the detailed drone is drawn as crashed.
+      crashedDrawn: () => this.scene.crashed,
       obstacles: () =>
         (this.fleet?.obstacles ?? []).map((o) => ({ name: o.name, position: [o.position.x, o.position.y, o.position.z] })),
       collisions: () =>

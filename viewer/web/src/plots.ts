@@ -90,8 +90,10 @@ export class Plots {
     const width = Math.max(this.root.clientWidth - 16, 200);
     const step = Math.ceil(series.length / MAX_POINTS);
     this.times = thin(series.time, step);
+    // A missing reference is NaN, which uPlot cannot scale: null is a gap to it.
+    const gaps = (v: number[]) => v.map((x) => (Number.isFinite(x) ? x : null));
     const data = (spec: PlotSpec) =>
-      [this.times, ...spec.series.map((p) => thin(p.values(series), step))] as uPlot.AlignedData;
+      [this.times, ...spec.series.map((p) => gaps(thin(p.values(series), step)))] as uPlot.AlignedData;
     if (this.plots.length === 0) {
       for (const spec of SPECS) {
         const options: uPlot.Options = {

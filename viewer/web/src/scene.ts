@@ -28,6 +28,10 @@ export class DroneScene {
   readonly controls: OrbitControls;
   readonly drone = new THREE.Group();
   private rotors: THREE.Group[] = [];
+  /** The procedural body's and rotors' materials, greyed when the vehicle has crashed. */
+  private bodyMaterial!: THREE.MeshStandardMaterial;
+  private rotorMaterials: THREE.MeshStandardMaterial[] = [];
+  crashed = false;
   private procedural: THREE.Object3D[] = [];
   readonly loaded = { body: false, rotor: false };
   private arrows: THREE.ArrowHelper[] = [];
@@ -108,10 +112,8 @@ export class DroneScene {
 
   private buildDrone(): void {
     const l = this.l;
-    const body = new THREE.Mesh(
-      new THREE.BoxGeometry(0.5 * l, 0.5 * l, 0.15 * l),
-      new THREE.MeshStandardMaterial({ color: 0x8fbcbb, metalness: 0.2, roughness: 0.6 }),
-    );
+    this.bodyMaterial = new THREE.MeshStandardMaterial({ color: 0x8fbcbb, metalness: 0.2, roughness: 0.6 });
+    const body = new THREE.Mesh(new THREE.BoxGeometry(0.5 * l, 0.5 * l, 0.15 * l), this.bodyMaterial);
     this.drone.add(body);
     this.procedural.push(body);
     const armMaterial = new THREE.MeshStandardMaterial({ color: 0x4c566a });
@@ -131,13 +133,13 @@ export class DroneScene {
       const rotor = new THREE.Group();
       rotor.position.set(hub[0], hub[1], 0.05 * l);
       const colour = SPIN[i] > 0 ? CCW_COLOUR : CW_COLOUR;
-      const disc = new THREE.Mesh(
-        new THREE.CylinderGeometry(0.55 * l, 0.55 * l, 0.01, 32),
-        new THREE.MeshStandardMaterial({ color: colour, transparent: true, opacity: 0.35 }),
-      );
+      const discMaterial = new THREE.MeshStandardMaterial({ color: colour, transparent: true, opacity: 0.35 });
+      const disc = new THREE.Mesh(new THREE.CylinderGeometry(0.55 * l, 0.55 * l, 0.01, 32), discMaterial);
       disc.rotation.x = Math.PI / 2; // cylinder axis along z
       rotor.add(disc);
-      const blade = new THREE.Mesh(new THREE.BoxGeometry(1.05 * l, 0.08 * l, 0.02), new THREE.MeshStandardMaterial({ color: colour }));
+      const bladeMaterial = new THREE.MeshStandardMaterial({ color: colour });
+      this.rotorMaterials.push(discMaterial, bladeMaterial);
+      const blade = new THREE.Mesh(new THREE.BoxGeometry(1.05 * l, 0.08 * l, 0.02), bladeMaterial);
       rotor.add(blade);
       this.drone.add(rotor);
       this.rotors.push(rotor);
@@ -206,6 +208,15 @@ export class DroneScene {
       });
       this.loaded.rotor = true;
     }
+  }
+
+  /** A crashed vehicle is drawn grey with a dark red glow (its rotors' colours gone). */
+  setCrashed(crashed: boolean): void {
+    if (crashed === this.crashed) return;
+    this.crashed = crashed;
+    this.bodyMaterial.color.setHex(crashed ? 0x5a5a5a : 0x8fbcbb);
+    this.bodyMaterial.emissive.setHex(crashed ? 0x551010 : 0x000000);
+    this.rotorMaterials.forEach((m, j) => m.color.setHex(crashed ? 0x5a5a5a : SPIN[j >> 1] > 0 ? CCW_COLOUR : CW_COLOUR));
   }
 
   setPath(points: [number, number, number][]): void {

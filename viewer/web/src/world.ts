@@ -1,11 +1,12 @@
 // A system of several vehicles and its World: every vehicle in its own colour with its own
 // trail, the obstacles (boxes, cylinders, spheres), and a marker where each collision
-// began. The first vehicle is also the detailed drone of scene.ts; this draws the others
-// as simpler models beside it (and every trail).
+// began; each vehicle's range-finder rays, its reference and what an Avoidance filter made
+// of it, and whether it has crashed. The first vehicle is also the detailed drone of
+// scene.ts; this draws the others as simpler models beside it (and every trail).
 
 import * as THREE from "three";
 
-import { hubPositions } from "./geometry";
+import { ARDUPILOT_RAYS, type Ray, type Vec3, hubPositions, rayEnds } from "./geometry";
 
 /** An obstacle as the World describes it (`quadfmu run` writes NAME.world.json). */
 export type Obstacle =
@@ -22,9 +23,24 @@ export interface Collision {
   deepest: number;
 }
 
+export interface Crash {
+  time: number;
+  slot: number;
+  vehicle: string;
+}
+
 export interface WorldFile {
-  scene: { instance: string; vehicle_radius: number; obstacles: Obstacle[]; vehicles: [number, string][] };
+  scene: {
+    instance: string;
+    vehicle_radius: number;
+    obstacles: Obstacle[];
+    vehicles: [number, string][];
+    /** The range finders (body frame, unit) and their maximum range; older files have none. */
+    rays?: Vec3[];
+    ray_max_range?: number;
+  };
   collisions: Collision[];
+  crashes?: Crash[];
 }
 
 /** One vehicle's samples (the page's series resampled to the same times). */
@@ -38,10 +54,26 @@ export interface Track {
   psi: number[];
   collision: number[] | null;
   clearance: number[] | null;
+  /** The World's latched crash flag. */
+  crashed: number[] | null;
+  /** The trajectory's reference x, y, z; an Avoidance filter's modified one and its flag. */
+  reference: number[][] | null;
+  avoided: number[][] | null;
+  avoiding: number[] | null;
+  /** The World's ranges, ray by ray (ray_1 … ray_n of the vehicle's slot). */
+  rays: number[][] | null;
 }
 
 const OBSTACLE_COLOUR = 0xd08770;
 const HIT_COLOUR = 0xff3030;
+/** A ray that met something, and one that read its maximum range. */
+export const RAY_HIT_COLOUR = 0xffd34d;
+export const RAY_MISS_COLOUR = 0x4f6478;
+/** The modified reference and the line to it from the original, while avoiding. */
+export const AVOIDED_COLOUR = 0x00e5ff;
+/** A crashed vehicle's body and rotors. */
+const CRASHED_COLOUR = 0x5a5a5a;
+const CRASHED_GLOW = 0x551010;
 
 /** Distinct colours around the hue circle, vehicle by vehicle. */
 export function colourOf(i: number, n: number): THREE.Color {
@@ -54,7 +86,20 @@ export class Fleet {
   readonly trails: THREE.Line[] = [];
   readonly obstacles: THREE.Mesh[] = [];
   readonly markers: { mesh: THREE.Mesh; collision: Collision }[] = [];
+  /** Every vehicle's rays as one set of segments (and a dot where each hit), drawn when
+   * `raysVisible`; the rays as last drawn. */
+  readonly rays = new THREE.Group();
+  private rayLines: THREE.LineSegments;
+  private rayHits: THREE.Points;
+  drawnRays: { name: string; rays: Ray[] }[] = [];
+  readonly directions: Vec3[];
+  readonly maxRange: number;
+  /** Per vehicle: a marker at its reference, one at the modified reference and a line
+   * between them (those two while the Avoidance acts). */
+  readonly references: THREE.Mesh[] = [];
+  readonly avoided: { marker: THREE.Mesh; line: THREE.Line }[] = [];
   private bodies: THREE.MeshStandardMaterial[] = [];
+  private discs: THREE.MeshStandardMaterial[] = [];
   private colours: THREE.Color[] = [];
   private step = 1;
 
@@ -75,6 +120,10 @@ export class Fleet {
       this.trails.push(this.trail(t, colour));
     });
     for (const o of world?.scene.obstacles ?? []) this.obstacles.push(this.obstacle(o));
+    this.directions = world?.scene.rays ?? ARDUPILOT_RAYS;
+    this.maxRange = world?.scene.ray_max_range || 10;
+    [this.rayLines, this.rayHits] = this.rayGeometry();
+    this.colours.forEach((c) => this.referenceMarkers(c));
     const radius = world?.scene.vehicle_radius ?? 0.45;
     for (const c of world?.collisions ?? []) {
       const k = tracks.findIndex((t) => t.name === c.vehicle);
@@ -105,6 +154,7 @@ export class Fleet {
       g.add(m);
     }
     const disc = new THREE.MeshStandardMaterial({ color: colour, transparent: true, opacity: 0.45 });
+    this.discs.push(disc);
     for (const hub of hubPositions(l)) {
       const m = new THREE.Mesh(new THREE.CylinderGeometry(0.55 * l, 0.55 * l, 0.01, 24), disc);
       m.rotation.x = Math.PI / 2;
@@ -116,6 +166,42 @@ export class Fleet {
     nose.position.set(0.4 * l, 0, 0);
     g.add(nose);
     return g;
+  }
+
+  /** Room for every vehicle's rays: two ends each, coloured per ray, and the hit dots. */
+  private rayGeometry(): [THREE.LineSegments, THREE.Points] {
+    const n = this.tracks.length * this.directions.length;
+    const lines = new THREE.BufferGeometry();
+    lines.setAttribute("position", new THREE.BufferAttribute(new Float32Array(n * 6), 3));
+    lines.setAttribute("color", new THREE.BufferAttribute(new Float32Array(n * 6), 3));
+    const segments = new THREE.LineSegments(lines, new THREE.LineBasicMaterial({ vertexColors: true }));
+    const dots = new THREE.BufferGeometry();
+    dots.setAttribute("position", new THREE.BufferAttribute(new Float32Array(n * 3), 3));
+    const hits = new THREE.Points(dots, new THREE.PointsMaterial({ color: RAY_HIT_COLOUR, size: 7, sizeAttenuation: false }));
+    for (const o of [segments, hits]) {
+      o.frustumCulled = false;
+      this.rays.add(o);
+    }
+    this.group.add(this.rays);
+    return [segments, hits];
+  }
+
+  /** A small wireframe ball at the vehicle's reference; a solid one at the modified
+   * reference and a line from the original to it, when the vehicle has an Avoidance. */
+  private referenceMarkers(colour: THREE.Color): void {
+    const ball = new THREE.Mesh(new THREE.SphereGeometry(0.07, 10, 8), new THREE.MeshBasicMaterial({ color: colour, wireframe: true }));
+    ball.visible = false;
+    this.references.push(ball);
+    this.group.add(ball);
+    const marker = new THREE.Mesh(new THREE.OctahedronGeometry(0.09), new THREE.MeshBasicMaterial({ color: AVOIDED_COLOUR }));
+    const line = new THREE.Line(
+      new THREE.BufferGeometry().setFromPoints([new THREE.Vector3(), new THREE.Vector3()]),
+      new THREE.LineBasicMaterial({ color: AVOIDED_COLOUR }),
+    );
+    line.frustumCulled = false;
+    marker.visible = line.visible = false;
+    this.avoided.push({ marker, line });
+    this.group.add(marker, line);
   }
 
   private trail(t: Track, colour: THREE.Color): THREE.Line {
@@ -152,8 +238,11 @@ export class Fleet {
   }
 
   /** Every vehicle at sample `i` + fraction `a` towards the next; trails up to there;
-   * the markers of collisions begun by time `t`; colliding vehicles lit red. */
+   * the markers of collisions begun by time `t`; colliding vehicles lit red, crashed ones
+   * grey; the references and, when shown, the rays. */
   update(i: number, a: number, t: number): void {
+    const drawn = { lines: 0, hits: 0 };
+    this.drawnRays = [];
     this.tracks.forEach((tr, k) => {
       const j = Math.min(i + 1, tr.x.length - 1);
       const lerp = (v: number[]) => v[i] + (v[j] - v[i]) * a;
@@ -161,14 +250,84 @@ export class Fleet {
       m.position.set(lerp(tr.x), lerp(tr.y), lerp(tr.z));
       m.rotation.set(lerp(tr.phi), lerp(tr.theta), lerp(tr.psi), "ZYX");
       const hit = !!tr.collision && tr.collision[i] !== 0;
-      this.bodies[k].emissive.setHex(hit ? HIT_COLOUR : 0x000000);
+      const crashed = this.crashed(k, i, t);
+      this.bodies[k].color.set(crashed ? CRASHED_COLOUR : this.colours[k]);
+      this.discs[k].color.set(crashed ? CRASHED_COLOUR : this.colours[k]);
+      this.bodies[k].emissive.setHex(hit ? HIT_COLOUR : crashed ? CRASHED_GLOW : 0x000000);
       this.trails[k].geometry.setDrawRange(0, Math.floor(i / this.step) + 1);
+      this.showReference(k, i, lerp);
+      if (this.rays.visible && tr.rays) this.showRays(k, i, lerp, drawn);
     });
+    this.rayLines.geometry.setDrawRange(0, 2 * drawn.lines);
+    this.rayHits.geometry.setDrawRange(0, drawn.hits);
     for (const { mesh, collision } of this.markers) mesh.visible = t >= collision.start - 1e-9;
   }
 
-  /** Each vehicle's state at sample `i` (for the page API). */
-  states(i: number) {
+  /** Whether vehicle k has crashed by sample i (time t): the World's flag, or, without
+   * that column, the crashes `quadfmu run` reported. */
+  crashed(k: number, i: number, t: number): boolean {
+    const tr = this.tracks[k];
+    if (tr.crashed) return tr.crashed[i] !== 0;
+    return (this.world?.crashes ?? []).some((c) => c.vehicle === tr.name && c.time <= t + 1e-9);
+  }
+
+  private showReference(k: number, i: number, lerp: (v: number[]) => number): void {
+    const tr = this.tracks[k];
+    const ball = this.references[k];
+    ball.visible = !!tr.reference;
+    if (!tr.reference) return;
+    const [x, y, z] = tr.reference.map(lerp);
+    ball.position.set(x, y, z);
+    const { marker, line } = this.avoided[k];
+    // Between samples the flag is the earlier sample's.
+    const acting = !!tr.avoided && !!tr.avoiding && tr.avoiding[i] !== 0;
+    marker.visible = line.visible = acting;
+    if (!acting || !tr.avoided) return;
+    const [ax, ay, az] = tr.avoided.map(lerp);
+    marker.position.set(ax, ay, az);
+    const ends = line.geometry.getAttribute("position") as THREE.BufferAttribute;
+    ends.setXYZ(0, x, y, z);
+    ends.setXYZ(1, ax, ay, az);
+    ends.needsUpdate = true;
+  }
+
+  private showRays(k: number, i: number, lerp: (v: number[]) => number, drawn: { lines: number; hits: number }): void {
+    const tr = this.tracks[k];
+    const directions = this.directions.slice(0, tr.rays!.length);
+    // The pose between samples; the ranges of the sample (a range jumps from surface to surface).
+    const pose = { position: [lerp(tr.x), lerp(tr.y), lerp(tr.z)] as Vec3, attitude: [lerp(tr.phi), lerp(tr.theta), lerp(tr.psi)] as Vec3 };
+    const rays = rayEnds(pose, directions, tr.rays!.map((r) => r[i]), this.maxRange);
+    const ends = this.rayLines.geometry.getAttribute("position") as THREE.BufferAttribute;
+    const colours = this.rayLines.geometry.getAttribute("color") as THREE.BufferAttribute;
+    const dots = this.rayHits.geometry.getAttribute("position") as THREE.BufferAttribute;
+    const hit = new THREE.Color(RAY_HIT_COLOUR);
+    const miss = new THREE.Color(RAY_MISS_COLOUR);
+    for (const ray of rays) {
+      const c = ray.hit ? hit : miss;
+      ends.setXYZ(2 * drawn.lines, ...ray.from);
+      ends.setXYZ(2 * drawn.lines + 1, ...ray.to);
+      colours.setXYZ(2 * drawn.lines, c.r, c.g, c.b);
+      colours.setXYZ(2 * drawn.lines + 1, c.r, c.g, c.b);
+      drawn.lines++;
+      if (ray.hit) dots.setXYZ(drawn.hits++, ...ray.to);
+    }
+    ends.needsUpdate = colours.needsUpdate = dots.needsUpdate = true;
+    this.drawnRays.push({ name: tr.name, rays });
+  }
+
+  /** Shows or hides every vehicle's rays. */
+  setRaysVisible(visible: boolean): void {
+    this.rays.visible = visible;
+  }
+
+  /** Whether any vehicle has rays to draw. */
+  get hasRays(): boolean {
+    return this.tracks.some((t) => t.rays);
+  }
+
+  /** Each vehicle's state at sample `i`, time `t` (for the page API and the HUD). */
+  states(i: number, t: number) {
+    const at = (cols: number[][] | null) => (cols ? cols.map((c) => c[i]) : null);
     return this.tracks.map((tr, k) => ({
       name: tr.name,
       colour: `#${this.colours[k].getHexString()}`,
@@ -176,6 +335,13 @@ export class Fleet {
       attitude: [tr.phi[i], tr.theta[i], tr.psi[i]],
       collision: !!tr.collision && tr.collision[i] !== 0,
       clearance: tr.clearance ? tr.clearance[i] : null,
+      crashed: this.crashed(k, i, t),
+      reference: at(tr.reference),
+      avoided: at(tr.avoided),
+      avoiding: tr.avoiding ? tr.avoiding[i] !== 0 : null,
+      rays: at(tr.rays),
+      /** The body as drawn (grey when crashed; vehicle 0's is the detailed drone's). */
+      body: `#${this.bodies[k].color.getHexString()}`,
       trail: (this.trails[k].geometry.drawRange.count as number) ?? 0,
     }));
   }

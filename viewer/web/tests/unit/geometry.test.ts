@@ -1,7 +1,7 @@
 import { describe, expect, it } from "vitest";
 
 import { Series } from "../../src/data";
-import { bodyAxes, bodyToWorld, hubPositions, rotationZYX, thrustArrow, visibleSpinRate } from "../../src/geometry";
+import { ARDUPILOT_RAYS, bodyAxes, bodyToWorld, hubPositions, rayEnds, rotationZYX, thrustArrow, visibleSpinRate } from "../../src/geometry";
 
 const close = (a: number[], b: number[], eps = 1e-12) => a.forEach((v, i) => expect(Math.abs(v - b[i])).toBeLessThan(eps));
 
@@ -63,5 +63,24 @@ describe("series playback", () => {
     live.push(f(1));
     live.push(f(0.5));
     expect(live.length).toBe(1);
+  });
+});
+
+describe("range-finder rays", () => {
+  it("leave the centre along the body directions turned by the attitude, as long as the range", () => {
+    // Yawed a quarter turn: forward is +y, right (body −y) is +x.
+    const pose = { position: [1, 2, 3] as [number, number, number], attitude: [0, 0, Math.PI / 2] as [number, number, number] };
+    const rays = rayEnds(pose, ARDUPILOT_RAYS, [2, 10, 10, 10, 10, 3], 10);
+    close(rays[0].from, [1, 2, 3]);
+    close(rays[0].to, [1, 4, 3]);
+    close(rays[1].to, [11, 2, 3]);
+    close(rays[5].to, [1, 2, 0]);
+    expect(rays.map((r) => r.hit)).toEqual([true, false, false, false, false, true]);
+  });
+
+  it("tip with the vehicle: pitched, the down ray leans back under it", () => {
+    const pose = { position: [0, 0, 1] as [number, number, number], attitude: [0, 0.3, 0] as [number, number, number] };
+    const [down] = rayEnds(pose, [[0, 0, -1]], [1], 10);
+    close(down.to, [-Math.sin(0.3), 0, 1 - Math.cos(0.3)]);
   });
 });
