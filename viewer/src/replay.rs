@@ -12,14 +12,9 @@ pub const MAX_VALUES: usize = 1_200_000;
 /// A vehicle's columns, sent as `v<i>.<name>` for the i-th vehicle (0-based).
 const VEHICLE: [&str; 6] = REQUIRED;
 const VEHICLE_REFERENCE: [&str; 3] = ["x_ref", "y_ref", "z_ref"];
-/// An Avoidance filter's modified reference and whether it is acting, sent as
-/// `v<i>.avoided_x_ref`, …, `v<i>.avoiding`.
-const AVOIDED: [&str; 4] = [
-    "avoided_x_ref",
-    "avoided_y_ref",
-    "avoided_z_ref",
-    "avoiding",
-];
+/// What an Avoidance filter does to the reference: it passes the positions on and corrects
+/// the acceleration (docs/avoidance.md); sent as `v<i>.correction_x`, …, `v<i>.avoiding`.
+const AVOIDED: [&str; 4] = ["correction_x", "correction_y", "correction_z", "avoiding"];
 /// A World's per-slot outputs sent as `v<i>.<name>`; its rays `ray_j_k` as `v<i>.ray<j>`.
 const WORLD: [&str; 3] = ["collision", "clearance", "crashed"];
 const MAX_RAYS: usize = 8;
@@ -139,15 +134,14 @@ fn numbered(
 }
 
 /// Vehicle k's own reference: `x_ref, y_ref, z_ref` of its trajectory (an instance
-/// numbered k), not the Avoidance's modified one.
+/// numbered k), not the Avoidance's pass-through of it.
 fn numbered_reference(header: &[&str], k: &str) -> Option<Vec<usize>> {
     numbered(header, k, &VEHICLE_REFERENCE, |i| !is_avoidance(header, i))
 }
 
-/// Vehicle k's Avoidance filter's modified reference and `avoiding` flag.
+/// Vehicle k's Avoidance filter's acceleration correction and `avoiding` flag.
 fn avoidance_of(header: &[&str], k: &str) -> Option<Vec<usize>> {
-    let names = ["x_ref", "y_ref", "z_ref", "avoiding"];
-    numbered(header, k, &names, |i| is_avoidance(header, i))
+    numbered(header, k, &AVOIDED, |i| is_avoidance(header, i))
 }
 
 /// The reference a shared component (a Swarm) gives the vehicle in `slot`:
@@ -175,7 +169,7 @@ pub struct Replay {
 /// the estimate and the wind (when there are), thinned evenly (first and last row kept) to
 /// at most MAX_ROWS rows and MAX_VALUES values; and every vehicle of a system of several as `v<i>.x`,
 /// … (pose; its reference: the trajectory's with its number, or a shared component's
-/// `x_ref_<slot>`; its Avoidance's modified reference; its World collision and crash flags,
+/// `x_ref_<slot>`; its Avoidance's acceleration correction; its World collision and crash flags,
 /// clearance and rays: the slot `slots` gives it, else its number). The detailed vehicle's
 /// reference is the first vehicle's when it has one.
 pub fn load_all(path: &Path, slots: &[(usize, String)]) -> Result<Replay> {
@@ -501,7 +495,7 @@ mod tests {
         assert!(load_all(f.path(), &[]).unwrap().vehicles.is_empty());
     }
 
-    /// The Avoidance's modified reference beside the trajectory's, the World's crash flag
+    /// The Avoidance's correction beside the trajectory's reference, the World's crash flag
     /// and rays per slot; a Swarm's `x_ref_k` as the reference of the vehicle in slot k.
     #[test]
     fn sends_avoidance_rays_crashes_and_shared_references() {
@@ -512,11 +506,19 @@ mod tests {
                 header.push(format!("plant_{k}.{n}"));
                 row.push(format!("{k}"));
             }
-            // The Avoidance comes first: the trajectory's reference is still the original.
-            header.extend(
-                ["x_ref", "y_ref", "z_ref", "avoiding"].map(|n| format!("avoidance_{k}.{n}")),
-            );
-            row.extend(["5", "6", "7", "1"].map(String::from));
+            // The Avoidance comes first (its x_ref 9 would be a pass-through): the
+            // trajectory's reference is the one sent.
+            let avoidance = [
+                "x_ref",
+                "y_ref",
+                "z_ref",
+                "correction_x",
+                "correction_y",
+                "correction_z",
+                "avoiding",
+            ];
+            header.extend(avoidance.map(|n| format!("avoidance_{k}.{n}")));
+            row.extend(["9", "9", "9", "0.5", "0.6", "0.7", "1"].map(String::from));
             header.extend(["x_ref", "y_ref", "z_ref"].map(|n| format!("trajectory_{k}.{n}")));
             row.extend(["1", "2", "3"].map(String::from));
             header.extend([
@@ -530,8 +532,8 @@ mod tests {
         let r = load_all(f.path(), &[]).unwrap();
         let get = |n: &str| r.columns.iter().find(|(k, _)| k == n).map(|(_, v)| v[0]);
         assert_eq!(get("v0.x_ref"), Some(1.0));
-        assert_eq!(get("v0.avoided_x_ref"), Some(5.0));
-        assert_eq!(get("v1.avoided_z_ref"), Some(7.0));
+        assert_eq!(get("v0.correction_x"), Some(0.5));
+        assert_eq!(get("v1.correction_z"), Some(0.7));
         assert_eq!(get("v1.avoiding"), Some(1.0));
         assert_eq!(get("v0.crashed"), Some(0.0));
         assert_eq!(get("v1.crashed"), Some(1.0));

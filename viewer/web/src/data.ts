@@ -125,7 +125,7 @@ export class Series {
           clearance: col("clearance") ?? null,
           crashed: col("crashed") ?? null,
           reference: all(["x_ref", "y_ref", "z_ref"].map(col)),
-          avoided: all(["avoided_x_ref", "avoided_y_ref", "avoided_z_ref"].map(col)),
+          correction: all(["correction_x", "correction_y", "correction_z"].map(col)),
           avoiding: col("avoiding") ?? null,
           rays: all([1, 2, 3, 4, 5, 6, 7, 8].map((j) => col(`ray${j}`)).filter((r) => r)),
         };

@@ -3,9 +3,11 @@
 //   state() → {time, position, attitude, omega, estimate, wind, mode, ready}
 //   seek(t), play(), pause(), setSpeed(f), fps(), frames(), hubs(), plotPoints(),
 //   vehicles() → [{name, colour, position, attitude, collision, clearance, crashed, reference,
-//     avoided, avoiding, rays, trail}], rays() → {visible, directions, maxRange, vehicles},
-//   setRays(on), crashedDrawn(), obstacles() → [{name, position}],
+//     correction, avoiding, rays, body, trail}], rays() → {visible, directions, maxRange, vehicles},
+//   setRays(on), referenceMarkers() → [{reference, correction}], crashedDrawn(), obstacles() → [{name, position}],
 //   collisions() → [{vehicle, with, start, visible, position}]
+
+import * as THREE from "three";
 
 import { type Frame, Series } from "./data";
 import { Plots } from "./plots";
@@ -69,7 +71,7 @@ class Viewer {
     document.body.classList.add("has-fleet");
     document.body.classList.toggle("has-world", !!fleet.world);
     document.body.classList.toggle("has-rays", fleet.hasRays);
-    document.body.classList.toggle("has-avoidance", fleet.tracks.some((t) => t.avoided));
+    document.body.classList.toggle("has-avoidance", fleet.tracks.some((t) => t.correction));
     fleet.setRaysVisible(($("rays") as HTMLInputElement).checked);
     // Frame the whole formation: the farthest vehicle from the origin, and some room.
     let extent = 3;
@@ -216,7 +218,8 @@ class Viewer {
         if (last) text += `\n  last: ${last.vehicle} with ${last.with} at ${last.start.toFixed(3)} s (red sphere)`;
       }
       if (states.some((v) => v.avoiding !== null)) {
-        text += `\navoiding  ${avoiding.length} now${avoiding.length ? `: ${avoiding.join(", ")}` : ""} (cyan: modified reference)`;
+        const most = states.reduce((m, v) => Math.max(m, v.avoiding && v.correction ? Math.hypot(...v.correction) : 0), 0);
+        text += `\navoiding  ${avoiding.length} now${avoiding.length ? `: ${avoiding.join(", ")}, largest correction ${most.toFixed(2)} m/s²` : ""} (cyan arrows)`;
       }
     }
     $("hud").textContent = text;
@@ -353,12 +356,16 @@ class Viewer {
         vehicles: this.fleet?.rays.visible ? this.fleet.drawnRays : [],
       }),
       setRays: (on: boolean) => this.setRays(on),
-      // What is drawn of the references: the original's marker, the modified one's and the line, per vehicle.
+      // What is drawn of each vehicle's reference: its marker, and the correction's arrow (null when not shown).
       referenceMarkers: () =>
         (this.fleet?.references ?? []).map((ball, k) => {
-          const { marker, line } = this.fleet!.avoided[k];
-          const at = (o: { position: { x: number; y: number; z: number } }) => [o.position.x, o.position.y, o.position.z];
-          return { reference: ball.visible ? at(ball) : null, avoided: marker.visible ? at(marker) : null, line: line.visible };
+          const arrow = this.fleet!.corrections[k];
+          const at = (o: THREE.Object3D) => [o.position.x, o.position.y, o.position.z];
+          const direction = new THREE.Vector3(0, 1, 0).applyQuaternion(arrow.quaternion);
+          return {
+            reference: ball.visible ? at(ball) : null,
+            correction: arrow.visible ? { from: at(arrow), direction: [direction.x, direction.y, direction.z], length: arrow.cone.position.y } : null,
+          };
         }),
       // Whether the detailed drone is drawn as crashed.
       crashedDrawn: () => this.scene.crashed,

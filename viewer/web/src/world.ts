@@ -1,7 +1,7 @@
 // A system of several vehicles and its World: every vehicle in its own colour with its own
 // trail, the obstacles (boxes, cylinders, spheres), and a marker where each collision
-// began; each vehicle's range-finder rays, its reference and what an Avoidance filter made
-// of it, and whether it has crashed. The first vehicle is also the detailed drone of
+// began; each vehicle's range-finder rays, its reference and an Avoidance filter's
+// correction of it, and whether it has crashed. The first vehicle is also the detailed drone of
 // scene.ts; this draws the others as simpler models beside it (and every trail).
 
 import * as THREE from "three";
@@ -56,9 +56,10 @@ export interface Track {
   clearance: number[] | null;
   /** The World's latched crash flag. */
   crashed: number[] | null;
-  /** The trajectory's reference x, y, z; an Avoidance filter's modified one and its flag. */
+  /** The trajectory's reference x, y, z; an Avoidance filter's correction of its
+   * acceleration (the filter passes the positions on, docs/avoidance.md) and its flag. */
   reference: number[][] | null;
-  avoided: number[][] | null;
+  correction: number[][] | null;
   avoiding: number[] | null;
   /** The World's ranges, ray by ray (ray_1 … ray_n of the vehicle's slot). */
   rays: number[][] | null;
@@ -69,8 +70,11 @@ const HIT_COLOUR = 0xff3030;
 /** A ray that met something, and one that read its maximum range. */
 export const RAY_HIT_COLOUR = 0xffd34d;
 export const RAY_MISS_COLOUR = 0x4f6478;
-/** The modified reference and the line to it from the original, while avoiding. */
+/** The Avoidance's correction, an arrow from the reference while it acts:
+ * CORRECTION_SCALE metres per m/s², at most CORRECTION_MAX metres (the HUD gives the value). */
 export const AVOIDED_COLOUR = 0x00e5ff;
+export const CORRECTION_SCALE = 0.25;
+export const CORRECTION_MAX = 2.5;
 /** A crashed vehicle's body and rotors. */
 const CRASHED_COLOUR = 0x5a5a5a;
 const CRASHED_GLOW = 0x551010;
@@ -94,10 +98,12 @@ export class Fleet {
   drawnRays: { name: string; rays: Ray[] }[] = [];
   readonly directions: Vec3[];
   readonly maxRange: number;
-  /** Per vehicle: a marker at its reference, one at the modified reference and a line
-   * between them (those two while the Avoidance acts). */
+  /** Per vehicle: a marker at its reference and, while its Avoidance acts, an arrow from
+   * there along the acceleration correction. */
   readonly references: THREE.Mesh[] = [];
-  readonly avoided: { marker: THREE.Mesh; line: THREE.Line }[] = [];
+  readonly corrections: THREE.ArrowHelper[] = [];
+  /** Per vehicle: a dark red cross above it once it has crashed. */
+  readonly crashMarks: THREE.Group[] = [];
   private bodies: THREE.MeshStandardMaterial[] = [];
   private discs: THREE.MeshStandardMaterial[] = [];
   private colours: THREE.Color[] = [];
@@ -124,6 +130,7 @@ export class Fleet {
     this.maxRange = world?.scene.ray_max_range || 10;
     [this.rayLines, this.rayHits] = this.rayGeometry();
     this.colours.forEach((c) => this.referenceMarkers(c));
+    tracks.forEach(() => this.crashMarks.push(this.crashMark()));
     const radius = world?.scene.vehicle_radius ?? 0.45;
     for (const c of world?.collisions ?? []) {
       const k = tracks.findIndex((t) => t.name === c.vehicle);
@@ -186,22 +193,32 @@ export class Fleet {
     return [segments, hits];
   }
 
-  /** A small wireframe ball at the vehicle's reference; a solid one at the modified
-   * reference and a line from the original to it, when the vehicle has an Avoidance. */
+  /** A cross that stands above a crashed vehicle (seen from any side, and from above). */
+  private crashMark(): THREE.Group {
+    const g = new THREE.Group();
+    const material = new THREE.MeshBasicMaterial({ color: 0xb02020 });
+    for (const a of [Math.PI / 4, -Math.PI / 4]) {
+      const bar = new THREE.Mesh(new THREE.BoxGeometry(0.5, 0.07, 0.07), material);
+      bar.rotation.y = a;
+      g.add(bar);
+      const flat = new THREE.Mesh(new THREE.BoxGeometry(0.5, 0.07, 0.07), material);
+      flat.rotation.z = a;
+      g.add(flat);
+    }
+    g.visible = false;
+    this.group.add(g);
+    return g;
+  }
+
+  /** A small wireframe ball at the vehicle's reference, and the arrow of its correction. */
   private referenceMarkers(colour: THREE.Color): void {
     const ball = new THREE.Mesh(new THREE.SphereGeometry(0.07, 10, 8), new THREE.MeshBasicMaterial({ color: colour, wireframe: true }));
     ball.visible = false;
     this.references.push(ball);
-    this.group.add(ball);
-    const marker = new THREE.Mesh(new THREE.OctahedronGeometry(0.09), new THREE.MeshBasicMaterial({ color: AVOIDED_COLOUR }));
-    const line = new THREE.Line(
-      new THREE.BufferGeometry().setFromPoints([new THREE.Vector3(), new THREE.Vector3()]),
-      new THREE.LineBasicMaterial({ color: AVOIDED_COLOUR }),
-    );
-    line.frustumCulled = false;
-    marker.visible = line.visible = false;
-    this.avoided.push({ marker, line });
-    this.group.add(marker, line);
+    const arrow = new THREE.ArrowHelper(new THREE.Vector3(1, 0, 0), new THREE.Vector3(), 0.1, AVOIDED_COLOUR);
+    arrow.visible = false;
+    this.corrections.push(arrow);
+    this.group.add(ball, arrow);
   }
 
   private trail(t: Track, colour: THREE.Color): THREE.Line {
@@ -254,6 +271,8 @@ export class Fleet {
       this.bodies[k].color.set(crashed ? CRASHED_COLOUR : this.colours[k]);
       this.discs[k].color.set(crashed ? CRASHED_COLOUR : this.colours[k]);
       this.bodies[k].emissive.setHex(hit ? HIT_COLOUR : crashed ? CRASHED_GLOW : 0x000000);
+      this.crashMarks[k].visible = crashed;
+      this.crashMarks[k].position.set(m.position.x, m.position.y, m.position.z + 0.45);
       this.trails[k].geometry.setDrawRange(0, Math.floor(i / this.step) + 1);
       this.showReference(k, i, lerp);
       if (this.rays.visible && tr.rays) this.showRays(k, i, lerp, drawn);
@@ -274,25 +293,27 @@ export class Fleet {
   private showReference(k: number, i: number, lerp: (v: number[]) => number): void {
     const tr = this.tracks[k];
     const ball = this.references[k];
+    const arrow = this.corrections[k];
     ball.visible = !!tr.reference;
+    arrow.visible = false;
     if (!tr.reference) return;
-    const [x, y, z] = tr.reference.map(lerp);
-    ball.position.set(x, y, z);
-    const { marker, line } = this.avoided[k];
+    const at = new THREE.Vector3(...tr.reference.map(lerp));
+    ball.position.copy(at);
     // Between samples the flag is the earlier sample's.
-    const acting = !!tr.avoided && !!tr.avoiding && tr.avoiding[i] !== 0;
-    marker.visible = line.visible = acting;
-    if (!acting || !tr.avoided) return;
-    const [ax, ay, az] = tr.avoided.map(lerp);
-    marker.position.set(ax, ay, az);
-    const ends = line.geometry.getAttribute("position") as THREE.BufferAttribute;
-    ends.setXYZ(0, x, y, z);
-    ends.setXYZ(1, ax, ay, az);
-    ends.needsUpdate = true;
+    if (!tr.correction || !tr.avoiding || tr.avoiding[i] === 0) return;
+    const a = new THREE.Vector3(...tr.correction.map(lerp));
+    const size = a.length();
+    if (size < 1e-6) return;
+    const length = Math.min(CORRECTION_SCALE * size, CORRECTION_MAX);
+    arrow.position.copy(at);
+    arrow.setDirection(a.divideScalar(size));
+    arrow.setLength(length, Math.min(0.2, 0.3 * length), Math.min(0.1, 0.15 * length));
+    arrow.visible = true;
   }
 
   private showRays(k: number, i: number, lerp: (v: number[]) => number, drawn: { lines: number; hits: number }): void {
     const tr = this.tracks[k];
+    // The World has 8 ray outputs a slot; only as many as it has directions are in use.
     const directions = this.directions.slice(0, tr.rays!.length);
     // The pose between samples; the ranges of the sample (a range jumps from surface to surface).
     const pose = { position: [lerp(tr.x), lerp(tr.y), lerp(tr.z)] as Vec3, attitude: [lerp(tr.phi), lerp(tr.theta), lerp(tr.psi)] as Vec3 };
@@ -337,11 +358,12 @@ export class Fleet {
       clearance: tr.clearance ? tr.clearance[i] : null,
       crashed: this.crashed(k, i, t),
       reference: at(tr.reference),
-      avoided: at(tr.avoided),
+      correction: at(tr.correction),
       avoiding: tr.avoiding ? tr.avoiding[i] !== 0 : null,
-      rays: at(tr.rays),
+      rays: at(tr.rays)?.slice(0, this.directions.length) ?? null,
       /** The body as drawn (grey when crashed; vehicle 0's is the detailed drone's). */
       body: `#${this.bodies[k].color.getHexString()}`,
+      crashMark: this.crashMarks[k].visible,
       trail: (this.trails[k].geometry.drawRange.count as number) ?? 0,
     }));
   }
