@@ -368,6 +368,246 @@ describe("what a user of Gazebo or the PyBullet GUI expects", () => {
   });
 });
 
+// The World has some 870 outputs: a replay records only what the viewer draws of a fleet
+// of up to 9 (slots 1–9): poses, rotor speeds, and the World's rays, crash and collision flags.
+const FLEET_RECORD = [
+  ...["x", "y", "z", "phi", "theta", "psi", "omega[?]"].map((n) => `plant_?.${n}`),
+  "world.ray_?_?", "world.crashed_?", "world.collision_?", "world.clearance_?",
+].flatMap((p) => ["--record", p]);
+
+/** A short run of `system` with a row every 10 ms, its CSV's columns and its World file. */
+function shortRun(system, name, stop, extra = []) {
+  const file = path.join(work, `${name}.csv`);
+  execFileSync(QUADFMU, ["run", path.join(ROOT, `target/fmu/${system}.ssp`), "--quiet", "--out", file, "--stop", String(stop),
+    "--output-interval", "0.01", ...FLEET_RECORD, ...extra], { cwd: ROOT });
+  return { file, csv: readCsv(file), world: JSON.parse(readFileSync(path.join(work, `${name}.world.json`), "utf8")) };
+}
+
+/** The row of `csv` at time t. */
+const rowAt = (csv, t) => csv.time.findIndex((s) => Math.abs(s - t) < 1e-9);
+
+/** R = Rz(psi)·Ry(theta)·Rx(phi) applied to v. */
+function turn([phi, theta, psi], v) {
+  const [sf, cf, st, ct, sp, cp] = [Math.sin(phi), Math.cos(phi), Math.sin(theta), Math.cos(theta), Math.sin(psi), Math.cos(psi)];
+  const R = [[ct * cp, st * cp * sf - sp * cf, st * cp * cf + sp * sf], [ct * sp, st * sp * sf + cp * cf, st * sp * cf - cp * sf], [-st, ct * sf, ct * cf]];
+  return R.map((r) => r[0] * v[0] + r[1] * v[1] + r[2] * v[2]);
+}
+
+const near = (a, b, what, eps = 1e-9) => a.forEach((v, i) => assert.ok(Math.abs(v - b[i]) < eps, `${what}: ${a} vs ${b}`));
+
+describe("replay of the avoidance among obstacles: rays, corrections, crashes", () => {
+  let browser, server, run, page, errors;
+  const names = Array.from({ length: 9 }, (_, k) => `plant_${k + 1}`);
+
+  before(async () => {
+    // 3 s: vehicle 9's Avoidance acts from 1.5 s, steering it round the crate.
+    run = shortRun("FormationWorldAvoid", "avoid", 3, ["trajectory_?.?_ref", "avoidance_?.correction_?", "avoidance_?.avoiding"].flatMap((p) => ["--record", p]));
+    server = await start(["view", run.file, "--port", "0"], /quadfmu viewer: (http:\/\/\S+)/);
+    browser = await launch();
+    ({ page, errors } = await openViewer(browser, server.url));
+    await page.evaluate(() => window.quadfmu.pause());
+  });
+
+  after(async () => {
+    await browser?.close();
+    await stop(server?.child);
+  });
+
+  it("draws every vehicle's rays along its attitude, as long as the World's ranges", async () => {
+    const { csv, world } = run;
+    const t = 2.2;
+    const k = rowAt(csv, t);
+    await page.evaluate((t) => { window.quadfmu.setRays(true); window.quadfmu.seek(t); }, t);
+    await framesDrawn(page);
+    const drawn = await page.evaluate(() => window.quadfmu.rays());
+    assert.equal(drawn.visible, true);
+    // The World's own directions (ArduPilot's six) and maximum range, from its world.json.
+    assert.deepEqual(drawn.directions, world.scene.rays);
+    assert.equal(world.scene.rays.length, 6);
+    assert.equal(drawn.maxRange, world.scene.ray_max_range);
+    assert.deepEqual(drawn.vehicles.map((v) => v.name), names);
+    let hits = 0;
+    let misses = 0;
+    for (const [n, v] of drawn.vehicles.entries()) {
+      const position = ["x", "y", "z"].map((a) => csv[`${v.name}.${a}`][k]);
+      const attitude = ["phi", "theta", "psi"].map((a) => csv[`${v.name}.${a}`][k]);
+      v.rays.forEach((ray, j) => {
+        const range = csv[`world.ray_${j + 1}_${n + 1}`][k];
+        const d = turn(attitude, world.scene.rays[j]);
+        near(ray.from, position, `${v.name} ray ${j + 1} from`);
+        near(ray.to, position.map((p, i) => p + d[i] * range), `${v.name} ray ${j + 1} to`);
+        assert.equal(ray.range, range);
+        assert.equal(ray.hit, range < world.scene.ray_max_range, `${v.name} ray ${j + 1}: ${range} m`);
+        if (ray.hit) hits++;
+        else misses++;
+      });
+      // The down ray meets the ground about z below (the vehicle hardly tilts).
+      assert.ok(v.rays[5].hit && Math.abs(v.rays[5].range - position[2]) < 0.05, `${v.name} down ${v.rays[5].range} at z ${position[2]}`);
+    }
+    assert.ok(hits > 9 && misses > 9, `${hits} hits, ${misses} misses`);
+    const states = await page.evaluate(() => window.quadfmu.vehicles());
+    assert.deepEqual(states[0].rays, [1, 2, 3, 4, 5, 6].map((j) => csv[`world.ray_${j}_1`][k]));
+    const legend = await page.evaluate(() => document.getElementById("legend").innerText);
+    assert.match(legend, /ray hit/);
+    assert.match(legend, /ray at max range/);
+  });
+
+  it("shows and hides the rays with the checkbox and the R key", async () => {
+    await page.evaluate(() => window.quadfmu.setRays(false));
+    await framesDrawn(page);
+    let drawn = await page.evaluate(() => window.quadfmu.rays());
+    assert.equal(drawn.visible, false);
+    assert.deepEqual(drawn.vehicles, []);
+    assert.equal(await page.isChecked("#rays"), false);
+    await page.locator("#scene").click({ position: { x: 5, y: 5 } });
+    await page.keyboard.press("r");
+    await framesDrawn(page);
+    drawn = await page.evaluate(() => window.quadfmu.rays());
+    assert.equal(drawn.visible, true);
+    assert.equal(drawn.vehicles.length, 9);
+    await page.click("#rays");
+    assert.equal((await page.evaluate(() => window.quadfmu.rays())).visible, false);
+    await page.click("#rays");
+    assert.equal((await page.evaluate(() => window.quadfmu.rays())).visible, true);
+  });
+
+  it("marks each reference and draws the Avoidance's correction while it acts", async () => {
+    const { csv } = run;
+    const ref = (n, k) => ["x", "y", "z"].map((a) => csv[`trajectory_${n}.${a}_ref`][k]);
+    const correction = (n, k) => ["x", "y", "z"].map((a) => csv[`avoidance_${n}.correction_${a}`][k]);
+    // Where vehicle 9's correction is largest (it steers round the crate).
+    let k = -1;
+    let most = 0;
+    csv.time.forEach((_, i) => {
+      const size = Math.hypot(...correction(9, i));
+      if (csv["avoidance_9.avoiding"][i] === 1 && size > most) [k, most] = [i, size];
+    });
+    assert.ok(k >= 0 && most > 0.1, `vehicle 9 avoids (${most} m/s²)`);
+    await page.evaluate((t) => window.quadfmu.seek(t), csv.time[k]);
+    await framesDrawn(page);
+    const vehicles = await page.evaluate(() => window.quadfmu.vehicles());
+    const markers = await page.evaluate(() => window.quadfmu.referenceMarkers());
+    for (const [i, v] of vehicles.entries()) {
+      const n = i + 1;
+      near(v.reference, ref(n, k), `${v.name} reference`);
+      near(v.correction, correction(n, k), `${v.name} correction`);
+      assert.equal(v.avoiding, csv[`avoidance_${n}.avoiding`][k] === 1, `${v.name} avoiding`);
+      near(markers[i].reference, v.reference, `${v.name} reference marker`, 1e-6);
+      // The arrow only while the filter acts: from the reference along the correction,
+      // 0.25 m per m/s² up to 2.5 m.
+      const size = Math.hypot(...v.correction);
+      if (v.avoiding && size > 1e-6) {
+        near(markers[i].correction.from, v.reference, `${v.name} arrow from`, 1e-6);
+        near(markers[i].correction.direction, v.correction.map((c) => c / size), `${v.name} arrow direction`, 1e-6);
+        assert.ok(Math.abs(markers[i].correction.length - Math.min(0.25 * size, 2.5)) < 1e-6, `${v.name} arrow length`);
+      } else assert.equal(markers[i].correction, null, `${v.name} arrow`);
+    }
+    assert.equal(vehicles[8].avoiding, true);
+    assert.ok(markers[8].correction, "vehicle 9's arrow is drawn");
+    const hud = await page.evaluate(() => document.getElementById("hud").textContent);
+    assert.match(hud, /avoiding +\d+ now: .*plant_9.*largest correction \d+\.\d\d m\/s²/);
+    // No vehicle crashes where the Avoidance acts.
+    assert.ok(vehicles.every((v) => !v.crashed));
+    assert.match(hud, /crashes +0 so far/);
+    const legend = await page.evaluate(() => document.getElementById("legend").innerText);
+    assert.match(legend, /avoidance correction/);
+    assert.deepEqual(errors, []);
+    await page.click('#camera-modes [data-camera="top"]');
+    await framesDrawn(page);
+    await page.screenshot({ path: path.join(RESULTS, "viewer-avoidance-rays.png") });
+    await page.click('#camera-modes [data-camera="orbit"]');
+  });
+
+  it("draws a crashed vehicle grey and counts the crashes", async (t) => {
+    // The unfiltered formation with contact on: vehicle 9 flies into the crate at 2.46 s, hard.
+    const crashed = shortRun("FormationWorld", "crash", 3, ["--set", "world.contact=true"]);
+    const [crash] = crashed.world.crashes;
+    assert.equal(crash.vehicle, "plant_9");
+    const other = await start(["view", crashed.file, "--port", "0"], /quadfmu viewer: (http:\/\/\S+)/);
+    t.after(() => stop(other.child));
+    const { page, errors } = await openViewer(browser, other.url);
+    t.after(() => page.close());
+    // Without the rays, the crashed vehicle stands out.
+    await page.evaluate(() => { window.quadfmu.pause(); window.quadfmu.setRays(false); });
+    const crashedAt = crashed.csv.time[crashed.csv["world.crashed_9"].findIndex((c) => c === 1)];
+    for (const [when, expect] of [[crashedAt - 0.3, false], [crashedAt + 0.3, true]]) {
+      await page.evaluate((t) => window.quadfmu.seek(t), when);
+      await framesDrawn(page);
+      const vehicles = await page.evaluate(() => window.quadfmu.vehicles());
+      assert.equal(vehicles[8].crashed, expect, `plant_9 at ${when}`);
+      assert.equal(vehicles[8].body === "#5a5a5a", expect, `plant_9's body ${vehicles[8].body}`);
+      assert.equal(vehicles[8].crashMark, expect, "the cross above plant_9");
+      assert.ok(vehicles.slice(0, 8).every((v) => !v.crashed && v.body !== "#5a5a5a"));
+      // The detailed drone is vehicle 1, which does not crash.
+      assert.equal(await page.evaluate(() => window.quadfmu.crashedDrawn()), false);
+      const hud = await page.evaluate(() => document.getElementById("hud").textContent);
+      assert.match(hud, expect ? /crashes +1 so far: plant_9/ : /crashes +0 so far/);
+    }
+    assert.deepEqual(errors, []);
+    await page.screenshot({ path: path.join(RESULTS, "viewer-crash.png") });
+  });
+});
+
+describe("the swap scenario: eight vehicles from one Swarm", () => {
+  let browser, server, run, page, errors;
+  const names = Array.from({ length: 8 }, (_, k) => `plant_${k + 1}`);
+
+  before(async () => {
+    // 5 s: they take off, then leave at 2 s for the antipodal points.
+    run = shortRun("SwarmSwap", "swap", 5, ["--record", "swarm.?_ref_?"]);
+    server = await start(["view", run.file, "--port", "0"], /quadfmu viewer: (http:\/\/\S+)/);
+    browser = await launch();
+    ({ page, errors } = await openViewer(browser, server.url));
+    await page.evaluate(() => window.quadfmu.pause());
+  });
+
+  after(async () => {
+    await browser?.close();
+    await stop(server?.child);
+  });
+
+  it("plays every vehicle with its trail and the reference the Swarm gives it", async () => {
+    const { csv } = run;
+    for (const t of [1, 4.5]) {
+      const k = rowAt(csv, t);
+      await page.evaluate((t) => window.quadfmu.seek(t), t);
+      await framesDrawn(page);
+      const vehicles = await page.evaluate(() => window.quadfmu.vehicles());
+      assert.deepEqual(vehicles.map((v) => v.name), names);
+      assert.equal(new Set(vehicles.map((v) => v.colour)).size, 8, "eight colours");
+      for (const [n, v] of vehicles.entries()) {
+        near(v.position, ["x", "y", "z"].map((a) => csv[`${v.name}.${a}`][k]), `${v.name} at ${t}`);
+        near(v.reference, ["x", "y", "z"].map((a) => csv[`swarm.${a}_ref_${n + 1}`][k]), `${v.name}'s reference at ${t}`);
+        assert.ok(v.trail > 1, `${v.name} has a trail`);
+        assert.equal(v.correction, null);
+        assert.equal(v.crashed, false);
+        assert.equal(v.rays.length, 6);
+      }
+    }
+    // Vehicle 1 started on +x and is on its way to −x.
+    const v1 = (await page.evaluate(() => window.quadfmu.vehicles()))[0];
+    assert.ok(v1.position[0] < 3.5, JSON.stringify(v1.position));
+    // The plots carry the detailed vehicle's reference (the Swarm's x_ref_1).
+    const legends = await page.evaluate(() => window.quadfmu.plotLegends());
+    assert.match(legends[0], /x_ref:? ?-?\d/);
+    assert.deepEqual(errors, []);
+    await page.click('#camera-modes [data-camera="top"]');
+    await framesDrawn(page);
+    await page.screenshot({ path: path.join(RESULTS, "viewer-swarm-swap.png") });
+  });
+
+  it("shows quadfmu run --view of it live", async (t) => {
+    const live = await start(["run", "target/fmu/SwarmSwap.ssp", "--view", "--wait", "--port", "0", "--stop", "1", "--quiet",
+      "--out", path.join(work, "swap-live.csv"), "--record", "plant_1.*"], /quadfmu viewer \(live\): (http:\/\/\S+)/);
+    t.after(() => stop(live.child));
+    const { page, errors } = await openViewer(browser, live.url);
+    t.after(() => page.close());
+    const s = await until(page, "s => s.time > 0.5");
+    assert.equal(s.mode, "live");
+    assert.deepEqual(errors, []);
+  });
+});
+
 describe("replay of a 10-minute run", () => {
   let browser, server, page;
 
