@@ -5,12 +5,14 @@ use serde_json::json;
 
 pub use telemetry::Rejected;
 
-/// A frame the page draws: the telemetry frame, plus the reference when the viewer runs
-/// the whole system itself.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// A frame the page draws: the telemetry frame, plus, when the viewer runs the whole
+/// system itself, the reference and every vehicle's pose of a system of several (x, y, z,
+/// phi, theta, psi, in the order of `Hub::set_scene`'s vehicles).
+#[derive(Debug, Clone, PartialEq)]
 pub struct Frame {
     pub pose: telemetry::Frame,
     pub reference: Option<[f64; 4]>,
+    pub vehicles: Vec<[f64; 6]>,
 }
 
 /// Decodes one telemetry datagram (the format of the `telemetry` crate).
@@ -19,11 +21,12 @@ pub fn decode(datagram: &[u8]) -> Result<Frame, Rejected> {
     Ok(Frame {
         pose,
         reference: None,
+        vehicles: Vec::new(),
     })
 }
 
 impl Frame {
-    pub fn to_json(self) -> String {
+    pub fn to_json(&self) -> String {
         let p = &self.pose;
         let mut v = json!({
             "time": p.time,
@@ -33,6 +36,9 @@ impl Frame {
         });
         if let Some(r) = self.reference {
             v["reference"] = json!(r);
+        }
+        if !self.vehicles.is_empty() {
+            v["vehicles"] = json!(self.vehicles);
         }
         v.to_string()
     }

@@ -3,7 +3,7 @@
 //!
 //! `GET /api/info` (mode, source, the vehicle's look), `GET /api/replay` (the run's
 //! columns as JSON), `GET /api/scene` (the vehicles of a system of several, the World's
-//! obstacles and collisions), `GET /api/live` (server-sent events, one frame each),
+//! obstacles and collisions; live, what the run set), `GET /api/live` (server-sent events, one frame each),
 //! `GET /api/stats` (live counters), `GET /meshes/<file>` (CAD meshes), and the page.
 
 mod frames;
@@ -121,7 +121,11 @@ impl Content {
             .as_ref()
             .and_then(|w| serde_json::from_value(w["scene"]["vehicles"].clone()).ok())
             .unwrap_or_default();
-        let r = replay::load_all(csv, &slots)?;
+        let rays = world
+            .as_ref()
+            .and_then(|w| w["scene"]["rays"].as_array().map(Vec::len))
+            .unwrap_or(replay::DEFAULT_RAYS);
+        let r = replay::load_all(csv, &slots, rays)?;
         let scene = json!({"vehicles": r.vehicles, "world": world});
         Ok(Content::Replay {
             source: csv.display().to_string(),
@@ -307,11 +311,11 @@ fn handle(
         ("/api/scene", Content::Replay { scene, .. }) => {
             respond(request, 200, "application/json", scene.clone().into_bytes())
         }
-        ("/api/scene", Content::Live { .. }) => respond(
+        ("/api/scene", Content::Live { hub, .. }) => respond(
             request,
             200,
             "application/json",
-            br#"{"vehicles": [], "world": null}"#.to_vec(),
+            hub.scene_json().into_bytes(),
         ),
         ("/api/live", Content::Live { hub, .. }) => {
             let (history, updates) = hub.subscribe();
@@ -473,6 +477,10 @@ mod tests {
                 omega: [0.0; 4],
             },
             reference: None,
+            vehicles: vec![
+                [1.0, 2.0, 3.0, 0.0, 0.0, 0.0],
+                [4.0, 5.0, 6.0, 0.0, 0.0, 0.0],
+            ],
         });
         // Reads until the frame is there; the stream stays open, so this would block for
         // ever if the frame were held back (the guard turns that into a failure).
@@ -495,6 +503,7 @@ mod tests {
         assert!(text.starts_with("HTTP/1.1 200"), "{text}");
         assert!(text.contains("text/event-stream"), "{text}");
         assert!(text.contains("\"time\":0.25"), "{text}");
+        assert!(text.contains("\"vehicles\":[[1.0,2.0,3.0"), "{text}");
         server.stop();
     }
 }

@@ -18,6 +18,8 @@ pub struct Hub {
     /// Pages that have opened the live stream (for `quadfmu run --view --wait`).
     viewers: Mutex<u64>,
     viewer_arrived: Condvar,
+    /// What `/api/scene` answers: the vehicles of a system of several and its World.
+    scene: Mutex<Option<String>>,
     pub frames: AtomicU64,
     pub malformed: AtomicU64,
     pub oversized: AtomicU64,
@@ -63,6 +65,22 @@ impl Hub {
         *self.viewers.lock().unwrap_or_else(|e| e.into_inner()) += 1;
         self.viewer_arrived.notify_all();
         (history, rx)
+    }
+
+    /// The vehicles the frames carry (`Frame::vehicles`, in this order) and the World's
+    /// scene (obstacles, rays; `NAME.world.json` without the collisions yet): `{"vehicles":
+    /// [...], "world": ...}`.
+    pub fn set_scene(&self, json: String) {
+        *self.scene.lock().unwrap_or_else(|e| e.into_inner()) = Some(json);
+    }
+
+    /// The scene set, or none: one vehicle, no World.
+    pub fn scene_json(&self) -> String {
+        self.scene
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clone()
+            .unwrap_or_else(|| r#"{"vehicles": [], "world": null}"#.to_string())
     }
 
     pub fn stats_json(&self) -> String {

@@ -7,7 +7,7 @@ use anyhow::{Result, anyhow};
 /// The most rows sent to the page: enough for 60 fps replay of a 10-minute run.
 pub const MAX_ROWS: usize = 50_000;
 /// The most values sent (rows × columns): systems of many vehicles are thinned further.
-pub const MAX_VALUES: usize = 1_200_000;
+pub const MAX_VALUES: usize = 2_000_000;
 
 /// A vehicle's columns, sent as `v<i>.<name>` for the i-th vehicle (0-based).
 const VEHICLE: [&str; 6] = REQUIRED;
@@ -17,7 +17,8 @@ const VEHICLE_REFERENCE: [&str; 3] = ["x_ref", "y_ref", "z_ref"];
 const AVOIDED: [&str; 4] = ["correction_x", "correction_y", "correction_z", "avoiding"];
 /// A World's per-slot outputs sent as `v<i>.<name>`; its rays `ray_j_k` as `v<i>.ray<j>`.
 const WORLD: [&str; 3] = ["collision", "clearance", "crashed"];
-const MAX_RAYS: usize = 8;
+/// The rays in use without a World file to say: ArduPilot's six, the World's default.
+pub const DEFAULT_RAYS: usize = 6;
 
 const REQUIRED: [&str; 6] = ["x", "y", "z", "phi", "theta", "psi"];
 const OPTIONAL: [(&str, &str); 8] = [
@@ -170,9 +171,9 @@ pub struct Replay {
 /// at most MAX_ROWS rows and MAX_VALUES values; and every vehicle of a system of several as `v<i>.x`,
 /// … (pose; its reference: the trajectory's with its number, or a shared component's
 /// `x_ref_<slot>`; its Avoidance's acceleration correction; its World collision and crash flags,
-/// clearance and rays: the slot `slots` gives it, else its number). The detailed vehicle's
+/// clearance and its first `rays` rays: the slot `slots` gives it, else its number). The detailed vehicle's
 /// reference is the first vehicle's when it has one.
-pub fn load_all(path: &Path, slots: &[(usize, String)]) -> Result<Replay> {
+pub fn load_all(path: &Path, slots: &[(usize, String)], rays: usize) -> Result<Replay> {
     let (header, text) = read(path)?;
     let header: Vec<&str> = header.iter().map(String::as_str).collect();
     let mut wanted = wanted(path, &header)?;
@@ -228,7 +229,8 @@ pub fn load_all(path: &Path, slots: &[(usize, String)]) -> Result<Replay> {
                     wanted.push((format!("v{i}.{n}"), c));
                 }
             }
-            for j in 1..=MAX_RAYS {
+            // Only the rays in use: the others always read the maximum range.
+            for j in 1..=rays {
                 if let Some(c) = ending(format!("ray_{j}_{slot}")) {
                     wanted.push((format!("v{i}.ray{j}"), c));
                 }
@@ -406,7 +408,7 @@ mod tests {
     use super::*;
 
     fn load(path: &Path) -> Result<Vec<(String, Vec<f64>)>> {
-        Ok(load_all(path, &[])?.columns)
+        Ok(load_all(path, &[], DEFAULT_RAYS)?.columns)
     }
 
     fn write(text: &str) -> tempfile::NamedTempFile {
@@ -477,7 +479,7 @@ mod tests {
             row.extend([format!("{}", (k == 2) as i32), format!("0.{k}")]);
         }
         let f = write(&format!("{}\n{}\n", header.join(","), row.join(",")));
-        let r = load_all(f.path(), &[]).unwrap();
+        let r = load_all(f.path(), &[], DEFAULT_RAYS).unwrap();
         let get = |n: &str| r.columns.iter().find(|(k, _)| k == n).map(|(_, v)| v[0]);
         assert_eq!(r.vehicles, ["plant_1", "plant_2", "plant_3"]);
         assert_eq!(get("v2.x"), Some(3.0));
@@ -487,12 +489,17 @@ mod tests {
         // The detailed pose is the first vehicle's.
         assert_eq!(get("x"), Some(1.0));
         // The World's own mapping wins over the numbers.
-        let r = load_all(f.path(), &[(3, "plant_1".into())]).unwrap();
+        let r = load_all(f.path(), &[(3, "plant_1".into())], DEFAULT_RAYS).unwrap();
         let get = |n: &str| r.columns.iter().find(|(k, _)| k == n).map(|(_, v)| v[0]);
         assert_eq!(get("v0.clearance"), Some(0.3));
         // One vehicle: no v-columns.
         let f = write("time,x,y,z,phi,theta,psi,omega[1]\n0,0,0,0,0,0,0,1\n");
-        assert!(load_all(f.path(), &[]).unwrap().vehicles.is_empty());
+        assert!(
+            load_all(f.path(), &[], DEFAULT_RAYS)
+                .unwrap()
+                .vehicles
+                .is_empty()
+        );
     }
 
     /// The Avoidance's correction beside the trajectory's reference, the World's crash flag
@@ -529,7 +536,7 @@ mod tests {
             row.extend([format!("{}", k - 1), format!("{k}.5"), "10".into()]);
         }
         let f = write(&format!("{}\n{}\n", header.join(","), row.join(",")));
-        let r = load_all(f.path(), &[]).unwrap();
+        let r = load_all(f.path(), &[], DEFAULT_RAYS).unwrap();
         let get = |n: &str| r.columns.iter().find(|(k, _)| k == n).map(|(_, v)| v[0]);
         assert_eq!(get("v0.x_ref"), Some(1.0));
         assert_eq!(get("v0.correction_x"), Some(0.5));
@@ -538,8 +545,16 @@ mod tests {
         assert_eq!(get("v0.crashed"), Some(0.0));
         assert_eq!(get("v1.crashed"), Some(1.0));
         assert_eq!(get("v1.ray1"), Some(2.5));
-        assert_eq!(get("v1.ray8"), Some(10.0));
         assert_eq!(get("v1.ray2"), None);
+        // Six rays in use (without a World file, ArduPilot's): ray 8 is not sent; with 8, it is.
+        assert_eq!(get("v1.ray8"), None);
+        let eight = load_all(f.path(), &[], 8).unwrap();
+        assert!(
+            eight
+                .columns
+                .iter()
+                .any(|(k, v)| k == "v1.ray8" && v[0] == 10.0)
+        );
         // The plots' reference is the first vehicle's original one.
         assert_eq!(get("x_ref"), Some(1.0));
 
@@ -558,7 +573,12 @@ mod tests {
         }
         let f = write(&format!("{}\n{}\n", header.join(","), row.join(",")));
         // The World's slots win over the numbers.
-        let r = load_all(f.path(), &[(2, "plant_1".into()), (1, "plant_2".into())]).unwrap();
+        let r = load_all(
+            f.path(),
+            &[(2, "plant_1".into()), (1, "plant_2".into())],
+            DEFAULT_RAYS,
+        )
+        .unwrap();
         let get = |n: &str| r.columns.iter().find(|(k, _)| k == n).map(|(_, v)| v[0]);
         assert_eq!(get("v0.x_ref"), Some(12.0));
         assert_eq!(get("v1.z_ref"), Some(31.0));

@@ -33,6 +33,9 @@ impl Observer for Pacing {
 /// unpaced run is never slowed).
 pub struct LiveView {
     pub hub: Arc<viewer::Hub>,
+    /// The vehicles of a system of several (none for one): their names and pose columns.
+    pub names: Vec<String>,
+    fleet: Vec<[usize; 6]>,
     pose: [usize; 6],
     omega: Option<[usize; 4]>,
     reference: Option<[usize; 4]>,
@@ -43,6 +46,26 @@ fn four(sim: &Simulation, names: [&str; 4]) -> Option<[usize; 4]> {
     sim.columns_of(&names).and_then(|(_, c)| c.try_into().ok())
 }
 
+const POSE: [&str; 6] = ["x", "y", "z", "phi", "theta", "psi"];
+
+/// The vehicles of a system of several, as the replay finds them: every FMU with a whole
+/// pose and rotor speeds, in the order of the FMUs; none when there is only one.
+fn fleet(sim: &Simulation) -> Vec<(String, [usize; 6])> {
+    let found: Vec<(String, [usize; 6])> = sim
+        .slaves
+        .iter()
+        .filter(|s| sim.column(&format!("{}.omega[1]", s.name)).is_some())
+        .filter_map(|s| {
+            let cols: Option<Vec<usize>> = POSE
+                .iter()
+                .map(|n| sim.column(&format!("{}.{n}", s.name)))
+                .collect();
+            Some((s.name.clone(), cols?.try_into().ok()?))
+        })
+        .collect();
+    if found.len() < 2 { Vec::new() } else { found }
+}
+
 impl LiveView {
     /// The columns to show, and the look of the vehicle (from the plant's FMU, with the
     /// arm and thrust coefficient this run uses).
@@ -50,12 +73,20 @@ impl LiveView {
         sim: &mut Simulation,
         plant_fmu: Option<&std::path::Path>,
     ) -> Result<(LiveView, viewer::Look)> {
-        let (plant, pose) = sim
-            .columns_of(&["x", "y", "z", "phi", "theta", "psi"])
-            .ok_or_else(|| {
-                anyhow!("--view needs a component with outputs x, y, z, phi, theta, psi")
-            })?;
-        let pose: [usize; 6] = pose.try_into().map_err(|_| anyhow!("pose columns"))?;
+        let (plant, pose) = sim.columns_of(&POSE).ok_or_else(|| {
+            anyhow!("--view needs a component with outputs x, y, z, phi, theta, psi")
+        })?;
+        let mut pose: [usize; 6] = pose.try_into().map_err(|_| anyhow!("pose columns"))?;
+        let (names, fleet): (Vec<String>, Vec<[usize; 6]>) = fleet(sim).into_iter().unzip();
+        let mut omega = four(sim, ["omega[1]", "omega[2]", "omega[3]", "omega[4]"]);
+        // The detailed vehicle is the first of a fleet, as in a replay.
+        if let (Some(first), Some(cols)) = (names.first(), fleet.first()) {
+            pose = *cols;
+            omega = (1..=4)
+                .map(|i| sim.column(&format!("{first}.omega[{i}]")))
+                .collect::<Option<Vec<usize>>>()
+                .and_then(|c| c.try_into().ok());
+        }
         let mut look = match plant_fmu {
             Some(f) => viewer::look_from_fmu(f)?,
             None => viewer::Look::default(),
@@ -75,8 +106,10 @@ impl LiveView {
         }
         let view = LiveView {
             hub: Arc::new(viewer::Hub::default()),
+            names,
+            fleet,
             pose,
-            omega: four(sim, ["omega[1]", "omega[2]", "omega[3]", "omega[4]"]),
+            omega,
             reference: four(sim, ["x_ref", "y_ref", "z_ref", "psi_ref"]),
             limiter: RateLimiter::new(INTERVAL),
         };
@@ -95,6 +128,7 @@ impl LiveView {
                 omega: self.omega.map(|c| c.map(|i| row[i])).unwrap_or([0.0; 4]),
             },
             reference: self.reference.map(|c| c.map(|i| row[i])),
+            vehicles: self.fleet.iter().map(|c| c.map(|i| row[i])).collect(),
         });
     }
 }

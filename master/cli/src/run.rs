@@ -419,6 +419,12 @@ pub fn command(args: RunArgs) -> Outcome {
             source: p.label.clone(),
             hub: std::sync::Arc::clone(&view.hub),
         };
+        // The page draws every vehicle of a fleet, and the World's obstacles and rays.
+        let world = worlds
+            .first()
+            .map(|w| serde_json::json!({"scene": w.scene, "collisions": [], "crashes": []}));
+        view.hub
+            .set_scene(serde_json::json!({"vehicles": view.names, "world": world}).to_string());
         let s = viewer::Server::start(&options, content, look)?;
         say!("quadfmu viewer (live): {}", s.url);
         if args.wait {

@@ -13,6 +13,8 @@ export interface Frame {
   estimate?: { position: [number, number, number]; attitude: [number, number, number] };
   /** The wind velocity at the vehicle (inertial, m/s), when the results have it. */
   wind?: [number, number, number];
+  /** Live, a system of several: every vehicle's x, y, z, phi, theta, psi. */
+  vehicles?: number[][];
 }
 
 export class Series {
@@ -131,6 +133,22 @@ export class Series {
         };
       })
       .filter((t) => t.x && t.y && t.z && t.phi && t.theta && t.psi);
+  }
+
+  /** Tracks for `names` that live frames fill (`pushPoses`): poses only. */
+  static emptyTracks(names: string[]): Track[] {
+    return names.map((name) => ({
+      name, x: [], y: [], z: [], phi: [], theta: [], psi: [],
+      collision: null, clearance: null, crashed: null, reference: null, correction: null, avoiding: null, rays: null,
+    }));
+  }
+
+  /** One live frame's poses (x, y, z, phi, theta, psi per vehicle) onto `tracks`. */
+  static pushPoses(tracks: Track[], poses: number[][]): void {
+    tracks.forEach((t, k) => {
+      const p = poses[k] ?? [NaN, NaN, NaN, NaN, NaN, NaN];
+      [t.x, t.y, t.z, t.phi, t.theta, t.psi].forEach((v, j) => v.push(p[j]));
+    });
   }
 
   static fromColumns(c: Record<string, number[]>): Series {

@@ -96,8 +96,26 @@ class Viewer {
     return pts;
   }
 
+  /** Live, a system of several: the vehicles the frames carry, and its World. */
+  private live: { names: string[]; world: WorldFile | null } = { names: [], world: null };
+
+  setLiveScene(names: string[], world: WorldFile | null): void {
+    this.live = { names, world };
+  }
+
   /** Live: one more frame; playback follows the newest one. */
   append(frame: Frame): void {
+    // The series starts over when time goes back: so do the other vehicles' tracks.
+    if (this.series.length && frame.time < this.series.time[this.series.length - 1]) this.fleet?.clearTracks();
+    if (frame.vehicles && this.live.names.length > 1) {
+      if (this.fleet) Series.pushPoses(this.fleet.tracks, frame.vehicles);
+      else {
+        // Built on the first frame, so that the cameras take in where the vehicles are.
+        const tracks = Series.emptyTracks(this.live.names);
+        Series.pushPoses(tracks, frame.vehicles);
+        this.setFleet(new Fleet(this.info.l, tracks, this.live.world, (t) => this.series.indexAt(t)));
+      }
+    }
     this.series.push(frame);
     this.ready = true;
     this.time = frame.time;
@@ -176,6 +194,7 @@ class Viewer {
       this.lastTrailRebuild = now;
       this.scene.setTrail(this.points(s.length));
       this.updatePath();
+      this.fleet?.refreshTrails();
     }
     this.scene.showTrailUpTo(s.indexAt(this.time));
   }
@@ -408,6 +427,9 @@ async function start(): Promise<void> {
     viewer.setSeries(series);
     viewer.play();
   } else {
+    // A system of several run by quadfmu run --view: its vehicles and World.
+    const scene = (await (await fetch("api/scene")).json()) as { vehicles: string[]; world: WorldFile | null };
+    viewer.setLiveScene(scene.vehicles ?? [], scene.world);
     const events = new EventSource("api/live");
     events.onmessage = (e) => viewer.append(JSON.parse(e.data) as Frame);
   }

@@ -222,14 +222,32 @@ export class Fleet {
   }
 
   private trail(t: Track, colour: THREE.Color): THREE.Line {
+    const line = new THREE.Line(this.trailGeometry(t), new THREE.LineBasicMaterial({ color: colour }));
+    line.frustumCulled = false;
+    this.group.add(line);
+    return line;
+  }
+
+  private trailGeometry(t: Track): THREE.BufferGeometry {
     // At most ~2000 points a trail: many vehicles stay cheap to draw.
     this.step = Math.max(1, Math.ceil(t.x.length / 2000));
     const pts: THREE.Vector3[] = [];
     for (let i = 0; i < t.x.length; i += this.step) pts.push(new THREE.Vector3(t.x[i], t.y[i], t.z[i]));
-    const line = new THREE.Line(new THREE.BufferGeometry().setFromPoints(pts), new THREE.LineBasicMaterial({ color: colour }));
-    line.frustumCulled = false;
-    this.group.add(line);
-    return line;
+    return new THREE.BufferGeometry().setFromPoints(pts);
+  }
+
+  /** Live: the tracks have grown; the trails take in the new samples. */
+  refreshTrails(): void {
+    this.trails.forEach((line, k) => {
+      line.geometry.dispose();
+      line.geometry = this.trailGeometry(this.tracks[k]);
+    });
+  }
+
+  /** Live: the run started over (time went back); the tracks start empty again. */
+  clearTracks(): void {
+    for (const t of this.tracks) for (const v of [t.x, t.y, t.z, t.phi, t.theta, t.psi]) v.length = 0;
+    this.refreshTrails();
   }
 
   private obstacle(o: Obstacle): THREE.Mesh {

@@ -596,7 +596,7 @@ describe("the swap scenario: eight vehicles from one Swarm", () => {
     await page.screenshot({ path: path.join(RESULTS, "viewer-swarm-swap.png") });
   });
 
-  it("shows quadfmu run --view of it live", async (t) => {
+  it("shows quadfmu run --view of it live, every vehicle", async (t) => {
     const live = await start(["run", "target/fmu/SwarmSwap.ssp", "--view", "--wait", "--port", "0", "--stop", "1", "--quiet",
       "--out", path.join(work, "swap-live.csv"), "--record", "plant_1.*"], /quadfmu viewer \(live\): (http:\/\/\S+)/);
     t.after(() => stop(live.child));
@@ -604,7 +604,15 @@ describe("the swap scenario: eight vehicles from one Swarm", () => {
     t.after(() => page.close());
     const s = await until(page, "s => s.time > 0.5");
     assert.equal(s.mode, "live");
+    // Every vehicle, each with its trail, on the circle of 4 m; the detailed drone is vehicle 1.
+    await page.waitForFunction(() => window.quadfmu.vehicles().every((v) => v.trail > 1), null, { timeout: 0, polling: 50 });
+    const vehicles = await page.evaluate(() => window.quadfmu.vehicles());
+    assert.deepEqual(vehicles.map((v) => v.name), names);
+    for (const v of vehicles) assert.ok(Math.abs(Math.hypot(v.position[0], v.position[1]) - 4) < 0.2, `${v.name} at ${v.position}`);
+    const now = await page.evaluate(() => window.quadfmu.state());
+    near(vehicles[0].position, now.position, "the detailed drone is vehicle 1", 0.05);
     assert.deepEqual(errors, []);
+    await page.screenshot({ path: path.join(RESULTS, "viewer-swarm-swap-live.png") });
   });
 });
 
