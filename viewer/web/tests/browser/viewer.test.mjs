@@ -192,10 +192,13 @@ describe("replay of a formation of nine among obstacles", () => {
 
   before(async () => {
     const file = path.join(work, "formation.csv");
-    const printed = execFileSync(QUADFMU, ["run", path.join(ROOT, "target/fmu/FormationWorld.ssp"), "--quiet", "--out", file], { cwd: ROOT }).toString();
+    // Contact on: the World also marks vehicle 9's hit on the crate a crash (it flies on).
+    const printed = execFileSync(QUADFMU, ["run", path.join(ROOT, "target/fmu/FormationWorld.ssp"), "--quiet", "--out", file,
+      "--set", "world.contact=true"], { cwd: ROOT }).toString();
     assert.match(printed, /world: 2 collision\(s\)/);
     world = JSON.parse(readFileSync(path.join(work, "formation.world.json"), "utf8"));
-    csv = readColumns(file, ["time", ...names.flatMap((n) => ["x", "y", "z"].map((a) => `${n}.${a}`)), "world.collision_9", "world.clearance_9"]);
+    csv = readColumns(file, ["time", ...names.flatMap((n) => ["x", "y", "z"].map((a) => `${n}.${a}`)), "world.collision_9", "world.clearance_9",
+      "world.crashed_9"]);
     server = await start(["view", file, "--port", "0"], /quadfmu viewer: (http:\/\/\S+)/);
     browser = await launch();
     ({ page, errors } = await openViewer(browser, server.url));
@@ -263,6 +266,31 @@ describe("replay of a formation of nine among obstacles", () => {
     await framesDrawn(page);
     await page.screenshot({ path: path.join(RESULTS, "viewer_formation_top.png") });
     await page.click('#camera-modes button[data-camera="orbit"]');
+  });
+
+  it("draws a crashed vehicle grey and counts the crashes", async () => {
+    const [crash] = world.crashes;
+    assert.equal(crash.vehicle, "plant_9");
+    const crashedAt = csv.time[csv["world.crashed_9"].findIndex((c) => c === 1)];
+    assert.ok(Math.abs(crashedAt - crash.time) < 1e-9, `${crashedAt} vs ${crash.time}`);
+    // Without the rays, the crashed vehicle stands out.
+    await page.evaluate(() => window.quadfmu.setRays(false));
+    for (const [when, expect] of [[crashedAt - 0.3, false], [crashedAt + 0.3, true]]) {
+      await page.evaluate((t) => window.quadfmu.seek(t), when);
+      await framesDrawn(page);
+      const vehicles = await page.evaluate(() => window.quadfmu.vehicles());
+      assert.equal(vehicles[8].crashed, expect, `plant_9 at ${when}`);
+      assert.equal(vehicles[8].body === "#5a5a5a", expect, `plant_9's body ${vehicles[8].body}`);
+      assert.equal(vehicles[8].crashMark, expect, "the cross above plant_9");
+      assert.ok(vehicles.slice(0, 8).every((v) => !v.crashed && v.body !== "#5a5a5a"));
+      // The detailed drone is vehicle 1, which does not crash.
+      assert.equal(await page.evaluate(() => window.quadfmu.crashedDrawn()), false);
+      const hud = await page.evaluate(() => document.getElementById("hud").textContent);
+      assert.match(hud, expect ? /crashes +1 so far: plant_9/ : /crashes +0 so far/);
+    }
+    assert.deepEqual(errors, []);
+    await page.screenshot({ path: path.join(RESULTS, "viewer-crash.png") });
+    await page.evaluate(() => window.quadfmu.setRays(true));
   });
 });
 
@@ -395,13 +423,15 @@ function turn([phi, theta, psi], v) {
 
 const near = (a, b, what, eps = 1e-9) => a.forEach((v, i) => assert.ok(Math.abs(v - b[i]) < eps, `${what}: ${a} vs ${b}`));
 
-describe("replay of the avoidance among obstacles: rays, corrections, crashes", () => {
+describe("replay of the avoidance among obstacles: rays and corrections", () => {
   let browser, server, run, page, errors;
   const names = Array.from({ length: 9 }, (_, k) => `plant_${k + 1}`);
 
   before(async () => {
     // 3 s: vehicle 9's Avoidance acts from 1.5 s, steering it round the crate.
-    run = shortRun("FormationWorldAvoid", "avoid", 3, ["trajectory_?.?_ref", "avoidance_?.correction_?", "avoidance_?.avoiding"].flatMap((p) => ["--record", p]));
+    // Contact on: a crash would be marked (there is none).
+    const record = ["trajectory_?.?_ref", "avoidance_?.correction_?", "avoidance_?.avoiding"].flatMap((p) => ["--record", p]);
+    run = shortRun("FormationWorldAvoid", "avoid", 3, [...record, "--set", "world.contact=true"]);
     server = await start(["view", run.file, "--port", "0"], /quadfmu viewer: (http:\/\/\S+)/);
     browser = await launch();
     ({ page, errors } = await openViewer(browser, server.url));
@@ -506,7 +536,8 @@ describe("replay of the avoidance among obstacles: rays, corrections, crashes", 
     assert.ok(markers[8].correction, "vehicle 9's arrow is drawn");
     const hud = await page.evaluate(() => document.getElementById("hud").textContent);
     assert.match(hud, /avoiding +\d+ now: .*plant_9.*largest correction \d+\.\d\d m\/s²/);
-    // No vehicle crashes where the Avoidance acts.
+    // No vehicle crashes where the Avoidance acts, contact on.
+    assert.deepEqual(run.world.crashes, []);
     assert.ok(vehicles.every((v) => !v.crashed));
     assert.match(hud, /crashes +0 so far/);
     const legend = await page.evaluate(() => document.getElementById("legend").innerText);
@@ -516,35 +547,6 @@ describe("replay of the avoidance among obstacles: rays, corrections, crashes", 
     await framesDrawn(page);
     await page.screenshot({ path: path.join(RESULTS, "viewer-avoidance-rays.png") });
     await page.click('#camera-modes [data-camera="orbit"]');
-  });
-
-  it("draws a crashed vehicle grey and counts the crashes", async (t) => {
-    // The unfiltered formation with contact on: vehicle 9 flies into the crate at 2.46 s, hard.
-    const crashed = shortRun("FormationWorld", "crash", 3, ["--set", "world.contact=true"]);
-    const [crash] = crashed.world.crashes;
-    assert.equal(crash.vehicle, "plant_9");
-    const other = await start(["view", crashed.file, "--port", "0"], /quadfmu viewer: (http:\/\/\S+)/);
-    t.after(() => stop(other.child));
-    const { page, errors } = await openViewer(browser, other.url);
-    t.after(() => page.close());
-    // Without the rays, the crashed vehicle stands out.
-    await page.evaluate(() => { window.quadfmu.pause(); window.quadfmu.setRays(false); });
-    const crashedAt = crashed.csv.time[crashed.csv["world.crashed_9"].findIndex((c) => c === 1)];
-    for (const [when, expect] of [[crashedAt - 0.3, false], [crashedAt + 0.3, true]]) {
-      await page.evaluate((t) => window.quadfmu.seek(t), when);
-      await framesDrawn(page);
-      const vehicles = await page.evaluate(() => window.quadfmu.vehicles());
-      assert.equal(vehicles[8].crashed, expect, `plant_9 at ${when}`);
-      assert.equal(vehicles[8].body === "#5a5a5a", expect, `plant_9's body ${vehicles[8].body}`);
-      assert.equal(vehicles[8].crashMark, expect, "the cross above plant_9");
-      assert.ok(vehicles.slice(0, 8).every((v) => !v.crashed && v.body !== "#5a5a5a"));
-      // The detailed drone is vehicle 1, which does not crash.
-      assert.equal(await page.evaluate(() => window.quadfmu.crashedDrawn()), false);
-      const hud = await page.evaluate(() => document.getElementById("hud").textContent);
-      assert.match(hud, expect ? /crashes +1 so far: plant_9/ : /crashes +0 so far/);
-    }
-    assert.deepEqual(errors, []);
-    await page.screenshot({ path: path.join(RESULTS, "viewer-crash.png") });
   });
 });
 
