@@ -232,7 +232,7 @@ class Viewer {
         text += `\ncollisions ${begun.length} of ${this.fleet.world.collisions.length} so far`;
         if (hits.length) text += `   now: ${hits.join(", ")}`;
         text += `\ncrashes   ${crashed.length} so far`;
-        if (crashed.length) text += `: ${crashed.join(", ")} (grey)`;
+        if (crashed.length) text += `: ${crashed.join(", ")} (grey, red cross)`;
         const last = begun[begun.length - 1];
         if (last) text += `\n  last: ${last.vehicle} with ${last.with} at ${last.start.toFixed(3)} s (red sphere)`;
       }

@@ -90,8 +90,8 @@ export class Fleet {
   readonly trails: THREE.Line[] = [];
   readonly obstacles: THREE.Mesh[] = [];
   readonly markers: { mesh: THREE.Mesh; collision: Collision }[] = [];
-  /** Every vehicle's rays as one set of segments (and a dot where each hit), drawn when
-   * `raysVisible`; the rays as last drawn. */
+  /** Every vehicle's rays as one set of segments (and a dot where each hit), drawn while
+   * the group is visible; `drawnRays`: the rays as last drawn (for the page API). */
   readonly rays = new THREE.Group();
   private rayLines: THREE.LineSegments;
   private rayHits: THREE.Points;
