@@ -7,11 +7,18 @@ use anyhow::{Result, anyhow};
 /// The most rows sent to the page: enough for 60 fps replay of a 10-minute run.
 pub const MAX_ROWS: usize = 50_000;
 /// The most values sent (rows × columns): systems of many vehicles are thinned further.
-pub const MAX_VALUES: usize = 1_200_000;
+pub const MAX_VALUES: usize = 2_000_000;
 
 /// A vehicle's columns, sent as `v<i>.<name>` for the i-th vehicle (0-based).
 const VEHICLE: [&str; 6] = REQUIRED;
 const VEHICLE_REFERENCE: [&str; 3] = ["x_ref", "y_ref", "z_ref"];
+/// What an Avoidance filter does to the reference: it passes the positions on and corrects
+/// the acceleration (docs/avoidance.md); sent as `v<i>.correction_x`, …, `v<i>.avoiding`.
+const AVOIDED: [&str; 4] = ["correction_x", "correction_y", "correction_z", "avoiding"];
+/// A World's per-slot outputs sent as `v<i>.<name>`; its rays `ray_j_k` as `v<i>.ray<j>`.
+const WORLD: [&str; 3] = ["collision", "clearance", "crashed"];
+/// The rays in use without a World file to say: ArduPilot's six, the World's default.
+pub const DEFAULT_RAYS: usize = 6;
 
 const REQUIRED: [&str; 6] = ["x", "y", "z", "phi", "theta", "psi"];
 const OPTIONAL: [(&str, &str); 8] = [
@@ -99,6 +106,60 @@ fn number(instance: &str) -> Option<&str> {
         .filter(|k| !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()))
 }
 
+/// Whether `instance` is an Avoidance filter (it says when it is `avoiding`).
+fn is_avoidance(header: &[&str], instance: &str) -> bool {
+    header.contains(&format!("{instance}.avoiding").as_str())
+}
+
+/// The columns `names` of the first instance numbered `k` that `accept`s, in the order
+/// of the columns.
+fn numbered(
+    header: &[&str],
+    k: &str,
+    names: &[&str],
+    accept: impl Fn(&str) -> bool,
+) -> Option<Vec<usize>> {
+    header.iter().find_map(|h| {
+        let (instance, _) = h.rsplit_once('.')?;
+        if number(instance) != Some(k) || !accept(instance) {
+            return None;
+        }
+        names
+            .iter()
+            .map(|n| {
+                let full = format!("{instance}.{n}");
+                header.iter().position(|h| *h == full)
+            })
+            .collect()
+    })
+}
+
+/// Vehicle k's own reference: `x_ref, y_ref, z_ref` of its trajectory (an instance
+/// numbered k), not the Avoidance's pass-through of it.
+fn numbered_reference(header: &[&str], k: &str) -> Option<Vec<usize>> {
+    numbered(header, k, &VEHICLE_REFERENCE, |i| !is_avoidance(header, i))
+}
+
+/// Vehicle k's Avoidance filter's acceleration correction and `avoiding` flag.
+fn avoidance_of(header: &[&str], k: &str) -> Option<Vec<usize>> {
+    numbered(header, k, &AVOIDED, |i| is_avoidance(header, i))
+}
+
+/// The reference a shared component (a Swarm) gives the vehicle in `slot`:
+/// `x_ref_<slot>`, … of one instance.
+fn shared_reference(header: &[&str], slot: &str) -> Option<Vec<usize>> {
+    header.iter().find_map(|h| {
+        let instance = h.strip_suffix(&format!(".x_ref_{slot}"))?;
+        VEHICLE_REFERENCE
+            .iter()
+            .map(|n| {
+                let full = format!("{instance}.{n}_{slot}");
+                header.iter().position(|h| *h == full)
+            })
+            .collect()
+    })
+}
+
 /// A replay: the columns the page plays, and the vehicles among them (`v<i>.*`).
 pub struct Replay {
     pub columns: Vec<(String, Vec<f64>)>,
@@ -108,9 +169,11 @@ pub struct Replay {
 /// Reads `path`: `time`, the pose (required), rotor speeds and reference (when present),
 /// the estimate and the wind (when there are), thinned evenly (first and last row kept) to
 /// at most MAX_ROWS rows and MAX_VALUES values; and every vehicle of a system of several as `v<i>.x`,
-/// … (pose; the reference of the trajectory with its number; its World collision flag and
-/// clearance: the slot `slots` gives it, else its number).
-pub fn load_all(path: &Path, slots: &[(usize, String)]) -> Result<Replay> {
+/// … (pose; its reference: the trajectory's with its number, or a shared component's
+/// `x_ref_<slot>`; its Avoidance's acceleration correction; its World collision and crash flags,
+/// clearance and its first `rays` rays: the slot `slots` gives it, else its number). The detailed vehicle's
+/// reference is the first vehicle's when it has one.
+pub fn load_all(path: &Path, slots: &[(usize, String)], rays: usize) -> Result<Replay> {
     let (header, text) = read(path)?;
     let header: Vec<&str> = header.iter().map(String::as_str).collect();
     let mut wanted = wanted(path, &header)?;
@@ -137,36 +200,55 @@ pub fn load_all(path: &Path, slots: &[(usize, String)]) -> Result<Replay> {
             wanted.push((format!("v{i}.{n}"), exact(format!("{v}.{n}")).unwrap_or(0)));
         }
         let k = number(v);
-        if let Some(k) = k {
-            let reference: Option<Vec<usize>> = VEHICLE_REFERENCE
-                .iter()
-                .map(|n| {
-                    header.iter().position(|h| {
-                        h.rsplit_once('.')
-                            .is_some_and(|(i, m)| m == *n && number(i) == Some(k))
-                    })
-                })
-                .collect();
-            if let Some(cols) = reference {
-                wanted.extend(
-                    VEHICLE_REFERENCE
-                        .iter()
-                        .zip(cols)
-                        .map(|(n, c)| (format!("v{i}.{n}"), c)),
-                );
-            }
-        }
         let slot = slots
             .iter()
             .find(|(_, name)| name == v)
             .map(|(s, _)| s.to_string())
             .or(k.map(str::to_string));
+        let send = |wanted: &mut Vec<(String, usize)>, names: &[&str], cols: Vec<usize>| {
+            wanted.extend(
+                names
+                    .iter()
+                    .zip(cols)
+                    .map(|(n, c)| (format!("v{i}.{n}"), c)),
+            );
+        };
+        let avoidance = k.and_then(|k| avoidance_of(&header, k));
+        let reference = k
+            .and_then(|k| numbered_reference(&header, k))
+            .or_else(|| slot.as_deref().and_then(|s| shared_reference(&header, s)));
+        if let Some(cols) = reference {
+            send(&mut wanted, &VEHICLE_REFERENCE, cols);
+        }
+        if let Some(cols) = avoidance {
+            send(&mut wanted, &AVOIDED, cols);
+        }
         if let Some(slot) = slot {
-            for n in ["collision", "clearance"] {
+            for n in WORLD {
                 if let Some(c) = ending(format!("{n}_{slot}")) {
                     wanted.push((format!("v{i}.{n}"), c));
                 }
             }
+            // Only the rays in use: the others always read the maximum range.
+            for j in 1..=rays {
+                if let Some(c) = ending(format!("ray_{j}_{slot}")) {
+                    wanted.push((format!("v{i}.ray{j}"), c));
+                }
+            }
+        }
+    }
+    // The plots' reference is the detailed (first) vehicle's, wherever it comes from.
+    for n in VEHICLE_REFERENCE {
+        let Some(c) = wanted
+            .iter()
+            .find(|(w, _)| *w == format!("v0.{n}"))
+            .map(|w| w.1)
+        else {
+            continue;
+        };
+        match wanted.iter_mut().find(|(w, _)| w == n) {
+            Some(w) => w.1 = c,
+            None => wanted.push((n.to_string(), c)),
         }
     }
     let max_rows = (MAX_VALUES / wanted.len().max(1)).clamp(1000, MAX_ROWS);
@@ -326,7 +408,7 @@ mod tests {
     use super::*;
 
     fn load(path: &Path) -> Result<Vec<(String, Vec<f64>)>> {
-        Ok(load_all(path, &[])?.columns)
+        Ok(load_all(path, &[], DEFAULT_RAYS)?.columns)
     }
 
     fn write(text: &str) -> tempfile::NamedTempFile {
@@ -397,7 +479,7 @@ mod tests {
             row.extend([format!("{}", (k == 2) as i32), format!("0.{k}")]);
         }
         let f = write(&format!("{}\n{}\n", header.join(","), row.join(",")));
-        let r = load_all(f.path(), &[]).unwrap();
+        let r = load_all(f.path(), &[], DEFAULT_RAYS).unwrap();
         let get = |n: &str| r.columns.iter().find(|(k, _)| k == n).map(|(_, v)| v[0]);
         assert_eq!(r.vehicles, ["plant_1", "plant_2", "plant_3"]);
         assert_eq!(get("v2.x"), Some(3.0));
@@ -407,12 +489,101 @@ mod tests {
         // The detailed pose is the first vehicle's.
         assert_eq!(get("x"), Some(1.0));
         // The World's own mapping wins over the numbers.
-        let r = load_all(f.path(), &[(3, "plant_1".into())]).unwrap();
+        let r = load_all(f.path(), &[(3, "plant_1".into())], DEFAULT_RAYS).unwrap();
         let get = |n: &str| r.columns.iter().find(|(k, _)| k == n).map(|(_, v)| v[0]);
         assert_eq!(get("v0.clearance"), Some(0.3));
         // One vehicle: no v-columns.
         let f = write("time,x,y,z,phi,theta,psi,omega[1]\n0,0,0,0,0,0,0,1\n");
-        assert!(load_all(f.path(), &[]).unwrap().vehicles.is_empty());
+        assert!(
+            load_all(f.path(), &[], DEFAULT_RAYS)
+                .unwrap()
+                .vehicles
+                .is_empty()
+        );
+    }
+
+    /// The Avoidance's correction beside the trajectory's reference, the World's crash flag
+    /// and rays per slot; a Swarm's `x_ref_k` as the reference of the vehicle in slot k.
+    #[test]
+    fn sends_avoidance_rays_crashes_and_shared_references() {
+        let mut header = vec!["time".to_string()];
+        let mut row = vec!["0".to_string()];
+        for k in 1..=2 {
+            for n in ["x", "y", "z", "phi", "theta", "psi", "omega[1]"] {
+                header.push(format!("plant_{k}.{n}"));
+                row.push(format!("{k}"));
+            }
+            // The Avoidance comes first (its x_ref 9 would be a pass-through): the
+            // trajectory's reference is the one sent.
+            let avoidance = [
+                "x_ref",
+                "y_ref",
+                "z_ref",
+                "correction_x",
+                "correction_y",
+                "correction_z",
+                "avoiding",
+            ];
+            header.extend(avoidance.map(|n| format!("avoidance_{k}.{n}")));
+            row.extend(["9", "9", "9", "0.5", "0.6", "0.7", "1"].map(String::from));
+            header.extend(["x_ref", "y_ref", "z_ref"].map(|n| format!("trajectory_{k}.{n}")));
+            row.extend(["1", "2", "3"].map(String::from));
+            header.extend([
+                format!("world.crashed_{k}"),
+                format!("world.ray_1_{k}"),
+                format!("world.ray_8_{k}"),
+            ]);
+            row.extend([format!("{}", k - 1), format!("{k}.5"), "10".into()]);
+        }
+        let f = write(&format!("{}\n{}\n", header.join(","), row.join(",")));
+        let r = load_all(f.path(), &[], DEFAULT_RAYS).unwrap();
+        let get = |n: &str| r.columns.iter().find(|(k, _)| k == n).map(|(_, v)| v[0]);
+        assert_eq!(get("v0.x_ref"), Some(1.0));
+        assert_eq!(get("v0.correction_x"), Some(0.5));
+        assert_eq!(get("v1.correction_z"), Some(0.7));
+        assert_eq!(get("v1.avoiding"), Some(1.0));
+        assert_eq!(get("v0.crashed"), Some(0.0));
+        assert_eq!(get("v1.crashed"), Some(1.0));
+        assert_eq!(get("v1.ray1"), Some(2.5));
+        assert_eq!(get("v1.ray2"), None);
+        // Six rays in use (without a World file, ArduPilot's): ray 8 is not sent; with 8, it is.
+        assert_eq!(get("v1.ray8"), None);
+        let eight = load_all(f.path(), &[], 8).unwrap();
+        assert!(
+            eight
+                .columns
+                .iter()
+                .any(|(k, v)| k == "v1.ray8" && v[0] == 10.0)
+        );
+        // The plots' reference is the first vehicle's original one.
+        assert_eq!(get("x_ref"), Some(1.0));
+
+        // A Swarm: no reference of a vehicle's own, one output per slot.
+        let mut header = vec!["time".to_string()];
+        let mut row = vec!["0".to_string()];
+        for k in 1..=2 {
+            for n in ["x", "y", "z", "phi", "theta", "psi", "omega[1]"] {
+                header.push(format!("plant_{k}.{n}"));
+                row.push("0".into());
+            }
+        }
+        for k in 1..=2 {
+            header.extend(["x_ref", "y_ref", "z_ref"].map(|n| format!("swarm.{n}_{k}")));
+            row.extend(["1", "2", "3"].map(|v| format!("{v}{k}")));
+        }
+        let f = write(&format!("{}\n{}\n", header.join(","), row.join(",")));
+        // The World's slots win over the numbers.
+        let r = load_all(
+            f.path(),
+            &[(2, "plant_1".into()), (1, "plant_2".into())],
+            DEFAULT_RAYS,
+        )
+        .unwrap();
+        let get = |n: &str| r.columns.iter().find(|(k, _)| k == n).map(|(_, v)| v[0]);
+        assert_eq!(get("v0.x_ref"), Some(12.0));
+        assert_eq!(get("v1.z_ref"), Some(31.0));
+        assert_eq!(get("y_ref"), Some(22.0));
+        assert_eq!(get("v0.avoiding"), None);
     }
 
     /// RFC 4180: fmpy's quoted header, and a text column whose comma and quotes do not

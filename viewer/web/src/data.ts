@@ -13,6 +13,8 @@ export interface Frame {
   estimate?: { position: [number, number, number]; attitude: [number, number, number] };
   /** The wind velocity at the vehicle (inertial, m/s), when the results have it. */
   wind?: [number, number, number];
+  /** Live, a system of several: every vehicle's x, y, z, phi, theta, psi. */
+  vehicles?: number[][];
 }
 
 export class Series {
@@ -108,6 +110,8 @@ export class Series {
 
   /** The vehicles of a system of several (`v<i>.*` columns), named as `names`. */
   static tracks(c: Record<string, number[]>, names: string[]): Track[] {
+    // Columns that come together or not at all: null when one is missing (or none is there).
+    const all = (cols: (number[] | undefined)[]) => (cols.length && cols.every((v) => v) ? (cols as number[][]) : null);
     return names
       .map((name, i) => {
         const col = (n: string) => c[`v${i}.${n}`];
@@ -121,9 +125,30 @@ export class Series {
           psi: col("psi"),
           collision: col("collision") ?? null,
           clearance: col("clearance") ?? null,
+          crashed: col("crashed") ?? null,
+          reference: all(["x_ref", "y_ref", "z_ref"].map(col)),
+          correction: all(["correction_x", "correction_y", "correction_z"].map(col)),
+          avoiding: col("avoiding") ?? null,
+          rays: all([1, 2, 3, 4, 5, 6, 7, 8].map((j) => col(`ray${j}`)).filter((r) => r)),
         };
       })
       .filter((t) => t.x && t.y && t.z && t.phi && t.theta && t.psi);
+  }
+
+  /** Tracks for `names` that live frames fill (`pushPoses`): poses only. */
+  static emptyTracks(names: string[]): Track[] {
+    return names.map((name) => ({
+      name, x: [], y: [], z: [], phi: [], theta: [], psi: [],
+      collision: null, clearance: null, crashed: null, reference: null, correction: null, avoiding: null, rays: null,
+    }));
+  }
+
+  /** One live frame's poses (x, y, z, phi, theta, psi per vehicle) onto `tracks`. */
+  static pushPoses(tracks: Track[], poses: number[][]): void {
+    tracks.forEach((t, k) => {
+      const p = poses[k] ?? [NaN, NaN, NaN, NaN, NaN, NaN];
+      [t.x, t.y, t.z, t.phi, t.theta, t.psi].forEach((v, j) => v.push(p[j]));
+    });
   }
 
   static fromColumns(c: Record<string, number[]>): Series {

@@ -2,8 +2,12 @@
 // the plots. `window.quadfmu` is a small page API for scripts and tests:
 //   state() → {time, position, attitude, omega, estimate, wind, mode, ready}
 //   seek(t), play(), pause(), setSpeed(f), fps(), frames(), hubs(), plotPoints(),
-//   vehicles() → [{name, colour, position, attitude, collision, clearance, trail}],
-//   obstacles() → [{name, position}], collisions() → [{vehicle, with, start, visible, position}]
+//   vehicles() → [{name, colour, position, attitude, collision, clearance, crashed, reference,
+//     correction, avoiding, rays, body, trail}], rays() → {visible, directions, maxRange, vehicles},
+//   setRays(on), referenceMarkers() → [{reference, correction}], crashedDrawn(), obstacles() → [{name, position}],
+//   collisions() → [{vehicle, with, start, visible, position}]
+
+import * as THREE from "three";
 
 import { type Frame, Series } from "./data";
 import { Plots } from "./plots";
@@ -66,6 +70,9 @@ class Viewer {
     this.scene.scene.add(fleet.group);
     document.body.classList.add("has-fleet");
     document.body.classList.toggle("has-world", !!fleet.world);
+    document.body.classList.toggle("has-rays", fleet.hasRays);
+    document.body.classList.toggle("has-avoidance", fleet.tracks.some((t) => t.correction));
+    fleet.setRaysVisible(($("rays") as HTMLInputElement).checked);
     // Frame the whole formation: the farthest vehicle from the origin, and some room.
     let extent = 3;
     for (const t of fleet.tracks) for (let i = 0; i < t.x.length; i += 50) extent = Math.max(extent, Math.hypot(t.x[i], t.y[i]) + 2);
@@ -89,8 +96,26 @@ class Viewer {
     return pts;
   }
 
+  /** Live, a system of several: the vehicles the frames carry, and its World. */
+  private live: { names: string[]; world: WorldFile | null } = { names: [], world: null };
+
+  setLiveScene(names: string[], world: WorldFile | null): void {
+    this.live = { names, world };
+  }
+
   /** Live: one more frame; playback follows the newest one. */
   append(frame: Frame): void {
+    // The series starts over when time goes back: so do the other vehicles' tracks.
+    if (this.series.length && frame.time < this.series.time[this.series.length - 1]) this.fleet?.clearTracks();
+    if (frame.vehicles && this.live.names.length > 1) {
+      if (this.fleet) Series.pushPoses(this.fleet.tracks, frame.vehicles);
+      else {
+        // Built on the first frame, so that the cameras take in where the vehicles are.
+        const tracks = Series.emptyTracks(this.live.names);
+        Series.pushPoses(tracks, frame.vehicles);
+        this.setFleet(new Fleet(this.info.l, tracks, this.live.world, (t) => this.series.indexAt(t)));
+      }
+    }
     this.series.push(frame);
     this.ready = true;
     this.time = frame.time;
@@ -135,7 +160,12 @@ class Viewer {
     if (s.length) {
       this.current = s.frameAt(this.time);
       this.scene.update(this.current, dt);
-      if (this.fleet) this.fleet.update(...s.between(this.time), this.time);
+      if (this.fleet) {
+        const [i, a] = s.between(this.time);
+        this.fleet.update(i, a, this.time);
+        // The detailed drone is vehicle 0.
+        this.scene.setCrashed(this.fleet.crashed(0, i, this.time));
+      }
       this.updateTrail(now);
       this.plots.setCursor(this.time);
       // Live plots take new data at ~4 Hz.
@@ -164,6 +194,7 @@ class Viewer {
       this.lastTrailRebuild = now;
       this.scene.setTrail(this.points(s.length));
       this.updatePath();
+      this.fleet?.refreshTrails();
     }
     this.scene.showTrailUpTo(s.indexAt(this.time));
   }
@@ -189,8 +220,10 @@ class Viewer {
     }
     text += `rotors    ${f.omega.map((w) => w.toFixed(0).padStart(5)).join(" ")} rad/s`;
     if (this.fleet) {
-      const states = this.fleet.states(this.series.indexAt(this.time));
+      const states = this.fleet.states(this.series.indexAt(this.time), this.time);
       const hits = states.filter((v) => v.collision).map((v) => v.name);
+      const crashed = states.filter((v) => v.crashed).map((v) => v.name);
+      const avoiding = states.filter((v) => v.avoiding).map((v) => v.name);
       const begun = this.fleet.markers.filter((m) => m.mesh.visible).map((m) => m.collision);
       text += `\nvehicles  ${states.length} (detailed: ${states[0]?.name ?? "-"})`;
       if (this.fleet.world) {
@@ -198,8 +231,14 @@ class Viewer {
         text += `   closest clearance ${Number.isFinite(minimum) ? minimum.toFixed(2) : "-"} m`;
         text += `\ncollisions ${begun.length} of ${this.fleet.world.collisions.length} so far`;
         if (hits.length) text += `   now: ${hits.join(", ")}`;
+        text += `\ncrashes   ${crashed.length} so far`;
+        if (crashed.length) text += `: ${crashed.join(", ")} (grey, red cross)`;
         const last = begun[begun.length - 1];
         if (last) text += `\n  last: ${last.vehicle} with ${last.with} at ${last.start.toFixed(3)} s (red sphere)`;
+      }
+      if (states.some((v) => v.avoiding !== null)) {
+        const most = states.reduce((m, v) => Math.max(m, v.avoiding && v.correction ? Math.hypot(...v.correction) : 0), 0);
+        text += `\navoiding  ${avoiding.length} now${avoiding.length ? `: ${avoiding.join(", ")}, largest correction ${most.toFixed(2)} m/s²` : ""} (cyan arrows)`;
       }
     }
     $("hud").textContent = text;
@@ -217,14 +256,17 @@ class Viewer {
     ($("record") as HTMLButtonElement).onclick = () => this.record();
     ($("speed") as HTMLSelectElement).onchange = (e) => (this.speed = Number((e.target as HTMLSelectElement).value));
     ($("loop") as HTMLInputElement).onchange = (e) => (this.loop = (e.target as HTMLInputElement).checked);
+    ($("rays") as HTMLInputElement).onchange = (e) => this.fleet?.setRaysVisible((e.target as HTMLInputElement).checked);
     ($("scrub") as HTMLInputElement).oninput = (e) => {
       const s = this.series;
       this.seek(s.time[0] + (Number((e.target as HTMLInputElement).value) / 1000) * s.duration);
     };
-    // Space plays and pauses (not while typing in or working a control).
+    // Space plays and pauses, R shows and hides the rays (not while typing in or working a control).
     document.addEventListener("keydown", (e) => {
       const target = e.target as HTMLElement;
-      if (e.code !== "Space" || this.info.mode !== "replay" || /^(INPUT|SELECT|TEXTAREA|BUTTON)$/.test(target.tagName)) return;
+      if (/^(INPUT|SELECT|TEXTAREA|BUTTON)$/.test(target.tagName)) return;
+      if (e.code === "KeyR" && !e.ctrlKey && !e.metaKey && !e.altKey) this.setRays(!($("rays") as HTMLInputElement).checked);
+      if (e.code !== "Space" || this.info.mode !== "replay") return;
       e.preventDefault();
       if (this.playing) this.pause();
       else this.play();
@@ -236,6 +278,12 @@ class Viewer {
         this.scene.setCameraMode(b.dataset.camera as CameraMode);
       };
     });
+  }
+
+  /** Shows or hides the range-finder rays (the checkbox follows). */
+  setRays(on: boolean): void {
+    ($("rays") as HTMLInputElement).checked = on;
+    this.fleet?.setRaysVisible(on);
   }
 
   play(): void {
@@ -318,7 +366,28 @@ class Viewer {
         const g = this.scene.ghost;
         return { visible: g.visible, position: [g.position.x, g.position.y, g.position.z] };
       },
-      vehicles: () => (this.fleet ? this.fleet.states(this.series.indexAt(this.time)) : []),
+      vehicles: () => (this.fleet ? this.fleet.states(this.series.indexAt(this.time), this.time) : []),
+      // The rays as last drawn (empty while hidden).
+      rays: () => ({
+        visible: this.fleet?.rays.visible ?? false,
+        directions: this.fleet?.directions ?? [],
+        maxRange: this.fleet?.maxRange ?? null,
+        vehicles: this.fleet?.rays.visible ? this.fleet.drawnRays : [],
+      }),
+      setRays: (on: boolean) => this.setRays(on),
+      // What is drawn of each vehicle's reference: its marker, and the correction's arrow (null when not shown).
+      referenceMarkers: () =>
+        (this.fleet?.references ?? []).map((ball, k) => {
+          const arrow = this.fleet!.corrections[k];
+          const at = (o: THREE.Object3D) => [o.position.x, o.position.y, o.position.z];
+          const direction = new THREE.Vector3(0, 1, 0).applyQuaternion(arrow.quaternion);
+          return {
+            reference: ball.visible ? at(ball) : null,
+            correction: arrow.visible ? { from: at(arrow), direction: [direction.x, direction.y, direction.z], length: arrow.cone.position.y } : null,
+          };
+        }),
+      // Whether the detailed drone is drawn as crashed.
+      crashedDrawn: () => this.scene.crashed,
       obstacles: () =>
         (this.fleet?.obstacles ?? []).map((o) => ({ name: o.name, position: [o.position.x, o.position.y, o.position.z] })),
       collisions: () =>
@@ -358,6 +427,9 @@ async function start(): Promise<void> {
     viewer.setSeries(series);
     viewer.play();
   } else {
+    // A system of several run by quadfmu run --view: its vehicles and World.
+    const scene = (await (await fetch("api/scene")).json()) as { vehicles: string[]; world: WorldFile | null };
+    viewer.setLiveScene(scene.vehicles ?? [], scene.world);
     const events = new EventSource("api/live");
     events.onmessage = (e) => viewer.append(JSON.parse(e.data) as Frame);
   }
