@@ -189,11 +189,7 @@ impl System {
         for c in std::mem::take(&mut self.components) {
             if shared.contains(&c.name) {
                 // A shared component that takes every vehicle (a World) is told how many.
-                if c.info.ports.iter().any(|p| {
-                    p.name == "vehicles"
-                        && p.causality == Causality::Parameter
-                        && p.ty == VarType::Integer
-                }) {
+                if has_slots(&c) {
                     values.push((c.name.clone(), "vehicles".into(), vehicles.to_string()));
                 }
                 list.push(c);
@@ -342,7 +338,9 @@ impl System {
                     .filter(|c| c.name != sink.name)
                     // Within a vehicle, and to and from the system's shared components.
                     .filter(|c| match per_vehicle {
-                        Some((_, k)) => c.vehicle == Some(k),
+                        Some((_, k)) => {
+                            c.vehicle == Some(k) || (self.one_vehicle() && !has_slots(c))
+                        }
                         None => {
                             sink.vehicle.is_none()
                                 || c.vehicle.is_none()
@@ -352,7 +350,10 @@ impl System {
                     .flat_map(|c| c.info.ports.iter().map(move |p| (c, p)))
                     .filter(|(c, p)| {
                         p.causality == Causality::Output
-                            && (p.name == wanted || for_vehicle(sink, c, p, &input.name))
+                            && (p.name == wanted
+                                || for_vehicle(sink, c, p, &input.name)
+                                || (self.one_vehicle()
+                                    && for_the_one_vehicle(sink, c, p, &input.name)))
                     })
                     .collect();
                 let preferred: Vec<&String> = self
@@ -434,17 +435,23 @@ impl System {
     }
 
     /// For an input `NAME_k` of a shared component in a system of vehicles, where vehicle
-    /// k exists: `(NAME, k)`.
+    /// k exists: `(NAME, k)`. In a system of one vehicle (no component numbered), a
+    /// component with vehicle slots (a World, a Swarm, a Downwash: [`has_slots`]) has
+    /// that vehicle in its slot 1: `(NAME, 1)` for its inputs `NAME_1`.
     fn per_vehicle<'a>(&self, sink: &Component, input: &'a str) -> Option<(&'a str, usize)> {
         if sink.vehicle.is_some() {
             return None;
         }
         let (name, k) = input.rsplit_once('_')?;
         let k: usize = k.parse().ok()?;
-        self.components
-            .iter()
-            .any(|c| c.vehicle == Some(k))
-            .then_some((name, k))
+        let numbered = self.components.iter().any(|c| c.vehicle == Some(k));
+        let alone = k == 1 && self.one_vehicle() && has_slots(sink);
+        (numbered || alone).then_some((name, k))
+    }
+
+    /// No component belongs to a numbered vehicle: the system is one vehicle.
+    fn one_vehicle(&self) -> bool {
+        self.components.iter().all(|c| c.vehicle.is_none())
     }
 
     pub fn ssd(&self) -> Result<String, String> {
@@ -772,6 +779,26 @@ fn for_vehicle(sink: &Component, source: &Component, port: &fmu_info::Port, inpu
     }
 }
 
+/// A model with vehicle slots: it has the Integer parameter `vehicles` (a World, a Swarm,
+/// a Downwash).
+fn has_slots(c: &Component) -> bool {
+    c.info.ports.iter().any(|p| {
+        p.name == "vehicles" && p.causality == Causality::Parameter && p.ty == VarType::Integer
+    })
+}
+
+/// In a system of one vehicle, its input `NAME` takes slot 1's output `NAME_1` of a
+/// component with vehicle slots.
+fn for_the_one_vehicle(
+    sink: &Component,
+    source: &Component,
+    port: &fmu_info::Port,
+    input: &str,
+) -> bool {
+    let input = input.strip_suffix(FILTERED).unwrap_or(input);
+    has_slots(source) && !has_slots(sink) && port.name == format!("{input}_1")
+}
+
 fn file_name(path: &Path) -> String {
     path.file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -984,6 +1011,39 @@ mod tests {
             ]
         );
         assert!(unconnected.is_empty());
+    }
+
+    /// In a system of one vehicle, a component with vehicle slots has it in slot 1: its
+    /// `y_1` takes the vehicle's `y`, its `d_1` feeds the vehicle's `d`; slot 2 stays
+    /// unconnected, and a component without slots is wired by equal names only.
+    #[test]
+    fn one_vehicle_is_slot_1_of_a_component_with_slots() {
+        let mut world = component(
+            "world",
+            &[("y_1", "input"), ("y_2", "input"), ("d_1", "output")],
+        );
+        world.info.ports.push(Port {
+            name: "vehicles".into(),
+            causality: Causality::Parameter,
+            ty: VarType::Integer,
+            start: Some("1".into()),
+            unit: None,
+            items: Vec::new(),
+        });
+        let s = system(vec![
+            component("plant", &[("y", "output")]),
+            component("filter", &[("d", "input")]),
+            component("other", &[("y_1", "input"), ("e_1", "output")]),
+            component("sink", &[("e", "input")]),
+            world,
+        ]);
+        let (connections, unconnected) = s.connections().unwrap();
+        let wired: Vec<String> = connections
+            .iter()
+            .map(|c| format!("{}.{}->{}.{}", c.from.0, c.from.1, c.to.0, c.to.1))
+            .collect();
+        assert_eq!(wired, ["world.d_1->filter.d", "plant.y->world.y_1"]);
+        assert_eq!(unconnected, ["other.y_1", "sink.e", "world.y_2"]);
     }
 
     /// A filter's input `NAME_in` takes the other components' `NAME`, and its output

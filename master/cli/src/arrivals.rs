@@ -39,7 +39,7 @@ impl Arrivals {
                 let Some(column) = sim.column(&format!("{name}.arrived_{k}")) else {
                     break;
                 };
-                let Some(vehicle) = crate::collisions::vehicle_in(system, &name, k) else {
+                let Some(vehicle) = collisions::vehicle_in(system, &name, k) else {
                     continue;
                 };
                 columns.push(column);

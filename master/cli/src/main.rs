@@ -6,7 +6,6 @@
 mod arrivals;
 mod bench;
 mod checks;
-mod collisions;
 mod compare;
 mod files;
 mod flight;

@@ -386,7 +386,7 @@ pub fn command(args: RunArgs) -> Outcome {
     } else {
         None
     };
-    let mut worlds = crate::collisions::Collisions::of(&mut p.sim, &p.system)?;
+    let mut worlds = collisions::Collisions::of(&mut p.sim, &p.system)?;
     for w in &mut worlds {
         w.stop_on_crash = args.stop_on_crash;
     }

@@ -5,10 +5,10 @@
 //! World's `crashed_k`, with its `contact` on), which may end the run.
 //!
 //! The obstacles are named as the World names them: its `world` and `world_file`
-//! parameters, read back from the instance, parsed by the World's own reader. It lives
-//! in the command line, not in the co-simulation library, so that the library does not
+//! parameters, read back from the instance, parsed by the World's own reader. It is a
+//! crate of its own, not part of the co-simulation library, so that the library does not
 //! carry a model crate (and the export layer with it): it is an `Observer` like any
-//! other.
+//! other, which `quadfmu run`, `sweep` and `compare` add.
 
 use anyhow::{Context, Result};
 use serde::Serialize;
