@@ -81,6 +81,10 @@ fmus: system-deps
 	  swarm=$(FMU_DIR)/Swarm.fmu controller=$(FMU_DIR)/CascadedPid.fmu plant=$(FMU_DIR)/Quadrotor.fmu \
 	  downwash=$(FMU_DIR)/Downwash.fmu world=$(FMU_DIR)/World.fmu \
 	  --shared swarm --shared downwash --shared world $(AERO) --set 'swarm.goals=$(SWAP_GOALS)'
+	target/release/quadfmu-package ssp $(FMU_DIR)/ForestAvoid.ssp --name ForestAvoid \
+	  --start 0 --stop 10 --step 0.001 $(SEED_COMPONENTS) \
+	  avoidance=$(FMU_DIR)/Avoidance.fmu --feed controller=avoidance \
+	  world=$(FMU_DIR)/World.fmu --set world.forest_density=0.1
 	target/release/quadfmu-package ssp $(FMU_DIR)/BetaflightCircle.ssp --name BetaflightCircle \
 	  --start 0 --stop 10 --step 0.001 $(SEED_COMPONENTS) flightstack=$(FMU_DIR)/FlightStack.fmu \
 	  --feed plant=flightstack $(BETAFLIGHT_SITL)

@@ -22,6 +22,7 @@
 //! folder, or an absolute path). The ground is not an obstacle (vehicles take off from
 //! it), but the rays see it and, with `contact`, a hard landing is a crash.
 
+pub mod forest;
 pub mod obstacles;
 pub mod perception;
 mod variables;
@@ -86,6 +87,26 @@ pub struct Parameters {
     /// Collisions faster than `crash_speed` are crashes.
     pub contact: bool,
     pub crash_speed: f64,
+    /// A random forest beside the description's obstacles ([`forest::Forest`]).
+    pub forest_density: f64,
+    pub forest_seed: i32,
+    pub forest_half_width: f64,
+    pub forest_radius: f64,
+    pub forest_height: f64,
+    pub forest_clearing: f64,
+}
+
+impl Parameters {
+    pub fn forest(&self) -> forest::Forest {
+        forest::Forest {
+            density: self.forest_density,
+            seed: self.forest_seed,
+            half_width: self.forest_half_width,
+            radius: self.forest_radius,
+            height: self.forest_height,
+            clearing: self.forest_clearing,
+        }
+    }
 }
 
 impl Default for Parameters {
@@ -104,6 +125,12 @@ impl Default for Parameters {
             seed: 1,
             contact: false,
             crash_speed: 1.0,
+            forest_density: 0.0,
+            forest_seed: 1,
+            forest_half_width: 3.0,
+            forest_radius: 0.1,
+            forest_height: 3.0,
+            forest_clearing: 0.5,
         }
     }
 }
@@ -255,12 +282,36 @@ impl Model for World {
             return Err(format!("crash_speed = {} must be ≥ 0", p.crash_speed).into());
         }
         perception::directions(&p.ray_directions)?;
+        if !(p.forest_density.is_finite() && p.forest_density >= 0.0) {
+            return Err(format!("forest_density = {} must be ≥ 0", p.forest_density).into());
+        }
+        for (name, v) in [
+            ("forest_half_width", p.forest_half_width),
+            ("forest_radius", p.forest_radius),
+            ("forest_height", p.forest_height),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{name} = {v} must be positive").into());
+            }
+        }
+        if !(p.forest_clearing.is_finite() && p.forest_clearing >= 0.0) {
+            return Err(format!("forest_clearing = {} must be ≥ 0", p.forest_clearing).into());
+        }
+        if p.forest().count() > 10_000 {
+            return Err(format!(
+                "forest_density = {} makes {} trees: at most 10000",
+                p.forest_density,
+                p.forest().count()
+            )
+            .into());
+        }
         Ok(())
     }
 
     fn initialize(&mut self, start_time: f64, log: &Logger) -> Result<(), ModelError> {
         self.time = start_time;
         self.obstacles = obstacles::parse(&self.description()?)?;
+        self.obstacles.extend(self.params.forest().trees()?);
         self.rays = perception::directions(&self.params.ray_directions)?;
         self.colliding = [false; MAX_VEHICLES];
         self.rng = Pcg64Mcg::seed_from_u64(self.params.seed as u64);

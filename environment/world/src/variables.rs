@@ -137,6 +137,12 @@ pub fn table() -> Vec<V> {
         V::integer_parameter("seed", Finite, "Seed of the range noise", field!(params.seed)),
         V::boolean_parameter("contact", "Judge crashes: a collision, or a touch of the ground, faster than crash_speed marks the vehicle crashed", field!(params.contact)),
         V::parameter("crash_speed", unit(METER_PER_SECOND), NonNegative, "With contact: the speed into an obstacle, another vehicle or the ground above which a collision is a crash", field!(params.crash_speed)),
+        V::parameter("forest_density", None, NonNegative, "A random forest beside the described obstacles: vertical poles (trees) per square metre over the square |x|, |y| <= forest_half_width; 0 = none", field!(params.forest_density)),
+        V::integer_parameter("forest_seed", Finite, "Seed of the forest's tree positions", field!(params.forest_seed)),
+        V::parameter("forest_half_width", unit(METER), Positive, "Half the side of the forest's square, centred on the origin", field!(params.forest_half_width)),
+        V::parameter("forest_radius", unit(METER), Positive, "Radius of each tree", field!(params.forest_radius)),
+        V::parameter("forest_height", unit(METER), Positive, "Height of each tree (from the ground)", field!(params.forest_height)),
+        V::parameter("forest_clearing", unit(METER), NonNegative, "No tree's axis within this distance of the z axis, where a vehicle starts", field!(params.forest_clearing)),
     ];
     let slots = fmu::model_description::vehicle_slots!(slot);
     table.extend(slots.into_iter().flatten());

@@ -83,6 +83,99 @@ pub fn vehicle_in(system: &System, instance: &str, k: usize) -> Option<String> {
     })
 }
 
+/// The per-slot outputs a report reads: collision, clearance, obstacle clearance, vehicle
+/// clearance, nearest obstacle, nearest vehicle.
+const SLOT_OUTPUTS: [&str; 6] = [
+    "collision",
+    "clearance",
+    "obstacle_clearance",
+    "vehicle_clearance",
+    "nearest_obstacle",
+    "nearest_vehicle",
+];
+
+/// The instances of `sim`'s World FMUs.
+fn worlds(sim: &Simulation) -> impl Iterator<Item = usize> + '_ {
+    (0..sim.slaves.len()).filter(|&s| {
+        let slave = &sim.slaves[s];
+        slave.description.model_name == "World" && slave.variable("collision_1").is_some()
+    })
+}
+
+/// The slots of World `name` some component feeds, each with its vehicle, as the
+/// `instance.variable` names of [`SLOT_OUTPUTS`] and of `crashed_k`.
+fn fed_slots(system: &System, name: &str) -> Vec<(usize, String, [String; 6], String)> {
+    (1..=world::MAX_VEHICLES)
+        .filter_map(|k| {
+            let vehicle = vehicle_in(system, name, k)?;
+            let column = |v: &str| format!("{name}.{v}_{k}");
+            Some((k, vehicle, SLOT_OUTPUTS.map(column), column("crashed")))
+        })
+        .collect()
+}
+
+/// The forest a World instance draws, from its `forest_*` parameters read back; `None`
+/// for a World without them.
+fn forest_of(slave: &mut cosim::slave::Slave) -> Result<Option<world::forest::Forest>> {
+    let names = [
+        "forest_density",
+        "forest_half_width",
+        "forest_radius",
+        "forest_height",
+        "forest_clearing",
+    ];
+    let vrs: Option<Vec<u32>> = names
+        .iter()
+        .map(|n| slave.variable(n).map(|v| v.value_reference))
+        .collect();
+    let (Some(vrs), Some(seed)) = (vrs, slave.variable("forest_seed").map(|v| v.value_reference))
+    else {
+        return Ok(None);
+    };
+    let mut v = [0.0; 5];
+    slave.get_real(&vrs, &mut v)?;
+    let seed = slave.get_integer(&[seed])?[0];
+    Ok(Some(world::forest::Forest {
+        density: v[0],
+        seed: i32::try_from(seed).unwrap_or_default(),
+        half_width: v[1],
+        radius: v[2],
+        height: v[3],
+        clearing: v[4],
+    }))
+}
+
+/// The columns the reports of `sim`'s Worlds read (`instance.variable`): what a run that
+/// records only some outputs must read for them.
+pub fn columns(sim: &Simulation, system: &System) -> Vec<String> {
+    worlds(sim)
+        .flat_map(|s| fed_slots(system, &sim.slaves[s].name))
+        .flat_map(|(_, _, outputs, crashed)| outputs.into_iter().chain([crashed]))
+        .filter(|c| sim.column(c).is_some())
+        .collect()
+}
+
+/// A run's figures from its Worlds: collisions, the smallest clearance, crashes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Summary {
+    pub collisions: usize,
+    /// Of any vehicle over the run (m; infinite without vehicles).
+    pub min_clearance: f64,
+    pub crashes: usize,
+}
+
+/// The figures of `worlds` together; `None` without a World.
+pub fn summary(worlds: &[Collisions]) -> Option<Summary> {
+    (!worlds.is_empty()).then(|| Summary {
+        collisions: worlds.iter().map(|w| w.events.len()).sum(),
+        min_clearance: worlds
+            .iter()
+            .map(Collisions::min_clearance)
+            .fold(f64::INFINITY, f64::min),
+        crashes: worlds.iter().map(|w| w.crashes.len()).sum(),
+    })
+}
+
 /// Watches one World through a run.
 pub struct Collisions {
     pub scene: Scene,
@@ -98,11 +191,8 @@ impl Collisions {
     /// slots that some component feeds; none without a World or without its columns.
     pub fn of(sim: &mut Simulation, system: &System) -> Result<Vec<Collisions>> {
         let mut out = Vec::new();
-        for s in 0..sim.slaves.len() {
+        for s in worlds(sim).collect::<Vec<_>>() {
             let slave = &sim.slaves[s];
-            if slave.description.model_name != "World" || slave.variable("collision_1").is_none() {
-                continue;
-            }
             let name = slave.name.clone();
             let vr = |n: &str| {
                 slave
@@ -133,30 +223,22 @@ impl Collisions {
                 }
                 None => (Vec::new(), 0.0),
             };
-            let obstacles = world::description(&text[0], &text[1], Some(&resources))
+            let mut obstacles = world::description(&text[0], &text[1], Some(&resources))
                 .and_then(|t| world::obstacles::parse(&t))
                 .map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+            // The random forest, drawn as the World draws it (a World without one: none).
+            if let Some(forest) = forest_of(&mut sim.slaves[s])? {
+                obstacles.extend(forest.trees().map_err(|e| anyhow::anyhow!("{name}: {e}"))?);
+            }
             let mut slots = Vec::new();
-            for k in 1..=world::MAX_VEHICLES {
-                let Some(vehicle) = vehicle_in(system, &name, k) else {
-                    continue;
-                };
-                let column = |v: &str| sim.column(&format!("{name}.{v}_{k}"));
-                let names = [
-                    "collision",
-                    "clearance",
-                    "obstacle_clearance",
-                    "vehicle_clearance",
-                    "nearest_obstacle",
-                    "nearest_vehicle",
-                ];
-                let columns: Option<Vec<usize>> = names.iter().map(|v| column(v)).collect();
+            for (number, vehicle, outputs, crashed) in fed_slots(system, &name) {
+                let columns: Option<Vec<usize>> = outputs.iter().map(|c| sim.column(c)).collect();
                 let Some(columns) = columns else { continue };
                 slots.push(Slot {
-                    number: k,
+                    number,
                     vehicle,
                     columns: columns.try_into().expect("six columns"),
-                    crashed: column("crashed"),
+                    crashed: sim.column(&crashed),
                     open: None,
                     closest: (f64::INFINITY, 0.0),
                 });

@@ -506,6 +506,14 @@ impl Slave {
         self.get_reals(&mut a, out)
     }
 
+    /// Integers by value reference (scalar variables).
+    pub fn get_integer(&mut self, vrs: &[u32]) -> Result<Vec<i128>> {
+        let mut a = self.access(&self.positions_of(vrs)?, Ty::Integer);
+        let mut out = vec![0; vrs.len()];
+        self.get_integers(&mut a, &mut out)?;
+        Ok(out)
+    }
+
     /// Strings by value reference (scalar variables).
     pub fn get_string(&mut self, vrs: &[u32]) -> Result<Vec<String>> {
         let mut a = self.access(&self.positions_of(vrs)?, Ty::String);

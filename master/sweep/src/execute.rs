@@ -97,11 +97,33 @@ impl Observer for Tracking {
     }
 }
 
-/// What a run gave: its metrics (none for a system without a reference), or its error.
+/// What a run gave: its metrics, or its error.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {
     pub index: u64,
-    pub result: std::result::Result<Option<metrics::Metrics>, String>,
+    pub result: std::result::Result<Measured, String>,
+}
+
+/// A run's metrics: its tracking (none for a system without a reference; for several
+/// vehicles, the worst vehicle's each), and what its Worlds saw (none without one).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Measured {
+    pub tracking: Option<[f64; 6]>,
+    pub world: Option<collisions::Summary>,
+}
+
+/// The worst of several vehicles' metrics, each metric on its own (the largest error,
+/// overshoot and settling time; NaN if any vehicle's is).
+fn worst(each: impl Iterator<Item = [f64; 6]>) -> Option<[f64; 6]> {
+    each.reduce(|a, b| {
+        std::array::from_fn(|i| {
+            if a[i].is_nan() || b[i].is_nan() {
+                f64::NAN
+            } else {
+                a[i].max(b[i])
+            }
+        })
+    })
 }
 
 /// A campaign ready to run: its system loaded and its FMUs unpacked once.
@@ -113,8 +135,11 @@ pub struct Setup {
     every: u64,
     /// Where each run's outputs go, when the campaign keeps them.
     pub series: Option<PathBuf>,
-    /// The `instance.variable` columns the tracking metrics read, if the system has them.
+    /// The `instance.variable` columns the metrics read (tracking, Worlds), if the system
+    /// has any.
     tracked: Option<Vec<String>>,
+    /// The system has a World: the table has its columns.
+    pub world: bool,
     /// How many columns a run's time series has (its outputs).
     outputs: usize,
 }
@@ -137,12 +162,22 @@ impl Setup {
             .iter()
             .find(|s| !s.can_vary_step())
             .map(|s| s.label.clone());
-        let tracked = Tracking::of(&probe).map(|t| {
-            t.columns()
-                .into_iter()
-                .map(|i| probe.columns[i].clone())
-                .collect()
-        });
+        let mut trackings: Vec<Tracking> = Tracking::each(&probe)
+            .into_iter()
+            .map(|(_, t)| t)
+            .collect();
+        if trackings.is_empty() {
+            trackings.extend(Tracking::of(&probe));
+        }
+        let world_columns = collisions::columns(&probe, &loaded);
+        let world = !world_columns.is_empty();
+        let mut read: Vec<String> = trackings
+            .iter()
+            .flat_map(Tracking::columns)
+            .map(|i| probe.columns[i].clone())
+            .collect();
+        read.extend(world_columns);
+        let tracked = (!read.is_empty()).then_some(read);
         let components: Vec<(&str, &ModelDescription)> = probe
             .slaves
             .iter()
@@ -175,6 +210,7 @@ impl Setup {
             every,
             series,
             tracked,
+            world,
             outputs,
         })
     }
@@ -218,10 +254,14 @@ impl Setup {
         sim: &mut Simulation,
         run: &Run,
         stop: &AtomicBool,
-    ) -> Result<Option<metrics::Metrics>> {
+    ) -> Result<Measured> {
         let p = &self.plan;
         sim.initialize(p.start, Some(p.stop), &run.start_values())?;
-        let mut tracking = Tracking::of(sim);
+        let mut tracking: Vec<Tracking> = Tracking::each(sim).into_iter().map(|(_, t)| t).collect();
+        if tracking.is_empty() {
+            tracking.extend(Tracking::of(sim));
+        }
+        let mut worlds = collisions::Collisions::of(sim, &self.system)?;
         let mut series = match self.series_file(run.index) {
             Some(file) => {
                 let columns = results::select(&sim.columns, &[])?;
@@ -231,8 +271,11 @@ impl Setup {
         };
         let outcome = {
             let mut observers: Vec<&mut dyn Observer> = Vec::new();
-            if let Some(t) = tracking.as_mut() {
+            for t in tracking.iter_mut() {
                 observers.push(t);
+            }
+            for w in worlds.iter_mut() {
+                observers.push(w);
             }
             if let Some(s) = series.as_mut() {
                 observers.push(s);
@@ -247,7 +290,14 @@ impl Setup {
             return Err(anyhow!("interrupted"));
         }
         sim.terminate()?;
-        Ok(tracking.and_then(|t| t.tracker.metrics()))
+        let each: Option<Vec<[f64; 6]>> = tracking
+            .iter()
+            .map(|t| t.tracker.metrics().map(|m| m.values()))
+            .collect();
+        Ok(Measured {
+            tracking: each.and_then(|e| worst(e.into_iter())),
+            world: collisions::summary(&worlds),
+        })
     }
 
     /// Runs `todo` (run numbers) on `workers` threads; `done` hears each outcome as it
@@ -277,7 +327,7 @@ impl Setup {
                 let k = next.fetch_add(1, Ordering::Relaxed);
                 let Some(&index) = todo.get(k) else { break };
                 let run = self.campaign.run(index);
-                let result = (|| -> Result<Option<metrics::Metrics>> {
+                let result = (|| -> Result<Measured> {
                     if sim.is_none() {
                         sim = Some(self.simulation()?);
                         used = false;

@@ -19,7 +19,7 @@ use anyhow::{Context, Result, bail};
 
 pub use campaign::Campaign;
 pub use check::Refused;
-pub use execute::{Outcome, Setup, Tracking};
+pub use execute::{Measured, Outcome, Setup, Tracking};
 use table::{Progress, Row};
 
 /// What to run and where the results go.
@@ -97,8 +97,8 @@ pub fn sweep(
             let n = count.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             progress(n, todo.len() as u64);
         })?;
-        let rows: Vec<Row> = outcomes.iter().map(|o| Row::of(c, o)).collect();
-        write_table(table, c, &rows)?;
+        let rows: Vec<Row> = outcomes.iter().map(|o| Row::of(c, o, setup.world)).collect();
+        write_table(table, c, setup.world, &rows)?;
         let interrupted = rows.len() < todo.len();
         return Ok(Report {
             ran: rows.len(),
@@ -134,7 +134,8 @@ pub fn sweep(
     } else {
         std::fs::write(&stamp, &request.text)?;
     }
-    let (progress_log, done) = Progress::open(&progress_file, c)?;
+    let world = setup.world;
+    let (progress_log, done) = Progress::open(&progress_file, c, world)?;
     let done = table::by_run(done);
     let resumed = done.len();
     let todo: Vec<u64> = (0..total)
@@ -147,7 +148,7 @@ pub fn sweep(
     let outcomes = setup.execute(&todo, request.workers, stop, &|o| {
         let mut guard = log.lock().expect("no panics hold it");
         let (file, n, error) = &mut *guard;
-        if let Err(e) = file.append(&Row::of(c, o))
+        if let Err(e) = file.append(&Row::of(c, o, world))
             && error.is_none()
         {
             *error = Some(e);
@@ -160,7 +161,7 @@ pub fn sweep(
     }
     let ran = outcomes.len();
     let mut rows = done;
-    rows.extend(outcomes.iter().map(|o| Row::of(c, o)));
+    rows.extend(outcomes.iter().map(|o| Row::of(c, o, world)));
     let rows = table::by_run(rows);
     if (rows.len() as u64) < total {
         return Ok(Report {
@@ -172,8 +173,8 @@ pub fn sweep(
         });
     }
     let mut files = vec![request.path(".csv"), request.path(".parquet")];
-    table::write_csv(&files[0], c, &rows)?;
-    table::write_parquet(&files[1], c, &rows)?;
+    table::write_csv(&files[0], c, world, &rows)?;
+    table::write_parquet(&files[1], c, world, &rows)?;
     match summary::plots(c, &rows, &request.out) {
         Ok(plots) => files.extend(plots),
         Err(e) => eprintln!("quadfmu: warning: no plots: {e:#}"),
@@ -198,11 +199,11 @@ pub fn sweep(
 }
 
 /// A table as CSV (`.csv`), or Parquet (`.parquet`, `.pq`).
-pub fn write_table(path: &Path, c: &Campaign, rows: &[Row]) -> Result<()> {
+pub fn write_table(path: &Path, c: &Campaign, world: bool, rows: &[Row]) -> Result<()> {
     if check::result_file(path, "table")? {
-        table::write_parquet(path, c, rows)
+        table::write_parquet(path, c, world, rows)
     } else {
-        table::write_csv(path, c, rows)
+        table::write_csv(path, c, world, rows)
     }
 }
 

@@ -24,6 +24,16 @@ pub const METRICS: [&str; 6] = [
     "settling_s",
 ];
 
+/// The metric columns of a system with a World, after [`METRICS`]: collision events, the
+/// smallest clearance of any vehicle (m), crashes.
+pub const WORLD_METRICS: [&str; 3] = ["collisions", "min_clearance", "crashes"];
+
+/// The metric columns of a table: [`METRICS`], and [`WORLD_METRICS`] with a World.
+pub fn metric_names(world: bool) -> Vec<&'static str> {
+    let extra: &[&str] = if world { &WORLD_METRICS } else { &[] };
+    METRICS.iter().chain(extra).copied().collect()
+}
+
 /// One row: the run, its varied values, and how it went.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Row {
@@ -32,12 +42,14 @@ pub struct Row {
     /// "ok" or "failed".
     pub status: String,
     pub error: String,
-    /// NaN where there is no metric (a failed run, a system without a reference).
-    pub metrics: [f64; 6],
+    /// [`metric_names`]'s, in order; NaN where there is none (a failed run, a system
+    /// without a reference).
+    pub metrics: Vec<f64>,
 }
 
 impl Row {
-    pub fn of(campaign: &Campaign, outcome: &Outcome) -> Row {
+    /// `world`: the table has [`WORLD_METRICS`].
+    pub fn of(campaign: &Campaign, outcome: &Outcome, world: bool) -> Row {
         let run = campaign.run(outcome.index);
         let varied = campaign.varied(&run);
         let values = campaign
@@ -45,10 +57,18 @@ impl Row {
             .iter()
             .map(|p| varied[*p].clone())
             .collect();
+        let none = vec![f64::NAN; metric_names(world).len()];
         let (status, error, metrics) = match &outcome.result {
-            Ok(Some(m)) => ("ok", String::new(), m.values()),
-            Ok(None) => ("ok", String::new(), [f64::NAN; 6]),
-            Err(e) => ("failed", e.clone(), [f64::NAN; 6]),
+            Ok(m) => {
+                let mut v = m.tracking.map_or(none[..6].to_vec(), |t| t.to_vec());
+                if world {
+                    v.extend(m.world.map_or([f64::NAN; 3], |w| {
+                        [w.collisions as f64, w.min_clearance, w.crashes as f64]
+                    }));
+                }
+                ("ok", String::new(), v)
+            }
+            Err(e) => ("failed", e.clone(), none),
         };
         Row {
             run: outcome.index,
@@ -64,11 +84,11 @@ impl Row {
     }
 }
 
-pub fn header(campaign: &Campaign) -> Vec<String> {
+pub fn header(campaign: &Campaign, world: bool) -> Vec<String> {
     let mut h = vec!["run".to_string()];
     h.extend(campaign.parameters().iter().map(|p| p.to_string()));
     h.extend(["status".to_string(), "error".to_string()]);
-    h.extend(METRICS.iter().map(|m| m.to_string()));
+    h.extend(metric_names(world).iter().map(|m| m.to_string()));
     h
 }
 
@@ -95,7 +115,7 @@ fn number(x: f64) -> String {
 /// The CSV line of `row`.
 pub fn csv_line(row: &Row) -> Result<Vec<u8>> {
     let run = row.run.to_string();
-    let metrics = row.metrics.map(number);
+    let metrics: Vec<String> = row.metrics.iter().map(|&m| number(m)).collect();
     let mut cells = vec![run.as_str()];
     cells.extend(row.values.iter().map(|v| v.text.as_str()));
     cells.extend([row.status.as_str(), row.error.as_str()]);
@@ -104,8 +124,8 @@ pub fn csv_line(row: &Row) -> Result<Vec<u8>> {
 }
 
 /// The CSV line of the header.
-fn header_line(campaign: &Campaign) -> Result<Vec<u8>> {
-    line(header(campaign).iter().map(String::as_str))
+fn header_line(campaign: &Campaign, world: bool) -> Result<Vec<u8>> {
+    line(header(campaign, world).iter().map(String::as_str))
 }
 
 /// The fields of one line of a table (without its newline).
@@ -119,8 +139,8 @@ fn fields(line: &str) -> csv::Result<Vec<String>> {
     Ok(record.iter().map(str::to_string).collect())
 }
 
-pub fn write_csv(path: &Path, campaign: &Campaign, rows: &[Row]) -> Result<()> {
-    let mut text = header_line(campaign)?;
+pub fn write_csv(path: &Path, campaign: &Campaign, world: bool, rows: &[Row]) -> Result<()> {
+    let mut text = header_line(campaign, world)?;
     for r in rows {
         text.extend(csv_line(r)?);
     }
@@ -130,7 +150,7 @@ pub fn write_csv(path: &Path, campaign: &Campaign, rows: &[Row]) -> Result<()> {
 /// Reads a table written by [`write_csv`] (or the progress file) back into rows. A line at
 /// a time, not as one CSV stream: a line an interruption cut short (inside a quoted field,
 /// say) is skipped, and the rows after it still read.
-pub fn read_csv(path: &Path, campaign: &Campaign) -> Result<Vec<Row>> {
+pub fn read_csv(path: &Path, campaign: &Campaign, world: bool) -> Result<Vec<Row>> {
     let file = File::open(path).with_context(|| format!("{}", path.display()))?;
     let mut lines = BufReader::new(file).lines();
     let at = |k: usize| format!("{}: line {}", path.display(), k + 1);
@@ -140,13 +160,14 @@ pub fn read_csv(path: &Path, campaign: &Campaign) -> Result<Vec<Row>> {
         .map(fields)
         .transpose()
         .with_context(|| at(0))?;
-    if header.as_ref() != Some(&self::header(campaign)) {
+    if header.as_ref() != Some(&self::header(campaign, world)) {
         bail!(
             "{}: not this campaign's table (its header differs)",
             path.display()
         );
     }
     let n = campaign.parameters().len();
+    let m = metric_names(world).len();
     let mut rows = Vec::new();
     for (k, line) in lines.enumerate().map(|(k, l)| (k + 1, l)) {
         let line = line.with_context(|| at(k))?;
@@ -155,7 +176,7 @@ pub fn read_csv(path: &Path, campaign: &Campaign) -> Result<Vec<Row>> {
         }
         let f = fields(&line).with_context(|| at(k))?;
         // A line cut short by an interruption is not a row.
-        if f.len() != 3 + n + METRICS.len() {
+        if f.len() != 3 + n + m {
             continue;
         }
         let run: u64 = f[0]
@@ -168,14 +189,10 @@ pub fn read_csv(path: &Path, campaign: &Campaign) -> Result<Vec<Row>> {
                 number: t.parse().ok(),
             })
             .collect();
-        let mut metrics = [f64::NAN; 6];
-        for (m, t) in metrics.iter_mut().zip(&f[3 + n..]) {
-            *m = if t.is_empty() {
-                f64::NAN
-            } else {
-                t.parse().unwrap_or(f64::NAN)
-            };
-        }
+        let metrics = f[3 + n..]
+            .iter()
+            .map(|t| t.parse().unwrap_or(f64::NAN))
+            .collect();
         rows.push(Row {
             run,
             values,
@@ -194,12 +211,12 @@ pub struct Progress {
 
 impl Progress {
     /// Opens (or starts) `path` for `campaign`; returns the rows already there.
-    pub fn open(path: &Path, campaign: &Campaign) -> Result<(Progress, Vec<Row>)> {
+    pub fn open(path: &Path, campaign: &Campaign, world: bool) -> Result<(Progress, Vec<Row>)> {
         let done = if path.exists() {
-            read_csv(path, campaign)?
+            read_csv(path, campaign, world)?
         } else {
             let mut f = File::create(path).with_context(|| format!("{}", path.display()))?;
-            f.write_all(&header_line(campaign)?)
+            f.write_all(&header_line(campaign, world)?)
                 .with_context(|| format!("{}", path.display()))?;
             Vec::new()
         };
@@ -222,7 +239,7 @@ impl Progress {
 
 /// The table as Parquet: `run` Int64, numeric parameters and metrics Double, text
 /// parameters, `status` and `error` UTF-8 strings.
-pub fn write_parquet(path: &Path, campaign: &Campaign, rows: &[Row]) -> Result<()> {
+pub fn write_parquet(path: &Path, campaign: &Campaign, world: bool, rows: &[Row]) -> Result<()> {
     use parquet::basic::{ConvertedType, Repetition, Type as Physical};
     use parquet::data_type::{ByteArray, ByteArrayType, DoubleType, Int64Type};
     use parquet::file::properties::WriterProperties;
@@ -255,7 +272,7 @@ pub fn write_parquet(path: &Path, campaign: &Campaign, rows: &[Row]) -> Result<(
     }
     fields.push(text("status")?);
     fields.push(text("error")?);
-    for m in METRICS {
+    for m in metric_names(world) {
         fields.push(double(m)?);
     }
     let schema = Arc::new(
@@ -350,7 +367,7 @@ mod tests {
                 ],
                 status: "ok".into(),
                 error: String::new(),
-                metrics: [0.1, 0.2 + 1e-17, 1.0 / 3.0, 0.0, 7.5, f64::INFINITY],
+                metrics: vec![0.1, 0.2 + 1e-17, 1.0 / 3.0, 0.0, 7.5, f64::INFINITY],
             },
             Row {
                 run: 3,
@@ -366,20 +383,20 @@ mod tests {
                 ],
                 status: "failed".into(),
                 error: "plant: fmi2DoStep failed, \"badly\"\nsecond line".into(),
-                metrics: [f64::NAN; 6],
+                metrics: vec![f64::NAN; 6],
             },
         ];
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("t.csv");
-        write_csv(&path, &c, &rows).unwrap();
-        let back = read_csv(&path, &c).unwrap();
+        write_csv(&path, &c, false, &rows).unwrap();
+        let back = read_csv(&path, &c, false).unwrap();
         assert_eq!(back[0], rows[0]);
         assert_eq!(
             back[1].error,
             "plant: fmi2DoStep failed, \"badly\" second line"
         );
         assert!(back[1].metrics.iter().all(|m| m.is_nan()));
-        write_parquet(&dir.path().join("t.parquet"), &c, &rows).unwrap();
+        write_parquet(&dir.path().join("t.parquet"), &c, false, &rows).unwrap();
     }
 
     /// A line cut short inside a quoted field is skipped, and the rows after it read: the
@@ -394,13 +411,13 @@ mod tests {
             "{header}\n0,\"x,y\",ok,,1.0,,,,,\n1,\"x,\n2,q,failed,\"a, \"\"b\"\"\",,,,,,\n"
         );
         std::fs::write(&path, text).unwrap();
-        let rows = read_csv(&path, &c).unwrap();
+        let rows = read_csv(&path, &c, false).unwrap();
         assert_eq!(rows.len(), 2);
         assert_eq!((rows[0].run, rows[0].values[0].text.as_str()), (0, "x,y"));
         assert_eq!((rows[1].run, rows[1].error.as_str()), (2, "a, \"b\""));
         // A bad row is named by file and line.
         std::fs::write(&path, format!("{header}\n\nx,q,ok,,,,,,,\n")).unwrap();
-        let err = read_csv(&path, &c).unwrap_err().to_string();
+        let err = read_csv(&path, &c, false).unwrap_err().to_string();
         let expected = format!("{}: line 3: bad run number \"x\"", path.display());
         assert_eq!(err, expected);
     }
