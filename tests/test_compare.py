@@ -73,6 +73,8 @@ def test_a_failed_run_is_a_row_not_the_end(quadfmu_bin, tmp_path):
     assert done.returncode == 0, done.stderr
     rows = list(csv.DictReader(open(tmp_path / "compare.csv")))
     assert rows[0]["error"] == "" and "omega_max" in rows[1]["error"], rows
+    # Without --world the CSV has the columns it always had.
+    assert "collisions" not in rows[0], rows[0]
     assert "failed:" in done.stdout
     assert run(quadfmu_bin, *args, "--strict").returncode == 1
 
@@ -87,8 +89,62 @@ def test_a_failed_run_is_a_row_not_the_end(quadfmu_bin, tmp_path):
     (["--controllers", "Trajectory"], "is not a drop-in controller"),
     (["--stop", "-1"], "-1 must be above 0"),
     (["--fmus", "/nonexistent"], "/nonexistent/Trajectory.fmu is missing"),
+    (["--world", "/nonexistent/course.toml"], "--world /nonexistent/course.toml: "),
+    (["--avoid"], "--world <COURSE>"),
 ])
 def test_bad_arguments_are_refused_with_a_reason(quadfmu_bin, tmp_path, args, message):
     done = run(quadfmu_bin, "compare", "--out", tmp_path / "out", *args)
     assert done.returncode == 2 and message in done.stderr, done.stderr
+    assert not (tmp_path / "out").exists()
+
+
+# A pole on the seed circle at (-1, 0), where the reference passes at t = pi s.
+POLE = """[[obstacle]]
+name = "pole"
+shape = "cylinder"
+center = [-1.0, 0.0]
+radius = 0.15
+top = 3.0
+"""
+
+
+@pytest.fixture(scope="module")
+def course(tmp_path_factory):
+    path = tmp_path_factory.mktemp("course") / "pole.toml"
+    path.write_text(POLE)
+    return path
+
+
+def fly_course(quadfmu_bin, out, course, *extra):
+    done = run(quadfmu_bin, "compare", "--controllers", "CascadedPid,Lqr", "--trajectories", "circle",
+               "--conditions", "nominal", "--world", course, "--stop", "6", "--out", out, *extra)
+    assert done.returncode == 0, done.stderr
+    with open(out / "compare.csv") as f:
+        reader = csv.DictReader(f)
+        return done, reader.fieldnames, {r["controller"]: r for r in reader}
+
+
+def test_a_course_counts_collisions_and_the_filter_avoids_them(quadfmu_bin, tmp_path, course):
+    done, columns, plain = fly_course(quadfmu_bin, tmp_path / "plain", course)
+    assert columns[-4:] == ["collisions", "min_clearance", "crashes", "error"], columns
+    assert "| settled [s] | collisions | min clearance [m] | crashes |" in done.stdout
+    assert str(course) in (tmp_path / "plain" / "compare.md").read_text()
+    for name, r in plain.items():
+        assert r["error"] == "" and int(r["collisions"]) >= 1 and float(r["min_clearance"]) < 0, r
+        assert r["crashes"] == "0", r
+    _, _, avoid = fly_course(quadfmu_bin, tmp_path / "avoid", course, "--avoid")
+    # The filter models CascadedPid's position loop: that controller keeps clear.
+    pid = avoid["CascadedPid"]
+    assert pid["collisions"] == "0" and float(pid["min_clearance"]) > 0, pid
+    for name, r in avoid.items():
+        assert float(r["min_clearance"]) > float(plain[name]["min_clearance"]), (r, plain[name])
+    # The errors are against the trajectory's reference, which the filter leaves.
+    assert float(pid["rms_3d"]) > float(plain["CascadedPid"]["rms_3d"]) + 0.1, (pid, plain["CascadedPid"])
+
+
+def test_a_course_the_world_cannot_read_is_refused_naming_it(quadfmu_bin, tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[[obstacle]]\nshape = "cone"\n')
+    done = run(quadfmu_bin, "compare", "--world", bad, "--out", tmp_path / "out")
+    assert done.returncode == 2 and f"--world {bad}: world (TOML)" in done.stderr, done.stderr
     assert not (tmp_path / "out").exists()

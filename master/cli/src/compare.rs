@@ -38,6 +38,11 @@ pub fn command(args: CompareArgs) -> Outcome {
         args.step,
         fmu_dir(&args)?,
     )
+    // The course before the --set values: they may name the World and the filter.
+    .and_then(|s| match &args.world {
+        Some(course) => s.with_world(course, args.avoid),
+        None => Ok(s),
+    })
     .and_then(|s| s.with_sets(&args.set))
     .map_err(Failure::usage)?;
     for note in &study.notes {

@@ -358,9 +358,19 @@ pub struct CompareArgs {
     conditions: String,
     /// A start value in every run: INSTANCE.VARIABLE=VALUE, the instance trajectory,
     /// controller (every controller) or plant (e.g. controller.m=1.56: a heavier vehicle the
-    /// controllers know about; trajectory.radius=2); repeatable.
+    /// controllers know about; trajectory.radius=2), with --world also world (e.g.
+    /// world.contact=true for crashes) and with --avoid avoidance; repeatable.
     #[arg(long, value_name = "INSTANCE.VARIABLE=VALUE", value_parser = assignment)]
     set: Vec<String>,
+    /// An obstacle course every run flies through: a World description, TOML or JSON
+    /// (docs/world.md). Each system gets World.fmu; the tables add each run's collisions,
+    /// smallest clearance and crashes.
+    #[arg(long, value_name = "COURSE")]
+    world: Option<PathBuf>,
+    /// With --world: the Avoidance filter (Avoidance.fmu) between the trajectory and the
+    /// controller; the errors stay measured against the trajectory's reference.
+    #[arg(long, requires = "world")]
+    avoid: bool,
     /// Length of each run.
     #[arg(long, default_value_t = 10.0, value_parser = positive, allow_hyphen_values = true)]
     stop: f64,

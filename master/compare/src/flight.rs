@@ -31,10 +31,23 @@ pub struct Metrics {
     pub settling: f64,
 }
 
+/// What the World reported of a flight through a course.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Encounters {
+    /// Collision events: each from when the World's collision flag rose until it fell.
+    pub collisions: usize,
+    /// The smallest clearance to an obstacle over the run (m; negative: inside one).
+    pub min_clearance: f64,
+    /// Crashes (the World's `crashed_1`; only with its `contact` on).
+    pub crashes: usize,
+}
+
 /// A flight: its metrics and, for plots, the reference and the position over time.
 #[derive(Debug, Clone)]
 pub struct Flight {
     pub metrics: Metrics,
+    /// With a course (`--world`): the World's report.
+    pub encounters: Option<Encounters>,
     /// (t, reference xyz, position xyz), every PLOT_INTERVAL.
     pub series: Vec<(f64, [f64; 3], [f64; 3])>,
 }
@@ -227,8 +240,18 @@ pub fn fly(
         series: Vec::new(),
         diverged: None,
     };
+    let mut worlds = match &study.world {
+        Some(_) => worlds(&mut sim, &system)?,
+        None => Vec::new(),
+    };
     let stop = AtomicBool::new(false);
-    cosim::run::run(&mut sim, &plan, &mut [&mut watch], &stop, &mut |_, _| {})?;
+    {
+        let mut observers: Vec<&mut dyn Observer> = vec![&mut watch];
+        for w in worlds.iter_mut() {
+            observers.push(w);
+        }
+        cosim::run::run(&mut sim, &plan, &mut observers, &stop, &mut |_, _| {})?;
+    }
     sim.terminate()?;
     if let Some(t) = watch.diverged {
         bail!("diverged: the position is not finite from t = {t} s");
@@ -254,6 +277,27 @@ pub fn fly(
             saturated: watch.saturated,
             settling,
         },
+        encounters: study.world.as_ref().map(|_| encounters(&worlds)),
         series: watch.series,
     })
+}
+
+/// The World observers of an initialized system with a course: one, seeing the plant.
+fn worlds(sim: &mut Simulation, system: &ssp::System) -> Result<Vec<collisions::Collisions>> {
+    let worlds = collisions::Collisions::of(sim, system).context("the World")?;
+    if !worlds.iter().any(|w| !w.scene.vehicles.is_empty()) {
+        bail!("the World sees no vehicle: nothing feeds its slot 1");
+    }
+    Ok(worlds)
+}
+
+fn encounters(worlds: &[collisions::Collisions]) -> Encounters {
+    Encounters {
+        collisions: worlds.iter().map(|w| w.events.len()).sum(),
+        min_clearance: worlds
+            .iter()
+            .map(|w| w.min_clearance())
+            .fold(f64::INFINITY, f64::min),
+        crashes: worlds.iter().map(|w| w.crashes.len()).sum(),
+    }
 }

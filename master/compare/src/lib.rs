@@ -2,7 +2,9 @@
 //! trajectory under every plant condition, each combination a run of the native master
 //! on a system wired by name (Trajectory → controller → Quadrotor), all in parallel in
 //! one process (rayon); the metrics of each run go into one table per trajectory, a CSV
-//! and, for the nominal plant, plots of the tracking.
+//! and, for the nominal plant, plots of the tracking. With a course (`--world`) every
+//! system has a World too, which reports each run's collisions and clearance, and with
+//! `--avoid` an Avoidance filter between the trajectory and the controller.
 //!
 //! - [`study`]: what to compare (controllers, trajectories, conditions) and how names parse;
 //! - [`dropin`]: whether an FMU from anywhere has the controller ports, and swapping one in;
@@ -51,32 +53,7 @@ fn systems(study: &Study) -> Result<Systems> {
         .context("cannot create a temporary directory")?;
     let mut paths = Vec::new();
     for controller in &study.controllers {
-        let fmu = |name: &str| study.fmus.join(format!("{name}.fmu"));
-        let components = [
-            ("trajectory".to_string(), fmu("Trajectory")),
-            ("controller".to_string(), study.controller_fmu(controller)),
-            ("plant".to_string(), fmu("Quadrotor")),
-        ];
-        for (_, path) in &components {
-            if !path.is_file() {
-                anyhow::bail!(
-                    "{} is missing: `quadfmu compare` flies the FMUs of {} (run `make fmus`, or give --fmus DIR)",
-                    path.display(),
-                    study.fmus.display()
-                );
-            }
-        }
-        let system =
-            packaging::ssp::System::new(controller, &components, 0.0, study.stop, study.step)
-                .map_err(|e| anyhow::anyhow!("{controller}: {e}"))?;
-        let (_, unconnected) = system
-            .connections()
-            .map_err(|e| anyhow::anyhow!("{controller}: {e}"))?;
-        if let Some(input) = unconnected.iter().find(|i| i.starts_with("controller.")) {
-            anyhow::bail!(
-                "{controller} is not a drop-in controller: its input {input} has no output of the same name in Trajectory or Quadrotor"
-            );
-        }
+        let system = system(study, controller)?;
         let path = dir.path().join(format!("{controller}.ssp"));
         system
             .write(&path)
@@ -84,6 +61,64 @@ fn systems(study: &Study) -> Result<Systems> {
         paths.push((controller.clone(), path));
     }
     Ok(Systems { _dir: dir, paths })
+}
+
+/// The system of `controller`: Trajectory → controller → Quadrotor wired by equal names;
+/// with a course, a World that the plant feeds as its one vehicle, and with `--avoid`
+/// the Avoidance filter between the trajectory and the controller.
+fn system(study: &Study, controller: &str) -> Result<packaging::ssp::System> {
+    let fmu = |name: &str| study.fmus.join(format!("{name}.fmu"));
+    let avoid = study.world.as_ref().is_some_and(|c| c.avoid);
+    let mut components = vec![("trajectory".to_string(), fmu("Trajectory"))];
+    if avoid {
+        components.push((study::AVOIDANCE.to_string(), fmu("Avoidance")));
+    }
+    components.push(("controller".to_string(), study.controller_fmu(controller)));
+    components.push(("plant".to_string(), fmu("Quadrotor")));
+    if study.world.is_some() {
+        components.push((study::WORLD.to_string(), fmu("World")));
+    }
+    for (_, path) in &components {
+        if !path.is_file() {
+            anyhow::bail!(
+                "{} is missing: `quadfmu compare` flies the FMUs of {} (run `make fmus`, or give --fmus DIR)",
+                path.display(),
+                study.fmus.display()
+            );
+        }
+    }
+    let named = |e: String| anyhow::anyhow!("{controller}: {e}");
+    let mut system =
+        packaging::ssp::System::new(controller, &components, 0.0, study.stop, study.step)
+            .map_err(named)?;
+    if let Some(course) = &study.world {
+        // Course::read made the path absolute and checked it is UTF-8.
+        let file = course.file.to_string_lossy();
+        system
+            .set(study::WORLD, "world_file", &file)
+            .map_err(named)?;
+        if avoid {
+            // Both the trajectory and the filter have x_ref …: the controller takes the
+            // filter's, the filter the trajectory's (its x_ref_in …).
+            system.feed("controller", study::AVOIDANCE).map_err(named)?;
+        }
+    }
+    let (_, unconnected) = system.connections().map_err(named)?;
+    if let Some(input) = unconnected.iter().find(|i| i.starts_with("controller.")) {
+        anyhow::bail!(
+            "{controller} is not a drop-in controller: its input {input} has no output of the same name in Trajectory or Quadrotor"
+        );
+    }
+    // The World's other slots stay empty; slot 1 and the filter's inputs must be fed.
+    let world_slot = format!("{}.x_1", study::WORLD);
+    let avoidance = format!("{}.", study::AVOIDANCE);
+    if let Some(input) = unconnected
+        .iter()
+        .find(|i| **i == world_slot || i.starts_with(&avoidance))
+    {
+        anyhow::bail!("{controller}: {input} has no output to feed it");
+    }
+    Ok(system)
 }
 
 /// Runs the whole study, `progress` told after each run (runs done, runs in all).

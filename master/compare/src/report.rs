@@ -22,7 +22,40 @@ fn number(v: f64) -> String {
     }
 }
 
-fn row(o: &Outcome) -> String {
+/// A course's columns after the tracking metrics' (`--world` studies only, so that the
+/// tables of a study without one stay as they were).
+const WORLD_HEADER: &str = " collisions | min clearance [m] | crashes |";
+
+fn header(world: bool) -> String {
+    let columns = HEADER.matches('|').count() - 1 + if world { 3 } else { 0 };
+    let cells = if world {
+        format!("{HEADER}{WORLD_HEADER}")
+    } else {
+        HEADER.to_string()
+    };
+    format!("{cells}\n|{}\n", "---|".repeat(columns))
+}
+
+fn world_cells(o: &Outcome) -> String {
+    match o.flight.as_ref().ok().and_then(|f| f.encounters) {
+        Some(e) => format!(
+            " {} | {:.3} | {} |",
+            e.collisions, e.min_clearance, e.crashes
+        ),
+        None => " | | |".into(),
+    }
+}
+
+fn row(o: &Outcome, world: bool) -> String {
+    let tracking = tracking_row(o);
+    if world {
+        tracking + &world_cells(o)
+    } else {
+        tracking
+    }
+}
+
+fn tracking_row(o: &Outcome) -> String {
     match &o.flight {
         Ok(f) => {
             let m = &f.metrics;
@@ -52,13 +85,14 @@ fn row(o: &Outcome) -> String {
 
 /// The table of one trajectory.
 pub fn table(results: &Results, trajectory: TrajectoryKind) -> String {
-    let mut out = format!("{HEADER}\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+    let world = results.study.world.is_some();
+    let mut out = header(world);
     for o in results
         .outcomes
         .iter()
         .filter(|o| o.trajectory == trajectory)
     {
-        out.push_str(&row(o));
+        out.push_str(&row(o, world));
         out.push('\n');
     }
     out
@@ -103,6 +137,24 @@ pub fn markdown(results: &Results, plots: &[(TrajectoryKind, Condition, PathBuf)
             format!(", and every run has {}", sets.join(", "))
         },
     );
+    if let Some(course) = &s.world {
+        let _ = writeln!(
+            out,
+            "Every run flies through the course {} ({} obstacle{}, World.fmu{}): collisions counts the \
+             World's collision events (each from when its flag rises until it falls), min \
+             clearance is the smallest distance from the vehicle's sphere to an obstacle over \
+             the run (negative: inside one), crashes the World's crashes (with its contact on).\n",
+            course.file.display(),
+            course.obstacles.len(),
+            if course.obstacles.len() == 1 { "" } else { "s" },
+            if course.avoid {
+                "; the Avoidance filter between the trajectory and the controller, the errors \
+                 still against the trajectory's reference"
+            } else {
+                ""
+            },
+        );
+    }
     out.push_str(&tables(results));
     for (t, condition, path) in plots {
         let name = path.file_name().unwrap_or_default().to_string_lossy();
@@ -132,6 +184,8 @@ const CSV_HEADER: [&str; 13] = [
     "settling",
     "error",
 ];
+/// The columns a course adds (`--world` studies only), before `error`.
+const CSV_WORLD: [&str; 3] = ["collisions", "min_clearance", "crashes"];
 
 /// One row per run, RFC 4180 (quoted only where a field needs it: an error's commas and
 /// quotes survive a round trip); numbers as Rust prints them, which every reader parses.
@@ -139,7 +193,14 @@ pub fn csv(results: &Results) -> anyhow::Result<String> {
     let mut out = csv::WriterBuilder::new()
         .terminator(csv::Terminator::Any(b'\n'))
         .from_writer(Vec::new());
-    out.write_record(CSV_HEADER)?;
+    let world = results.study.world.is_some();
+    let (error_column, tracking) = CSV_HEADER.split_last().expect("columns");
+    let mut header = tracking.to_vec();
+    if world {
+        header.extend(CSV_WORLD);
+    }
+    header.push(error_column);
+    out.write_record(&header)?;
     for o in &results.outcomes {
         let (metrics, error) = match &o.flight {
             Ok(f) => {
@@ -165,6 +226,17 @@ pub fn csv(results: &Results) -> anyhow::Result<String> {
             &o.condition.name,
         ];
         fields.extend(metrics.iter().map(String::as_str));
+        let encounters = o.flight.as_ref().ok().and_then(|f| f.encounters);
+        let world_fields = encounters.map_or_else(Default::default, |e| {
+            [
+                e.collisions.to_string(),
+                e.min_clearance.to_string(),
+                e.crashes.to_string(),
+            ]
+        });
+        if world {
+            fields.extend(world_fields.iter().map(String::as_str));
+        }
         fields.push(error);
         out.write_record(fields)?;
     }
@@ -200,6 +272,7 @@ mod tests {
                     "A",
                     Ok(Flight {
                         metrics,
+                        encounters: None,
                         series: vec![],
                     }),
                 ),
@@ -240,5 +313,52 @@ mod tests {
         let cells = |l: &str| l.matches('|').count();
         let header = cells(table.lines().next().unwrap());
         assert!(table.lines().all(|l| cells(l) == header), "{table}");
+    }
+
+    /// A study with a course: the World's columns after the tracking metrics, in the
+    /// tables and before `error` in the CSV; a failed run's cells empty.
+    #[test]
+    fn a_course_adds_the_worlds_columns() {
+        let mut r = results();
+        r.study.world = Some(crate::study::Course {
+            file: "/c/course.toml".into(),
+            obstacles: Vec::new(),
+            avoid: false,
+        });
+        if let Ok(f) = &mut r.outcomes[0].flight {
+            f.encounters = Some(crate::flight::Encounters {
+                collisions: 2,
+                min_clearance: -0.4131,
+                crashes: 0,
+            });
+        }
+        let table = table(&r, TrajectoryKind::Circle);
+        assert!(
+            table.starts_with(&format!("{HEADER}{WORLD_HEADER}\n")),
+            "{table}"
+        );
+        assert!(table.contains("| never | 2 | -0.413 | 0 |\n"), "{table}");
+        let cells = |l: &str| l.matches('|').count();
+        let header = cells(table.lines().next().unwrap());
+        assert!(table.lines().all(|l| cells(l) == header), "{table}");
+        let text = csv(&r).unwrap();
+        let mut reader = csv::Reader::from_reader(text.as_bytes());
+        let columns: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
+        assert_eq!(
+            &columns[11..],
+            [
+                "settling",
+                "collisions",
+                "min_clearance",
+                "crashes",
+                "error"
+            ]
+        );
+        let rows: Vec<Vec<String>> = reader
+            .records()
+            .map(|r| r.unwrap().iter().map(String::from).collect())
+            .collect();
+        assert_eq!(rows[0][12..15], ["2", "-0.4131", "0"]);
+        assert_eq!(rows[1][12..16], ["", "", "", "diverged, \"badly\" | here"]);
     }
 }

@@ -8,6 +8,9 @@ use anyhow::{Result, anyhow, bail};
 
 /// The components of every study's system, as `--set` names them.
 pub const INSTANCES: [&str; 3] = ["trajectory", "controller", "plant"];
+/// The World's instance in a study with a course, and the Avoidance filter's with `--avoid`.
+pub const WORLD: &str = "world";
+pub const AVOIDANCE: &str = "avoidance";
 
 /// Every drop-in controller quadfmu ships (models.toml), in the order the tables list them.
 pub fn built_in() -> Vec<&'static str> {
@@ -34,6 +37,37 @@ pub struct Study {
     pub sets: Vec<(String, String, String)>,
     /// What a user should know about how the lists were read (an old name taken).
     pub notes: Vec<String>,
+    /// The obstacle course every run flies through (`--world`), if any.
+    pub world: Option<Course>,
+}
+
+/// An obstacle course: a World description file (docs/world.md), read by World.fmu.
+#[derive(Debug, Clone)]
+pub struct Course {
+    /// The file, absolute: the World resolves a relative one in its resources folder.
+    pub file: PathBuf,
+    pub obstacles: Vec<world::Obstacle>,
+    /// Avoidance.fmu between the trajectory and the controller (`--avoid`).
+    pub avoid: bool,
+}
+
+impl Course {
+    /// Reads and parses `file` with the World's own reader, so a course the World would
+    /// refuse is refused before any run.
+    pub fn read(file: &Path, avoid: bool) -> Result<Course> {
+        let named = |e: &dyn std::fmt::Display| anyhow!("--world {}: {e}", file.display());
+        let absolute = std::fs::canonicalize(file).map_err(|e| named(&e))?;
+        let text = absolute
+            .to_str()
+            .ok_or_else(|| named(&"the World takes a UTF-8 path"))
+            .and_then(|path| world::description("", path, None).map_err(|e| named(&e)))?;
+        let obstacles = world::obstacles::parse(&text).map_err(|e| named(&e))?;
+        Ok(Course {
+            file: absolute,
+            obstacles,
+            avoid,
+        })
+    }
 }
 
 impl Study {
@@ -124,12 +158,45 @@ impl Study {
             fmus,
             sets: Vec::new(),
             notes,
+            world: None,
         })
     }
 
+    /// Every run flies through the course in `file` (see [`Course::read`]).
+    pub fn with_world(mut self, file: &Path, avoid: bool) -> Result<Study> {
+        self.world = Some(Course::read(file, avoid)?);
+        Ok(self)
+    }
+
+    /// The instances `--set` may name: those of [`INSTANCES`], and the World and the
+    /// Avoidance filter where the study has them.
+    pub fn instances(&self) -> Vec<&'static str> {
+        let mut all = INSTANCES.to_vec();
+        if let Some(course) = &self.world {
+            all.push(WORLD);
+            if course.avoid {
+                all.push(AVOIDANCE);
+            }
+        }
+        all
+    }
+
+    /// The FMUs every system of the study has besides its controller: (model, instance).
+    pub fn shared_fmus(&self) -> Vec<(&'static str, &'static str)> {
+        let mut all = vec![("Trajectory", "trajectory"), ("Quadrotor", "plant")];
+        if let Some(course) = &self.world {
+            all.push(("World", WORLD));
+            if course.avoid {
+                all.push(("Avoidance", AVOIDANCE));
+            }
+        }
+        all
+    }
+
     /// Adds start values for every run, each `INSTANCE.VARIABLE=VALUE` with the instance
-    /// `trajectory`, `controller` (every controller) or `plant`; checked against the FMUs
-    /// by [`Study::check_fmus`].
+    /// `trajectory`, `controller` (every controller) or `plant` (or `world`, `avoidance`
+    /// where the study has them: give the course first); checked against the FMUs by
+    /// [`Study::check_fmus`].
     pub fn with_sets(mut self, sets: &[String]) -> Result<Study> {
         for text in sets {
             let parsed = text.split_once('=').and_then(|(target, value)| {
@@ -143,10 +210,11 @@ impl Study {
             let Some((instance, variable, value)) = parsed.filter(|(_, v, _)| !v.is_empty()) else {
                 bail!("--set {text}: expected INSTANCE.VARIABLE=VALUE");
             };
-            if !INSTANCES.contains(&instance.as_str()) {
+            let instances = self.instances();
+            if !instances.contains(&instance.as_str()) {
                 bail!(
                     "--set {text}: a study's instances are {}",
-                    INSTANCES.join(", ")
+                    instances.join(", ")
                 );
             }
             self.sets.push((instance, variable, value));
@@ -167,10 +235,11 @@ impl Study {
         self.controllers.len() * self.trajectories.len() * self.conditions.len()
     }
 
-    /// The FMUs the study flies are in its folder: Trajectory, Quadrotor and each
-    /// controller (one it lacks is named with the controllers it has).
+    /// The FMUs the study flies are in its folder: Trajectory, Quadrotor (World and
+    /// Avoidance with a course) and each controller (one it lacks is named with the
+    /// controllers it has).
     pub fn check_fmus(&self) -> Result<()> {
-        for fmu in ["Trajectory", "Quadrotor"] {
+        for (fmu, _) in self.shared_fmus() {
             let path = self.fmus.join(format!("{fmu}.fmu"));
             if !path.is_file() {
                 bail!(
@@ -230,10 +299,12 @@ impl Study {
     fn check_sets(&self) -> Result<()> {
         let mut wrong = Vec::new();
         for (instance, variable, value) in &self.sets {
-            let fmus: Vec<(String, PathBuf)> = match instance.as_str() {
-                "trajectory" => vec![("Trajectory".into(), self.fmus.join("Trajectory.fmu"))],
-                "plant" => vec![("Quadrotor".into(), self.fmus.join("Quadrotor.fmu"))],
-                _ => self
+            let shared = self.shared_fmus();
+            let fmus: Vec<(String, PathBuf)> = match shared.iter().find(|(_, i)| i == instance) {
+                Some((model, _)) => {
+                    vec![(model.to_string(), self.fmus.join(format!("{model}.fmu")))]
+                }
+                None => self
                     .controllers
                     .iter()
                     .map(|c| (c.clone(), self.controller_fmu(c)))
@@ -565,5 +636,39 @@ mod tests {
             assert!(s.clone().with_sets(&[bad.into()]).is_err(), "{bad}");
         }
         assert!(Study::parse("none", &[], "circle", "nominal", 10.0, 1e-3, "f".into()).is_err());
+    }
+
+    #[test]
+    fn a_course_is_read_by_the_worlds_reader_before_any_run() {
+        let dir = tempfile::tempdir().unwrap();
+        let good = dir.path().join("course.toml");
+        std::fs::write(
+            &good,
+            "[[obstacle]]\nname = \"pole\"\nshape = \"cylinder\"\ncenter = [0, 1]\nradius = 0.15\ntop = 3\n",
+        )
+        .unwrap();
+        let s = Study::parse("Lqr", &[], "circle", "nominal", 10.0, 1e-3, "f".into()).unwrap();
+        let s = s.with_world(&good, true).unwrap();
+        let course = s.world.as_ref().unwrap();
+        assert!(course.file.is_absolute());
+        assert_eq!(course.obstacles[0].name, "pole");
+        // The World and the filter take --set values once the study has them.
+        assert!(
+            s.clone()
+                .with_sets(&["world.contact=true".into(), "avoidance.margin=0.2".into()])
+                .is_ok()
+        );
+        let bad = dir.path().join("bad.toml");
+        std::fs::write(&bad, "[[obstacle]]\nshape = \"cone\"\n").unwrap();
+        let missing = dir.path().join("missing.toml");
+        for file in [&bad, &missing] {
+            let e = s.clone().with_world(file, false).unwrap_err().to_string();
+            assert!(
+                e.starts_with(&format!("--world {}: ", file.display())),
+                "{e}"
+            );
+        }
+        let plain = Study::parse("Lqr", &[], "circle", "nominal", 10.0, 1e-3, "f".into()).unwrap();
+        assert!(plain.with_sets(&["world.contact=true".into()]).is_err());
     }
 }
