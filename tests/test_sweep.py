@@ -222,3 +222,34 @@ def test_ray_gives_the_local_table_on_200_runs(quadfmu_bin, tmp_path):
     path = pathlib.Path(done.stdout.strip().splitlines()[-1])
     assert path.read_text() == (tmp_path / "local" / "ray200.csv").read_text()
     assert len(path.read_text().splitlines()) == 201
+
+
+def test_a_world_campaign_tables_collisions_and_clearance_as_quadfmu_run_reports(quadfmu_bin, tmp_path):
+    """A campaign over a system with a World: each row's collisions, smallest clearance and
+    crashes are what `quadfmu run` with the row's values reports; the summary gives the
+    collision rate per density, and its plots."""
+    ssp = ROOT / "target" / "fmu" / "ForestAvoid.ssp"
+    path = tmp_path / "forest.toml"
+    path.write_text(f'name = "forest"\nsystem = "{ssp}"\nstop = 6.0\n'
+                    '[grid]\n"world.forest_density" = [0.1, 0.3]\n"avoidance.max_correction" = [0.0, 20.0]\n')
+    done = run(quadfmu_bin, "sweep", path, "--out", tmp_path / "out", "-j", "2")
+    assert done.returncode == 0, done.stderr
+    t = table(tmp_path / "out" / "forest.csv")
+    assert list(t.columns)[-3:] == ["collisions", "min_clearance", "crashes"]
+    for _, row in t.iterrows():
+        direct = run(quadfmu_bin, "run", ssp, "--stop", "6", "--set", f"world.forest_density={row['world.forest_density']}",
+                     "--set", f"avoidance.max_correction={row['avoidance.max_correction']}", "--out", tmp_path / "d.csv")
+        assert direct.returncode == 0, direct.stderr
+        counted = [line for line in direct.stdout.splitlines() if line.startswith("world: ")]
+        collisions = 0 if "world: no collision" in counted else int(counted[0].split()[1].split("(")[0])
+        assert row["collisions"] == collisions, (row, counted)
+        clearance = [line for line in counted if "minimum clearance" in line][0]
+        assert f"{row['min_clearance']:.3f} m" in clearance, (row, clearance)
+        assert row["crashes"] == 0
+    # Without the filter the circle meets a tree; with it, none.
+    off, on = t[t["avoidance.max_correction"] == 0.0], t[t["avoidance.max_correction"] == 20.0]
+    assert (off["collisions"] > 0).all() and (on["collisions"] == 0).all() and (on["min_clearance"] > 0).all()
+    md = (tmp_path / "out" / "forest.md").read_text()
+    assert "| world.forest_density | runs | collision rate |" in md
+    assert "| avoidance.max_correction | runs | collision rate |" in md
+    assert (tmp_path / "out" / "forest_safety_vs_world.forest_density.png").stat().st_size > 10_000

@@ -128,8 +128,10 @@ fn forest_of(slave: &mut cosim::slave::Slave) -> Result<Option<world::forest::Fo
         .iter()
         .map(|n| slave.variable(n).map(|v| v.value_reference))
         .collect();
-    let (Some(vrs), Some(seed)) = (vrs, slave.variable("forest_seed").map(|v| v.value_reference))
-    else {
+    let (Some(vrs), Some(seed)) = (
+        vrs,
+        slave.variable("forest_seed").map(|v| v.value_reference),
+    ) else {
         return Ok(None);
     };
     let mut v = [0.0; 5];

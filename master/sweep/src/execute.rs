@@ -162,10 +162,8 @@ impl Setup {
             .iter()
             .find(|s| !s.can_vary_step())
             .map(|s| s.label.clone());
-        let mut trackings: Vec<Tracking> = Tracking::each(&probe)
-            .into_iter()
-            .map(|(_, t)| t)
-            .collect();
+        let mut trackings: Vec<Tracking> =
+            Tracking::each(&probe).into_iter().map(|(_, t)| t).collect();
         if trackings.is_empty() {
             trackings.extend(Tracking::of(&probe));
         }
@@ -249,12 +247,7 @@ impl Setup {
     }
 
     /// One run on `sim` (fresh or reset).
-    fn fly(
-        &self,
-        sim: &mut Simulation,
-        run: &Run,
-        stop: &AtomicBool,
-    ) -> Result<Measured> {
+    fn fly(&self, sim: &mut Simulation, run: &Run, stop: &AtomicBool) -> Result<Measured> {
         let p = &self.plan;
         sim.initialize(p.start, Some(p.stop), &run.start_values())?;
         let mut tracking: Vec<Tracking> = Tracking::each(sim).into_iter().map(|(_, t)| t).collect();

@@ -97,7 +97,10 @@ pub fn sweep(
             let n = count.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             progress(n, todo.len() as u64);
         })?;
-        let rows: Vec<Row> = outcomes.iter().map(|o| Row::of(c, o, setup.world)).collect();
+        let rows: Vec<Row> = outcomes
+            .iter()
+            .map(|o| Row::of(c, o, setup.world))
+            .collect();
         write_table(table, c, setup.world, &rows)?;
         let interrupted = rows.len() < todo.len();
         return Ok(Report {

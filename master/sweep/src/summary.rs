@@ -182,7 +182,7 @@ pub fn markdown(campaign: &Campaign, system: &Path, rows: &[Row], plots: &[PathB
 
 /// A varied parameter's values in the order they first come, with the runs (that
 /// succeeded) at each.
-fn by_value<'a>(rows: &'a [Row], p: usize) -> Vec<(String, Option<f64>, Vec<&'a Row>)> {
+fn by_value(rows: &[Row], p: usize) -> Vec<(String, Option<f64>, Vec<&Row>)> {
     let mut out: Vec<(String, Option<f64>, Vec<&Row>)> = Vec::new();
     for r in rows.iter().filter(|r| r.ok()) {
         let v = &r.values[p];
@@ -201,7 +201,11 @@ fn safety(runs: &[&Row]) -> (f64, f64, f64) {
     let mut c: Vec<f64> = runs.iter().map(|r| r.metrics[CLEARANCE]).collect();
     c.sort_by(f64::total_cmp);
     let rate = hit as f64 / runs.len().max(1) as f64;
-    (rate, quantile(&c, 0.5), c.first().copied().unwrap_or(f64::NAN))
+    (
+        rate,
+        quantile(&c, 0.5),
+        c.first().copied().unwrap_or(f64::NAN),
+    )
 }
 
 /// The grid parameters but seeds, whose values the safety tables and plots group by.
@@ -230,7 +234,9 @@ fn safety_tables(campaign: &Campaign, rows: &[Row]) -> String {
             "\nCollisions against `{name}`: the share of runs with a collision, and the \
              smallest clearance of any vehicle (median and minimum over the runs).\n\n"
         );
-        s += &format!("| {name} | runs | collision rate | min clearance, median [m] | min clearance, min [m] |\n|---|---|---|---|---|\n");
+        s += &format!(
+            "| {name} | runs | collision rate | min clearance, median [m] | min clearance, min [m] |\n|---|---|---|---|---|\n"
+        );
         for (text, _, runs) in by_value(rows, p) {
             let (rate, median, min) = safety(&runs);
             s += &format!(
@@ -322,6 +328,9 @@ pub fn plots(campaign: &Campaign, rows: &[Row], dir: &Path) -> Result<Vec<PathBu
     Ok(files)
 }
 
+/// A line of the safety plots: its label and (x, collision rate, median clearance).
+type Line = (String, Vec<(f64, f64, f64)>);
+
 /// For a campaign over a system with a World: against each numeric grid parameter but
 /// seeds, the collision rate and the smallest clearance (median over the runs), a line
 /// per value of the other grid parameter when there is exactly one other.
@@ -345,7 +354,7 @@ fn safety_plots(campaign: &Campaign, rows: &[Row], dir: &Path) -> Result<Vec<Pat
                 .collect(),
             None => vec![(String::new(), rows.iter().filter(|r| r.ok()).collect())],
         };
-        let lines: Vec<(String, Vec<(f64, f64, f64)>)> = subsets
+        let lines: Vec<Line> = subsets
             .into_iter()
             .map(|(label, runs)| {
                 let owned: Vec<Row> = runs.into_iter().cloned().collect();
@@ -377,10 +386,22 @@ fn safety_plots(campaign: &Campaign, rows: &[Row], dir: &Path) -> Result<Vec<Pat
         let clearance = |l: &[(f64, f64, f64)]| l.iter().map(|p| (p.0, p.2)).collect::<Vec<_>>();
         let rates: Vec<(String, Vec<(f64, f64)>)> =
             lines.iter().map(|(n, l)| (n.clone(), rate(l))).collect();
-        let clearances: Vec<(String, Vec<(f64, f64)>)> =
-            lines.iter().map(|(n, l)| (n.clone(), clearance(l))).collect();
-        line_chart(&panels[0], name, "collision rate (runs with a collision)", &rates)?;
-        line_chart(&panels[1], name, "smallest clearance, median over runs [m]", &clearances)?;
+        let clearances: Vec<(String, Vec<(f64, f64)>)> = lines
+            .iter()
+            .map(|(n, l)| (n.clone(), clearance(l)))
+            .collect();
+        line_chart(
+            &panels[0],
+            name,
+            "collision rate (runs with a collision)",
+            &rates,
+        )?;
+        line_chart(
+            &panels[1],
+            name,
+            "smallest clearance, median over runs [m]",
+            &clearances,
+        )?;
         root.present()
             .map_err(|e| anyhow!("{}: {e}", file.display()))?;
         files.push(file.clone());
@@ -389,7 +410,12 @@ fn safety_plots(campaign: &Campaign, rows: &[Row], dir: &Path) -> Result<Vec<Pat
 }
 
 /// Lines of (x, y) points, one colour and legend entry each.
-fn line_chart(area: &Area, x_label: &str, y_label: &str, lines: &[(String, Vec<(f64, f64)>)]) -> Result<()> {
+fn line_chart(
+    area: &Area,
+    x_label: &str,
+    y_label: &str,
+    lines: &[(String, Vec<(f64, f64)>)],
+) -> Result<()> {
     let all = || lines.iter().flat_map(|(_, l)| l.iter());
     let (x0, x1) = range(all().map(|p| p.0));
     let (y0, y1) = range(all().map(|p| p.1).filter(|y| y.is_finite()));
@@ -412,9 +438,9 @@ fn line_chart(area: &Area, x_label: &str, y_label: &str, lines: &[(String, Vec<(
             .draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))
             .map_err(|e| anyhow!("{e}"))?;
         if !label.is_empty() {
-            series
-                .label(label.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2)));
+            series.label(label.clone()).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2))
+            });
         }
         chart
             .draw_series(points.iter().map(|&p| Circle::new(p, 3, colour.filled())))
