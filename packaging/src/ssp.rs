@@ -834,6 +834,19 @@ mod tests {
         }
     }
 
+    /// `c` with the Integer parameter `vehicles` of a model with vehicle slots.
+    fn with_slots(mut c: Component) -> Component {
+        c.info.ports.push(Port {
+            name: "vehicles".into(),
+            causality: Causality::Parameter,
+            ty: VarType::Integer,
+            start: Some("1".into()),
+            unit: None,
+            items: Vec::new(),
+        });
+        c
+    }
+
     fn system(components: Vec<Component>) -> System {
         System {
             name: "S".into(),
@@ -955,18 +968,10 @@ mod tests {
     /// A shared World takes each vehicle's `y` as `y_k`, and is told how many there are.
     #[test]
     fn a_shared_component_takes_each_vehicle_by_its_number() {
-        let mut world = component(
+        let world = with_slots(component(
             "world",
             &[("y_1", "input"), ("y_2", "input"), ("y_3", "input")],
-        );
-        world.info.ports.push(Port {
-            name: "vehicles".into(),
-            causality: Causality::Parameter,
-            ty: VarType::Integer,
-            start: Some("1".into()),
-            unit: None,
-            items: Vec::new(),
-        });
+        ));
         let mut s = system(vec![component("plant", &[("y", "output")]), world]);
         s.formation(2, Layout::Grid { spacing: 2.0 }, &["world".to_string()])
             .unwrap();
@@ -1018,18 +1023,10 @@ mod tests {
     /// unconnected, and a component without slots is wired by equal names only.
     #[test]
     fn one_vehicle_is_slot_1_of_a_component_with_slots() {
-        let mut world = component(
+        let world = with_slots(component(
             "world",
             &[("y_1", "input"), ("y_2", "input"), ("d_1", "output")],
-        );
-        world.info.ports.push(Port {
-            name: "vehicles".into(),
-            causality: Causality::Parameter,
-            ty: VarType::Integer,
-            start: Some("1".into()),
-            unit: None,
-            items: Vec::new(),
-        });
+        ));
         let s = system(vec![
             component("plant", &[("y", "output")]),
             component("filter", &[("d", "input")]),

@@ -419,18 +419,7 @@ fn line_chart(
     let all = || lines.iter().flat_map(|(_, l)| l.iter());
     let (x0, x1) = range(all().map(|p| p.0));
     let (y0, y1) = range(all().map(|p| p.1).filter(|y| y.is_finite()));
-    let mut chart = ChartBuilder::on(area)
-        .margin(12)
-        .caption(y_label, ("sans-serif", 16))
-        .x_label_area_size(30)
-        .y_label_area_size(50)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|e| anyhow!("{e}"))?;
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .draw()
-        .map_err(|e| anyhow!("{e}"))?;
+    let mut chart = axes(area, x_label, y_label, (x0, x1), (y0, y1))?;
     for (k, (label, points)) in lines.iter().enumerate() {
         let colour = Palette99::pick(k).to_rgba();
         let points: Vec<(f64, f64)> = points.iter().copied().filter(|p| p.1.is_finite()).collect();
@@ -525,21 +514,39 @@ fn histogram(area: &Area, label: &str, v: &[f64]) -> Result<()> {
     Ok(())
 }
 
-fn scatter(area: &Area, x_label: &str, y_label: &str, xy: &[(f64, f64)]) -> Result<()> {
-    let (x0, x1) = range(xy.iter().map(|p| p.0));
-    let (y0, y1) = range(xy.iter().map(|p| p.1));
+type Chart<'a, 'b> = ChartContext<
+    'a,
+    BitMapBackend<'b>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// A panel's axes over `x` and `y`, captioned `y_label`.
+fn axes<'a, 'b>(
+    area: &'a Area<'b>,
+    x_label: &str,
+    y_label: &str,
+    x: (f64, f64),
+    y: (f64, f64),
+) -> Result<Chart<'a, 'b>> {
     let mut chart = ChartBuilder::on(area)
         .margin(12)
         .caption(y_label, ("sans-serif", 16))
         .x_label_area_size(30)
         .y_label_area_size(50)
-        .build_cartesian_2d(x0..x1, y0..y1)
+        .build_cartesian_2d(x.0..x.1, y.0..y.1)
         .map_err(|e| anyhow!("{e}"))?;
     chart
         .configure_mesh()
         .x_desc(x_label)
         .draw()
         .map_err(|e| anyhow!("{e}"))?;
+    Ok(chart)
+}
+
+fn scatter(area: &Area, x_label: &str, y_label: &str, xy: &[(f64, f64)]) -> Result<()> {
+    let (x0, x1) = range(xy.iter().map(|p| p.0));
+    let (y0, y1) = range(xy.iter().map(|p| p.1));
+    let mut chart = axes(area, x_label, y_label, (x0, x1), (y0, y1))?;
     chart
         .draw_series(
             xy.iter()
