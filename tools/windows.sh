@@ -32,6 +32,11 @@ fi
 gcc_include=$(x86_64-w64-mingw32-gcc -print-file-name=include)
 export BINDGEN_EXTRA_CLANG_ARGS_x86_64_pc_windows_gnu="-I$gcc_include"
 export CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER=x86_64-w64-mingw32-gcc
+# The dist profile, with thin LTO in 16 units instead of fat LTO in one: the DLLs are
+# tested here under wine for what they compute, not for speed, and the fat build of
+# sixteen DLLs cost CI four minutes (QUADFMU_WINDOWS_FAT=1 builds them as the Linux ones).
+lto=()
+[ "${QUADFMU_WINDOWS_FAT:-0}" = 1 ] || lto=(--config 'profile.dist.lto="thin"' --config 'profile.dist.codegen-units=16')
 # With the tools here, a failing build is a fault of the source: it fails the make.
-"$cargo" build --profile dist --target "$target" "$@" >&2 || exit 1
+"$cargo" build --profile dist "${lto[@]}" --target "$target" "$@" >&2 || exit 1
 echo "--windows target/$target/dist"
