@@ -206,11 +206,11 @@ def without_feed_through(ssp, tmp_path):
     return names
 
 
-# The systems with a World (its ~870 outputs recorded at every 1 ms step) over their first
+# The systems with a World (its ~430 outputs recorded at every 1 ms step) over their first
 # seconds only, to keep CI short: the formation past vehicle 9's first crash into the crate
 # (2.46 s), the avoidance over its first half second, the swap past the vehicles' leaving
 # (2 s).
-SHORTER = {"FormationWorld": 3.0, "FormationWorldAvoid": 0.5, "SwarmSwap": 2.5}
+SHORTER = {"FormationWorld": 3.0, "FormationWorldAvoid": 0.5, "SwarmSwap": 2.5, "ForestAvoid": 3.0}
 
 
 @pytest.mark.parametrize("ssp", SSPS, ids=lambda p: f"{p.parent.name}/{p.stem}")

@@ -252,7 +252,7 @@ macro_rules! field {
 ///
 /// 16 (a 4 × 4 formation): every slot costs tools that analyse the dependencies, which
 /// grow with the slots squared (each vehicle's perception depends on every other's
-/// position); OMSimulator took 150 s to load a World of 32 slots, 10 s one of 16.
+/// position); OMSimulator took 150 s to load a World of 32 slots, 18 s one of 16.
 pub const VEHICLE_SLOTS: usize = 16;
 
 /// `vehicle_slots!(slot)`: the rows of every vehicle slot, `slot::<K>()` for K = 0 … 15

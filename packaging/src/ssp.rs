@@ -188,8 +188,18 @@ impl System {
         let mut values = Vec::new();
         for c in std::mem::take(&mut self.components) {
             if shared.contains(&c.name) {
-                // A shared component that takes every vehicle (a World) is told how many.
+                // A shared component that takes every vehicle (a World) is told how many,
+                // and must have a slot for each.
                 if has_slots(&c) {
+                    let slots = (1..)
+                        .take_while(|k| c.info.ports.iter().any(|p| p.name == format!("x_{k}")))
+                        .count();
+                    if slots > 0 && vehicles > slots {
+                        return Err(format!(
+                            "--vehicles {vehicles}: the shared {} has {slots} vehicle slots",
+                            c.name
+                        ));
+                    }
                     values.push((c.name.clone(), "vehicles".into(), vehicles.to_string()));
                 }
                 list.push(c);
@@ -326,36 +336,13 @@ impl System {
                 .iter()
                 .filter(|p| p.causality == Causality::Input)
             {
-                // A shared component's input `NAME_k` takes vehicle k's output `NAME`.
-                let per_vehicle = self.per_vehicle(sink, &input.name);
-                let wanted = per_vehicle.map_or(input.name.as_str(), |(name, _)| name);
-                // A filter's input `NAME_in` takes the output `NAME` it passes on changed
-                // (FMI names are unique: its output is `NAME`).
-                let wanted = wanted.strip_suffix(FILTERED).unwrap_or(wanted);
-                let mut sources: Vec<(&Component, &fmu_info::Port)> = self
-                    .components
-                    .iter()
-                    .filter(|c| c.name != sink.name)
-                    // Within a vehicle, and to and from the system's shared components.
-                    .filter(|c| match per_vehicle {
-                        Some((_, k)) => {
-                            c.vehicle == Some(k) || (self.one_vehicle() && !has_slots(c))
-                        }
-                        None => {
-                            sink.vehicle.is_none()
-                                || c.vehicle.is_none()
-                                || c.vehicle == sink.vehicle
-                        }
-                    })
-                    .flat_map(|c| c.info.ports.iter().map(move |p| (c, p)))
-                    .filter(|(c, p)| {
-                        p.causality == Causality::Output
-                            && (p.name == wanted
-                                || for_vehicle(sink, c, p, &input.name)
-                                || (self.one_vehicle()
-                                    && for_the_one_vehicle(sink, c, p, &input.name)))
-                    })
-                    .collect();
+                // A shared component's input `NAME_k` takes vehicle k's output `NAME`; in a
+                // system of one vehicle, slot 1 is that vehicle's, where no output has the
+                // input's own name.
+                let mut sources = self.sources(sink, &input.name, false);
+                if sources.is_empty() && self.one_vehicle() {
+                    sources = self.sources(sink, &input.name, true);
+                }
                 let preferred: Vec<&String> = self
                     .feeds
                     .iter()
@@ -434,18 +421,54 @@ impl System {
             .collect()
     }
 
+    /// The outputs that could feed `sink`'s `input` by the naming rules; `slot_1`: with a
+    /// system of one vehicle as slot 1 of the components with vehicle slots.
+    fn sources<'a>(
+        &'a self,
+        sink: &Component,
+        input: &str,
+        slot_1: bool,
+    ) -> Vec<(&'a Component, &'a fmu_info::Port)> {
+        let per_vehicle = self.per_vehicle(sink, input, slot_1);
+        let wanted = per_vehicle.map_or(input, |(name, _)| name);
+        // A filter's input `NAME_in` takes the output `NAME` it passes on changed (FMI
+        // names are unique: its output is `NAME`).
+        let wanted = wanted.strip_suffix(FILTERED).unwrap_or(wanted);
+        self.components
+            .iter()
+            .filter(|c| c.name != sink.name)
+            // Within a vehicle, and to and from the system's shared components.
+            .filter(|c| match per_vehicle {
+                Some((_, k)) => c.vehicle == Some(k) || (slot_1 && !has_slots(c)),
+                None => sink.vehicle.is_none() || c.vehicle.is_none() || c.vehicle == sink.vehicle,
+            })
+            .flat_map(|c| c.info.ports.iter().map(move |p| (c, p)))
+            .filter(|(c, p)| {
+                p.causality == Causality::Output
+                    && (p.name == wanted
+                        || for_vehicle(sink, c, p, input)
+                        || (slot_1 && for_the_one_vehicle(sink, c, p, input)))
+            })
+            .collect()
+    }
+
     /// For an input `NAME_k` of a shared component in a system of vehicles, where vehicle
-    /// k exists: `(NAME, k)`. In a system of one vehicle (no component numbered), a
-    /// component with vehicle slots (a World, a Swarm, a Downwash: [`has_slots`]) has
-    /// that vehicle in its slot 1: `(NAME, 1)` for its inputs `NAME_1`.
-    fn per_vehicle<'a>(&self, sink: &Component, input: &'a str) -> Option<(&'a str, usize)> {
+    /// k exists: `(NAME, k)`. With `slot_1`, in a system of one vehicle (no component
+    /// numbered), a component with vehicle slots (a World, a Swarm, a Downwash:
+    /// [`has_slots`]) has that vehicle in its slot 1: `(NAME, 1)` for its inputs `NAME_1`.
+    fn per_vehicle<'a>(
+        &self,
+        sink: &Component,
+        input: &'a str,
+        slot_1: bool,
+    ) -> Option<(&'a str, usize)> {
         if sink.vehicle.is_some() {
             return None;
         }
         let (name, k) = input.rsplit_once('_')?;
         let k: usize = k.parse().ok()?;
         let numbered = self.components.iter().any(|c| c.vehicle == Some(k));
-        let alone = k == 1 && self.one_vehicle() && has_slots(sink);
+        let alone = slot_1 && k == 1 && self.one_vehicle() && has_slots(sink);
         (numbered || alone).then_some((name, k))
     }
 
@@ -1041,6 +1064,36 @@ mod tests {
             .collect();
         assert_eq!(wired, ["world.d_1->filter.d", "plant.y->world.y_1"]);
         assert_eq!(unconnected, ["other.y_1", "sink.e", "world.y_2"]);
+    }
+
+    /// Slot 1 only where no output has the input's own name: a one-vehicle system with a
+    /// Wind and a Downwash gives the plant the Wind's `wind_x`, not the Downwash's
+    /// `wind_x_1` too (which would be ambiguous).
+    #[test]
+    fn an_equal_name_goes_before_slot_1() {
+        let downwash = with_slots(component("downwash", &[("w_1", "output")]));
+        let s = system(vec![
+            component("wind", &[("w", "output")]),
+            component("plant", &[("w", "input")]),
+            downwash,
+        ]);
+        let (connections, _) = s.connections().unwrap();
+        let wired: Vec<String> = connections
+            .iter()
+            .map(|c| format!("{}.{}->{}.{}", c.from.0, c.from.1, c.to.0, c.to.1))
+            .collect();
+        assert_eq!(wired, ["wind.w->plant.w"]);
+    }
+
+    /// More vehicles than a shared component has slots is refused when the system is made.
+    #[test]
+    fn more_vehicles_than_slots_are_refused() {
+        let world = with_slots(component("world", &[("x_1", "input"), ("x_2", "input")]));
+        let mut s = system(vec![component("plant", &[("x", "output")]), world]);
+        let e = s
+            .formation(3, Layout::Grid { spacing: 2.0 }, &["world".to_string()])
+            .unwrap_err();
+        assert_eq!(e, "--vehicles 3: the shared world has 2 vehicle slots");
     }
 
     /// A filter's input `NAME_in` takes the other components' `NAME`, and its output

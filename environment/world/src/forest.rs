@@ -19,7 +19,7 @@ pub struct Forest {
     pub half_width: f64,
     pub radius: f64,
     pub height: f64,
-    /// No tree's axis within this of the z axis (m): where the vehicles start.
+    /// No tree's surface within this of the z axis (m): where a vehicle starts.
     pub clearing: f64,
 }
 
@@ -30,27 +30,26 @@ impl Forest {
     }
 
     /// The trees, named "tree 1", "tree 2", …; each axis drawn uniformly on the square
-    /// and drawn again while it falls in the clearing. Errors when the clearing leaves no
-    /// room.
+    /// and drawn again while the tree would reach into the clearing. Errors when the
+    /// clearing leaves (almost) no room: a tree not placed in [`TRIES`] draws.
     pub fn trees(&self) -> Result<Vec<Obstacle>, String> {
-        let n = self.count();
-        if n > 0 && self.clearing >= self.half_width * std::f64::consts::SQRT_2 {
-            return Err(format!(
-                "forest_clearing = {} leaves no room in the forest's square (forest_half_width = {})",
-                self.clearing, self.half_width
-            ));
-        }
         let mut rng = Pcg64Mcg::seed_from_u64(self.seed as u64);
         let w = self.half_width;
-        Ok((1..=n)
+        let reach = self.clearing + self.radius;
+        (1..=self.count())
             .map(|k| {
-                let center = loop {
-                    let c = [rng.random_range(-w..=w), rng.random_range(-w..=w)];
-                    if c[0].hypot(c[1]) >= self.clearing {
-                        break c;
-                    }
-                };
-                Obstacle {
+                let center = (0..TRIES)
+                    .map(|_| [rng.random_range(-w..=w), rng.random_range(-w..=w)])
+                    .find(|c| c[0].hypot(c[1]) >= reach)
+                    .ok_or_else(|| {
+                        format!(
+                            "forest_clearing = {} leaves too little room for trees of radius {} \
+                             in the forest's square (forest_half_width = {w}): tree {k} found \
+                             no place in {TRIES} draws",
+                            self.clearing, self.radius
+                        )
+                    })?;
+                Ok(Obstacle {
                     name: format!("tree {k}"),
                     shape: Shape::Cylinder {
                         center,
@@ -59,11 +58,14 @@ impl Forest {
                         top: self.height,
                         name: None,
                     },
-                }
+                })
             })
-            .collect())
+            .collect()
     }
 }
+
+/// Draws per tree before the clearing is judged to leave no room.
+pub const TRIES: usize = 10_000;
 
 #[cfg(test)]
 mod tests {
@@ -89,7 +91,10 @@ mod tests {
                 panic!("a tree is a cylinder")
             };
             assert!(center[0].abs() <= 3.0 && center[1].abs() <= 3.0);
-            assert!(center[0].hypot(center[1]) >= 0.5);
+            assert!(
+                center[0].hypot(center[1]) >= 0.5 + 0.1,
+                "the surface outside the clearing"
+            );
         }
         assert_eq!(trees, forest(0.25, 7).trees().unwrap(), "seeded");
         assert_ne!(trees, forest(0.25, 8).trees().unwrap());
@@ -100,6 +105,9 @@ mod tests {
     fn a_clearing_over_the_whole_square_is_refused() {
         let mut f = forest(0.1, 1);
         f.clearing = 5.0;
-        assert!(f.trees().unwrap_err().contains("no room"));
+        assert!(f.trees().unwrap_err().contains("too little room"));
+        // Just inside the square's corners: refused after its draws, not a hang.
+        f.clearing = 0.9999 * 3.0 * std::f64::consts::SQRT_2 - f.radius;
+        assert!(f.trees().unwrap_err().contains("no place in 10000 draws"));
     }
 }

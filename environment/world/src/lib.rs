@@ -130,7 +130,8 @@ impl Default for Parameters {
             forest_half_width: 3.0,
             forest_radius: 0.1,
             forest_height: 3.0,
-            forest_clearing: 0.5,
+            // The vehicle's sphere (0.45 m) and a margin, about a vehicle at the origin.
+            forest_clearing: 0.6,
         }
     }
 }
@@ -219,7 +220,7 @@ impl Model for World {
                       obstacle, the nearest other vehicle, range-finder rays; collision and \
                       crash flags",
         // Alone (fmusim, OMSimulator with its defaults) a World has nothing to move it:
-        // 10 ms steps, since a tool records its ~870 outputs at every one. In a system
+        // 10 ms steps, since a tool records its ~430 outputs at every one. In a system
         // the system's step holds.
         default_experiment: DefaultExperiment {
             start_time: 0.0,

@@ -142,7 +142,7 @@ pub fn table() -> Vec<V> {
         V::parameter("forest_half_width", unit(METER), Positive, "Half the side of the forest's square, centred on the origin", field!(params.forest_half_width)),
         V::parameter("forest_radius", unit(METER), Positive, "Radius of each tree", field!(params.forest_radius)),
         V::parameter("forest_height", unit(METER), Positive, "Height of each tree (from the ground)", field!(params.forest_height)),
-        V::parameter("forest_clearing", unit(METER), NonNegative, "No tree's axis within this distance of the z axis, where a vehicle starts", field!(params.forest_clearing)),
+        V::parameter("forest_clearing", unit(METER), NonNegative, "No tree's surface within this distance of the z axis, where a vehicle starts (default: the vehicle's 0.45 m sphere and a margin)", field!(params.forest_clearing)),
     ];
     let slots = fmu::model_description::vehicle_slots!(slot);
     table.extend(slots.into_iter().flatten());

@@ -140,7 +140,7 @@ pub fn markdown(results: &Results, plots: &[(TrajectoryKind, Condition, PathBuf)
     if let Some(course) = &s.world {
         let _ = writeln!(
             out,
-            "Every run flies through the course {} ({} obstacle{}, World.fmu{}): collisions counts the \
+            "Every run flies through the course {} ({} obstacle{} in the file, World.fmu{}): collisions counts the \
              World's collision events (each from when its flag rises until it falls), min \
              clearance is the smallest distance from the vehicle's sphere to an obstacle over \
              the run (negative: inside one), crashes the World's crashes (with its contact on).\n",

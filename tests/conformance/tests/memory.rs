@@ -18,19 +18,19 @@ fn a_live_instance_holds_at_most_4_kib() {
 }
 
 #[test]
-fn a_world_holds_at_most_32_kib() {
+fn a_world_holds_at_most_16_kib() {
     // The World holds 16 vehicle slots (state, perception and 8 rays each: 0.3 KiB),
-    // each slot's range noise for the step, and the layer's copy of its ~1200 variables
-    // (24 KiB measured when the rays came in).
+    // each slot's range noise for the step, and the layer's copy of its ~600 variables
+    // (12.6 KiB measured with 16 slots; 24 KiB with the 32 it had before).
     let bytes = live_bytes::<world::World>();
     println!("World: {bytes} bytes per live instance (16 slots)");
-    assert!(bytes <= 32 * 1024, "World: {bytes} bytes per live instance");
+    assert!(bytes <= 16 * 1024, "World: {bytes} bytes per live instance");
 }
 
 #[test]
 fn a_downwash_holds_at_most_8_kib() {
-    // As the World: 16 vehicle slots (position, wind and force each, 1.8 KiB) and the export
-    // layer's per-variable buffers for 237 variables (about 4 KiB in all).
+    // As the World: 16 vehicle slots (position, wind and force each, 0.9 KiB) and the export
+    // layer's per-variable buffers for 125 variables (2.2 KiB measured in all).
     let bytes = live_bytes::<downwash::Downwash>();
     println!("Downwash: {bytes} bytes per live instance (16 slots)");
     assert!(

@@ -396,7 +396,7 @@ describe("what a user of Gazebo or the PyBullet GUI expects", () => {
   });
 });
 
-// The World has some 870 outputs: a replay records only what the viewer draws of a fleet
+// The World has some 430 outputs: a replay records only what the viewer draws of a fleet
 // of up to 9 (slots 1–9): poses, rotor speeds, and the World's rays, crash and collision flags.
 const FLEET_RECORD = [
   ...["x", "y", "z", "phi", "theta", "psi", "omega[?]"].map((n) => `plant_?.${n}`),
@@ -608,10 +608,10 @@ describe("the swap scenario: eight vehicles from one Swarm", () => {
     assert.equal(s.mode, "live");
     // Every vehicle, each with its trail, on the circle of 4 m; the detailed drone is vehicle 1.
     await page.waitForFunction(() => window.quadfmu.vehicles().every((v) => v.trail > 1), null, { timeout: 0, polling: 50 });
-    const vehicles = await page.evaluate(() => window.quadfmu.vehicles());
+    // One read of both: live frames keep coming between two evaluate calls.
+    const [vehicles, now] = await page.evaluate(() => [window.quadfmu.vehicles(), window.quadfmu.state()]);
     assert.deepEqual(vehicles.map((v) => v.name), names);
     for (const v of vehicles) assert.ok(Math.abs(Math.hypot(v.position[0], v.position[1]) - 4) < 0.2, `${v.name} at ${v.position}`);
-    const now = await page.evaluate(() => window.quadfmu.state());
     near(vehicles[0].position, now.position, "the detailed drone is vehicle 1", 0.05);
     assert.deepEqual(errors, []);
     await page.screenshot({ path: path.join(RESULTS, "viewer-swarm-swap-live.png") });
