@@ -80,6 +80,17 @@ impl Tracking {
         if out.len() < 2 { Vec::new() } else { out }
     }
 
+    /// Every vehicle's ([`Tracking::each`]), or the one of a single vehicle
+    /// ([`Tracking::of`]): what a campaign's row measures.
+    pub fn every(sim: &Simulation) -> Vec<Self> {
+        let each: Vec<Self> = Self::each(sim).into_iter().map(|(_, t)| t).collect();
+        if each.is_empty() {
+            Self::of(sim).into_iter().collect()
+        } else {
+            each
+        }
+    }
+
     /// The columns it reads.
     pub fn columns(&self) -> Vec<usize> {
         self.reference.iter().chain(&self.actual).copied().collect()
@@ -162,11 +173,7 @@ impl Setup {
             .iter()
             .find(|s| !s.can_vary_step())
             .map(|s| s.label.clone());
-        let mut trackings: Vec<Tracking> =
-            Tracking::each(&probe).into_iter().map(|(_, t)| t).collect();
-        if trackings.is_empty() {
-            trackings.extend(Tracking::of(&probe));
-        }
+        let trackings = Tracking::every(&probe);
         let world_columns = collisions::columns(&probe, &loaded);
         let world = !world_columns.is_empty();
         let mut read: Vec<String> = trackings
@@ -250,10 +257,7 @@ impl Setup {
     fn fly(&self, sim: &mut Simulation, run: &Run, stop: &AtomicBool) -> Result<Measured> {
         let p = &self.plan;
         sim.initialize(p.start, Some(p.stop), &run.start_values())?;
-        let mut tracking: Vec<Tracking> = Tracking::each(sim).into_iter().map(|(_, t)| t).collect();
-        if tracking.is_empty() {
-            tracking.extend(Tracking::of(sim));
-        }
+        let mut tracking = Tracking::every(sim);
         let mut worlds = collisions::Collisions::of(sim, &self.system)?;
         let mut series = match self.series_file(run.index) {
             Some(file) => {
