@@ -35,7 +35,7 @@ CLI_BUILD ?= -p cli
 TEST_BUILD := --workspace --lib --bins --tests
 TOOLS_IN_TEST := --workspace --bins --tests
 
-.PHONY: all demo test fmus master viewer viewer-test browser-deps windows-deps docs check-docs bench lint rust-test python-test system-deps venv clean hover-drop betaflight
+.PHONY: all demo test fmus master python viewer viewer-test browser-deps windows-deps docs check-docs bench lint rust-test python-test system-deps venv clean hover-drop betaflight
 
 all: fmus master viewer
 
@@ -96,6 +96,12 @@ fmus: system-deps
 # embeds (the bundled seed scenario, the stock Quadrotor for import, the viewer).
 master: fmus viewer
 	$(CARGO) build --release $(CLI_BUILD)
+
+# The Python package (python/: maturin + PyO3) from this checkout, into the venv: the FMUs
+# and SSPs `make fmus` built, the native master and the Gymnasium environments
+# (docs/python.md). pip builds it with maturin in an isolated environment.
+python: fmus venv
+	$(PY) -m pip install -q --disable-pip-version-check ./python
 
 # The 3D viewer page (TypeScript, three.js, uPlot; built with vite into viewer/web/dist).
 viewer: viewer/web/dist/index.html
@@ -166,7 +172,7 @@ windows-deps:
 
 # One pytest worker per core (pytest-xdist); a file's tests stay in one worker, which
 # keeps its module fixtures (a flight, a built FMU) shared as before.
-python-test: fmus master venv windows-deps betaflight
+python-test: fmus master venv python windows-deps betaflight
 	$(PY) -m pytest -q -n auto --dist loadfile --durations=40 tests
 
 # The downloads the Python and browser tests need (the venv's packages, chromium, wine,

@@ -27,8 +27,9 @@ fn fmu_dir(args: &CompareArgs) -> Result<PathBuf, Failure> {
         })
 }
 
-pub fn command(args: CompareArgs) -> Outcome {
-    cosim::fmu_log::install(true);
+/// The study `args` ask for, checked (its FMUs found, its notes printed), and the folder
+/// its report goes to made: a folder that cannot be made ends nothing late.
+pub fn study(args: &CompareArgs) -> Result<compare::Study, Failure> {
     let study = compare::Study::parse(
         &args.controllers,
         &args.controller,
@@ -36,7 +37,7 @@ pub fn command(args: CompareArgs) -> Outcome {
         &args.conditions,
         args.stop,
         args.step,
-        fmu_dir(&args)?,
+        fmu_dir(args)?,
     )
     // The course before the --set values: they may name the World and the filter.
     .and_then(|s| match &args.world {
@@ -53,6 +54,12 @@ pub fn command(args: CompareArgs) -> Outcome {
     // late.
     std::fs::create_dir_all(&args.out)
         .map_err(|e| Failure::usage(anyhow!("--out {}: {e}", args.out.display())))?;
+    Ok(study)
+}
+
+pub fn command(args: CompareArgs) -> Outcome {
+    cosim::fmu_log::install(true);
+    let study = study(&args)?;
     let runs = study.runs();
     eprintln!(
         "quadfmu compare: {} controllers x {} trajectories x {} conditions = {runs} runs, on {} threads",
@@ -71,7 +78,8 @@ pub fn command(args: CompareArgs) -> Outcome {
         bar
     });
     let started = Instant::now();
-    let results = compare::run(study, &|done, _| {
+    crate::run::catch_interrupts();
+    let results = compare::run(study, &crate::run::INTERRUPTED, &|done, _| {
         if let Some(b) = &bar {
             b.set_position(done as u64);
         }
@@ -80,6 +88,10 @@ pub fn command(args: CompareArgs) -> Outcome {
         b.finish_and_clear();
     }
     let wall = started.elapsed().as_secs_f64();
+    if crate::run::INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst) {
+        eprintln!("quadfmu compare: interrupted; nothing written");
+        return Ok(ExitCode::from(130));
+    }
     say!("{}", compare::report::tables(&results));
     let (written, problems) = compare::write(&results, &args.out)?;
     for p in &problems {

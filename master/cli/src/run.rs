@@ -297,26 +297,130 @@ fn use_plant(
     Ok(values)
 }
 
-pub fn command(args: RunArgs) -> Outcome {
-    cosim::fmu_log::install(args.quiet);
-    catch_interrupts();
+/// What watches a run beside its results: the tracking metrics (of the single vehicle,
+/// or of each vehicle of a fleet), the rotors, the Worlds' collisions, the Swarms'
+/// arrivals.
+pub struct Watchers {
+    pub tracking: Option<Tracking>,
+    pub rotors: Option<crate::flight::Rotors>,
+    pub vehicles: Vec<(String, Tracking)>,
+    pub worlds: Vec<collisions::Collisions>,
+    pub swarms: Vec<crate::arrivals::Arrivals>,
+}
+
+impl Watchers {
+    /// The watchers the prepared run's system has; `stop_on_crash` ends the run at a crash.
+    pub fn of(p: &mut Prepared, stop_on_crash: bool) -> Result<Watchers> {
+        let vehicles = Tracking::each(&p.sim);
+        let tracking = if vehicles.is_empty() {
+            Tracking::of(&p.sim)
+        } else {
+            None
+        };
+        // Tilt and saturation go with the tracking metrics of a single vehicle.
+        let rotors = if tracking.is_some() {
+            crate::flight::Rotors::of(&mut p.sim)?
+        } else {
+            None
+        };
+        let mut worlds = collisions::Collisions::of(&mut p.sim, &p.system)?;
+        for w in &mut worlds {
+            w.stop_on_crash = stop_on_crash;
+        }
+        let swarms = crate::arrivals::Arrivals::of(&p.sim, &p.system);
+        Ok(Watchers {
+            tracking,
+            rotors,
+            vehicles,
+            worlds,
+            swarms,
+        })
+    }
+
+    /// Each of them as an observer of the run.
+    pub fn observers(&mut self) -> Vec<&mut dyn Observer> {
+        let mut all: Vec<&mut dyn Observer> = Vec::new();
+        if let Some(t) = self.tracking.as_mut() {
+            all.push(t);
+        }
+        if let Some(r) = self.rotors.as_mut() {
+            all.push(r);
+        }
+        for (_, t) in self.vehicles.iter_mut() {
+            all.push(t);
+        }
+        for w in self.worlds.iter_mut() {
+            all.push(w);
+        }
+        for s in self.swarms.iter_mut() {
+            all.push(s);
+        }
+        all
+    }
+
+    /// The rows the rotors add to the single vehicle's table: max tilt, saturation.
+    pub fn more(&self) -> Vec<(&'static str, String)> {
+        let mut more = Vec::new();
+        if let Some(r) = &self.rotors {
+            more.push((
+                "max tilt, whole run [deg]",
+                format!("{:.1}", r.max_tilt.to_degrees()),
+            ));
+            if let Some(s) = r.saturated {
+                more.push(("rotor command at a limit [s]", metrics::fmt(s)));
+            }
+        }
+        more
+    }
+
+    /// The tracking metrics of every vehicle that has them, named by its plant instance:
+    /// the single vehicle first, then each of a fleet.
+    pub fn metrics(&self, sim: &Simulation) -> Vec<(String, metrics::Metrics)> {
+        let mut all = Vec::new();
+        if let Some(m) = self.tracking.as_ref().and_then(|t| t.tracker.metrics()) {
+            let vehicle = sim
+                .columns_of(&["x", "y", "z", "psi"])
+                .map(|(s, _)| sim.slaves[s].name.clone())
+                .unwrap_or_default();
+            all.push((vehicle, m));
+        }
+        all.extend(
+            self.vehicles
+                .iter()
+                .filter_map(|(name, t)| Some((name.clone(), t.tracker.metrics()?))),
+        );
+        all
+    }
+}
+
+/// The options that make no sense together or for this system, refused before anything
+/// is loaded ([`::sweep::Refused`]: a usage error).
+pub fn check_usage(args: &RunArgs) -> Result<()> {
+    let refuse = |why: &str| Err(::sweep::Refused(why.to_string()).into());
     let single = args.system.as_deref().is_some_and(files::is_fmu);
     if single && (args.plant.is_some() || args.controller.is_some()) {
-        return Err(Failure::usage(anyhow!(
-            "--plant and --controller replace a component of a system; an FMU run alone has none to replace"
-        )));
+        return refuse(
+            "--plant and --controller replace a component of a system; an FMU run alone has none to replace",
+        );
     }
     if !single && args.interface.is_some() {
-        return Err(Failure::usage(anyhow!(
+        return refuse(
             "--interface chooses how an FMU run alone is instantiated; in a system, each \
-             component's implementation=\"ModelExchange\" (quadfmu-package ssp --exchange) does"
-        )));
+             component's implementation=\"ModelExchange\" (quadfmu-package ssp --exchange) does",
+        );
     }
     if !single {
         for text in &args.set {
-            parse_set(text).map_err(Failure::usage)?;
+            parse_set(text).map_err(|e| ::sweep::Refused(format!("{e:#}")))?;
         }
     }
+    Ok(())
+}
+
+pub fn command(args: RunArgs) -> Outcome {
+    cosim::fmu_log::install(args.quiet);
+    catch_interrupts();
+    check_usage(&args)?;
     if let Some(out) = &args.out {
         sweep::check::result_file(out, "--out")?;
     }
@@ -339,23 +443,7 @@ pub fn command(args: RunArgs) -> Outcome {
 
     // What to write, and how often.
     let points = p.plan.count() + 1;
-    let every = match args.output_interval {
-        None => 1,
-        Some(dt) => {
-            let n = dt / p.plan.step;
-            if dt.is_nan()
-                || dt <= 0.0
-                || (n - n.round()).abs() > 1e-9 * n.max(1.0)
-                || n.round() < 1.0
-            {
-                return Err(Failure::usage(anyhow!(
-                    "--output-interval {dt}: must be a positive multiple of the step {}",
-                    p.plan.step
-                )));
-            }
-            n.round() as u64
-        }
-    };
+    let every = every(args.output_interval, &p.plan).map_err(Failure::usage)?;
     let selected = results::select(&p.sim.columns, &args.record).map_err(Failure::usage)?;
     let out = args
         .out
@@ -374,24 +462,8 @@ pub fn command(args: RunArgs) -> Outcome {
         }
     }
     let mut writer = Recorder::create(&p.sim, &out, selected, every)?;
-    let mut vehicles = Tracking::each(&p.sim);
-    let mut tracking = if vehicles.is_empty() {
-        Tracking::of(&p.sim)
-    } else {
-        None
-    };
-    // Tilt and saturation go with the tracking metrics of a single vehicle.
-    let mut rotors = if tracking.is_some() {
-        crate::flight::Rotors::of(&mut p.sim)?
-    } else {
-        None
-    };
-    let mut worlds = collisions::Collisions::of(&mut p.sim, &p.system)?;
-    for w in &mut worlds {
-        w.stop_on_crash = args.stop_on_crash;
-    }
-    let mut swarms = crate::arrivals::Arrivals::of(&p.sim, &p.system);
-    if args.stop_on_crash && worlds.is_empty() {
+    let mut watch = Watchers::of(&mut p, args.stop_on_crash)?;
+    if args.stop_on_crash && watch.worlds.is_empty() {
         eprintln!(
             "quadfmu: warning: --stop-on-crash, but the system has no World to report crashes"
         );
@@ -420,7 +492,8 @@ pub fn command(args: RunArgs) -> Outcome {
             hub: std::sync::Arc::clone(&view.hub),
         };
         // The page draws every vehicle of a fleet, and the World's obstacles and rays.
-        let world = worlds
+        let world = watch
+            .worlds
             .first()
             .map(|w| serde_json::json!({"scene": w.scene, "collisions": [], "crashes": []}));
         view.hub
@@ -439,21 +512,7 @@ pub fn command(args: RunArgs) -> Outcome {
     let started = Instant::now();
     let outcome = {
         let mut observers: Vec<&mut dyn Observer> = vec![&mut writer];
-        if let Some(t) = tracking.as_mut() {
-            observers.push(t);
-        }
-        if let Some(r) = rotors.as_mut() {
-            observers.push(r);
-        }
-        for (_, t) in vehicles.iter_mut() {
-            observers.push(t);
-        }
-        for w in worlds.iter_mut() {
-            observers.push(w);
-        }
-        for s in swarms.iter_mut() {
-            observers.push(s);
-        }
+        observers.extend(watch.observers());
         if let Some(v) = live.as_mut() {
             observers.push(v);
         }
@@ -527,43 +586,23 @@ pub fn command(args: RunArgs) -> Outcome {
         factor(simulated / wall.max(1e-12))
     );
     say!("results: {}", out.display());
-    let mut written = Vec::new();
-    if let Some(m) = tracking.as_ref().and_then(|t| t.tracker.metrics()) {
+    if let Some(m) = watch.tracking.as_ref().and_then(|t| t.tracker.metrics()) {
         say!("");
         let label = if outcome.interrupted {
             "so far".to_string()
         } else {
             format!("quadfmu run ({})", p.sim.options.algorithm.name())
         };
-        let mut more = Vec::new();
-        if let Some(r) = &rotors {
-            more.push((
-                "max tilt, whole run [deg]",
-                format!("{:.1}", r.max_tilt.to_degrees()),
-            ));
-            if let Some(s) = r.saturated {
-                more.push(("rotor command at a limit [s]", metrics::fmt(s)));
-            }
-        }
         say!(
             "{}",
-            metrics::report(&m, &more, &label, seed_scenario(&args, &p.system)).trim_end()
+            metrics::report(&m, &watch.more(), &label, seed_scenario(&args, &p.system)).trim_end()
         );
-        let vehicle = tracking
-            .as_ref()
-            .and_then(|_| p.sim.columns_of(&["x", "y", "z", "psi"]))
-            .map(|(s, _)| p.sim.slaves[s].name.clone())
-            .unwrap_or_default();
-        written.push((vehicle, m));
     }
-    let each: Vec<(String, metrics::Metrics)> = vehicles
-        .iter()
-        .filter_map(|(name, t)| Some((name.clone(), t.tracker.metrics()?)))
-        .collect();
-    if !each.is_empty() {
+    let written = watch.metrics(&p.sim);
+    // A fleet's vehicles (a single vehicle has no fleet: its table is above).
+    if !watch.vehicles.is_empty() && !written.is_empty() {
         say!("");
-        say!("{}", metrics::vehicles_table(&each).trim_end());
-        written.extend(each);
+        say!("{}", metrics::vehicles_table(&written).trim_end());
     }
     if !written.is_empty() {
         let rows: Vec<crate::flight::Written> = written
@@ -571,13 +610,13 @@ pub fn command(args: RunArgs) -> Outcome {
             .map(|(vehicle, metrics)| crate::flight::Written {
                 vehicle: vehicle.as_str(),
                 metrics,
-                rotors: rotors.as_ref(),
+                rotors: watch.rotors.as_ref(),
             })
             .collect();
         let files = crate::flight::write_metrics(&out, &p.label, &rows)?;
         say!("metrics: {}, {}", files[0].display(), files[1].display());
     }
-    for w in &worlds {
+    for w in &watch.worlds {
         let scene = world_file(&out);
         say!("");
         match w.events.len() {
@@ -610,7 +649,7 @@ pub fn command(args: RunArgs) -> Outcome {
             scene.display()
         );
     }
-    for s in &swarms {
+    for s in &watch.swarms {
         say!("");
         match s.all_arrived() {
             Some(t) => say!("{}: every vehicle at its goal by t = {t:.3} s", s.instance),
@@ -628,10 +667,33 @@ pub fn command(args: RunArgs) -> Outcome {
     Ok(ExitCode::SUCCESS)
 }
 
+/// Every how many points a row is written: `output_interval` (a multiple of the step)
+/// in points, every point without it.
+pub fn every(output_interval: Option<f64>, plan: &Plan) -> Result<u64> {
+    match output_interval {
+        None => Ok(1),
+        Some(dt) => {
+            let n = dt / plan.step;
+            if dt.is_nan()
+                || dt <= 0.0
+                || (n - n.round()).abs() > 1e-9 * n.max(1.0)
+                || n.round() < 1.0
+            {
+                return Err(::sweep::Refused(format!(
+                    "--output-interval {dt}: must be a positive multiple of the step {}",
+                    plan.step
+                ))
+                .into());
+            }
+            Ok(n.round() as u64)
+        }
+    }
+}
+
 /// Whether the run is the seed's scenario, whose Table 3 its metrics are set beside: the
 /// system `CircleTracking` (as `make fmus` packages it, or bundled) as it is, no value
 /// set, no component swapped.
-fn seed_scenario(args: &RunArgs, system: &ssp::System) -> bool {
+pub fn seed_scenario(args: &RunArgs, system: &ssp::System) -> bool {
     system.name == "CircleTracking"
         && args.set.is_empty()
         && args.plant.is_none()

@@ -121,8 +121,13 @@ fn system(study: &Study, controller: &str) -> Result<packaging::ssp::System> {
     Ok(system)
 }
 
-/// Runs the whole study, `progress` told after each run (runs done, runs in all).
-pub fn run(study: Study, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Results> {
+/// Runs the whole study, `progress` told after each run (runs done, runs in all); once
+/// `stop` is set, the runs not yet started fail as interrupted.
+pub fn run(
+    study: Study,
+    stop: &std::sync::atomic::AtomicBool,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Results> {
     let systems = systems(&study)?;
     let mut jobs = Vec::new();
     for (controller, path) in &systems.paths {
@@ -154,8 +159,11 @@ pub fn run(study: Study, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Res
             let _one_at_a_time = python
                 .contains(&&controller)
                 .then(|| PYTHON.lock().unwrap_or_else(|e| e.into_inner()));
-            let flight =
-                flight::fly(&path, &study, trajectory, &condition).map_err(|e| format!("{e:#}"));
+            let flight = if stop.load(std::sync::atomic::Ordering::Relaxed) {
+                Err("interrupted before it started".to_string())
+            } else {
+                flight::fly(&path, &study, trajectory, &condition).map_err(|e| format!("{e:#}"))
+            };
             let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             progress(n, total);
             Outcome {

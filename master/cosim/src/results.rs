@@ -74,7 +74,8 @@ impl Texts {
         (t.len() - 1) as u64
     }
 
-    fn get(&self, id: u64) -> Arc<[u8]> {
+    /// The text numbered `id` (empty for a number it never gave).
+    pub fn get(&self, id: u64) -> Arc<[u8]> {
         let t = self.0.lock().unwrap_or_else(|e| e.into_inner());
         t.get(id as usize)
             .cloned()

@@ -67,8 +67,9 @@ pub enum Axis {
     Integers(i64, i64),
 }
 
-/// A random axis ready to draw from.
-pub(crate) enum Sampler {
+/// A random axis ready to draw from (the Python package's domain randomization draws
+/// from the same distributions).
+pub enum Sampler {
     Uniform(Uniform<f64>),
     Normal(Normal<f64>),
     LogNormal(LogNormal<f64>),
@@ -78,7 +79,7 @@ pub(crate) enum Sampler {
 impl Sampler {
     /// The distribution of a random axis (`None` for grid values), or why it has none:
     /// parameters that are not finite, or whose draws would not be.
-    pub(crate) fn of(axis: &Axis) -> Result<Option<Sampler>> {
+    pub fn of(axis: &Axis) -> Result<Option<Sampler>> {
         let finite = |xs: [f64; 2]| xs.iter().all(|x| x.is_finite());
         Ok(Some(match *axis {
             Axis::Values(_) => return Ok(None),
@@ -115,6 +116,16 @@ impl Sampler {
                 bail!("integers needs low < high (high is excluded; got {low}, {high})")
             }
         }))
+    }
+
+    /// A draw as a number (an integer axis's as a whole number).
+    pub fn number(&self, rng: &mut rand_pcg::Pcg64) -> f64 {
+        match self {
+            Sampler::Uniform(d) => d.sample(rng),
+            Sampler::Normal(d) => d.sample(rng),
+            Sampler::LogNormal(d) => d.sample(rng),
+            Sampler::Integers(d) => d.sample(rng) as f64,
+        }
     }
 
     fn draw(&self, rng: &mut rand_pcg::Pcg64) -> Value {
