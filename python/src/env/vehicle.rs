@@ -356,7 +356,8 @@ impl Vehicle {
                 put(instance, variable, format!("{x:?}"));
             }
         }
-        // The start: about the reference's, within the noise.
+        // The start: about the reference's (its first waypoint), within the noise.
+        self.waypoint = 0;
         let (p0, v0) = self.reference(shared, 0.0);
         let n = &c.start_noise;
         let mut around = |x: f64, half: f64| {
@@ -386,6 +387,12 @@ impl Vehicle {
             if name.len() <= 4 && !name.starts_with(['p', 'q', 'r']) {
                 put("ekf", name, format!("{x:?}"));
             }
+        }
+        // The rotors start at the nominal hover speed (with a motor lag they take the
+        // command of the initialization as their speed), not at the last command.
+        let hover = self.nominal.airframe.hover_speed();
+        for &i in &self.omega_cmd {
+            self.chain.set_input(self.plant, i, hover);
         }
         self.chain.restart(0.0, &values)?;
         self.t = 0.0;

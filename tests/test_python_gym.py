@@ -1,0 +1,172 @@
+"""The Gymnasium environments of the Python package (quadfmu.gym): Gymnasium's own
+checker, the physics through the FMU against closed forms, seeding, the vector
+environment against single ones, and a short training run that must improve."""
+
+import sys
+
+import numpy as np
+import pytest
+
+from conftest import ROOT
+
+pytest.importorskip("quadfmu", reason="the package is installed by `make python`")
+gymnasium = pytest.importorskip("gymnasium")
+import quadfmu.gym as qg  # noqa: E402
+from gymnasium.utils.env_checker import check_env  # noqa: E402
+
+G = 9.81
+QUIET = {"position": 0.0, "velocity": 0.0, "attitude": 0.0, "rates": 0.0}
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {},
+        {"action": "rotors"},
+        {"task": "circle"},
+        {"task": "waypoints", "waypoints": [[0.5, 0, 1], [0.5, 0.5, 1]]},
+        {"wind": True, "sensors": True, "ekf": True},
+        {"randomize": "default", "wind": True},
+    ],
+    ids=["hover", "rotors", "circle", "waypoints", "wind-sensors-ekf", "randomized"],
+)
+def test_gymnasiums_checker_passes(kwargs):
+    env = qg.QuadrotorEnv(**kwargs)
+    check_env(env, skip_render_check=True)
+    obs, _ = env.reset(seed=3)
+    assert obs.shape == (18,) and obs.dtype == np.float32
+
+
+def state_after(env, action, steps):
+    env.reset(seed=0)
+    for _ in range(steps):
+        env.step(action)
+    return env.state()
+
+
+def test_without_thrust_the_vehicle_falls_as_a_body_in_vacuum():
+    env = qg.QuadrotorEnv(action="rotors", substeps=1, target=(0, 0, 5), start_noise=QUIET)
+    s = state_after(env, np.full(4, -1.0), 300)
+    t = s[13]
+    assert t == pytest.approx(0.3, abs=1e-12)
+    # RK4 is exact for a constant acceleration.
+    assert s[2] == pytest.approx(5 - 0.5 * G * t * t, abs=1e-9)
+    assert s[5] == pytest.approx(-G * t, abs=1e-9)
+    np.testing.assert_allclose(s[[0, 1, 3, 4]], 0, atol=1e-12)
+
+
+def test_the_hover_action_holds_the_nominal_vehicle_and_a_heavier_one_sinks():
+    kw = dict(action="rotors", substeps=10, start_noise=QUIET)
+    env = qg.QuadrotorEnv(**kw)
+    held = state_after(env, env.hover_action, 200)
+    np.testing.assert_allclose(held[:6], [0, 0, 1, 0, 0, 0], atol=1e-9)
+    # The draw reaches the plant: 1.5 kg on 1.2 kg's hover thrust accelerates down at g/5.
+    heavy = qg.QuadrotorEnv(randomize={"plant.m": ("uniform", 1.5, 1.5 + 1e-12)}, **kw)
+    s = state_after(heavy, heavy.hover_action, 50)
+    t = s[13]
+    assert s[2] == pytest.approx(1 - 0.5 * (G * 0.3 / 1.5) * t * t, abs=1e-6)
+
+
+def test_the_rate_loop_is_the_first_order_response_it_is_documented_as():
+    h, k, max_rate = 1e-3, 20.0, 6.0
+    env = qg.QuadrotorEnv(substeps=1, start_noise=QUIET, rate_gain=(k, k, 10), max_rates=(max_rate, 6, 3))
+    s = state_after(env, np.array([0.0, 0.5, 0.0, 0.0]), 100)
+    wanted = 0.5 * max_rate
+    # τ = J k (ω* − ω) held over each 1 ms step: ω_n = ω* (1 − (1 − k h)^n).
+    assert s[10] == pytest.approx(wanted * (1 - (1 - k * h) ** 100), rel=1e-9)
+    np.testing.assert_allclose(s[11:13], 0, atol=1e-9)
+
+
+def test_seeds_reproduce_episodes_and_different_seeds_differ():
+    def episode(seed):
+        env = qg.QuadrotorEnv(randomize="default", wind=True, sensors=True, ekf=True)
+        obs, _ = env.reset(seed=seed)
+        rng = np.random.default_rng(0)
+        seen = [obs]
+        for _ in range(30):
+            obs, *_ = env.step(rng.uniform(-0.2, 0.2, 4))
+            seen.append(obs)
+        return np.array(seen)
+
+    np.testing.assert_array_equal(episode(7), episode(7))
+    assert not np.array_equal(episode(7), episode(8))
+
+
+def test_the_ekf_observes_an_estimate_close_to_the_truth():
+    env = qg.QuadrotorEnv(sensors=True, ekf=True, substeps=10, start_noise=QUIET)
+    env.reset(seed=1)
+    for _ in range(100):
+        obs, *_ = env.step(env.hover_action)
+    s = env.state()
+    # The observation's position error is the estimate's: near the true one, not equal.
+    true_error = s[:3] - np.array([0, 0, 1])
+    assert np.linalg.norm(obs[:3] - true_error) < 0.3
+    assert not np.allclose(obs[:3], true_error, atol=1e-6)
+
+
+def test_the_vector_env_steps_as_the_single_envs_do_on_any_number_of_threads():
+    n, kw = 5, dict(randomize="default", task="circle")
+    rng = np.random.default_rng(1)
+    actions = rng.uniform(-0.3, 0.3, (40, n, 4))
+    singles = [qg.QuadrotorEnv(**kw) for _ in range(n)]
+    first = np.array([e.reset(seed=10 + i)[0] for i, e in enumerate(singles)])
+    single_obs = [np.array([e.step(a[i])[0] for i, e in enumerate(singles)]) for a in actions]
+    for threads in (1, 2):
+        v = qg.make_vector(n, threads=threads, **kw)
+        obs, _ = v.reset(seed=10)
+        np.testing.assert_array_equal(obs, first)
+        for a, expected in zip(actions, single_obs):
+            obs, *_ = v.step(a)
+            np.testing.assert_array_equal(obs, expected)
+
+
+def test_an_ended_environment_is_reset_by_the_next_step():
+    v = qg.make_vector(2, action="rotors", substeps=10, start_noise=QUIET)
+    v.reset(seed=0)
+    fall = np.tile([-1.0, -1.0, -1.0, -1.0], (2, 1))
+    for k in range(100):
+        obs, reward, terminated, truncated, _ = v.step(fall)
+        if terminated.any():
+            break
+    assert terminated.all() and not truncated.any()
+    assert reward[0] < 0  # the crash penalty
+    obs, reward, terminated, truncated, _ = v.step(fall)
+    np.testing.assert_array_equal(reward, 0)
+    assert not terminated.any() and not truncated.any()
+    # Back at the start: at the target, still.
+    np.testing.assert_allclose(obs[:, :6], 0, atol=1e-6)
+
+
+def test_registered_with_gymnasium():
+    env = gymnasium.make("quadfmu/Quadrotor-v0", task="circle")
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (18,)
+    envs = gymnasium.make_vec("quadfmu/Quadrotor-v0", num_envs=3, vectorization_mode="vector_entry_point")
+    obs, _ = envs.reset(seed=0)
+    assert obs.shape == (3, 18)
+
+
+def test_what_cannot_be_built_is_refused_with_a_reason():
+    with pytest.raises(ValueError, match="reward: unknown speed"):
+        qg.QuadrotorEnv(reward={"speed": 1})
+    with pytest.raises(ValueError, match="no component wind"):
+        qg.QuadrotorEnv(randomize={"wind.w20": ("uniform", 0, 5)})
+    with pytest.raises(ValueError, match="uniform needs finite a < b"):
+        qg.QuadrotorEnv(randomize={"plant.m": ("uniform", 2, 1)})
+    with pytest.raises(Exception, match="no variable nope|has no variable nope"):
+        qg.QuadrotorEnv(set={"plant.nope": 1}).reset()
+    v = qg.make_vector(2)
+    v.reset()
+    with pytest.raises(ValueError, match="actions"):
+        v.step(np.zeros((3, 4)))
+    with pytest.raises(ValueError, match="non-finite"):
+        v.step(np.full((2, 4), np.nan))
+
+
+def test_the_training_example_improves_the_return():
+    sys.path.insert(0, str(ROOT / "examples"))
+    import train_hover
+
+    history = train_hover.train(iterations=12, log=lambda *_: None)
+    # The mean policy, judged on the same 16 held-out starts before and after.
+    assert history[-1] > history[0] + 20, history
