@@ -170,3 +170,13 @@ def test_the_training_example_improves_the_return():
     history = train_hover.train(iterations=12, log=lambda *_: None)
     # The mean policy, judged on the same 16 held-out starts before and after.
     assert history[-1] > history[0] + 20, history
+
+
+def test_the_tour_runs_as_a_script(tmp_path):
+    import subprocess
+
+    r = subprocess.run([sys.executable, ROOT / "examples/python_tour.py"], cwd=tmp_path, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr[-3000:]
+    returns = dict(line.split(": mean return ") for line in r.stdout.splitlines() if "mean return" in line)
+    # The hand-written PD policy flies the randomized vehicles far better than holding thrust.
+    assert float(returns["PD"].split()[0]) > 2 * float(returns["nothing (hover thrust)"].split()[0])
