@@ -54,12 +54,12 @@ for integrator in ("euler", "rk4"):
         sim = Sim(n_worlds=n, n_drones=1, device="cpu", integrator=integrator)
     sim.reset()
     sim.step(steps)
-    jax.block_until_ready(sim.data.states.pos)
+    jax.block_until_ready(sim.data)
     best = 0.0
     for _ in range(repeats):
         t = time.perf_counter()
         sim.step(steps)
-        jax.block_until_ready(sim.data.states.pos)
+        jax.block_until_ready(sim.data)
         best = max(best, n * steps / (time.perf_counter() - t))
     out[integrator] = best
 print(json.dumps(out))
