@@ -180,3 +180,17 @@ def test_the_tour_runs_as_a_script(tmp_path):
     returns = dict(line.split(": mean return ") for line in r.stdout.splitlines() if "mean return" in line)
     # The hand-written PD policy flies the randomized vehicles far better than holding thrust.
     assert float(returns["PD"].split()[0]) > 2 * float(returns["nothing (hover thrust)"].split()[0])
+
+
+def test_any_plant_fmu_flies_such_as_an_imported_vehicle(quadfmu_bin, tmp_path):
+    import subprocess
+
+    vehicle = tmp_path / "Imported.fmu"
+    subprocess.run([quadfmu_bin, "import", ROOT / "tests/cad/quad.urdf", "-o", vehicle], check=True, capture_output=True)
+    env = qg.QuadrotorEnv(plant=vehicle, action="rotors", substeps=10, start_noise=QUIET)
+    check_env(env, skip_render_check=True)
+    # The hover action is the imported vehicle's (its mass and kb from the FMU), and holds it.
+    m, kb, omega_max = env._core.nominal[0], env._core.nominal[4], env._core.nominal[8]
+    assert env.hover_action[0] == pytest.approx(2 * np.sqrt(m * G / (4 * kb)) / omega_max - 1)
+    s = state_after(env, env.hover_action, 100)
+    np.testing.assert_allclose(s[:3], [0, 0, 1], atol=1e-6)
