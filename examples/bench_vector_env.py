@@ -2,6 +2,7 @@
 one run on this machine; and `quadfmu.run()` beside the `quadfmu run` command.
 
     python examples/bench_vector_env.py                       # N = 1000 at 1 kHz, 1 and 2 threads
+    python examples/bench_vector_env.py -n 1000 10000
     python examples/bench_vector_env.py --crazyflow /path/to/venv/bin/python
     python examples/bench_vector_env.py --run                 # the seed scenario, Python vs CLI
 
@@ -113,23 +114,24 @@ def _timed(f) -> float:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("-n", type=int, default=1000)
+    p.add_argument("-n", type=int, nargs="+", default=[1000], help="numbers of environments")
     p.add_argument("--steps", type=int, default=500)
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--crazyflow", metavar="PYTHON", help="an interpreter with crazyflow installed")
     p.add_argument("--run", action="store_true", help="time quadfmu.run() against quadfmu run")
     args = p.parse_args()
     rows = []
-    for threads in (1, 2):
-        rate = quadfmu_rate(args.n, threads, args.steps, args.repeats)
-        rows.append((f"quadfmu vector env, RK4 through FMI, {threads} thread(s)", rate))
-    if args.crazyflow:
-        for integrator, rate in crazyflow_rates(args.crazyflow, args.n, args.steps, args.repeats).items():
-            rows.append((f"crazyflow Sim (JAX CPU), {integrator}", rate))
-    print(f"N = {args.n} environments at 1 kHz, best of {args.repeats} x {args.steps} steps:")
-    print("| simulator | env-steps/s |\n|---|---|")
-    for name, rate in rows:
-        print(f"| {name} | {rate / 1e6:.2f} M |")
+    for n in args.n:
+        for threads in (1, 2):
+            rate = quadfmu_rate(n, threads, args.steps, args.repeats)
+            rows.append((n, f"quadfmu vector env, RK4 through FMI, {threads} thread(s)", rate))
+        if args.crazyflow:
+            for integrator, rate in crazyflow_rates(args.crazyflow, n, args.steps, args.repeats).items():
+                rows.append((n, f"crazyflow Sim (JAX CPU), {integrator}", rate))
+    print(f"environments stepped at 1 kHz, best of {args.repeats} x {args.steps} steps:")
+    print("| N | simulator | env-steps/s |\n|---|---|---|")
+    for n, name, rate in rows:
+        print(f"| {n} | {name} | {rate / 1e6:.2f} M |")
     if args.run:
         r = run_speed(args.repeats)
         print(f"\nthe seed scenario (10 s at 1 ms), best of {args.repeats}:")

@@ -132,6 +132,8 @@ pub struct Shared {
     pub layout: Layout,
     /// The cosine of the tilt limit.
     cos_tilt: f64,
+    /// The circle task's reference (made once: its defaults allocate).
+    circle: trajectory::Parameters,
     samplers: Vec<(String, sweep::campaign::Sampler)>,
 }
 
@@ -153,8 +155,17 @@ impl Shared {
                 ));
             }
         }
+        let task = &config.task;
+        let circle = trajectory::Parameters {
+            shape: trajectory::Shape::Circle as i32,
+            radius: task.radius,
+            angular_rate: task.angular_rate,
+            altitude: task.altitude,
+            ..Default::default()
+        };
         Ok(Shared {
             cos_tilt: config.limits.tilt.cos(),
+            circle,
             config,
             layout,
             samplers,
@@ -297,14 +308,7 @@ impl Vehicle {
                 (Vector3::from(task.waypoints[k]), Vector3::zeros())
             }
             TaskKind::Circle => {
-                let params = trajectory::Parameters {
-                    shape: trajectory::Shape::Circle as i32,
-                    radius: task.radius,
-                    angular_rate: task.angular_rate,
-                    altitude: task.altitude,
-                    ..Default::default()
-                };
-                let r = params.at(t, None);
+                let r = shared.circle.at(t, None);
                 (Vector3::from(r.position), Vector3::from(r.velocity))
             }
         }
