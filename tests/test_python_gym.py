@@ -11,6 +11,7 @@ from conftest import ROOT
 
 pytest.importorskip("quadfmu", reason="the package is installed by `make python`")
 gymnasium = pytest.importorskip("gymnasium")
+import quadfmu  # noqa: E402
 import quadfmu.gym as qg  # noqa: E402
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
@@ -58,11 +59,12 @@ def test_without_thrust_the_vehicle_falls_as_a_body_in_vacuum():
 def test_the_hover_action_holds_the_nominal_vehicle_and_a_heavier_one_sinks():
     kw = dict(action="rotors", substeps=10, start_noise=QUIET)
     env = qg.QuadrotorEnv(**kw)
-    held = state_after(env, env.hover_action, 200)
+    # The exact hover action (env.hover_action is it in the action space's float32).
+    held = state_after(env, np.array(env._core.hover_action), 200)
     np.testing.assert_allclose(held[:6], [0, 0, 1, 0, 0, 0], atol=1e-9)
     # The draw reaches the plant: 1.5 kg on 1.2 kg's hover thrust accelerates down at g/5.
     heavy = qg.QuadrotorEnv(randomize={"plant.m": ("uniform", 1.5, 1.5 + 1e-12)}, **kw)
-    s = state_after(heavy, heavy.hover_action, 50)
+    s = state_after(heavy, np.array(heavy._core.hover_action), 50)
     t = s[13]
     assert s[2] == pytest.approx(1 - 0.5 * (G * 0.3 / 1.5) * t * t, abs=1e-6)
 
@@ -153,8 +155,16 @@ def test_what_cannot_be_built_is_refused_with_a_reason():
         qg.QuadrotorEnv(randomize={"wind.w20": ("uniform", 0, 5)})
     with pytest.raises(ValueError, match="uniform needs finite a < b"):
         qg.QuadrotorEnv(randomize={"plant.m": ("uniform", 2, 1)})
-    with pytest.raises(Exception, match="no variable nope|has no variable nope"):
-        qg.QuadrotorEnv(set={"plant.nope": 1}).reset()
+    with pytest.raises(quadfmu.UsageError, match="plant has no variable nope"):
+        qg.QuadrotorEnv(set={"plant.nope": 1})
+    with pytest.raises(quadfmu.UsageError, match="fed by another component"):
+        qg.QuadrotorEnv(wind=True, set={"plant.wind_x": 3})
+    with pytest.raises(ValueError, match="start_noise position must be a number"):
+        qg.QuadrotorEnv(start_noise={"position": 1e308})
+    with pytest.raises(ValueError, match="start_noise velocity must be a number"):
+        qg.QuadrotorEnv(start_noise={"velocity": -1})
+    with pytest.raises(ValueError, match="Out of range float"):
+        qg.QuadrotorEnv(limits={"distance": float("nan")})
     v = qg.make_vector(2)
     v.reset()
     with pytest.raises(ValueError, match="actions"):
@@ -191,6 +201,57 @@ def test_any_plant_fmu_flies_such_as_an_imported_vehicle(quadfmu_bin, tmp_path):
     check_env(env, skip_render_check=True)
     # The hover action is the imported vehicle's (its mass and kb from the FMU), and holds it.
     m, kb, omega_max = env._core.nominal[0], env._core.nominal[4], env._core.nominal[8]
-    assert env.hover_action[0] == pytest.approx(2 * np.sqrt(m * G / (4 * kb)) / omega_max - 1)
-    s = state_after(env, env.hover_action, 100)
+    hover = np.array(env._core.hover_action)
+    assert hover[0] == pytest.approx(2 * np.sqrt(m * G / (4 * kb)) / omega_max - 1)
+    s = state_after(env, hover, 100)
     np.testing.assert_allclose(s[:3], [0, 0, 1], atol=1e-6)
+
+
+def test_unseeded_environments_differ():
+    a = qg.QuadrotorEnv(randomize="default").reset()[0]
+    b = qg.QuadrotorEnv(randomize="default").reset()[0]
+    assert not np.array_equal(a, b)
+    v = qg.make_vector(3).reset()[0]
+    assert not np.array_equal(v[0], v[1])
+
+
+def test_wind_moves_the_vehicle_through_its_aerodynamics():
+    # The packaged plant is the seed's (no drag): with wind in the loop the environment
+    # turns on the aerodynamics of the CircleTrackingWind system, so the wind pushes it.
+    def drift(**kw):
+        env = qg.QuadrotorEnv(action="rotors", start_noise=QUIET, **kw)
+        return state_after(env, np.array(env._core.hover_action), 50)[3]
+
+    assert drift() == 0.0
+    assert drift(randomize={"plant.wind_x": ("uniform", 5.0, 5.0 + 1e-9)}) > 0.1
+    assert drift(wind=True, set={"wind.mean_x": 5.0, "wind.w20": 0.0}) > 0.1
+    assert drift(wind=True, set={"wind.mean_x": 5.0, "wind.w20": 0.0}, aerodynamics=False) == 0.0
+
+
+def test_the_ekf_starts_from_the_true_attitude():
+    env = qg.QuadrotorEnv(sensors=True, ekf=True, start_noise={"attitude": 0.2})
+    obs, _ = env.reset(seed=4)
+    q = env.state()[6:10]
+    w, x, y, z = q
+    r33 = 1 - 2 * (x * x + y * y)
+    assert obs[14] == pytest.approx(r33, abs=1e-6) and r33 < 0.999
+
+
+def test_waypoints_far_apart_are_flown_leg_by_leg():
+    # From the start (0, 0, 1) to a waypoint 3 m away: farther than the distance limit from
+    # the waypoint, but on the leg, so not lost; reaching it ends the episode (success).
+    env = qg.QuadrotorEnv(task="waypoints", waypoints=[[3.0, 0.0, 1.0]], start_noise=QUIET, substeps=10,
+                          max_episode_steps=2000)
+    obs, _ = env.reset(seed=0)
+    assert obs[0] == pytest.approx(-3.0)
+
+    def toward(obs):
+        # Pitch toward +x gently, hold altitude: a crude hand policy along the leg.
+        return np.clip([-2 * obs[2] - obs[5], 0.0, 0.3 * np.clip(-obs[0], -1, 1) - 0.5 * obs[3] - 0.3 * obs[8], 0.0], -1, 1)
+
+    total, steps = 0.0, 0
+    terminated = truncated = False
+    while not (terminated or truncated):
+        obs, r, terminated, truncated, info = env.step(toward(obs))
+        total, steps = total + r, steps + 1
+    assert terminated and total > 10, (total, steps, env.state()[:3])

@@ -20,7 +20,13 @@ SSP = ROOT / "target" / "fmu" / "CircleTracking.ssp"
 
 
 def cli_table(path):
-    return pd.read_csv(path, keep_default_na=False)
+    """A table the command wrote, read as a user reads it: numbers as numbers, the text
+    columns with "" where empty."""
+    df = pd.read_csv(path)
+    for c in df.columns:
+        if not pd.api.types.is_numeric_dtype(df[c]):
+            df[c] = df[c].fillna("")
+    return df
 
 
 def test_the_package_holds_the_fmus_and_systems_of_both_versions():
@@ -102,6 +108,11 @@ def test_errors_are_exceptions_with_the_masters_message():
         quadfmu.run(set={"plant.nope": 1}, stop=0.1)
     with pytest.raises(quadfmu.UsageError, match="output-interval"):
         quadfmu.run(output_interval=0.0015, stop=0.1)
+    # Results that would not fit in memory are refused before the run (not an abort).
+    with pytest.raises(quadfmu.UsageError, match="GB in memory.*force=True"):
+        quadfmu.run(stop=1e6)
+    # A value may begin with "-".
+    assert quadfmu.run(start=-1.0, stop=-0.5, record=["plant.z"])["time"].iloc[0] == -1.0
     assert issubclass(quadfmu.UsageError, quadfmu.QuadfmuError)
 
 
@@ -180,7 +191,8 @@ def test_sweep_gives_the_command_lines_table(quadfmu_bin, tmp_path):
     cli = cli_table(tmp_path / "cli/masses.csv")
     df = quadfmu.sweep(tmp_path / "py/c.toml", out=tmp_path / "py")
     assert len(df) == 4 and df.attrs["runs"] == 4 and df.attrs["failed"] == 0
-    pd.testing.assert_frame_equal(df.reset_index(drop=True), cli, check_dtype=False)
+    pd.testing.assert_frame_equal(df.reset_index(drop=True), cli)
+    assert pd.api.types.is_float_dtype(df["rms_x"])
     with pytest.raises(quadfmu.UsageError):
         bad = tmp_path / "bad.toml"
         bad.write_text('name = "bad"\n[grid]\n"plant.nope" = [1, 2]\n')
@@ -198,7 +210,7 @@ def test_compare_gives_the_command_lines_table(quadfmu_bin, tmp_path):
     cli = cli_table(tmp_path / "cli/compare.csv")
     df = quadfmu.compare(out=tmp_path / "py", **args)
     assert len(df) == 4 and df.attrs["failed"] == 0
-    pd.testing.assert_frame_equal(df, cli, check_dtype=False)
+    pd.testing.assert_frame_equal(df, cli)
     assert "CascadedPid" in df.attrs["tables"]
     with pytest.raises(quadfmu.UsageError, match="nope"):
         quadfmu.compare(controllers="nope", trajectories="circle", stop=1.0, out=tmp_path / "x")
@@ -213,3 +225,15 @@ def test_the_command_line_comes_with_the_package(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "CircleTracking" in r.stdout and out.exists()
     assert subprocess.run([exe, "run", "--record", "nope"], capture_output=True, cwd=tmp_path).returncode == 2
+
+
+def test_a_sweep_with_failed_runs_keeps_its_numbers_numeric(tmp_path):
+    c = tmp_path / "c.toml"
+    c.write_text(f'name = "partly"\nsystem = "{SSP}"\nstop = 1.0\n[grid]\n"plant.m" = [1.2, -1.0]\n')
+    df = quadfmu.sweep(c, out=tmp_path)
+    assert df.attrs["failed"] == 1
+    assert pd.api.types.is_float_dtype(df["rms_x"])
+    assert df["error"].iloc[0] == "" and df["error"].iloc[1] != ""
+    c.write_text(f'name = "none"\nsystem = "{SSP}"\nstop = 1.0\n[grid]\n"plant.m" = [-1.0, -2.0]\n')
+    with pytest.raises(quadfmu.QuadfmuError, match="every run of campaign none failed"):
+        quadfmu.sweep(c, out=tmp_path)

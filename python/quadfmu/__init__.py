@@ -90,10 +90,18 @@ def _text(value) -> str:
 
 
 def _sets(values: Mapping[str, object] | None) -> list[str]:
-    args: list[str] = []
-    for name, value in (values or {}).items():
-        args += ["--set", f"{name}={_text(value)}"]
-    return args
+    # `--flag=value`: a value may begin with `-`.
+    return [f"--set={name}={_text(value)}" for name, value in (values or {}).items()]
+
+
+def _table(path: str) -> pd.DataFrame:
+    """A result table as the command wrote it: numbers as numbers (a failed run's empty
+    cells as NaN), the text columns with "" where empty."""
+    df = pd.read_csv(path)
+    for c in df.columns:
+        if not pd.api.types.is_numeric_dtype(df[c]):
+            df[c] = df[c].fillna("")
+    return df
 
 
 def _system(system) -> str:
@@ -149,9 +157,13 @@ def run(
     controller=None,
     interface: str | None = None,
     solver: str | None = None,
+    tolerance: float | None = None,
+    loop_tolerance: float | None = None,
+    loop_iterations: int | None = None,
     all_variables: bool = False,
     stop_on_crash: bool = False,
     strict: bool = False,
+    force: bool = False,
     out=None,
 ) -> pd.DataFrame:
     """Runs a system (an SSP, one FMU, or a packaged system's name; by default the seed's
@@ -159,8 +171,11 @@ def run(
     (`instance.variable`). `df.attrs` holds the rest: `metrics` (the seed's Table 3
     metrics of the vehicle), `vehicles` (each vehicle's), `report` (the table the command
     prints), `worlds` (collisions, clearances), `swarms`, `warnings`, `notes`, `wall_s`.
-    `out` also writes the results file the command would (.csv or .parquet)."""
-    args = [_system(system)]
+    `out` also writes the results file the command would (.csv or .parquet). Results
+    beyond 4 GB in memory are refused unless `force=True`."""
+    if algorithm is not None:
+        algorithm = algorithm.replace("_", "-")
+    args: list[str] = []
     for flag, value in [
         ("--start", start),
         ("--stop", stop),
@@ -171,23 +186,27 @@ def run(
         ("--controller", controller),
         ("--interface", interface),
         ("--solver", solver),
+        ("--tolerance", tolerance),
+        ("--loop-tolerance", loop_tolerance),
+        ("--loop-iterations", loop_iterations),
         ("--out", out),
     ]:
         if value is not None:
-            args += [flag, _text(os.fspath(value) if isinstance(value, os.PathLike) else value)]
+            args.append(f"{flag}={_text(os.fspath(value) if isinstance(value, os.PathLike) else value)}")
     if isinstance(record, str):
         record = [record]
-    for pattern in record or []:
-        args += ["--record", pattern]
+    args += [f"--record={pattern}" for pattern in record or []]
     args += _sets(set)
     for flag, on in [
         ("--all-variables", all_variables),
         ("--stop-on-crash", stop_on_crash),
         ("--strict", strict),
+        ("--force", force),
     ]:
         if on:
             args.append(flag)
-    return _frame(*_native.run(args))
+    # The system last, after `--`: a path may begin with `-`.
+    return _frame(*_native.run([*args, "--", _system(system)]))
 
 
 def sweep(campaign, *, out="results", workers: int | None = None, force: bool = False) -> pd.DataFrame:
@@ -199,7 +218,7 @@ def sweep(campaign, *, out="results", workers: int | None = None, force: bool = 
         _native.sweep(os.fspath(campaign), os.fspath(out), ssp("CircleTracking"), workers, force)
     )
     table = next(f for f in report["files"] if f.endswith(".csv"))
-    df = pd.read_csv(table, keep_default_na=False)
+    df = _table(table)
     df.attrs.update(report)
     return df
 
@@ -226,24 +245,25 @@ def compare(
         return x if isinstance(x, str) else ",".join(x)
 
     args = [
-        "--controllers", joined(controllers),
-        "--trajectories", joined(trajectories),
-        "--conditions", joined(conditions),
-        "--stop", _text(stop),
-        "--step", _text(step),
-        "--fmus", os.fspath(fmus) if fmus is not None else str(_dir(2)),
-        "--out", os.fspath(out),
+        f"--controllers={joined(controllers)}",
+        f"--trajectories={joined(trajectories)}",
+        f"--conditions={joined(conditions)}",
+        f"--stop={_text(stop)}",
+        f"--step={_text(step)}",
+        f"--fmus={os.fspath(fmus) if fmus is not None else _dir(2)}",
+        f"--out={os.fspath(out)}",
         "--quiet",
     ]
-    for c in controller or []:
-        args += ["--controller", os.fspath(c)]
+    if isinstance(controller, (str, os.PathLike)):
+        controller = [controller]
+    args += [f"--controller={os.fspath(c)}" for c in controller or []]
     if world is not None:
-        args += ["--world", os.fspath(world)]
+        args.append(f"--world={os.fspath(world)}")
     if avoid:
         args.append("--avoid")
     args += _sets(set)
     report = json.loads(_native.compare(args))
     table = next(f for f in report["files"] if f.endswith("compare.csv"))
-    df = pd.read_csv(table, keep_default_na=False)
+    df = _table(table)
     df.attrs.update(report)
     return df

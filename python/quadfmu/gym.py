@@ -50,6 +50,16 @@ DEFAULT_REWARD = {
 DEFAULT_LIMITS = {"distance": 2.0, "floor": 0.05, "tilt": 1.2}
 DEFAULT_START_NOISE = {"position": 0.3, "velocity": 0.2, "attitude": 0.1, "rates": 0.1}
 DEFAULT_WAYPOINTS = [[1.0, 0.0, 1.0], [1.0, 1.0, 1.0], [0.0, 1.0, 1.0], [0.0, 0.0, 1.0]]
+# The packaged plant has no aerodynamics by default (the seed's model), so wind would not
+# touch it: with wind in the loop or drawn, these come on (RotorPy's Hummingbird scaled to
+# this vehicle, as the CircleTrackingWind system has them) unless set otherwise.
+AERODYNAMICS = {
+    "plant.drag_x": 0.009,
+    "plant.drag_y": 0.009,
+    "plant.drag_z": 0.018,
+    "plant.rotor_drag": 3e-4,
+    "plant.rotor_drag_axial": 5.9e-4,
+}
 
 # `randomize="default"`: the vehicle a controller does not quite know (as the sweep
 # examples vary it): mass ±20 %, inertia ±20 %, a motor lag of up to 40 ms, and a steady
@@ -112,6 +122,7 @@ def config(
     max_rates=(6.0, 6.0, 3.0),
     set: Mapping[str, object] | None = None,
     randomize: Mapping[str, object] | str | None = None,
+    aerodynamics: bool | None = None,
 ) -> dict:
     """The environment's description, as the native part takes it (every field checked
     there; an unknown key is an error)."""
@@ -124,10 +135,18 @@ def config(
     ekf_path = _component(ekf, "Ekf")
     sensors_path = _component(sensors, "Sensors") or (fmu("Sensors") if ekf_path else None)
     wind_path = _component(wind, "Wind")
-    if randomize == "default":
+    if isinstance(randomize, str) and randomize == "default":
         randomize = default_randomization(wind_path is not None)
     elif isinstance(randomize, str):
         raise ValueError(f"randomize {randomize!r}: \"default\" or a mapping")
+    set = dict(set or {})
+    windy = wind_path is not None or any(
+        k.startswith(("wind.", "plant.wind_")) for k in [*(randomize or {}), *set]
+    )
+    if aerodynamics is None:
+        aerodynamics = windy
+    if aerodynamics:
+        set = {**AERODYNAMICS, **set}
 
     def merged(defaults, given, what):
         given = dict(given or {})
@@ -153,7 +172,7 @@ def config(
             "radius": float(radius),
             "angular_rate": float(angular_rate),
             "altitude": float(altitude),
-            "waypoints": [[float(x) for x in w] for w in (waypoints or DEFAULT_WAYPOINTS)],
+            "waypoints": [[float(x) for x in w] for w in (DEFAULT_WAYPOINTS if waypoints is None else waypoints)],
             "reach": float(reach),
         },
         "reward": merged(DEFAULT_REWARD, reward, "reward"),
@@ -161,7 +180,7 @@ def config(
         "start_noise": merged(DEFAULT_START_NOISE, start_noise, "start_noise"),
         "rate_gain": [float(x) for x in rate_gain],
         "max_rates": [float(x) for x in max_rates],
-        "set": {k: _text(v) for k, v in (set or {}).items()},
+        "set": {k: _text(v) for k, v in set.items()},
         "randomize": {k: _distribution(k, v) for k, v in (randomize or {}).items()},
     }
 
@@ -176,10 +195,11 @@ class QuadrotorEnv(gymnasium.Env):
         kwargs.pop("num_envs", None)
         kwargs.setdefault("threads", 1)
         self.spec_config = config(num_envs=1, **kwargs)
-        self._core = _native.VecEnv(json.dumps(self.spec_config))
+        self._core = _native.VecEnv(json.dumps(self.spec_config, allow_nan=False))
         self.observation_space = spaces.Box(-np.inf, np.inf, (OBS,), np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (ACT,), np.float32)
-        self.hover_action = np.array(self._core.hover_action)
+        self.hover_action = np.array(self._core.hover_action, dtype=np.float32)
+        self._seeded = False
         self._obs = np.zeros((1, OBS), np.float32)
         self._reward = np.zeros(1, np.float64)
         self._terminated = np.zeros(1, np.uint8)
@@ -188,15 +208,26 @@ class QuadrotorEnv(gymnasium.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
+        if seed is None and not self._seeded:
+            # Unseeded, the first episode's numbers come from the operating system's
+            # entropy (through np_random, as Gymnasium seeds it).
+            seed = int(self.np_random.integers(2**63))
+        self._seeded = True
         self._core.reset(self._obs, None if seed is None else [int(seed)])
         return self._obs[0].copy(), {}
 
     def step(self, action):
         self._action[0] = np.asarray(action, dtype=np.float64).reshape(ACT)
-        self._core.step(self._action, self._obs, self._reward, self._terminated, self._truncated)
+        errors = self._core.step(self._action, self._obs, self._reward, self._terminated, self._truncated)
         obs = self._obs[0].copy()
         info = {"position_error": float(np.linalg.norm(obs[:3]))}
+        if errors:
+            info["error"] = errors[0][1]
         return obs, float(self._reward[0]), bool(self._terminated[0]), bool(self._truncated[0]), info
+
+    def close(self):
+        """Frees the FMU instances."""
+        self._core = None
 
     def state(self) -> np.ndarray:
         """The true state: x, y, z, vx, vy, vz, q_w, q_x, q_y, q_z, p, q, r, t."""
@@ -214,7 +245,8 @@ class QuadrotorVecEnv(gymnasium.vector.VectorEnv):
 
     def __init__(self, num_envs: int, *, copy: bool = True, **kwargs):
         self.spec_config = config(num_envs=num_envs, **kwargs)
-        self._core = _native.VecEnv(json.dumps(self.spec_config))
+        self._core = _native.VecEnv(json.dumps(self.spec_config, allow_nan=False))
+        self._seeded = False
         self.num_envs = num_envs
         self.copy = copy
         self.single_observation_space = spaces.Box(-np.inf, np.inf, (OBS,), np.float32)
@@ -228,27 +260,40 @@ class QuadrotorVecEnv(gymnasium.vector.VectorEnv):
         self._truncated = np.zeros(num_envs, np.bool_)
 
     def reset(self, *, seed=None, options: dict | None = None):
-        if seed is not None:
-            self._np_random, _ = gymnasium.utils.seeding.np_random(
-                seed if isinstance(seed, int) else int(seed[0])
-            )
+        if seed is None and not self._seeded:
+            # Unseeded, the first episodes' numbers come from the operating system's entropy.
+            seed = int(np.random.SeedSequence().generate_state(1, np.uint64)[0] >> 1)
+        self._seeded = True
         if seed is None:
             seeds = None
-        elif isinstance(seed, int):
-            seeds = [seed + i for i in range(self.num_envs)]
+        elif isinstance(seed, (int, np.integer)):
+            seeds = [int(seed) + i for i in range(self.num_envs)]
         else:
             seeds = [int(s) for s in seed]
+        if seeds is not None:
+            self._np_random, self._np_random_seed = gymnasium.utils.seeding.np_random(seeds[0])
         self._core.reset(self._obs, seeds)
         return (self._obs.copy() if self.copy else self._obs), {}
 
     def step(self, actions):
         a = np.ascontiguousarray(actions, dtype=np.float64)
-        self._core.step(
+        errors = self._core.step(
             a, self._obs, self._rewards, self._terminated.view(np.uint8), self._truncated.view(np.uint8)
         )
+        info = {}
+        if errors:
+            # Gymnasium's vector convention: the values, and which environments have one.
+            info["error"] = np.full(self.num_envs, "", dtype=object)
+            info["_error"] = np.zeros(self.num_envs, dtype=bool)
+            for i, message in errors:
+                info["error"][i], info["_error"][i] = message, True
         if self.copy:
-            return self._obs.copy(), self._rewards.copy(), self._terminated.copy(), self._truncated.copy(), {}
-        return self._obs, self._rewards, self._terminated, self._truncated, {}
+            return self._obs.copy(), self._rewards.copy(), self._terminated.copy(), self._truncated.copy(), info
+        return self._obs, self._rewards, self._terminated, self._truncated, info
+
+    def close(self, **kwargs):
+        """Frees the FMU instances."""
+        self._core = None
 
     def states(self) -> np.ndarray:
         """Every vehicle's true state (N × 14): x, y, z, vx, vy, vz, q_w..q_z, p, q, r, t."""
@@ -262,6 +307,8 @@ def make_vector(num_envs: int, **kwargs) -> QuadrotorVecEnv:
     return QuadrotorVecEnv(num_envs, **kwargs)
 
 
+# Registered when quadfmu.gym is imported (Gymnasium loads no plugins): `import
+# quadfmu.gym` before gymnasium.make, or name it "quadfmu.gym:quadfmu/Quadrotor-v0".
 gymnasium.register(
     id="quadfmu/Quadrotor-v0",
     entry_point="quadfmu.gym:QuadrotorEnv",

@@ -69,8 +69,13 @@ fn metrics_json(m: &metrics::Metrics) -> Value {
     })
 }
 
+/// The most a run keeps in memory without `force` (as the command line refuses to write
+/// more than 10 GB of results without `--force`).
+const IN_MEMORY: u64 = 4_000_000_000;
+
 /// `quadfmu run` with `args`, into memory (and into `args.out` where given).
 fn fly(args: &cli::RunArgs, stop: &AtomicBool) -> Result<Ran> {
+    let force = args.force;
     if args.view || args.realtime.is_some() {
         return Err(::sweep::Refused(
             "view and realtime are the command line's (quadfmu run --view); from Python, \
@@ -94,13 +99,34 @@ fn fly(args: &cli::RunArgs, stop: &AtomicBool) -> Result<Ran> {
         .map_err(|e| ::sweep::Refused(format!("{e:#}")))?;
     let names: Vec<String> = selected.iter().map(|&i| p.sim.columns[i].clone()).collect();
     let types: Vec<ColumnType> = selected.iter().map(|&i| p.sim.column_type(i)).collect();
-    let rows = (p.plan.count() + 1).div_ceil(every) as usize;
+    let rows = (p.plan.count() + 1).div_ceil(every);
+    let bytes = rows
+        .saturating_mul(selected.len() as u64 + 1)
+        .saturating_mul(8);
+    if bytes > IN_MEMORY && !force {
+        return Err(::sweep::Refused(format!(
+            "this run's results ({rows} rows of {} columns) would take {:.1} GB in memory; \
+             output_interval or record keep less, or force=True keeps them",
+            selected.len() + 1,
+            bytes as f64 / 1e9
+        ))
+        .into());
+    }
     let mut memory = Memory {
         columns: selected.clone(),
         every,
         seen: 0,
-        data: Vec::with_capacity(rows * (selected.len() + 1)),
+        data: Vec::new(),
     };
+    memory
+        .data
+        .try_reserve_exact(bytes as usize / 8)
+        .map_err(|_| {
+            anyhow!(
+                "cannot hold {:.1} GB of results in memory",
+                bytes as f64 / 1e9
+            )
+        })?;
     let mut file = match &args.out {
         Some(out) => {
             ::sweep::check::result_file(out, "out")?;
@@ -237,11 +263,17 @@ pub fn run(py: Python<'_>, argv: Vec<String>) -> PyResult<Py<PyAny>> {
     cosim::fmu_log::install(true);
     let args = cli::run_args(&argv).map_err(|e| crate::errors::usage(&e))?;
     let ran = crate::interrupt::interruptible(py, |stop| fly(&args, stop))?.map_err(to_py)?;
-    let bytes: Vec<u8> = ran.data.iter().flat_map(|x| x.to_ne_bytes()).collect();
+    let data = PyBytes::new_with(py, ran.data.len() * 8, |buf| {
+        for (chunk, x) in buf.chunks_exact_mut(8).zip(&ran.data) {
+            chunk.copy_from_slice(&x.to_ne_bytes());
+        }
+        Ok(())
+    })?;
+    drop(ran.data);
     let out = (
         ran.names,
         ran.kinds,
-        PyBytes::new(py, &bytes),
+        data,
         ran.texts,
         ran.extras.to_string(),
     );
@@ -277,6 +309,16 @@ pub fn sweep(
         };
         let report = ::sweep::sweep(&request, stop, &|_, _| {})?;
         let failed = report.rows.iter().filter(|r| !r.ok()).count();
+        // As the command line (exit status 1): a campaign whose every run failed.
+        if !report.interrupted && !report.rows.is_empty() && failed == report.rows.len() {
+            let first = &report.rows[0];
+            return Err(anyhow!(
+                "every run of campaign {} failed ({failed} of {failed}; their errors are in the table); run {}: {}",
+                request.campaign.name,
+                first.run,
+                first.error
+            ));
+        }
         Ok(json!({
             "name": request.campaign.name,
             "files": report.files.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),

@@ -208,7 +208,16 @@ impl Chain {
                 reals,
                 ints,
                 real_inputs,
-                int_inputs: vec![0; ii.len()],
+                int_inputs: ii
+                    .iter()
+                    .map(|&i| {
+                        slave.description.variables[i]
+                            .start
+                            .as_deref()
+                            .and_then(|s| s.trim().parse().ok())
+                            .unwrap_or(0)
+                    })
+                    .collect(),
                 slave,
             });
         }
@@ -245,6 +254,21 @@ impl Chain {
                     self.components[c].slave.label
                 )
             })
+    }
+
+    /// Whether component `c` has a variable `name`.
+    pub fn has(&self, c: usize, name: &str) -> bool {
+        self.components[c].slave.index(name).is_some()
+    }
+
+    /// Whether component `c`'s input `name` is fed by another component's output (so a
+    /// value set on it would be overwritten at the first step).
+    pub fn is_fed(&self, c: usize, name: &str) -> bool {
+        let comp = &self.components[c];
+        comp.real_in_names
+            .iter()
+            .position(|n| n == name)
+            .is_some_and(|k| comp.real_links.iter().any(|l| l.to == k))
     }
 
     /// Sets input `i` of component `c` (an input the environment drives).

@@ -168,6 +168,56 @@ impl Config {
         if self.task.kind == TaskKind::Waypoints && self.task.waypoints.is_empty() {
             bail!("the waypoints task needs at least one waypoint");
         }
+        // Every number finite (and those that are sizes, ≥ 0): a draw from ±inf, a limit
+        // of NaN would otherwise fail deep inside, or pass silently.
+        let n = &self.start_noise;
+        let l = &self.limits;
+        let t = &self.task;
+        let sizes = [
+            ("start_noise position", n.position),
+            ("start_noise velocity", n.velocity),
+            ("start_noise attitude", n.attitude),
+            ("start_noise rates", n.rates),
+            ("limits distance", l.distance),
+            ("limits tilt", l.tilt),
+            ("reach", t.reach),
+            ("radius", t.radius),
+        ];
+        for (what, x) in sizes {
+            if !(x.is_finite() && (0.0..=1e6).contains(&x)) {
+                bail!("{what} must be a number from 0 to 1e6 (got {x})");
+            }
+        }
+        let numbers = [self.rate_gain, self.max_rates]
+            .into_iter()
+            .flatten()
+            .chain(t.target)
+            .chain(t.waypoints.iter().flatten().copied())
+            .chain([l.floor, t.angular_rate, t.altitude]);
+        if let Some(x) = numbers.into_iter().find(|x| !x.is_finite()) {
+            bail!("every number of the environment must be finite (got {x})");
+        }
+        if self
+            .rate_gain
+            .iter()
+            .chain(&self.max_rates)
+            .any(|&x| x < 0.0)
+        {
+            bail!("rate_gain and max_rates must be ≥ 0");
+        }
+        let r = &self.reward;
+        let weights = [
+            r.alive,
+            r.position,
+            r.velocity,
+            r.rates,
+            r.action_change,
+            r.crash,
+            r.waypoint,
+        ];
+        if let Some(x) = weights.iter().find(|x| !x.is_finite()) {
+            bail!("every reward weight must be finite (got {x})");
+        }
         for (name, d) in &self.randomize {
             d.sampler(name)?;
             if name != "inertia_scale" && !name.contains('.') {

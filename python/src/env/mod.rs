@@ -49,6 +49,8 @@ struct Stepped {
     range: Range<usize>,
     obs: Vec<f32>,
     outcomes: Vec<vehicle::Outcome>,
+    /// Environments whose FMUs failed this step, and why.
+    errors: Vec<(usize, String)>,
 }
 
 #[pyclass(module = "quadfmu._native")]
@@ -234,6 +236,7 @@ impl VecEnv {
                         range: share.range.clone(),
                         obs: share.obs.clone(),
                         outcomes: Vec::new(),
+                        errors: Vec::new(),
                     })
                 })
             })
@@ -248,7 +251,9 @@ impl VecEnv {
     /// One step of every environment with `actions` (float64, N × 4, in [-1, 1]): the
     /// observations, rewards, terminated and truncated flags (uint8) into the arrays
     /// given. An environment that ended at the previous step is reset instead (its
-    /// action ignored, reward 0: Gymnasium's next-step autoreset).
+    /// action ignored, reward 0: Gymnasium's next-step autoreset). An environment whose
+    /// FMUs fail ends there (terminated, the crash penalty) and is reset next; the
+    /// failures are returned, (environment, message), the others step on.
     fn step(
         &self,
         py: Python<'_>,
@@ -257,7 +262,7 @@ impl VecEnv {
         rewards: &Bound<'_, PyAny>,
         terminated: &Bound<'_, PyAny>,
         truncated: &Bound<'_, PyAny>,
-    ) -> PyResult<()> {
+    ) -> PyResult<Vec<(usize, String)>> {
         let n = self.num_envs;
         let a = PyBuffer::<f64>::get(actions)?;
         if a.item_count() != n * ACT {
@@ -281,30 +286,41 @@ impl VecEnv {
         let stepped = py
             .detach(|| {
                 self.on_shares(|share| {
+                    let mut errors = Vec::new();
                     for (k, v) in share.vehicles.iter_mut().enumerate() {
                         let i = share.range.start + k;
                         let o = &mut share.obs[k * OBS..(k + 1) * OBS];
-                        share.outcomes[k] = if v.needs_reset {
-                            v.reset(shared, None, o)?;
-                            vehicle::Outcome::default()
+                        let done = if v.needs_reset {
+                            v.reset(shared, None, o)
+                                .map(|()| vehicle::Outcome::default())
                         } else {
                             let a: [f64; ACT] = actions[i * ACT..(i + 1) * ACT]
                                 .try_into()
                                 .expect("ACT numbers");
                             v.step(shared, &a, o)
-                                .map_err(|e| anyhow!("environment {i}: {e:#}"))?
                         };
+                        share.outcomes[k] = done.unwrap_or_else(|e| {
+                            errors.push((i, format!("{e:#}")));
+                            v.needs_reset = true;
+                            vehicle::Outcome {
+                                reward: -shared.config.reward.crash,
+                                terminated: true,
+                                truncated: false,
+                            }
+                        });
                     }
                     Ok(Stepped {
                         range: share.range.clone(),
                         obs: share.obs.clone(),
                         outcomes: share.outcomes.clone(),
+                        errors,
                     })
                 })
             })
             .map_err(to_py)?;
         let mut all_obs = vec![0.0f32; n * OBS];
         let mut outcomes = vec![vehicle::Outcome::default(); n];
+        let errors: Vec<(usize, String)> = stepped.iter().flat_map(|s| s.errors.clone()).collect();
         self.collect(stepped, &mut all_obs, &mut outcomes);
         obs_out.copy_from_slice(py, &all_obs)?;
         rew_out.copy_from_slice(py, &outcomes.iter().map(|o| o.reward).collect::<Vec<_>>())?;
@@ -321,7 +337,8 @@ impl VecEnv {
                 .iter()
                 .map(|o| u8::from(o.truncated))
                 .collect::<Vec<_>>(),
-        )
+        )?;
+        Ok(errors)
     }
 
     /// The true state of every environment (float64, N × 14): x, y, z, vx, vy, vz, q_w,
@@ -354,10 +371,15 @@ impl VecEnv {
 
 impl Drop for VecEnv {
     fn drop(&mut self) {
-        // Each thread frees its own instances.
-        let id = self.id;
-        self.pool.broadcast(|_| {
-            SHARES.with(|s| s.borrow_mut().remove(&id));
+        // Each thread frees its own instances, without the GIL (a pythonfmu FMU takes it
+        // to free itself; other Python threads go on meanwhile).
+        let (id, pool) = (self.id, &self.pool);
+        Python::attach(|py| {
+            py.detach(|| {
+                pool.broadcast(|_| {
+                    SHARES.with(|s| s.borrow_mut().remove(&id));
+                })
+            })
         });
     }
 }

@@ -69,6 +69,18 @@ impl StatePorts {
     }
 }
 
+/// The distance from `p` to the segment from `a` to `b`.
+fn segment_distance(p: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+    let ab = b - a;
+    let length2 = ab.norm_squared();
+    let s = if length2 > 0.0 {
+        ((p - a).dot(&ab) / length2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (a + ab * s)).norm()
+}
+
 /// The component indices of a chain built from a [`Config`].
 pub struct Layout {
     pub names: Vec<&'static str>,
@@ -262,6 +274,29 @@ impl Vehicle {
             chain.start(plant, "Jy").unwrap_or(airframe.jy),
             chain.start(plant, "Jz").unwrap_or(airframe.jz),
         ];
+        // Every name set or drawn exists where it is meant, and is not an input another
+        // component feeds (its value would be overwritten at the first step).
+        for name in c.set.keys().chain(c.randomize.keys()) {
+            let Some((instance, variable)) = name.split_once('.') else {
+                continue;
+            };
+            let k = shared
+                .layout
+                .component(instance)
+                .expect("checked by Shared::new");
+            if !chain.has(k, variable) {
+                return Err(::sweep::Refused(format!(
+                    "{name}: {instance} has no variable {variable}"
+                ))
+                .into());
+            }
+            if chain.is_fed(k, variable) {
+                return Err(::sweep::Refused(format!(
+                    "{name}: an input fed by another component's output; set or draw it there"
+                ))
+                .into());
+            }
+        }
         let truth = StatePorts::of(&chain, plant)?;
         let seen = StatePorts::of(&chain, seen_at)?;
         Ok(Vehicle {
@@ -360,9 +395,13 @@ impl Vehicle {
                 put(instance, variable, format!("{x:?}"));
             }
         }
-        // The start: about the reference's (its first waypoint), within the noise.
+        // The start: about the reference's (for waypoints, `target`, whence the first is
+        // flown to), within the noise.
         self.waypoint = 0;
-        let (p0, v0) = self.reference(shared, 0.0);
+        let (p0, v0) = match c.task.kind {
+            TaskKind::Waypoints => (Vector3::from(c.task.target), Vector3::zeros()),
+            _ => self.reference(shared, 0.0),
+        };
         let n = &c.start_noise;
         let mut around = |x: f64, half: f64| {
             if half > 0.0 {
@@ -387,8 +426,9 @@ impl Vehicle {
         ];
         for (name, x) in start {
             put("plant", name, format!("{x:?}"));
-            // The estimator starts from the true state (a known take-off point).
-            if name.len() <= 4 && !name.starts_with(['p', 'q', 'r']) {
+            // The estimator starts from the true state (a known take-off point): position,
+            // velocity, attitude (it has no initial rates).
+            if !matches!(name, "p0" | "q0" | "r0") {
                 put("ekf", name, format!("{x:?}"));
             }
         }
@@ -485,7 +525,20 @@ impl Vehicle {
         let l = &c.limits;
         // The tilt is the angle between the body's z axis and the vertical: R33 = cos(tilt).
         let upright = truth.rotation[(2, 2)] >= shared.cos_tilt;
-        let lost = !(e_p.norm() <= l.distance && truth.position.z >= l.floor && upright);
+        // How far off: from the reference; for waypoints, from the leg being flown (the
+        // previous waypoint, or the start, to the next).
+        let off = match c.task.kind {
+            TaskKind::Waypoints if !success => {
+                let k = self.waypoint.min(c.task.waypoints.len() - 1);
+                let from = match k {
+                    0 => Vector3::from(c.task.target),
+                    _ => Vector3::from(c.task.waypoints[k - 1]),
+                };
+                segment_distance(&truth.position, &from, &Vector3::from(c.task.waypoints[k]))
+            }
+            _ => e_p.norm(),
+        };
+        let lost = !(off <= l.distance && truth.position.z >= l.floor && upright);
         if lost {
             reward -= r.crash;
         }
