@@ -79,8 +79,11 @@ pub(crate) fn run<M: Model>(
     call: Call,
     body: impl FnOnce(&mut Instance<M>) -> Outcome,
 ) -> fmi2Status {
-    let function = inst.name(call);
-    run_named(inst, function, body)
+    match crate::panic::catch(|| body(&mut *inst)) {
+        Ok(Ok(())) => fmi2Status_fmi2OK,
+        // The name is spelled only when a message needs it (every step goes through here).
+        outcome => failed(inst, inst.name(call), outcome),
+    }
 }
 
 /// [`run`] for a function named `function` (FMI 3.0's own functions).
@@ -90,6 +93,19 @@ pub(crate) fn run_named<M: Model>(
     body: impl FnOnce(&mut Instance<M>) -> Outcome,
 ) -> fmi2Status {
     match crate::panic::catch(|| body(&mut *inst)) {
+        Ok(Ok(())) => fmi2Status_fmi2OK,
+        outcome => failed(inst, function, outcome),
+    }
+}
+
+/// The status and logged message of a call of `function` that did not return OK.
+#[cold]
+fn failed<M: Model>(
+    inst: &mut Instance<M>,
+    function: &str,
+    outcome: Result<Outcome, String>,
+) -> fmi2Status {
+    match outcome {
         Ok(Ok(())) => fmi2Status_fmi2OK,
         Ok(Err(Failure::Discard(message))) => {
             inst.logger.discard(&format!("{function}: {message}"));
@@ -560,7 +576,7 @@ pub unsafe fn get_real<M: Model>(
         inst.require(Call::GetReal, READABLE)?;
         // SAFETY: vr and values are arrays of n elements (FMI 2.0).
         let (vrs, out) = unsafe { (slice(vr, n, "vr")?, slice_mut(values, n, "value")?) };
-        inst.refresh_outputs()?;
+        inst.refresh_prompt_outputs()?;
         Ok(inst.get_reals(vrs, out)?)
     })
 }
@@ -756,6 +772,7 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
     run(inst, Call::GetFmuState, |inst| {
         inst.require(Call::GetFmuState, ALL_STATES)?;
         state_supported::<M>()?;
+        inst.complete_outputs();
         let snapshot = Snapshot::take(inst);
         // SAFETY: state is the master's fmi2FMUstate variable (FMI 2.0).
         Ok(unsafe { store_state(inst, state, snapshot) }?)

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::call::{Call, Version};
 use crate::snapshot::Snapshot;
-use crate::table::{Slot, Table};
+use crate::table::{DEFERRED, NO_PLACE, Slot, Table};
 use crate::{Logger, Model};
 
 /// The FMI 2.0 states an instance can be in (Co-Simulation's, and Model Exchange's event
@@ -70,6 +70,9 @@ pub struct Instance<M: Model> {
     pub stop_time: Option<f64>,
     /// Outputs must be recomputed before they are read.
     pub outputs_stale: bool,
+    /// The model's deferred outputs are still to be computed, from what its last
+    /// `calculate_prompt_outputs` kept (see [`Instance::refresh_prompt_outputs`]).
+    pub deferred_pending: bool,
     /// Keeps strings handed out by `fmi2GetString` alive until the next call.
     pub string_buffer: Vec<CString>,
     /// The FMU states this instance handed out and has not freed yet (their addresses):
@@ -122,6 +125,7 @@ impl<M: Model> Instance<M> {
             start_time: 0.0,
             stop_time: None,
             outputs_stale: true,
+            deferred_pending: false,
             string_buffer: Vec::new(),
             fmu_states: HashSet::new(),
             model_exchange: false,
@@ -145,7 +149,12 @@ impl<M: Model> Instance<M> {
     /// set of [`State`] bits.
     #[inline]
     pub fn require(&self, call: Call, allowed: u8) -> Result<(), String> {
-        self.require_named(self.name(call), allowed)
+        if allowed & self.state as u8 != 0 {
+            Ok(())
+        } else {
+            // Named only when refused: every step of every master comes through here.
+            Err(self.wrong_state(self.name(call), allowed))
+        }
     }
 
     /// [`Instance::require`] for a function named `function` (FMI 3.0's own).
@@ -184,6 +193,7 @@ impl<M: Model> Instance<M> {
     /// Error state the values stay as they were last computed.
     #[inline]
     pub fn refresh_outputs(&mut self) -> Result<(), String> {
+        self.complete_outputs();
         if !self.outputs_stale {
             return Ok(());
         }
@@ -206,6 +216,40 @@ impl<M: Model> Instance<M> {
         }
         self.outputs_stale = false;
         Ok(())
+    }
+
+    /// [`Instance::refresh_outputs`] for an `fmi2GetReal`: after a Co-Simulation step, the
+    /// outputs but the model's deferred ones, which are computed when one of them is read
+    /// (by [`Instance::get_reals`]) or anything else needs them (every other caller of
+    /// `refresh_outputs`, an FMU state). They come out as a full refresh here would have
+    /// computed them: the model keeps what they are computed from.
+    #[inline]
+    pub fn refresh_prompt_outputs(&mut self) -> Result<(), String> {
+        if self.outputs_stale
+            && self.table.defers
+            && self.state == State::StepComplete
+            && !self.model_exchange
+        {
+            self.model.calculate_prompt_outputs().map_err(|e| e.0)?;
+            self.outputs_stale = false;
+            self.deferred_pending = true;
+            return Ok(());
+        }
+        self.refresh_outputs()
+    }
+
+    /// Computes the deferred outputs if they are pending.
+    #[inline]
+    pub fn complete_outputs(&mut self) {
+        if self.deferred_pending {
+            self.complete_deferred();
+        }
+    }
+
+    #[cold]
+    fn complete_deferred(&mut self) {
+        self.deferred_pending = false;
+        self.model.calculate_deferred_outputs();
     }
 
     /// After values were written: cross-parameter checks if a parameter changed, and the
@@ -231,6 +275,7 @@ impl<M: Model> Instance<M> {
         out: &mut [f64],
     ) -> Result<(), String> {
         use model_description::{Causality, Role};
+        self.complete_outputs();
         let table = self.table;
         let real = |vr: u32, what: &str| -> Result<&Variable<M>, String> {
             match table.variables.get(vr as usize) {
@@ -366,6 +411,9 @@ impl<M: Model> Instance<M> {
     /// `fmi2SetReal`: one pass that checks and writes each value, remembering the old
     /// ones, so that a refused call leaves every value as it was.
     pub fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), String> {
+        if self.set_plain_inputs(vrs, values) {
+            return Ok(());
+        }
         self.set_numbers(
             vrs,
             values,
@@ -374,6 +422,32 @@ impl<M: Model> Instance<M> {
             Self::load_real,
             Self::store_real,
         )
+    }
+
+    /// The set of a master's step, checked before anything is written: if every value goes
+    /// to a Real that is not a parameter (so no cross-parameter check can refuse the call),
+    /// lives at a fixed place, may be set in this state and accepts the value, all are
+    /// written, as [`Instance::set_numbers`] would write them, and the answer is `true`.
+    /// Otherwise nothing is written and `false` leaves the call to `set_numbers`, which
+    /// applies or refuses it (and words the refusal) as before.
+    #[inline]
+    fn set_plain_inputs(&mut self, vrs: &[u32], values: &[f64]) -> bool {
+        let (inputs, state) = (&self.table.inputs, self.state as u8);
+        let mut moves = false;
+        for (&vr, &x) in vrs.iter().zip(values) {
+            match inputs.get(vr as usize) {
+                Some(s) if s.settable & state != 0 && s.accepts(x) => moves |= s.moves_outputs,
+                _ => return false,
+            }
+        }
+        for (&vr, &x) in vrs.iter().zip(values) {
+            write(&mut self.model, inputs[vr as usize].place as usize, x);
+        }
+        // As `after_set` without a parameter.
+        if moves || self.state != State::StepComplete {
+            self.outputs_stale = true;
+        }
+        true
     }
 
     /// `fmi2SetInteger` (Integer and Enumeration variables), as [`Instance::set_reals`].
@@ -545,12 +619,25 @@ impl<M: Model> Instance<M> {
     /// `fmi2GetReal` into `out` (outputs already refreshed by the caller).
     #[inline]
     pub fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), String> {
-        let (table, version) = (self.table, self.version());
+        let table = self.table;
         for (slot_out, &vr) in out.iter_mut().zip(vrs) {
-            let slot = table.slot(vr, ScalarType::Real, version)?;
-            *slot_out = self.load_real(vr, slot);
+            match table.real_places.get(vr as usize) {
+                Some(&p) if p & DEFERRED == 0 => *slot_out = read(&self.model, p as usize),
+                Some(&p) if p != NO_PLACE => {
+                    self.complete_outputs();
+                    *slot_out = read(&self.model, (p & !DEFERRED) as usize)
+                }
+                _ => *slot_out = self.get_real_slowly(vr)?,
+            }
         }
         Ok(())
+    }
+
+    /// A Real through its accessor, or why `vr` is not a Real.
+    #[cold]
+    fn get_real_slowly(&mut self, vr: u32) -> Result<f64, String> {
+        let slot = self.table.slot(vr, ScalarType::Real, self.version())?;
+        Ok(self.load_real(vr, slot))
     }
 
     pub fn get_integers(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), String> {
@@ -579,6 +666,7 @@ impl<M: Model> Instance<M> {
         self.start_time = 0.0;
         self.stop_time = None;
         self.outputs_stale = true;
+        self.deferred_pending = false;
         self.samples = 0;
     }
 }

@@ -108,6 +108,23 @@ pub trait Model: Clone + Serialize + DeserializeOwned + Send + 'static {
     /// change the states: calling it twice gives the same outputs.
     fn calculate_outputs(&mut self) -> Result<(), ModelError>;
 
+    /// Outputs (names in the table) that cost more than the others and that a master's
+    /// step often does not read: after a Co-Simulation step the layer may compute the
+    /// others alone, with [`Model::calculate_prompt_outputs`], and these only when one of
+    /// them, or anything else that needs every output, is read.
+    const DEFERRED_OUTPUTS: &'static [&'static str] = &[];
+
+    /// [`Model::calculate_outputs`] except the [`Model::DEFERRED_OUTPUTS`], keeping what
+    /// those are computed from: [`Model::calculate_deferred_outputs`] then gives them as
+    /// `calculate_outputs` would have now, whatever changed in between.
+    fn calculate_prompt_outputs(&mut self) -> Result<(), ModelError> {
+        self.calculate_outputs()
+    }
+
+    /// The deferred outputs from what the last [`Model::calculate_prompt_outputs`] kept;
+    /// nothing if [`Model::calculate_outputs`] or a step ran since and set them itself.
+    fn calculate_deferred_outputs(&mut self) {}
+
     // --- Model Exchange (a model whose INFO has `model_exchange`) -----------------------
     // Its table declares the continuous states (`Variable::state`) and their derivatives
     // (`Variable::derivative`); the layer reads and writes those fields for the

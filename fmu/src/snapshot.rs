@@ -51,7 +51,10 @@ pub fn layout_of<M: Model>(sample: &M) -> Result<String, String> {
 }
 
 impl<M: Model> Snapshot<M> {
+    /// The instance's data; its deferred outputs must be complete (see
+    /// [`Instance::complete_outputs`]), as a restored instance has them.
     pub fn take(instance: &Instance<M>) -> Self {
+        debug_assert!(!instance.deferred_pending);
         Snapshot {
             model: instance.model.clone(),
             time: instance.time,
@@ -69,6 +72,7 @@ impl<M: Model> Snapshot<M> {
         instance.stop_time = self.stop_time;
         instance.state = self.state;
         instance.outputs_stale = self.outputs_stale;
+        instance.deferred_pending = false;
     }
 
     pub fn to_bytes(&self, guid: &str, layout: &str) -> Result<Vec<u8>, String> {

@@ -56,9 +56,75 @@ pub(crate) struct Slot {
     pub enumeration: Option<&'static Enumeration>,
 }
 
+/// In [`Table::real_places`]: the variable is not a Real at a fixed place.
+pub(crate) const NO_PLACE: u32 = u32::MAX;
+/// In [`Table::real_places`], beside a place: the variable is one of the model's
+/// [`Model::DEFERRED_OUTPUTS`].
+pub(crate) const DEFERRED: u32 = 1 << 31;
+
+/// What setting a Real that is not a parameter needs on a master's every step, densely:
+/// its place, the states it may be set in (0: not such a Real at a fixed place, always
+/// refused here), whether outputs move, and the values it accepts as one closed interval
+/// (what its [`Check`] accepts, non-finite values excluded).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct InputSlot {
+    pub lo: f64,
+    pub hi: f64,
+    pub place: u32,
+    pub settable: u8,
+    pub moves_outputs: bool,
+}
+
+impl InputSlot {
+    const NONE: InputSlot = InputSlot {
+        lo: f64::MAX,
+        hi: f64::MIN,
+        place: 0,
+        settable: 0,
+        moves_outputs: false,
+    };
+
+    fn of(slot: &Slot) -> InputSlot {
+        let place = slot.place.and_then(|p| u32::try_from(p).ok());
+        let Some(place) = place.filter(|_| slot.ty == ScalarType::Real && !slot.parameter) else {
+            return InputSlot::NONE;
+        };
+        // `accepts`: finite, and then >= 0, > 0 (the smallest positive value on), in range.
+        let (lo, hi) = match slot.check {
+            Check::Finite => (f64::MIN, f64::MAX),
+            Check::NonNegative => (0.0, f64::MAX),
+            Check::Positive => (f64::from_bits(1), f64::MAX),
+            // A NaN bound refuses every value: left to `Check::accepts`.
+            Check::Range(lo, hi) if lo.is_nan() || hi.is_nan() => return InputSlot::NONE,
+            Check::Range(lo, hi) => (lo.max(f64::MIN), hi.min(f64::MAX)),
+        };
+        InputSlot {
+            lo,
+            hi,
+            place,
+            settable: slot.settable,
+            moves_outputs: slot.moves_outputs,
+        }
+    }
+
+    /// `value` passes the variable's check.
+    #[inline]
+    pub fn accepts(&self, value: f64) -> bool {
+        self.lo <= value && value <= self.hi
+    }
+}
+
 pub(crate) struct Table<M> {
     pub variables: Vec<Variable<M>>,
     pub slots: Vec<Slot>,
+    /// For each value reference, the place of a Real at a fixed place (with [`DEFERRED`]
+    /// for a deferred output), else [`NO_PLACE`]: what a master's `fmi2GetReal` needs,
+    /// densely, for its every step.
+    pub real_places: Vec<u32>,
+    /// Some variable is one of the [`Model::DEFERRED_OUTPUTS`].
+    pub defers: bool,
+    /// For each value reference, what a set of it on a master's step needs.
+    pub inputs: Vec<InputSlot>,
     /// Identifies the serialized layout of the model's data (see `snapshot`).
     pub layout: String,
     /// Model Exchange: the continuous states in the order of the state vector (that of
@@ -149,9 +215,44 @@ impl<M: Model> Table<M> {
                 derivatives.push(i);
             }
         }
+        let deferred = |v: &Variable<M>| {
+            v.causality == Causality::Output && M::DEFERRED_OUTPUTS.contains(&v.name.as_str())
+        };
+        let real_places: Vec<u32> = slots
+            .iter()
+            .zip(&variables)
+            .map(|(s, v)| match s.place.map(u32::try_from) {
+                Some(Ok(p)) if s.ty == ScalarType::Real && p < DEFERRED => {
+                    if deferred(v) {
+                        p | DEFERRED
+                    } else {
+                        p
+                    }
+                }
+                _ => NO_PLACE,
+            })
+            .collect();
+        // A deferred output without a fixed place would be read without being computed.
+        if let Some(v) = variables
+            .iter()
+            .zip(&real_places)
+            .find(|(v, p)| deferred(v) && **p == NO_PLACE)
+        {
+            return Err(format!(
+                "deferred output {} is not a Real at a fixed place in the model",
+                v.0.name
+            ));
+        }
+        let defers = real_places
+            .iter()
+            .any(|&p| p != NO_PLACE && p & DEFERRED != 0);
+        let inputs = slots.iter().map(InputSlot::of).collect();
         Ok(Table {
             variables,
             slots,
+            real_places,
+            defers,
+            inputs,
             states,
             derivatives,
             layout: crate::snapshot::layout_of(&a)?,

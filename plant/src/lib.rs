@@ -132,16 +132,58 @@ pub struct Quadrotor {
     pub omega: [f64; 4],
     /// The yaw output's whole turns, followed through every solver step.
     yaw: ContinuousYaw,
-    /// The ZYX Euler angles of the current attitude (computed once per solver step).
+    /// The ZYX Euler angles of the current attitude: the pitch and yaw computed once per
+    /// solver step (the yaw's turns follow them), the roll only where the start or the
+    /// states were set (the outputs compute it themselves: [`roll`]).
     angles: [f64; 3],
     inertia_inverse: Matrix3<f64>,
     /// Model Exchange: the state vector, its derivative, the ground contact.
     pub me: model_exchange::Continuous,
+    /// What the deferred outputs are computed from, kept by `calculate_prompt_outputs`
+    /// until `calculate_deferred_outputs` (the layer completes them before an FMU state
+    /// is taken, so they are not part of it).
+    #[serde(skip)]
+    deferred: Option<DeferredFrom>,
     /// Live telemetry and wall-clock pacing: not part of the FMU state.
     #[serde(skip)]
     telemetry: Option<Telemetry>,
     #[serde(skip)]
     pacer: Pacer,
+}
+
+/// The state, rotor speeds and wind the deferred outputs (roll, acceleration, specific
+/// force) are computed from; the parameters are fixed after initialization.
+#[derive(Debug, Clone)]
+struct DeferredFrom {
+    body: Body,
+    omega: [f64; 4],
+    wind: bus::Wind,
+}
+
+/// The outputs [`Quadrotor::deferred_outputs`] computes.
+const DEFERRED_OUTPUTS: &[&str] = &[
+    "phi",
+    "ax",
+    "ay",
+    "az",
+    "specific_force_x",
+    "specific_force_y",
+    "specific_force_z",
+];
+
+/// The roll angle of `body`'s attitude, the `phi` of [`Quadrotor::euler`] (the same
+/// operations, so the same bits).
+fn roll(body: &Body) -> f64 {
+    match body {
+        Body::Seed(x) => canonical_euler(x[6], x[7], x[8]).0,
+        Body::Rigid(x) => {
+            let q =
+                UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(x[6], x[7], x[8], x[9]));
+            let r = q.to_rotation_matrix();
+            let r = r.matrix();
+            airframe::wrap_angle(r[(2, 1)].atan2(r[(2, 2)]))
+        }
+    }
 }
 
 impl Parameters {
@@ -212,6 +254,27 @@ impl Quadrotor {
         }
     }
 
+    /// The pitch and yaw of [`Quadrotor::euler`], without the roll (the same operations,
+    /// so the same bits): what every solver step needs.
+    fn pitch_yaw(&self) -> (f64, f64) {
+        match &self.body {
+            Body::Seed(_) => {
+                let [_, theta, psi] = self.euler();
+                (theta, psi)
+            }
+            Body::Rigid(x) => {
+                let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                    x[6], x[7], x[8], x[9],
+                ));
+                let r = q.to_rotation_matrix();
+                let r = r.matrix();
+                let theta = (-r[(2, 0)]).clamp(-1.0, 1.0).asin();
+                let psi = airframe::wrap_angle(r[(1, 0)].atan2(r[(0, 0)]));
+                (theta, psi)
+            }
+        }
+    }
+
     /// Advances the body by `h` with the command held (one solver step).
     fn solver_step(&mut self, h: f64) {
         let before = state_slice(&self.body);
@@ -232,15 +295,21 @@ impl Quadrotor {
                 ..RotorLoad::new(frame, p.rotor_inertia, w, w_dot)
             }
         };
-        // Ideal motors hold their speeds through the step: one load for all four stages.
+        // Ideal motors hold their speeds through the step: one load for all four stages,
+        // lent to each (not copied).
         let held = (p.motor_time_constant <= 0.0).then(|| load(0.0));
-        let load = |s: f64| held.unwrap_or_else(|| load(s));
         match &mut self.body {
-            Body::Seed(x) => *x = rk4(x, h, |s, x| dynamics::seed(frame, x, &load(s))),
+            Body::Seed(x) => {
+                *x = rk4(x, h, |s, x| match &held {
+                    Some(l) => dynamics::seed(frame, x, l),
+                    None => dynamics::seed(frame, x, &load(s)),
+                })
+            }
             Body::Rigid(x) => {
                 let (j, j_inv) = (p.inertia(), self.inertia_inverse);
-                *x = rk4(x, h, |s, x| {
-                    dynamics::rigid_body(frame, &j, &j_inv, x, &load(s))
+                *x = rk4(x, h, |s, x| match &held {
+                    Some(l) => dynamics::rigid_body(frame, &j, &j_inv, x, l),
+                    None => dynamics::rigid_body(frame, &j, &j_inv, x, &load(s)),
                 });
                 let q = x.fixed_rows::<4>(6).normalize();
                 x.fixed_rows_mut::<4>(6).copy_from(&q);
@@ -250,8 +319,9 @@ impl Quadrotor {
         if p.ground_contact {
             self.contact_ground(on_ground.then_some((x0, y0)));
         }
-        self.angles = self.euler();
-        let [_, theta, psi] = self.angles;
+        let (theta, psi) = self.pitch_yaw();
+        self.angles[1] = theta;
+        self.angles[2] = psi;
         self.yaw.update(psi, theta);
     }
 
@@ -290,10 +360,11 @@ impl Quadrotor {
 
     /// The inertial acceleration in the current state, with the current rotor speeds and
     /// wind; a body resting on the ground (contact on, pressed down) does not accelerate.
-    fn acceleration(&self) -> Vector3<f64> {
+    /// (In state `body` with rotor speeds `omega` and wind `wind`.)
+    fn acceleration_of(&self, body: &Body, omega: [f64; 4], wind: bus::Wind) -> Vector3<f64> {
         let p = &self.params;
-        let a = self.free_acceleration();
-        let x = state_slice(&self.body);
+        let a = self.free_acceleration_of(body, omega, wind);
+        let x = state_slice(body);
         if p.ground_contact && x[2] <= 0.0 && x[5] <= 0.0 && a.z <= 0.0 {
             Vector3::zeros()
         } else {
@@ -304,12 +375,18 @@ impl Quadrotor {
     /// The inertial acceleration the current state, rotor speeds and wind give, as if
     /// nothing held the body.
     fn free_acceleration(&self) -> Vector3<f64> {
+        self.free_acceleration_of(&self.body, self.omega, self.wind)
+    }
+
+    /// [`Quadrotor::free_acceleration`] in state `body` with rotor speeds `omega` and wind
+    /// `wind`.
+    fn free_acceleration_of(&self, body: &Body, omega: [f64; 4], wind: bus::Wind) -> Vector3<f64> {
         let p = &self.params;
         let load = RotorLoad {
-            air: self.air(),
-            ..RotorLoad::new(&p.frame, p.rotor_inertia, self.omega, [0.0; 4])
+            air: self.air_at(wind),
+            ..RotorLoad::new(&p.frame, p.rotor_inertia, omega, [0.0; 4])
         };
-        match &self.body {
+        match body {
             Body::Seed(x) => dynamics::seed_acceleration(&p.frame, x, &load),
             Body::Rigid(x) => dynamics::rigid_body_acceleration(&p.frame, x, &load),
         }
@@ -331,34 +408,55 @@ impl Quadrotor {
 
     /// The outputs of the current state.
     fn update_outputs(&mut self) {
-        let a = self.acceleration();
+        self.update_prompt_outputs();
+        self.deferred = None;
+        let deferred = self.deferred_outputs(&self.body, self.omega, self.wind);
+        self.set_deferred_outputs(deferred);
+    }
+
+    /// The outputs of the current state but the [`DEFERRED_OUTPUTS`].
+    fn update_prompt_outputs(&mut self) {
         let q = self.attitude();
-        let g = self.params.frame.g;
-        let specific = q.inverse_transform_vector(&(a + Vector3::new(0.0, 0.0, g)));
-        let [phi, theta, _] = self.angles;
+        let [_, theta, _] = self.angles;
         let x = state_slice(&self.body);
         let o = &mut self.out;
         o.position = [x[0], x[1], x[2]];
         o.velocity = [x[3], x[4], x[5]];
-        o.attitude = [phi, theta, self.yaw.value()];
+        o.attitude[1] = theta;
+        o.attitude[2] = self.yaw.value();
         o.rates = match &self.body {
             Body::Seed(x) => [x[9], x[10], x[11]],
             Body::Rigid(x) => [x[10], x[11], x[12]],
         };
         o.omega = self.omega;
+        o.quaternion = [q.w, q.i, q.j, q.k];
+    }
+
+    /// The [`DEFERRED_OUTPUTS`] in state `body` with rotor speeds `omega` and wind `wind`:
+    /// the roll, the acceleration and the specific force.
+    fn deferred_outputs(
+        &self,
+        body: &Body,
+        omega: [f64; 4],
+        wind: bus::Wind,
+    ) -> (f64, Vector3<f64>, Vector3<f64>) {
+        let a = self.acceleration_of(body, omega, wind);
+        let q = attitude_of(body);
+        let g = self.params.frame.g;
+        let specific = q.inverse_transform_vector(&(a + Vector3::new(0.0, 0.0, g)));
+        (roll(body), a, specific)
+    }
+
+    fn set_deferred_outputs(&mut self, (phi, a, specific): (f64, Vector3<f64>, Vector3<f64>)) {
+        let o = &mut self.out;
+        o.attitude[0] = phi;
         o.acceleration = a.into();
         o.specific_force = specific.into();
-        o.quaternion = [q.w, q.i, q.j, q.k];
     }
 
     /// The attitude quaternion (rigid_body) or the one the Euler angles give (seed).
     pub fn attitude(&self) -> UnitQuaternion<f64> {
-        match &self.body {
-            Body::Seed(x) => UnitQuaternion::from_euler_angles(x[6], x[7], x[8]),
-            Body::Rigid(x) => {
-                UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(x[6], x[7], x[8], x[9]))
-            }
-        }
+        attitude_of(&self.body)
     }
 
     /// Raw norm of the integrated attitude quaternion (1 in seed mode).
@@ -396,6 +494,23 @@ impl Quadrotor {
     /// Body rates as a vector.
     pub fn body_rates(&self) -> Vector3<f64> {
         Vector3::from(self.out.rates)
+    }
+}
+
+/// Whether every value is finite: `v * 0.0` is NaN exactly for an infinite or NaN `v`,
+/// and a sum is NaN exactly when a term is (one multiply and add per value, no branch).
+#[inline]
+fn all_finite(x: &[f64]) -> bool {
+    x.iter().fold(0.0, |sum, v| sum + v * 0.0) == 0.0
+}
+
+/// [`Quadrotor::attitude`] of state `body`.
+fn attitude_of(body: &Body) -> UnitQuaternion<f64> {
+    match body {
+        Body::Seed(x) => UnitQuaternion::from_euler_angles(x[6], x[7], x[8]),
+        Body::Rigid(x) => {
+            UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(x[6], x[7], x[8], x[9]))
+        }
     }
 }
 
@@ -441,6 +556,7 @@ impl Model for Quadrotor {
             angles: [0.0; 3],
             inertia_inverse: Matrix3::identity(),
             me: model_exchange::Continuous::default(),
+            deferred: None,
             telemetry: None,
             pacer: Pacer::new(),
         };
@@ -479,7 +595,14 @@ impl Model for Quadrotor {
     }
 
     fn do_step(&mut self, time: f64, step: f64, _log: &Logger) -> Result<(), ModelError> {
-        let substeps = (step / self.params.max_solver_step).ceil().max(1.0);
+        let max = self.params.max_solver_step;
+        // A step no longer than the solver's is one solver step (what the ceiling of
+        // step / max in (0, 1] gives, without the call to `ceil`).
+        let substeps = if step <= max {
+            1.0
+        } else {
+            (step / max).ceil().max(1.0)
+        };
         if substeps > 1e7 {
             return Err(format!(
                 "a step of {step} s would need {substeps} solver steps of max_solver_step = {} s",
@@ -491,13 +614,15 @@ impl Model for Quadrotor {
         for _ in 0..substeps as u64 {
             self.solver_step(h);
         }
-        if state_slice(&self.body).iter().any(|v| !v.is_finite()) {
+        if !all_finite(state_slice(&self.body)) {
             return Err(
                 "the state became non-finite (NaN or Inf); check the parameters and inputs".into(),
             );
         }
         self.pacer.wait(time + step, self.params.realtime_factor)?;
-        self.send_telemetry(time + step, false)?;
+        if self.params.telemetry_port > 0 {
+            self.send_telemetry(time + step, false)?;
+        }
         Ok(())
     }
 
@@ -509,6 +634,26 @@ impl Model for Quadrotor {
         self.follow_commands();
         self.update_outputs();
         Ok(())
+    }
+
+    const DEFERRED_OUTPUTS: &'static [&'static str] = DEFERRED_OUTPUTS;
+
+    fn calculate_prompt_outputs(&mut self) -> Result<(), ModelError> {
+        self.follow_commands();
+        self.update_prompt_outputs();
+        self.deferred = Some(DeferredFrom {
+            body: self.body.clone(),
+            omega: self.omega,
+            wind: self.wind,
+        });
+        Ok(())
+    }
+
+    fn calculate_deferred_outputs(&mut self) {
+        if let Some(d) = self.deferred.take() {
+            let deferred = self.deferred_outputs(&d.body, d.omega, d.wind);
+            self.set_deferred_outputs(deferred);
+        }
     }
 
     fn states_set(&mut self) {

@@ -154,10 +154,16 @@ impl Pacer {
 
     /// Sleeps until wall clock catches up with simulated time `t` (no-op when `factor` <= 0).
     /// Fails, without sleeping, when the wait cannot be represented (a tiny factor).
+    #[inline]
     pub fn wait(&mut self, t: f64, factor: f64) -> Result<(), String> {
         if factor <= 0.0 {
             return Ok(());
         }
+        self.wait_paced(t, factor)
+    }
+
+    /// [`Pacer::wait`] with a factor > 0.
+    fn wait_paced(&mut self, t: f64, factor: f64) -> Result<(), String> {
         let (start, t0) = *self.origin.get_or_insert((Instant::now(), t));
         let seconds = ((t - t0) / factor).max(0.0);
         let due = Duration::try_from_secs_f64(seconds)
