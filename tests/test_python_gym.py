@@ -36,6 +36,10 @@ def test_gymnasiums_checker_passes(kwargs):
     check_env(env, skip_render_check=True)
     obs, _ = env.reset(seed=3)
     assert obs.shape == (18,) and obs.dtype == np.float32
+    # The attitude is a rotation matrix: orthonormal, right-handed.
+    r = obs[6:15].reshape(3, 3).astype(np.float64)
+    np.testing.assert_allclose(r @ r.T, np.eye(3), atol=1e-6)
+    assert np.linalg.det(r) == pytest.approx(1.0, abs=1e-6)
 
 
 def state_after(env, action, steps):

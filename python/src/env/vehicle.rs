@@ -2,7 +2,7 @@
 //! docs/python.md describes them (observation, action, reward, termination).
 
 use anyhow::{Result, anyhow};
-use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 
@@ -44,11 +44,20 @@ impl StatePorts {
 
     #[inline]
     fn read(&self, v: &[f64]) -> State {
-        let q = Quaternion::new(
-            v[self.quaternion[0]],
-            v[self.quaternion[1]],
-            v[self.quaternion[2]],
-            v[self.quaternion[3]],
+        let [w, x, y, z] = self.quaternion.map(|i| v[i]);
+        // The rotation of q/|q| (an estimate's quaternion may be off unit length by
+        // rounding), without a square root: R = I + s·(…) with s = 2/|q|².
+        let s = 2.0 / (w * w + x * x + y * y + z * z);
+        let rotation = Matrix3::new(
+            1.0 - s * (y * y + z * z),
+            s * (x * y - w * z),
+            s * (x * z + w * y),
+            s * (x * y + w * z),
+            1.0 - s * (x * x + z * z),
+            s * (y * z - w * x),
+            s * (x * z - w * y),
+            s * (y * z + w * x),
+            1.0 - s * (x * x + y * y),
         );
         State {
             position: Vector3::new(
@@ -61,9 +70,7 @@ impl StatePorts {
                 v[self.velocity[1]],
                 v[self.velocity[2]],
             ),
-            rotation: UnitQuaternion::from_quaternion(q)
-                .to_rotation_matrix()
-                .into_inner(),
+            rotation,
             rates: Vector3::new(v[self.rates[0]], v[self.rates[1]], v[self.rates[2]]),
         }
     }
