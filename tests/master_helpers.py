@@ -1,6 +1,7 @@
 """Helpers for the tests that drive the `quadfmu` binary: run it, read its CSV, make SSPs."""
 
 import contextlib
+import io
 import pathlib
 import signal
 import subprocess
@@ -31,8 +32,25 @@ def started(binary, *args, cwd=None, env=None):
 
 
 def read_csv(path):
-    data = np.genfromtxt(path, delimiter=",", names=True, deletechars="", dtype=float)
-    return {name: np.atleast_1d(data[name]) for name in data.dtype.names}
+    """Each column of a results CSV as a float array, by its header name as
+    `np.genfromtxt(names=True, deletechars="")` gives it. The numbers are parsed by
+    `np.loadtxt` (C, correctly rounded like genfromtxt's `float()`; about five times
+    quicker on the World systems' CSVs of hundreds of columns); a file it cannot read
+    (an empty field, a word) is read by genfromtxt whole, as before."""
+    with open(path) as f:
+        header, first = f.readline(), f.readline()
+    data = None
+    if header and first.strip() and not header.startswith("#"):
+        names = np.genfromtxt(io.StringIO(header + first), delimiter=",", names=True, deletechars="",
+                              dtype=float).dtype.names
+        try:
+            data = np.loadtxt(path, delimiter=",", skiprows=1, dtype=float, ndmin=2)
+        except ValueError:
+            pass
+    if data is None or data.shape[1] != len(names):
+        data = np.genfromtxt(path, delimiter=",", names=True, deletechars="", dtype=float)
+        return {name: np.atleast_1d(data[name]) for name in data.dtype.names}
+    return {name: data[:, i] for i, name in enumerate(names)}
 
 
 def make_ssp(out, **components):
