@@ -173,16 +173,21 @@ python-test: fmus master venv windows-deps betaflight
 # Betaflight's source, built into its SITL) go
 # on beside the Rust builds and tests, which need none of them; the first system-deps runs
 # alone, so that only one apt runs at a time. Their log is printed when the builds are done.
+# The folders of the page and of the FMUs, which quadfmu embeds, exist (empty) before the
+# first build: a missing one would rerun the viewer's and the command line's build scripts
+# at every build, relinking quadfmu and its tests each time. check-docs makes the FMUs:
+# python-test takes them as made (-o fmus) rather than packaging them again, which would
+# relink quadfmu once more.
 PREP_LOG := target/test-prep.log
 
 test: system-deps
-	@mkdir -p target; \
+	@mkdir -p target viewer/web/dist $(FMU_DIR); \
 	  $(MAKE) --no-print-directory venv browser-deps windows-deps betaflight >$(PREP_LOG) 2>&1 & prep=$$!; \
 	  $(MAKE) --no-print-directory lint rust-test check-docs TOOLS_BUILD="$(TOOLS_IN_TEST)"; built=$$?; \
 	  wait $$prep; prepared=$$?; cat $(PREP_LOG); \
 	  if [ $$prepared -ne 0 ]; then echo "make test: installing the test tools failed (above)" >&2; exit 1; fi; \
 	  if [ $$built -ne 0 ]; then exit $$built; fi; \
-	  $(MAKE) --no-print-directory python-test viewer-test TOOLS_BUILD="$(TOOLS_IN_TEST)" CLI_BUILD="$(TOOLS_IN_TEST)"
+	  $(MAKE) --no-print-directory -o fmus python-test viewer-test TOOLS_BUILD="$(TOOLS_IN_TEST)" CLI_BUILD="$(TOOLS_IN_TEST)"
 
 bench: fmus master venv
 	$(CARGO) bench -p quadrotor-fmu

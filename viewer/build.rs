@@ -22,11 +22,10 @@ fn files(dir: &Path, out: &mut Vec<PathBuf>) {
 fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
     let dist = root.join("web/dist");
+    // The folder, which cargo scans whole (the page and its assets). A path that does not
+    // exist reruns this at every build and relinks quadfmu: `make test` creates the empty
+    // folder before its first build, so that only `make viewer` writing the page does.
     println!("cargo:rerun-if-changed={}", dist.display());
-    println!(
-        "cargo:rerun-if-changed={}",
-        dist.join("index.html").display()
-    );
     let mut list = Vec::new();
     files(&dist, &mut list);
     list.sort();

@@ -17,7 +17,15 @@ fn main() {
         ("QUADROTOR", "Quadrotor.fmu"),
     ] {
         let path = dir.join(file);
-        println!("cargo:rerun-if-changed={}", path.display());
+        // Before `make fmus` has built it, its folder if that exists (`make test` creates
+        // it before its first build): a path that does not exist reruns this at every
+        // build and relinks quadfmu; the folder changes when the file appears in it.
+        let watched = if path.exists() || !dir.is_dir() {
+            &path
+        } else {
+            &dir
+        };
+        println!("cargo:rerun-if-changed={}", watched.display());
         if path.is_file() {
             let path = path.canonicalize().unwrap();
             code += &format!(
