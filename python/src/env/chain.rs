@@ -80,6 +80,20 @@ fn variables_of(slave: &Slave, causality: Causality, ty: Ty) -> Vec<usize> {
         .collect()
 }
 
+/// The start values of the variables at `positions` (0 where none is declared).
+fn starts<T: std::str::FromStr + Default>(slave: &Slave, positions: &[usize]) -> Vec<T> {
+    positions
+        .iter()
+        .map(|&i| {
+            slave.description.variables[i]
+                .start
+                .as_deref()
+                .and_then(|s| s.trim().parse().ok())
+                .unwrap_or_default()
+        })
+        .collect()
+}
+
 /// The component whose output `name` feeds component `c`'s input of that name: the
 /// nearest before it, else the nearest after it.
 fn source(outputs: &[Vec<String>], c: usize, name: &str) -> Option<usize> {
@@ -184,16 +198,7 @@ impl Chain {
                     })
                 })
                 .collect();
-            let real_inputs = ri
-                .iter()
-                .map(|&i| {
-                    slave.description.variables[i]
-                        .start
-                        .as_deref()
-                        .and_then(|s| s.trim().parse().ok())
-                        .unwrap_or(0.0)
-                })
-                .collect();
+            let real_inputs = starts(&slave, &ri);
             components.push(Component {
                 real_in: slave.access(&ri, Ty::Real),
                 moving_in: slave.access(&moving_positions, Ty::Real),
@@ -208,16 +213,7 @@ impl Chain {
                 reals,
                 ints,
                 real_inputs,
-                int_inputs: ii
-                    .iter()
-                    .map(|&i| {
-                        slave.description.variables[i]
-                            .start
-                            .as_deref()
-                            .and_then(|s| s.trim().parse().ok())
-                            .unwrap_or(0)
-                    })
-                    .collect(),
+                int_inputs: starts(&slave, &ii),
                 slave,
             });
         }
