@@ -20,7 +20,7 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Args, CommandFactory, Parser, Subcommand, ValueEnum};
+use clap::{Args, CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
 
 /// Writes a line to stdout; a closed pipe (`quadfmu run | head -1`) ends the program
 /// quietly instead of with a panic.
@@ -550,41 +550,39 @@ where
     }
 }
 
-/// The options of `quadfmu run` from its arguments (without `quadfmu run`): how the
-/// Python package reads its keyword arguments, so that both take the same values.
+/// The options of `quadfmu COMMAND` from its arguments (without `quadfmu COMMAND`): how
+/// the Python package reads its keyword arguments, so that both take the same values.
+fn command_args<A, I, T>(command: &'static str, args: I) -> Result<A, String>
+where
+    A: Args + FromArgMatches,
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let argv = [command.into()]
+        .into_iter()
+        .chain(args.into_iter().map(Into::into));
+    A::augment_args(clap::Command::new(command).bin_name(format!("quadfmu {command}")))
+        .try_get_matches_from(argv)
+        .and_then(|m| A::from_arg_matches(&m))
+        .map_err(|e| e.render().to_string().trim_end().to_string())
+}
+
+/// The options of `quadfmu run`, from its arguments.
 pub fn run_args<I, T>(args: I) -> Result<RunArgs, String>
 where
     I: IntoIterator<Item = T>,
     T: Into<std::ffi::OsString> + Clone,
 {
-    let argv = ["quadfmu".into(), "run".into()]
-        .into_iter()
-        .chain(args.into_iter().map(Into::into));
-    match Cli::try_parse_from(argv) {
-        Ok(Cli {
-            command: Some(Command::Run(args)),
-        }) => Ok(args),
-        Ok(_) => Err("not a run".into()),
-        Err(e) => Err(e.render().to_string().trim_end().to_string()),
-    }
+    command_args("run", args)
 }
 
-/// The options of `quadfmu compare` from its arguments (without `quadfmu compare`).
+/// The options of `quadfmu compare`, from its arguments.
 pub fn compare_args<I, T>(args: I) -> Result<CompareArgs, String>
 where
     I: IntoIterator<Item = T>,
     T: Into<std::ffi::OsString> + Clone,
 {
-    let argv = ["quadfmu".into(), "compare".into()]
-        .into_iter()
-        .chain(args.into_iter().map(Into::into));
-    match Cli::try_parse_from(argv) {
-        Ok(Cli {
-            command: Some(Command::Compare(args)),
-        }) => Ok(args),
-        Ok(_) => Err("not a comparison".into()),
-        Err(e) => Err(e.render().to_string().trim_end().to_string()),
-    }
+    command_args("compare", args)
 }
 
 fn view(args: ViewArgs) -> Outcome {
