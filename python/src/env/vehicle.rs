@@ -201,8 +201,6 @@ pub struct Vehicle {
     /// Observed through the Ekf (else the true state).
     estimated: bool,
     nominal: Nominal,
-    /// The plant's inertia as the FMU declares it (the scale draws multiply it).
-    inertia: [f64; 3],
     rng: Pcg64,
     t: f64,
     /// Physics steps taken this episode.
@@ -223,7 +221,7 @@ pub struct Outcome {
 }
 
 fn parameter(chain: &Chain, c: usize, name: &str, set: &Config) -> Result<f64> {
-    let key = format!("{}.{name}", "plant");
+    let key = format!("plant.{name}");
     if let Some(text) = set.set.get(&key) {
         return text
             .trim()
@@ -276,11 +274,6 @@ impl Vehicle {
             airframe,
             omega_max: p("omega_max")?,
         };
-        let inertia = [
-            chain.start(plant, "Jx").unwrap_or(airframe.jx),
-            chain.start(plant, "Jy").unwrap_or(airframe.jy),
-            chain.start(plant, "Jz").unwrap_or(airframe.jz),
-        ];
         // Every name set or drawn exists where it is meant, and is not an input another
         // component feeds (its value would be overwritten at the first step).
         for name in c.set.keys().chain(c.randomize.keys()) {
@@ -314,7 +307,6 @@ impl Vehicle {
             seen,
             estimated: seen_at != plant,
             nominal,
-            inertia,
             rng: Pcg64::seed_from_u64(index as u64),
             t: 0.0,
             ticks: 0,
@@ -389,13 +381,10 @@ impl Vehicle {
         for (name, sampler) in &shared.samplers {
             let x = sampler.number(&mut self.rng);
             if name == "inertia_scale" {
-                for (axis, j) in ["Jx", "Jy", "Jz"].iter().zip(self.inertia) {
-                    let nominal = c
-                        .set
-                        .get(&format!("plant.{axis}"))
-                        .and_then(|t| t.trim().parse().ok())
-                        .unwrap_or(j);
-                    put("plant", axis, format!("{:?}", nominal * x));
+                // The scale multiplies the nominal moments (the FMU's, or as set).
+                let f = &self.nominal.airframe;
+                for (axis, j) in ["Jx", "Jy", "Jz"].into_iter().zip([f.jx, f.jy, f.jz]) {
+                    put("plant", axis, format!("{:?}", j * x));
                 }
             } else {
                 let (instance, variable) = name.split_once('.').expect("checked");
