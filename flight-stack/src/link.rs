@@ -4,7 +4,7 @@
 use std::fs;
 use std::io;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
 use crate::pilot::Sticks;
@@ -60,6 +60,9 @@ pub struct Process {
     pub name: String,
     child: Child,
     log: PathBuf,
+    /// Why the system could not say whether the child runs, when it once could not (wine
+    /// sometimes answers "Invalid handle" for the Linux SITL a Windows DLL started).
+    unasked: Option<String>,
     // Removed after the child is gone (declared after it).
     _dir: WorkDir,
 }
@@ -139,13 +142,21 @@ impl Process {
             name: name.to_string(),
             child,
             log,
+            unasked: None,
             _dir: dir,
         })
     }
 
-    /// Ok while it runs; else why it stopped, with the end of its output.
+    /// Ok while it runs (or while the system cannot say: then the wait's own deadline
+    /// decides, and its error says the process could not be asked); else why it stopped,
+    /// with the end of its output.
     pub fn alive(&mut self) -> Result<(), String> {
-        match self.child.try_wait() {
+        let polled = self.child.try_wait();
+        self.judge(polled)
+    }
+
+    fn judge(&mut self, polled: io::Result<Option<ExitStatus>>) -> Result<(), String> {
+        match polled {
             Ok(None) => Ok(()),
             Ok(Some(status)) => Err(format!(
                 "{} (pid {}) stopped ({status}); the end of its output:\n{}",
@@ -153,7 +164,14 @@ impl Process {
                 self.child.id(),
                 self.tail()
             )),
-            Err(e) => Err(format!("cannot ask whether {} runs: {e}", self.name)),
+            Err(e) => {
+                self.unasked = Some(format!(
+                    "the system could not say whether {} (pid {}) still runs: {e}",
+                    self.name,
+                    self.child.id()
+                ));
+                Ok(())
+            }
         }
     }
 
@@ -212,9 +230,12 @@ pub fn wait_for<T>(
             p.alive().map_err(|e| format!("{}: {e}", what()))?;
         }
         if start.elapsed() >= timeout {
+            let unasked = process
+                .and_then(|p| p.unasked.as_ref())
+                .map_or(String::new(), |why| format!(" ({why})"));
             return Err(format!(
                 "{} did not come within the timeout ({:.3} s): is the stack running and \
-                 pointed at this address?",
+                 pointed at this address?{unasked}",
                 what(),
                 timeout.as_secs_f64()
             ));
@@ -301,5 +322,28 @@ mod tests {
         })
         .unwrap_err();
         assert!(err.contains("stopped") && err.contains("going"), "{err}");
+    }
+
+    /// CI once failed: under wine, asking whether the Linux SITL a Windows DLL started
+    /// still ran gave "Invalid handle" while it ran, and the step failed. Not knowing is
+    /// not a stop: the wait goes on to its deadline and then says why it could not ask.
+    #[test]
+    fn a_process_the_system_cannot_ask_about_is_waited_for_until_the_deadline() {
+        let mut p =
+            Process::start("a stack", Path::new("sleep"), &["30".into()], &[], &[]).unwrap();
+        let invalid = io::Error::other("Invalid handle. (os error 6)");
+        assert_eq!(p.judge(Err(invalid)), Ok(()));
+        let what = || "the answer".to_string();
+        let err = wait_for::<()>(Duration::from_millis(50), Some(&mut p), &what, || {
+            std::thread::sleep(POLL);
+            Ok(None)
+        })
+        .unwrap_err();
+        assert!(
+            err.contains("did not come within the timeout")
+                && err.contains("could not say whether a stack")
+                && err.contains("Invalid handle"),
+            "{err}"
+        );
     }
 }
