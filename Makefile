@@ -48,9 +48,10 @@ system-deps:
 
 venv: $(VENV)/.installed
 
-$(VENV)/.installed: tests/requirements.txt | system-deps
+$(VENV)/.installed: tests/requirements.txt tests/requirements-nodeps.txt | system-deps
 	python3 -m venv $(VENV)
 	$(PY) -m pip install -q --disable-pip-version-check -r tests/requirements.txt
+	$(PY) -m pip install -q --disable-pip-version-check --no-deps -r tests/requirements-nodeps.txt
 	touch $@
 
 # The Linux libraries against glibc 2.17 (zig through cargo-zigbuild, pip-installed into

@@ -13,6 +13,7 @@ pub mod flight;
 mod linearize;
 mod live;
 mod new;
+mod propeller;
 pub mod run;
 mod sweep;
 
@@ -69,6 +70,9 @@ enum Command {
     View(ViewArgs),
     /// A Quadrotor FMU of a CAD vehicle (Simscape Multibody XML or URDF).
     Import(ImportArgs),
+    /// A propeller file's thrust and power coefficients against advance ratio by
+    /// blade-element momentum theory, and its hover kb, kd (docs/propulsion.md).
+    Propeller(PropellerArgs),
     /// A, B, C, D of a Model Exchange FMU at an operating point, its eigenvalues and
     /// controllability (results/linearize_<FMU>.json).
     Linearize(LinearizeArgs),
@@ -442,6 +446,27 @@ pub struct LinearizeArgs {
 }
 
 #[derive(Args)]
+pub struct PropellerArgs {
+    /// A propeller file (TOML; e.g. propulsion/propellers/apc-10x4.7sf.toml).
+    file: PathBuf,
+    /// Rotor speed (rpm).
+    #[arg(long, default_value_t = 5000.0)]
+    rpm: f64,
+    /// Advance ratios J = V/(n D): START:STOP:STEP or a comma list.
+    #[arg(long, value_name = "J", default_value = "0:0.6:0.05")]
+    advance_ratio: String,
+    /// Air density (kg/m^3).
+    #[arg(long, default_value_t = 1.225)]
+    rho: f64,
+    /// Equal annuli from hub to tip in the sums (the plant's default: 40).
+    #[arg(long, default_value_t = propulsion::bemt::ANNULI)]
+    annuli: usize,
+    /// Also write the table as CSV.
+    #[arg(long, value_name = "FILE")]
+    csv: Option<PathBuf>,
+}
+
+#[derive(Args)]
 pub struct ViewArgs {
     /// A results CSV to replay (from quadfmu run, fmpy, or any tool).
     results: Option<PathBuf>,
@@ -524,6 +549,7 @@ where
         Some(Command::View(args)) => view(args),
         Some(Command::Import(args)) => import(args),
         Some(Command::Linearize(args)) => linearize::command(args),
+        Some(Command::Propeller(args)) => propeller::command(args),
         Some(Command::New {
             what: NewCommand::Controller(args),
         }) => new::command(args),
