@@ -9,9 +9,11 @@ pub mod bemt;
 pub mod motor;
 pub mod propeller;
 mod roots;
+pub mod table;
 
 pub use airfoil::Polar;
 pub use battery::{Battery, BatteryState};
 pub use bemt::{Conditions, Loads};
 pub use motor::{Esc, Motor};
 pub use propeller::{Propeller, Station};
+pub use table::RotorTable;
