@@ -135,3 +135,38 @@ pub const GYRO_RANDOM_WALK: Unit = named("rad/(s2.sqrt(Hz))");
 pub const KILOGRAM_PER_METER: Unit = unit("kg/m", 1, -1, 0, 0);
 pub const KILOGRAM_PER_RADIAN: Unit = unit("kg/rad", 1, 0, 0, -1);
 pub const KILOGRAM_METER_PER_RADIAN: Unit = unit("kg.m/rad", 1, 1, 0, -1);
+// Electric propulsion: motors and the battery.
+pub const VOLT: Unit = Unit {
+    a: -1,
+    ..unit("V", 1, 2, -3, 0)
+};
+pub const AMPERE: Unit = Unit {
+    a: 1,
+    ..unit("A", 0, 0, 0, 0)
+};
+pub const OHM: Unit = Unit {
+    a: -2,
+    ..unit("Ohm", 1, 2, -3, 0)
+};
+pub const FARAD: Unit = Unit {
+    a: 2,
+    ..unit("F", -1, -2, 4, 0)
+};
+pub const WATT: Unit = unit("W", 1, 2, -3, 0);
+/// Battery capacity: 1 A·h = 3600 A·s.
+pub const AMPERE_HOUR: Unit = Unit {
+    a: 1,
+    factor: 3600.0,
+    ..unit("A.h", 0, 0, 1, 0)
+};
+pub const KILOGRAM_PER_METER3: Unit = unit("kg/m3", 1, -3, 0, 0);
+/// A motor's speed constant as tables give it: rpm per volt (rad/s per V times 60/2π).
+pub const RPM_PER_VOLT: Unit = Unit {
+    a: 1,
+    factor: 2.0 * std::f64::consts::PI / 60.0,
+    ..unit("rpm/V", -1, -2, 2, 1)
+};
+pub const VOLT_PER_SECOND: Unit = Unit {
+    a: -1,
+    ..unit("V/s", 1, 2, -4, 0)
+};

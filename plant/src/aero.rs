@@ -75,7 +75,9 @@ impl Aero {
 
 impl<T: RealField + Copy> Air<T> {
     /// The aerodynamic force and moment (body frame) at attitude `r`, inertial velocity
-    /// `v`, body rates `w`, CoM height `z`, rotor speeds `omega`.
+    /// `v`, body rates `w`, CoM height `z`, rotor speeds `omega`; `thrust`, each rotor's
+    /// thrust where it is not `kb·ω²` (what ground effect scales).
+    #[allow(clippy::too_many_arguments)]
     pub fn wrench(
         &self,
         frame: &Airframe,
@@ -84,6 +86,7 @@ impl<T: RealField + Copy> Air<T> {
         w: &Vector3<T>,
         z: T,
         omega: &[T; 4],
+        thrust: Option<&[T; 4]>,
     ) -> (Vector3<T>, Vector3<T>) {
         let a = &self.aero;
         let e3 = Vector3::z();
@@ -99,7 +102,7 @@ impl<T: RealField + Copy> Air<T> {
         .map(real::<T>);
         let (kb, flapping, lift): (T, T, T) =
             (real(frame.kb), real(a.flapping), real(a.translational_lift));
-        for (hub, &w_i) in hub_positions(frame.l).iter().zip(omega) {
+        for (i, (hub, &w_i)) in hub_positions(frame.l).iter().zip(omega).enumerate() {
             let hub = hub.map(real::<T>);
             let v_i = v_a + w.cross(&hub);
             let mut f_i = (drag * v_i) * -w_i;
@@ -109,7 +112,11 @@ impl<T: RealField + Copy> Air<T> {
             if a.rotor_radius > 0.0 {
                 let height = z + (r * hub).z;
                 let ratio = ground_effect_ratio(a.rotor_radius, height);
-                f_i += e3 * ((ratio - T::one()) * kb * w_i * w_i);
+                let rotor_thrust = match thrust {
+                    Some(t) => t[i],
+                    None => kb * w_i * w_i,
+                };
+                f_i += e3 * ((ratio - T::one()) * rotor_thrust);
             }
             force += f_i;
             moment += hub.cross(&f_i) - v_i.cross(&e3) * (flapping * w_i);
@@ -138,6 +145,7 @@ mod tests {
             &Vector3::new(0.2, 0.1, -0.3),
             0.1,
             &[400.0; 4],
+            None,
         );
         assert_eq!((f, m), (Vector3::zeros(), Vector3::zeros()));
         assert!(Aero::default().is_off());
@@ -163,6 +171,7 @@ mod tests {
             &Vector3::zeros(),
             5.0,
             &[450.0; 4],
+            None,
         );
         assert!(still.0.norm() < 1e-15 && still.1.norm() < 1e-15);
         let moving = air(aero).wrench(
@@ -172,6 +181,7 @@ mod tests {
             &Vector3::zeros(),
             5.0,
             &[450.0; 4],
+            None,
         );
         let against = Air { aero, wind: -v }.wrench(
             &airframe::TABLE1,
@@ -180,6 +190,7 @@ mod tests {
             &Vector3::zeros(),
             5.0,
             &[450.0; 4],
+            None,
         );
         assert!((moving.0 - against.0).norm() < 1e-12 && (moving.1 - against.1).norm() < 1e-12);
         // Drag opposes the airspeed.
@@ -207,6 +218,7 @@ mod tests {
             &Vector3::zeros(),
             5.0,
             &[w; 4],
+            None,
         );
         let expected = -4.0 * w * 1e-3 * speed - 0.1 * speed * speed;
         assert!(
@@ -236,6 +248,7 @@ mod tests {
                 &Vector3::zeros(),
                 5.0,
                 &[440.0; 4],
+                None,
             )
         };
         let (f, m) = wrench(Vector3::new(3.0, 4.0, 0.0));
@@ -271,6 +284,7 @@ mod tests {
             &Vector3::zeros(),
             0.1,
             &[w; 4],
+            None,
         );
         let extra = 4.0 * (ground_effect_ratio(r, 0.1) - 1.0) * airframe::TABLE1.kb * w * w;
         assert!((f.z - extra).abs() < 1e-12 && m.norm() < 1e-12);

@@ -29,6 +29,9 @@ pub struct RotorLoad<T: RealField + Copy = f64> {
     /// aerodynamic effect is on.
     pub omega: [T; 4],
     pub air: Option<Air<T>>,
+    /// Each rotor's thrust when it is not the ideal map's `kb·ω²` (blade-element momentum
+    /// theory): what ground effect scales.
+    pub thrust: Option<[T; 4]>,
 }
 
 impl<T: RealField + Copy> RotorLoad<T> {
@@ -44,6 +47,28 @@ impl<T: RealField + Copy> RotorLoad<T> {
             h_dot: jr * signed(omega_dot),
             omega,
             air: None,
+            thrust: None,
+        }
+    }
+
+    /// The load of rotors whose thrusts `thrust` and torques `torque` (each against its
+    /// rotor's spin) are given, instead of the ideal map's: `u1 = ΣT`, the moments of the
+    /// thrusts at the hubs, `u4 = −Σ s_i Q_i`.
+    pub fn with_rotors(
+        frame: &Airframe,
+        rotor_inertia: f64,
+        omega: [T; 4],
+        omega_dot: [T; 4],
+        thrust: [T; 4],
+        torque: [T; 4],
+    ) -> Self {
+        let [a, b, c, d] = thrust;
+        let l: T = real(frame.l);
+        let yaw = (0..4).fold(T::zero(), |acc, i| acc - real::<T>(SPIN[i]) * torque[i]);
+        RotorLoad {
+            u: [a + b + c + d, l * (b + c - a - d), l * (a + c - b - d), yaw],
+            thrust: Some(thrust),
+            ..RotorLoad::new(frame, rotor_inertia, omega, omega_dot)
         }
     }
 }
@@ -57,6 +82,7 @@ impl RotorLoad {
             h_dot: 0.0,
             omega: [0.0; 4],
             air: None,
+            thrust: None,
         }
     }
 }
@@ -72,7 +98,7 @@ impl<T: RealField + Copy> RotorLoad<T> {
         z: T,
     ) -> (Vector3<T>, Vector3<T>) {
         match &self.air {
-            Some(air) => air.wrench(frame, r, v, w, z, &self.omega),
+            Some(air) => air.wrench(frame, r, v, w, z, &self.omega, self.thrust.as_ref()),
             None => (Vector3::zeros(), Vector3::zeros()),
         }
     }

@@ -11,6 +11,7 @@ mod derivatives;
 pub mod dynamics;
 pub mod model_exchange;
 pub mod motors;
+pub mod power;
 mod variables;
 
 use nalgebra::{Cholesky, Matrix3, UnitQuaternion, Vector3};
@@ -60,6 +61,9 @@ pub struct Parameters {
     pub realtime_factor: f64,
     /// Aerodynamic effects (all off by default).
     pub aero: Aero,
+    /// Propellers by blade-element momentum theory, motors, battery (all off by default).
+    #[serde(default)]
+    pub power: power::Power,
 }
 
 impl Default for Parameters {
@@ -83,6 +87,7 @@ impl Default for Parameters {
             telemetry_port: 0,
             realtime_factor: 0.0,
             aero: Aero::default(),
+            power: power::Power::default(),
         }
     }
 }
@@ -112,6 +117,17 @@ impl Parameters {
 /// The published outputs: the bus's State.
 pub use bus::State as Outputs;
 
+/// The propulsion outputs (all 0 while their models are off, thrust excepted).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct PowerOutputs {
+    /// Each rotor's thrust along its axis (N), ground effect included.
+    pub thrust: [f64; 4],
+    pub battery_voltage: f64,
+    pub battery_current: f64,
+    pub battery_soc: f64,
+    pub battery_power: f64,
+}
+
 /// The body's state in the representation of the selected `dynamics`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub enum Body {
@@ -126,6 +142,18 @@ pub struct Quadrotor {
     /// Wind velocity at the vehicle, inertial frame (inputs `wind_x, wind_y, wind_z`), held
     /// over a communication step.
     pub wind: bus::Wind,
+    /// The ESCs' throttle inputs (throttle control; 0..1).
+    pub throttle: [f64; 4],
+    /// The propulsion outputs: each rotor's thrust, the battery.
+    pub power_out: PowerOutputs,
+    /// The battery's state of charge and RC voltage (Co-Simulation; Model Exchange keeps
+    /// them in its state vector too).
+    pub battery: (f64, f64),
+    /// The ESCs cut the motors off (the battery went below its cut-off): latched.
+    pub cut_off: bool,
+    /// The FMU's resources folder, for the propeller file.
+    #[serde(skip)]
+    resources: Option<std::path::PathBuf>,
     pub out: Outputs,
     pub body: Body,
     /// Actual rotor speeds (the motor state).
@@ -229,6 +257,8 @@ impl Quadrotor {
         self.omega = MotorResponse::new([0.0; 4], self.omega_cmd, p.omega_max, 0.0)
             .at(0.0)
             .0;
+        self.battery = (p.power.soc0, 0.0);
+        self.cut_off = false;
         // psi0 may be any angle: the output keeps its whole turns.
         self.yaw = ContinuousYaw::new(psi);
         self.angles = self.euler();
@@ -277,6 +307,9 @@ impl Quadrotor {
 
     /// Advances the body by `h` with the command held (one solver step).
     fn solver_step(&mut self, h: f64) {
+        if self.params.power.electric {
+            return self.electric_step(h);
+        }
         let before = state_slice(&self.body);
         let (x0, y0, on_ground) = (before[0], before[1], before[2] == 0.0);
         let p = &self.params;
@@ -295,26 +328,37 @@ impl Quadrotor {
                 ..RotorLoad::new(frame, p.rotor_inertia, w, w_dot)
             }
         };
+        // Propellers by blade-element momentum theory load the body by its state.
+        let bemt = p.power.table().is_some();
+        let stage = |s: f64, x: &[f64]| {
+            let (w, w_dot) = motors.at(s);
+            self.rotor_load(x, w, w_dot, self.wind)
+        };
         // Ideal motors hold their speeds through the step: one load for all four stages,
         // lent to each (not copied).
-        let held = (p.motor_time_constant <= 0.0).then(|| load(0.0));
-        match &mut self.body {
-            Body::Seed(x) => {
-                *x = rk4(x, h, |s, x| match &held {
-                    Some(l) => dynamics::seed(frame, x, l),
-                    None => dynamics::seed(frame, x, &load(s)),
-                })
-            }
+        let held = (p.motor_time_constant <= 0.0 && !bemt).then(|| load(0.0));
+        let body = match &self.body {
+            Body::Seed(x) => Body::Seed(rk4(x, h, |s, x| match &held {
+                Some(l) => dynamics::seed(frame, x, l),
+                None if bemt => dynamics::seed(frame, x, &stage(s, x.as_slice())),
+                None => dynamics::seed(frame, x, &load(s)),
+            })),
             Body::Rigid(x) => {
                 let (j, j_inv) = (p.inertia(), self.inertia_inverse);
-                *x = rk4(x, h, |s, x| match &held {
+                let mut x = rk4(x, h, |s, x| match &held {
                     Some(l) => dynamics::rigid_body(frame, &j, &j_inv, x, l),
+                    None if bemt => {
+                        dynamics::rigid_body(frame, &j, &j_inv, x, &stage(s, x.as_slice()))
+                    }
                     None => dynamics::rigid_body(frame, &j, &j_inv, x, &load(s)),
                 });
                 let q = x.fixed_rows::<4>(6).normalize();
                 x.fixed_rows_mut::<4>(6).copy_from(&q);
+                Body::Rigid(x)
             }
-        }
+        };
+        self.body = body;
+        let p = &self.params;
         self.omega = motors.at(h).0;
         if p.ground_contact {
             self.contact_ground(on_ground.then_some((x0, y0)));
@@ -323,6 +367,53 @@ impl Quadrotor {
         self.angles[1] = theta;
         self.angles[2] = psi;
         self.yaw.update(psi, theta);
+    }
+
+    /// One solver step of the body, the motors and the battery together (`electric`): RK4
+    /// on the Model Exchange state vector and its derivatives, the inputs held.
+    fn electric_step(&mut self, h: f64) {
+        let Body::Rigid(b) = &self.body else {
+            unreachable!("electric = true is refused with dynamics = seed at initialization");
+        };
+        let (x0, y0, on_ground) = (b[0], b[1], b[2] == 0.0);
+        let mut x = nalgebra::SVector::<f64, { model_exchange::STATES }>::zeros();
+        x.fixed_rows_mut::<13>(0).copy_from(b);
+        for i in 0..4 {
+            x[13 + i] = self.omega[i];
+        }
+        x[17] = self.battery.0;
+        x[18] = self.battery.1;
+        let (cmd, throttle, wind) = (self.omega_cmd, self.throttle, self.wind);
+        // In Co-Simulation the ground acts after the step, as without the motor model.
+        let mut x = rk4(&x, h, |_, x| {
+            self.derivatives_with(x, cmd, throttle, wind, false)
+        });
+        let q = x.fixed_rows::<4>(6).normalize();
+        x.fixed_rows_mut::<4>(6).copy_from(&q);
+        self.body = Body::Rigid(RigidState::from_iterator(x.iter().take(13).copied()));
+        // A rotor does not turn backwards: its ESC does not reverse it.
+        self.omega = std::array::from_fn(|i| x[13 + i].max(0.0));
+        self.battery = (x[17], x[18]);
+        if self.params.ground_contact {
+            self.contact_ground(on_ground.then_some((x0, y0)));
+        }
+        let (theta, psi) = self.pitch_yaw();
+        self.angles[1] = theta;
+        self.angles[2] = psi;
+        self.yaw.update(psi, theta);
+        if !self.cut_off && self.params.power.cutoff_margin(self.battery) < 0.0 {
+            self.cut_off = true;
+        }
+    }
+
+    /// The drive at the current states and inputs.
+    pub(crate) fn drive_now(&self) -> power::Drive<f64> {
+        let mut x = [0.0; model_exchange::STATES];
+        x[..13].copy_from_slice(state_slice(&self.body));
+        x[13..17].copy_from_slice(&self.omega);
+        x[17] = self.battery.0;
+        x[18] = self.battery.1;
+        self.drive_at(&x, self.omega_cmd, self.throttle, self.wind)
     }
 
     /// The ground at z = 0 is inelastic and does not let the body slide: a body touching it
@@ -382,10 +473,7 @@ impl Quadrotor {
     /// `wind`.
     fn free_acceleration_of(&self, body: &Body, omega: [f64; 4], wind: bus::Wind) -> Vector3<f64> {
         let p = &self.params;
-        let load = RotorLoad {
-            air: self.air_at(wind),
-            ..RotorLoad::new(&p.frame, p.rotor_inertia, omega, [0.0; 4])
-        };
+        let load = self.rotor_load(state_slice(body), omega, [0.0; 4], wind);
         match body {
             Body::Seed(x) => dynamics::seed_acceleration(&p.frame, x, &load),
             Body::Rigid(x) => dynamics::rigid_body_acceleration(&p.frame, x, &load),
@@ -430,6 +518,25 @@ impl Quadrotor {
         };
         o.omega = self.omega;
         o.quaternion = [q.w, q.i, q.j, q.k];
+        self.update_power_outputs();
+    }
+
+    /// Each rotor's thrust and the battery's outputs in the current state.
+    fn update_power_outputs(&mut self) {
+        let p = &self.params;
+        let (thrust, _) = self.rotor_forces(state_slice(&self.body), self.omega, self.wind);
+        let mut out = PowerOutputs {
+            thrust,
+            ..PowerOutputs::default()
+        };
+        if p.power.electric {
+            let d = self.drive_now();
+            out.battery_voltage = d.voltage;
+            out.battery_current = d.current;
+            out.battery_soc = if p.power.battery { self.battery.0 } else { 0.0 };
+            out.battery_power = d.voltage * d.current;
+        }
+        self.power_out = out;
     }
 
     /// The [`DEFERRED_OUTPUTS`] in state `body` with rotor speeds `omega` and wind `wind`:
@@ -549,6 +656,11 @@ impl Model for Quadrotor {
             params: Parameters::default(),
             omega_cmd: [0.0; 4],
             wind: [0.0; 3],
+            throttle: [0.0; 4],
+            power_out: PowerOutputs::default(),
+            battery: (1.0, 0.0),
+            cut_off: false,
+            resources: None,
             out: Outputs::default(),
             body: Body::Rigid(RigidState::zeros()),
             omega: [0.0; 4],
@@ -584,6 +696,32 @@ impl Model for Quadrotor {
                 f.jx, f.jy, f.jz
             ));
         }
+        let power = &p.power;
+        if power.electric {
+            if p.dynamics() == Dynamics::Seed {
+                return Err(
+                    "electric = true integrates the motors with the rigid body: it needs \
+                            dynamics = rigid_body"
+                        .into(),
+                );
+            }
+            if p.rotor_inertia <= 0.0 {
+                return Err(
+                    "electric = true needs rotor_inertia > 0: the motors turn the rotors' \
+                            inertia against the propellers' torque (e.g. 3e-5 kg m2 for a 10-inch \
+                            propeller and its motor's rotor)"
+                        .into(),
+                );
+            }
+        }
+        if power.bemt && p.aero.translational_lift != 0.0 {
+            log.warning(
+                "bemt = true gives the thrust in edgewise flow itself; translational_lift adds \
+                 to it twice",
+            );
+        }
+        let resources = self.resources.clone();
+        self.params.power.prepare(resources.as_deref())?;
         self.start()?;
         self.export_states();
         self.telemetry = None;
@@ -594,7 +732,12 @@ impl Model for Quadrotor {
         Ok(())
     }
 
-    fn do_step(&mut self, time: f64, step: f64, _log: &Logger) -> Result<(), ModelError> {
+    fn set_resources(&mut self, dir: &std::path::Path) {
+        self.resources = Some(dir.to_path_buf());
+    }
+
+    fn do_step(&mut self, time: f64, step: f64, log: &Logger) -> Result<(), ModelError> {
+        let was_cut = self.cut_off;
         let max = self.params.max_solver_step;
         // A step no longer than the solver's is one solver step (what the ceiling of
         // step / max in (0, 1] gives, without the call to `ceil`).
@@ -613,6 +756,14 @@ impl Model for Quadrotor {
         let h = step / substeps;
         for _ in 0..substeps as u64 {
             self.solver_step(h);
+        }
+        if self.cut_off && !was_cut {
+            log.warning(&format!(
+                "t = {:.3} s: the battery fell below its cut-off ({} V per cell); the ESCs cut \
+                 the motors off",
+                time + step,
+                self.params.power.cutoff
+            ));
         }
         if !all_finite(state_slice(&self.body)) {
             return Err(

@@ -1,8 +1,10 @@
 //! The Quadrotor as Model Exchange: the master's solver integrates the rigid-body
 //! equations of [`dynamics::rigid_body`] and the motors' first-order lag.
 //!
-//! State vector (17): position, velocity (inertial), the attitude quaternion (w, x, y, z,
-//! body to inertial, integrated as it is: q̇ = ½·q ⊗ (0, Ω)), body rates, rotor speeds.
+//! State vector (19): position, velocity (inertial), the attitude quaternion (w, x, y, z,
+//! body to inertial, integrated as it is: q̇ = ½·q ⊗ (0, Ω)), body rates, rotor speeds,
+//! the battery's state of charge and RC voltage (constant unless `electric` and
+//! `battery`). With `electric` the rotor speeds are the motors' states (power.rs).
 //! With a motor lag (`motor_time_constant > 0`) the rotor speeds are states behind their
 //! commands. With ideal motors (τ = 0, the default) the rotor speeds are the clamped
 //! commands at every instant — a feed-through from `omega_cmd` to `omega`, the
@@ -24,9 +26,9 @@ use crate::{Body, Dynamics, Quadrotor};
 use airframe::ContinuousYaw;
 use airframe::real;
 
-pub const STATES: usize = 17;
-/// The ground, then the lower and upper clamp of each rotor command.
-pub const EVENT_INDICATORS: usize = 9;
+pub const STATES: usize = 19;
+/// The ground, the lower and upper clamp of each rotor command, the battery's cut-off.
+pub const EVENT_INDICATORS: usize = 10;
 
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct Continuous {
@@ -46,7 +48,9 @@ impl Quadrotor {
         if let Body::Rigid(x) = &self.body {
             self.me.x[..13].copy_from_slice(x.as_slice());
         }
-        self.me.x[13..].copy_from_slice(&self.omega);
+        self.me.x[13..17].copy_from_slice(&self.omega);
+        self.me.x[17] = self.battery.0;
+        self.me.x[18] = self.battery.1;
         let p = &self.params;
         self.me.resting = p.ground_contact && self.me.x[2] <= 0.0 && self.me.x[5] <= 0.0;
         self.me.yaw = Some(self.yaw);
@@ -57,6 +61,7 @@ impl Quadrotor {
         self.body = Body::Rigid(RigidState::from_column_slice(&self.me.x[..13]));
         let x = SVector::<f64, STATES>::from(self.me.x);
         self.omega = self.rotor_speeds_at(&x, self.omega_cmd);
+        self.battery = (self.me.x[17], self.me.x[18]);
         self.angles = self.euler();
         let [_, theta, psi] = self.angles;
         self.yaw = self.me.yaw.unwrap_or(self.yaw);
@@ -74,9 +79,10 @@ impl Quadrotor {
         Ok(())
     }
 
-    /// Whether the rotors follow their commands at once (ideal motors, τ = 0).
-    fn ideal_motors(&self) -> bool {
-        self.params.motor_time_constant <= 0.0
+    /// Whether the rotors follow their commands at once (ideal motors, τ = 0, no motor
+    /// model).
+    pub(crate) fn ideal_motors(&self) -> bool {
+        self.params.motor_time_constant <= 0.0 && !self.params.power.electric
     }
 
     /// The rotor speeds at state vector `x` and commands `cmd`, in any scalar: the states
@@ -106,49 +112,58 @@ impl Quadrotor {
     }
 
     /// The body's state, the rotor speeds' rates and the load on the body at state vector
-    /// `x`, commands `cmd` and wind `wind`, in any scalar (`f64`, or dual numbers for the
-    /// exact derivatives): the motors' lag `ω̇ = (clamp(ω_cmd) − ω)/τ`, or ideal motors
+    /// `x`, commands `cmd`, throttles `throttle` and wind `wind`, in any scalar (`f64`, or
+    /// dual numbers for the exact derivatives), with the battery states' rates: the motor
+    /// model (power.rs), or the motors' lag `ω̇ = (clamp(ω_cmd) − ω)/τ`, or ideal motors
     /// (`ω = clamp(ω_cmd)`, the states' rates 0).
+    #[allow(clippy::type_complexity)]
     pub(crate) fn load_at<T: RealField + Copy>(
         &self,
         x: &SVector<T, STATES>,
         cmd: [T; 4],
+        throttle: [T; 4],
         wind: [T; 3],
-    ) -> (RigidState<T>, [T; 4], RotorLoad<T>) {
+    ) -> (RigidState<T>, [T; 4], RotorLoad<T>, (T, T)) {
         let p = &self.params;
         let body = RigidState::from_iterator(x.iter().take(13).copied());
         let omega = self.rotor_speeds_at(x, cmd);
-        let (max, tau): (T, T) = (real(p.omega_max), real(p.motor_time_constant));
-        // As MotorResponse::at(0): −gap·e⁰/τ; ideal motors hold their speeds (CS alike).
-        let omega_dot: [T; 4] = std::array::from_fn(|i| {
-            if self.ideal_motors() {
-                return T::zero();
-            }
-            let gap = omega[i] - cmd[i].clamp(T::zero(), max);
-            -gap * T::one() / tau
-        });
-        let load = RotorLoad {
-            air: self.air_at(wind),
-            ..RotorLoad::new(&p.frame, p.rotor_inertia, omega, omega_dot)
+        let (omega_dot, battery) = if p.power.electric {
+            let drive = self.drive_at(x.as_slice(), cmd, throttle, wind);
+            (drive.omega_dot, drive.battery_rates)
+        } else {
+            let (max, tau): (T, T) = (real(p.omega_max), real(p.motor_time_constant));
+            // As MotorResponse::at(0): −gap·e⁰/τ; ideal motors hold their speeds (CS alike).
+            let omega_dot = std::array::from_fn(|i| {
+                if self.ideal_motors() {
+                    return T::zero();
+                }
+                let gap = omega[i] - cmd[i].clamp(T::zero(), max);
+                -gap * T::one() / tau
+            });
+            (omega_dot, (T::zero(), T::zero()))
         };
-        (body, omega_dot, load)
+        let load = self.rotor_load(body.as_slice(), omega, omega_dot, wind);
+        (body, omega_dot, load, battery)
     }
 
-    /// The derivatives of the 17 states at `x` and the inputs, in any scalar.
-    pub(crate) fn derivatives_at<T: RealField + Copy>(
+    /// The derivatives of the states at `x` and the inputs, in any scalar; `resting`, the
+    /// body held on the ground.
+    pub(crate) fn derivatives_with<T: RealField + Copy>(
         &self,
         x: &SVector<T, STATES>,
         cmd: [T; 4],
+        throttle: [T; 4],
         wind: [T; 3],
+        resting: bool,
     ) -> SVector<T, STATES> {
         let p = &self.params;
-        let (body, omega_dot, load) = self.load_at(x, cmd, wind);
+        let (body, omega_dot, load, battery) = self.load_at(x, cmd, throttle, wind);
         let d = dynamics::rigid_body(&p.frame, &p.inertia(), &self.inertia_inverse, &body, &load);
         let mut dx = SVector::<T, STATES>::zeros();
         for i in 0..13 {
             dx[i] = d[i];
         }
-        if self.me.resting {
+        if resting {
             for v in dx.iter_mut().take(6) {
                 *v = T::zero();
             }
@@ -156,14 +171,27 @@ impl Quadrotor {
         for i in 0..4 {
             dx[13 + i] = omega_dot[i];
         }
+        dx[17] = battery.0;
+        dx[18] = battery.1;
         dx
     }
 
-    /// The derivatives of the 17 states at the current states and inputs.
+    /// The derivatives of the states at `x` and the inputs, in any scalar.
+    pub(crate) fn derivatives_at<T: RealField + Copy>(
+        &self,
+        x: &SVector<T, STATES>,
+        cmd: [T; 4],
+        throttle: [T; 4],
+        wind: [T; 3],
+    ) -> SVector<T, STATES> {
+        self.derivatives_with(x, cmd, throttle, wind, self.me.resting)
+    }
+
+    /// The derivatives of the states at the current states and inputs.
     pub(crate) fn exchange_derivatives(&mut self) -> Result<(), String> {
         self.exchange_ready()?;
         let x = SVector::<f64, STATES>::from(self.me.x);
-        let dx = self.derivatives_at(&x, self.omega_cmd, self.wind);
+        let dx = self.derivatives_at(&x, self.omega_cmd, self.throttle, self.wind);
         self.me.dx.copy_from_slice(dx.as_slice());
         Ok(())
     }
@@ -172,7 +200,7 @@ impl Quadrotor {
     /// not depend on the rotors' acceleration).
     fn lift(&self) -> f64 {
         let x = SVector::<f64, STATES>::from(self.me.x);
-        let (body, _, load) = self.load_at(&x, self.omega_cmd, self.wind);
+        let (body, _, load, _) = self.load_at(&x, self.omega_cmd, self.throttle, self.wind);
         dynamics::rigid_body_acceleration(&self.params.frame, &body, &load).z
     }
 
@@ -188,10 +216,24 @@ impl Quadrotor {
             z[1 + 2 * i] = self.omega_cmd[i];
             z[2 + 2 * i] = p.omega_max - self.omega_cmd[i];
         }
+        // The cells' voltage above the cut-off (1 without a battery, or once cut off).
+        z[9] = if p.power.electric && !self.cut_off {
+            p.power.cutoff_margin((self.me.x[17], self.me.x[18]))
+        } else {
+            1.0
+        };
     }
 
-    /// Touchdown: z, the velocity and the sideways motion stop; lift-off: flying again.
+    /// Touchdown: z, the velocity and the sideways motion stop; lift-off: flying again;
+    /// the battery below its cut-off: the ESCs cut the motors off.
     pub(crate) fn exchange_events(&mut self) -> bool {
+        let p = &self.params;
+        if p.power.electric
+            && !self.cut_off
+            && p.power.cutoff_margin((self.me.x[17], self.me.x[18])) < 0.0
+        {
+            self.cut_off = true;
+        }
         if !self.params.ground_contact {
             return false;
         }
@@ -233,6 +275,8 @@ pub const STATE_NAMES: [&str; STATES] = [
     "rotor.omega[2]",
     "rotor.omega[3]",
     "rotor.omega[4]",
+    "battery.soc",
+    "battery.v1",
 ];
 
 pub const STATE_DESCRIPTIONS: [&str; STATES] = [
@@ -249,10 +293,12 @@ pub const STATE_DESCRIPTIONS: [&str; STATES] = [
     "Model Exchange state: body rate p (about x_b)",
     "Model Exchange state: body rate q (about y_b)",
     "Model Exchange state: body rate r (about z_b)",
-    "Model Exchange state: speed of rotor 1 (first-order lag behind its command)",
+    "Model Exchange state: speed of rotor 1 (first-order lag behind its command, or the motor's state with electric on)",
     "Model Exchange state: speed of rotor 2",
     "Model Exchange state: speed of rotor 3",
     "Model Exchange state: speed of rotor 4",
+    "Model Exchange state: the battery's state of charge (electric and battery on)",
+    "Model Exchange state: the voltage of the battery cells' RC pair (electric and battery on)",
 ];
 
 pub const DERIVATIVE_NAMES: [&str; STATES] = [
@@ -273,4 +319,6 @@ pub const DERIVATIVE_NAMES: [&str; STATES] = [
     "der(rotor.omega[2])",
     "der(rotor.omega[3])",
     "der(rotor.omega[4])",
+    "der(battery.soc)",
+    "der(battery.v1)",
 ];

@@ -144,6 +144,51 @@ pub fn table() -> Vec<V> {
     table.extend(states!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16));
     // Appended after the states: every value reference above stays.
     table.push(V::parameter("translational_lift", unit(KILOGRAM_PER_METER), NonNegative, "Translational lift: T_i += k_h (v_i,x^2 + v_i,y^2), each rotor's edgewise airspeed at its hub (RotorPy's k_h; its Hummingbird has 3.39e-3); 0 = off", field!(params.aero.translational_lift)));
+    // Propulsion (appended: every value reference above stays): power.rs and the
+    // propulsion crate; docs/propulsion.md.
+    const POWER0: &[&str] = &[
+        "omega_max", "m", "kb", "kd", "l", "rotor_inertia", "motor_time_constant", "bemt", "propeller_file", "air_density",
+        "electric", "throttle_control", "motor_kv", "motor_resistance", "motor_no_load_current", "battery",
+        "supply_voltage", "battery_cells", "battery_parallel", "battery_capacity", "battery_soc0", "battery_r0",
+        "battery_r1", "battery_c1", "battery_cutoff",
+    ];
+    const DRIVE: &[&str] = &[
+        "omega_cmd[1]", "omega_cmd[2]", "omega_cmd[3]", "omega_cmd[4]", "wind_x", "wind_y", "wind_z",
+        "throttle[1]", "throttle[2]", "throttle[3]", "throttle[4]",
+    ];
+    table.extend([
+        V::boolean_parameter("bemt", "Each rotor's thrust and torque by blade-element momentum theory from propeller_file (its C_T, C_Q table over axial and edgewise advance ratio), instead of kb*omega^2, kd*omega^2", field!(params.power.bemt)),
+        V::string_parameter("propeller_file", "The propeller (TOML: blades, radius, hub, r/R c/R beta rows, airfoil polar) in the FMU's resources folder, or an absolute path; read when bemt = true", field!(params.power.propeller_file)),
+        V::parameter("air_density", unit(KILOGRAM_PER_METER3), Positive, "Air density for bemt", field!(params.power.air_density)),
+        V::boolean_parameter("electric", "A DC motor per rotor driven by its ESC: the rotor speeds become the motors' states (needs rotor_inertia > 0, dynamics = rigid_body)", field!(params.power.electric)),
+        V::boolean_parameter("throttle_control", "With electric: the ESCs take throttle[1..4] (duty 0..1, averaged PWM) instead of holding omega_cmd", field!(params.power.throttle_control)),
+        V::parameter("motor_kv", unit(RPM_PER_VOLT), Positive, "Motor speed constant (rpm per volt)", field!(params.power.motor.kv)),
+        V::parameter("motor_resistance", unit(OHM), Positive, "Motor winding resistance", field!(params.power.motor.resistance)),
+        V::parameter("motor_no_load_current", unit(AMPERE), NonNegative, "Motor no-load current (friction and iron losses)", field!(params.power.motor.no_load_current)),
+        V::boolean_parameter("battery", "With electric: an equivalent-circuit LiPo battery feeds the ESCs (else an ideal supply at supply_voltage)", field!(params.power.battery)),
+        V::parameter("supply_voltage", unit(VOLT), Positive, "Bus voltage of the ideal supply (electric without battery)", field!(params.power.supply_voltage)),
+        V::integer_parameter("battery_cells", Range(1.0, 24.0), "Cells in series (4 = 4S)", field!(params.power.cells)),
+        V::integer_parameter("battery_parallel", Range(1.0, 16.0), "Cells in parallel", field!(params.power.parallel)),
+        V::parameter("battery_capacity", unit(AMPERE_HOUR), Positive, "Capacity of one cell", field!(params.power.capacity)),
+        V::parameter("battery_soc0", unit(ONE), Range(0.0, 1.0), "Initial state of charge", field!(params.power.soc0)),
+        V::parameter("battery_r0", unit(OHM), NonNegative, "Series resistance of one cell", field!(params.power.r0)),
+        V::parameter("battery_r1", unit(OHM), Positive, "Resistance of one cell's RC pair", field!(params.power.r1)),
+        V::parameter("battery_c1", unit(FARAD), Positive, "Capacitance of one cell's RC pair", field!(params.power.c1)),
+        V::parameter("battery_cutoff", unit(VOLT), NonNegative, "Cut-off voltage per cell: below it the ESCs cut the motors off (latched)", field!(params.power.cutoff)),
+        V::input("throttle[1]", ONE, "ESC throttle of rotor 1 (duty, clamped to [0, 1]; with electric and throttle_control)", field!(throttle[0])),
+        V::input("throttle[2]", ONE, "ESC throttle of rotor 2", field!(throttle[1])),
+        V::input("throttle[3]", ONE, "ESC throttle of rotor 3", field!(throttle[2])),
+        V::input("throttle[4]", ONE, "ESC throttle of rotor 4", field!(throttle[3])),
+        V::output("thrust[1]", NEWTON, "Thrust of rotor 1 along its axis (kb*omega^2, or bemt's; ground effect not included)", field!(power_out.thrust[0])).depends_on(LOAD).initially_depends_on(POWER0),
+        V::output("thrust[2]", NEWTON, "Thrust of rotor 2", field!(power_out.thrust[1])).depends_on(LOAD).initially_depends_on(POWER0),
+        V::output("thrust[3]", NEWTON, "Thrust of rotor 3", field!(power_out.thrust[2])).depends_on(LOAD).initially_depends_on(POWER0),
+        V::output("thrust[4]", NEWTON, "Thrust of rotor 4", field!(power_out.thrust[3])).depends_on(LOAD).initially_depends_on(POWER0),
+        V::output("battery_voltage", VOLT, "Bus voltage at the ESCs (the battery's terminal voltage, or the supply's); 0 without electric", field!(power_out.battery_voltage)).depends_on(DRIVE).initially_depends_on(POWER0),
+        V::output("battery_current", AMPERE, "Current the ESCs draw from the bus; 0 without electric", field!(power_out.battery_current)).depends_on(DRIVE).initially_depends_on(POWER0),
+        V::output("battery_soc", ONE, "Battery state of charge; 0 without a battery", field!(power_out.battery_soc)).initially_depends_on(POWER0),
+        V::output("battery_power", WATT, "Power the ESCs draw from the bus", field!(power_out.battery_power)).depends_on(DRIVE).initially_depends_on(POWER0),
+    ]);
+    table.extend(states!(17 18));
     table
 }
 
@@ -156,6 +201,8 @@ fn state<const K: usize>() -> [V; 2] {
         3..=5 => (METER_PER_SECOND, METER_PER_SECOND2),
         6..=9 => (ONE, PER_SECOND),
         10..=12 => (RADIAN_PER_SECOND, RADIAN_PER_SECOND2),
+        17 => (ONE, PER_SECOND),
+        18 => (VOLT, VOLT_PER_SECOND),
         _ => (ROTOR_SPEED, RADIAN_PER_SECOND2),
     };
     [
