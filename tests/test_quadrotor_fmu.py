@@ -334,8 +334,9 @@ def test_sixteen_instances_on_threads_agree(fmu):
 
 
 def test_telemetry_datagrams_and_realtime_pacing(quadrotor_fmu):
-    """With telemetry_port set, a run in fmpy sends the pose as 92-byte datagrams at most
-    ~60 per second of wall clock; realtime_factor paces it to the wall clock."""
+    """With telemetry_port set, a run in fmpy sends the pose as 148-byte QFT2 datagrams at
+    most ~60 per second of wall clock; realtime_factor paces it to the wall clock."""
+    import math
     import socket
     import struct
     import time
@@ -355,13 +356,15 @@ def test_telemetry_datagrams_and_realtime_pacing(quadrotor_fmu):
         except socket.timeout:
             break
     assert wall >= 0.5, wall  # 1 s simulated at 2x real time
-    assert all(len(f) == 92 and f[:4] == b"QFT1" for f in frames)
+    assert all(len(f) == 148 and f[:4] == b"QFT2" for f in frames)
     # At ~60 Hz over ~0.5 s: about 30 datagrams, far fewer than the 1000 steps.
     assert 10 <= len(frames) <= 60 * wall + 5, len(frames)
-    values = [struct.unpack("<11d", f[4:]) for f in frames]
+    values = [struct.unpack("<18d", f[4:]) for f in frames]
     times = [v[0] for v in values]
     assert times == sorted(times) and times[0] == 0.0
     assert all(abs(v[3] - 1.0) < 1e-9 for v in values)  # z of the hover
+    # Then thrust[1..4] and the battery (zeros while the plant has no propulsion model).
+    assert all(math.isfinite(x) for v in values for x in v[11:])
     assert r["z"][-1] == pytest.approx(1.0)
 
 

@@ -484,6 +484,8 @@ impl Quadrotor {
             position: o.position,
             attitude: o.attitude,
             omega: o.omega,
+            // thrust and battery: filled by the propulsion model
+            ..Default::default()
         };
         if let Some(t) = &mut self.telemetry {
             t.offer(&frame, force);

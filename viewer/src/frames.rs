@@ -28,11 +28,15 @@ pub fn decode(datagram: &[u8]) -> Result<Frame, Rejected> {
 impl Frame {
     pub fn to_json(&self) -> String {
         let p = &self.pose;
+        // Thrust and battery always: zeros are "not given" to the page (a QFT1 datagram, a
+        // plant without the propulsion model, a battery model that is off).
         let mut v = json!({
             "time": p.time,
             "position": p.position,
             "attitude": p.attitude,
             "omega": p.omega,
+            "thrust": p.thrust,
+            "battery": p.battery,
         });
         if let Some(r) = self.reference {
             v["reference"] = json!(r);
@@ -64,6 +68,8 @@ mod tests {
             position: [1.0, 2.0, 3.0],
             attitude: [0.1, 0.2, 0.3],
             omega: [400.0, 401.0, 402.0, 403.0],
+            thrust: [2.5, 2.6, 2.7, 2.8],
+            battery: [15.2, 12.5, 0.875],
         };
         let f = decode(&sent.encode()).unwrap();
         assert_eq!(f.pose, sent);
@@ -71,7 +77,26 @@ mod tests {
         let v: serde_json::Value = serde_json::from_str(&f.to_json()).unwrap();
         assert_eq!(v["position"], json!([1.0, 2.0, 3.0]));
         assert_eq!(v["omega"][3], json!(403.0));
+        assert_eq!(v["thrust"], json!([2.5, 2.6, 2.7, 2.8]));
+        assert_eq!(v["battery"], json!([15.2, 12.5, 0.875]));
         assert!(v.get("reference").is_none());
+    }
+
+    /// A QFT1 datagram (an FMU built before QFT2) is a frame with zero thrust and battery.
+    #[test]
+    fn decodes_the_first_format() {
+        let mut d = b"QFT1".to_vec();
+        for v in [
+            0.5, 1.0, 2.0, 3.0, 0.0, 0.0, 0.1, 400.0, 401.0, 402.0, 403.0,
+        ] {
+            d.extend_from_slice(&f64::to_le_bytes(v));
+        }
+        let f = decode(&d).unwrap();
+        assert_eq!(f.pose.time, 0.5);
+        assert_eq!(f.pose.omega, [400.0, 401.0, 402.0, 403.0]);
+        let v: serde_json::Value = serde_json::from_str(&f.to_json()).unwrap();
+        assert_eq!(v["thrust"], json!([0.0, 0.0, 0.0, 0.0]));
+        assert_eq!(v["battery"], json!([0.0, 0.0, 0.0]));
     }
 
     #[test]

@@ -473,8 +473,7 @@ mod tests {
             pose: telemetry::Frame {
                 time: 0.25,
                 position: [1.0, 2.0, 3.0],
-                attitude: [0.0; 3],
-                omega: [0.0; 4],
+                ..Default::default()
             },
             reference: None,
             vehicles: vec![

@@ -38,6 +38,10 @@ pub struct LiveView {
     fleet: Vec<[usize; 6]>,
     pose: [usize; 6],
     omega: Option<[usize; 4]>,
+    /// The propulsion model's outputs, when the plant has them: each rotor's thrust, and
+    /// the battery's voltage, current and state of charge.
+    thrust: Option<[usize; 4]>,
+    battery: Option<[usize; 3]>,
     reference: Option<[usize; 4]>,
     limiter: RateLimiter,
 }
@@ -46,7 +50,19 @@ fn four(sim: &Simulation, names: [&str; 4]) -> Option<[usize; 4]> {
     sim.columns_of(&names).and_then(|(_, c)| c.try_into().ok())
 }
 
+/// The columns `names` of the FMU `instance`, when it has every one.
+fn of<const N: usize>(sim: &Simulation, instance: &str, names: [&str; N]) -> Option<[usize; N]> {
+    names
+        .iter()
+        .map(|n| sim.column(&format!("{instance}.{n}")))
+        .collect::<Option<Vec<usize>>>()
+        .and_then(|c| c.try_into().ok())
+}
+
 const POSE: [&str; 6] = ["x", "y", "z", "phi", "theta", "psi"];
+const OMEGA: [&str; 4] = ["omega[1]", "omega[2]", "omega[3]", "omega[4]"];
+const THRUST: [&str; 4] = ["thrust[1]", "thrust[2]", "thrust[3]", "thrust[4]"];
+const BATTERY: [&str; 3] = ["battery_voltage", "battery_current", "battery_soc"];
 
 /// The vehicles of a system of several, as the replay finds them: every FMU with a whole
 /// pose and rotor speeds, in the order of the FMUs; none when there is only one.
@@ -78,14 +94,17 @@ impl LiveView {
         })?;
         let mut pose: [usize; 6] = pose.try_into().map_err(|_| anyhow!("pose columns"))?;
         let (names, fleet): (Vec<String>, Vec<[usize; 6]>) = fleet(sim).into_iter().unzip();
-        let mut omega = four(sim, ["omega[1]", "omega[2]", "omega[3]", "omega[4]"]);
+        let mut omega = four(sim, OMEGA);
+        let mut thrust = four(sim, THRUST);
+        let mut battery = sim
+            .columns_of(&BATTERY)
+            .and_then(|(_, c)| c.try_into().ok());
         // The detailed vehicle is the first of a fleet, as in a replay.
         if let (Some(first), Some(cols)) = (names.first(), fleet.first()) {
             pose = *cols;
-            omega = (1..=4)
-                .map(|i| sim.column(&format!("{first}.omega[{i}]")))
-                .collect::<Option<Vec<usize>>>()
-                .and_then(|c| c.try_into().ok());
+            omega = of(sim, first, OMEGA);
+            thrust = of(sim, first, THRUST);
+            battery = of(sim, first, BATTERY);
         }
         let mut look = match plant_fmu {
             Some(f) => viewer::look_from_fmu(f)?,
@@ -110,6 +129,8 @@ impl LiveView {
             fleet,
             pose,
             omega,
+            thrust,
+            battery,
             reference: four(sim, ["x_ref", "y_ref", "z_ref", "psi_ref"]),
             limiter: RateLimiter::new(INTERVAL),
         };
@@ -126,6 +147,9 @@ impl LiveView {
                 position: [row[p[0]], row[p[1]], row[p[2]]],
                 attitude: [row[p[3]], row[p[4]], row[p[5]]],
                 omega: self.omega.map(|c| c.map(|i| row[i])).unwrap_or([0.0; 4]),
+                // Zeros, "not given", when the plant has no propulsion model.
+                thrust: self.thrust.map(|c| c.map(|i| row[i])).unwrap_or([0.0; 4]),
+                battery: self.battery.map(|c| c.map(|i| row[i])).unwrap_or([0.0; 3]),
             },
             reference: self.reference.map(|c| c.map(|i| row[i])),
             vehicles: self.fleet.iter().map(|c| c.map(|i| row[i])).collect(),
