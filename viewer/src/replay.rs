@@ -32,6 +32,19 @@ const OPTIONAL: [(&str, &str); 8] = [
     ("psi_ref", "psi_ref"),
 ];
 
+/// The propulsion model's outputs (docs/viewer.md): each rotor's thrust and the battery,
+/// sent under the page's names; the detailed vehicle's in a system of several.
+const PROPULSION: [(&str, &str); 8] = [
+    ("thrust1", "thrust[1]"),
+    ("thrust2", "thrust[2]"),
+    ("thrust3", "thrust[3]"),
+    ("thrust4", "thrust[4]"),
+    ("battery_voltage", "battery_voltage"),
+    ("battery_current", "battery_current"),
+    ("battery_soc", "battery_soc"),
+    ("battery_power", "battery_power"),
+];
+
 /// An estimate's pose (an Ekf beside the plant), sent as `est_<name>`, and the wind at the
 /// vehicle (`wind_x`, … of any instance).
 const ESTIMATED: [&str; 6] = REQUIRED;
@@ -166,7 +179,8 @@ pub struct Replay {
     pub vehicles: Vec<String>,
 }
 
-/// Reads `path`: `time`, the pose (required), rotor speeds and reference (when present),
+/// Reads `path`: `time`, the pose (required), rotor speeds, reference, rotor thrusts and
+/// battery (when present),
 /// the estimate and the wind (when there are), thinned evenly (first and last row kept) to
 /// at most MAX_ROWS rows and MAX_VALUES values; and every vehicle of a system of several as `v<i>.x`,
 /// … (pose; its reference: the trajectory's with its number, or a shared component's
@@ -184,12 +198,19 @@ pub fn load_all(path: &Path, slots: &[(usize, String)], rays: usize) -> Result<R
         header.iter().position(|h| h.ends_with(&suffix))
     };
     if let Some(first) = vehicles.first() {
-        // The pose shown in detail is the first vehicle's.
+        // The pose shown in detail is the first vehicle's, and so are its thrusts and battery.
         for (n, c) in wanted.iter_mut() {
             if let Some(col) = VEHICLE
                 .contains(&n.as_str())
                 .then(|| exact(format!("{first}.{n}")))
                 .flatten()
+            {
+                *c = col;
+            }
+            if let Some(col) = PROPULSION
+                .iter()
+                .find(|(key, _)| key == n)
+                .and_then(|(_, name)| exact(format!("{first}.{name}")))
             {
                 *c = col;
             }
@@ -339,6 +360,7 @@ fn wanted(path: &Path, header: &[&str]) -> Result<Vec<(String, usize)>> {
     wanted.extend(
         OPTIONAL
             .iter()
+            .chain(&PROPULSION)
             .filter_map(|(key, name)| find(&header, name).map(|c| (key.to_string(), c))),
     );
     if let Some(columns) = estimate(&header, &required) {
@@ -428,6 +450,69 @@ mod tests {
         assert_eq!(get("omega1"), &vec![400.0, 410.0]);
         assert_eq!(get("x_ref"), &vec![1.0, 0.9]);
         assert!(!cols.iter().any(|(k, _)| k == "y_ref"));
+    }
+
+    /// The propulsion model's thrusts and battery, under the page's names; none of them
+    /// for results without them.
+    #[test]
+    fn sends_thrust_and_battery_when_the_plant_has_them() {
+        let f = write(
+            "time,plant.x,plant.y,plant.z,plant.phi,plant.theta,plant.psi,plant.omega[1],\
+             plant.thrust[1],plant.thrust[2],plant.thrust[3],plant.thrust[4],\
+             plant.battery_voltage,plant.battery_current,plant.battery_soc,plant.battery_power\n\
+             0,0,0,0,0,0,0,400,2.9,3.0,3.1,3.2,16.8,10.5,0.99,176.4\n",
+        );
+        let cols = load(f.path()).unwrap();
+        let get = |n: &str| cols.iter().find(|(k, _)| k == n).map(|(_, v)| v[0]);
+        assert_eq!(get("thrust1"), Some(2.9));
+        assert_eq!(get("thrust4"), Some(3.2));
+        assert_eq!(get("battery_voltage"), Some(16.8));
+        assert_eq!(get("battery_current"), Some(10.5));
+        assert_eq!(get("battery_soc"), Some(0.99));
+        assert_eq!(get("battery_power"), Some(176.4));
+        // Bare names (another tool's CSV) too.
+        let f = write("time,x,y,z,phi,theta,psi,thrust[2],battery_soc\n0,0,0,0,0,0,0,1.5,0.5\n");
+        let cols = load(f.path()).unwrap();
+        let get = |n: &str| cols.iter().find(|(k, _)| k == n).map(|(_, v)| v[0]);
+        assert_eq!(get("thrust2"), Some(1.5));
+        assert_eq!(get("battery_soc"), Some(0.5));
+        // Without them: exactly the columns sent before.
+        let f = write("time,x,y,z,phi,theta,psi,omega[1]\n0,0,0,0,0,0,0,400\n");
+        let names: Vec<String> = load(f.path())
+            .unwrap()
+            .into_iter()
+            .map(|(k, _)| k)
+            .collect();
+        assert_eq!(
+            names,
+            ["time", "x", "y", "z", "phi", "theta", "psi", "omega1"]
+        );
+        // A system of several: the detailed (first) vehicle's, wherever its columns are.
+        let mut header = vec!["time".to_string()];
+        let mut row = vec!["0".to_string()];
+        for k in [2, 1] {
+            for n in [
+                "x",
+                "y",
+                "z",
+                "phi",
+                "theta",
+                "psi",
+                "omega[1]",
+                "thrust[1]",
+                "battery_voltage",
+            ] {
+                header.push(format!("plant_{k}.{n}"));
+                row.push(format!("{k}"));
+            }
+        }
+        let f = write(&format!("{}\n{}\n", header.join(","), row.join(",")));
+        let r = load_all(f.path(), &[], DEFAULT_RAYS).unwrap();
+        let get = |n: &str| r.columns.iter().find(|(k, _)| k == n).map(|(_, v)| v[0]);
+        assert_eq!(r.vehicles[0], "plant_2");
+        assert_eq!(get("x"), Some(2.0));
+        assert_eq!(get("thrust1"), Some(2.0));
+        assert_eq!(get("battery_voltage"), Some(2.0));
     }
 
     #[test]

@@ -15,7 +15,18 @@ export interface Frame {
   wind?: [number, number, number];
   /** Live, a system of several: every vehicle's x, y, z, phi, theta, psi. */
   vehicles?: number[][];
+  /** Each rotor's thrust along its axis (N): the plant's `thrust[1..4]`, when it has them
+   * (live, zeros are "not given"). */
+  thrust?: [number, number, number, number];
+  /** The battery's voltage (V), current (A) and state of charge (0 … 1), when there is
+   * one (voltage > 0; zeros: the battery model is off). */
+  battery?: [number, number, number];
+  /** The battery's power (W): in a replay whose results have `battery_power`. */
+  batteryPower?: number;
 }
+
+const ZERO4: [number, number, number, number] = [0, 0, 0, 0];
+const ZERO3: [number, number, number] = [0, 0, 0];
 
 export class Series {
   time: number[] = [];
@@ -31,6 +42,26 @@ export class Series {
   /** est_x … est_psi, when the results carry an estimate. */
   est: number[][] | null = null;
   wind: number[][] | null = null;
+  /** thrust[1..4] per sample (zeros where a live frame had none); used when `thrustGiven`. */
+  thrustValues: number[][] = [[], [], [], []];
+  /** The results or frames carry the plant's thrust: not all of it zero. */
+  thrustGiven = false;
+  /** Battery voltage, current and state of charge per sample (zeros where none). */
+  batteryValues: number[][] = [[], [], []];
+  /** battery_power, when the results have it (replay). */
+  batteryPower: number[] | null = null;
+  /** There is a battery: its voltage is > 0 somewhere in the run (or in a live frame so far). */
+  hasBattery = false;
+
+  /** The thrusts, when given. */
+  get thrust(): number[][] | null {
+    return this.thrustGiven ? this.thrustValues : null;
+  }
+
+  /** Voltage, current, state of charge, when there is a battery. */
+  get battery(): number[][] | null {
+    return this.hasBattery ? this.batteryValues : null;
+  }
 
   get length(): number {
     return this.time.length;
@@ -57,6 +88,12 @@ export class Series {
     } else {
       this.ref.forEach((r) => r.push(NaN));
     }
+    const thrust = f.thrust ?? ZERO4;
+    thrust.forEach((v, i) => this.thrustValues[i].push(v));
+    if (thrust.some((v) => v !== 0)) this.thrustGiven = true;
+    const battery = f.battery ?? ZERO3;
+    battery.forEach((v, i) => this.batteryValues[i].push(v));
+    if (battery[0] > 0) this.hasBattery = true;
   }
 
   clear(): void {
@@ -105,6 +142,9 @@ export class Series {
       frame.estimate = { position: [e[0], e[1], e[2]], attitude: [e[3], e[4], e[5]] };
     }
     if (this.wind) frame.wind = this.wind.map(lerp) as Frame["wind"];
+    if (this.thrustGiven) frame.thrust = this.thrustValues.map(lerp) as Frame["thrust"];
+    if (this.hasBattery) frame.battery = this.batteryValues.map(lerp) as Frame["battery"];
+    if (this.hasBattery && this.batteryPower) frame.batteryPower = lerp(this.batteryPower);
     return frame;
   }
 
@@ -167,6 +207,19 @@ export class Series {
     if (est.every((k) => k in c)) s.est = est.map((k) => c[k]);
     const wind = ["wind_x", "wind_y", "wind_z"];
     if (wind.every((k) => k in c)) s.wind = wind.map((k) => c[k]);
+    // The propulsion model's outputs: the thrusts when not all zero, the battery when its
+    // voltage is > 0 somewhere (all zero: the battery model is off).
+    const thrust = [1, 2, 3, 4].map((i) => `thrust${i}`);
+    if (thrust.every((k) => k in c)) {
+      s.thrustValues = thrust.map((k) => c[k]);
+      s.thrustGiven = s.thrustValues.some((v) => v.some((x) => x !== 0 && Number.isFinite(x)));
+    }
+    const battery = ["battery_voltage", "battery_current", "battery_soc"];
+    if (battery.every((k) => k in c)) {
+      s.batteryValues = battery.map((k) => c[k]);
+      s.hasBattery = s.batteryValues[0].some((v) => v > 0);
+      s.batteryPower = c.battery_power ?? null;
+    }
     return s;
   }
 }

@@ -49,9 +49,18 @@ export function bodyAxes(pose: Pose): { x: Vec3; y: Vec3; z: Vec3 } {
   return { x: [r[0][0], r[1][0], r[2][0]], y: [r[0][1], r[1][1], r[2][1]], z: [r[0][2], r[1][2], r[2][2]] };
 }
 
+/** Metres of thrust arrow per newton. */
+export const THRUST_SCALE = 0.05;
+
 /** Rotor thrust F = kb·ω² (N), and the drawn arrow length: `scale` metres per newton. */
-export function thrustArrow(kb: number, omega: number, scale = 0.05): number {
-  return kb * omega * omega * scale;
+export function thrustArrow(kb: number, omega: number, scale = THRUST_SCALE): number {
+  return thrustLength(kb * omega * omega, scale);
+}
+
+/** The drawn arrow length of a thrust of `newtons`: `scale` metres per newton (the sign
+ * says the direction, along the rotor axis or against it). */
+export function thrustLength(newtons: number, scale = THRUST_SCALE): number {
+  return newtons * scale;
 }
 
 /**

@@ -1,11 +1,12 @@
 // The viewer app: replay of a results CSV or a live stream, played in the 3D scene and
 // the plots. `window.quadfmu` is a small page API for scripts and tests:
-//   state() → {time, position, attitude, omega, estimate, wind, mode, ready}
+//   state() → {time, position, attitude, omega, estimate, wind, thrust, battery, mode, ready}
 //   seek(t), play(), pause(), setSpeed(f), fps(), frames(), hubs(), plotPoints(),
 //   vehicles() → [{name, colour, position, attitude, collision, clearance, crashed, reference,
 //     correction, avoiding, rays, body, trail}], rays() → {visible, directions, maxRange, vehicles},
 //   setRays(on), referenceMarkers() → [{reference, correction}], crashedDrawn(), obstacles() → [{name, position}],
-//   collisions() → [{vehicle, with, start, visible, position}]
+//   collisions() → [{vehicle, with, start, visible, position}], thrustArrows() → {source, lengths},
+//   batteryPanel() → {visible, text}
 
 import * as THREE from "three";
 
@@ -58,6 +59,7 @@ class Viewer {
     this.series = series;
     document.body.classList.toggle("has-estimate", !!series.est);
     document.body.classList.toggle("has-wind", !!series.wind);
+    document.body.classList.toggle("has-battery", series.hasBattery);
     this.ready = series.length > 0;
     this.updatePath();
     this.plots.setData(series);
@@ -117,6 +119,8 @@ class Viewer {
       }
     }
     this.series.push(frame);
+    // From the first frame with a battery (voltage > 0) on, until the run starts over.
+    document.body.classList.toggle("has-battery", this.series.hasBattery);
     this.ready = true;
     this.time = frame.time;
   }
@@ -125,6 +129,8 @@ class Viewer {
     const s = this.series;
     if (!s.length) return;
     this.time = Math.min(Math.max(t, s.time[0]), s.time[s.length - 1]);
+    // The HUD and the battery panel say the new time's values at once.
+    this.lastHud = -Infinity;
     this.show(0);
   }
 
@@ -219,6 +225,7 @@ class Viewer {
       text += `wind      x ${m(f.wind[0])}  y ${m(f.wind[1])}  z ${m(f.wind[2])} m/s |w| ${Math.hypot(...f.wind).toFixed(2)} m/s (blue arrow)\n`;
     }
     text += `rotors    ${f.omega.map((w) => w.toFixed(0).padStart(5)).join(" ")} rad/s`;
+    if (f.thrust) text += `\nthrust    ${f.thrust.map((v) => v.toFixed(2).padStart(5)).join(" ")} N (arrows 5 cm/N)`;
     if (this.fleet) {
       const states = this.fleet.states(this.series.indexAt(this.time), this.time);
       const hits = states.filter((v) => v.collision).map((v) => v.name);
@@ -242,7 +249,22 @@ class Viewer {
       }
     }
     $("hud").textContent = text;
+    this.updateBattery(f);
     $("status").textContent = `${this.fps().toFixed(0)} fps`;
+  }
+
+  /** The battery panel: voltage, current and state of charge at the playback time (shown
+   * only when there is a battery: `has-battery`). */
+  private updateBattery(f: Frame): void {
+    if (!f.battery) return;
+    const [voltage, current, soc] = f.battery;
+    let text = `battery ${voltage.toFixed(2).padStart(7)} V\ncurrent ${current.toFixed(2).padStart(7)} A\nsoc     ${(100 * soc).toFixed(1).padStart(7)} %`;
+    if (f.batteryPower !== undefined) text += `\npower   ${f.batteryPower.toFixed(1).padStart(7)} W`;
+    $("battery-text").textContent = text;
+    const gauge = $("battery-gauge");
+    const percent = Math.min(Math.max(100 * soc, 0), 100);
+    gauge.style.width = `${percent}%`;
+    gauge.classList.toggle("low", percent < 20);
   }
 
   fps(): number {
@@ -336,6 +358,10 @@ class Viewer {
         omega: this.current?.omega ?? [0, 0, 0, 0],
         estimate: this.current?.estimate ?? null,
         wind: this.current?.wind ?? null,
+        thrust: this.current?.thrust ?? null,
+        battery: this.current?.battery
+          ? { voltage: this.current.battery[0], current: this.current.battery[1], soc: this.current.battery[2], power: this.current.batteryPower ?? null }
+          : null,
         playing: this.playing,
         mode: this.info.mode,
         ready: this.ready,
@@ -398,6 +424,12 @@ class Viewer {
           visible: m.mesh.visible,
           position: [m.mesh.position.x, m.mesh.position.y, m.mesh.position.z],
         })),
+      // The thrust arrows as drawn: signed lengths (m, 5 cm per newton) and their source.
+      thrustArrows: () => ({ source: this.scene.thrustDrawn.source, lengths: [...this.scene.thrustDrawn.lengths] }),
+      batteryPanel: () => ({
+        visible: getComputedStyle($("battery")).display !== "none",
+        text: $("battery-text").textContent ?? "",
+      }),
       windArrow: () => {
         const a = this.scene.windArrow;
         return { visible: a.visible, length: this.scene.windLength };

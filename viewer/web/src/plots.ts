@@ -9,7 +9,9 @@ const deg = (r: number) => (r * 180) / Math.PI;
 
 interface PlotSpec {
   title: string;
-  series: { label: string; values: (s: Series) => number[]; stroke: string; dash?: number[] }[];
+  series: { label: string; values: (s: Series) => number[]; stroke: string; dash?: number[]; scale?: string }[];
+  /** Y axes other than the one default axis: each on its scale, left or right. */
+  axes?: { scale: string; side: "left" | "right"; label: string }[];
 }
 
 const SPECS: PlotSpec[] = [
@@ -43,6 +45,36 @@ const SPECS: PlotSpec[] = [
   },
 ];
 
+/** The plant's rotor thrusts, when the data has them. */
+const THRUST_PLOT: PlotSpec = {
+  title: "rotor thrust [N]",
+  series: [1, 2, 3, 4].map((i) => ({
+    label: `thrust[${i}]`,
+    values: (s: Series) => s.thrustValues[i - 1],
+    stroke: ["#4c9be8", "#1f5fa8", "#e8a04c", "#a8661f"][i - 1],
+  })),
+};
+
+/** The battery, when there is one: voltage on the left axis, current and state of charge
+ * (in %) on the right. */
+const BATTERY_PLOT: PlotSpec = {
+  title: "battery: V (left), A and % (right)",
+  series: [
+    { label: "voltage [V]", values: (s) => s.batteryValues[0], stroke: "#b48ead", scale: "V" },
+    { label: "current [A]", values: (s) => s.batteryValues[1], stroke: "#d08770", scale: "A" },
+    { label: "soc [%]", values: (s) => s.batteryValues[2].map((x) => 100 * x), stroke: "#2e7d32", scale: "A" },
+  ],
+  axes: [
+    { scale: "V", side: "left", label: "V" },
+    { scale: "A", side: "right", label: "A, %" },
+  ],
+};
+
+/** The plots for `series`: the three of every run, then thrust and battery when it has them. */
+function specsFor(series: Series): PlotSpec[] {
+  return [...SPECS, ...(series.thrust ? [THRUST_PLOT] : []), ...(series.battery ? [BATTERY_PLOT] : [])];
+}
+
 /** Points per plotted series: a 460-pixel plot shows no more, and fewer keep redraws cheap. */
 const MAX_POINTS = 4000;
 
@@ -58,6 +90,8 @@ export class Plots {
   private plots: uPlot[] = [];
   private cursors: HTMLDivElement[] = [];
   private times: number[] = [];
+  /** The plots drawn, in order (three, and thrust and battery when there are). */
+  private specs: PlotSpec[] = [];
 
   /** `seek` hears the time of a click on a plot. */
   constructor(
@@ -65,9 +99,10 @@ export class Plots {
     private seek: (t: number) => void = () => {},
   ) {}
 
-  /** Three plots fill the column's height, between 80 and 190 px each. */
+  /** The plots fill the column's height, between 80 and 190 px each. */
   private height(): number {
-    const h = (this.root.clientHeight - 3 * 75) / 3;
+    const n = Math.max(this.specs.length, 3);
+    const h = (this.root.clientHeight - n * 75) / n;
     return Math.round(Math.min(190, Math.max(80, h)));
   }
 
@@ -94,15 +129,32 @@ export class Plots {
     const gaps = (v: number[]) => v.map((x) => (Number.isFinite(x) ? x : null));
     const data = (spec: PlotSpec) =>
       [this.times, ...spec.series.map((p) => gaps(thin(p.values(series), step)))] as uPlot.AlignedData;
+    const specs = specsFor(series);
+    // Live, thrust or a battery can appear (or, when the run starts over, go): plots anew.
+    if (specs.length !== this.specs.length || specs.some((p, k) => p !== this.specs[k])) {
+      this.plots.forEach((u) => u.destroy());
+      this.plots = [];
+      this.cursors = [];
+    }
+    this.specs = specs;
     if (this.plots.length === 0) {
-      for (const spec of SPECS) {
+      for (const spec of specs) {
         const options: uPlot.Options = {
           title: spec.title,
           width,
           height: this.height(),
-          scales: { x: { time: false } },
-          series: [{ label: "t [s]" }, ...spec.series.map((p) => ({ label: p.label, stroke: p.stroke, dash: p.dash, width: 1.2 }))],
+          scales: { x: { time: false }, ...Object.fromEntries((spec.axes ?? []).map((a) => [a.scale, {}])) },
+          series: [
+            { label: "t [s]" },
+            ...spec.series.map((p) => ({ label: p.label, stroke: p.stroke, dash: p.dash, width: 1.2, scale: p.scale })),
+          ],
         };
+        if (spec.axes) {
+          options.axes = [
+            {},
+            ...spec.axes.map((a) => ({ scale: a.scale, side: a.side === "left" ? 3 : 1, label: a.label, grid: { show: a.side === "left" } })),
+          ];
+        }
         const u = new uPlot(options, data(spec), this.root);
         // The playback cursor is a line over the plot, moved without redrawing the data.
         const line = document.createElement("div");
@@ -114,7 +166,7 @@ export class Plots {
         this.cursors.push(line);
       }
     } else {
-      this.plots.forEach((u, k) => u.setData(data(SPECS[k])));
+      this.plots.forEach((u, k) => u.setData(data(specs[k])));
     }
     this.fit(width);
   }

@@ -9,7 +9,7 @@ import { OBJLoader } from "three/examples/jsm/loaders/OBJLoader.js";
 import { STLLoader } from "three/examples/jsm/loaders/STLLoader.js";
 
 import type { Frame } from "./data";
-import { SPIN, hubPositions, thrustArrow, visibleSpinRate } from "./geometry";
+import { SPIN, hubPositions, thrustArrow, thrustLength, visibleSpinRate } from "./geometry";
 
 export type CameraMode = "orbit" | "follow" | "top";
 
@@ -17,6 +17,8 @@ const CCW_COLOUR = 0x4c9be8;
 const CW_COLOUR = 0xe8a04c;
 // Enough for a smooth 10-minute trail; more only costs a software rasteriser frames.
 const TRAIL_MAX = 8000;
+const UP = new THREE.Vector3(0, 0, 1);
+const DOWN = new THREE.Vector3(0, 0, -1);
 /** Metres of wind arrow per m/s of wind, up to WIND_MAX metres (the HUD gives the value). */
 export const WIND_SCALE = 0.5;
 export const WIND_MAX = 2.5;
@@ -35,6 +37,9 @@ export class DroneScene {
   private procedural: THREE.Object3D[] = [];
   readonly loaded = { body: false, rotor: false };
   private arrows: THREE.ArrowHelper[] = [];
+  /** The thrust arrows as last drawn: their signed lengths (m), and what they show — the
+   * plant's `thrust[i]` when the data has it, else kb·ω². */
+  readonly thrustDrawn = { source: "kb·ω²" as "thrust" | "kb·ω²", lengths: [0, 0, 0, 0] };
   private spin = [0, 0, 0, 0];
   private trail: THREE.Line;
   private trailCount = 0;
@@ -284,10 +289,15 @@ export class DroneScene {
     const [phi, theta, psi] = frame.attitude;
     this.drone.position.set(x, y, z);
     this.drone.rotation.set(phi, theta, psi, "ZYX"); // R = Rz(psi)·Ry(theta)·Rx(phi)
+    this.thrustDrawn.source = frame.thrust ? "thrust" : "kb·ω²";
     frame.omega.forEach((w, i) => {
       this.spin[i] += visibleSpinRate(w, i) * dt;
       this.rotors[i].rotation.z = this.spin[i];
-      this.arrows[i].setLength(Math.max(thrustArrow(this.kb, w), 1e-3), 0.04, 0.025);
+      // The plant's own thrust when it has one (a propulsion model), else kb·ω².
+      const length = frame.thrust ? thrustLength(frame.thrust[i]) : thrustArrow(this.kb, w);
+      this.arrows[i].setDirection(length < 0 ? DOWN : UP);
+      this.arrows[i].setLength(Math.max(Math.abs(length), 1e-3), 0.04, 0.025);
+      this.thrustDrawn.lengths[i] = length;
     });
     const ends = this.dropLine.geometry.getAttribute("position") as THREE.BufferAttribute;
     ends.setXYZ(0, x, y, z);

@@ -1,7 +1,7 @@
 import { describe, expect, it } from "vitest";
 
 import { Series } from "../../src/data";
-import { ARDUPILOT_RAYS, bodyAxes, bodyToWorld, hubPositions, rayEnds, rotationZYX, thrustArrow, visibleSpinRate } from "../../src/geometry";
+import { ARDUPILOT_RAYS, bodyAxes, bodyToWorld, hubPositions, rayEnds, rotationZYX, thrustArrow, thrustLength, visibleSpinRate } from "../../src/geometry";
 
 const close = (a: number[], b: number[], eps = 1e-12) => a.forEach((v, i) => expect(Math.abs(v - b[i])).toBeLessThan(eps));
 
@@ -35,6 +35,9 @@ describe("pose → scene transform", () => {
 
   it("draws thrust as kb·ω² and spins rotors their own way", () => {
     expect(thrustArrow(1.5e-5, 442.9, 1)).toBeCloseTo(1.5e-5 * 442.9 * 442.9, 9);
+    // The plant's own thrust, at the same 5 cm per newton.
+    expect(thrustLength(2)).toBeCloseTo(0.1, 12);
+    expect(thrustArrow(1.5e-5, 400)).toBeCloseTo(thrustLength(1.5e-5 * 400 * 400), 12);
     expect(visibleSpinRate(400, 0)).toBeGreaterThan(0);
     expect(visibleSpinRate(400, 2)).toBeLessThan(0);
   });
@@ -63,6 +66,66 @@ describe("series playback", () => {
     live.push(f(1));
     live.push(f(0.5));
     expect(live.length).toBe(1);
+  });
+});
+
+describe("thrust and battery", () => {
+  const base = {
+    time: [0, 1, 2],
+    x: [0, 0, 0], y: [0, 0, 0], z: [1, 1, 1], phi: [0, 0, 0], theta: [0, 0, 0], psi: [0, 0, 0],
+  };
+  type Frame = Parameters<Series["push"]>[0];
+  const frame = (t: number, extra: Partial<Frame> = {}): Frame => ({
+    time: t, position: [0, 0, 1], attitude: [0, 0, 0], omega: [400, 400, 400, 400], ...extra,
+  });
+
+  it("interpolates the plant's thrust and battery in a replay that has them", () => {
+    const s = Series.fromColumns({
+      ...base,
+      thrust1: [1, 2, 3], thrust2: [1, 2, 3], thrust3: [1, 2, 3], thrust4: [2, 4, 6],
+      battery_voltage: [16, 15, 14], battery_current: [10, 12, 14], battery_soc: [1, 0.9, 0.8], battery_power: [160, 180, 196],
+    });
+    const f = s.frameAt(0.5);
+    close(f.thrust!, [1.5, 1.5, 1.5, 3]);
+    close(f.battery!, [15.5, 11, 0.95]);
+    expect(f.batteryPower).toBeCloseTo(170);
+    expect(s.thrust).not.toBeNull();
+    expect(s.hasBattery).toBe(true);
+  });
+
+  it("has neither without the columns, no battery while its voltage is 0 everywhere", () => {
+    const plain = Series.fromColumns(base);
+    expect(plain.thrust).toBeNull();
+    expect(plain.battery).toBeNull();
+    expect(plain.frameAt(1).thrust).toBeUndefined();
+    expect(plain.frameAt(1).battery).toBeUndefined();
+    const off = Series.fromColumns({
+      ...base,
+      thrust1: [1, 1, 1], thrust2: [1, 1, 1], thrust3: [1, 1, 1], thrust4: [1, 1, 1],
+      battery_voltage: [0, 0, 0], battery_current: [0, 0, 0], battery_soc: [0, 0, 0], battery_power: [0, 0, 0],
+    });
+    expect(off.thrust).not.toBeNull();
+    expect(off.hasBattery).toBe(false);
+    expect(off.frameAt(1).battery).toBeUndefined();
+  });
+
+  it("live: zeros are not given; a battery from the first frame with a voltage, until the run starts over", () => {
+    const live = new Series();
+    // A QFT1 datagram, or a plant without the propulsion model: zeros.
+    live.push(frame(0, { thrust: [0, 0, 0, 0], battery: [0, 0, 0] }));
+    expect(live.thrust).toBeNull();
+    expect(live.hasBattery).toBe(false);
+    expect(live.frameAt(0).thrust).toBeUndefined();
+    live.push(frame(1, { thrust: [2, 2, 2, 2], battery: [16, 10, 0.9] }));
+    expect(live.hasBattery).toBe(true);
+    close(live.frameAt(1).thrust!, [2, 2, 2, 2]);
+    close(live.frameAt(1).battery!, [16, 10, 0.9]);
+    // A frame without the fields (an older server) counts as zeros.
+    live.push(frame(2));
+    close(live.frameAt(2).battery!, [0, 0, 0]);
+    live.push(frame(0.5));
+    expect(live.hasBattery).toBe(false);
+    expect(live.thrust).toBeNull();
   });
 });
 
