@@ -17,6 +17,12 @@ SSP := $(FMU_DIR)/CircleTracking.ssp
 # per m/s of steady wind, see docs/sensors.md).
 AERO := --set plant.rotor_drag=3e-4 --set plant.rotor_drag_axial=5.9e-4 \
   --set plant.drag_x=0.009 --set plant.drag_y=0.009 --set plant.drag_z=0.018
+# The seed circle with propulsion as it is (docs/propulsion.md): the APC 10x4.7 by
+# blade-element momentum theory, 920 kV motors under speed-holding ESCs, a 4S 2.2 Ah LiPo;
+# the controller given the propeller's hover kb, kd (`quadfmu propeller`).
+PROPULSION := --set plant.bemt=true --set plant.electric=true --set plant.battery=true \
+  --set plant.rotor_inertia=3e-5 --set plant.motor_time_constant=0.02 \
+  --set controller.kb=1.2286e-5 --set controller.kd=1.7638e-7
 # The seed circle flown by Betaflight (attitude and rate loops, mixer) with our position
 # loop: the bridge starts the SITL `make betaflight` builds (named by its absolute path, so
 # the system runs from any directory), a free port base each run.
@@ -66,6 +72,8 @@ fmus: system-deps
 	  trajectory=$(FMU3_DIR)/Trajectory.fmu controller=$(FMU3_DIR)/CascadedPid.fmu plant=$(FMU3_DIR)/Quadrotor.fmu
 	target/release/quadfmu-package ssp $(FMU_DIR)/CircleTrackingWind.ssp --name CircleTrackingWind \
 	  --start 0 --stop 10 --step 0.001 $(SEED_COMPONENTS) wind=$(FMU_DIR)/Wind.fmu --feed wind=plant $(AERO) --set wind.w20=15.4
+	target/release/quadfmu-package ssp $(FMU_DIR)/CircleTrackingPropulsion.ssp --name CircleTrackingPropulsion \
+	  --start 0 --stop 10 --step 0.001 $(SEED_COMPONENTS) $(PROPULSION)
 	target/release/quadfmu-package ssp $(FMU_DIR)/CircleTrackingSensors.ssp --name CircleTrackingSensors \
 	  --start 0 --stop 10 --step 0.001 $(SEED_COMPONENTS) wind=$(FMU_DIR)/Wind.fmu \
 	  sensors=$(FMU_DIR)/Sensors.fmu ekf=$(FMU_DIR)/Ekf.fmu \

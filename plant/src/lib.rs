@@ -591,8 +591,12 @@ impl Quadrotor {
             position: o.position,
             attitude: o.attitude,
             omega: o.omega,
-            // thrust and battery: filled by the propulsion model
-            ..Default::default()
+            thrust: self.power_out.thrust,
+            battery: [
+                self.power_out.battery_voltage,
+                self.power_out.battery_current,
+                self.power_out.battery_soc,
+            ],
         };
         if let Some(t) = &mut self.telemetry {
             t.offer(&frame, force);

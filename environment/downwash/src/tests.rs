@@ -166,7 +166,15 @@ fn the_plant_feels_the_force_the_wind_carries() {
             aero,
             wind: Vector3::new(0.0, 0.0, wind_z),
         };
-        let (f, m) = air.wrench(&frame, r, &Vector3::zeros(), &Vector3::zeros(), 5.0, &omega);
+        let (f, m) = air.wrench(
+            &frame,
+            r,
+            &Vector3::zeros(),
+            &Vector3::zeros(),
+            5.0,
+            &omega,
+            None,
+        );
         (r * f, m)
     };
     for force in [-0.0758399, -0.3, -2.0, -10.0] {
