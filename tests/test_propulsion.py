@@ -91,15 +91,20 @@ def test_bemt_matches_ccblade_on_the_same_propeller_and_polar(quadfmu_bin, tmp_p
     print("J, T ours/CCBlade, P ours/CCBlade:")
     for k, j in enumerate(ratios):
         print(f"{j:.2f} {ours[k, 4]:.5f} {thrust[k]:.5f} {ours[k, 6]:.4f} {power[k]:.4f}")
-    # Both converge in the annuli; the two sums (midpoints, CCBlade's trapezoids with zero
-    # load at hub and tip) differ by ~0.1 % at 400: within 0.2 % of the static values up
-    # to J = 0.4. At J = 0.5 the root sections are deep in negative stall, where CCBlade
-    # reads the polar from its spline: thrust 0.7 %, power 1 % apart.
-    working = np.array(ratios) <= 0.4
-    np.testing.assert_allclose(ours[working, 4], thrust[working], rtol=0, atol=2e-3 * thrust[0])
-    np.testing.assert_allclose(ours[working, 6], power[working], rtol=0, atol=2e-3 * power[0])
-    np.testing.assert_allclose(ours[:, 4], thrust, rtol=0.015)
-    np.testing.assert_allclose(ours[:, 6], power, rtol=0.015)
+    # Where each section has one balance (J ≥ 0.1 here) the two codes agree to 0.2 % of
+    # the static values (both sums converge in the annuli: midpoints, CCBlade's trapezoids
+    # with zero load at hub and tip). In hover the inner sections, near stall, balance
+    # both attached and stalled: this model takes the attached balance (the largest inflow
+    # angle, docs/propulsion.md), CCBlade's bracketed solve lands on stalled ones at some
+    # of them: our thrust is 1.3 % and power 0.4 % above CCBlade's there. At J = 0.5 the
+    # root sections are deep in negative stall, where CCBlade reads the polar from its
+    # spline: 0.7 % and 1 % apart.
+    unique = (np.array(ratios) >= 0.1) & (np.array(ratios) <= 0.4)
+    np.testing.assert_allclose(ours[unique, 4], thrust[unique], rtol=0, atol=2e-3 * thrust[0])
+    np.testing.assert_allclose(ours[unique, 6], power[unique], rtol=0, atol=2e-3 * power[0])
+    assert thrust[0] < ours[0, 4] < 1.015 * thrust[0] and abs(ours[0, 6] / power[0] - 1) < 0.006
+    np.testing.assert_allclose(ours[1:, 4], thrust[1:], rtol=0.015)
+    np.testing.assert_allclose(ours[1:, 6], power[1:], rtol=0.015)
 
 
 def measured():
@@ -166,3 +171,91 @@ def test_hover_gives_the_seed_vehicle_its_kb_order(quadfmu_bin, tmp_path):
     _, text = table(quadfmu_bin, tmp_path, 4230, [0.0])
     kb = float(text.split("kb = ")[1].split()[0])
     assert 1.0e-5 < kb < 1.6e-5, text
+
+
+# The seed circle with propulsion as it is, in three masters.
+
+SYSTEM = ROOT / "target" / "fmu" / "CircleTrackingPropulsion.ssp"
+
+
+def figures(r):
+    t = r["time"]
+    w = (t >= 3.0 - 1e-9) & (t <= 10.0 + 1e-9)
+    return [float(np.sqrt(np.mean((r[f"plant.{a}"][w] - r[f"trajectory.{a}_ref"][w]) ** 2))) for a in "xyz"], w
+
+
+@pytest.fixture(scope="module")
+def propulsion_runs(quadfmu_bin, tmp_path_factory):
+    sys.path.insert(0, str(ROOT))
+    from evaluation import masters
+    from master_helpers import read_csv, run
+
+    out = tmp_path_factory.mktemp("propulsion") / "run.csv"
+    done = run(quadfmu_bin, "run", SYSTEM, "--strict", "--quiet", "--out", out)
+    assert done.returncode == 0 and "warning" not in done.stderr, done.stderr
+    return {"native": read_csv(out), "fmpy_ssp": masters.fmpy_ssp(str(SYSTEM)), "libcosim": masters.libcosim(str(SYSTEM))}
+
+
+@pytest.mark.parametrize("master", ["native", "fmpy_ssp", "libcosim"])
+def test_the_seed_circle_on_bemt_motors_and_battery_meets_the_seed_bounds(propulsion_runs, master):
+    """The seed's bounds (RMS x, y ≤ 0.04 m, z ≤ 0.03 m from 3 to 10 s), the battery
+    drained a little, the rotors' thrusts carrying the vehicle."""
+    r = propulsion_runs[master]
+    rms, w = figures(r)
+    assert rms[0] <= 0.04 and rms[1] <= 0.04 and rms[2] <= 0.03, rms
+    soc, volts, amps = r["plant.battery_soc"], r["plant.battery_voltage"], r["plant.battery_current"]
+    assert soc[0] == pytest.approx(1.0, abs=1e-4) and 0.9 < soc[-1] < soc[0], soc[-1]
+    assert np.all((volts[w] > 14.0) & (volts[w] < 16.8)) and 3.0 < amps[w].mean() < 15.0, (volts[w].min(), amps[w].mean())
+    thrust = sum(r[f"plant.thrust[{i}]"] for i in range(1, 5))
+    assert thrust[w].mean() == pytest.approx(1.2 * 9.81, rel=0.05)
+
+
+def test_the_masters_fly_the_propulsion_system_alike(propulsion_runs):
+    """From 3 s on within 2 cm of quadfmu run (fmpy.ssp 4 cm: it hands the plant its
+    inputs' start values first, so its rotors spin up from rest where the others' start at
+    the controller's command; 1 cm by the end), and the same charge to 3e-3."""
+    a = propulsion_runs["native"]
+    for other, within in (("fmpy_ssp", 0.04), ("libcosim", 0.02)):
+        b = propulsion_runs[other]
+        n = min(len(a["time"]), len(b["time"]))
+        late = a["time"][:n] >= 3.0
+        gap = np.abs(a["plant.x"][:n][late] - b["plant.x"][:n][late])
+        assert gap.max() < within and gap[-1] < 0.01, (other, gap.max(), gap[-1])
+        # (fmpy's spin-up from rest draws 0.2 % of the charge more.)
+        assert abs(a["plant.battery_soc"][n - 1] - b["plant.battery_soc"][n - 1]) < 3e-3, other
+
+
+def test_a_nearly_empty_battery_in_compare(quadfmu_bin, tmp_path):
+    """`quadfmu compare` with battery-100% against battery-15%: each controller flies both,
+    and the nearly empty battery, its voltage lower, leaves less thrust margin."""
+    from master_helpers import run
+
+    done = run(quadfmu_bin, "compare", "--controllers", "CascadedPid,Lqr", "--trajectories", "circle",
+               "--conditions", "battery-100%,battery-15%", "--set", "controller.kb=1.2286e-5",
+               "--set", "controller.kd=1.7638e-7", "--out", tmp_path, "--quiet")
+    assert done.returncode == 0, done.stderr
+    import csv
+    rows = list(csv.DictReader((tmp_path / "compare.csv").open()))
+    assert {(r["controller"], r["condition"]) for r in rows} == {
+        (c, k) for c in ("CascadedPid", "Lqr") for k in ("battery-100%", "battery-15%")}
+    assert all(r["error"] == "" for r in rows), rows
+    # The same flight at a lower bus voltage is not the same flight.
+    for c in ("CascadedPid", "Lqr"):
+        full, low = (next(r for r in rows if r["controller"] == c and r["condition"] == k)
+                     for k in ("battery-100%", "battery-15%"))
+        assert full["rms_z"] != low["rms_z"], (full, low)
+
+
+def test_hover_endurance_grows_with_capacity_and_falls_with_payload(tmp_path):
+    """examples/endurance_sweep.py on small batteries: endurance rises with the capacity
+    and falls with the payload, and is the open-circuit energy over the power less the
+    battery's losses (within 15 %)."""
+    sys.path.insert(0, str(ROOT / "examples"))
+    import endurance_sweep
+
+    table = endurance_sweep.main(["--capacity", "0.1", "0.2", "--payload", "0", "0.3", "--out", str(tmp_path / "e")])
+    e = table.set_index(["capacity_Ah", "payload_kg"])["endurance_s"]
+    assert e[(0.2, 0.0)] > 1.8 * e[(0.1, 0.0)] and e[(0.1, 0.3)] < e[(0.1, 0.0)], e
+    ratio = table["endurance_s"] / table["energy_over_power_s"]
+    assert np.all((ratio > 0.85) & (ratio < 1.0)), table
+    assert (tmp_path / "e.png").is_file()

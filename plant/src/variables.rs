@@ -61,7 +61,7 @@ pub fn table() -> Vec<V> {
         "Jx", "Jy", "Jz", "Jxy", "Jxz", "Jyz", "dynamics", "dynamics_override", "ground_contact",
         "x0", "y0", "z0", "phi0", "theta0", "psi0", "vx0", "vy0", "vz0", "p0", "q0", "r0",
         "drag_x", "drag_y", "drag_z", "rotor_drag", "rotor_drag_axial", "flapping", "rotor_radius",
-        "translational_lift",
+        "translational_lift", "rotor_inertia", "bemt", "propeller_file", "air_density",
     ];
     // With aerodynamics on, the acceleration feels the wind at once; as Model Exchange with
     // ideal motors, the commands too.
@@ -146,8 +146,14 @@ pub fn table() -> Vec<V> {
     table.push(V::parameter("translational_lift", unit(KILOGRAM_PER_METER), NonNegative, "Translational lift: T_i += k_h (v_i,x^2 + v_i,y^2), each rotor's edgewise airspeed at its hub (RotorPy's k_h; its Hummingbird has 3.39e-3); 0 = off", field!(params.aero.translational_lift)));
     // Propulsion (appended: every value reference above stays): power.rs and the
     // propulsion crate; docs/propulsion.md.
+    // What the acceleration depends on initially, and the propulsion's parameters.
     const POWER0: &[&str] = &[
-        "omega_max", "m", "kb", "kd", "l", "rotor_inertia", "motor_time_constant", "bemt", "propeller_file", "air_density",
+        "omega_max", "m", "kb", "kd", "l", "g",
+        "Jx", "Jy", "Jz", "Jxy", "Jxz", "Jyz", "dynamics", "dynamics_override", "ground_contact",
+        "x0", "y0", "z0", "phi0", "theta0", "psi0", "vx0", "vy0", "vz0", "p0", "q0", "r0",
+        "drag_x", "drag_y", "drag_z", "rotor_drag", "rotor_drag_axial", "flapping", "rotor_radius",
+        "translational_lift",
+        "rotor_inertia", "motor_time_constant", "bemt", "propeller_file", "air_density",
         "electric", "throttle_control", "motor_kv", "motor_resistance", "motor_no_load_current", "battery",
         "supply_voltage", "battery_cells", "battery_parallel", "battery_capacity", "battery_soc0", "battery_r0",
         "battery_r1", "battery_c1", "battery_cutoff",
@@ -179,10 +185,10 @@ pub fn table() -> Vec<V> {
         V::input("throttle[2]", ONE, "ESC throttle of rotor 2", field!(throttle[1])),
         V::input("throttle[3]", ONE, "ESC throttle of rotor 3", field!(throttle[2])),
         V::input("throttle[4]", ONE, "ESC throttle of rotor 4", field!(throttle[3])),
-        V::output("thrust[1]", NEWTON, "Thrust of rotor 1 along its axis (kb*omega^2, or bemt's; ground effect not included)", field!(power_out.thrust[0])).depends_on(LOAD).initially_depends_on(POWER0),
-        V::output("thrust[2]", NEWTON, "Thrust of rotor 2", field!(power_out.thrust[1])).depends_on(LOAD).initially_depends_on(POWER0),
-        V::output("thrust[3]", NEWTON, "Thrust of rotor 3", field!(power_out.thrust[2])).depends_on(LOAD).initially_depends_on(POWER0),
-        V::output("thrust[4]", NEWTON, "Thrust of rotor 4", field!(power_out.thrust[3])).depends_on(LOAD).initially_depends_on(POWER0),
+        V::output("thrust[1]", NEWTON, "Thrust of rotor 1 along its axis (kb*omega^2, or bemt's; ground effect not included)", field!(power_out.thrust[0])).depends_on(&["omega_cmd[1]", "wind_x", "wind_y", "wind_z"]).initially_depends_on(POWER0),
+        V::output("thrust[2]", NEWTON, "Thrust of rotor 2", field!(power_out.thrust[1])).depends_on(&["omega_cmd[2]", "wind_x", "wind_y", "wind_z"]).initially_depends_on(POWER0),
+        V::output("thrust[3]", NEWTON, "Thrust of rotor 3", field!(power_out.thrust[2])).depends_on(&["omega_cmd[3]", "wind_x", "wind_y", "wind_z"]).initially_depends_on(POWER0),
+        V::output("thrust[4]", NEWTON, "Thrust of rotor 4", field!(power_out.thrust[3])).depends_on(&["omega_cmd[4]", "wind_x", "wind_y", "wind_z"]).initially_depends_on(POWER0),
         V::output("battery_voltage", VOLT, "Bus voltage at the ESCs (the battery's terminal voltage, or the supply's); 0 without electric", field!(power_out.battery_voltage)).depends_on(DRIVE).initially_depends_on(POWER0),
         V::output("battery_current", AMPERE, "Current the ESCs draw from the bus; 0 without electric", field!(power_out.battery_current)).depends_on(DRIVE).initially_depends_on(POWER0),
         V::output("battery_soc", ONE, "Battery state of charge; 0 without a battery", field!(power_out.battery_soc)).initially_depends_on(POWER0),

@@ -357,7 +357,8 @@ pub struct CompareArgs {
     #[arg(long, default_value = "circle,figure_eight,waypoints,step")]
     pub trajectories: String,
     /// Plant conditions, comma-separated: nominal, mass+30%, inertia-20%, thrust-10%,
-    /// motor-lag-40ms, PARAMETER=VALUE, or several joined by & (the plant changes, the
+    /// motor-lag-40ms, battery-15% (propellers by BEMT, motors and a battery at that charge:
+    /// docs/propulsion.md), PARAMETER=VALUE, or several joined by & (the plant changes, the
     /// controllers keep their nominal constants). The first is the one plotted.
     #[arg(long, default_value = "nominal,mass+30%,motor-lag-40ms")]
     pub conditions: String,

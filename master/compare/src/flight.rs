@@ -177,9 +177,10 @@ pub fn fly(
                     .ok_or_else(|| {
                         anyhow!("the plant has no Real parameter {name} with a start value")
                     })?;
-                (name.to_string(), start * f)
+                (name.to_string(), format!("{:?}", start * f))
             }
-            Change::Set(name, v) => (name.clone(), *v),
+            Change::Set(name, v) => (name.clone(), format!("{v:?}")),
+            Change::Text(name, v) => (name.clone(), v.clone()),
         };
         if plant
             .variable(&name)
@@ -190,7 +191,7 @@ pub fn fly(
                 condition.name
             );
         }
-        values.push(("plant".into(), name, format!("{value:?}")));
+        values.push(("plant".into(), name, value));
     }
 
     let mut sim = Simulation::new(&system, cosim::Options::default())?;

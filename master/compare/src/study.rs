@@ -465,10 +465,13 @@ pub enum Change {
     Scale(&'static str, f64),
     /// Set it.
     Set(String, f64),
+    /// Set a non-Real parameter (a Boolean's `true`) to this text.
+    Text(String, String),
 }
 
 /// A plant condition: `nominal`, or changes joined by `&`:
-/// `mass+30%`, `inertia-20%`, `thrust-10%` (kb), `motor-lag-40ms`, `NAME=VALUE`.
+/// `mass+30%`, `inertia-20%`, `thrust-10%` (kb), `motor-lag-40ms`, `battery-15%` (the
+/// propulsion models on, docs/propulsion.md, the battery at that charge), `NAME=VALUE`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Condition {
     pub name: String,
@@ -533,6 +536,22 @@ impl Condition {
                 .ok_or_else(|| anyhow!("\"{term}\": expected motor-lag-<milliseconds>ms"))?;
             return Ok(vec![Change::Set("motor_time_constant".into(), ms / 1000.0)]);
         }
+        if let Some(rest) = term.strip_prefix("battery-") {
+            let soc = rest
+                .strip_suffix('%')
+                .and_then(|n| n.parse::<f64>().ok())
+                .filter(|v| (0.0..=100.0).contains(v))
+                .ok_or_else(|| anyhow!("\"{term}\": expected battery-<charge in percent>%"))?;
+            let on = |name: &str| Change::Text(name.into(), "true".into());
+            return Ok(vec![
+                on("bemt"),
+                on("electric"),
+                on("battery"),
+                Change::Set("rotor_inertia".into(), 3e-5),
+                Change::Set("motor_time_constant".into(), 0.02),
+                Change::Set("battery_soc0".into(), soc / 100.0),
+            ]);
+        }
         if let Some((name, value)) = term.split_once('=') {
             let v: f64 = value
                 .parse()
@@ -540,7 +559,7 @@ impl Condition {
             return Ok(vec![Change::Set(name.to_string(), v)]);
         }
         bail!(
-            "\"{term}\": expected nominal, mass±N%, inertia±N%, thrust±N%, motor-lag-Nms or PARAMETER=VALUE (joined by &)"
+            "\"{term}\": expected nominal, mass±N%, inertia±N%, thrust±N%, motor-lag-Nms, battery-N% or PARAMETER=VALUE (joined by &)"
         )
     }
 }
@@ -548,6 +567,20 @@ impl Condition {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_battery_condition_turns_the_propulsion_on_at_its_charge() {
+        let c = Condition::parse("battery-15%").unwrap();
+        assert!(
+            c.changes
+                .contains(&Change::Text("electric".into(), "true".into()))
+        );
+        assert!(
+            c.changes
+                .contains(&Change::Set("battery_soc0".into(), 0.15))
+        );
+        assert!(Condition::parse("battery-150%").is_err());
+    }
 
     #[test]
     fn conditions_parse() {

@@ -59,8 +59,50 @@ fn plant_samples() -> Vec<Sample> {
         ("wind_z", 0.5),
     ]);
     samples.push(Sample::new(&windy).after(20, 1e-3));
+    // Propulsion on: BEMT propellers, motors under speed-holding ESCs, then under
+    // throttle control, on a battery (docs/propulsion.md).
+    let mut powered = flying.to_vec();
+    powered.extend([
+        ("bemt", 1.0),
+        ("rotor_inertia", 3e-5),
+        ("wind_x", 3.0),
+        ("wind_y", -2.0),
+        ("wind_z", 0.5),
+    ]);
+    samples.push(
+        Sample::new(&powered)
+            .text("propeller_file", PROPELLER)
+            .after(20, 1e-3),
+    );
+    powered.extend([
+        ("electric", 1.0),
+        ("battery", 1.0),
+        ("motor_time_constant", 0.02),
+    ]);
+    samples.push(
+        Sample::new(&powered)
+            .text("propeller_file", PROPELLER)
+            .after(20, 1e-3),
+    );
+    powered.extend([
+        ("throttle_control", 1.0),
+        ("throttle[1]", 0.6),
+        ("throttle[2]", 0.62),
+        ("throttle[3]", 0.58),
+        ("throttle[4]", 0.61),
+    ]);
+    samples.push(
+        Sample::new(&powered)
+            .text("propeller_file", PROPELLER)
+            .after(20, 1e-3),
+    );
     samples
 }
+
+const PROPELLER: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../propulsion/propellers/apcsf-10x4.7.toml"
+);
 
 #[test]
 fn quadrotor_declares_exactly_its_dependencies() {
