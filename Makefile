@@ -22,7 +22,7 @@ AERO := --set plant.rotor_drag=3e-4 --set plant.rotor_drag_axial=5.9e-4 \
 # the controller given the propeller's hover kb, kd (`quadfmu propeller`).
 PROPULSION := --set plant.bemt=true --set plant.electric=true --set plant.battery=true \
   --set plant.rotor_inertia=3e-5 --set plant.motor_time_constant=0.02 \
-  --set controller.kb=1.2286e-5 --set controller.kd=1.7638e-7
+  --set controller.kb=1.2465e-5 --set controller.kd=1.7729e-7
 # The seed circle flown by Betaflight (attitude and rate loops, mixer) with our position
 # loop: the bridge starts the SITL `make betaflight` builds (named by its absolute path, so
 # the system runs from any directory), a free port base each run.

@@ -134,20 +134,20 @@ def test_a_results_file_of_unknown_kind_is_refused(quadfmu_bin, tmp_path, name):
 
 
 def test_a_result_beyond_10_gb_is_refused_unless_forced(quadfmu_bin, tmp_path):
-    """`--step 1e-9` only warned (about 10070 GB) and started writing, 7 GB in 20 s."""
+    """`--step 1e-9` only warned (about 10070 GB then) and started writing, 7 GB in 20 s."""
     out = tmp_path / "huge.csv"
     done = run(quadfmu_bin, "run", "--step", "1e-9", "--out", out)
     assert done.returncode == 2, done.stderr
-    assert ("this run's results (10000000001 rows of 53 columns in" in done.stderr
-            and "would be about 10070.0 GB, more than the 10 GB quadfmu writes without --force" in done.stderr), done.stderr
+    assert ("this run's results (10000000001 rows of 61 columns in" in done.stderr
+            and "would be about 11590.0 GB, more than the 10 GB quadfmu writes without --force" in done.stderr), done.stderr
     assert not out.exists()
     # Parquet is estimated at half: 100,000 s of every output is about 50 GB.
     done = run(quadfmu_bin, "run", "--stop", "100000", "--out", tmp_path / "huge.parquet")
-    assert done.returncode == 2 and "about 50.4 GB" in done.stderr, done.stderr
-    # Written less often it fits: at a 2 ms step 20,000 s of every output would be 10.1 GB,
+    assert done.returncode == 2 and "about 58.0 GB" in done.stderr, done.stderr
+    # Written less often it fits: at a 2 ms step 20,000 s of every output would be 11.6 GB,
     # one column once a second is 20,001 rows (10 million steps, half those of a 1 ms step).
     done = run(quadfmu_bin, "run", "--stop", "20000", "--step", "0.002", "--out", out)
-    assert done.returncode == 2 and "about 10.1 GB" in done.stderr, done.stderr
+    assert done.returncode == 2 and "about 11.6 GB" in done.stderr, done.stderr
     done = run(quadfmu_bin, "run", "--stop", "20000", "--step", "0.002", "--output-interval", "1",
                "--record", "plant.z", "--out", out, "--quiet")
     assert done.returncode == 0, done.stderr
@@ -243,8 +243,8 @@ def test_a_huge_run_warns_and_ctrl_c_ends_it_cleanly(quadfmu_bin, tmp_path):
     out = tmp_path / "big.csv"
     with started(quadfmu_bin, "run", "--stop", "100000", "--force", "--out", out) as process:
         warning = process.stderr.readline()
-        # 52 outputs of the three FMUs and the time.
-        assert "warning: this run writes 100000001 rows of 53 columns" in warning, warning
+        # 60 outputs of the three FMUs and the time.
+        assert "warning: this run writes 100000001 rows of 61 columns" in warning, warning
         assert "GB as CSV" in warning and "--output-interval or --record" in warning
         # Let it write rows past the metric window's start (t = 3 s: about 1 kB a row),
         # then press Ctrl-C.
@@ -256,7 +256,7 @@ def test_a_huge_run_warns_and_ctrl_c_ends_it_cleanly(quadfmu_bin, tmp_path):
     stopped = float(re.search(r"interrupted at t = ([0-9.]+) s after (\d+) of 100000000 steps", stdout).group(1))
     assert "| metric" in stdout and "so far" in stdout, stdout
     lines = out.read_text().splitlines()
-    assert all(line.count(",") == 52 for line in lines), "a row was cut"
+    assert all(line.count(",") == 60 for line in lines), "a row was cut"
     assert float(lines[-1].split(",")[0]) == pytest.approx(stopped, abs=1e-9)
 
 
@@ -267,7 +267,7 @@ def test_strict_refuses_a_large_result_before_writing_it(quadfmu_bin, tmp_path):
     done = run(quadfmu_bin, "run", "--stop", "1000", "--strict", "--out", out)
     assert done.returncode == 1, done.stderr
     warning, error = done.stderr.strip().splitlines()[-2:]
-    assert "warning: this run writes 1000001 rows of 53 columns" in warning, done.stderr
+    assert "warning: this run writes 1000001 rows of 61 columns" in warning, done.stderr
     assert "--strict makes them errors (nothing was run or written)" in error, done.stderr
     assert not out.exists() and "steps of" not in done.stdout, done.stdout
 
@@ -296,7 +296,9 @@ def test_output_interval_and_record_choose_rows_and_columns(quadfmu_bin, tmp_pat
                                                     ("x", "y", "z", "phi", "theta", "psi", "vx", "vy", "vz", "p", "q", "r",
                                                      "omega[1]", "omega[2]", "omega[3]", "omega[4]", "ax", "ay", "az",
                                                      "specific_force_x", "specific_force_y", "specific_force_z",
-                                                     "q_w", "q_x", "q_y", "q_z")}
+                                                     "q_w", "q_x", "q_y", "q_z", "thrust[1]", "thrust[2]", "thrust[3]",
+                                                     "thrust[4]", "battery_voltage", "battery_current", "battery_soc",
+                                                     "battery_power")}
     full = tmp_path / "full.csv"
     assert run(quadfmu_bin, "run", "--out", full).returncode == 0
     every = read_csv(full)

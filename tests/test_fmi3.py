@@ -306,10 +306,10 @@ def test_model_exchange_event_indicators_are_variables(unpacked):
         m.enterInitializationMode()
         m.setFloat64([vr_of(md, "motor_time_constant"), vr_of(md, "z0")], [0.02, 3.0])
         m.exitInitializationMode()
-        assert m.getNumberOfEventIndicators() == 9 and m.getNumberOfContinuousStates() == 17
-        z = (ctypes.c_double * 9)()
-        m.getEventIndicators(z, 9)
-        vrs = [vr_of(md, f"event_indicator[{k}]") for k in range(1, 10)]
+        assert m.getNumberOfEventIndicators() == 10 and m.getNumberOfContinuousStates() == 19
+        z = (ctypes.c_double * 10)()
+        m.getEventIndicators(z, 10)
+        vrs = [vr_of(md, f"event_indicator[{k}]") for k in range(1, 11)]
         assert m.getFloat64(vrs) == list(z)
         assert z[0] == 3.0  # the height above the ground
     finally:

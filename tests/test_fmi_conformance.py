@@ -393,14 +393,20 @@ def test_every_unknown_declares_its_dependencies(fmus):
     outs, initial = structure(fmus["Quadrotor"])
     # The acceleration feels the wind at once (through the drag) and, as Model Exchange
     # with ideal motors, the commands, as do the rotor speeds; nothing else feels an input.
-    # (Each output also lists the 17 Model Exchange states: a superset, set aside here.)
-    states = {n for n in structure_names(fmus["Quadrotor"]) if n.startswith(("body.", "rotor."))}
-    assert len(states) == 17
+    # (Each output also lists the 19 Model Exchange states: a superset, set aside here.)
+    states = {n for n in structure_names(fmus["Quadrotor"]) if n.startswith(("body.", "rotor.", "battery."))}
+    assert len(states) == 19
     outs = {o: d - states for o, d in outs.items() if o not in states and not o.startswith("der(")}
     commands = {f"omega_cmd[{i}]" for i in range(1, 5)}
     feel_load = {"ax", "ay", "az", "specific_force_x", "specific_force_y", "specific_force_z"}
     rotors = {f"omega[{i}]" for i in range(1, 5)}
-    assert all(d == set() for o, d in outs.items() if o not in feel_load | rotors)
+    thrusts = {f"thrust[{i}]" for i in range(1, 5)}
+    bus = {"battery_voltage", "battery_current", "battery_power"}
+    assert all(d == set() for o, d in outs.items() if o not in feel_load | rotors | thrusts | bus)
+    wind = {"wind_x", "wind_y", "wind_z"}
+    assert all(outs[f"thrust[{i}]"] == {f"omega_cmd[{i}]"} | wind for i in range(1, 5))
+    throttles = {f"throttle[{i}]" for i in range(1, 5)}
+    assert all(outs[o] == commands | wind | throttles for o in bus)
     assert all(outs[o] == {"wind_x", "wind_y", "wind_z"} | commands for o in feel_load)
     assert all(outs[f"omega[{i}]"] == {f"omega_cmd[{i}]"} for i in range(1, 5))
     assert initial["z"] == {"z0"} and initial["omega[2]"] == {"omega_cmd[2]", "omega_max"}

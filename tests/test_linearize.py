@@ -27,8 +27,8 @@ def test_motor_lags_at_minus_one_over_tau_and_integrators_elsewhere(hover):
     lin, printed = hover
     eig = np.array(lin["eigenvalues"])
     assert np.sum(np.all(np.abs(eig - [-20.0, 0.0]) < 1e-6, axis=1)) == 4  # tau = 0.05 s
-    assert np.sum(np.all(np.abs(eig) < 1e-9, axis=1)) == 13
-    assert "eigenvalues of A: -20.000000 (x4), 0.000000 (x13)" in printed
+    assert np.sum(np.all(np.abs(eig) < 1e-9, axis=1)) == 15
+    assert "eigenvalues of A: -20.000000 (x4), 0.000000 (x15)" in printed
     assert max(abs(v) for v in lin["dx0"]) == 0.0  # an equilibrium
     # Every direction but the quaternion's norm is reachable from the commands.
     assert lin["controllable_rank"] == 16
@@ -109,8 +109,8 @@ def test_the_fmus_own_start_values_and_an_ideal_motor_hover(quadfmu_bin, tmp_pat
     out = tmp_path / "hover.json"
     done = run(quadfmu_bin, "linearize", packaged("Quadrotor"), "--at", "hover", "--out", out)
     assert done.returncode == 0, done.stderr
-    assert "eigenvalues of A: 0.000000 (x17)" in done.stdout
-    assert "controllability: rank 12 of 17" in done.stdout
+    assert "eigenvalues of A: 0.000000 (x19)" in done.stdout
+    assert "controllability: rank 12 of 19" in done.stdout
     lin = json.loads(out.read_text())
     # A rotor's command moves the climb at once: 2·kb·ω/m.
     assert entry(lin, "b", "body.vz", "omega_cmd[1]") == pytest.approx(2 * KB * W / M, rel=1e-12)

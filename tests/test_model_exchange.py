@@ -1,5 +1,5 @@
 """Quadrotor.fmu as FMI 2.0 Model Exchange, one archive with Co-Simulation: fmpy's own
-solver (CVode) integrates its 17 states. The hover is exact; a drop follows z0 − g·t²/2
+solver (CVode) integrates its 19 states. The hover is exact; a drop follows z0 − g·t²/2
 and stops on the ground at the touchdown event; a manoeuvre and a lift-off agree with the
 Co-Simulation FMU (RK4 at 1 ms), with a motor lag and with ideal motors (the default);
 saturation clamps; what Model Exchange cannot do is refused with a message naming the
@@ -48,9 +48,9 @@ def test_one_archive_is_both_and_validates(tmp_path):
     assert validate_fmu(str(fmu)) == []
     md = read_model_description(str(fmu))
     assert md.modelExchange is not None and md.coSimulation is not None
-    assert md.numberOfEventIndicators == 9 and len(md.derivatives) == 17
+    assert md.numberOfEventIndicators == 10 and len(md.derivatives) == 19
     states = [d.variable.derivative.name for d in md.derivatives]
-    assert states[:3] == ["body.x", "body.y", "body.z"] and states[-1] == "rotor.omega[4]"
+    assert states[:3] == ["body.x", "body.y", "body.z"] and states[-1] == "battery.v1"
     xsd = pathlib.Path(fmpy.__file__).parent / "schema" / "fmi2" / "fmi2ModelDescription.xsd"
     xml = tmp_path / "md.xml"
     xml.write_bytes(zipfile.ZipFile(fmu).read("modelDescription.xml"))
@@ -179,25 +179,25 @@ def test_the_call_sequence_of_model_exchange(tmp_path):
     m.exitInitializationMode()
     m.newDiscreteStates()
     m.enterContinuousTimeMode()
-    x, dx, z = array(17), array(17), array(9)
-    m.getContinuousStates(x, 17)
+    x, dx, z = array(19), array(19), array(10)
+    m.getContinuousStates(x, 19)
     assert x[2] == 2.0 and x[6] == 1.0  # z, quaternion w
-    m.getDerivatives(dx, 17)
+    m.getDerivatives(dx, 19)
     assert dx[5] == pytest.approx(-G) and dx[2] == 0.0  # falling from rest
     # A master's explicit Euler step of 10 ms.
     m.setTime(0.01)
-    stepped = array(17)
-    for k in range(17):
+    stepped = array(19)
+    for k in range(19):
         stepped[k] = x[k] + 0.01 * dx[k]
-    m.setContinuousStates(stepped, 17)
+    m.setContinuousStates(stepped, 19)
     assert m.getReal([vr["vz"]])[0] == pytest.approx(-G * 0.01)
-    m.getEventIndicators(z, 9)
+    m.getEventIndicators(z, 10)
     assert z[0] == pytest.approx(2.0)  # height above the ground
     enter, terminate = m.completedIntegratorStep()
     assert not enter and not terminate
     with pytest.raises(FMICallException):
         m.getDerivatives(dx, 16)  # the wrong number of states
-    assert "16 derivatives announced; Quadrotor has 17" in m.log.text()
+    assert "16 derivatives announced; Quadrotor has 19" in m.log.text()
     m.freeInstance()
     m, vr = model(tmp_path / "again")
     m.setupExperiment(startTime=0.0)
@@ -205,7 +205,7 @@ def test_the_call_sequence_of_model_exchange(tmp_path):
     m.setReal([vr["motor_time_constant"]], [0.02])
     m.exitInitializationMode()
     with pytest.raises(FMICallException):
-        m.setContinuousStates(x, 17)  # Event Mode: only in Continuous-Time Mode
+        m.setContinuousStates(x, 19)  # Event Mode: only in Continuous-Time Mode
     assert "not allowed in state EventMode; allowed in: ContinuousTimeMode" in m.log.text()
     m.freeInstance()
 
@@ -227,7 +227,7 @@ def test_a_co_simulation_instance_has_no_model_exchange_functions(tmp_path):
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
     s.exitInitializationMode()
-    status = s.dll.fmi2GetDerivatives(c_void_p(s.component), (c_double * 17)(), c_size_t(17))
+    status = s.dll.fmi2GetDerivatives(c_void_p(s.component), (c_double * 19)(), c_size_t(19))
     assert status == 3  # fmi2Error
     assert "is a Model Exchange function; this instance was made for Co-Simulation" in log.text()
     s.freeInstance()

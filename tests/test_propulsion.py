@@ -231,8 +231,8 @@ def test_a_nearly_empty_battery_in_compare(quadfmu_bin, tmp_path):
     from master_helpers import run
 
     done = run(quadfmu_bin, "compare", "--controllers", "CascadedPid,Lqr", "--trajectories", "circle",
-               "--conditions", "battery-100%,battery-15%", "--set", "controller.kb=1.2286e-5",
-               "--set", "controller.kd=1.7638e-7", "--out", tmp_path, "--quiet")
+               "--conditions", "battery-100%,battery-15%", "--set", "controller.kb=1.2465e-5",
+               "--set", "controller.kd=1.7729e-7", "--out", tmp_path, "--quiet")
     assert done.returncode == 0, done.stderr
     import csv
     rows = list(csv.DictReader((tmp_path / "compare.csv").open()))

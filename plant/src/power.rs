@@ -21,7 +21,8 @@
 //!
 //! The bus voltage is the battery's `V = E − R_b I` (`E = s (OCV(soc) − v_1)`,
 //! `R_b = s R_0/p`) with the current above, solved in closed form (linear in V under
-//! throttle control; a quadratic under speed control). When a cell's voltage behind its
+//! throttle control; a quadratic under speed control, where a demand beyond the
+//! battery's maximum power `E²/(4 R_b)` is scaled down to it, the bus at `E/2`). When a cell's voltage behind its
 //! series resistance falls below `battery_cutoff` the ESCs cut the motors off (latched),
 //! and the rotors run down.
 
@@ -255,18 +256,26 @@ impl Power {
                 let hold = kt * command[k] + r * (i0[k] + torque[k] / kt);
                 (hold + g * (command[k] - omega[k])).max(zero)
             });
-            // The bus at the power the ESCs draw, then the demand clamped to it once.
-            let bus = |vm: &[T; 4]| {
-                let mut p = zero;
-                for k in 0..4 {
-                    p += vm[k] * (vm[k] - back[k]) / r;
-                }
-                let disc = (e * e - real::<T>(4.0) * rb * p).max(zero);
-                (e + disc.sqrt()) / real(2.0)
+            // The bus at the power P the ESCs draw, from V² − E V + R_b P = 0. Beyond the
+            // battery's maximum power E²/(4 R_b) the ESCs get only that: every demand scaled
+            // by the k that draws it, the bus at E/2 (continuous at the limit, k = 1).
+            let (mut a, mut b) = (zero, zero);
+            for k in 0..4 {
+                a += want[k] * want[k] / r;
+                b += want[k] * back[k] / r;
+            }
+            let power = a - b;
+            let disc = e * e - real::<T>(4.0) * rb * power;
+            let (v, scale) = if disc >= zero {
+                ((e + disc.sqrt()) / real(2.0), T::one())
+            } else {
+                let limit = e * e / (real::<T>(4.0) * rb);
+                let k = (b + (b * b + real::<T>(4.0) * a * limit).sqrt()) / (real::<T>(2.0) * a);
+                (e / real(2.0), k)
             };
-            let v = bus(&want);
-            let vm: [T; 4] = want.map(|w| w.min(v));
-            (bus(&vm), vm)
+            // A duty cannot exceed 1: the motor voltage at most the bus's.
+            let vm: [T; 4] = want.map(|w| (w * scale).min(v));
+            (v, vm)
         };
         let current: [T; 4] = std::array::from_fn(|k| (motor_voltage[k] - back[k]) / r);
         let omega_dot: [T; 4] =
