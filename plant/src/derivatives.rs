@@ -280,11 +280,11 @@ mod tests {
         m
     }
 
-    /// With the propulsion models on, every column of ∂ẋ/∂x and ∂ẋ/∂u (the throttles too)
-    /// equals a central difference to 1e-6 relative.
-    #[test]
-    fn dual_derivatives_match_central_differences_with_motors_and_battery() {
-        let m = flying_electric();
+    /// Every column of ∂ẋ/∂x and ∂ẋ/∂u (commands, throttles, wind) of `m` equals a
+    /// central difference of step `h`·max(1, |v|) to `rel` relative, plus the difference's
+    /// own rounding (`rounding`·|ẋ|/h: rotor accelerations of thousands of rad/s² whose
+    /// parts cancel).
+    fn check_against_central_differences(m: &Quadrotor, h: f64, rel: f64, rounding: f64) {
         let x0 = SVector::<f64, STATES>::from(m.me.x);
         for k in 0..STATES + 11 {
             let mut seed = SVector::<f64, STATES>::zeros();
@@ -303,7 +303,7 @@ mod tests {
             let scale = [x0.as_slice(), &m.omega_cmd, &m.throttle, &m.wind].concat()[k]
                 .abs()
                 .max(1.0);
-            let h = 1e-6 * scale;
+            let h = h * scale;
             let step = |s: f64| {
                 let x = x0 + seed * s;
                 let cmd = std::array::from_fn(|i| m.omega_cmd[i] + cs[i] * s);
@@ -314,10 +314,8 @@ mod tests {
             let fd = (step(h) - step(-h)) / (2.0 * h);
             let f0 = step(0.0);
             for i in 0..STATES {
-                // Relative, plus the difference's rounding (the rotor accelerations are
-                // thousands of rad/s² whose parts cancel).
                 let tol =
-                    1e-5 * fd[i].abs().max(exact[i].abs()).max(1e-3) + 1e-12 * f0[i].abs() / h;
+                    rel * fd[i].abs().max(exact[i].abs()).max(1e-3) + rounding * f0[i].abs() / h;
                 assert!(
                     (exact[i] - fd[i]).abs() <= tol,
                     "d dx[{i}] / d known {k}: {} vs {}",
@@ -328,47 +326,15 @@ mod tests {
         }
     }
 
+    /// With the propulsion models on (the throttles as inputs too), to 1e-5.
+    #[test]
+    fn dual_derivatives_match_central_differences_with_motors_and_battery() {
+        check_against_central_differences(&flying_electric(), 1e-6, 1e-5, 1e-12);
+    }
+
     /// Every column of ∂ẋ/∂x and ∂ẋ/∂u equals a central difference to 1e-6 relative.
     #[test]
     fn dual_derivatives_match_central_differences() {
-        let m = flying();
-        let x0 = SVector::<f64, STATES>::from(m.me.x);
-        let f = |x: &SVector<f64, STATES>, cmd: [f64; 4], wind: [f64; 3]| {
-            m.derivatives_at(x, cmd, m.throttle, wind)
-        };
-        for k in 0..STATES + 7 {
-            let mut seed = SVector::<f64, STATES>::zeros();
-            let (mut cs, mut ws) = ([0.0; 4], [0.0; 3]);
-            match k {
-                k if k < STATES => seed[k] = 1.0,
-                k if k < STATES + 4 => cs[k - STATES] = 1.0,
-                k => ws[k - STATES - 4] = 1.0,
-            }
-            let x = SVector::<Dual64, STATES>::from_fn(|i, _| Dual64::new(x0[i], seed[i]));
-            let cmd = std::array::from_fn(|i| Dual64::new(m.omega_cmd[i], cs[i]));
-            let wind = std::array::from_fn(|i| Dual64::new(m.wind[i], ws[i]));
-            let throttle = m.throttle.map(Dual64::from);
-            let exact = m.derivatives_at(&x, cmd, throttle, wind).map(|v| v.eps);
-            let scale = [x0.as_slice(), &m.omega_cmd, &m.wind].concat()[k]
-                .abs()
-                .max(1.0);
-            let h = 1e-6 * scale;
-            let step = |s: f64| {
-                let x = x0 + seed * s;
-                let cmd = std::array::from_fn(|i| m.omega_cmd[i] + cs[i] * s);
-                let wind = std::array::from_fn(|i| m.wind[i] + ws[i] * s);
-                f(&x, cmd, wind)
-            };
-            let fd = (step(h) - step(-h)) / (2.0 * h);
-            for i in 0..STATES {
-                let tol = 1e-6 * fd[i].abs().max(exact[i].abs()).max(1e-3);
-                assert!(
-                    (exact[i] - fd[i]).abs() <= tol,
-                    "d dx[{i}] / d known {k}: {} vs {}",
-                    exact[i],
-                    fd[i]
-                );
-            }
-        }
+        check_against_central_differences(&flying(), 1e-6, 1e-6, 0.0);
     }
 }
