@@ -61,12 +61,16 @@ def test_ssp_validates_against_the_ssp_schema(circle_tracking_ssp, tmp_path):
         with ssp.system_structure as ssd:
             ssd.__check_compliance__()  # raises on a schema violation
             problems = ssd.check_connections(unconnected_inputs=True, connector_not_in_system=True)
-            # The only open inputs are the plant's wind, whose values the system states.
-            assert problems == [f"Input connector has no inbound connections: plant.wind_{a}" for a in "xyz"]
+            # The only open inputs are the plant's wind and ESC throttles, whose values the
+            # system states.
+            assert problems == ([f"Input connector has no inbound connections: plant.wind_{a}" for a in "xyz"]
+                                + [f"Input connector has no inbound connections: plant.throttle[{i}]" for i in range(1, 5)])
             assert len(ssd.connections()) == 26
     text = zipfile.ZipFile(circle_tracking_ssp).read("SystemStructure.ssd").decode()
     for a in "xyz":
         assert f'<ssv:Parameter name="wind_{a}"><ssv:Real value="0.0" unit="m/s"/></ssv:Parameter>' in text
+    for i in range(1, 5):
+        assert f'<ssv:Parameter name="throttle[{i}]"><ssv:Real value="0.0" unit="1"/></ssv:Parameter>' in text
     # fmpy's own reader validates against its bundled XSD as well.
     from fmpy.ssp.ssd import read_ssd
 

@@ -34,7 +34,7 @@ def native_run(quadfmu_bin, ssp, tmp_path, algorithm, *more):
     return read_csv(out)
 
 
-def agree(native, other, tolerance, expect_columns=52):
+def agree(native, other, tolerance, expect_columns=60):
     compared = 0
     for column, values in native.items():
         if column in other and column != "time":
