@@ -41,6 +41,16 @@ function withColumns(from, to, values) {
   writeFileSync(to, out.join("\n") + "\n");
 }
 
+/** A copy of results CSV `from` without the plant's propulsion columns (the Quadrotor
+ * always has them: its thrusts kb·ω², the battery 0 with its model off). */
+function withoutPropulsion(from, to) {
+  const [header, ...rows] = readFileSync(from, "utf8").trim().split("\n");
+  const names = header.split(",");
+  const keep = names.map((n) => !/^plant\.(thrust\[|battery_)/.test(n));
+  const pick = (line) => line.split(",").filter((_, i) => keep[i]).join(",");
+  writeFileSync(to, [header, ...rows].map(pick).join("\n") + "\n");
+}
+
 /** A propulsion model of sorts: thrust 0.9·kb·ω² (so that the arrows differ from kb·ω²),
  * a 4S battery sagging under the current the thrust draws and draining with time. */
 function propulsion(r, battery = true) {
@@ -77,7 +87,9 @@ describe("replay of results with the propulsion model's outputs", () => {
     // 3 s of the seed run, and two copies with the plant's thrusts: with a battery, and
     // with the battery model off (its outputs all zero).
     seed = path.join(work, "seed.csv");
-    execFileSync(QUADFMU, ["run", "--quiet", "--out", seed, "--stop", "3"], { cwd: ROOT });
+    const raw = path.join(work, "raw.csv");
+    execFileSync(QUADFMU, ["run", "--quiet", "--out", raw, "--stop", "3"], { cwd: ROOT });
+    withoutPropulsion(raw, seed);
     file = path.join(work, "propulsion.csv");
     withColumns(seed, file, (r) => propulsion(r));
     off = path.join(work, "battery-off.csv");

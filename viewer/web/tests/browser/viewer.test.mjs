@@ -59,7 +59,8 @@ describe("replay of the seed run", () => {
     await framesDrawn(page);
     assert.ok((await litPixels(page)) > 5000, "the WebGL canvas shows more than background");
     const points = await page.evaluate(() => window.quadfmu.plotPoints());
-    assert.equal(points.length, 3);
+    // Position, attitude, rotor speeds, and the rotor thrusts the plant outputs.
+    assert.equal(points.length, 4);
     for (const n of points) assert.ok(n > 2000, `plot points ${n}`);
     assert.deepEqual(errors, []);
     await page.screenshot({ path: path.join(RESULTS, "viewer_replay.png") });
@@ -332,7 +333,7 @@ describe("what a user of Gazebo or the PyBullet GUI expects", () => {
 
   it("plots attitude in degrees, shows values without hovering, seeks on a click", async () => {
     const titles = await page.evaluate(() => window.quadfmu.plotTitles());
-    assert.deepEqual(titles, ["position [m]", "attitude [deg]", "rotor speeds [rad/s]"]);
+    assert.deepEqual(titles, ["position [m]", "attitude [deg]", "rotor speeds [rad/s]", "rotor thrust [N]"]);
     const phi0 = await page.evaluate(() => window.quadfmu.firstPlotValue(1));
     assert.ok(Math.abs(phi0 - (csv["plant.phi"][0] * 180) / Math.PI) < 1e-9);
     await page.evaluate(() => window.quadfmu.seek(3));
