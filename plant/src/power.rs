@@ -108,6 +108,11 @@ fn cached_table(text: &str) -> Result<&'static RotorTable, String> {
     Ok(table)
 }
 
+/// One cell of Chen and Rincón-Mora's LiPo: its open-circuit voltage curve, the same at
+/// every capacity (built once, not at every stage).
+static LIPO_CELL: std::sync::LazyLock<Battery> =
+    std::sync::LazyLock::new(|| Battery::lipo(1, 1, 1.0));
+
 impl Power {
     /// The battery these parameters describe (Chen and Rincón-Mora's LiPo curve).
     pub fn battery_model(&self) -> Battery {
@@ -119,7 +124,7 @@ impl Power {
             r1: self.r1,
             c1: self.c1,
             cutoff: self.cutoff,
-            ..Battery::lipo(1, 1, self.capacity)
+            ocv: LIPO_CELL.ocv.clone(),
         }
     }
 
@@ -186,21 +191,6 @@ impl Power {
         }
     }
 
-    /// One cell's open-circuit voltage at `soc`, in any scalar (linear between rows).
-    fn cell_ocv<T: RealField + Copy>(&self, table: &Battery, soc: T) -> T {
-        let rows = &table.ocv;
-        let n = rows.len();
-        let mut k = 0;
-        while k + 2 < n && soc >= real(rows[k + 1][0]) {
-            k += 1;
-        }
-        let ([s0, v0], [s1, v1]) = (rows[k], rows[k + 1]);
-        let t = ((soc - real(s0)) / real(s1 - s0))
-            .max(T::zero())
-            .min(T::one());
-        real::<T>(v0) + t * real(v1 - v0)
-    }
-
     /// The drive at rotor speeds `omega` against propeller torques `torque`: each rotor's
     /// acceleration, the bus voltage and current, and the battery states' rates, in any
     /// scalar. `battery` holds (soc, v_1); `cut` the ESCs' cut-off.
@@ -228,12 +218,15 @@ impl Power {
         let i0: [T; 4] = std::array::from_fn(|k| {
             real::<T>(m.no_load_current) * (omega[k] / (omega[k] + T::one())).max(zero)
         });
-        let model = self.battery_model();
+        let (series, parallel) = (
+            f64::from(self.cells.max(1)),
+            f64::from(self.parallel.max(1)),
+        );
         let (e, rb): (T, T) = if self.battery {
-            let s: T = real(f64::from(model.series));
+            let s: T = real(series);
             (
-                s * (self.cell_ocv(&model, battery.0) - battery.1),
-                s * real::<T>(model.r0 / f64::from(model.parallel)),
+                s * (LIPO_CELL.cell_ocv(battery.0) - battery.1),
+                s * real::<T>(self.r0 / parallel),
             )
         } else {
             (real(self.supply_voltage), zero)
@@ -290,10 +283,10 @@ impl Power {
             zero
         };
         let rates = if self.battery {
-            let cell = bus_current / real(f64::from(model.parallel));
+            let cell = bus_current / real(parallel);
             (
-                -cell / real(3600.0 * model.capacity),
-                cell / real(model.c1) - battery.1 / real(model.r1 * model.c1),
+                -cell / real(3600.0 * self.capacity),
+                cell / real(self.c1) - battery.1 / real(self.r1 * self.c1),
             )
         } else {
             (zero, zero)
@@ -314,8 +307,7 @@ impl Power {
         if !self.battery {
             return 1.0;
         }
-        let model = self.battery_model();
-        self.cell_ocv(&model, battery.0) - battery.1 - self.cutoff
+        LIPO_CELL.cell_ocv(battery.0) - battery.1 - self.cutoff
     }
 }
 

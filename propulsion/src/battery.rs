@@ -13,6 +13,7 @@
 //!
 //! Below `cutoff` volts per cell the pack is cut off (the ESCs' low-voltage cut-off).
 
+use nalgebra::RealField;
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -67,18 +68,21 @@ impl Battery {
         }
     }
 
-    /// Open-circuit voltage of one cell at `soc` (linear between rows, held beyond).
-    pub fn cell_ocv(&self, soc: f64) -> f64 {
-        let t = &self.ocv;
-        let k = t.partition_point(|row| row[0] < soc);
-        if k == 0 {
-            return t[0][1];
+    /// Open-circuit voltage of one cell at `soc` (linear between rows, held beyond), in
+    /// any scalar: the rows are found by comparisons, so dual numbers run it too (at a row
+    /// the segment above it is taken: its one-sided derivative).
+    pub fn cell_ocv<T: RealField + Copy>(&self, soc: T) -> T {
+        let real = |v: f64| T::from_f64(v).expect("f64 converts");
+        let rows = &self.ocv;
+        let mut k = 0;
+        while k + 2 < rows.len() && soc >= real(rows[k + 1][0]) {
+            k += 1;
         }
-        if k == t.len() {
-            return t[t.len() - 1][1];
-        }
-        let ([s0, v0], [s1, v1]) = (t[k - 1], t[k]);
-        v0 + (soc - s0) / (s1 - s0) * (v1 - v0)
+        let ([s0, v0], [s1, v1]) = (rows[k], rows[k + 1]);
+        let t = ((soc - real(s0)) / real(s1 - s0))
+            .max(T::zero())
+            .min(T::one());
+        real(v0) + t * real(v1 - v0)
     }
 
     /// The pack's terminal voltage at pack current `current` (A, discharging > 0).
@@ -203,8 +207,8 @@ mod tests {
     #[test]
     fn a_full_lipo_cell_is_4_1_volts_and_an_empty_one_2_65() {
         let b = Battery::lipo(1, 1, 1.0);
-        assert!((b.cell_ocv(1.0) - 4.1032).abs() < 1e-3);
-        assert!((b.cell_ocv(0.0) - 2.654).abs() < 1e-3);
+        assert!((b.cell_ocv(1.0_f64) - 4.1032).abs() < 1e-3);
+        assert!((b.cell_ocv(0.0_f64) - 2.654).abs() < 1e-3);
         assert!(b.cut_off(&BatteryState { soc: 0.02, v1: 0.0 }, 0.0));
         assert!(!b.cut_off(&BatteryState { soc: 0.5, v1: 0.0 }, 0.0));
         b.check().unwrap();
