@@ -58,6 +58,11 @@ pub struct Power {
     /// The propeller file's text, read at initialization (kept in the FMU state so that a
     /// restored state finds its table).
     pub propeller_text: String,
+    /// The table of `propeller_text`, found once: the cache below is a locked map keyed
+    /// by the whole text, too slow for every stage. (Not part of the FMU state: a restored
+    /// state finds it again.)
+    #[serde(skip)]
+    table: OnceLock<Option<&'static RotorTable>>,
 }
 
 impl Default for Power {
@@ -87,6 +92,7 @@ impl Default for Power {
             c1: lipo.c1,
             cutoff: lipo.cutoff,
             propeller_text: String::new(),
+            table: OnceLock::new(),
         }
     }
 }
@@ -167,8 +173,9 @@ impl Power {
         };
         self.propeller_text = std::fs::read_to_string(&path)
             .map_err(|e| format!("propeller_file {}: {e}", path.display()))?;
-        cached_table(&self.propeller_text)
+        let table = cached_table(&self.propeller_text)
             .map_err(|e| format!("propeller_file {}: {e}", path.display()))?;
+        self.table = OnceLock::from(Some(table));
         Ok(())
     }
 
@@ -177,7 +184,9 @@ impl Power {
         if !self.bemt || self.propeller_text.is_empty() {
             return None;
         }
-        cached_table(&self.propeller_text).ok()
+        *self
+            .table
+            .get_or_init(|| cached_table(&self.propeller_text).ok())
     }
 
     /// The speed governor's gain `G` (V per rad/s) for the closed-loop time constant
